@@ -1,0 +1,73 @@
+"""One exception hierarchy for phantom_ctrl.
+
+Every error the library raises on purpose derives from :class:`PhantomCtrlError`, so a caller
+(or the CLI) can catch the whole family and print one clear line.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+__all__ = [
+    "PhantomCtrlError",
+    "ConfigError",
+    "ModelError",
+    "FrameNotFound",
+    "ShapeError",
+    "GainError",
+    "DivergenceError",
+    "NotFittedError",
+]
+
+
+class PhantomCtrlError(Exception):
+    """Base class of every phantom_ctrl error."""
+
+
+class ConfigError(PhantomCtrlError, ValueError):
+    """A configuration is malformed, has an unknown key, a wrong type or an out-of-range value."""
+
+
+class ModelError(PhantomCtrlError):
+    """A robot model cannot be loaded or is inconsistent (missing/malformed URDF, bad coupling)."""
+
+
+class FrameNotFound(ModelError, KeyError):
+    """A named frame does not exist in the model.
+
+    Attributes:
+        frame: The frame that was asked for.
+        available: The frames the model has.
+    """
+
+    def __init__(self, frame: str, available: Iterable[str]):
+        self.frame = frame
+        self.available = tuple(available)
+        super().__init__(frame)
+
+    def __str__(self) -> str:
+        return f"frame {self.frame!r} not found; available frames: {', '.join(self.available)}"
+
+
+class ShapeError(PhantomCtrlError, ValueError):
+    """An array has the wrong shape or contains NaN/inf."""
+
+
+class GainError(PhantomCtrlError, ValueError):
+    """A gain or physical parameter is invalid (negative, wrong shape, unstable)."""
+
+
+class DivergenceError(PhantomCtrlError):
+    """A simulation diverged (NaN state or a joint far past its limit).
+
+    Attributes:
+        t: Simulated time [s] at which divergence was detected.
+    """
+
+    def __init__(self, message: str, t: float):
+        self.t = t
+        super().__init__(f"{message} at t = {t:.3f} s")
+
+
+class NotFittedError(PhantomCtrlError, ValueError):
+    """A learned model was used before it was fitted."""

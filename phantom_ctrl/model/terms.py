@@ -1,0 +1,91 @@
+"""Per-step bundles of dynamics terms, batched over runs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from phantom_ctrl.errors import ShapeError
+
+__all__ = ["DynamicsTerms", "State", "readonly", "as_batch"]
+
+
+def readonly(a: np.ndarray) -> np.ndarray:
+    """Return ``a`` flagged read-only (no copy)."""
+    a.setflags(write=False)
+    return a
+
+
+def as_batch(a: np.ndarray | list[float], n: int, name: str) -> np.ndarray:
+    """Validate and promote an array to the batch shape (B, n).
+
+    Args:
+        a: Array of shape (n,) or (B, n).
+        n: Expected trailing dimension.
+        name: Name used in the error message.
+
+    Returns:
+        A float64 array of shape (B, n).
+
+    Raises:
+        ShapeError: On a wrong shape or non-finite entries.
+    """
+    arr = np.asarray(a, dtype=float)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != n:
+        raise ShapeError(f"{name} must have shape ({n},) or (B, {n}), got {np.shape(a)}")
+    if not np.all(np.isfinite(arr)):
+        raise ShapeError(f"{name} contains NaN or inf")
+    return arr
+
+
+@dataclass(frozen=True)
+class DynamicsTerms:
+    """Dynamics and kinematics terms for a batch of B states, in actuated coordinates.
+
+    Attributes:
+        M: Inertia matrix, shape (B, n, n) [kg·m²].
+        Cv: Coriolis/centrifugal torque C(q, v)·v, shape (B, n) [N·m].
+        g: Gravity torque, shape (B, n) [N·m].
+        J: End-effector position Jacobian in the task frame, shape (B, 3, n) [m/rad].
+        Jdot_v: J̇(q, v)·v, shape (B, 3) [m/s²].
+        x: End-effector position in the task frame, shape (B, 3) [m].
+        xdot: End-effector velocity in the task frame, shape (B, 3) [m/s].
+        C: Christoffel-consistent Coriolis matrix, shape (B, n, n), or None if not computed.
+    """
+
+    M: np.ndarray
+    Cv: np.ndarray
+    g: np.ndarray
+    J: np.ndarray
+    Jdot_v: np.ndarray
+    x: np.ndarray
+    xdot: np.ndarray
+    C: np.ndarray | None = None
+
+    @property
+    def batch(self) -> int:
+        """Number of runs B in the bundle."""
+        return int(self.Cv.shape[0])
+
+    @property
+    def nv(self) -> int:
+        """Number of actuated coordinates n."""
+        return int(self.Cv.shape[1])
+
+
+@dataclass(frozen=True)
+class State:
+    """Measured state of B runs at one control instant.
+
+    Attributes:
+        t: Time [s].
+        q: Actuated joint positions, shape (B, n) [rad].
+        v: Actuated joint velocities, shape (B, n) [rad/s].
+    """
+
+    t: float
+    q: np.ndarray
+    v: np.ndarray

@@ -1,0 +1,91 @@
+"""The Observer protocol and the registry of observers by name.
+
+An observer estimates the lumped disturbance τ_dist of DESIGN §2,
+M̂ q̈ + Ŝ q̇ + ĝ = τ + τ_dist, from the measured state, the torque that acted over the last
+control period (zero-order hold) and the *estimate* model's dynamics terms.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.model.terms import DynamicsTerms, State
+
+__all__ = ["Observer", "register", "make_observer", "available_observers"]
+
+
+@runtime_checkable
+class Observer(Protocol):
+    """Disturbance observer over a batch of B runs.
+
+    Protocol (DESIGN §4):
+        reset(state0, terms0): start from the state at t = 0; the estimate is then zero.
+        update(state, tau_applied, terms, dt): advance one control period and return the τ_dist
+            estimate, shape (B, n) [N·m]. ``tau_applied`` is the torque that acted over the
+            period that just ended; ``terms`` are the estimate model's terms at ``state``.
+    """
+
+    def reset(self, state0: State, terms0: DynamicsTerms) -> None:
+        """Re-initialise the observer at the state ``state0``."""
+        ...
+
+    def update(
+        self, state: State, tau_applied: np.ndarray, terms: DynamicsTerms, dt: float
+    ) -> np.ndarray:
+        """Advance one period and return the τ_dist estimate (B, n) [N·m]."""
+        ...
+
+
+_REGISTRY: dict[str, Callable[..., Observer]] = {}
+
+
+def register(name: str) -> Callable[[Callable[..., Observer]], Callable[..., Observer]]:
+    """Class decorator that registers an observer factory under ``name``."""
+
+    def deco(factory: Callable[..., Observer]) -> Callable[..., Observer]:
+        _REGISTRY[name] = factory
+        return factory
+
+    return deco
+
+
+def available_observers() -> tuple[str, ...]:
+    """Names of every registered observer."""
+    _load_builtin()
+    return tuple(sorted(_REGISTRY))
+
+
+def make_observer(name: str, n: int, **params: Any) -> Observer:
+    """Build a registered observer by name.
+
+    Args:
+        name: Registry name (``ndob``, ``gmo``, ``eso``, ``eso_position``, ``dkf``).
+        n: Number of actuated joints.
+        **params: Gains, passed to the observer's constructor.
+
+    Raises:
+        ConfigError: If the name is unknown or a parameter is not accepted.
+    """
+    _load_builtin()
+    if name not in _REGISTRY:
+        raise ConfigError(f"unknown observer {name!r}; available: {', '.join(sorted(_REGISTRY))}")
+    try:
+        return _REGISTRY[name](n=n, **params)
+    except TypeError as exc:
+        raise ConfigError(f"observer {name!r}: {exc}") from None
+
+
+def _load_builtin() -> None:
+    # Importing the modules runs their @register decorators; deferred to avoid import cycles.
+    import importlib
+
+    for mod in ("ndob", "gmo", "eso", "dkf"):
+        try:
+            importlib.import_module(f"phantom_ctrl.observers.{mod}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"phantom_ctrl.observers.{mod}":
+                raise
