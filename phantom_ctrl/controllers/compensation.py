@@ -1,0 +1,88 @@
+"""The compensation stage: what the controller subtracts, τ = τ_ctrl − τ̂.
+
+Three choices (DESIGN §3 step 4): nothing, an observer's lumped estimate τ̂_dist (the paper's
+Condition 1), or a learned internal model NN(x, ẋ) ≈ τ_int (the paper's Condition 2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.model.terms import DynamicsTerms
+
+__all__ = [
+    "Compensator",
+    "NoCompensation",
+    "ObserverCompensation",
+    "LearnedCompensation",
+    "task_features",
+]
+
+
+def task_features(terms: DynamicsTerms) -> np.ndarray:
+    """The learned model's default inputs [x, ẋ] (B, 6) in the task frame [m, m/s]."""
+    return np.concatenate([terms.x, terms.xdot], axis=1)
+
+
+@runtime_checkable
+class Compensator(Protocol):
+    """Returns the torque estimate (B, n) [N·m] that is subtracted from the control torque."""
+
+    def torque(self, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Compensation torque for the current period."""
+        ...
+
+
+class NoCompensation:
+    """No compensation: τ = τ_ctrl."""
+
+    def torque(self, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Zero torque."""
+        return np.zeros_like(terms.g)
+
+
+class ObserverCompensation:
+    """Subtract an observer's lumped estimate τ̂_dist (internal and external alike).
+
+    Args:
+        observer: Name of the observer whose estimate is used.
+    """
+
+    def __init__(self, observer: str = "ndob"):
+        self.observer = observer
+
+    def torque(self, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The named observer's estimate of this period."""
+        if self.observer not in estimates:
+            raise ConfigError(
+                f"compensation uses observer {self.observer!r}, which is not among the run's "
+                f"observers ({', '.join(estimates) or 'none'})"
+            )
+        return estimates[self.observer]
+
+
+class LearnedCompensation:
+    """Subtract a learned internal-disturbance model NN(x, ẋ) ≈ τ_int.
+
+    Args:
+        model: A fitted regressor with ``predict(X)``, X = [x, ẋ] (B, 6) → (B, n) [N·m].
+    """
+
+    def __init__(self, model: Any):
+        if not hasattr(model, "predict"):
+            raise ConfigError("learned compensation needs a fitted regressor with predict()")
+        self.model = model
+
+    def torque(self, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The model's prediction of τ_int at the current task state."""
+        return predict_internal(self.model, terms)
+
+
+def predict_internal(model: Any, terms: DynamicsTerms) -> np.ndarray:
+    """Predict τ_int (B, n) [N·m] from the task state with a fitted regressor."""
+    y = np.asarray(model.predict(task_features(terms)), dtype=float)
+    return y.reshape(terms.g.shape)

@@ -1,0 +1,186 @@
+"""Virtual fixtures: stiff unilateral obstacles in the task frame (§II-E of the paper)."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from phantom_ctrl.disturbances._common import (
+    as_vector3,
+    nonnegative,
+    task_force_torque,
+    unit_vector,
+)
+from phantom_ctrl.disturbances.base import Effect
+from phantom_ctrl.errors import ConfigError, ShapeError
+from phantom_ctrl.model.terms import DynamicsTerms, readonly
+
+__all__ = ["VirtualFixture", "HalfSpace", "Box", "FixtureRegion"]
+
+
+@dataclass(frozen=True)
+class FixtureRegion:
+    """Geometry of an obstacle, for plots and Meshcat.
+
+    Attributes:
+        kind: ``"halfspace"`` or ``"box"``.
+        point: A point on the half-space boundary, shape (3,) [m], or None.
+        normal: Unit outward normal of the half-space (into free space), shape (3,), or None.
+        lower: Lower corner of the box, shape (3,) [m], or None.
+        upper: Upper corner of the box, shape (3,) [m], or None.
+    """
+
+    kind: str
+    point: np.ndarray | None = None
+    normal: np.ndarray | None = None
+    lower: np.ndarray | None = None
+    upper: np.ndarray | None = None
+
+
+class VirtualFixture(ABC):
+    """A stiff obstacle that pushes the end effector out with a unilateral spring-damper.
+
+    With penetration depth δ ≥ 0 and unit exit normal n (out of the obstacle into free space),
+    the contact force on the end effector is::
+
+        f_n = max(0, k δ − d ẋ·n)  if δ > 0, else 0;      F = f_n n
+
+    The damper resists motion into the obstacle (ẋ·n < 0 adds to the spring) and out of it;
+    the clamp at 0 keeps the force from ever pulling the end effector in when it leaves fast.
+    The force is continuous at the boundary in position (k δ → 0). It uses the true plant's
+    end-effector position and velocity (``terms.x``, ``terms.xdot``) and returns
+    ``Effect(contact=True)``.
+
+    Subclasses provide the geometry: :meth:`depth_normal` and :meth:`region`.
+
+    Args:
+        stiffness: Contact stiffness k [N/m].
+        damping: Contact damping d [N·s/m].
+        external: Label of the source (True: counts in τ_ext).
+
+    Raises:
+        GainError: If stiffness or damping is negative or not finite.
+    """
+
+    def __init__(self, stiffness: float = 2000.0, damping: float = 5.0, external: bool = True):
+        self.stiffness = nonnegative(stiffness, "stiffness")
+        self.damping = nonnegative(damping, "damping")
+        self.external = bool(external)
+
+    @abstractmethod
+    def depth_normal(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Penetration depth (B,) [m] (0 outside) and unit exit normal (B, 3) or (3,)."""
+
+    @abstractmethod
+    def region(self) -> FixtureRegion:
+        """Describe the obstacle geometry."""
+
+    def penetration(self, x: np.ndarray) -> np.ndarray:
+        """Penetration depth δ ≥ 0 of the positions ``x`` (B, 3) [m]; shape (B,) [m]."""
+        return self.depth_normal(np.asarray(x, dtype=float))[0]
+
+    def contact_force(self, x: np.ndarray, xdot: np.ndarray) -> np.ndarray:
+        """Contact force F = f_n n, shape (B, 3) [N].
+
+        Args:
+            x: End-effector positions, shape (B, 3) [m].
+            xdot: End-effector velocities, shape (B, 3) [m/s].
+        """
+        depth, normal = self.depth_normal(x)
+        vn = xdot @ normal if normal.ndim == 1 else np.einsum("bj,bj->b", xdot, normal)
+        fn = np.maximum(self.stiffness * depth - self.damping * vn, 0.0)
+        fn *= depth > 0.0
+        return fn[:, None] * normal
+
+    def reset(self, rng: np.random.Generator) -> None:  # noqa: B027 (concrete no-op on purpose)
+        """No internal state; nothing to do."""
+
+    def apply(self, t: float, q: np.ndarray, v: np.ndarray, terms: DynamicsTerms) -> Effect:
+        """Return τ = Jᵀ F of the contact force at the true end-effector state."""
+        F = self.contact_force(terms.x, terms.xdot)
+        return Effect(tau=task_force_torque(terms.J, F), force_task=F, contact=True)
+
+
+class HalfSpace(VirtualFixture):
+    """The half-space obstacle {x : (x − p)·n < 0}; free space is on the side n points to.
+
+    Penetration δ = max(0, −(x − p)·n), exit normal n.
+
+    Args:
+        point: A point p on the boundary plane, shape (3,) [m].
+        normal: Normal pointing OUT of the obstacle into free space, shape (3,); it is
+            normalised to unit length (a zero vector raises ConfigError).
+        stiffness: Contact stiffness k [N/m].
+        damping: Contact damping d [N·s/m].
+        external: Label of the source.
+    """
+
+    def __init__(
+        self,
+        point: np.ndarray | list[float],
+        normal: np.ndarray | list[float],
+        stiffness: float = 2000.0,
+        damping: float = 5.0,
+        external: bool = True,
+    ):
+        super().__init__(stiffness, damping, external)
+        self.point = readonly(as_vector3(point, "point"))
+        self.normal = readonly(unit_vector(normal, "normal"))
+        self._offset = float(self.point @ self.normal)
+
+    def depth_normal(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Depth max(0, −(x − p)·n) (B,) [m] and the constant normal n (3,)."""
+        return np.maximum(self._offset - x @ self.normal, 0.0), self.normal
+
+    def region(self) -> FixtureRegion:
+        """The plane point and outward normal."""
+        return FixtureRegion(kind="halfspace", point=self.point, normal=self.normal)
+
+
+class Box(VirtualFixture):
+    """An axis-aligned box obstacle lower < x < upper (task frame).
+
+    Inside, the depth is the distance to the nearest face and the exit normal is that face's
+    outward axis (±e_i); ties go to the first face in the order −x, −y, −z, +x, +y, +z.
+
+    Args:
+        lower: Lower corner, shape (3,) [m].
+        upper: Upper corner, shape (3,) [m]; upper > lower on every axis.
+        stiffness: Contact stiffness k [N/m].
+        damping: Contact damping d [N·s/m].
+        external: Label of the source.
+
+    Raises:
+        ConfigError: If upper <= lower on some axis.
+    """
+
+    _FACE_NORMALS = readonly(np.vstack([-np.eye(3), np.eye(3)]))
+
+    def __init__(
+        self,
+        lower: np.ndarray | list[float],
+        upper: np.ndarray | list[float],
+        stiffness: float = 2000.0,
+        damping: float = 5.0,
+        external: bool = True,
+    ):
+        super().__init__(stiffness, damping, external)
+        self.lower = readonly(as_vector3(lower, "lower"))
+        self.upper = readonly(as_vector3(upper, "upper"))
+        if np.any(self.upper <= self.lower):
+            raise ConfigError(f"box needs upper > lower, got {self.lower} and {self.upper}")
+
+    def depth_normal(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Depth to the nearest face (B,) [m] (0 outside) and that face's exit normal (B, 3)."""
+        if x.ndim != 2 or x.shape[1] != 3:
+            raise ShapeError(f"x must have shape (B, 3), got {x.shape}")
+        dist = np.concatenate([x - self.lower, self.upper - x], axis=1)
+        face = np.argmin(dist, axis=1)
+        depth = np.maximum(dist[np.arange(x.shape[0]), face], 0.0)
+        return depth, self._FACE_NORMALS[face]
+
+    def region(self) -> FixtureRegion:
+        """The box corners."""
+        return FixtureRegion(kind="box", lower=self.lower, upper=self.upper)

@@ -1,0 +1,119 @@
+"""Fig. 3 of the paper: disturbance tracking of NDOB, GMO, ESO and DKF side by side.
+
+A controlled constant 22 g payload along the y-axis of the device frame is switched on at
+``t_step`` while the robot holds its set point under impedance control. All observers run on the
+same simulation (each logged as ``tau_hat_<name>``); the NDOB feeds the compensation. Each
+observer's tracking error τ̂ − τ_dist is plotted over time, and rise time (10–90 %), settling
+time (2 %), steady-state error and RMS error are tabulated for the joint the payload loads most.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from phantom_ctrl.experiments.step_metrics import StepMetrics, step_metrics
+from phantom_ctrl.sim.config import SimConfig, parse_config
+from phantom_ctrl.sim.log import RunLog
+from phantom_ctrl.sim.run import simulate
+
+__all__ = ["Params", "Fig3Result", "run", "plot", "write", "metrics_table"]
+
+
+class Params(BaseModel):
+    """Fig. 3 parameters: payload mass [kg] and the time [s] it is switched on."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    payload_mass: float = Field(0.022, gt=0)
+    t_step: float = Field(0.5, gt=0)
+
+
+@dataclass(frozen=True)
+class Fig3Result:
+    """The run's log, the loaded joint (0-based) and each observer's step metrics."""
+
+    log: RunLog
+    joint: int
+    t_step: float
+    metrics: dict[str, StepMetrics]
+
+
+def run(params: Params, base: SimConfig, progress: bool = False) -> Fig3Result:
+    """Simulate the payload step with every observer of ``base`` and score them."""
+    raw = base.model_dump(mode="json")
+    raw["disturbances"] = list(raw.get("disturbances", [])) + [
+        {"type": "payload", "mass": params.payload_mass, "start_time": params.t_step}
+    ]
+    cfg = parse_config(raw)
+    log = simulate(cfg)
+    truth = log["tau_dist"][:, 0, :]
+    joint = int(np.argmax(np.abs(truth[-1] - truth[0])))
+    metrics = {}
+    for name in (o.name for o in cfg.observer_list()):
+        est = log[f"tau_hat_{name}"][:, 0, joint]
+        metrics[name] = step_metrics(log.t, est, truth[:, joint], params.t_step)
+    return Fig3Result(log, joint, params.t_step, metrics)
+
+
+def metrics_table(result: Fig3Result) -> str:
+    """Markdown table of the step metrics, units in the header."""
+    head = ("| observer | rise time 10–90 % [ms] | settling time 2 % [ms] | "
+            "steady-state error [N·m] | RMS error [N·m] |\n|---|---|---|---|---|")
+    rows = [
+        f"| {name} | {m.rise_time_ms:.1f} | {m.settling_time_ms:.1f} | "
+        f"{m.steady_state_error_Nm:.2e} | {m.rms_error_Nm:.2e} |"
+        for name, m in result.metrics.items()
+    ]
+    return "\n".join([head, *rows])
+
+
+def plot(result: Fig3Result) -> Any:
+    """Tracking error τ̂ − τ_dist of each observer on the loaded joint, over time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    log, j = result.log, result.joint
+    fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    truth = log["tau_dist"][:, 0, j]
+    ax0.plot(log.t, truth, "k", lw=2, label="true τ_dist")
+    for name in result.metrics:
+        est = log[f"tau_hat_{name}"][:, 0, j]
+        ax0.plot(log.t, est, lw=1, label=name.upper())
+        ax1.plot(log.t, est - truth, lw=1, label=name.upper())
+    ax0.set_ylabel(f"joint {j + 1} disturbance [N·m]")
+    ax1.set_ylabel("tracking error [N·m]")
+    ax1.set_xlabel("time [s]")
+    ax0.legend(fontsize=8)
+    ax0.set_title(f"Fig. 3: observers tracking a {1000 * _mass(log):.0f} g payload step")
+    for ax in (ax0, ax1):
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def _mass(log: RunLog) -> float:
+    for d in log.metadata.get("config", {}).get("disturbances", []):
+        if d.get("type") == "payload":
+            return float(d["mass"])
+    return float("nan")
+
+
+def write(result: Fig3Result, out: Path) -> str:
+    """Write the figure, the table, metrics.json and the log; return the printed summary."""
+    from dataclasses import asdict
+
+    from phantom_ctrl.sim.output import write_json
+
+    fig = plot(result)
+    fig.savefig(out / "fig3_observers.png", dpi=120)
+    table = metrics_table(result)
+    (out / "metrics.md").write_text(table + "\n")
+    write_json(out / "metrics.json", {k: asdict(m) for k, m in result.metrics.items()})
+    result.log.to_parquet(out / "log.parquet")
+    return f"Fig. 3 (joint {result.joint + 1}, payload step at {result.t_step} s):\n{table}"

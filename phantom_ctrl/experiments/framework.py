@@ -1,0 +1,167 @@
+"""The paper's framework end to end (Fig. 2): collect → train → separate → report.
+
+1. Collect: ``n_train`` random exciting trajectories run in one batch with the impedance
+   controller and NDOB compensation, only internal sources present (model error e, Stribeck
+   friction); inputs [x, ẋ], targets τ_NDOB, sampled at the log rate (100 Hz).
+2. Train the internal-disturbance model NN(x, ẋ) ≈ τ_int (Bayesian-regularised fNN by default).
+3. Test on the figure-eight of Eq. (9) and on a held-out exciting trajectory, each with all four
+   sources (model error, friction, 22 g payload, Eq. (8) force); τ̂_ext = τ_NDOB − NN(x, ẋ).
+4. Report RMSE/NRMSE per joint against the observer-alone baseline.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from phantom_ctrl.learning.dataset import Dataset
+from phantom_ctrl.learning.factory import ModelCfg, make_regressor
+from phantom_ctrl.learning.separation import SeparationMetrics, separation_metrics
+from phantom_ctrl.sim.config import SimConfig, parse_config
+from phantom_ctrl.sim.log import RunLog
+from phantom_ctrl.sim.run import simulate
+
+__all__ = ["Params", "FrameworkResult", "collect_training", "run_tests", "run", "write"]
+
+
+class Params(BaseModel):
+    """Framework parameters (durations [s], model error level e in [0, 1])."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_error: float = Field(0.1, ge=0, le=1)
+    n_train: int = Field(38, ge=1)
+    train_duration: float = Field(20.0, gt=0)
+    test_duration: float = Field(20.0, gt=0)
+    seed: int = Field(0, ge=0)
+    test_seed: int = Field(1000, ge=0)
+    skip_s: float = Field(0.2, ge=0)
+    payload_mass: float = Field(0.022, ge=0)
+    fourier_scale: float = 1.0
+    observer: str = "ndob"
+    model: ModelCfg = Field(default_factory=ModelCfg)
+
+
+@dataclass(frozen=True)
+class FrameworkResult:
+    """Everything the framework produced."""
+
+    params: Params
+    train: Dataset
+    model: Any
+    tests: dict[str, RunLog]
+    metrics: dict[str, SeparationMetrics]
+    train_seconds: float
+
+
+def _with(base: SimConfig, **sections: Any) -> SimConfig:
+    raw = base.model_dump(mode="json")
+    raw.update(sections)
+    return parse_config(raw)
+
+
+def _exciting(base: SimConfig, n_runs: int, seed: int) -> dict:
+    tr = base.trajectory.model_dump(mode="json") if base.trajectory.type == "exciting" else {}
+    tr.update(type="exciting", n_runs=n_runs, seed=seed)
+    return tr
+
+
+def collect_training(params: Params, base: SimConfig, progress: bool = False) -> Dataset:
+    """Run the free-motion training batch and return its dataset (targets τ_NDOB)."""
+    cfg = _with(
+        base,
+        sim=dict(base.sim.model_dump(), duration=params.train_duration),
+        estimate=dict(base.estimate.model_dump(), model_error=params.model_error),
+        trajectory=_exciting(base, params.n_train, params.seed),
+        compensation={"source": "observer", "observer": params.observer},
+        disturbances=[],
+    )
+    from phantom_ctrl.sim.build import build
+
+    built = build(cfg)
+    log = built.simulation.run(built.q0, built.v0, progress=progress)
+    return Dataset.from_log(log, params.observer, skip_s=params.skip_s)
+
+
+def test_configs(params: Params, base: SimConfig) -> dict[str, SimConfig]:
+    """The two test scenarios with all four sources present."""
+    external = [
+        {"type": "payload", "mass": params.payload_mass},
+        {"type": "fourier_force", "scale": params.fourier_scale},
+    ]
+    common = dict(
+        sim=dict(base.sim.model_dump(), duration=params.test_duration),
+        estimate=dict(base.estimate.model_dump(), model_error=params.model_error),
+        compensation={"source": "observer", "observer": params.observer},
+        disturbances=external,
+    )
+    return {
+        "figure_eight": _with(base, trajectory={"type": "figure_eight"}, **common),
+        "exciting": _with(base, trajectory=_exciting(base, 1, params.test_seed), **common),
+    }
+
+
+def run_tests(params: Params, base: SimConfig, model: Any) -> tuple[dict, dict]:
+    """Run both test scenarios with the model logged as ``tau_nn``; score the separation."""
+    logs, metrics = {}, {}
+    for name, cfg in test_configs(params, base).items():
+        log = simulate(cfg, residual_model=model)
+        keep = log.t >= params.skip_s
+        logs[name] = log
+        metrics[name] = separation_metrics(
+            log["tau_ext_hat"][keep, 0], log["tau_ext"][keep, 0],
+            log[f"tau_hat_{params.observer}"][keep, 0],
+        )
+    return logs, metrics
+
+
+def run(params: Params, base: SimConfig, progress: bool = False) -> FrameworkResult:
+    """Collect, train, test."""
+    import time
+
+    train = collect_training(params, base, progress)
+    model = make_regressor(params.model)
+    t0 = time.perf_counter()
+    model.fit(train.X, train.y)
+    seconds = time.perf_counter() - t0
+    logs, metrics = run_tests(params, base, model)
+    return FrameworkResult(params, train, model, logs, metrics, seconds)
+
+
+def metrics_table(metrics: dict[str, SeparationMetrics]) -> str:
+    """Markdown table: per test set and joint, RMS τ_ext, RMSE and NRMSE vs the baseline."""
+    rows = ["| test set | joint | RMS true τ_ext [N·m] | RMSE NN [N·m] | NRMSE NN [%] | "
+            "NRMSE observer alone [%] |", "|---|---|---|---|---|---|"]
+    for name, m in metrics.items():
+        for i in range(len(m.rmse_Nm)):
+            rows.append(
+                f"| {name} | {i + 1} | {m.rms_true_Nm[i]:.2e} | {m.rmse_Nm[i]:.2e} | "
+                f"{100 * m.nrmse[i]:.1f} | {100 * m.baseline_nrmse[i]:.1f} |"
+            )
+    return "\n".join(rows)
+
+
+def write(result: FrameworkResult, out: Path) -> str:
+    """Write test logs, the trained model, the training dataset, metrics and a figure."""
+    import joblib
+
+    from phantom_ctrl.sim.output import write_json
+    from phantom_ctrl.viz.plots import plot_separation
+
+    for name, log in result.tests.items():
+        log.to_parquet(out / f"test_{name}.parquet")
+    joblib.dump(result.model, out / "model.joblib")
+    result.train.to_parquet(out / "dataset_train.parquet")
+    write_json(out / "metrics.json", {
+        "train_rows": result.train.n_rows, "train_seconds": result.train_seconds,
+        **{k: m.as_dict() for k, m in result.metrics.items()},
+    })
+    table = metrics_table(result.metrics)
+    (out / "metrics.md").write_text(table + "\n")
+    fig = plot_separation(result.tests)
+    fig.savefig(out / "separation.png", dpi=120)
+    return (f"trained {result.params.model.type} on {result.train.n_rows} rows in "
+            f"{result.train_seconds:.1f} s\n{table}")
+

@@ -1,0 +1,70 @@
+"""Experiments by name, and the CLI path for configs with a top-level ``experiment:`` key.
+
+An experiment config has three keys::
+
+    experiment: fig3_observers   # which experiment
+    base: {...}                  # a simulation config (SimConfig), the template of every run
+    params: {...}                # the experiment's own parameters (validated by it)
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+from typing import Any
+
+from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.sim.config import SimConfig, parse_config
+
+__all__ = ["EXPERIMENTS", "experiment_module", "parse_experiment", "run_experiment_cli"]
+
+EXPERIMENTS = {
+    "fig3_observers": "phantom_ctrl.experiments.fig3_observers",
+    "framework": "phantom_ctrl.experiments.framework",
+    "fig4_networks": "phantom_ctrl.experiments.fig4_networks",
+    "fig5_fig6_model_error": "phantom_ctrl.experiments.fig5_fig6_model_error",
+    "learning_curve": "phantom_ctrl.experiments.learning_curve",
+    "fig7_virtual_fixture": "phantom_ctrl.experiments.fig7_virtual_fixture",
+}
+
+
+def experiment_module(name: str) -> Any:
+    """The module implementing experiment ``name``."""
+    if name not in EXPERIMENTS:
+        raise ConfigError(f"experiment: unknown experiment {name!r}; available: "
+                          f"{', '.join(sorted(EXPERIMENTS))}")
+    return importlib.import_module(EXPERIMENTS[name])
+
+
+def parse_experiment(raw: dict) -> tuple[Any, SimConfig, Any]:
+    """Validate an experiment config: (module, base SimConfig, params)."""
+    unknown = set(raw) - {"experiment", "base", "params"}
+    if unknown:
+        raise ConfigError(f"invalid config: {sorted(unknown)[0]}: unknown key")
+    mod = experiment_module(str(raw["experiment"]))
+    base_raw = raw.get("base") or {}
+    try:
+        base = parse_config(base_raw)
+    except ConfigError as exc:
+        raise ConfigError(str(exc).replace("invalid config: ", "invalid config: base.")) from None
+    try:
+        params = parse_config(raw.get("params") or {}, mod.Params)
+    except ConfigError as exc:
+        raise ConfigError(str(exc).replace("invalid config: ", "invalid config: params.")) from None
+    return mod, base, params
+
+
+def run_experiment_cli(raw: dict, out: Path, progress: bool = True) -> str:
+    """Run the experiment a config names, write its outputs atomically, return a summary."""
+    from phantom_ctrl.sim.output import atomic_output, write_yaml
+
+    mod, base, params = parse_experiment(raw)
+    result = mod.run(params, base, progress=progress)
+    with atomic_output(out) as tmp:
+        write_yaml(tmp / "config.yaml", {
+            "experiment": raw["experiment"],
+            "base": base.model_dump(mode="json"),
+            "params": params.model_dump(mode="json"),
+        })
+        summary = mod.write(result, tmp)
+    return summary

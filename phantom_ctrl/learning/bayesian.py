@@ -1,0 +1,261 @@
+"""Bayesian-regularised one-hidden-layer network: MATLAB ``fitnet(12, 'trainbr')`` as an estimator.
+
+The paper's fNN (Fig. 1, Table I, §II-D): 12 tanh ("symmetric sigmoid") hidden units, a linear
+output layer, mapminmax scaling of inputs and outputs to [-1, 1], Nguyen-Widrow initialisation
+and Bayesian-regularisation training (algorithms.md §4). ``direct_connection=True`` adds the
+direct input-to-output weights of ``cascadeforwardnet`` (algorithms.md §5).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.metrics import r2_score
+
+from phantom_ctrl.errors import ConfigError, NotFittedError, ShapeError
+from phantom_ctrl.learning.mapminmax import MapMinMax
+from phantom_ctrl.learning.network import (
+    NetLayout,
+    forward,
+    hidden,
+    initnw,
+    normal_equations,
+    output,
+)
+from phantom_ctrl.learning.trainbr import TrainbrOptions, train_br
+
+__all__ = ["BayesianMLPRegressor"]
+
+FloatArray = NDArray[np.float64]
+
+
+class _NetProblem:
+    """The least-squares problem of one network on one (scaled) data set.
+
+    Caches the hidden activations of the last evaluated weights: an accepted LM step is
+    evaluated by :meth:`sse` and then linearised by :meth:`normal_equations` at the same weights.
+    """
+
+    def __init__(self, layout: NetLayout, xs: FloatArray, t: FloatArray, y_map: MapMinMax):
+        self.layout, self.xs, self.t, self.y_map = layout, xs, t, y_map
+        self._cache: tuple[FloatArray, FloatArray] | None = None
+
+    def _hidden(self, w: FloatArray) -> FloatArray:
+        if self._cache is None or not np.array_equal(self._cache[0], w):
+            self._cache = (w.copy(), hidden(self.layout, w, self.xs))
+        return self._cache[1]
+
+    def sse(self, w: FloatArray) -> float:
+        ys = output(self.layout, w, self.xs, self._hidden(w))
+        e = self.t - self.y_map.inverse(ys)
+        return float(np.einsum("ij,ij->", e, e))
+
+    def normal_equations(self, w: FloatArray) -> tuple[FloatArray, FloatArray, float]:
+        return normal_equations(
+            self.layout, w, self.xs, self.t, np.asarray(self.y_map.gain),
+            np.asarray(self.y_map.offset), h=self._hidden(w),
+        )
+
+
+def _as_matrix(data: ArrayLike, name: str) -> FloatArray:
+    """Return ``data`` as a finite 2-D float array (1-D becomes one column)."""
+    arr = np.asarray(data, dtype=float)
+    if arr.ndim == 1:
+        arr = arr[:, None]
+    if arr.ndim != 2 or arr.shape[0] == 0:
+        raise ShapeError(f"{name} must be 1-D or 2-D with at least one row, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ShapeError(f"{name} contains NaN or inf")
+    return arr
+
+
+def _read_only(arr: FloatArray) -> FloatArray:
+    out = np.array(arr, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
+    """One-hidden-layer tanh network trained with MATLAB's ``trainbr``.
+
+    The objective is ``F = beta E_D + alpha E_W``; ``E_D`` is the sum of squared errors in the
+    ORIGINAL target units (MATLAB's default ``normalization='none'``), so outputs with larger
+    ranges weigh more. trainbr never early-stops: ``validation_fraction > 0`` only holds out
+    a random subset (drawn from ``random_state``) and reports ``validation_score_`` (R^2).
+
+    Args:
+        hidden_layer_sizes: Number of tanh hidden units (one hidden layer); an int or a
+            1-tuple.
+        max_epochs: Epoch limit.
+        mu: Initial Levenberg-Marquardt damping.
+        mu_dec: Damping factor after an accepted step.
+        mu_inc: Damping factor after a rejected step.
+        mu_max: Stop when the damping reaches this value.
+        min_grad: Stop when the gradient norm of ``F`` falls below this value.
+        scale_inputs: Map every input column to [-1, 1] (mapminmax) before the network.
+        scale_outputs: Train the network on outputs mapped to [-1, 1]; errors stay in target
+            units.
+        direct_connection: Add direct input-to-output weights (cascade-forward network).
+        validation_fraction: Fraction of samples held out for ``validation_score_``, in [0, 1).
+        regularization: False trains with plain LM (``trainlm``; ``alpha = 0``), for
+            comparison.
+        random_state: Seed or ``numpy.random.Generator`` for the split and initialisation.
+        verbose: Print training progress.
+
+    Attributes:
+        gamma_: Effective number of parameters ``gamma``.
+        alpha_: Weight-decay hyper-parameter.
+        beta_: Inverse noise-variance hyper-parameter [1/target-unit^2].
+        noise_std_: Noise standard deviation ``1 / sqrt(2 beta)`` [target units]. With several
+            outputs it is ONE pooled value over all outputs (trainbr has a single beta).
+        n_params_: Number of weights and biases ``n``.
+        n_epochs_: Epochs run.
+        loss_curve_: ``E_D`` [target-unit^2] at the start and after each epoch.
+        stop_reason_: ``"max_epochs"``, ``"goal"``, ``"min_grad"`` or ``"mu_max"``.
+        coefs_: ``[W1 (n_in, H), W2 (H, n_out)]`` acting on scaled values (read-only).
+        intercepts_: ``[b1 (H,), b2 (n_out,)]`` (read-only).
+        direct_coef_: ``W21 (n_in, n_out)`` or None without the direct connection.
+        x_map_: Fitted input :class:`MapMinMax`.
+        y_map_: Fitted output :class:`MapMinMax`.
+        validation_score_: R^2 on the held-out samples, or None.
+        n_features_in_: Number of inputs.
+        n_outputs_: Number of outputs.
+    """
+
+    def __init__(
+        self, hidden_layer_sizes: int | tuple[int] = 12, max_epochs: int = 1000,
+        mu: float = 0.005, mu_dec: float = 0.1, mu_inc: float = 10.0, mu_max: float = 1e10,
+        min_grad: float = 1e-7, scale_inputs: bool = True, scale_outputs: bool = True,
+        direct_connection: bool = False, validation_fraction: float = 0.0,
+        regularization: bool = True, random_state: int | np.random.Generator | None = None,
+        verbose: bool = False,
+    ):
+        self.hidden_layer_sizes = hidden_layer_sizes
+        self.max_epochs = max_epochs
+        self.mu = mu
+        self.mu_dec = mu_dec
+        self.mu_inc = mu_inc
+        self.mu_max = mu_max
+        self.min_grad = min_grad
+        self.scale_inputs = scale_inputs
+        self.scale_outputs = scale_outputs
+        self.direct_connection = direct_connection
+        self.validation_fraction = validation_fraction
+        self.regularization = regularization
+        self.random_state = random_state
+        self.verbose = verbose
+        self._check_params()
+
+    def __sklearn_tags__(self) -> Any:
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True
+        return tags
+
+    def _n_hidden(self) -> int:
+        size = self.hidden_layer_sizes
+        if isinstance(size, tuple | list):
+            if len(size) != 1:
+                raise ConfigError(f"exactly one hidden layer is supported, got {size!r}")
+            size = size[0]
+        if isinstance(size, bool) or not isinstance(size, int | np.integer) or size < 1:
+            raise ConfigError(f"hidden_layer_sizes must be a positive int, got {size!r}")
+        return int(size)
+
+    def _check_params(self) -> None:
+        self._n_hidden()
+        if not 0.0 <= self.validation_fraction < 1.0:
+            raise ConfigError(f"validation_fraction must be in [0, 1), got "
+                              f"{self.validation_fraction!r}")
+        if self.max_epochs < 0 or self.mu <= 0 or self.mu_max <= 0:
+            raise ConfigError("max_epochs must be >= 0 and mu, mu_max > 0")
+        if not (0 < self.mu_dec < 1 < self.mu_inc):
+            raise ConfigError(f"need 0 < mu_dec < 1 < mu_inc, got {self.mu_dec}, {self.mu_inc}")
+
+    def _options(self) -> TrainbrOptions:
+        return TrainbrOptions(
+            max_epochs=int(self.max_epochs), mu=self.mu, mu_dec=self.mu_dec,
+            mu_inc=self.mu_inc, mu_max=self.mu_max, min_grad=self.min_grad,
+            regularization=self.regularization, verbose=self.verbose,
+        )
+
+    def fit(self, X: ArrayLike, y: ArrayLike) -> BayesianMLPRegressor:
+        """Fit the network with trainbr.
+
+        Args:
+            X: Inputs, shape ``(n_samples, n_features)``.
+            y: Targets, shape ``(n_samples,)`` or ``(n_samples, n_outputs)``.
+
+        Returns:
+            self.
+        """
+        self._check_params()
+        x_all, t_all = _as_matrix(X, "X"), _as_matrix(y, "y")
+        if x_all.shape[0] != t_all.shape[0]:
+            raise ShapeError(f"X has {x_all.shape[0]} rows but y has {t_all.shape[0]}")
+        self._y_1d = np.ndim(y) == 1
+        rng = np.random.default_rng(self.random_state)
+        train, val = self._split(x_all.shape[0], rng)
+        x, t = x_all[train], t_all[train]
+        self.x_map_ = MapMinMax.fit(x) if self.scale_inputs else MapMinMax.identity(x.shape[1])
+        self.y_map_ = MapMinMax.fit(t) if self.scale_outputs else MapMinMax.identity(t.shape[1])
+        layout = NetLayout(x.shape[1], self._n_hidden(), t.shape[1], bool(self.direct_connection))
+        problem = _NetProblem(layout, self.x_map_.transform(x), t, self.y_map_)
+        n_terms = x.shape[0] * int(np.count_nonzero(~self.y_map_.constant))
+        result = train_br(problem, initnw(layout, rng), n_terms, self._options())
+        self._store(layout, result)
+        self.validation_score_ = (
+            float(r2_score(t_all[val], self._predict_2d(x_all[val]))) if val.size > 1 else None
+        )
+        return self
+
+    def _split(self, n: int, rng: np.random.Generator) -> tuple[NDArray[np.intp], ...]:
+        """Random train/validation indices (validation empty when the fraction is 0)."""
+        n_val = int(round(self.validation_fraction * n))
+        if n_val == 0:
+            return np.arange(n), np.arange(0)
+        if n - n_val < 2:
+            raise ShapeError(f"validation_fraction leaves {n - n_val} training samples")
+        perm = rng.permutation(n)
+        return np.sort(perm[n_val:]), np.sort(perm[:n_val])
+
+    def _store(self, layout: NetLayout, result: Any) -> None:
+        self._layout, self._w = layout, _read_only(result.w)
+        w1b, w2b = layout.unpack(self._w)
+        n_h = layout.n_hidden
+        self.coefs_ = [_read_only(w1b[:, :-1].T), _read_only(w2b[:, :n_h].T)]
+        self.intercepts_ = [_read_only(w1b[:, -1]), _read_only(w2b[:, n_h])]
+        self.direct_coef_ = _read_only(w2b[:, n_h + 1 :].T) if layout.direct else None
+        self.gamma_, self.alpha_, self.beta_ = result.gamma, result.alpha, result.beta
+        self.noise_std_ = float(1.0 / np.sqrt(2.0 * result.beta))
+        self.n_params_, self.n_epochs_ = layout.n_params, result.n_epochs
+        self.loss_curve_ = _read_only(result.loss_curve)
+        self.stop_reason_ = result.stop_reason
+        self.n_features_in_, self.n_outputs_ = layout.n_in, layout.n_out
+
+    def _predict_2d(self, x: FloatArray) -> FloatArray:
+        """Predict in target units from a validated 2-D input (no checks; fast path)."""
+        return self.y_map_.inverse(forward(self._layout, self._w, self.x_map_.transform(x)))
+
+    def predict(self, X: ArrayLike) -> FloatArray:
+        """Predict targets.
+
+        Args:
+            X: Inputs, shape ``(n_samples, n_features_in_)``.
+
+        Returns:
+            Predictions in target units, 1-D if the network was fitted on 1-D ``y``.
+
+        Raises:
+            NotFittedError: Before :meth:`fit`.
+            ShapeError: On a wrong number of input columns or non-finite inputs.
+        """
+        if not hasattr(self, "_w"):
+            raise NotFittedError(f"{type(self).__name__} is not fitted; call fit first")
+        x = _as_matrix(X, "X")
+        if x.shape[1] != self.n_features_in_:
+            raise ShapeError(f"X has {x.shape[1]} columns, expected {self.n_features_in_}")
+        out = self._predict_2d(x)
+        return out[:, 0] if self._y_1d else out

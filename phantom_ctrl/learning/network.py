@@ -1,0 +1,222 @@
+"""One-hidden-layer tanh network: parameter layout, forward pass, Nguyen-Widrow init, Jacobian.
+
+The network works on mapminmax-scaled inputs ``x~`` and produces scaled outputs ``y~``
+(Fig. 1 of the paper; algorithms.md §4-5):
+
+    y~ = W2 tanh(W1 x~ + b1) + b2 [+ W21 x~]     (the bracket only for the cascade-forward net)
+
+and the prediction in target units is ``y = g * y~ + c`` with the reverse-mapminmax gain ``g``.
+Errors ``e = t - y`` are in target units, so the Jacobian ``J = de/dw`` carries ``g`` per output.
+
+Parameters are packed into one vector ``w = [vec(W1b), vec(W2b)]`` (row-major) where
+``W1b = [W1 | b1]`` has shape ``(H, n_in + 1)`` and ``W2b = [W2 | b2 | W21]`` has shape
+``(n_out, H + 1 [+ n_in])``. This layout makes the Gauss-Newton matrix ``J^T J`` cheap: every
+output shares the hidden-layer features, so ``J^T J`` follows from one Gram matrix of
+``[d (x) z, h, 1, x~]`` per chunk of samples (see :func:`normal_equations`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "NetLayout",
+    "initnw",
+    "hidden",
+    "output",
+    "forward",
+    "errors",
+    "jacobian",
+    "normal_equations",
+]
+
+FloatArray = NDArray[np.float64]
+_CHUNK_ROWS = 8192
+
+
+@dataclass(frozen=True)
+class NetLayout:
+    """Sizes of a one-hidden-layer network.
+
+    Attributes:
+        n_in: Number of inputs.
+        n_hidden: Number of tanh hidden units ``H``.
+        n_out: Number of linear outputs.
+        direct: Whether direct input-to-output weights ``W21`` exist (cascade-forward net).
+    """
+
+    n_in: int
+    n_hidden: int
+    n_out: int
+    direct: bool = False
+
+    @property
+    def n_hidden_params(self) -> int:
+        """Number of hidden-layer weights and biases, ``H (n_in + 1)``."""
+        return self.n_hidden * (self.n_in + 1)
+
+    @property
+    def n_out_cols(self) -> int:
+        """Parameters per output: ``H + 1`` (plus ``n_in`` with the direct connection)."""
+        return self.n_hidden + 1 + (self.n_in if self.direct else 0)
+
+    @property
+    def n_params(self) -> int:
+        """Total number of weights and biases (123 for 6-12-3, 141 for the cascade)."""
+        return self.n_hidden_params + self.n_out * self.n_out_cols
+
+    def unpack(self, w: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Split ``w`` into views ``W1b (H, n_in + 1)`` and ``W2b (n_out, n_out_cols)``."""
+        nh = self.n_hidden_params
+        w1b = w[:nh].reshape(self.n_hidden, self.n_in + 1)
+        return w1b, w[nh:].reshape(self.n_out, self.n_out_cols)
+
+
+def initnw(layout: NetLayout, rng: np.random.Generator) -> FloatArray:
+    """Nguyen-Widrow initialisation (MATLAB ``initnw``) for inputs scaled to [-1, 1].
+
+    Hidden layer: ``w_mag = 0.7 H^(1/n_in)``, rows of ``W1`` are random directions of norm
+    ``w_mag``, ``b1 = w_mag linspace(-1, 1, H) sign(W1[:, 0])``; both are then scaled by 2, the
+    half-width of tanh's active range [-2, 2]. Output layer (linear): uniform [-1, 1] (``rands``).
+
+    Args:
+        layout: Network sizes.
+        rng: Source of randomness.
+
+    Returns:
+        The packed parameter vector, shape ``(layout.n_params,)``.
+    """
+    n_h, n_in = layout.n_hidden, layout.n_in
+    w_mag = 0.7 * n_h ** (1.0 / n_in)
+    direction = rng.uniform(-1.0, 1.0, size=(n_h, n_in))
+    norms = np.linalg.norm(direction, axis=1, keepdims=True)
+    w1 = w_mag * direction / np.where(norms > 0, norms, 1.0)
+    ramp = np.linspace(-1.0, 1.0, n_h) if n_h > 1 else np.zeros(1)
+    b1 = w_mag * ramp * np.sign(w1[:, 0])
+    w1b = 2.0 * np.column_stack([w1, b1])
+    w2b = rng.uniform(-1.0, 1.0, size=(layout.n_out, layout.n_out_cols))
+    return np.concatenate([w1b.ravel(), w2b.ravel()])
+
+
+def hidden(layout: NetLayout, w: FloatArray, xs: FloatArray) -> FloatArray:
+    """Hidden activations ``h = tanh(W1 x~ + b1)``, shape ``(n_samples, H)``."""
+    w1b = layout.unpack(w)[0]
+    return np.tanh(xs @ w1b[:, :-1].T + w1b[:, -1])
+
+
+def output(layout: NetLayout, w: FloatArray, xs: FloatArray, h: FloatArray) -> FloatArray:
+    """Scaled output ``y~ = W2 h + b2 [+ W21 x~]`` from the hidden activations ``h``."""
+    w2b, n_h = layout.unpack(w)[1], layout.n_hidden
+    ys = h @ w2b[:, :n_h].T + w2b[:, n_h]
+    return ys + xs @ w2b[:, n_h + 1 :].T if layout.direct else ys
+
+
+def forward(layout: NetLayout, w: FloatArray, xs: FloatArray) -> FloatArray:
+    """Scaled network output ``y~`` (shape ``(n_samples, n_out)``) for scaled inputs ``xs``."""
+    return output(layout, w, xs, hidden(layout, w, xs))
+
+
+def _out_features(layout: NetLayout, xs: FloatArray, h: FloatArray) -> FloatArray:
+    """Features seen by the output layer, ``b = [h, 1, x~]`` (``x~`` only if direct)."""
+    ones = np.ones((xs.shape[0], 1))
+    return np.hstack([h, ones, xs] if layout.direct else [h, ones])
+
+
+def errors(
+    layout: NetLayout, w: FloatArray, xs: FloatArray, t: FloatArray, gain: FloatArray,
+    offset: FloatArray,
+) -> FloatArray:
+    """Errors ``e = t - (g y~ + c)`` in target units, shape ``(n_samples, n_out)``."""
+    return t - (forward(layout, w, xs) * gain + offset)
+
+
+def jacobian(layout: NetLayout, w: FloatArray, xs: FloatArray, gain: FloatArray) -> FloatArray:
+    """Dense Jacobian ``de/dw`` of the errors, rows ordered (sample, output).
+
+    Meant for tests and small problems; training uses :func:`normal_equations`.
+
+    Returns:
+        Array of shape ``(n_samples * n_out, n_params)``.
+    """
+    w2b = layout.unpack(w)[1]
+    h = hidden(layout, w, xs)
+    z, b, d = np.hstack([xs, np.ones((xs.shape[0], 1))]), _out_features(layout, xs, h), 1 - h**2
+    n, n_out = xs.shape[0], layout.n_out
+    jac = np.zeros((n, n_out, layout.n_params))
+    for k in range(n_out):
+        dy_dhidden = (w2b[k, : layout.n_hidden] * d)[:, :, None] * z[:, None, :]
+        jac[:, k, : layout.n_hidden_params] = dy_dhidden.reshape(n, -1)
+        start = layout.n_hidden_params + k * layout.n_out_cols
+        jac[:, k, start : start + layout.n_out_cols] = b
+        jac[:, k, :] *= -gain[k]
+    return jac.reshape(n * n_out, layout.n_params)
+
+
+def normal_equations(
+    layout: NetLayout, w: FloatArray, xs: FloatArray, t: FloatArray, gain: FloatArray,
+    offset: FloatArray, h: FloatArray | None = None, chunk_rows: int = _CHUNK_ROWS,
+) -> tuple[FloatArray, FloatArray, float]:
+    """Accumulate ``J^T J``, ``J^T e`` and ``E_D = sum(e^2)`` over chunks of samples.
+
+    Uses the structure of the one-hidden-layer Jacobian: with ``d = 1 - h^2``, ``z = [x~, 1]``,
+    ``v = d (x) z`` and ``b = [h, 1, x~]``, all blocks of ``J^T J`` follow from the Gram
+    matrix ``S`` of ``[v, b]`` and ``P = W2^T diag(g^2) W2``. Memory is ``O(chunk_rows n)``
+    beyond the inputs.
+
+    Args:
+        layout: Network sizes.
+        w: Packed parameters.
+        xs: Scaled inputs, shape ``(n_samples, n_in)``.
+        t: Targets in target units, shape ``(n_samples, n_out)``.
+        gain: Reverse-mapminmax gain per output.
+        offset: Reverse-mapminmax offset per output.
+        h: Hidden activations at ``w`` if already known (saves one pass).
+        chunk_rows: Samples per chunk.
+
+    Returns:
+        ``(JtJ, Jte, E_D)`` with ``J = de/dw``.
+    """
+    w2b = layout.unpack(w)[1]
+    h = hidden(layout, w, xs) if h is None else h
+    n_h, nz, nh, nb = layout.n_hidden, layout.n_in + 1, layout.n_hidden_params, layout.n_out_cols
+    gram, r_hidden, r_out, sse = np.zeros((nh + nb,) * 2), np.zeros((n_h, nz)), 0 * w2b, 0.0
+    u = np.empty((min(chunk_rows, xs.shape[0]), nh + nb))
+    for start in range(0, xs.shape[0], chunk_rows):
+        rows = slice(start, start + chunk_rows)
+        hc, xc = h[rows], xs[rows]
+        uc = u[: hc.shape[0]]
+        b = uc[:, nh:]  # output-layer features [h, 1, x~]
+        b[:, :n_h], b[:, n_h] = hc, 1.0
+        if layout.direct:
+            b[:, n_h + 1 :] = xc
+        d = 1.0 - hc**2
+        e = t[rows] - ((b @ w2b.T) * gain + offset)
+        sse += float(np.einsum("ij,ij->", e, e))
+        z = np.hstack([xc, np.ones((hc.shape[0], 1))])
+        np.multiply(d[:, :, None], z[:, None, :], out=uc[:, :nh].reshape(-1, n_h, nz))
+        gram += uc.T @ uc
+        eg = e * gain
+        r_hidden += ((eg @ w2b[:, :n_h]) * d).T @ z
+        r_out += eg.T @ b
+    jte = -np.concatenate([r_hidden.ravel(), r_out.ravel()])
+    return _assemble_jtj(layout, w2b, gram, gain), jte, sse
+
+
+def _assemble_jtj(
+    layout: NetLayout, w2b: FloatArray, gram: FloatArray, gain: FloatArray
+) -> FloatArray:
+    """Build ``J^T J`` from the feature Gram matrix (see :func:`normal_equations`)."""
+    nh, nz, g2 = layout.n_hidden_params, layout.n_in + 1, gain**2
+    w2 = w2b[:, : layout.n_hidden]
+    s_vv, s_vb, s_bb = gram[:nh, :nh], gram[:nh, nh:], gram[nh:, nh:]
+    mixing = w2.T @ (g2[:, None] * w2)
+    jtj = np.empty((layout.n_params, layout.n_params))
+    jtj[:nh, :nh] = np.kron(mixing, np.ones((nz, nz))) * s_vv
+    cross = np.hstack([(g2[k] * np.repeat(w2[k], nz))[:, None] * s_vb for k in range(layout.n_out)])
+    jtj[:nh, nh:] = cross
+    jtj[nh:, :nh] = cross.T
+    jtj[nh:, nh:] = np.kron(np.diag(g2), s_bb)
+    return jtj

@@ -1,0 +1,70 @@
+"""Separating the external disturbance: τ̂_ext = τ̂_dist − τ̂_int (the paper's framework, Fig. 2).
+
+The observer estimates the lumped τ_dist; a model trained on free-motion data estimates the
+internal part τ_int from [x, ẋ]; their difference estimates the external disturbance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from phantom_ctrl.errors import ShapeError
+
+__all__ = ["separate", "SeparationMetrics", "separation_metrics"]
+
+
+def separate(tau_dist_hat: np.ndarray, tau_int_hat: np.ndarray) -> np.ndarray:
+    """τ̂_ext = τ̂_dist − τ̂_int, arrays of equal shape [N·m]."""
+    a, b = np.asarray(tau_dist_hat, float), np.asarray(tau_int_hat, float)
+    if a.shape != b.shape:
+        raise ShapeError(f"tau_dist_hat {a.shape} and tau_int_hat {b.shape} differ in shape")
+    return a - b
+
+
+@dataclass(frozen=True)
+class SeparationMetrics:
+    """Per-joint scores of an external-disturbance estimate.
+
+    Attributes:
+        rmse_Nm: RMSE of τ̂_ext [N·m], shape (n,).
+        nrmse: RMSE / RMS of the true τ_ext (dimensionless), shape (n,).
+        rms_true_Nm: RMS of the true τ_ext [N·m], shape (n,).
+        baseline_rmse_Nm: RMSE of the observer alone used as τ̂_ext [N·m].
+        baseline_nrmse: Its normalised RMSE.
+    """
+
+    rmse_Nm: np.ndarray
+    nrmse: np.ndarray
+    rms_true_Nm: np.ndarray
+    baseline_rmse_Nm: np.ndarray
+    baseline_nrmse: np.ndarray
+
+    def as_dict(self) -> dict[str, list[float]]:
+        """JSON-friendly form (units in the keys)."""
+        return {
+            k: [None if not np.isfinite(x) else float(x) for x in getattr(self, k)]
+            for k in self.__dataclass_fields__
+        }
+
+
+def _rms(a: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.mean(np.square(a), axis=0))
+
+
+def separation_metrics(
+    tau_ext_hat: np.ndarray, tau_ext: np.ndarray, tau_dist_hat: np.ndarray
+) -> SeparationMetrics:
+    """Score τ̂_ext against the truth, with the observer-alone baseline.
+
+    Args:
+        tau_ext_hat: Estimated external disturbance, shape (N, n) [N·m].
+        tau_ext: True external disturbance, shape (N, n) [N·m].
+        tau_dist_hat: The observer's lumped estimate (the baseline τ̂_ext), shape (N, n).
+    """
+    rms_true = _rms(tau_ext)
+    denom = np.where(rms_true > 0, rms_true, np.nan)
+    rmse = _rms(tau_ext_hat - tau_ext)
+    base = _rms(tau_dist_hat - tau_ext)
+    return SeparationMetrics(rmse, rmse / denom, rms_true, base, base / denom)

@@ -1,0 +1,110 @@
+"""The controller's "hat" model: the estimate M̂, Ŝ, ĝ that controllers and observers use.
+
+Three kinds, all behind :meth:`EstimateModel.terms`:
+
+* the paper's model-error level e (§II-E): Ŝ = (1 − e)·S, ĝ = (1 − e)·g, M̂ fixed
+  (1e-3·I for the Phantom) — :meth:`EstimateModel.scaled`;
+* a parameter perturbation: per-body mass and inertia scaled by seeded random factors, so the
+  estimate is a physically consistent robot of its own — :meth:`EstimateModel.perturbed`;
+* an identified model (a RobotModel built from an identification result) —
+  :meth:`EstimateModel.from_robot`.
+
+Kinematics (J, J̇·v, x, ẋ) are always those of the true robot: the model error is dynamic only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from phantom_ctrl.errors import GainError
+from phantom_ctrl.model.robot import RobotModel
+from phantom_ctrl.model.terms import DynamicsTerms, readonly
+
+__all__ = ["EstimateModel"]
+
+
+@dataclass(frozen=True)
+class EstimateModel:
+    """Estimate model used by controllers and observers.
+
+    Attributes:
+        model_error: Paper's error level e in [0, 1]; Ŝ = (1 − e)S, ĝ = (1 − e)g.
+        M_hat: Constant estimated inertia (n, n) [kg·m²], or None to use the model's own M.
+        robot: A separate robot model for the estimate (perturbed or identified), or None to
+            scale the true plant's terms.
+    """
+
+    model_error: float = 0.0
+    M_hat: np.ndarray | None = None
+    robot: RobotModel | None = None
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.model_error <= 1.0:
+            raise GainError(f"model_error must be in [0, 1], got {self.model_error}")
+        if self.M_hat is not None:
+            M = np.array(self.M_hat, dtype=float)
+            if M.ndim != 2 or M.shape[0] != M.shape[1]:
+                raise GainError(f"M_hat must be a square matrix, got shape {M.shape}")
+            if not np.allclose(M, M.T) or np.linalg.eigvalsh(M).min() <= 0:
+                raise GainError("M_hat must be symmetric positive definite")
+            object.__setattr__(self, "M_hat", readonly(M))
+
+    @classmethod
+    def scaled(
+        cls, n: int, model_error: float = 0.1, mass_matrix: float | None = 1e-3
+    ) -> EstimateModel:
+        """The paper's estimate: Ŝ = (1 − e)S, ĝ = (1 − e)g, M̂ = mass_matrix·I.
+
+        Args:
+            n: Number of actuated joints.
+            model_error: Error level e in [0, 1] (0.1 = 10 %).
+            mass_matrix: Diagonal of the constant M̂ [kg·m²] (paper: 1e-3); None keeps the true
+                M, so that only Ŝ and ĝ carry the error.
+        """
+        M_hat = None if mass_matrix is None else float(mass_matrix) * np.eye(n)
+        return cls(model_error=model_error, M_hat=M_hat)
+
+    @classmethod
+    def perturbed(
+        cls, robot: RobotModel, spread: float, seed: int, mass_matrix: float | None = None
+    ) -> EstimateModel:
+        """A physically consistent estimate with per-body factors drawn from U(1 − s, 1 + s).
+
+        Args:
+            robot: The true robot.
+            spread: Relative spread s in [0, 1).
+            seed: Seed of the random factors.
+            mass_matrix: Optional constant M̂ diagonal [kg·m²] overriding the perturbed M.
+        """
+        if not 0.0 <= spread < 1.0:
+            raise GainError(f"perturbation spread must be in [0, 1), got {spread}")
+        rng = np.random.default_rng(seed)
+        factors = rng.uniform(1.0 - spread, 1.0 + spread, size=len(robot.body_names))
+        M_hat = None if mass_matrix is None else float(mass_matrix) * np.eye(robot.nv)
+        return cls(M_hat=M_hat, robot=robot.with_scaled_inertias(factors))
+
+    @classmethod
+    def from_robot(cls, robot: RobotModel, mass_matrix: float | None = None) -> EstimateModel:
+        """Use another robot model (e.g. an identified one) as the estimate."""
+        M_hat = None if mass_matrix is None else float(mass_matrix) * np.eye(robot.nv)
+        return cls(M_hat=M_hat, robot=robot)
+
+    def terms(self, q: np.ndarray, v: np.ndarray, true: DynamicsTerms) -> DynamicsTerms:
+        """Estimate-model terms at the states (B, n), given the true plant's terms there."""
+        src = true if self.robot is None else self.robot.terms(q, v)
+        k = 1.0 - self.model_error
+        B, n = true.Cv.shape
+        if self.M_hat is not None:
+            M = np.broadcast_to(self.M_hat, (B, n, n))
+        else:
+            M = src.M
+        if k == 1.0:
+            Cv, g, C = src.Cv, src.g, src.C
+        else:
+            Cv, g = readonly(k * src.Cv), readonly(k * src.g)
+            C = None if src.C is None else readonly(k * src.C)
+        return DynamicsTerms(
+            M=M, Cv=Cv, g=g, J=true.J, Jdot_v=true.Jdot_v, x=true.x, xdot=true.xdot, C=C
+        )

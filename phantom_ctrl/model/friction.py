@@ -1,0 +1,103 @@
+"""Stribeck friction in the actuated joints (Eq. (5) of the paper)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from phantom_ctrl.errors import GainError
+from phantom_ctrl.model.terms import as_batch
+
+__all__ = ["StribeckFriction"]
+
+
+def _params(value: Sequence[float] | np.ndarray, name: str, n: int | None) -> np.ndarray:
+    arr = np.array(value, dtype=float).reshape(-1)
+    if arr.size == 0 or (n is not None and arr.shape != (n,)):
+        raise GainError(f"{name} must have {n or 'at least one'} entries, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise GainError(f"{name} must be finite and >= 0, got {arr}")
+    arr.setflags(write=False)
+    return arr
+
+
+class StribeckFriction:
+    """Joint friction torque, Eq. (5) of the paper, per actuated joint.
+
+    τ_fric = Fc·sign(v) + (Fs − Fc)·sign(v)·exp(−|v/vs|^σ) + Fv·v
+
+    so that τ_fric → ±Fs as v → 0± and τ_fric ≈ Fc·sign(v) + Fv·v for |v| ≫ vs.
+
+    Args:
+        Fc: Coulomb friction per joint [N·m], >= 0.
+        Fs: Static (breakaway) friction per joint [N·m], >= 0.
+        Fv: Viscous coefficient per joint [N·m·s/rad], >= 0.
+        vs: Stribeck velocity per joint [rad/s], > 0.
+        sigma: Stribeck shape exponent σ [-], > 0.
+        smooth_velocity: If given [rad/s], sign(v) is replaced by tanh(v / smooth_velocity)
+            (continuous, for stiff integration); None keeps the discontinuous sign.
+
+    Raises:
+        GainError: On negative, non-finite or mismatched parameters.
+    """
+
+    def __init__(
+        self,
+        Fc: Sequence[float] | np.ndarray,
+        Fs: Sequence[float] | np.ndarray,
+        Fv: Sequence[float] | np.ndarray,
+        vs: Sequence[float] | np.ndarray,
+        sigma: float = 2.0,
+        smooth_velocity: float | None = None,
+    ):
+        self.Fc = _params(Fc, "Fc", None)
+        n = self.Fc.size
+        self.Fs = _params(Fs, "Fs", n)
+        self.Fv = _params(Fv, "Fv", n)
+        self.vs = _params(vs, "vs", n)
+        if np.any(self.vs == 0):
+            raise GainError(f"vs must be > 0 [rad/s], got {self.vs}")
+        if not np.isfinite(sigma) or sigma <= 0:
+            raise GainError(f"sigma must be finite and > 0, got {sigma}")
+        if smooth_velocity is not None and not (np.isfinite(smooth_velocity) and smooth_velocity > 0):
+            raise GainError(f"smooth_velocity must be None or > 0 [rad/s], got {smooth_velocity}")
+        self.sigma = float(sigma)
+        self.smooth_velocity = None if smooth_velocity is None else float(smooth_velocity)
+
+    @classmethod
+    def phantom(cls, sigma: float = 2.0, smooth_velocity: float | None = None) -> StribeckFriction:
+        """The PHANToM friction of Table I of the paper."""
+        return cls(
+            Fc=[0.0049, 0.0031, 0.001],
+            Fs=[0.0035, 0.0028, 0.00165],
+            Fv=[0.06, 0.048, 0.032],
+            vs=[0.00038, 0.0003, 0.00024],
+            sigma=sigma,
+            smooth_velocity=smooth_velocity,
+        )
+
+    @property
+    def nv(self) -> int:
+        """Number of joints n."""
+        return int(self.Fc.size)
+
+    def torque(self, v: np.ndarray) -> np.ndarray:
+        """Friction torque τ_fric of Eq. (5) (it acts against τ in M q̈ + ... + τ_fric = τ).
+
+        Args:
+            v: Actuated joint velocities, shape (n,) or (B, n) [rad/s].
+
+        Returns:
+            τ_fric of shape (B, n) [N·m] (B = 1 for an (n,) input).
+
+        Raises:
+            ShapeError: On a wrong shape or non-finite velocities.
+        """
+        V = as_batch(v, self.nv, "v")
+        s = np.sign(V) if self.smooth_velocity is None else np.tanh(V / self.smooth_velocity)
+        stribeck = np.exp(-np.abs(V / self.vs) ** self.sigma)
+        return s * (self.Fc + (self.Fs - self.Fc) * stribeck) + self.Fv * V
+
+    def __repr__(self) -> str:
+        return f"StribeckFriction(n={self.nv}, sigma={self.sigma}, smooth={self.smooth_velocity})"

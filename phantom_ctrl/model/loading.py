@@ -1,0 +1,129 @@
+"""Loading robot models: the PHANToM preset, any URDF file, or an example-robot-data robot.
+
+Default end-effector frame (when ``ee_frame`` is None): the *last frame attached to the deepest
+joint* (most ancestors; the highest Pinocchio index on ties), looked up before any joint is
+locked. This gives ``"ee"`` for the PHANToM, ``"tool0"`` for ``ur5`` and ``"panda_hand_tcp"``
+for ``panda``. The default task frame is the world frame (the PHANToM preset uses ``"device"``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from phantom_ctrl.errors import ModelError
+from phantom_ctrl.model.coupling import apply_armature, build_coupling, parse_coupling
+from phantom_ctrl.model.robot import RobotModel
+
+__all__ = ["PHANTOM_URDF", "load_phantom", "load_robot", "default_ee_frame"]
+
+PHANTOM_URDF = Path(__file__).resolve().parents[2] / "urdf" / "phantom_premium.urdf"
+_PHANTOM_NAMES = ("phantom", "phantom_premium")
+# Joints locked at 0 when a robot is loaded by name (gripper fingers), so nv is the arm's.
+_LOCKED_JOINTS = {"panda": ("panda_finger_joint1", "panda_finger_joint2")}
+
+
+def default_ee_frame(model: pin.Model, exclude: tuple[int, ...] = ()) -> str:
+    """Name of the last frame attached to the deepest joint of a model.
+
+    Args:
+        model: The Pinocchio model.
+        exclude: Joint ids not to consider (joints about to be locked).
+    """
+
+    def depth(j: int) -> int:
+        k = 0
+        while j:
+            j, k = model.parents[j], k + 1
+        return k
+
+    candidates = [j for j in range(model.njoints) if j not in exclude]
+    deepest = max(candidates, key=lambda j: (depth(j), j))
+    names = [f.name for f in model.frames if f.parentJoint == deepest]
+    return names[-1]
+
+
+def _build_from_urdf(path: Path) -> pin.Model:
+    try:
+        return pin.buildModelFromUrdf(str(path))
+    except (RuntimeError, ValueError) as exc:
+        raise ModelError(f"cannot parse URDF {path}: {exc}") from None
+
+
+def _load_urdf(path: Path, ee_frame: str | None, task_frame: str | None) -> RobotModel:
+    if not path.is_file():
+        raise ModelError(f"URDF file not found: {path}")
+    spec = parse_coupling(path)  # also rejects malformed XML, naming the file
+    model = _build_from_urdf(path)
+    coupling = build_coupling(model, spec)
+    apply_armature(model, coupling.armature)
+    return RobotModel(
+        model,
+        coupling.G,
+        ee_frame or default_ee_frame(model),
+        task_frame,
+        name=path.stem,
+        urdf_path=str(path),
+        actuated_names=coupling.actuated_names,
+    )
+
+
+def _load_named(name: str, ee_frame: str | None, task_frame: str | None) -> RobotModel:
+    import example_robot_data
+
+    try:
+        robot = example_robot_data.load(name)
+    except ValueError:
+        known = ", ".join(("phantom", "ur5", "ur10", "panda", "kinova", "z1", "double_pendulum"))
+        raise ModelError(
+            f"unknown robot {name!r}; give a URDF path or a known name, e.g. {known}"
+        ) from None
+    model = robot.model
+    locked = [model.getJointId(j) for j in _LOCKED_JOINTS.get(name, ()) if model.existJointName(j)]
+    ee = ee_frame or default_ee_frame(model, tuple(locked))
+    if locked:
+        model = pin.buildReducedModel(model, locked, np.zeros(model.nq))
+    return RobotModel(model, np.eye(model.nv), ee, task_frame, name=name, urdf_path=robot.urdf)
+
+
+def load_phantom() -> RobotModel:
+    """The PHANToM Premium 1.5A: 5-joint tree with coupling G, in Cavusoglu angles θ1..θ3.
+
+    The end-effector frame is ``"ee"`` (gimbal centre) and the task frame ``"device"``
+    (x user's right, y up, z toward the user; origin at the end effector at θ = 0).
+
+    Returns:
+        The Phantom model, with the armature declared in its URDF.
+    """
+    return _load_urdf(PHANTOM_URDF, "ee", "device")
+
+
+def load_robot(
+    spec: str | Path, ee_frame: str | None = None, task_frame: str | None = None
+) -> RobotModel:
+    """Load a robot from a URDF path or an example-robot-data name.
+
+    Args:
+        spec: A URDF file path (``str`` or ``Path``; ``.urdf`` suffix or an existing file), or a
+            robot name: ``"phantom"`` (the preset of :func:`load_phantom`) or an
+            example-robot-data name such as ``"ur5"`` or ``"panda"`` (fingers locked at 0).
+        ee_frame: End-effector frame; default: see the module docstring.
+        task_frame: Frame fixed to the world for task-space quantities; default the world.
+
+    Returns:
+        The loaded model. A URDF with a ``<phantom_ctrl_coupling>`` element gets its G and
+        armature; otherwise G = I.
+
+    Raises:
+        ModelError: Missing or malformed URDF, unknown robot name, or a bad coupling.
+        FrameNotFound: If a requested frame does not exist.
+    """
+    text = str(spec)
+    is_path = isinstance(spec, Path) or text.endswith(".urdf") or Path(text).is_file()
+    if is_path:
+        return _load_urdf(Path(text).expanduser(), ee_frame, task_frame)
+    if text in _PHANTOM_NAMES:
+        return _load_urdf(PHANTOM_URDF, ee_frame or "ee", task_frame or "device")
+    return _load_named(text, ee_frame, task_frame)

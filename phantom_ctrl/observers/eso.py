@@ -1,0 +1,118 @@
+"""Linear extended state observers (ESO), velocity- and position-based (algorithms.md §2)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from phantom_ctrl.model.terms import DynamicsTerms, State
+
+from .acceleration import ModelAcceleration
+from .base import register
+from .conformance import check_reset, check_update, frozen, matvec
+from .gains import positive_diagonal
+
+__all__ = ["ExtendedStateObserver", "PositionExtendedStateObserver"]
+
+
+@register("eso")
+class ExtendedStateObserver:
+    """Model-assisted velocity-based 2nd-order linear ESO, one per joint.
+
+    Model (model-assisted input u_0 = τ − Ŝq̇ − ĝ, b_0 = M̂⁻¹, i.e. 1/M̂_ii for a diagonal M̂)::
+
+        q̈ = b_0 u_0 + f,    f = M̂⁻¹ τ_dist [rad/s²],    τ̂_dist = M̂ f̂ [N·m]
+
+    Continuous observer with e = q̇ − z_1: ż_1 = z_2 + b_0 u_0 + 2ω e, ż_2 = ω² e, so
+    f̂/f = ω²/(s + ω)². Discrete ZOH current estimator (Miklosovic et al. 2006): with
+    β = e^{−ωh}, Φ = [[1, h], [0, 1]], Γ = [h, 0]ᵀ (acting on b_0 u_0) and
+    L = [1 − β², (1 − β)²/h]ᵀ, both error poles sit at β. At t_k (torque τ_{k-1} held over
+    the period, b_0 u_0 taken as the trapezoidal interval average ā_k of :mod:`.acceleration`):
+
+        z̄ = Φ z_{k-1} + Γ ā_k,    z_k = z̄ + L (y_k − z̄_1),    y_k = q̇_k.
+
+    Using b_0 = M̂⁻¹ (not only its diagonal) keeps τ̂ = M̂ f̂ exact for a non-diagonal M̂.
+    Initialised at z_1 = q̇_0 and z_2 = 0 (no start-up peaking).
+
+    Default ω = 149 rad/s: the −3 dB bandwidth of (ω/(s + ω))² is 0.644 ω = 96 rad/s, which
+    matches the NDOB's −3 dB bandwidth of 95.8 rad/s.
+    """
+
+    _ORDER = 2
+    _DEFAULT_OMEGA = 149.0
+
+    def __init__(self, n: int, omega: float | np.ndarray | None = None):
+        """Create the observer.
+
+        Args:
+            n: Number of joints.
+            omega: Observer bandwidth ω [rad/s] (all poles at −ω): scalar, (n,) or diagonal
+                (n, n), > 0. None gives the bandwidth-matched default of the class.
+
+        Raises:
+            GainError: If omega is invalid.
+        """
+        self.n = n
+        omega = self._DEFAULT_OMEGA if omega is None else omega
+        self.omega = positive_diagonal(omega, n, "omega")
+        self._acc = ModelAcceleration()
+        self._batch: int | None = None
+
+    def reset(self, state0: State, terms0: DynamicsTerms) -> None:
+        """Start at z_1 = measured state, the intermediate state at q̇_0 and f̂ = 0."""
+        self._batch = check_reset(state0, terms0, self.n)
+        self._acc.reset(terms0)
+        z = np.zeros((self._batch, self.n, self._ORDER))
+        z[..., 0] = self._measurement(state0)
+        if self._ORDER == 3:
+            z[..., 1] = state0.v
+        self._z = z
+        self._dt: float | None = None
+
+    def update(
+        self, state: State, tau_applied: np.ndarray, terms: DynamicsTerms, dt: float
+    ) -> np.ndarray:
+        """Advance one period and return τ̂_dist = M̂ f̂ (B, n) [N·m] (read-only)."""
+        tau = check_update(state, tau_applied, terms, dt, self._batch)
+        if dt != self._dt:
+            self._set_gains(dt)
+        _, a_bar = self._acc.step(tau, terms)
+        z_bar = self._z @ self._Phi.T + a_bar[..., None] * self._Gamma
+        err = self._measurement(state) - z_bar[..., 0]
+        self._z = z_bar + err[..., None] * self._gain
+        return frozen(matvec(self._acc.M, self._z[..., -1]))
+
+    def _measurement(self, state: State) -> np.ndarray:
+        return np.asarray(state.v if self._ORDER == 2 else state.q, dtype=float)
+
+    def _set_gains(self, dt: float) -> None:
+        """Discrete Φ, Γ and the per-joint current-estimator gains (n, order) for dt [s]."""
+        h, b = dt, np.exp(-self.omega * dt)
+        if self._ORDER == 2:
+            self._Phi = np.array([[1.0, h], [0.0, 1.0]])
+            self._Gamma = np.array([h, 0.0])
+            gains = [1.0 - b**2, (1.0 - b) ** 2 / h]
+        else:
+            self._Phi = np.array([[1.0, h, h * h / 2], [0.0, 1.0, h], [0.0, 0.0, 1.0]])
+            self._Gamma = np.array([h * h / 2, h, 0.0])
+            gains = [1.0 - b**3, 1.5 / h * (1.0 - b) ** 2 * (1.0 + b), (1.0 - b) ** 3 / h**2]
+        self._gain = np.stack(gains, axis=-1)
+        self._dt = dt
+
+
+@register("eso_position")
+class PositionExtendedStateObserver(ExtendedStateObserver):
+    """Model-assisted position-based 3rd-order linear ESO (measures q only), one per joint.
+
+    States z_1 ≈ q, z_2 ≈ q̇, z_3 ≈ f = M̂⁻¹ τ_dist; continuous form with e = q − z_1:
+    ż_1 = z_2 + 3ωe, ż_2 = z_3 + b_0 u_0 + 3ω²e, ż_3 = ω³e, so f̂/f = ω³/(s + ω)³. Discrete ZOH
+    current estimator with Φ = [[1, h, h²/2], [0, 1, h], [0, 0, 1]], Γ = [h²/2, h, 0]ᵀ and
+    L = [1 − β³, 3/(2h)(1 − β)²(1 + β), (1 − β)³/h²]ᵀ (triple pole at β = e^{−ωh}); the update
+    order and u_0 are those of :class:`ExtendedStateObserver`. Initialised at z_1 = q_0,
+    z_2 = q̇_0, z_3 = 0. Encoder quantisation is amplified ∝ ω³.
+
+    Default ω = 188 rad/s: the −3 dB bandwidth of (ω/(s + ω))³ is 0.510 ω = 96 rad/s, which
+    matches the NDOB's −3 dB bandwidth of 95.8 rad/s.
+    """
+
+    _ORDER = 3
+    _DEFAULT_OMEGA = 188.0

@@ -1,0 +1,116 @@
+"""Nonlinear disturbance observer (NDOB), Eq. (7) of the paper (after Chen et al. 2000)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from phantom_ctrl.errors import ConfigError, GainError
+from phantom_ctrl.model.terms import DynamicsTerms, State
+
+from .acceleration import ModelAcceleration
+from .base import register
+from .conformance import check_reset, check_update, frozen, matvec
+from .gains import positive_definite
+
+__all__ = ["NonlinearDisturbanceObserver"]
+
+
+@register("ndob")
+class NonlinearDisturbanceObserver:
+    """The paper's NDOB, Eq. (7), discretised causally at the control period h.
+
+    Continuous form (Eq. (7))::
+
+        L = Y M̂⁻¹,   p = Y q̇,   ż = −L z + L (Ŝ q̇ + ĝ − τ − p),   τ̂_dist = z + p
+
+    which gives d τ̂_dist / dt = L (τ_dist − τ̂_dist): a first-order low-pass of τ_dist with pole
+    L per joint. Defaults (Table I): Y = 9.58e-2·I [N·m·s/rad] with M̂ = 1e-3·I [kg·m²] from the
+    estimate model give L = 95.8 s⁻¹, i.e. a −3 dB bandwidth of 95.8 rad/s (time constant
+    10.4 ms); the other observers' defaults are matched to this bandwidth.
+
+    Discrete update at t_k (called with state_k, the torque τ_{k-1} that acted over
+    [t_{k-1}, t_k) and the estimate terms at state_k). With L̄(Ŝq̇ + ĝ − τ) taken as the
+    trapezoidal interval average −Y ā_k (see :mod:`.acceleration`; = L(n̄ − τ_{k-1}) for a
+    constant M̂) and L̄ = Y Ā_k:
+
+    * ``explicit``: z_k = z_{k-1} + h [−L̄ z_{k-1} + L̄(n̄ − τ_{k-1} − p_{k-1})], i.e. the rate is
+      evaluated at t_{k-1} (p_{k-1} goes with z_{k-1}). Discrete pole 1 − hL; stable for hL < 2
+      (checked at the first update, GainError).
+    * ``implicit``: (I + hL̄) z_k = z_{k-1} + hL̄(n̄ − τ_{k-1} − p_k), the rate at t_k (p_k goes
+      with z_k). Discrete pole 1/(1 + hL); stable for any gain.
+
+    Output τ̂_k = z_k + p_k with p_k = Y q̇_k. z_0 = −Y q̇_0, so τ̂_0 = 0. For a constant τ_dist the
+    estimate is exactly the discrete first-order step 1 − (1 − hL)^k (explicit) or
+    1 − (1 + hL)^{−k} (implicit), up to the O(h³) error of the trapezoidal averages.
+    """
+
+    def __init__(
+        self,
+        n: int,
+        Y: float | np.ndarray = 0.0958,
+        M_hat: float | np.ndarray | None = None,
+        method: str = "explicit",
+    ):
+        """Create the observer.
+
+        Args:
+            n: Number of joints.
+            Y: Design matrix Y of Eq. (7): a scalar (times I), an (n,) diagonal or an (n, n)
+                matrix whose symmetric part is positive definite [N·m·s/rad].
+            M_hat: Constant M̂ of Eq. (7) (scalar, (n,) or symmetric positive-definite (n, n))
+                [kg·m²]; None uses the estimate model's ``terms.M`` at every update.
+            method: ``"explicit"`` or ``"implicit"`` Euler.
+
+        Raises:
+            GainError: If Y or M_hat is invalid.
+            ConfigError: If ``method`` is unknown.
+        """
+        if method not in ("explicit", "implicit"):
+            raise ConfigError(f"method must be 'explicit' or 'implicit', got {method!r}")
+        self.n = n
+        self.method = method
+        self.Y = positive_definite(Y, n, "Y")
+        self.M_hat = None if M_hat is None else positive_definite(M_hat, n, "M_hat", True)
+        self._acc = ModelAcceleration(self.M_hat)
+        self._batch: int | None = None
+
+    def reset(self, state0: State, terms0: DynamicsTerms) -> None:
+        """Start at t = 0 with z_0 = −Y q̇_0, so the estimate is zero."""
+        self._batch = check_reset(state0, terms0, self.n)
+        self._acc.reset(terms0)
+        self._p = matvec(self.Y, np.asarray(state0.v, dtype=float))
+        self._z = -self._p
+        self._dt: float | None = None
+        self._A_used: np.ndarray | None = None
+
+    def update(
+        self, state: State, tau_applied: np.ndarray, terms: DynamicsTerms, dt: float
+    ) -> np.ndarray:
+        """Advance one period and return τ̂_dist (B, n) [N·m] (read-only copy)."""
+        tau = check_update(state, tau_applied, terms, dt, self._batch)
+        A_bar, a_bar = self._acc.step(tau, terms)
+        self._refresh(A_bar, dt)
+        p = matvec(self.Y, state.v)
+        forcing = dt * matvec(self.Y, a_bar)  # = −h L̄ (n̄ − τ_{k-1})
+        if self.method == "explicit":
+            z = self._z - forcing - dt * matvec(self._L, self._z + self._p)
+        else:
+            z = matvec(self._W, self._z - forcing - dt * matvec(self._L, p))
+        self._z, self._p = z, p
+        return frozen(z + p)
+
+    def _refresh(self, A_bar: np.ndarray, dt: float) -> None:
+        """Recompute L̄ = YĀ (and (I + hL̄)⁻¹) when M̂ or dt changed; check stability."""
+        if A_bar is self._A_used and dt == self._dt:
+            return
+        self._L = self.Y @ A_bar
+        if dt != self._dt and self.method == "explicit":
+            eig = np.linalg.eigvals(dt * self._L)
+            if np.any(np.abs(1.0 - eig) >= 1.0):
+                raise GainError(
+                    f"Y: explicit Euler is unstable, max |L|·dt = {np.max(np.abs(eig)):.3g} "
+                    "(needs < 2); lower Y or use method='implicit'"
+                )
+        if self.method == "implicit":
+            self._W = np.linalg.inv(np.eye(self.n) + dt * self._L)
+        self._A_used, self._dt = A_bar, dt

@@ -1,0 +1,155 @@
+"""From a validated :class:`SimConfig` to a ready :class:`Simulation` and its initial state."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from phantom_ctrl.controllers.compensation import (
+    LearnedCompensation,
+    NoCompensation,
+    ObserverCompensation,
+)
+from phantom_ctrl.controllers.impedance import ImpedanceController
+from phantom_ctrl.controllers.pd_gravity import PDGravityController
+from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.model.estimate import EstimateModel
+from phantom_ctrl.model.robot import RobotModel
+from phantom_ctrl.observers.base import make_observer
+from phantom_ctrl.sim import config as C
+from phantom_ctrl.sim.build_sources import build_disturbances, build_friction, build_trajectory
+from phantom_ctrl.sim.engine import Simulation, SimSettings
+
+__all__ = ["Built", "build", "load_robot_cfg", "load_regressor"]
+
+
+@dataclass(frozen=True)
+class Built:
+    """A simulation with its initial state (B, n)."""
+
+    simulation: Simulation
+    q0: np.ndarray
+    v0: np.ndarray
+
+
+def load_robot_cfg(cfg: C.RobotCfg) -> RobotModel:
+    """Load the robot a config names."""
+    from phantom_ctrl.model.loading import load_phantom, load_robot
+
+    if cfg.urdf is not None:
+        return load_robot(cfg.urdf, ee_frame=cfg.ee_frame, task_frame=cfg.task_frame)
+    if cfg.name == "phantom" and cfg.ee_frame is None and cfg.task_frame is None:
+        return load_phantom()
+    if cfg.name == "phantom":
+        raise ConfigError("robot.ee_frame/task_frame cannot be changed for the phantom preset")
+    return load_robot(cfg.name, ee_frame=cfg.ee_frame, task_frame=cfg.task_frame)
+
+
+def load_regressor(path: str | Path) -> Any:
+    """Load a fitted regressor saved with joblib."""
+    import joblib
+
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"learned model file not found: {path}")
+    try:
+        return joblib.load(path)
+    except Exception as exc:  # noqa: BLE001 - any unpickling failure is a bad file
+        raise ConfigError(f"cannot load learned model {path}: {exc}") from None
+
+
+def _estimate(cfg: C.EstimateCfg, robot: RobotModel) -> EstimateModel:
+    if cfg.identified is not None:
+        from phantom_ctrl.model.identified import load_identified
+
+        return EstimateModel.from_robot(load_identified(cfg.identified, robot), cfg.mass_matrix)
+    if cfg.perturbation is not None:
+        p = cfg.perturbation
+        return EstimateModel.perturbed(robot, p.spread, p.seed, cfg.mass_matrix)
+    return EstimateModel.scaled(robot.nv, cfg.model_error, cfg.mass_matrix)
+
+
+def _controller(cfg: C.ControllerCfg) -> Any:
+    damping = None if cfg.damping is None else np.asarray(cfg.damping)
+    if cfg.type == "impedance":
+        return ImpedanceController(np.asarray(cfg.stiffness), damping)
+    return PDGravityController(np.asarray(cfg.stiffness), damping)
+
+
+def _compensation(cfg: C.CompensationCfg, observers: dict[str, Any]) -> Any:
+    if cfg.source == "none":
+        return NoCompensation()
+    if cfg.source == "observer":
+        if cfg.observer not in observers:
+            raise ConfigError(
+                f"compensation.observer: {cfg.observer!r} is not in observers "
+                f"({', '.join(observers) or 'none'})"
+            )
+        return ObserverCompensation(cfg.observer)
+    if cfg.model is None:
+        raise ConfigError("compensation.model: a learned compensation needs a model file")
+    return LearnedCompensation(load_regressor(cfg.model))
+
+
+def _start(cfg: C.SimConfig, robot: RobotModel) -> np.ndarray:
+    if cfg.robot.q0 is None:
+        return np.zeros(robot.nv) if robot.name == "phantom" else robot.neutral()
+    q0 = np.asarray(cfg.robot.q0, dtype=float)
+    if q0.shape != (robot.nv,):
+        raise ConfigError(f"robot.q0: expected {robot.nv} joint values, got {q0.size}")
+    return q0
+
+
+def build(
+    cfg: C.SimConfig,
+    robot: RobotModel | None = None,
+    residual_model: Any = None,
+    metadata: dict[str, Any] | None = None,
+) -> Built:
+    """Assemble the simulation a config describes.
+
+    Args:
+        cfg: Validated config.
+        robot: Already-loaded robot (saves reloading in experiments); default from the config.
+        residual_model: A fitted τ_int regressor to log ``tau_nn``/``tau_ext_hat`` (overrides
+            ``cfg.residual_model``) and, with ``compensation.source: learned`` and no model
+            file, to compensate with.
+        metadata: Extra metadata for the log.
+    """
+    robot = load_robot_cfg(cfg.robot) if robot is None else robot
+    s = cfg.sim
+    settings = SimSettings(s.duration, s.dt, s.substeps, s.integrator, s.log_every, s.saturate)
+    observers = {o.name: make_observer(o.name, robot.nv, **o.params) for o in cfg.observer_list()}
+    if len(observers) != len(cfg.observer_list()):
+        raise ConfigError("observers: each observer may appear only once")
+    if residual_model is None and cfg.residual_model is not None:
+        residual_model = load_regressor(cfg.residual_model)
+    comp_cfg = cfg.compensation
+    if comp_cfg.source == "learned" and comp_cfg.model is None and residual_model is not None:
+        compensation: Any = LearnedCompensation(residual_model)
+    else:
+        compensation = _compensation(comp_cfg, observers)
+    q_start = _start(cfg, robot)
+    traj, q0, v0 = build_trajectory(cfg, robot, q_start)
+    disturbances, rigid_mass = build_disturbances(cfg, robot, traj)
+    plant, nominal = robot, None
+    if rigid_mass > 0:
+        plant, nominal = robot.with_point_mass(rigid_mass), robot
+    sim = Simulation(
+        plant=plant,
+        estimate=_estimate(cfg.estimate, robot),
+        controller=_controller(cfg.controller),
+        trajectory=traj,
+        observers=observers,
+        compensation=compensation,
+        disturbances=disturbances,
+        friction=build_friction(cfg.friction, robot),
+        residual_model=residual_model,
+        nominal=nominal,
+        settings=settings,
+        metadata=dict(metadata or {}),
+    )
+    return Built(sim, q0, v0)

@@ -1,0 +1,267 @@
+"""Validated experiment configuration (pydantic), loaded from YAML (DESIGN §5).
+
+Unknown keys, wrong types and out-of-range values are :class:`ConfigError` s that name the key.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from phantom_ctrl.errors import ConfigError
+
+__all__ = ["SimConfig", "load_config", "parse_config", "apply_overrides"]
+
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+Gain = float | list[float]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class RobotCfg(_Strict):
+    """Which robot: ``phantom``, an example-robot-data name, or ``urdf: path``."""
+
+    name: str = "phantom"
+    urdf: str | None = None
+    ee_frame: str | None = None
+    task_frame: str | None = None
+    q0: list[float] | None = None
+
+
+class SimCfg(_Strict):
+    """Timing: duration [s], control period dt [s], substeps, integrator, logging, seed."""
+
+    duration: float = Field(20.0, gt=0)
+    dt: float = Field(1e-3, gt=0, le=0.1)
+    substeps: int = Field(1, ge=1, le=1000)
+    integrator: Literal["semi_implicit_euler", "rk4"] = "semi_implicit_euler"
+    log_every: int = Field(10, ge=1)
+    seed: int = Field(0, ge=0)
+    saturate: bool = False
+
+
+class PerturbationCfg(_Strict):
+    """Per-body mass/inertia factors drawn from U(1 − spread, 1 + spread)."""
+
+    spread: float = Field(0.1, ge=0, lt=1)
+    seed: int = Field(0, ge=0)
+
+
+class EstimateCfg(_Strict):
+    """The controller's model: paper error level e, constant M̂ diagonal [kg·m²], or others."""
+
+    model_error: float = Field(0.1, ge=0, le=1)
+    mass_matrix: float | None = Field(1e-3, gt=0)
+    perturbation: PerturbationCfg | None = None
+    identified: str | None = None
+
+
+class FrictionCfg(_Strict):
+    """Stribeck friction (Eq. 5) of the true plant; None values take the Phantom's Table I."""
+
+    enabled: bool = True
+    Fc: list[float] | None = None
+    Fs: list[float] | None = None
+    Fv: list[float] | None = None
+    vs: list[float] | None = None
+    smooth_velocity: float | None = Field(None, gt=0)
+
+
+class ControllerCfg(_Strict):
+    """Impedance (Eq. 3) or PD with gravity compensation (Eq. 4); K_m [N/m], D_m [N·s/m]."""
+
+    type: Literal["impedance", "pd_gravity"] = "impedance"
+    stiffness: Gain = 7.5
+    damping: Gain | None = None
+
+
+class ObserverCfg(_Strict):
+    """An observer by registry name with its gains."""
+
+    name: str
+    params: dict[str, Any] = Field(default_factory=dict)
+
+
+class CompensationCfg(_Strict):
+    """What the controller subtracts: none, an observer's lumped estimate, or a learned model."""
+
+    source: Literal["none", "observer", "learned"] = "observer"
+    observer: str = "ndob"
+    model: str | None = None
+
+
+class FigureEightCfg(_Strict):
+    """Eq. (9): amplitude R [m], period t1 [s], about the start pose."""
+
+    type: Literal["figure_eight"]
+    R: float = Field(0.02, gt=0)
+    period: float = Field(5.0, gt=0)
+    ramp_time: float = Field(0.0, ge=0)
+
+
+class ExcitingCfg(_Strict):
+    """Random finite Fourier series in joint space (algorithms.md §6), one per run."""
+
+    type: Literal["exciting"]
+    n_runs: int = Field(1, ge=1)
+    n_harmonics: int = Field(5, ge=1)
+    base_frequency: float = Field(0.1, gt=0)
+    v_max: Gain = 1.0
+    a_max: Gain = 5.0
+    margin: float = Field(0.1, ge=0)
+    amplitude: float | None = Field(None, gt=0)
+    seed: int = Field(0, ge=0)
+
+
+class SetPointCfg(_Strict):
+    """Hold a task-space point [m] (default: the start pose plus ``offset``)."""
+
+    type: Literal["setpoint"]
+    x: Vec3 | None = None
+    offset: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+TrajectoryCfg = Annotated[FigureEightCfg | ExcitingCfg | SetPointCfg, Field(discriminator="type")]
+
+
+class PayloadCfg(_Strict):
+    """Constant payload [kg] at the end effector: a weight, or a rigid point mass."""
+
+    type: Literal["payload"]
+    mass: float = Field(0.022, gt=0)
+    rigid: bool = False
+    start_time: float = Field(0.0, ge=0)
+
+
+class FourierForceCfg(_Strict):
+    """Eq. (8) time-varying force [N], scaled, starting at ``start_time`` [s]."""
+
+    type: Literal["fourier_force"]
+    scale: float = 1.0
+    start_time: float = Field(0.0, ge=0)
+
+
+class VirtualFixtureCfg(_Strict):
+    """Stiff obstacle in the task frame: half-space (point, outward normal) or box [m]."""
+
+    type: Literal["virtual_fixture"]
+    shape: Literal["halfspace", "box"] = "halfspace"
+    point: Vec3 | None = None
+    normal: Vec3 | None = None
+    lower: Vec3 | None = None
+    upper: Vec3 | None = None
+    stiffness: float = Field(2000.0, gt=0)
+    damping: float = Field(5.0, ge=0)
+
+
+class HumanCfg(_Strict):
+    """Ramp–hold–release force [N] along ``direction`` at the end effector; times [s]."""
+
+    type: Literal["human"]
+    direction: Vec3
+    magnitude: float = Field(gt=0)
+    t_start: float = Field(1.0, ge=0)
+    t_ramp: float = Field(0.5, ge=0)
+    t_hold: float = Field(2.0, ge=0)
+    t_release: float = Field(0.5, ge=0)
+
+
+class JointTorqueCfg(_Strict):
+    """Constant joint-torque disturbance [N·m], external or internal."""
+
+    type: Literal["joint_torque"]
+    torque: list[float]
+    external: bool = True
+
+
+DisturbanceCfg = Annotated[
+    PayloadCfg | FourierForceCfg | VirtualFixtureCfg | HumanCfg | JointTorqueCfg,
+    Field(discriminator="type"),
+]
+
+
+class SimConfig(_Strict):
+    """One simulation (one run or a batch) as DESIGN §5 describes it."""
+
+    robot: RobotCfg = Field(default_factory=RobotCfg)
+    sim: SimCfg = Field(default_factory=SimCfg)
+    estimate: EstimateCfg = Field(default_factory=EstimateCfg)
+    friction: FrictionCfg = Field(default_factory=FrictionCfg)
+    controller: ControllerCfg = Field(default_factory=ControllerCfg)
+    observers: list[ObserverCfg | str] = Field(default_factory=lambda: ["ndob"])
+    compensation: CompensationCfg = Field(default_factory=CompensationCfg)
+    trajectory: TrajectoryCfg = Field(default_factory=lambda: FigureEightCfg(type="figure_eight"))
+    disturbances: list[DisturbanceCfg] = Field(default_factory=list)
+    residual_model: str | None = None
+
+    def observer_list(self) -> list[ObserverCfg]:
+        """The observers, names promoted to ObserverCfg."""
+        return [ObserverCfg(name=o) if isinstance(o, str) else o for o in self.observers]
+
+
+def _format(exc: ValidationError) -> str:
+    err = exc.errors()[0]
+    loc = ".".join(str(p) for p in err["loc"])
+    msg = err["msg"]
+    if err["type"] == "extra_forbidden":
+        msg = "unknown key"
+    more = f" (and {len(exc.errors()) - 1} more)" if len(exc.errors()) > 1 else ""
+    return f"{loc}: {msg}{more}"
+
+
+def parse_config(raw: Any, model: type[BaseModel] = SimConfig) -> Any:
+    """Validate a raw mapping against ``model``; raise ConfigError naming the key."""
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ConfigError(f"config must be a mapping at the top level, got {type(raw).__name__}")
+    try:
+        return model.model_validate(raw)
+    except ValidationError as exc:
+        raise ConfigError(f"invalid config: {_format(exc)}") from None
+
+
+def read_yaml(path: str | Path) -> Any:
+    """Read a YAML file; ConfigError on a missing file or malformed YAML."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"config file not found: {path}")
+    try:
+        return yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        raise ConfigError(f"malformed YAML in {path}{where}") from None
+
+
+def apply_overrides(raw: Any, overrides: list[str]) -> Any:
+    """Apply ``key.path=value`` overrides (values parsed as YAML) to a raw config mapping."""
+    raw = {} if raw is None else raw
+    for item in overrides:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"--set expects key=value, got {item!r}")
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError:
+            raise ConfigError(f"--set {key}: value {text!r} is not valid YAML") from None
+        node = raw
+        parts = key.split(".")
+        for p in parts[:-1]:
+            if not isinstance(node, dict):
+                raise ConfigError(f"--set {key}: {p!r} is not a section")
+            node = node.setdefault(p, {})
+        if not isinstance(node, dict):
+            raise ConfigError(f"--set {key}: parent is not a section")
+        node[parts[-1]] = value
+    return raw
+
+
+def load_config(path: str | Path, overrides: list[str] | None = None) -> SimConfig:
+    """Load and validate a simulation config from a YAML file."""
+    return parse_config(apply_overrides(read_yaml(path), overrides or []))

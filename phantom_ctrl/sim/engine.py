@@ -1,0 +1,223 @@
+"""The batched 1 kHz closed loop (DESIGN §3).
+
+One control period, for B runs in lock step:
+1. dynamics terms of the true plant and of the estimate model at the measured state;
+2. the reference of this instant (precomputed for the horizon, task space);
+3. observers updated with the torque that acted over the last period (ZOH, causal);
+4. controller → minus compensation → optional saturation;
+5. disturbances on the true state; 6. the plant integrated in substeps;
+7. a log row every ``log_every`` periods, with the ground truth τ_ext, τ_int, τ_dist.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from phantom_ctrl.controllers.base import Controller, TaskReference
+from phantom_ctrl.controllers.compensation import (
+    Compensator,
+    NoCompensation,
+    predict_internal,
+)
+from phantom_ctrl.disturbances.base import Disturbance
+from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.model.estimate import EstimateModel
+from phantom_ctrl.model.robot import RobotModel
+from phantom_ctrl.model.terms import DynamicsTerms, State, as_batch
+from phantom_ctrl.observers.base import Observer
+from phantom_ctrl.sim.log import RunLog
+from phantom_ctrl.sim.plant import Plant, PlantStep
+from phantom_ctrl.sim.recorder import Recorder
+from phantom_ctrl.sim.reference import task_reference
+from phantom_ctrl.trajectories.base import Trajectory
+
+__all__ = ["SimSettings", "Simulation"]
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """Timing and integration settings.
+
+    Attributes:
+        duration: Simulated time [s].
+        dt: Control period [s] (1 kHz in the paper).
+        substeps: Plant integration substeps per control period.
+        integrator: ``"semi_implicit_euler"`` or ``"rk4"``.
+        log_every: Log a row every this many control periods (10 → 100 Hz).
+        saturate: Clip the commanded torque to the plant's effort limits.
+        divergence_margin: A joint this far past its limit [rad] counts as divergence.
+    """
+
+    duration: float = 20.0
+    dt: float = 1e-3
+    substeps: int = 1
+    integrator: str = "semi_implicit_euler"
+    log_every: int = 10
+    saturate: bool = False
+    divergence_margin: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not self.duration > 0:
+            raise ConfigError(f"sim.duration must be > 0 s, got {self.duration}")
+        if not self.dt > 0:
+            raise ConfigError(f"sim.dt must be > 0 s, got {self.dt}")
+        if self.substeps < 1:
+            raise ConfigError(f"sim.substeps must be >= 1, got {self.substeps}")
+        if self.log_every < 1:
+            raise ConfigError(f"sim.log_every must be >= 1, got {self.log_every}")
+        if self.integrator not in ("semi_implicit_euler", "rk4"):
+            raise ConfigError(
+                f"sim.integrator must be 'semi_implicit_euler' or 'rk4', got {self.integrator!r}"
+            )
+
+    @property
+    def n_periods(self) -> int:
+        """Number of control periods in the horizon."""
+        return int(round(self.duration / self.dt))
+
+
+@dataclass
+class Simulation:
+    """A plant, an estimate model, a controller and what acts on them, composed (STYLE 11).
+
+    Attributes:
+        plant: The true robot.
+        estimate: The controller's and observers' model.
+        controller: Feedback law on the estimate model.
+        trajectory: Reference motion (task or joint space).
+        observers: Observers run side by side, by name (logged as ``tau_hat_<name>``).
+        compensation: What is subtracted from the control torque.
+        disturbances: Sources acting on the true plant.
+        friction: Joint friction of the true plant (``torque(v)``), or None.
+        residual_model: A learned τ_int model logged as ``tau_nn`` (and used for
+            ``tau_ext_hat = tau_hat_<separation_observer> − tau_nn``), or None.
+        separation_observer: Observer whose estimate is separated; default the first one.
+        nominal: The payload-free robot when ``plant`` carries a rigid payload: the estimate is
+            built from it and the payload's effect counts as external. None = ``plant``.
+        settings: Timing and integration settings.
+        metadata: Extra metadata stored in the log (config, version).
+    """
+
+    plant: RobotModel
+    estimate: EstimateModel
+    controller: Controller
+    trajectory: Trajectory
+    observers: Mapping[str, Observer] = field(default_factory=dict)
+    compensation: Compensator = field(default_factory=NoCompensation)
+    disturbances: Sequence[Disturbance] = ()
+    friction: Any = None
+    residual_model: Any = None
+    separation_observer: str | None = None
+    nominal: RobotModel | None = None
+    settings: SimSettings = field(default_factory=SimSettings)
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def run(
+        self,
+        q0: np.ndarray,
+        v0: np.ndarray | None = None,
+        rng: np.random.Generator | None = None,
+        progress: bool = False,
+    ) -> RunLog:
+        """Simulate B runs from the initial states (B, n) and return their log.
+
+        Args:
+            q0: Initial joint positions (B, n) or (n,) [rad].
+            v0: Initial joint velocities [rad/s]; default zero.
+            rng: Generator handed to the disturbances' ``reset``; default seed 0.
+            progress: Show a progress bar (simulated seconds).
+
+        Raises:
+            DivergenceError: On a NaN state or a joint far past its limit, with the time.
+        """
+        n = self.plant.nv
+        q = as_batch(q0, n, "q0").copy()
+        v = np.zeros_like(q) if v0 is None else as_batch(v0, n, "v0").copy()
+        if v.shape != q.shape:
+            raise ConfigError(f"v0 shape {v.shape} does not match q0 shape {q.shape}")
+        s = self.settings
+        K, B = s.n_periods, q.shape[0]
+        ref = task_reference(self.plant, self.trajectory, np.arange(K) * s.dt, B)
+        rng = np.random.default_rng(0) if rng is None else rng
+        for d in self.disturbances:
+            d.reset(rng)
+        plant = Plant(self.plant, self.friction, self.disturbances, self.nominal, s)
+        true = plant.terms(q, v)
+        est = self.estimate.terms(q, v, plant.nominal_terms(q, v, true))
+        self.controller.reset(State(0.0, q, v))
+        for obs in self.observers.values():
+            obs.reset(State(0.0, q, v), est)
+        rec = Recorder(-(-K // s.log_every), B, n, self._estimate_names())
+        hats = {name: np.zeros((B, n)) for name in self.observers}
+        tau = np.zeros((B, n))
+        bar = _progress(progress, K * s.dt)
+        for k in range(K):
+            if bar is not None and k % 1000 == 0 and k:
+                bar.update(1000 * s.dt)
+            t = k * s.dt
+            state = State(t, q, v)
+            if k > 0:
+                true = plant.terms(q, v)
+                est = self.estimate.terms(q, v, plant.nominal_terms(q, v, true))
+                hats = {nm: o.update(state, tau, est, s.dt) for nm, o in self.observers.items()}
+            r = TaskReference(ref[0][k], ref[1][k], ref[2][k])
+            tau = self.controller.compute(state, r, est) - self.compensation.torque(est, hats)
+            if s.saturate:
+                lim = self.plant.effort_limit
+                tau = np.clip(tau, -lim, lim)
+            log_row = k % s.log_every == 0
+            q, v, step = plant.advance(t, q, v, true, tau, want_truth=log_row)
+            if log_row:
+                self._record(rec, t, state, true, est, r, tau, step, hats)
+            plant.check(q, v, t + s.dt)
+        if bar is not None:
+            bar.close()
+        return rec.finish(dict(self.metadata))
+
+    def _estimate_names(self) -> tuple[str, ...]:
+        names = tuple(f"tau_hat_{nm}" for nm in self.observers)
+        if self.residual_model is not None:
+            names += ("tau_nn",)
+            if self.observers:
+                names += ("tau_ext_hat",)
+        return names
+
+    def _record(
+        self,
+        rec: Recorder,
+        t: float,
+        state: State,
+        true: DynamicsTerms,
+        est: DynamicsTerms,
+        ref: TaskReference,
+        tau: np.ndarray,
+        step: PlantStep,
+        hats: Mapping[str, np.ndarray],
+    ) -> None:
+        nom = true if step.nominal is None else step.nominal
+        M_err = np.einsum("bij,bj->bi", nom.M - est.M, step.qdd)
+        tau_int = step.tau_internal - (step.tau_fric + M_err + (nom.Cv - est.Cv) + (nom.g - est.g))
+        extra = {f"tau_hat_{nm}": h for nm, h in hats.items()}
+        if self.residual_model is not None:
+            nn = predict_internal(self.residual_model, est)
+            extra["tau_nn"] = nn
+            if self.observers:
+                sep = self.separation_observer or next(iter(self.observers))
+                extra["tau_ext_hat"] = hats[sep] - nn
+        rec.record(
+            t, q=state.q, v=state.v, x=true.x, xdot=true.xdot, x_des=ref.x, tau_cmd=tau,
+            tau_ext=step.tau_external, tau_int=tau_int, tau_dist=step.tau_external + tau_int,
+            F_ext=step.F_ext, F_contact=step.F_contact, **extra,
+        )
+
+
+def _progress(enabled: bool, total_s: float) -> Any:
+    if not enabled:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=round(total_s, 3), unit="sim s", desc="simulating", leave=False)

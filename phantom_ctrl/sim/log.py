@@ -1,0 +1,111 @@
+"""RunLog: the logged samples of a batch of runs, and its Parquet form (DESIGN §5)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from phantom_ctrl.errors import PhantomCtrlError, ShapeError
+
+__all__ = ["RunLog", "read_log"]
+
+# Per-joint (i) and per-task-axis (j) signals, in the order they appear in the Parquet columns.
+_JOINT = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist")
+_TASK = ("x", "xdot", "x_des", "F_ext", "F_contact")
+_META_KEY = b"phantom_ctrl"
+
+
+@dataclass(frozen=True)
+class RunLog:
+    """Logged samples of B runs, every array with shape (K, B, d).
+
+    Attributes:
+        t: Sample times, shape (K,) [s].
+        signals: Named arrays (K, B, d): q [rad], v [rad/s], x, x_des [m], xdot [m/s],
+            tau_cmd, tau_ext, tau_int, tau_dist [N·m], F_ext, F_contact [N], and the estimates
+            ``tau_hat_<observer>``, ``tau_nn``, ``tau_ext_hat`` [N·m] when present.
+        metadata: JSON-serialisable metadata (resolved config, package version, ...).
+    """
+
+    t: np.ndarray
+    signals: dict[str, np.ndarray]
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.t.setflags(write=False)
+        for name, a in self.signals.items():
+            if a.ndim != 3 or a.shape[0] != self.t.shape[0]:
+                raise ShapeError(f"signal {name!r} must have shape (K, B, d), got {a.shape}")
+            a.setflags(write=False)
+
+    @property
+    def n_runs(self) -> int:
+        """Number of runs B."""
+        return int(next(iter(self.signals.values())).shape[1])
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """Signal ``name`` (K, B, d), read-only."""
+        try:
+            return self.signals[name]
+        except KeyError:
+            raise KeyError(f"no signal {name!r}; available: {', '.join(self.signals)}") from None
+
+    def run(self, b: int) -> RunLog:
+        """The log of run ``b`` alone (B = 1)."""
+        sig = {k: np.array(v[:, b : b + 1]) for k, v in self.signals.items()}
+        return RunLog(np.array(self.t), sig, dict(self.metadata, run=b))
+
+    def columns(self, b: int = 0) -> dict[str, np.ndarray]:
+        """Flat Parquet columns of run ``b``: t, q_1, ..., F_contact_3 (1-based indices)."""
+        cols: dict[str, np.ndarray] = {"t": np.array(self.t)}
+        for name, a in self.signals.items():
+            for i in range(a.shape[2]):
+                cols[f"{name}_{i + 1}"] = np.array(a[:, b, i])
+        return cols
+
+    def to_pandas(self, b: int = 0) -> Any:
+        """Run ``b`` as a pandas DataFrame with the Parquet column names."""
+        import pandas as pd
+
+        return pd.DataFrame(self.columns(b))
+
+    def to_parquet(self, path: str | Path, b: int = 0) -> Path:
+        """Write run ``b`` to a Parquet file, metadata (config, version) in the schema."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pa.table(self.columns(b))
+        meta = dict(self.metadata, run=int(self.metadata.get("run", b)))
+        table = table.replace_schema_metadata({_META_KEY: json.dumps(meta, default=str)})
+        path = Path(path)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        pq.write_table(table, tmp)
+        tmp.replace(path)
+        return path
+
+
+def read_log(path: str | Path) -> RunLog:
+    """Read a RunLog (one run, B = 1) written by :meth:`RunLog.to_parquet`."""
+    import pyarrow.parquet as pq
+
+    path = Path(path)
+    if not path.is_file():
+        raise PhantomCtrlError(f"log file not found: {path}")
+    table = pq.read_table(path)
+    raw = table.schema.metadata or {}
+    meta = json.loads(raw[_META_KEY]) if _META_KEY in raw else {}
+    data = {name: table.column(name).to_numpy() for name in table.column_names}
+    t = np.asarray(data.pop("t"), dtype=float)
+    groups: dict[str, list[tuple[int, np.ndarray]]] = {}
+    for col, values in data.items():
+        base, _, idx = col.rpartition("_")
+        groups.setdefault(base, []).append((int(idx), np.asarray(values, dtype=float)))
+    signals = {
+        base: np.stack([v for _, v in sorted(items)], axis=1)[:, None, :]
+        for base, items in groups.items()
+    }
+    return RunLog(t, signals, meta)
