@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
 from phantom_ctrl.disturbances._common import finite_scalar, task_force_torque, unit_vector
@@ -54,6 +56,7 @@ class HumanForce:
         self._slopes = np.diff(F, axis=0) / np.diff(t).reshape((-1,) + (1,) * (F.ndim - 1))
         self._zero = readonly(np.zeros(F.shape[1:]))
         self._last = t.shape[0] - 2
+        self._knots = t.tolist()
 
     @classmethod
     def ramp_hold_release(
@@ -111,9 +114,9 @@ class HumanForce:
 
     def _force_at(self, t: float) -> np.ndarray:
         """The profile at one time t [s], shape (3,) or (B, 3) [N]."""
-        if t < self.times[0] or t > self.times[-1]:
+        if t < self._knots[0] or t > self._knots[-1]:
             return self._zero
-        i = min(int(np.searchsorted(self.times, t, side="right")) - 1, self._last)
+        i = min(bisect.bisect_right(self._knots, t) - 1, self._last)
         return self.forces[i] + (t - self.times[i]) * self._slopes[i]
 
     def reset(self, rng: np.random.Generator) -> None:

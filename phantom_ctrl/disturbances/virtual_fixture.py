@@ -89,6 +89,8 @@ class VirtualFixture(ABC):
             xdot: End-effector velocities, shape (B, 3) [m/s].
         """
         depth, normal = self.depth_normal(x)
+        if not depth.any():  # free motion: the common case, keep it cheap
+            return np.zeros((depth.shape[0], 3))
         vn = xdot @ normal if normal.ndim == 1 else np.einsum("bj,bj->b", xdot, normal)
         fn = np.maximum(self.stiffness * depth - self.damping * vn, 0.0)
         fn *= depth > 0.0

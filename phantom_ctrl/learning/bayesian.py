@@ -11,9 +11,11 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from joblib import effective_n_jobs
 from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.metrics import r2_score
+from threadpoolctl import threadpool_limits
 
 from phantom_ctrl.errors import ConfigError, NotFittedError, ShapeError
 from phantom_ctrl.learning.mapminmax import MapMinMax
@@ -39,8 +41,10 @@ class _NetProblem:
     evaluated by :meth:`sse` and then linearised by :meth:`normal_equations` at the same weights.
     """
 
-    def __init__(self, layout: NetLayout, xs: FloatArray, t: FloatArray, y_map: MapMinMax):
-        self.layout, self.xs, self.t, self.y_map = layout, xs, t, y_map
+    def __init__(
+        self, layout: NetLayout, xs: FloatArray, t: FloatArray, y_map: MapMinMax, n_jobs: int
+    ):
+        self.layout, self.xs, self.t, self.y_map, self.n_jobs = layout, xs, t, y_map, n_jobs
         self._cache: tuple[FloatArray, FloatArray] | None = None
 
     def _hidden(self, w: FloatArray) -> FloatArray:
@@ -56,7 +60,7 @@ class _NetProblem:
     def normal_equations(self, w: FloatArray) -> tuple[FloatArray, FloatArray, float]:
         return normal_equations(
             self.layout, w, self.xs, self.t, np.asarray(self.y_map.gain),
-            np.asarray(self.y_map.offset), h=self._hidden(w),
+            np.asarray(self.y_map.offset), h=self._hidden(w), n_jobs=self.n_jobs,
         )
 
 
@@ -102,6 +106,11 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         validation_fraction: Fraction of samples held out for ``validation_score_``, in [0, 1).
         regularization: False trains with plain LM (``trainlm``; ``alpha = 0``), for
             comparison.
+        n_jobs: Threads that accumulate ``J^T J`` (joblib convention: None is 1, -1 is all
+            CPUs). Results do not depend on it beyond floating-point summation order. During
+            training BLAS is limited to one thread (``threadpoolctl``; restored afterwards),
+            because OpenBLAS threading is far slower than single-threaded BLAS on these
+            small matrices.
         random_state: Seed or ``numpy.random.Generator`` for the split and initialisation.
         verbose: Print training progress.
 
@@ -130,8 +139,8 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         mu: float = 0.005, mu_dec: float = 0.1, mu_inc: float = 10.0, mu_max: float = 1e10,
         min_grad: float = 1e-7, scale_inputs: bool = True, scale_outputs: bool = True,
         direct_connection: bool = False, validation_fraction: float = 0.0,
-        regularization: bool = True, random_state: int | np.random.Generator | None = None,
-        verbose: bool = False,
+        regularization: bool = True, n_jobs: int | None = None,
+        random_state: int | np.random.Generator | None = None, verbose: bool = False,
     ):
         self.hidden_layer_sizes = hidden_layer_sizes
         self.max_epochs = max_epochs
@@ -145,6 +154,7 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         self.direct_connection = direct_connection
         self.validation_fraction = validation_fraction
         self.regularization = regularization
+        self.n_jobs = n_jobs
         self.random_state = random_state
         self.verbose = verbose
         self._check_params()
@@ -202,9 +212,12 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         self.x_map_ = MapMinMax.fit(x) if self.scale_inputs else MapMinMax.identity(x.shape[1])
         self.y_map_ = MapMinMax.fit(t) if self.scale_outputs else MapMinMax.identity(t.shape[1])
         layout = NetLayout(x.shape[1], self._n_hidden(), t.shape[1], bool(self.direct_connection))
-        problem = _NetProblem(layout, self.x_map_.transform(x), t, self.y_map_)
+        n_jobs = int(effective_n_jobs(self.n_jobs))
+        problem = _NetProblem(layout, self.x_map_.transform(x), t, self.y_map_, n_jobs)
         n_terms = x.shape[0] * int(np.count_nonzero(~self.y_map_.constant))
-        result = train_br(problem, initnw(layout, rng), n_terms, self._options())
+        w0 = initnw(layout, rng)
+        with threadpool_limits(limits=1, user_api="blas"):
+            result = train_br(problem, w0, n_terms, self._options())
         self._store(layout, result)
         self.validation_score_ = (
             float(r2_score(t_all[val], self._predict_2d(x_all[val]))) if val.size > 1 else None

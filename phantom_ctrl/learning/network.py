@@ -17,6 +17,7 @@ output shares the hidden-layer features, so ``J^T J`` follows from one Gram matr
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -158,13 +159,15 @@ def jacobian(layout: NetLayout, w: FloatArray, xs: FloatArray, gain: FloatArray)
 def normal_equations(
     layout: NetLayout, w: FloatArray, xs: FloatArray, t: FloatArray, gain: FloatArray,
     offset: FloatArray, h: FloatArray | None = None, chunk_rows: int = _CHUNK_ROWS,
+    n_jobs: int = 1,
 ) -> tuple[FloatArray, FloatArray, float]:
     """Accumulate ``J^T J``, ``J^T e`` and ``E_D = sum(e^2)`` over chunks of samples.
 
     Uses the structure of the one-hidden-layer Jacobian: with ``d = 1 - h^2``, ``z = [x~, 1]``,
     ``v = d (x) z`` and ``b = [h, 1, x~]``, all blocks of ``J^T J`` follow from the Gram
     matrix ``S`` of ``[v, b]`` and ``P = W2^T diag(g^2) W2``. Memory is ``O(chunk_rows n)``
-    beyond the inputs.
+    beyond the inputs. With ``n_jobs > 1`` contiguous blocks of rows go to threads and the
+    partial sums are added in a fixed order, so results do not depend on thread timing.
 
     Args:
         layout: Network sizes.
@@ -175,25 +178,51 @@ def normal_equations(
         offset: Reverse-mapminmax offset per output.
         h: Hidden activations at ``w`` if already known (saves one pass).
         chunk_rows: Samples per chunk.
+        n_jobs: Number of threads.
 
     Returns:
         ``(JtJ, Jte, E_D)`` with ``J = de/dw``.
     """
-    w2b = layout.unpack(w)[1]
     h = hidden(layout, w, xs) if h is None else h
+    n = xs.shape[0]
+    n_blocks = max(1, min(n_jobs, -(-n // chunk_rows)))
+    edges = np.linspace(0, n, n_blocks + 1).astype(int)
+
+    def block(i: int) -> tuple[FloatArray, FloatArray, FloatArray, float]:
+        rows = slice(edges[i], edges[i + 1])
+        return _accumulate(layout, w, xs[rows], t[rows], gain, offset, h[rows], chunk_rows)
+
+    if n_blocks == 1:
+        parts = [block(0)]
+    else:
+        with ThreadPoolExecutor(max_workers=n_blocks) as pool:
+            parts = list(pool.map(block, range(n_blocks)))
+    gram, r_hidden, r_out, sse = parts[0]
+    for part in parts[1:]:
+        gram, r_hidden, r_out, sse = gram + part[0], r_hidden + part[1], r_out + part[2], \
+            sse + part[3]
+    jte = -np.concatenate([r_hidden.ravel(), r_out.ravel()])
+    return _assemble_jtj(layout, layout.unpack(w)[1], gram, gain), jte, sse
+
+
+def _accumulate(
+    layout: NetLayout, w: FloatArray, xs: FloatArray, t: FloatArray, gain: FloatArray,
+    offset: FloatArray, h: FloatArray, chunk_rows: int,
+) -> tuple[FloatArray, FloatArray, FloatArray, float]:
+    """Sums over ``xs`` of the Gram matrix of ``[v, b]``, ``g e W2 d z^T``, ``g e b^T``, ``e^2``."""
+    w2b = layout.unpack(w)[1]
     n_h, nz, nh, nb = layout.n_hidden, layout.n_in + 1, layout.n_hidden_params, layout.n_out_cols
     gram, r_hidden, r_out, sse = np.zeros((nh + nb,) * 2), np.zeros((n_h, nz)), 0 * w2b, 0.0
     u = np.empty((min(chunk_rows, xs.shape[0]), nh + nb))
     for start in range(0, xs.shape[0], chunk_rows):
-        rows = slice(start, start + chunk_rows)
-        hc, xc = h[rows], xs[rows]
+        hc, xc = h[start : start + chunk_rows], xs[start : start + chunk_rows]
         uc = u[: hc.shape[0]]
         b = uc[:, nh:]  # output-layer features [h, 1, x~]
         b[:, :n_h], b[:, n_h] = hc, 1.0
         if layout.direct:
             b[:, n_h + 1 :] = xc
         d = 1.0 - hc**2
-        e = t[rows] - ((b @ w2b.T) * gain + offset)
+        e = t[start : start + chunk_rows] - ((b @ w2b.T) * gain + offset)
         sse += float(np.einsum("ij,ij->", e, e))
         z = np.hstack([xc, np.ones((hc.shape[0], 1))])
         np.multiply(d[:, :, None], z[:, None, :], out=uc[:, :nh].reshape(-1, n_h, nz))
@@ -201,8 +230,7 @@ def normal_equations(
         eg = e * gain
         r_hidden += ((eg @ w2b[:, :n_h]) * d).T @ z
         r_out += eg.T @ b
-    jte = -np.concatenate([r_hidden.ravel(), r_out.ravel()])
-    return _assemble_jtj(layout, w2b, gram, gain), jte, sse
+    return gram, r_hidden, r_out, sse
 
 
 def _assemble_jtj(

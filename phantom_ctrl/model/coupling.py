@@ -40,6 +40,7 @@ __all__ = [
     "build_coupling",
     "movable_joint_names",
     "apply_armature",
+    "CoordinateMap",
 ]
 
 COUPLING_TAG = "phantom_ctrl_coupling"
@@ -190,3 +191,89 @@ def apply_armature(model: pin.Model, armature: dict[str, float]) -> None:
     for name, value in armature.items():
         values[model.joints[model.getJointId(name)].idx_v] = value
     model.armature = values
+
+
+class CoordinateMap:
+    """Maps actuated coordinates θ to Pinocchio tree coordinates and projects back with Gᵀ.
+
+    Supports 1-dof joints only: revolute and prismatic (nq = 1) and continuous revolute
+    joints (nq = 2, configuration (cos, sin)).
+
+    Args:
+        model: The Pinocchio tree model.
+        G: Coupling matrix, shape (nv_tree, n), finite and of full column rank.
+
+    Raises:
+        ModelError: On an unsupported joint or a bad G.
+    """
+
+    def __init__(self, model: pin.Model, G: np.ndarray):
+        G = np.array(G, dtype=float)
+        nt = model.nv
+        if G.ndim != 2 or G.shape[0] != nt or not np.all(np.isfinite(G)):
+            raise ModelError(f"G must be a finite ({nt}, n) matrix, got shape {G.shape}")
+        if np.linalg.matrix_rank(G) < G.shape[1]:
+            raise ModelError(f"coupling matrix G {G.shape} does not have full column rank")
+        self.G, self.GT = readonly(G), readonly(G.T.copy())
+        self.identity = G.shape == (nt, nt) and np.array_equal(G, np.eye(nt))
+        self.nq = model.nq
+        lin_q, lin_v, cs_q, cs_v = [], [], [], []
+        for j in range(1, model.njoints):
+            jm = model.joints[j]
+            if jm.nv != 1 or jm.nq not in (1, 2):
+                raise ModelError(
+                    f"joint {model.names[j]!r} ({jm.shortname()}) is not supported: "
+                    "only 1-dof revolute, prismatic and continuous joints are"
+                )
+            (lin_q if jm.nq == 1 else cs_q).append(jm.idx_q)
+            (lin_v if jm.nq == 1 else cs_v).append(jm.idx_v)
+        self._lin_q, self._lin_v = np.array(lin_q, int), np.array(lin_v, int)
+        self._cs_q, self._cs_v = np.array(cs_q, int), np.array(cs_v, int)
+
+    def tree(self, X: np.ndarray) -> np.ndarray:
+        """Tree coordinates/velocities G x for a stack (B, n) → (B, nv_tree)."""
+        return X if self.identity else X @ self.GT
+
+    def config(self, Q: np.ndarray) -> np.ndarray:
+        """Pinocchio configurations (B, nq) from actuated positions (B, n)."""
+        Qv = self.tree(Q)
+        if not self._cs_q.size:
+            return Qv
+        Qc = np.empty((Qv.shape[0], self.nq))
+        Qc[:, self._lin_q] = Qv[:, self._lin_v]
+        Qc[:, self._cs_q] = np.cos(Qv[:, self._cs_v])
+        Qc[:, self._cs_q + 1] = np.sin(Qv[:, self._cs_v])
+        return Qc
+
+    def vec(self, X: np.ndarray) -> np.ndarray:
+        """Gᵀ x for a stack of tree vectors, the last axis of size nv_tree."""
+        return X if self.identity else X @ self.G
+
+    def mat(self, X: np.ndarray) -> np.ndarray:
+        """Gᵀ X G for a stack of tree matrices (B, nv_tree, nv_tree)."""
+        return X if self.identity else self.GT @ X @ self.G
+
+    def actuated_limits(self, model: pin.Model) -> tuple[np.ndarray, ...]:
+        """Position, velocity and effort limits of each actuated coordinate.
+
+        Coordinate i takes the limits of the tree joint whose G row is the unit row e_i
+        (first one, in Pinocchio order); without such a joint, or for a continuous joint's
+        position, the limit is infinite.
+
+        Returns:
+            Read-only (lower [rad], upper [rad], velocity [rad/s], effort [N·m]), each (n,).
+        """
+        n = self.G.shape[1]
+        lo, hi, vel, eff = -np.full(n, np.inf), *np.full((3, n), np.inf)
+        by_v = {model.joints[j].idx_v: model.joints[j] for j in range(1, model.njoints)}
+        for i in range(n):
+            unit = np.flatnonzero(np.all(self.G == np.eye(n)[i], axis=1))
+            if unit.size == 0:
+                continue
+            joint = by_v[int(unit[0])]
+            if joint.nq == 1:
+                lo[i] = model.lowerPositionLimit[joint.idx_q]
+                hi[i] = model.upperPositionLimit[joint.idx_q]
+            vel[i] = model.velocityLimit[joint.idx_v]
+            eff[i] = model.effortLimit[joint.idx_v]
+        return readonly(lo), readonly(hi), readonly(vel), readonly(eff)

@@ -60,7 +60,9 @@ class StribeckFriction:
             raise GainError(f"vs must be > 0 [rad/s], got {self.vs}")
         if not np.isfinite(sigma) or sigma <= 0:
             raise GainError(f"sigma must be finite and > 0, got {sigma}")
-        if smooth_velocity is not None and not (np.isfinite(smooth_velocity) and smooth_velocity > 0):
+        if smooth_velocity is not None and not (
+            np.isfinite(smooth_velocity) and smooth_velocity > 0
+        ):
             raise GainError(f"smooth_velocity must be None or > 0 [rad/s], got {smooth_velocity}")
         self.sigma = float(sigma)
         self.smooth_velocity = None if smooth_velocity is None else float(smooth_velocity)
@@ -96,7 +98,7 @@ class StribeckFriction:
         """
         V = as_batch(v, self.nv, "v")
         s = np.sign(V) if self.smooth_velocity is None else np.tanh(V / self.smooth_velocity)
-        stribeck = np.exp(-np.abs(V / self.vs) ** self.sigma)
+        stribeck = np.exp(-(np.abs(V / self.vs) ** self.sigma))
         return s * (self.Fc + (self.Fs - self.Fc) * stribeck) + self.Fv * V
 
     def __repr__(self) -> str:

@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from phantom_ctrl.errors import FrameNotFound, GainError, ModelError, ShapeError
-from phantom_ctrl.model.coupling import movable_joint_names
+from phantom_ctrl.model.coupling import CoordinateMap, movable_joint_names
 from phantom_ctrl.model.terms import DynamicsTerms, as_batch, readonly
 
 __all__ = ["RobotModel"]
@@ -67,51 +67,23 @@ class RobotModel:
     ):
         self._model = pin.Model(pin_model)
         self._data = self._model.createData()
-        self._set_coupling(G, actuated_names)
-        self._config_maps()
+        self._map = CoordinateMap(self._model, G)
+        n = self.nv
+        if actuated_names is None:
+            joints = movable_joint_names(self._model)
+            actuated_names = joints if self._map.identity else [f"q{i + 1}" for i in range(n)]
+        if len(actuated_names) != n:
+            raise ModelError(f"{len(actuated_names)} actuated names given for {n} coordinates")
+        self.actuated_names: tuple[str, ...] = tuple(actuated_names)
         self.name = name
         self.urdf_path = None if urdf_path is None else str(urdf_path)
         self.ee_frame = ee_frame
         self.task_frame = task_frame
         self._ee_id = self._frame_id(ee_frame)
         self._set_task_frame(task_frame)
-        self._set_limits()
+        limits = self._map.actuated_limits(self._model)
+        self.q_lower, self.q_upper, self.v_max, self.effort_limit = limits
         self._fill_lower = self._check_symmetric_fill()
-
-    # ----------------------------------------------------------------------------- setup
-    def _set_coupling(self, G: np.ndarray, names: Sequence[str] | None) -> None:
-        G = np.array(G, dtype=float)
-        nt = self._model.nv
-        if G.ndim != 2 or G.shape[0] != nt or not np.all(np.isfinite(G)):
-            raise ModelError(f"G must be a finite ({nt}, n) matrix, got shape {G.shape}")
-        if np.linalg.matrix_rank(G) < G.shape[1]:
-            raise ModelError(f"coupling matrix G {G.shape} does not have full column rank")
-        n = G.shape[1]
-        self._G = readonly(G)
-        self._GT = readonly(G.T.copy())
-        self._identity = n == nt and np.array_equal(G, np.eye(nt))
-        if names is None:
-            joints = movable_joint_names(self._model)
-            names = joints if self._identity else [f"q{i + 1}" for i in range(n)]
-        if len(names) != n:
-            raise ModelError(f"{len(names)} actuated names given for {n} actuated coordinates")
-        self.actuated_names: tuple[str, ...] = tuple(names)
-
-    def _config_maps(self) -> None:
-        """Index maps from tree velocities (angles) to Pinocchio configurations."""
-        m = self._model
-        lin_q, lin_v, cs_q, cs_v = [], [], [], []
-        for j in range(1, m.njoints):
-            jm = m.joints[j]
-            if jm.nv != 1 or jm.nq not in (1, 2):
-                raise ModelError(
-                    f"joint {m.names[j]!r} ({jm.shortname()}) is not supported: "
-                    "only 1-dof revolute, prismatic and continuous joints are"
-                )
-            (lin_q if jm.nq == 1 else cs_q).append(jm.idx_q)
-            (lin_v if jm.nq == 1 else cs_v).append(jm.idx_v)
-        self._lin_q, self._lin_v = np.array(lin_q, int), np.array(lin_v, int)
-        self._cs_q, self._cs_v = np.array(cs_q, int), np.array(cs_v, int)
 
     def _frame_id(self, frame: str) -> int:
         if not isinstance(frame, str) or not self._model.existFrame(frame):
@@ -131,35 +103,16 @@ class RobotModel:
         self._R_task, self._p_task = placement.rotation.copy(), placement.translation.copy()
         self._world_task = np.array_equal(self._R_task, np.eye(3)) and not self._p_task.any()
 
-    def _set_limits(self) -> None:
-        """Actuated limits from the tree joint whose G row is the unit row e_i."""
-        m, n = self._model, self.nv
-        lim = {k: np.full(n, np.inf) for k in ("lo", "hi", "v", "eff")}
-        lim["lo"] = -lim["lo"]
-        by_v = {m.joints[j].idx_v: m.joints[j] for j in range(1, m.njoints)}
-        for i in range(n):
-            unit = np.flatnonzero(np.all(self._G == np.eye(n)[i], axis=1))
-            if unit.size == 0:
-                continue
-            joint = by_v[int(unit[0])]
-            if joint.nq == 1:
-                lim["lo"][i] = m.lowerPositionLimit[joint.idx_q]
-                lim["hi"][i] = m.upperPositionLimit[joint.idx_q]
-            lim["v"][i] = m.velocityLimit[joint.idx_v]
-            lim["eff"][i] = m.effortLimit[joint.idx_v]
-        self.q_lower, self.q_upper = readonly(lim["lo"]), readonly(lim["hi"])
-        self.v_max, self.effort_limit = readonly(lim["v"]), readonly(lim["eff"])
-
     # ------------------------------------------------------------------------ properties
     @property
     def nv(self) -> int:
         """Number of actuated coordinates n."""
-        return int(self._G.shape[1])
+        return int(self._map.G.shape[1])
 
     @property
     def G(self) -> np.ndarray:
         """Coupling matrix, shape (nv_tree, n), read-only."""
-        return self._G
+        return self._map.G
 
     @property
     def pin_model(self) -> pin.Model:
@@ -198,30 +151,6 @@ class RobotModel:
             raise ShapeError(f"{vname} must have the shape of q {np.shape(q)}, got {np.shape(v)}")
         return Q, V, single
 
-    def _tree(self, X: np.ndarray) -> np.ndarray:
-        return X if self._identity else X @ self._GT
-
-    def _qc(self, Q: np.ndarray) -> np.ndarray:
-        return self._qc(Q)
-
-    def _config(self, Qv: np.ndarray) -> np.ndarray:
-        """Pinocchio configurations (B, nq) from tree angles (B, nv_tree)."""
-        if not self._cs_q.size:
-            return Qv
-        Qc = np.empty((Qv.shape[0], self._model.nq))
-        Qc[:, self._lin_q] = Qv[:, self._lin_v]
-        Qc[:, self._cs_q] = np.cos(Qv[:, self._cs_v])
-        Qc[:, self._cs_q + 1] = np.sin(Qv[:, self._cs_v])
-        return Qc
-
-    def _vec(self, X: np.ndarray) -> np.ndarray:
-        """Gᵀ x for a stack of tree vectors (B, nv_tree)."""
-        return X if self._identity else X @ self._G
-
-    def _mat(self, X: np.ndarray) -> np.ndarray:
-        """Gᵀ X G for a stack of tree matrices (B, nv_tree, nv_tree)."""
-        return X if self._identity else self._GT @ X @ self._G
-
     def _stack(self, fn, shape: tuple[int, ...], *arrays: np.ndarray) -> np.ndarray:
         out = np.empty((arrays[0].shape[0], *shape))
         for b, args in enumerate(zip(*arrays, strict=True)):
@@ -237,32 +166,32 @@ class RobotModel:
         """Joint-space inertia matrix M(q) [kg·m²], shape (n, n) or (B, n, n)."""
         Q, single = self._batch(q, "q")
         m, d, nt = self._model, self._data, self._model.nv
-        Mt = self._stack(lambda qc: pin.crba(m, d, qc), (nt, nt), self._qc(Q))
-        return self._out(self._mat(_sym(Mt)), single)
+        Mt = self._stack(lambda qc: pin.crba(m, d, qc), (nt, nt), self._map.config(Q))
+        return self._out(self._map.mat(_sym(Mt)), single)
 
     def coriolis_matrix(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Christoffel-consistent Coriolis matrix C(q, v) [N·m·s/rad] (Ṁ − 2C skew)."""
         Q, V, single = self._pair(q, v)
         m, d, nt = self._model, self._data, self._model.nv
         fn = lambda qc, vt: pin.computeCoriolisMatrix(m, d, qc, vt)  # noqa: E731
-        Ct = self._stack(fn, (nt, nt), self._qc(Q), self._tree(V))
-        return self._out(self._mat(Ct), single)
+        Ct = self._stack(fn, (nt, nt), self._map.config(Q), self._map.tree(V))
+        return self._out(self._map.mat(Ct), single)
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """Gravity torque g(q) [N·m], shape (n,) or (B, n)."""
         Q, single = self._batch(q, "q")
         m, d = self._model, self._data
         fn = lambda qc: pin.computeGeneralizedGravity(m, d, qc)  # noqa: E731
-        gt = self._stack(fn, (m.nv,), self._qc(Q))
-        return self._out(self._vec(gt), single)
+        gt = self._stack(fn, (m.nv,), self._map.config(Q))
+        return self._out(self._map.vec(gt), single)
 
     def nonlinear_effects(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """C(q, v) v + g(q) [N·m], shape (n,) or (B, n)."""
         Q, V, single = self._pair(q, v)
         m, d = self._model, self._data
         fn = lambda qc, vt: pin.nonLinearEffects(m, d, qc, vt)  # noqa: E731
-        nle = self._stack(fn, (m.nv,), self._qc(Q), self._tree(V))
-        return self._out(self._vec(nle), single)
+        nle = self._stack(fn, (m.nv,), self._map.config(Q), self._map.tree(V))
+        return self._out(self._map.vec(nle), single)
 
     def forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """Joint acceleration solving M a = τ − C v − g (Cholesky) [rad/s²].
@@ -290,8 +219,8 @@ class RobotModel:
             raise ShapeError(f"a must have the shape of q {np.shape(q)}, got {np.shape(a)}")
         m, d = self._model, self._data
         fn = lambda qc, vt, at: pin.rnea(m, d, qc, vt, at)  # noqa: E731
-        tau = self._stack(fn, (m.nv,), self._qc(Q), self._tree(V), self._tree(A))
-        return self._out(self._vec(tau), single)
+        tau = self._stack(fn, (m.nv,), self._map.config(Q), self._map.tree(V), self._map.tree(A))
+        return self._out(self._map.vec(tau), single)
 
     # ------------------------------------------------------------------------ kinematics
     def _task_vec(self, X: np.ndarray) -> np.ndarray:
@@ -306,7 +235,7 @@ class RobotModel:
                 Jt = self._R_task.T @ Jt
             else:
                 Jt = (self._R_task.T @ Jt.reshape(B, rows // 3, 3, nt)).reshape(B, rows, nt)
-        return Jt if self._identity else Jt @ self._G
+        return Jt if self._map.identity else Jt @ self._map.G
 
     def fk(self, q: np.ndarray) -> np.ndarray:
         """End-effector position in the task frame [m], shape (3,) or (B, 3)."""
@@ -317,7 +246,7 @@ class RobotModel:
             pin.forwardKinematics(m, d, qc)
             return pin.updateFramePlacement(m, d, fid).translation
 
-        x = self._stack(pos, (3,), self._qc(Q))
+        x = self._stack(pos, (3,), self._map.config(Q))
         return self._out(self._task_vec(x - self._p_task), single)
 
     def jacobian(self, q: np.ndarray, full: bool = False) -> np.ndarray:
@@ -334,7 +263,7 @@ class RobotModel:
         m, d, fid = self._model, self._data, self._ee_id
         rows = 6 if full else 3
         fn = lambda qc: pin.computeFrameJacobian(m, d, qc, fid, _LWA)[:rows]  # noqa: E731
-        Jt = self._stack(fn, (rows, m.nv), self._qc(Q))
+        Jt = self._stack(fn, (rows, m.nv), self._map.config(Q))
         return self._out(self._task_jac(Jt), single)
 
     def jacobian_dot(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -347,14 +276,14 @@ class RobotModel:
             pin.updateFramePlacement(m, d, fid)
             return pin.getFrameJacobianTimeVariation(m, d, fid, _LWA)[:3]
 
-        Jd = self._stack(jdot, (3, m.nv), self._qc(Q), self._tree(V))
+        Jd = self._stack(jdot, (3, m.nv), self._map.config(Q), self._map.tree(V))
         return self._out(self._task_jac(Jd), single)
 
     # ------------------------------------------------------------------------- hot path
     def _check_symmetric_fill(self) -> bool:
         """Whether computeAllTerms leaves the lower triangle of M empty (version dependent)."""
         rng = np.random.default_rng(0)
-        qc = self._config(rng.uniform(-1.0, 1.0, (1, self._model.nv)))[0]
+        qc = self._map.config(rng.uniform(-1.0, 1.0, (1, self.nv)))[0]
         pin.computeAllTerms(self._model, self._data, qc, np.zeros(self._model.nv))
         M = self._data.M
         return not np.allclose(M, M.T, rtol=0.0, atol=1e-15 * max(1.0, np.abs(M).max()))
@@ -375,7 +304,7 @@ class RobotModel:
             Read-only copies: M, Cv, g, J, Jdot_v (= J̇ v), x, xdot (task frame) and C.
         """
         Q, V, _ = self._pair(q, v)
-        Qc, Vt = self._qc(Q), self._tree(V)
+        Qc, Vt = self._map.config(Q), self._map.tree(V)
         B, nt = Q.shape[0], self._model.nv
         m, d, fid = self._model, self._data, self._ee_id
         Mt, Jt = np.empty((B, nt, nt)), np.empty((B, 3, nt))
@@ -393,11 +322,11 @@ class RobotModel:
         if not self._world_task:
             kin[:, 0] -= self._p_task
             kin = kin @ self._R_task
-        dyn = self._vec(dyn)
+        dyn = self._map.vec(dyn)
         J = self._task_jac(Jt)
         C = self.coriolis_matrix(Q, V) if coriolis_matrix else None
         return DynamicsTerms(
-            M=readonly(self._mat(Mt)),
+            M=readonly(self._map.mat(Mt)),
             Cv=readonly(dyn[:, 0] - dyn[:, 1]),
             g=readonly(dyn[:, 1]),
             J=readonly(J),
@@ -410,7 +339,12 @@ class RobotModel:
     # ------------------------------------------------------------------ model variants
     def _with_model(self, model: pin.Model) -> RobotModel:
         return RobotModel(
-            model, self._G, self.ee_frame, self.task_frame, self.name, self.urdf_path,
+            model,
+            self._map.G,
+            self.ee_frame,
+            self.task_frame,
+            self.name,
+            self.urdf_path,
             self.actuated_names,
         )
 

@@ -96,7 +96,9 @@ def _compensation(cfg: C.CompensationCfg, observers: dict[str, Any]) -> Any:
 
 def _start(cfg: C.SimConfig, robot: RobotModel) -> np.ndarray:
     if cfg.robot.q0 is None:
-        return np.zeros(robot.nv) if robot.name == "phantom" else robot.neutral()
+        zero = np.zeros(robot.nv)
+        inside = (robot.q_lower <= zero) & (zero <= robot.q_upper)
+        return np.where(inside, zero, 0.5 * (robot.q_lower + robot.q_upper))
     q0 = np.asarray(cfg.robot.q0, dtype=float)
     if q0.shape != (robot.nv,):
         raise ConfigError(f"robot.q0: expected {robot.nv} joint values, got {q0.size}")

@@ -109,12 +109,11 @@ class ExcitingCfg(_Strict):
 
     type: Literal["exciting"]
     n_runs: int = Field(1, ge=1)
-    n_harmonics: int = Field(5, ge=1)
+    n_harmonics: int = Field(5, ge=2)
     base_frequency: float = Field(0.1, gt=0)
     v_max: Gain = 1.0
     a_max: Gain = 5.0
     margin: float = Field(0.1, ge=0)
-    amplitude: float | None = Field(None, gt=0)
     seed: int = Field(0, ge=0)
 
 
