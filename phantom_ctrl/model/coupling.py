@@ -217,7 +217,10 @@ class CoordinateMap:
         self.G, self.GT = readonly(G), readonly(G.T.copy())
         self.identity = G.shape == (nt, nt) and np.array_equal(G, np.eye(nt))
         self.nq = model.nq
-        lin_q, lin_v, cs_q, cs_v = [], [], [], []
+        lin_q: list[int] = []
+        lin_v: list[int] = []
+        cs_q: list[int] = []
+        cs_v: list[int] = []
         for j in range(1, model.njoints):
             jm = model.joints[j]
             if jm.nv != 1 or jm.nq not in (1, 2):
@@ -227,8 +230,8 @@ class CoordinateMap:
                 )
             (lin_q if jm.nq == 1 else cs_q).append(jm.idx_q)
             (lin_v if jm.nq == 1 else cs_v).append(jm.idx_v)
-        self._lin_q, self._lin_v = np.array(lin_q, int), np.array(lin_v, int)
-        self._cs_q, self._cs_v = np.array(cs_q, int), np.array(cs_v, int)
+        self._lin_q, self._lin_v = np.array(lin_q, np.intp), np.array(lin_v, np.intp)
+        self._cs_q, self._cs_v = np.array(cs_q, np.intp), np.array(cs_v, np.intp)
 
     def tree(self, X: np.ndarray) -> np.ndarray:
         """Tree coordinates/velocities G x for a stack (B, n) → (B, nv_tree)."""

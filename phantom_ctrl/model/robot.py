@@ -279,6 +279,29 @@ class RobotModel:
         Jd = self._stack(jdot, (3, m.nv), self._map.config(Q), self._map.tree(V))
         return self._out(self._task_jac(Jd), single)
 
+    def task_motion(
+        self, q: np.ndarray, v: np.ndarray, a: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """End-effector position, velocity and acceleration in the task frame for (B, n) states.
+
+        x = fk(q), ẋ = J v, ẍ = J a + J̇ v (one forward-kinematics pass per state): how the
+        engine maps a joint-space reference to task space [m, m/s, m/s²].
+        """
+        Q, V, _ = self._pair(q, v)
+        A, _ = self._batch(a, "a")
+        Qc, Vt, At = self._map.config(Q), self._map.tree(V), self._map.tree(A)
+        m, d, fid = self._model, self._data, self._ee_id
+        out = np.empty((Q.shape[0], 3, 3))
+        for b in range(Q.shape[0]):
+            pin.forwardKinematics(m, d, Qc[b], Vt[b], At[b])
+            out[b, 0] = pin.updateFramePlacement(m, d, fid).translation
+            out[b, 1] = pin.getFrameVelocity(m, d, fid, _LWA).linear
+            out[b, 2] = pin.getFrameClassicalAcceleration(m, d, fid, _LWA).linear
+        out[:, 0] -= self._p_task
+        if not self._world_task:
+            out = out @ self._R_task
+        return out[:, 0], out[:, 1], out[:, 2]
+
     # ------------------------------------------------------------------------- hot path
     def _check_symmetric_fill(self) -> bool:
         """Whether computeAllTerms leaves the lower triangle of M empty (version dependent)."""

@@ -7,6 +7,8 @@ zero-order-hold period [t_{k-1}, t_k] with the applied torque τ_{k-1}, the trap
     ā_k = ½ [M̂_{k-1}⁻¹ (τ_{k-1} − n_{k-1}) + M̂_k⁻¹ (τ_{k-1} − n_k)],  n = Ŝ q̇ + ĝ  [rad/s²]
 
 so that the measured velocity increment is q̇_k − q̇_{k-1} = h (ā_k + Ā_k τ_dist) + O(h³).
+The position increment needs the endpoint-weighted ⅔a_{k-1} + ⅓a_k = ā_k − δ_k/6, with
+δ_k = a_k − a_{k-1} the change of the model acceleration over the period.
 Averaging the state-dependent terms (algorithms.md §0) keeps the discrete observers unbiased
 along a moving trajectory; evaluating them at one end of the period would leave an O(h) bias.
 """
@@ -52,24 +54,29 @@ class ModelAcceleration:
         self.changed = True
         self._n_prev = terms0.Cv + terms0.g
 
-    def step(self, tau: np.ndarray, terms: DynamicsTerms) -> tuple[np.ndarray, np.ndarray]:
+    def step(
+        self, tau: np.ndarray, terms: DynamicsTerms, increment: bool = False
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """Advance to the new sample.
 
         Args:
             tau: Torque applied over the period, (B, n) [N·m].
             terms: Estimate-model terms at the new sample.
+            increment: Also return δ_k = a_k − a_{k-1}.
 
         Returns:
-            (Ā, ā): average inverse inertia, (n, n) or (B, n, n) [1/(kg·m²)], and average model
-            acceleration, (B, n) [rad/s²].
+            (Ā, ā, δ): average inverse inertia, (n, n) or (B, n, n) [1/(kg·m²)]; average model
+            acceleration, (B, n) [rad/s²]; δ_k (B, n) [rad/s²] or None.
         """
         n_new = terms.Cv + terms.g
         n_prev, self._n_prev = self._n_prev, n_new
         self.changed = self._const is None and not np.array_equal(terms.M, self.M)
         if not self.changed:
-            return self.A, matvec(self.A, tau - 0.5 * (n_prev + n_new))
+            delta = matvec(self.A, n_prev - n_new) if increment else None
+            return self.A, matvec(self.A, tau - 0.5 * (n_prev + n_new)), delta
         A_prev = self.A
         self.M = terms.M.copy()
         self.A = np.linalg.inv(self.M)
-        a_bar = 0.5 * (matvec(A_prev, tau - n_prev) + matvec(self.A, tau - n_new))
-        return 0.5 * (A_prev + self.A), a_bar
+        a_prev, a_new = matvec(A_prev, tau - n_prev), matvec(self.A, tau - n_new)
+        delta = a_new - a_prev if increment else None
+        return 0.5 * (A_prev + self.A), 0.5 * (a_prev + a_new), delta

@@ -87,7 +87,7 @@ class DisturbanceKalmanFilter:
         """Advance one period and return τ̂_dist (B, n) [N·m] (read-only copy)."""
         tau = check_update(state, tau_applied, terms, dt, self._batch)
         n = self.n
-        A_bar, a_bar = self._acc.step(tau, terms)
+        A_bar, a_bar, _ = self._acc.step(tau, terms)
         self._refresh(A_bar, dt)
         x_pred = self._x @ self._F.T if A_bar.ndim == 2 else (self._F @ self._x[..., None])[..., 0]
         x_pred[:, :n] += dt * a_bar
@@ -100,6 +100,11 @@ class DisturbanceKalmanFilter:
         P = IKC @ P_pred @ np.swapaxes(IKC, -1, -2) + (K * self.r) @ np.swapaxes(K, -1, -2)
         self._P = 0.5 * (P + np.swapaxes(P, -1, -2))
         return frozen(self._x[:, n:])
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """Posterior covariance P of [q̇; τ_dist], (B, 2n, 2n) (read-only copy)."""
+        return frozen(self._P)
 
     def _refresh(self, A_bar: np.ndarray, dt: float) -> None:
         """Rebuild F and Q when M̂ or dt changed."""

@@ -75,11 +75,24 @@ class ExtendedStateObserver:
         tau = check_update(state, tau_applied, terms, dt, self._batch)
         if dt != self._dt:
             self._set_gains(dt)
-        _, a_bar = self._acc.step(tau, terms)
+        _, a_bar, delta = self._acc.step(tau, terms, increment=self._ORDER == 3)
         z_bar = self._z @ self._Phi.T + a_bar[..., None] * self._Gamma
+        if delta is not None:  # position row: ∫∫a over the period = h²/2 (ā − δ/6) + O(h⁴)
+            z_bar[..., 0] -= (dt * dt / 12.0) * delta
         err = self._measurement(state) - z_bar[..., 0]
         self._z = z_bar + err[..., None] * self._gain
         return frozen(matvec(self._acc.M, self._z[..., -1]))
+
+    def error_matrix(self, dt: float) -> np.ndarray:
+        """Per-joint discrete estimation-error map (I − LC)Φ, shape (n, order, order).
+
+        Its eigenvalues are the error poles, all at β = e^{−ωh} by construction.
+        """
+        self._set_gains(dt)
+        eye = np.eye(self._ORDER)
+        lc = np.zeros((self.n, self._ORDER, self._ORDER))
+        lc[:, :, 0] = self._gain
+        return (eye - lc) @ self._Phi
 
     def _measurement(self, state: State) -> np.ndarray:
         return np.asarray(state.v if self._ORDER == 2 else state.q, dtype=float)
@@ -107,7 +120,9 @@ class PositionExtendedStateObserver(ExtendedStateObserver):
     ż_1 = z_2 + 3ωe, ż_2 = z_3 + b_0 u_0 + 3ω²e, ż_3 = ω³e, so f̂/f = ω³/(s + ω)³. Discrete ZOH
     current estimator with Φ = [[1, h, h²/2], [0, 1, h], [0, 0, 1]], Γ = [h²/2, h, 0]ᵀ and
     L = [1 − β³, 3/(2h)(1 − β)²(1 + β), (1 − β)³/h²]ᵀ (triple pole at β = e^{−ωh}); the update
-    order and u_0 are those of :class:`ExtendedStateObserver`. Initialised at z_1 = q_0,
+    order and u_0 are those of :class:`ExtendedStateObserver`, except that the position row
+    uses the endpoint-weighted ⅔a_{k-1} + ⅓a_k (exact double integral of a linearly varying
+    model acceleration) instead of ā. Initialised at z_1 = q_0,
     z_2 = q̇_0, z_3 = 0. Encoder quantisation is amplified ∝ ω³.
 
     Default ω = 188 rad/s: the −3 dB bandwidth of (ω/(s + ω))³ is 0.510 ω = 96 rad/s, which

@@ -88,7 +88,7 @@ class NonlinearDisturbanceObserver:
     ) -> np.ndarray:
         """Advance one period and return τ̂_dist (B, n) [N·m] (read-only copy)."""
         tau = check_update(state, tau_applied, terms, dt, self._batch)
-        A_bar, a_bar = self._acc.step(tau, terms)
+        A_bar, a_bar, _ = self._acc.step(tau, terms)
         self._refresh(A_bar, dt)
         p = matvec(self.Y, state.v)
         forcing = dt * matvec(self.Y, a_bar)  # = −h L̄ (n̄ − τ_{k-1})

@@ -139,7 +139,9 @@ def test_load_robot_phantom_path_gets_coupling_and_armature(phantom):
     assert robot.pin_model.armature.max() > 0
 
 
-@pytest.mark.parametrize(("name", "nv", "ee"), [("ur5", 6, "tool0"), ("panda", 7, "panda_hand_tcp")])
+@pytest.mark.parametrize(
+    ("name", "nv", "ee"), [("ur5", 6, "tool0"), ("panda", 7, "panda_hand_tcp")]
+)
 def test_load_named_robot(name, nv, ee):
     robot = load_robot(name)
     assert robot.nv == nv and robot.ee_frame == ee

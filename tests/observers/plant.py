@@ -131,7 +131,7 @@ def simulate(observer, plant: Plant, q0, v0, dist, steps: int, amp=None, dt=DT):
     est = [np.zeros_like(q)]
     for k in range(steps):
         t = k * dt
-        tau = plant.torque(t, q, v, amp) + (0.0 if amp is not None else 0.0)
+        tau = plant.torque(t, q, v, amp)
         q, v = plant.step(q, v, tau, dist, t, dt)
         est.append(np.array(observer.update(State(t + dt, q, v), tau, plant.terms(q, v), dt)))
     return np.arange(steps + 1) * dt, np.array(est)

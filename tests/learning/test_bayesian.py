@@ -1,0 +1,180 @@
+import joblib
+import numpy as np
+import pytest
+from sklearn.base import clone
+from sklearn.pipeline import Pipeline
+from sklearn.preprocessing import StandardScaler
+
+from phantom_ctrl.errors import ConfigError, NotFittedError, ShapeError
+from phantom_ctrl.learning import BayesianMLPRegressor
+from phantom_ctrl.learning.mapminmax import MapMinMax
+from phantom_ctrl.learning.network import NetLayout, errors, initnw, jacobian, normal_equations
+
+
+def noisy_sine(n, sigma, seed):
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(-3.0, 3.0, size=(n, 1))
+    return x, np.sin(x[:, 0]) + sigma * rng.standard_normal(n)
+
+
+@pytest.mark.parametrize("sigma", [0.05, 0.2])
+def test_recovers_noise_std_and_gamma_below_n_params(sigma):
+    x, y = noisy_sine(2000, sigma, seed=1)
+    model = BayesianMLPRegressor(random_state=0).fit(x, y)
+    assert model.noise_std_ == pytest.approx(sigma, rel=0.10)
+    assert 0 < model.gamma_ < model.n_params_ == 37
+    assert model.loss_curve_.shape == (model.n_epochs_ + 1,)
+    assert model.stop_reason_ in {"max_epochs", "goal", "min_grad", "mu_max"}
+
+
+def test_noise_std_is_in_target_units():
+    x, y = noisy_sine(1500, 0.1, seed=2)
+    a = BayesianMLPRegressor(random_state=0, max_epochs=300).fit(x, y)
+    b = BayesianMLPRegressor(random_state=0, max_epochs=300).fit(x, 1000.0 * y)
+    assert b.noise_std_ == pytest.approx(1000.0 * a.noise_std_, rel=0.02)
+
+
+def test_regularization_beats_plain_lm_when_overparametrized():
+    def f(x):
+        return np.sin(3.0 * x)
+
+    x_test = np.linspace(-1.0, 1.0, 400)[:, None]
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        x = rng.uniform(-1.0, 1.0, size=(60, 1))
+        y = f(x[:, 0]) + 0.2 * rng.standard_normal(60)
+        kw = {"hidden_layer_sizes": 30, "max_epochs": 400, "random_state": seed}
+        br = BayesianMLPRegressor(**kw).fit(x, y)
+        lm = BayesianMLPRegressor(regularization=False, **kw).fit(x, y)
+        assert br.n_params_ == 91 > 60
+        mse_br = np.mean((br.predict(x_test) - f(x_test[:, 0])) ** 2)
+        mse_lm = np.mean((lm.predict(x_test) - f(x_test[:, 0])) ** 2)
+        assert mse_br < 0.5 * mse_lm
+        assert br.gamma_ < 60
+
+
+def test_deterministic_for_a_seed_and_different_for_another():
+    x, y = noisy_sine(300, 0.1, seed=3)
+    kw = {"max_epochs": 100}
+    p0 = BayesianMLPRegressor(random_state=7, **kw).fit(x, y).predict(x)
+    p1 = BayesianMLPRegressor(random_state=7, **kw).fit(x, y).predict(x)
+    p2 = BayesianMLPRegressor(random_state=8, **kw).fit(x, y).predict(x)
+    np.testing.assert_array_equal(p0, p1)
+    assert not np.array_equal(p0, p2)
+
+
+@pytest.mark.parametrize("direct", [False, True])
+def test_analytic_jacobian_matches_finite_differences(direct):
+    rng = np.random.default_rng(0)
+    layout = NetLayout(n_in=3, n_hidden=4, n_out=2, direct=direct)
+    w = initnw(layout, rng) + 0.1 * rng.standard_normal(layout.n_params)
+    xs = rng.uniform(-1.0, 1.0, size=(25, 3))
+    t = rng.standard_normal((25, 2))
+    gain, offset = np.array([0.3, 4.0]), np.array([1.0, -2.0])
+    jac = jacobian(layout, w, xs, gain)
+    step = 1e-6
+    fd = np.empty_like(jac)
+    for i in range(layout.n_params):
+        dw = np.zeros_like(w)
+        dw[i] = step
+        e_plus = errors(layout, w + dw, xs, t, gain, offset)
+        e_minus = errors(layout, w - dw, xs, t, gain, offset)
+        fd[:, i] = (e_plus - e_minus).ravel() / (2 * step)
+    np.testing.assert_allclose(jac, fd, atol=1e-7, rtol=1e-6)
+    e = errors(layout, w, xs, t, gain, offset).ravel()
+    for n_jobs in (1, 3):
+        jtj, jte, sse = normal_equations(layout, w, xs, t, gain, offset, chunk_rows=7,
+                                         n_jobs=n_jobs)
+        np.testing.assert_allclose(jtj, jac.T @ jac, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(jte, jac.T @ e, rtol=1e-12, atol=1e-12)
+        assert sse == pytest.approx(e @ e)
+
+
+def test_initnw_scales_hidden_layer():
+    layout = NetLayout(n_in=6, n_hidden=12, n_out=3)
+    w1b, w2b = layout.unpack(initnw(layout, np.random.default_rng(0)))
+    w_mag = 2 * 0.7 * 12 ** (1 / 6)
+    np.testing.assert_allclose(np.linalg.norm(w1b[:, :-1], axis=1), w_mag)
+    np.testing.assert_allclose(np.abs(w1b[:, -1]), w_mag * np.abs(np.linspace(-1, 1, 12)))
+    assert np.all(np.abs(w2b) <= 1.0)
+
+
+def test_mapminmax_handles_constant_columns():
+    data = np.array([[0.0, 5.0], [2.0, 5.0], [1.0, 5.0]])
+    m = MapMinMax.fit(data)
+    scaled = m.transform(data)
+    np.testing.assert_allclose(scaled[:, 0], [-1.0, 1.0, 0.0])
+    np.testing.assert_array_equal(scaled[:, 1], 0.0)
+    np.testing.assert_allclose(m.inverse(scaled), data)
+
+
+def test_constant_input_and_output_columns():
+    rng = np.random.default_rng(0)
+    x = np.column_stack([rng.uniform(-1, 1, 200), np.full(200, 3.0)])
+    y = np.column_stack([np.sin(2 * x[:, 0]), np.full(200, -4.0)])
+    model = BayesianMLPRegressor(hidden_layer_sizes=5, max_epochs=200, random_state=0).fit(x, y)
+    pred = model.predict(x)
+    assert np.all(np.isfinite(pred))
+    np.testing.assert_allclose(pred[:, 1], -4.0)
+    assert np.mean((pred[:, 0] - y[:, 0]) ** 2) < 1e-3
+
+
+def test_one_and_two_dimensional_targets():
+    x, y = noisy_sine(200, 0.1, seed=4)
+    kw = {"max_epochs": 50, "random_state": 0}
+    p1 = BayesianMLPRegressor(**kw).fit(x, y).predict(x)
+    p2 = BayesianMLPRegressor(**kw).fit(x, y[:, None]).predict(x)
+    assert p1.shape == (200,) and p2.shape == (200, 1)
+    np.testing.assert_array_equal(p1, p2[:, 0])
+    y3 = np.column_stack([y, 2 * y, -y])
+    assert BayesianMLPRegressor(**kw).fit(x, y3).predict(x).shape == (200, 3)
+
+
+def test_sklearn_clone_params_pipeline_and_joblib(tmp_path):
+    x, y = noisy_sine(200, 0.1, seed=5)
+    model = BayesianMLPRegressor(hidden_layer_sizes=6, max_epochs=40, random_state=3)
+    params = model.get_params()
+    assert clone(model).get_params() == params
+    other = BayesianMLPRegressor().set_params(**params)
+    assert other.get_params() == params
+    pipe = Pipeline([("std", StandardScaler()), ("net", model)]).fit(x, y)
+    assert pipe.score(x, y) > 0.9
+    path = tmp_path / "pipe.joblib"
+    joblib.dump(pipe, path)
+    np.testing.assert_array_equal(joblib.load(path).predict(x), pipe.predict(x))
+    assert hasattr(pipe.named_steps["net"], "coefs_")
+    assert not hasattr(clone(pipe.named_steps["net"]), "coefs_")
+
+
+def test_fitted_arrays_are_read_only():
+    x, y = noisy_sine(100, 0.1, seed=6)
+    model = BayesianMLPRegressor(max_epochs=10, random_state=0).fit(x, y)
+    with pytest.raises(ValueError):
+        model.coefs_[0][0, 0] = 1.0
+    with pytest.raises(ValueError):
+        model.loss_curve_[0] = 1.0
+
+
+def test_validation_fraction_reports_score_without_changing_training_rule():
+    x, y = noisy_sine(500, 0.1, seed=7)
+    model = BayesianMLPRegressor(max_epochs=200, validation_fraction=0.2, random_state=0)
+    model.fit(x, y)
+    assert 0.8 < model.validation_score_ <= 1.0
+    assert BayesianMLPRegressor(max_epochs=5).fit(x, y).validation_score_ is None
+
+
+def test_errors():
+    x, y = noisy_sine(50, 0.1, seed=8)
+    with pytest.raises(NotFittedError):
+        BayesianMLPRegressor().predict(x)
+    model = BayesianMLPRegressor(max_epochs=5, random_state=0).fit(x, y)
+    with pytest.raises(ShapeError):
+        model.predict(np.zeros((3, 2)))
+    with pytest.raises(ShapeError):
+        model.fit(x, y[:-1])
+    with pytest.raises(ShapeError):
+        model.fit(np.full_like(x, np.nan), y)
+    with pytest.raises(ConfigError):
+        BayesianMLPRegressor(hidden_layer_sizes=(4, 4))
+    with pytest.raises(ConfigError):
+        BayesianMLPRegressor(validation_fraction=1.0)

@@ -1,0 +1,77 @@
+"""GMO specifics: equivalence with the NDOB, discrete forms, Christoffel form."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from phantom_ctrl.errors import ConfigError, GainError
+from phantom_ctrl.model.terms import State
+from phantom_ctrl.observers import GeneralizedMomentumObserver, NonlinearDisturbanceObserver
+
+STEP = np.array([0.02, -0.01, 0.015])  # [N·m]
+
+
+def _smooth_dist(s):
+    w = 2 * np.pi
+    return np.array([0.02 * np.sin(w * s), 0.01 * np.cos(3 * w * s), 0.015 * np.sin(2 * w * s + 1)])
+
+
+def _run(sim, obs, dist, steps=1000, coupling=0.0):
+    q0, amp = np.zeros((2, sim.N)), np.array([[0.2, 0.3, 0.25], [0.3, 0.15, 0.2]])
+    return sim.simulate(obs, sim.Plant(inertia_coupling=coupling), q0, amp * np.pi, dist, steps,
+                        amp)
+
+
+def test_tracks_ndob_with_K_O_equal_L(sim):
+    _, gmo = _run(sim, GeneralizedMomentumObserver(sim.N, K_O=95.8), _smooth_dist)
+    _, ndob = _run(sim, NonlinearDisturbanceObserver(sim.N), _smooth_dist)
+    assert np.max(np.abs(gmo - ndob)) <= 0.005 * 0.02  # 0.5 % of the signal amplitude
+
+
+def test_form_A_is_the_explicit_ndob_for_constant_M_hat(sim):
+    _, gmo = _run(sim, GeneralizedMomentumObserver(sim.N, form="A"), _smooth_dist)
+    _, ndob = _run(sim, NonlinearDisturbanceObserver(sim.N), _smooth_dist)
+    np.testing.assert_allclose(gmo, ndob, rtol=0, atol=1e-12)
+
+
+def test_form_B_step_is_the_exact_first_order_response(sim):
+    t, est = _run(sim, GeneralizedMomentumObserver(sim.N, K_O=[95.8, 150.0, 60.0]), lambda s: STEP,
+                  200)
+    expected = STEP * (1 - np.exp(-np.outer(t, [95.8, 150.0, 60.0])))
+    np.testing.assert_allclose(est, np.broadcast_to(expected[:, None], est.shape), atol=1e-8)
+
+
+@pytest.mark.parametrize("form", ["A", "B"])
+def test_christoffel_and_general_forms_agree_for_configuration_dependent_M(form, sim):
+    runs = [
+        _run(sim, GeneralizedMomentumObserver(sim.N, form=form, christoffel=c), _smooth_dist,
+             coupling=0.3)[1]
+        for c in (False, True)
+    ]
+    _, ndob = _run(sim, NonlinearDisturbanceObserver(sim.N, method="implicit"), _smooth_dist,
+                   coupling=0.3)
+    assert np.max(np.abs(runs[0] - runs[1])) <= 1e-8
+    assert np.max(np.abs(runs[0] - ndob)) <= 0.02 * 0.02
+
+
+def test_christoffel_flag_without_C_uses_the_general_form(sim):
+    q0 = np.zeros((1, sim.N))
+    runs = [
+        sim.simulate(GeneralizedMomentumObserver(sim.N, christoffel=c), sim.Plant(), q0, q0,
+                     _smooth_dist, 50)[1]
+        for c in (False, True)
+    ]
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_form_A_stability_limit_and_bad_config(sim):
+    plant, q = sim.Plant(), np.zeros((1, sim.N))
+    obs = GeneralizedMomentumObserver(sim.N, K_O=2500.0, form="A")
+    obs.reset(State(0.0, q, q), plant.terms(q, q))
+    with pytest.raises(GainError, match="K_O"):
+        obs.update(State(1e-3, q, q), q, plant.terms(q, q), 1e-3)
+    with pytest.raises(ConfigError, match="form"):
+        GeneralizedMomentumObserver(sim.N, form="C")
+    with pytest.raises(GainError, match="diagonal"):
+        GeneralizedMomentumObserver(sim.N, K_O=np.full((3, 3), 95.8))
