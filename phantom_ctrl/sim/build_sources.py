@@ -21,10 +21,11 @@ def build_trajectory(
 
     tc = cfg.trajectory
     if isinstance(tc, C.ExcitingCfg):
+        lower, upper, center = _exciting_box(tc, robot, q_start)
         traj = ExcitingTrajectory.random(
-            tc.n_runs, robot.q_lower, robot.q_upper, tc.v_max, tc.a_max,
+            tc.n_runs, lower, upper, tc.v_max, tc.a_max,
             n_harmonics=tc.n_harmonics, base_frequency=tc.base_frequency,
-            duration=cfg.sim.duration, margin=tc.margin, rng_or_seed=tc.seed,
+            duration=cfg.sim.duration, margin=tc.margin, rng_or_seed=tc.seed, q_center=center,
         )
         q0 = np.array(traj.start)
         return traj, q0, np.zeros_like(q0)
@@ -38,6 +39,23 @@ def build_trajectory(
         return traj, q_start[None, :], v0[None, :]
     target = np.asarray(tc.x if tc.x is not None else x0 + np.asarray(tc.offset), dtype=float)
     return SetPoint(target), q_start[None, :], np.zeros((1, robot.nv))
+
+
+def _exciting_box(
+    tc: C.ExcitingCfg, robot: RobotModel, q_start: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Joint box [rad] of an exciting trajectory: centre ± half_range within the limits."""
+    center = q_start if tc.q_center is None else np.asarray(tc.q_center, dtype=float)
+    if center.shape != (robot.nv,):
+        raise ConfigError(f"trajectory.q_center: expected {robot.nv} values, got {center.size}")
+    half = np.broadcast_to(np.asarray(tc.half_range, dtype=float), (robot.nv,))
+    if np.any(half <= tc.margin):
+        raise ConfigError("trajectory.half_range must exceed trajectory.margin [rad]")
+    lower = np.maximum(robot.q_lower, center - half - tc.margin)
+    upper = np.minimum(robot.q_upper, center + half + tc.margin)
+    if np.any(center <= lower) or np.any(center >= upper):
+        raise ConfigError("trajectory.q_center must lie inside the joint limits")
+    return lower, upper, center
 
 
 def build_disturbances(cfg: C.SimConfig, robot: RobotModel, traj: Any) -> tuple[list, float]:

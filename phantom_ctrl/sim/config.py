@@ -105,10 +105,16 @@ class FigureEightCfg(_Strict):
 
 
 class ExcitingCfg(_Strict):
-    """Random finite Fourier series in joint space (algorithms.md §6), one per run."""
+    """Random finite Fourier series in joint space (algorithms.md §6), one per run.
+
+    The series moves within ``half_range`` [rad] of ``q_center`` (default: the start pose),
+    intersected with the joint limits; v_max [rad/s], a_max [rad/s²] bound its derivatives.
+    """
 
     type: Literal["exciting"]
     n_runs: int = Field(1, ge=1)
+    q_center: list[float] | None = None
+    half_range: Gain = 0.4
     n_harmonics: int = Field(5, ge=2)
     base_frequency: float = Field(0.1, gt=0)
     v_max: Gain = 1.0

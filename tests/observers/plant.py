@@ -51,8 +51,10 @@ class Plant:
     def christoffel(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Christoffel Coriolis matrix of M̂(q) (zero for a constant M̂)."""
         u, du = self._u(q), self._du(q)  # du[b, k, i] = ∂u_i/∂q_k
-        dM = M0 * self.inertia_coupling * (
-            du[:, :, :, None] * u[:, None, None, :] + u[:, None, :, None] * du[:, :, None, :]
+        dM = (
+            M0
+            * self.inertia_coupling
+            * (du[:, :, :, None] * u[:, None, None, :] + u[:, None, :, None] * du[:, :, None, :])
         )  # dM[b, k, i, j] = ∂M_ij/∂q_k
         gam = 0.5 * (
             np.einsum("bkij->bijk", dM) + np.einsum("bjik->bijk", dM) - np.einsum("bijk->bijk", dM)
@@ -71,9 +73,14 @@ class Plant:
         B = q.shape[0]
         C = self.christoffel(q, v) if self.inertia_coupling else None
         return DynamicsTerms(
-            M=self.mass(q), Cv=self.coriolis_torque(q, v), g=self.gravity(q),
-            J=np.zeros((B, 3, N)), Jdot_v=np.zeros((B, 3)), x=np.zeros((B, 3)),
-            xdot=np.zeros((B, 3)), C=C,
+            M=self.mass(q),
+            Cv=self.coriolis_torque(q, v),
+            g=self.gravity(q),
+            J=np.zeros((B, 3, N)),
+            Jdot_v=np.zeros((B, 3)),
+            x=np.zeros((B, 3)),
+            xdot=np.zeros((B, 3)),
+            C=C,
         )
 
     def accel(self, q: np.ndarray, v: np.ndarray, force: np.ndarray) -> np.ndarray:

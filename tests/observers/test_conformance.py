@@ -136,8 +136,9 @@ def test_inputs_mutated_after_update_do_not_leak_in(name, sim):
         qk, vk, tau = q + 1e-3 * k * v, v * (1 + 0.01 * k), np.full((1, sim.N), 0.01)
         terms = plant.terms(qk, vk)
         a = obs.update(State(k * sim.DT, qk, vk), tau, terms, sim.DT)
-        b = twin.update(State(k * sim.DT, qk.copy(), vk.copy()), tau.copy(), plant.terms(qk, vk),
-                        sim.DT)
+        b = twin.update(
+            State(k * sim.DT, qk.copy(), vk.copy()), tau.copy(), plant.terms(qk, vk), sim.DT
+        )
         np.testing.assert_array_equal(a, b)
         for arr in (qk, vk, tau, terms.M, terms.Cv, terms.g):  # an engine reusing its buffers
             arr[...] = 7.0

@@ -13,8 +13,9 @@ H = 1e-3
 
 def _run(sim, obs, dist, steps, coupling=0.0):
     q0, amp = np.zeros((1, sim.N)), np.full((1, sim.N), 0.2)
-    return sim.simulate(obs, sim.Plant(inertia_coupling=coupling), q0, amp * np.pi, dist, steps,
-                        amp)
+    return sim.simulate(
+        obs, sim.Plant(inertia_coupling=coupling), q0, amp * np.pi, dist, steps, amp
+    )
 
 
 @pytest.mark.parametrize("omega", [96.0, 150.0])

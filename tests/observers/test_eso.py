@@ -18,12 +18,12 @@ def test_error_poles_sit_at_beta(cls, sim):
     beta = np.exp(-omega * 1e-3)[:, None]
     # a repeated pole is ill-conditioned: the eigenvalues scatter by ~eps^(1/order)
     np.testing.assert_allclose(np.abs(poles - beta), 0, atol=1e-4)
-    np.testing.assert_allclose(np.prod(poles, axis=1).real, beta[:, 0] ** poles.shape[1],
-                               rtol=1e-9)
+    np.testing.assert_allclose(np.prod(poles, axis=1).real, beta[:, 0] ** poles.shape[1], rtol=1e-9)
 
 
-@pytest.mark.parametrize(("cls", "omega"), [(ExtendedStateObserver, 149.0),
-                                            (PositionExtendedStateObserver, 188.0)])
+@pytest.mark.parametrize(
+    ("cls", "omega"), [(ExtendedStateObserver, 149.0), (PositionExtendedStateObserver, 188.0)]
+)
 def test_defaults_are_bandwidth_matched(cls, omega, sim):
     order = cls(sim.N).error_matrix(1e-3).shape[-1]
     np.testing.assert_allclose(cls(sim.N).omega, omega)
@@ -36,8 +36,9 @@ def test_non_diagonal_inertia_is_decoupled_by_full_b0(cls, sim):
     # remaining error is the ESO's lag behind f = M̂(q)⁻¹ τ_dist, which varies with q.
     d = np.array([0.02, -0.01, 0.015])
     q0, amp = np.zeros((1, sim.N)), np.full((1, sim.N), 0.2)
-    _, est = sim.simulate(cls(sim.N), sim.Plant(inertia_coupling=0.5), q0, amp * np.pi,
-                          lambda s: d, 300, amp)
+    _, est = sim.simulate(
+        cls(sim.N), sim.Plant(inertia_coupling=0.5), q0, amp * np.pi, lambda s: d, 300, amp
+    )
     np.testing.assert_allclose(est[-1, 0], d, rtol=5e-3)
 
 

@@ -19,14 +19,19 @@ def _smooth_dist(s):
 
 def _run(sim, obs, dist, steps=1000, coupling=0.0):
     q0, amp = np.zeros((2, sim.N)), np.array([[0.2, 0.3, 0.25], [0.3, 0.15, 0.2]])
-    return sim.simulate(obs, sim.Plant(inertia_coupling=coupling), q0, amp * np.pi, dist, steps,
-                        amp)
+    return sim.simulate(
+        obs, sim.Plant(inertia_coupling=coupling), q0, amp * np.pi, dist, steps, amp
+    )
 
 
 def test_tracks_ndob_with_K_O_equal_L(sim):
-    _, gmo = _run(sim, GeneralizedMomentumObserver(sim.N, K_O=95.8), _smooth_dist)
+    t, gmo = _run(sim, GeneralizedMomentumObserver(sim.N, K_O=95.8), _smooth_dist)
     _, ndob = _run(sim, NonlinearDisturbanceObserver(sim.N), _smooth_dist)
-    assert np.max(np.abs(gmo - ndob)) <= 0.005 * 0.02  # 0.5 % of the signal amplitude
+    diff = np.abs(gmo - ndob)
+    assert np.max(diff) <= 0.02 * 0.02  # the initial step: Euler vs exact pole, < 2 %
+    # smooth part: the Euler pole 1 − hL is ~5 % faster than e^{−hL}, a lag difference of
+    # ~0.05·ω/L of the 3 Hz component's amplitude; allow 1 % of the largest amplitude
+    assert np.max(diff[t > 0.1]) <= 0.01 * 0.02
 
 
 def test_form_A_is_the_explicit_ndob_for_constant_M_hat(sim):
@@ -36,8 +41,9 @@ def test_form_A_is_the_explicit_ndob_for_constant_M_hat(sim):
 
 
 def test_form_B_step_is_the_exact_first_order_response(sim):
-    t, est = _run(sim, GeneralizedMomentumObserver(sim.N, K_O=[95.8, 150.0, 60.0]), lambda s: STEP,
-                  200)
+    t, est = _run(
+        sim, GeneralizedMomentumObserver(sim.N, K_O=[95.8, 150.0, 60.0]), lambda s: STEP, 200
+    )
     expected = STEP * (1 - np.exp(-np.outer(t, [95.8, 150.0, 60.0])))
     np.testing.assert_allclose(est, np.broadcast_to(expected[:, None], est.shape), atol=1e-8)
 
@@ -45,21 +51,30 @@ def test_form_B_step_is_the_exact_first_order_response(sim):
 @pytest.mark.parametrize("form", ["A", "B"])
 def test_christoffel_and_general_forms_agree_for_configuration_dependent_M(form, sim):
     runs = [
-        _run(sim, GeneralizedMomentumObserver(sim.N, form=form, christoffel=c), _smooth_dist,
-             coupling=0.3)[1]
+        _run(
+            sim,
+            GeneralizedMomentumObserver(sim.N, form=form, christoffel=c),
+            _smooth_dist,
+            coupling=0.3,
+        )[1]
         for c in (False, True)
     ]
-    _, ndob = _run(sim, NonlinearDisturbanceObserver(sim.N, method="implicit"), _smooth_dist,
-                   coupling=0.3)
     assert np.max(np.abs(runs[0] - runs[1])) <= 1e-8
-    assert np.max(np.abs(runs[0] - ndob)) <= 0.02 * 0.02
+    # both are the discrete first-order filter of τ_dist, whatever M̂(q) does
+    a = np.exp(-95.8e-3) if form == "B" else 1 - 95.8e-3
+    ref = [np.zeros(sim.N)]
+    for k in range(1, runs[0].shape[0]):
+        ref.append(a * ref[-1] + (1 - a) * _smooth_dist((k - 0.5) * 1e-3))
+    ref = np.array(ref)[:, None]
+    assert np.max(np.abs(runs[1] - ref)) <= 1e-6
 
 
 def test_christoffel_flag_without_C_uses_the_general_form(sim):
     q0 = np.zeros((1, sim.N))
     runs = [
-        sim.simulate(GeneralizedMomentumObserver(sim.N, christoffel=c), sim.Plant(), q0, q0,
-                     _smooth_dist, 50)[1]
+        sim.simulate(
+            GeneralizedMomentumObserver(sim.N, christoffel=c), sim.Plant(), q0, q0, _smooth_dist, 50
+        )[1]
         for c in (False, True)
     ]
     np.testing.assert_array_equal(runs[0], runs[1])

@@ -76,6 +76,7 @@ def test_invalid_configuration_raises(sim):
     with pytest.raises(ConfigError, match="method"):
         NonlinearDisturbanceObserver(sim.N, method="rk4")
     with pytest.raises(GainError, match="M_hat"):
-        NonlinearDisturbanceObserver(sim.N, M_hat=np.array([[1e-3, 1e-4, 0], [0, 1e-3, 0], [0, 0, 1e-3]]))
+        asymmetric = np.array([[1e-3, 1e-4, 0], [0, 1e-3, 0], [0, 0, 1e-3]])
+        NonlinearDisturbanceObserver(sim.N, M_hat=asymmetric)
     with pytest.raises(GainError, match="Y"):
         NonlinearDisturbanceObserver(sim.N, Y=np.array([[1.0, 3.0, 0], [-3.0, -1.0, 0], [0, 0, 1]]))
