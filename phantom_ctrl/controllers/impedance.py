@@ -37,15 +37,14 @@ class ImpedanceController:
         self.K = task_gain(stiffness, "stiffness")
         self.D = task_gain(2.0 * np.sqrt(self.K) if damping is None else damping, "damping")
         self.singular_damping = float(singular_damping)
+        self._KT, self._DT = self.K.T.copy(), self.D.T.copy()
 
     def reset(self, state0: State) -> None:
         """Stateless: nothing to reset."""
 
     def compute(self, state: State, reference: TaskReference, terms: DynamicsTerms) -> np.ndarray:
         """Commanded torque (B, n) [N·m] for the task reference and estimate-model terms."""
-        e = reference.x - terms.x
-        edot = reference.xdot - terms.xdot
-        F = e @ self.K.T + edot @ self.D.T
+        F = (reference.x - terms.x) @ self._KT + (reference.xdot - terms.xdot) @ self._DT
         qdd_ref = solve_jacobian(terms.J, reference.xddot - terms.Jdot_v, self.singular_damping)
         tau = np.einsum("bij,bj->bi", terms.M, qdd_ref)
         tau += terms.Cv + terms.g + np.einsum("bji,bj->bi", terms.J, F)

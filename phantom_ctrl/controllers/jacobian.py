@@ -4,7 +4,26 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["solve_jacobian"]
+__all__ = ["solve_batch", "solve_jacobian"]
+
+try:  # the gufunc behind np.linalg.solve, without its per-call wrapper (~3 µs at B = 1)
+    from numpy.linalg import _umath_linalg
+
+    _solve1 = _umath_linalg.solve1
+except (ImportError, AttributeError):  # pragma: no cover - other numpy layouts
+    _solve1 = None
+
+
+def solve_batch(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Solve A x = b for stacks A (B, n, n), b (B, n) with LAPACK ``gesv``, as np.linalg.solve.
+
+    The same routine as ``np.linalg.solve(A, b[..., None])[..., 0]`` (bit-identical results)
+    called without the wrapper's type and error-state handling: a singular A gives NaN (the
+    simulation's divergence check reports it) instead of LinAlgError. float64 inputs only.
+    """
+    if _solve1 is None or A.dtype != np.float64 or b.dtype != np.float64:
+        return np.linalg.solve(A, b[..., None])[..., 0]
+    return _solve1(A, b, signature="dd->d")
 
 
 def solve_jacobian(J: np.ndarray, rhs: np.ndarray, damping: float = 0.0) -> np.ndarray:
@@ -21,7 +40,7 @@ def solve_jacobian(J: np.ndarray, rhs: np.ndarray, damping: float = 0.0) -> np.n
     """
     B, m, n = J.shape
     if m == n and damping == 0.0:
-        return np.linalg.solve(J, rhs[..., None])[..., 0]
+        return solve_batch(J, rhs)
     JJt = J @ J.transpose(0, 2, 1) + (damping**2) * np.eye(m)
-    y = np.linalg.solve(JJt, rhs[..., None])
-    return (J.transpose(0, 2, 1) @ y)[..., 0]
+    y = solve_batch(JJt, rhs)
+    return (J.transpose(0, 2, 1) @ y[..., None])[..., 0]

@@ -19,12 +19,22 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
-from phantom_ctrl.learning.separation import SeparationMetrics, separation_metrics
+from phantom_ctrl.learning.separation import SeparationMetrics, attach_separation, score_log
 from phantom_ctrl.sim.config import SimConfig, parse_config
 from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.sim.run import simulate
 
-__all__ = ["Params", "FrameworkResult", "collect_training", "run_tests", "run", "write"]
+__all__ = [
+    "Params",
+    "FrameworkResult",
+    "collect_training",
+    "test_configs",
+    "simulate_tests",
+    "evaluate",
+    "run",
+    "write",
+    "metrics_table",
+]
 
 
 class Params(BaseModel):
@@ -103,18 +113,17 @@ def test_configs(params: Params, base: SimConfig) -> dict[str, SimConfig]:
     }
 
 
-def run_tests(params: Params, base: SimConfig, model: Any) -> tuple[dict, dict]:
-    """Run both test scenarios with the model logged as ``tau_nn``; score the separation."""
-    logs, metrics = {}, {}
-    for name, cfg in test_configs(params, base).items():
-        log = simulate(cfg, residual_model=model)
-        keep = log.t >= params.skip_s
-        logs[name] = log
-        metrics[name] = separation_metrics(
-            log["tau_ext_hat"][keep, 0], log["tau_ext"][keep, 0],
-            log[f"tau_hat_{params.observer}"][keep, 0],
-        )
-    return logs, metrics
+def simulate_tests(params: Params, base: SimConfig) -> dict[str, RunLog]:
+    """Run both test scenarios (NDOB compensation, all four sources); no model in the loop."""
+    return {name: simulate(cfg) for name, cfg in test_configs(params, base).items()}
+
+
+def evaluate(
+    params: Params, model: Any, logs: dict[str, RunLog]
+) -> tuple[dict[str, RunLog], dict[str, SeparationMetrics]]:
+    """Attach τ̂_ext = τ̂_dist − NN(x, ẋ) to the test logs and score it per joint."""
+    out = {k: attach_separation(log, model, params.observer) for k, log in logs.items()}
+    return out, {k: score_log(log, params.observer, params.skip_s) for k, log in out.items()}
 
 
 def run(params: Params, base: SimConfig, progress: bool = False) -> FrameworkResult:
@@ -126,7 +135,7 @@ def run(params: Params, base: SimConfig, progress: bool = False) -> FrameworkRes
     t0 = time.perf_counter()
     model.fit(train.X, train.y)
     seconds = time.perf_counter() - t0
-    logs, metrics = run_tests(params, base, model)
+    logs, metrics = evaluate(params, model, simulate_tests(params, base))
     return FrameworkResult(params, train, model, logs, metrics, seconds)
 
 

@@ -18,7 +18,15 @@ if TYPE_CHECKING:
     from phantom_ctrl.learning.bayesian import BayesianMLPRegressor
     from phantom_ctrl.learning.cascade import CascadeForwardRegressor
     from phantom_ctrl.learning.fnn import make_bayesian_fnn, make_fnn
+    from phantom_ctrl.learning.dataset import Dataset
+    from phantom_ctrl.learning.factory import ModelCfg, make_regressor
     from phantom_ctrl.learning.narx import NARXRegressor
+    from phantom_ctrl.learning.separation import (
+        SeparationMetrics,
+        attach_separation,
+        separate,
+        separation_metrics,
+    )
 
 _API = {
     "BayesianMLPRegressor": "phantom_ctrl.learning.bayesian",
@@ -26,9 +34,23 @@ _API = {
     "NARXRegressor": "phantom_ctrl.learning.narx",
     "make_fnn": "phantom_ctrl.learning.fnn",
     "make_bayesian_fnn": "phantom_ctrl.learning.fnn",
+    "Dataset": "phantom_ctrl.learning.dataset",
+    "separate": "phantom_ctrl.learning.separation",
+    "separation_metrics": "phantom_ctrl.learning.separation",
+    "SeparationMetrics": "phantom_ctrl.learning.separation",
+    "attach_separation": "phantom_ctrl.learning.separation",
+    "ModelCfg": "phantom_ctrl.learning.factory",
+    "make_regressor": "phantom_ctrl.learning.factory",
 }
 
 __all__ = [
+    "Dataset",
+    "ModelCfg",
+    "SeparationMetrics",
+    "attach_separation",
+    "make_regressor",
+    "separate",
+    "separation_metrics",
     "BayesianMLPRegressor",
     "CascadeForwardRegressor",
     "NARXRegressor",

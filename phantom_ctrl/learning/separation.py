@@ -7,12 +7,20 @@ internal part τ_int from [x, ẋ]; their difference estimates the external dist
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from phantom_ctrl.errors import ShapeError
+from phantom_ctrl.errors import PhantomCtrlError, ShapeError
+from phantom_ctrl.sim.log import RunLog
 
-__all__ = ["separate", "SeparationMetrics", "separation_metrics"]
+__all__ = [
+    "separate",
+    "SeparationMetrics",
+    "separation_metrics",
+    "attach_separation",
+    "score_log",
+]
 
 
 def separate(tau_dist_hat: np.ndarray, tau_int_hat: np.ndarray) -> np.ndarray:
@@ -68,3 +76,29 @@ def separation_metrics(
     rmse = _rms(tau_ext_hat - tau_ext)
     base = _rms(tau_dist_hat - tau_ext)
     return SeparationMetrics(rmse, rmse / denom, rms_true, base, base / denom)
+
+
+def attach_separation(log: RunLog, model: Any, observer: str = "ndob") -> RunLog:
+    """Add ``tau_nn`` = NN(x, ẋ) and ``tau_ext_hat`` = τ̂_<observer> − NN to a RunLog.
+
+    Valid offline whenever the model was not in the loop (it only separates; the observer or
+    nothing compensated), and then identical to logging it online.
+    """
+    key = f"tau_hat_{observer}"
+    if key not in log.signals:
+        raise PhantomCtrlError(f"log has no estimate {key!r}")
+    K, B, n = log[key].shape
+    X = np.concatenate([log["x"], log["xdot"]], axis=2).reshape(K * B, 6)
+    nn = np.asarray(model.predict(X), dtype=float).reshape(K, B, n)
+    signals = dict(log.signals, tau_nn=nn, tau_ext_hat=log[key] - nn)
+    return RunLog(np.array(log.t), {k: np.array(v) for k, v in signals.items()},
+                  dict(log.metadata))
+
+
+def score_log(log: RunLog, observer: str = "ndob", skip_s: float = 0.0, run: int = 0):
+    """Separation metrics of a log with ``tau_ext_hat`` (rows with t ≥ skip_s)."""
+    keep = log.t >= skip_s
+    return separation_metrics(
+        log["tau_ext_hat"][keep, run], log["tau_ext"][keep, run],
+        log[f"tau_hat_{observer}"][keep, run],
+    )

@@ -14,7 +14,7 @@ Kinematics (J, J̇·v, x, ẋ) are always those of the true robot: the model err
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -39,6 +39,7 @@ class EstimateModel:
     model_error: float = 0.0
     M_hat: np.ndarray | None = None
     robot: RobotModel | None = None
+    _M_batch: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.model_error <= 1.0:
@@ -97,7 +98,9 @@ class EstimateModel:
         k = 1.0 - self.model_error
         B, n = true.Cv.shape
         if self.M_hat is not None:
-            M = np.broadcast_to(self.M_hat, (B, n, n))
+            M = self._M_batch.get(B)  # the read-only (B, n, n) view, made once per batch size
+            if M is None:
+                M = self._M_batch[B] = np.broadcast_to(self.M_hat, (B, n, n))
         else:
             M = src.M
         if k == 1.0:

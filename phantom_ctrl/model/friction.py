@@ -65,6 +65,7 @@ class StribeckFriction:
         ):
             raise GainError(f"smooth_velocity must be None or > 0 [rad/s], got {smooth_velocity}")
         self.sigma = float(sigma)
+        self._dF = self.Fs - self.Fc
         self.smooth_velocity = None if smooth_velocity is None else float(smooth_velocity)
 
     @classmethod
@@ -96,10 +97,19 @@ class StribeckFriction:
         Raises:
             ShapeError: On a wrong shape or non-finite velocities.
         """
-        V = as_batch(v, self.nv, "v")
+        if (
+            type(v) is np.ndarray
+            and v.ndim == 2
+            and v.shape[1] == self.Fc.size
+            and v.dtype == np.float64
+            and np.isfinite(v).all()
+        ):
+            V = v  # the simulator's case: skip the general validation (hot path)
+        else:
+            V = as_batch(v, self.nv, "v")
         s = np.sign(V) if self.smooth_velocity is None else np.tanh(V / self.smooth_velocity)
         stribeck = np.exp(-(np.abs(V / self.vs) ** self.sigma))
-        return s * (self.Fc + (self.Fs - self.Fc) * stribeck) + self.Fv * V
+        return s * (self.Fc + self._dF * stribeck) + self.Fv * V
 
     def __repr__(self) -> str:
         return f"StribeckFriction(n={self.nv}, sigma={self.sigma}, smooth={self.smooth_velocity})"

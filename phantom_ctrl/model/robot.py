@@ -115,6 +115,14 @@ class RobotModel:
         return self._map.G
 
     @property
+    def task_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Pose of the task frame in the world: read-only copies (R (3, 3), p (3,) [m]).
+
+        A task-frame point x maps to the world as ``R @ x + p``.
+        """
+        return readonly(self._R_task.copy()), readonly(self._p_task.copy())
+
+    @property
     def pin_model(self) -> pin.Model:
         """The underlying Pinocchio tree model (treat as read-only)."""
         return self._model
@@ -327,19 +335,39 @@ class RobotModel:
             Read-only copies: M, Cv, g, J, Jdot_v (= J̇ v), x, xdot (task frame) and C.
         """
         Q, V, _ = self._pair(q, v)
+        out = self.terms_unchecked(Q, V)
+        if not coriolis_matrix:
+            return out
+        C = readonly(self.coriolis_matrix(Q, V))
+        return DynamicsTerms(out.M, out.Cv, out.g, out.J, out.Jdot_v, out.x, out.xdot, C)
+
+    def terms_unchecked(self, Q: np.ndarray, V: np.ndarray) -> DynamicsTerms:
+        """:meth:`terms` without input validation, for callers that own their arrays.
+
+        The simulation engine calls this with states it produced and checked itself.
+
+        Args:
+            Q: Finite float64 joint positions, shape (B, n) [rad].
+            V: Finite float64 joint velocities, shape (B, n) [rad/s].
+
+        Returns:
+            As :meth:`terms` (C is None); the arrays are fresh and read-only.
+        """
         Qc, Vt = self._map.config(Q), self._map.tree(V)
         B, nt = Q.shape[0], self._model.nv
         m, d, fid = self._model, self._data, self._ee_id
+        cat, place = pin.computeAllTerms, pin.updateFramePlacement
+        acc, jac = pin.getFrameClassicalAcceleration, pin.getFrameJacobian
         Mt, Jt = np.empty((B, nt, nt)), np.empty((B, 3, nt))
         kin, dyn = np.empty((B, 2, 3)), np.empty((B, 2, nt))  # [x, a_ee], [nle, g]
         for b in range(B):
-            pin.computeAllTerms(m, d, Qc[b], Vt[b])
+            cat(m, d, Qc[b], Vt[b])
             Mt[b] = d.M
             dyn[b, 0] = d.nle
             dyn[b, 1] = d.g
-            kin[b, 0] = pin.updateFramePlacement(m, d, fid).translation
-            kin[b, 1] = pin.getFrameClassicalAcceleration(m, d, fid, _LWA).linear
-            Jt[b] = pin.getFrameJacobian(m, d, fid, _LWA)[:3]
+            kin[b, 0] = place(m, d, fid).translation
+            kin[b, 1] = acc(m, d, fid, _LWA).linear
+            Jt[b] = jac(m, d, fid, _LWA)[:3]
         if self._fill_lower:
             Mt = _sym(Mt)
         if not self._world_task:
@@ -347,17 +375,13 @@ class RobotModel:
             kin = kin @ self._R_task
         dyn = self._map.vec(dyn)
         J = self._task_jac(Jt)
-        C = self.coriolis_matrix(Q, V) if coriolis_matrix else None
-        return DynamicsTerms(
-            M=readonly(self._map.mat(Mt)),
-            Cv=readonly(dyn[:, 0] - dyn[:, 1]),
-            g=readonly(dyn[:, 1]),
-            J=readonly(J),
-            Jdot_v=readonly(kin[:, 1]),
-            x=readonly(kin[:, 0]),
-            xdot=readonly((J @ V[:, :, None])[:, :, 0]),
-            C=None if C is None else readonly(C),
-        )
+        xdot = (J @ V[:, :, None])[:, :, 0]
+        M = self._map.mat(Mt)
+        Cv = dyn[:, 0] - dyn[:, 1]
+        g, Jdot_v, x = dyn[:, 1], kin[:, 1], kin[:, 0]
+        for arr in (M, Cv, g, J, Jdot_v, x, xdot):
+            arr.flags.writeable = False
+        return DynamicsTerms(M=M, Cv=Cv, g=g, J=J, Jdot_v=Jdot_v, x=x, xdot=xdot)
 
     # ------------------------------------------------------------------ model variants
     def _with_model(self, model: pin.Model) -> RobotModel:

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from phantom_ctrl.controllers.jacobian import solve_batch
 from phantom_ctrl.disturbances.base import Disturbance
 from phantom_ctrl.errors import DivergenceError
 from phantom_ctrl.model.robot import RobotModel
@@ -69,14 +70,16 @@ class Plant:
         self.upper = robot.q_upper + settings.divergence_margin
 
     def terms(self, q: np.ndarray, v: np.ndarray) -> DynamicsTerms:
-        """True terms at the states (B, n)."""
-        return self.robot.terms(q, v)
+        """True terms at the states (B, n) (finite float64 arrays the engine produced)."""
+        return self.robot.terms_unchecked(q, v)
 
     def nominal_terms(self, q: np.ndarray, v: np.ndarray, true: DynamicsTerms) -> DynamicsTerms:
         """Terms of the payload-free robot (the true terms when there is no rigid payload)."""
-        return true if self.nominal is None else self.nominal.terms(q, v)
+        return true if self.nominal is None else self.nominal.terms_unchecked(q, v)
 
     def _forces(self, t: float, q: np.ndarray, v: np.ndarray, terms: DynamicsTerms):
+        if not self.disturbances:
+            return None
         ext = np.zeros_like(q)
         internal = np.zeros_like(q)
         F_ext = np.zeros((q.shape[0], 3))
@@ -94,11 +97,15 @@ class Plant:
         return ext, internal, F_ext, F_contact
 
     def _accel(self, t: float, q: np.ndarray, v: np.ndarray, terms: DynamicsTerms, tau):
-        ext, internal, F_ext, F_contact = self._forces(t, q, v, terms)
-        fric = np.zeros_like(q) if self.friction is None else self.friction.torque(v)
-        rhs = tau + ext + internal - terms.Cv - terms.g - fric
-        qdd = np.linalg.solve(terms.M, rhs[..., None])[..., 0]
-        return qdd, (fric, ext, internal, F_ext, F_contact)
+        """q̈ of the true plant and the parts (fric, forces or None) that produced it."""
+        forces = self._forces(t, q, v, terms)
+        rhs = tau if forces is None else tau + forces[0] + forces[1]
+        rhs = rhs - terms.Cv - terms.g
+        fric = None
+        if self.friction is not None:
+            fric = self.friction.torque(v)
+            rhs -= fric
+        return solve_batch(terms.M, rhs), (fric, forces)
 
     def advance(
         self,
@@ -115,7 +122,7 @@ class Plant:
         for s in range(self.substeps):
             ts = t + s * h
             if s > 0:
-                terms = self.robot.terms(q, v)
+                terms = self.robot.terms_unchecked(q, v)
             qdd, parts = self._accel(ts, q, v, terms, tau)
             if s == 0 and want_truth:
                 step = self._truth(q, v, terms, qdd, parts)
@@ -128,7 +135,7 @@ class Plant:
 
     def _rk4(self, t, q, v, h, tau, a1):
         def f(tt, qq, vv):
-            return self._accel(tt, qq, vv, self.robot.terms(qq, vv), tau)[0]
+            return self._accel(tt, qq, vv, self.robot.terms_unchecked(qq, vv), tau)[0]
 
         q2, v2 = q + 0.5 * h * v, v + 0.5 * h * a1
         a2 = f(t + 0.5 * h, q2, v2)
@@ -141,10 +148,17 @@ class Plant:
         return q_new, v_new
 
     def _truth(self, q, v, terms, qdd, parts) -> PlantStep:
-        fric, ext, internal, F_ext, F_contact = parts
+        fric, forces = parts
+        if fric is None:
+            fric = np.zeros_like(q)
+        if forces is None:
+            ext, internal = np.zeros_like(q), np.zeros_like(q)
+            F_ext, F_contact = np.zeros((q.shape[0], 3)), np.zeros((q.shape[0], 3))
+        else:
+            ext, internal, F_ext, F_contact = forces
         nominal = None
         if self.nominal is not None:
-            nominal = self.nominal.terms(q, v)
+            nominal = self.nominal.terms_unchecked(q, v)
             payload = -(
                 np.einsum("bij,bj->bi", terms.M - nominal.M, qdd)
                 + (terms.Cv - nominal.Cv)
@@ -156,6 +170,8 @@ class Plant:
 
     def check(self, q: np.ndarray, v: np.ndarray, t: float) -> None:
         """Raise DivergenceError on a NaN state or a joint far past its limit."""
+        if ((q >= self.lower) & (q <= self.upper)).all() and np.isfinite(v).all():
+            return  # the common case in one pass (NaN fails the comparisons)
         if not (np.isfinite(q).all() and np.isfinite(v).all()):
             raise DivergenceError("simulation diverged: non-finite state", t)
         bad = (q < self.lower) | (q > self.upper)

@@ -1,0 +1,79 @@
+"""Cost of the closed loop: one figure-eight run and a batch of exciting trajectories.
+
+The Phantom with impedance control (Eq. 3), NDOB compensation (Eq. 7), Stribeck friction,
+10 % model error and a 100 Hz log: the configuration of ``configs/figure_eight.yaml`` and
+``configs/exciting.yaml``. Each case is timed several times (the machine is shared); the best
+and the median wall time are printed with the real-time factor (simulated s per wall s).
+
+Run: ``python benchmarks/bench_sim.py [--single-s 20] [--batch-s 2] [--repeats 5]``.
+Prints figures; it is not a timed test. The batch is timed on a shorter horizon than the
+20 s of the paper's data set: the cost per control period does not depend on the horizon,
+so the aggregate real-time factor carries over.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from phantom_ctrl.sim.build import build
+from phantom_ctrl.sim.config import load_config
+
+
+def time_run(path: str, overrides: list[str], repeats: int) -> tuple[list[float], int, int, dict]:
+    """Wall times [s] of ``repeats`` runs, the number of control periods and runs, metrics."""
+    from phantom_ctrl.sim.metrics import summarize
+
+    cfg = load_config(path, overrides)
+    times, log = [], None
+    for _ in range(repeats):
+        built = build(cfg)
+        t0 = time.perf_counter()
+        log = built.simulation.run(built.q0, built.v0, rng=np.random.default_rng(cfg.sim.seed))
+        times.append(time.perf_counter() - t0)
+    assert log is not None
+    periods = int(round(cfg.sim.duration / cfg.sim.dt))
+    return times, periods, log.n_runs, summarize(log)
+
+
+def report(label: str, times: list[float], periods: int, runs: int, sim_s: float) -> None:
+    best, med = min(times), float(np.median(times))
+    print(f"{label}")
+    print(f"  wall time        best {best:8.3f} s   median {med:8.3f} s  ({len(times)} repeats)")
+    print(f"  per period       best {best / periods * 1e6:8.1f} µs  median {med / periods * 1e6:8.1f} µs")
+    if runs > 1:
+        print(f"  per run·period   best {best / periods / runs * 1e6:8.2f} µs")
+    print(f"  real-time factor best {runs * sim_s / best:8.1f}×  median {runs * sim_s / med:8.1f}×"
+          + ("  (aggregate over runs)" if runs > 1 else ""))
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--single-s", type=float, default=20.0, help="figure-eight horizon [s]")
+    p.add_argument("--batch-s", type=float, default=2.0, help="exciting batch horizon [s]")
+    p.add_argument("--batch", type=int, default=38, help="number of exciting trajectories")
+    p.add_argument("--repeats", type=int, default=5)
+    a = p.parse_args()
+
+    times, K, B, m = time_run(
+        "configs/figure_eight.yaml", [f"sim.duration={a.single_s}"], a.repeats
+    )
+    report(f"figure-eight, 1 run, {a.single_s:g} s (impedance + NDOB + friction + log)",
+           times, K, B, a.single_s)
+    print(f"  tracking RMS     {m['tracking_rms_mm'][0]:.4f} mm")
+    times, K, B, _ = time_run(
+        "configs/exciting.yaml",
+        [f"sim.duration={a.batch_s}", f"trajectory.n_runs={a.batch}"],
+        a.repeats,
+    )
+    note = f"{a.batch} exciting trajectories, {a.batch_s:g} s each"
+    if a.batch_s != 20.0:
+        note += " (the 20 s data set costs 20/{:g} = {:g}× this wall time)".format(
+            a.batch_s, 20.0 / a.batch_s)
+    report(note, times, K, B, a.batch_s)
+
+
+if __name__ == "__main__":
+    main()

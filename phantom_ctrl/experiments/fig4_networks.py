@@ -1,0 +1,154 @@
+"""Fig. 4 of the paper: fNN vs cNN vs NARX estimating the external disturbance.
+
+All three learn τ_int from the same free-motion dataset (38 exciting trajectories, targets
+τ_NDOB). fNN and cNN (Bayesian regularisation) map [x, ẋ] → τ_int; NARX (delays 1:2 samples,
+trained open loop on the concatenated runs as the paper did) is evaluated in closed loop,
+feeding back its own predictions — the only honest deployment, because in contact the true
+τ_int is not measurable. τ̂_ext = τ_NDOB − model on the figure-eight and held-out exciting test.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import Field
+
+from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.learning.factory import ModelCfg, make_regressor
+from phantom_ctrl.learning.separation import SeparationMetrics, score_log
+from phantom_ctrl.sim.config import SimConfig
+from phantom_ctrl.sim.log import RunLog
+
+__all__ = ["Params", "Fig4Result", "run", "plot", "write", "NARXSeparator"]
+
+
+class Params(fw.Params):
+    """Framework parameters plus NARX options (delays in samples)."""
+
+    narx_respect_boundaries: bool = False
+    narx_max_epochs: int = Field(200, ge=1)
+
+
+class NARXSeparator:
+    """Closed-loop NARX τ_int estimate over a test log, ``predict_log(log) -> (K, n)``."""
+
+    def __init__(self, narx: Any):
+        self.narx = narx
+
+    def predict_log(self, log: RunLog, observer: str) -> np.ndarray:
+        """Closed-loop prediction; the initial condition is the observer's first samples."""
+        U = np.concatenate([log["x"][:, 0], log["xdot"][:, 0]], axis=1)
+        d = self.narx.max_delay_
+        return self.narx.predict_closed_loop(U, log[f"tau_hat_{observer}"][:d, 0])
+
+
+@dataclass(frozen=True)
+class Fig4Result:
+    """Per model: test logs with τ̂_ext, metrics per test set, training time [s]."""
+
+    logs: dict[str, dict[str, RunLog]]
+    metrics: dict[str, dict[str, SeparationMetrics]]
+    train_seconds: dict[str, float]
+
+
+def _fit_narx(params: Params, train: Any) -> Any:
+    from phantom_ctrl.learning import NARXRegressor
+
+    narx = NARXRegressor(hidden=params.model.hidden, max_epochs=params.narx_max_epochs,
+                         respect_boundaries=params.narx_respect_boundaries,
+                         random_state=params.model.random_state)
+    order = np.lexsort((train.t, train.run))
+    narx.fit(train.X[order], train.y[order], groups=train.run[order])
+    return narx
+
+
+def _attach(log: RunLog, nn: np.ndarray, observer: str) -> RunLog:
+    key = f"tau_hat_{observer}"
+    nn3 = nn[:, None, :]
+    sig = {k: np.array(v) for k, v in log.signals.items()}
+    sig.update(tau_nn=nn3, tau_ext_hat=log[key] - nn3)
+    return RunLog(np.array(log.t), sig, dict(log.metadata))
+
+
+def run(params: Params, base: SimConfig, progress: bool = False) -> Fig4Result:
+    """Collect once, train the three models, separate on both test sets."""
+    train = fw.collect_training(params, base, progress)
+    tests = fw.simulate_tests(params, base)
+    logs: dict[str, dict[str, RunLog]] = {}
+    metrics: dict[str, dict[str, SeparationMetrics]] = {}
+    seconds: dict[str, float] = {}
+    for name, kind in (("fNN", "bayesian"), ("cNN", "cascade")):
+        model = make_regressor(ModelCfg(**dict(params.model.model_dump(), type=kind)))
+        t0 = time.perf_counter()
+        model.fit(train.X, train.y)
+        seconds[name] = time.perf_counter() - t0
+        logs[name], metrics[name] = fw.evaluate(params, model, tests)
+    t0 = time.perf_counter()
+    narx = NARXSeparator(_fit_narx(params, train))
+    seconds["NARX"] = time.perf_counter() - t0
+    logs["NARX"] = {k: _attach(v, narx.predict_log(v, params.observer), params.observer)
+                    for k, v in tests.items()}
+    metrics["NARX"] = {k: score_log(v, params.observer, params.skip_s)
+                       for k, v in logs["NARX"].items()}
+    return Fig4Result(logs, metrics, seconds)
+
+
+def metrics_table(result: Fig4Result) -> str:
+    """Markdown: NRMSE [%] per model, test set and joint, with the observer-alone baseline."""
+    first = next(iter(result.metrics.values()))
+    n = len(next(iter(first.values())).nrmse)
+    head = "| model | test set | " + " | ".join(f"NRMSE j{i + 1} [%]" for i in range(n))
+    rows = [head + " | train time [s] |", "|---" * (n + 3) + "|"]
+    for model, per_set in result.metrics.items():
+        for ts, m in per_set.items():
+            vals = " | ".join(f"{100 * x:.1f}" for x in m.nrmse)
+            rows.append(f"| {model} | {ts} | {vals} | {result.train_seconds[model]:.1f} |")
+    for ts, m in first.items():
+        vals = " | ".join(f"{100 * x:.1f}" for x in m.baseline_nrmse)
+        rows.append(f"| NDOB alone | {ts} | {vals} | – |")
+    return "\n".join(rows)
+
+
+def plot(result: Fig4Result, joint: int = 1) -> Any:
+    """τ̂_ext of each model against the truth on one joint (default joint 2), both test sets."""
+    from phantom_ctrl.viz.plots import _plt
+
+    plt = _plt()
+    sets = list(next(iter(result.logs.values())))
+    fig, axes = plt.subplots(2, len(sets), figsize=(5.5 * len(sets), 5), squeeze=False,
+                             sharex="col")
+    for c, ts in enumerate(sets):
+        ref = next(iter(result.logs.values()))[ts]
+        axes[0, c].plot(ref.t, ref["tau_ext"][:, 0, joint], "k", lw=2, label="true τ_ext")
+        for model, per_set in result.logs.items():
+            log = per_set[ts]
+            est = log["tau_ext_hat"][:, 0, joint]
+            axes[0, c].plot(log.t, est, lw=1, label=model)
+            axes[1, c].plot(log.t, est - log["tau_ext"][:, 0, joint], lw=1, label=model)
+        axes[0, c].set_title(f"Fig. 4, {ts.replace('_', ' ')}: joint {joint + 1}")
+        axes[0, c].set_ylabel("τ_ext [N·m]")
+        axes[1, c].set_ylabel("error [N·m]")
+        axes[1, c].set_xlabel("time [s]")
+        for ax in axes[:, c]:
+            ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def write(result: Fig4Result, out: Path) -> str:
+    """Figure, table, metrics.json; returns the summary."""
+    from phantom_ctrl.sim.output import write_json
+
+    plot(result).savefig(out / "fig4_networks.png", dpi=120)
+    table = metrics_table(result)
+    (out / "metrics.md").write_text(table + "\n")
+    write_json(out / "metrics.json", {
+        "train_seconds": result.train_seconds,
+        **{m: {k: v.as_dict() for k, v in d.items()} for m, d in result.metrics.items()},
+    })
+    return "Fig. 4 (external-disturbance NRMSE):\n" + table

@@ -1,0 +1,103 @@
+"""Figs. 5 and 6 of the paper: the effect of the model error level e on the fNN's separation.
+
+For each e in ``levels`` (paper: 0, 10, 50, 100 %) the framework runs end to end: collect the
+free-motion data with Ŝ = (1 − e)S, ĝ = (1 − e)g, train the fNN, and estimate τ_ext on the
+figure-eight (Fig. 5) and on the held-out exciting trajectory (Fig. 6).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from pydantic import Field
+
+from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.learning.separation import SeparationMetrics
+from phantom_ctrl.sim.config import SimConfig
+from phantom_ctrl.sim.log import RunLog
+
+__all__ = ["Params", "ModelErrorResult", "run", "plot", "write", "metrics_table"]
+
+
+class Params(fw.Params):
+    """Framework parameters plus the model-error levels (fractions in [0, 1])."""
+
+    levels: list[float] = Field(default_factory=lambda: [0.0, 0.1, 0.5, 1.0])
+
+
+@dataclass(frozen=True)
+class ModelErrorResult:
+    """Per level e: the test logs (with τ̂_ext) and their metrics."""
+
+    logs: dict[float, dict[str, RunLog]]
+    metrics: dict[float, dict[str, SeparationMetrics]]
+
+
+def run(params: Params, base: SimConfig, progress: bool = False) -> ModelErrorResult:
+    """Run the framework once per model-error level."""
+    logs, metrics = {}, {}
+    for e in params.levels:
+        if not 0.0 <= e <= 1.0:
+            from phantom_ctrl.errors import ConfigError
+
+            raise ConfigError(f"params.levels: model error {e} is outside [0, 1]")
+        res = fw.run(fw.Params(**dict(params.model_dump(exclude={"levels"}), model_error=e)),
+                     base, progress)
+        logs[e], metrics[e] = res.tests, res.metrics
+    return ModelErrorResult(logs, metrics)
+
+
+def metrics_table(result: ModelErrorResult) -> str:
+    """Markdown: NRMSE [%] per level, test set and joint."""
+    first = next(iter(result.metrics.values()))
+    n = len(next(iter(first.values())).nrmse)
+    head = "| model error | test set | " + " | ".join(f"NRMSE j{i + 1} [%]" for i in range(n))
+    rows = [head + " |", "|---" * (n + 2) + "|"]
+    for e, per_set in result.metrics.items():
+        for ts, m in per_set.items():
+            vals = " | ".join(f"{100 * x:.1f}" for x in m.nrmse)
+            rows.append(f"| {100 * e:.0f} % | {ts} | {vals} |")
+    return "\n".join(rows)
+
+
+def plot(result: ModelErrorResult, test_set: str, joint: int = 1) -> Any:
+    """(a) τ̂_ext per level against the truth, (b) the estimation errors, on one joint."""
+    from phantom_ctrl.viz.plots import _plt
+
+    plt = _plt()
+    fig, (a, b) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    styles = ["-", "--", "-.", ":"]
+    for k, (e, per_set) in enumerate(result.logs.items()):
+        log = per_set[test_set]
+        if k == 0:
+            a.plot(log.t, log["tau_ext"][:, 0, joint], "k", lw=2.2, label="true τ_ext")
+        est = log["tau_ext_hat"][:, 0, joint]
+        a.plot(log.t, est, styles[k % 4], lw=1, label=f"e = {100 * e:.0f} %")
+        b.plot(log.t, est - log["tau_ext"][:, 0, joint], styles[k % 4], lw=1,
+               label=f"e = {100 * e:.0f} %")
+    fig_no = 5 if test_set == "figure_eight" else 6
+    a.set_title(f"Fig. {fig_no}: fNN separation vs model error ({test_set.replace('_', ' ')})")
+    a.set_ylabel(f"joint {joint + 1} τ_ext [N·m]")
+    b.set_ylabel("estimation error [N·m]")
+    b.set_xlabel("time [s]")
+    for ax in (a, b):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def write(result: ModelErrorResult, out: Path) -> str:
+    """Both figures, the table and metrics.json; returns the summary."""
+    from phantom_ctrl.sim.output import write_json
+
+    plot(result, "figure_eight").savefig(out / "fig5_model_error_figure_eight.png", dpi=120)
+    plot(result, "exciting").savefig(out / "fig6_model_error_exciting.png", dpi=120)
+    table = metrics_table(result)
+    (out / "metrics.md").write_text(table + "\n")
+    write_json(out / "metrics.json", {
+        f"{e:g}": {k: v.as_dict() for k, v in d.items()} for e, d in result.metrics.items()
+    })
+    return "Figs. 5/6 (fNN external-disturbance NRMSE vs model error):\n" + table

@@ -1,0 +1,100 @@
+"""The learning curve the paper mentions (§III-C): fNN accuracy vs the number of trajectories.
+
+One free-motion batch of ``max(sizes)`` exciting trajectories is collected; the fNN is trained
+on its first N runs for each N in ``sizes`` and scored on the same two test sets.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import Field
+
+from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.learning.factory import make_regressor
+from phantom_ctrl.learning.separation import SeparationMetrics
+from phantom_ctrl.sim.config import SimConfig
+
+__all__ = ["Params", "LearningCurveResult", "run", "plot", "write", "metrics_table"]
+
+
+class Params(fw.Params):
+    """Framework parameters plus the training-set sizes (numbers of trajectories)."""
+
+    sizes: list[int] = Field(default_factory=lambda: [1, 2, 4, 8, 16, 38])
+
+
+@dataclass(frozen=True)
+class LearningCurveResult:
+    """Per training-set size: metrics per test set, and training time [s]."""
+
+    metrics: dict[int, dict[str, SeparationMetrics]]
+    train_seconds: dict[int, float]
+
+
+def run(params: Params, base: SimConfig, progress: bool = False) -> LearningCurveResult:
+    """Collect once, train on nested subsets, score each."""
+    if not params.sizes or min(params.sizes) < 1:
+        from phantom_ctrl.errors import ConfigError
+
+        raise ConfigError("params.sizes: give positive numbers of trajectories")
+    big = params.model_copy(update={"n_train": max(params.sizes)})
+    data = fw.collect_training(big, base, progress)
+    tests = fw.simulate_tests(params, base)
+    metrics, seconds = {}, {}
+    for n in sorted(set(params.sizes)):
+        sub = data.subset(np.arange(n))
+        model = make_regressor(params.model)
+        t0 = time.perf_counter()
+        model.fit(sub.X, sub.y)
+        seconds[n] = time.perf_counter() - t0
+        metrics[n] = fw.evaluate(params, model, tests)[1]
+    return LearningCurveResult(metrics, seconds)
+
+
+def metrics_table(result: LearningCurveResult) -> str:
+    """Markdown: mean NRMSE over joints [%] per size and test set."""
+    sets = list(next(iter(result.metrics.values())))
+    rows = ["| trajectories | " + " | ".join(f"mean NRMSE {s} [%]" for s in sets)
+            + " | train time [s] |", "|---" * (len(sets) + 2) + "|"]
+    for n, per_set in result.metrics.items():
+        vals = " | ".join(f"{100 * np.nanmean(per_set[s].nrmse):.2f}" for s in sets)
+        rows.append(f"| {n} | {vals} | {result.train_seconds[n]:.1f} |")
+    return "\n".join(rows)
+
+
+def plot(result: LearningCurveResult) -> Any:
+    """Mean NRMSE vs number of training trajectories (log x)."""
+    from phantom_ctrl.viz.plots import _plt
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 3.8))
+    sizes = list(result.metrics)
+    for s in next(iter(result.metrics.values())):
+        ax.plot(sizes, [100 * np.nanmean(result.metrics[n][s].nrmse) for n in sizes], "o-",
+                label=s.replace("_", " "))
+    ax.set_xscale("log")
+    ax.set_xlabel("number of training trajectories (20 s each)")
+    ax.set_ylabel("mean NRMSE of τ̂_ext [%]")
+    ax.set_title("fNN learning curve")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def write(result: LearningCurveResult, out: Path) -> str:
+    """Figure, table, metrics.json; returns the summary."""
+    from phantom_ctrl.sim.output import write_json
+
+    plot(result).savefig(out / "learning_curve.png", dpi=120)
+    table = metrics_table(result)
+    (out / "metrics.md").write_text(table + "\n")
+    write_json(out / "metrics.json", {
+        str(n): {k: v.as_dict() for k, v in d.items()} for n, d in result.metrics.items()
+    })
+    return "Learning curve (fNN):\n" + table
