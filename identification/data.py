@@ -102,7 +102,9 @@ def simulate_data(
 
     Args:
         robot: The true robot.
-        q: Positions (K, n) [rad]; v [rad/s] and a [rad/s²] likewise.
+        q: Positions (K, n) [rad].
+        v: Velocities (K, n) [rad/s].
+        a: Accelerations (K, n) [rad/s²].
         t: Sample times (K,) [s].
         friction: Friction torque τ_f(θ̇) (K, n) [N·m] (e.g. ``StribeckFriction.torque``).
         noise_q: Standard deviation of the position noise [rad].
@@ -142,7 +144,18 @@ def lowpass(x: np.ndarray, dt: float, cutoff: float | None, order: int = 4) -> n
     return filtfilt(b, a, x, axis=0)
 
 
-def condition(data: JointData, cutoff: float | None = 10.0, order: int = 4) -> JointData:
+def _diff(x: np.ndarray, t: np.ndarray, scheme: str) -> np.ndarray:
+    if scheme == "central":
+        return np.gradient(x, t, axis=0)
+    out = np.empty_like(x)
+    out[:-1] = np.diff(x, axis=0) / np.diff(t)[:, None]
+    out[-1] = out[-2]
+    return out
+
+
+def condition(
+    data: JointData, cutoff: float | None = 10.0, order: int = 4, scheme: str = "central"
+) -> JointData:
     """Complete the data: filter θ (or the measured θ̇), then central differences for θ̇, θ̈.
 
     τ is left raw: :func:`identification.estimation.identify` filters τ *and* the regressor
@@ -152,17 +165,22 @@ def condition(data: JointData, cutoff: float | None = 10.0, order: int = 4) -> J
         data: Raw joint data.
         cutoff: Butterworth cutoff [Hz] (≈ 5–10× the top harmonic), or None for no filtering.
         order: Filter order.
+        scheme: ``"central"`` differences, or ``"forward"`` (x_{k+1} − x_k)/h, which inverts
+            the simulator's semi-implicit Euler step v_{k+1} = v_k + h·θ̈_k exactly (a log
+            written every control period, ``log_every: 1``).
 
     Returns:
         Complete data (v and a present).
     """
+    if scheme not in ("central", "forward"):
+        raise ConfigError(f"scheme must be 'central' or 'forward', got {scheme!r}")
     if data.complete:
         return data
     dt = data.dt
     if data.v is None:
         q = lowpass(data.q, dt, cutoff, order)
-        v = np.gradient(q, data.t, axis=0)
+        v = _diff(q, data.t, scheme)
     else:
         q, v = data.q, lowpass(data.v, dt, cutoff, order)
-    a = np.gradient(v, data.t, axis=0)
+    a = _diff(v, data.t, scheme)
     return replace(data, q=q, v=v, a=a)

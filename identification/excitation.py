@@ -134,16 +134,22 @@ class ExcitationProblem:
         b = b - (b @ ell)[..., None] * ell / (ell @ ell)
         amp = np.hypot(a, b)
         worst = np.max(
-            [(amp / self._wl).sum(-1) / self._dq, amp.sum(-1) / self._v,
-             (amp * self._wl).sum(-1) / self._a], axis=0)
+            [
+                (amp / self._wl).sum(-1) / self._dq,
+                amp.sum(-1) / self._v,
+                (amp * self._wl).sum(-1) / self._a,
+            ],
+            axis=0,
+        )
         scale = self._safety / np.where(worst > 0, worst, 1.0)
         a, b = a * scale[..., None], b * scale[..., None]
         period = 1.0 / self.f
         traj = ExcitingTrajectory(self.q_center, a, b, self.f, duration or period)
         shrink = self._tree_shrink(traj)
         if shrink < 1.0:
-            traj = ExcitingTrajectory(self.q_center, a * shrink, b * shrink, self.f,
-                                      duration or period)
+            traj = ExcitingTrajectory(
+                self.q_center, a * shrink, b * shrink, self.f, duration or period
+            )
         return traj
 
     def _tree_shrink(self, traj: ExcitingTrajectory) -> float:
@@ -208,8 +214,13 @@ def design_excitation(
     best_x, best_c = X[np.argmin(costs)], costs.min()
     bounds = [(-1.0, 1.0)] * problem.size
     for i in np.argsort(costs)[:n_restarts]:
-        res = minimize(problem.cost, X[i], method="L-BFGS-B", bounds=bounds,
-                       options={"maxiter": maxiter, "eps": 1e-4})
+        res = minimize(
+            problem.cost,
+            X[i],
+            method="L-BFGS-B",
+            bounds=bounds,
+            options={"maxiter": maxiter, "eps": 1e-4},
+        )
         if res.fun < best_c:
             best_x, best_c = res.x, float(res.fun)
     traj = problem.trajectory(best_x, duration)

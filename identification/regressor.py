@@ -62,7 +62,7 @@ class FrictionTerms:
         return tuple(k for k, v in on.items() if v)
 
     def sign(self, v: np.ndarray) -> np.ndarray:
-        """sign(v) or tanh(v/ε), same shape as v."""
+        """Coulomb column: the sign of v, or tanh(v/ε) when smooth; same shape as v."""
         eps = self.smooth_velocity
         return np.sign(v) if eps is None else np.tanh(v / eps)
 
@@ -140,8 +140,9 @@ class Regressor:
     def _check(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, ...]:
         arrs = [np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a)]
         if any(x.shape != arrs[0].shape or x.shape[1] != self.nv for x in arrs):
-            raise ShapeError(f"q, v, a must share a shape (K, {self.nv}), got "
-                             f"{[np.shape(x) for x in (q, v, a)]}")
+            raise ShapeError(
+                f"q, v, a must share a shape (K, {self.nv}), got {[np.shape(x) for x in (q, v, a)]}"
+            )
         if not all(np.all(np.isfinite(x)) for x in arrs):
             raise ShapeError("q, v or a contains NaN or inf")
         return tuple(arrs)

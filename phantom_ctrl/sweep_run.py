@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import socket
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -28,6 +30,7 @@ class RunOutcome:
         error: ``"ExceptionType: message"`` for a failed run, else ``None``.
         metrics: Flat metrics, units in the names (empty for a failed run).
         wall_s: Wall time of the run [s].
+        worker: ``host:pid`` of the process that ran it.
     """
 
     run_id: str
@@ -35,6 +38,7 @@ class RunOutcome:
     error: str | None
     metrics: dict[str, float]
     wall_s: float
+    worker: str
 
 
 def _float(x: Any) -> float:
@@ -81,8 +85,11 @@ def _as_plain(value: Any) -> Any:
 
 
 def flatten_metrics(metrics: Any, prefix: str = "") -> dict[str, float]:
-    """Flatten an experiment's metrics: nested mappings/dataclasses join with ``_``; lists
-    and arrays (per joint) become ``_j1, _j2, ...``; e.g. ``figure_eight_rmse_Nm_j1``.
+    """Flatten an experiment's metrics into scalar columns.
+
+    Nested mappings and dataclasses (or objects with ``as_dict()``) join their keys with
+    ``_``; lists and arrays (per joint) become ``_j1, _j2, ...``, e.g.
+    ``figure_eight_rmse_Nm_j1`` [N·m]; ``None`` becomes NaN.
     """
     metrics = _as_plain(metrics)
     if isinstance(metrics, dict):
@@ -119,6 +126,7 @@ def execute_run(run_id: str, resolved: dict[str, Any]) -> RunOutcome:
         resolved: A validated config as JSON data (see :class:`phantom_ctrl.sweep_spec.RunSpec`).
     """
     t0 = time.perf_counter()
+    worker = f"{socket.gethostname()}:{os.getpid()}"
     try:
         if "experiment" in resolved:
             metrics = _run_experiment(resolved)
@@ -126,5 +134,5 @@ def execute_run(run_id: str, resolved: dict[str, Any]) -> RunOutcome:
             metrics = _run_sim(resolved)
     except Exception as exc:  # noqa: BLE001 - a sweep records every failure and carries on
         message = f"{type(exc).__name__}: {exc}"
-        return RunOutcome(run_id, "error", message, {}, time.perf_counter() - t0)
-    return RunOutcome(run_id, "ok", None, metrics, time.perf_counter() - t0)
+        return RunOutcome(run_id, "error", message, {}, time.perf_counter() - t0, worker)
+    return RunOutcome(run_id, "ok", None, metrics, time.perf_counter() - t0, worker)

@@ -32,7 +32,8 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.sim.config import parse_config, read_yaml
 
-__all__ = ["SweepConfig", "RunSpec", "Sweep", "load_sweep", "expand", "run_id", "set_path"]
+__all__ = ["SweepConfig", "RunSpec", "Sweep", "load_sweep", "expand", "run_id", "set_path",
+           "get_path"]
 
 
 class SweepConfig(BaseModel):
@@ -60,7 +61,7 @@ class RunSpec:
     Attributes:
         index: Position in the sweep's deterministic order (0-based).
         run_id: Stable id: a hash of the run's own overrides (not of ``fixed`` or the base).
-        overrides: The run's grid/list overrides, dotted key → value.
+        overrides: The run's grid/list overrides, dotted key → value (as written).
         resolved: The validated, fully resolved config (JSON-compatible), what the run executes.
         config_hash: Hash of ``resolved``; a stored result is reused only if it matches.
     """
@@ -116,6 +117,19 @@ def set_path(raw: dict[str, Any], key: str, value: Any) -> None:
         else:
             where = ".".join(parts[:i]) or "<top>"
             raise ConfigError(f"override {key!r}: {where!r} is not a section")
+
+
+def get_path(data: Any, key: str, default: Any = None) -> Any:
+    """``data[a][b][c]`` for ``key = "a.b.c"`` (list indices allowed), or ``default``."""
+    node = data
+    for part in key.split("."):
+        if isinstance(node, dict) and part in node:
+            node = node[part]
+        elif isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        else:
+            return default
+    return node
 
 
 def _validate(raw: dict[str, Any]) -> dict[str, Any]:

@@ -17,11 +17,11 @@ from typing import Any
 import pandas as pd
 
 from phantom_ctrl.sweep_run import RunOutcome
-from phantom_ctrl.sweep_spec import RunSpec, Sweep
+from phantom_ctrl.sweep_spec import RunSpec, Sweep, get_path
 
 __all__ = ["RUN_COLUMNS", "load_record", "store_record", "build_table", "write_table"]
 
-RUN_COLUMNS = ("run_id", "status", "error", "computed", "wall_s")
+RUN_COLUMNS = ("run_id", "status", "error", "computed", "wall_s", "worker")
 
 
 def _atomic_write(path: Path, data: bytes) -> None:
@@ -41,6 +41,7 @@ def store_record(runs_dir: Path, spec: RunSpec, outcome: RunOutcome) -> dict[str
     record = {
         "run_id": spec.run_id, "config_hash": spec.config_hash, "overrides": spec.overrides,
         "status": outcome.status, "error": outcome.error, "wall_s": outcome.wall_s,
+        "worker": outcome.worker,
         "metrics": outcome.metrics, "config": spec.resolved,
     }
     text = json.dumps(record, indent=1, sort_keys=True)  # floats round-trip exactly
@@ -82,6 +83,10 @@ def build_table(sweep: Sweep, records: dict[str, dict[str, Any]],
                 computed: set[str]) -> pd.DataFrame:
     """One row per run in sweep order: run columns, override columns, metric columns.
 
+    Override columns hold each run's resolved value at that key (validated and coerced, e.g.
+    YAML's ``1.0e9`` string as the float it configures; the base's value where a ``list``
+    entry does not set the key), lists and mappings as JSON text.
+
     Args:
         sweep: The expanded sweep.
         records: Run id → stored record, for every run.
@@ -94,9 +99,11 @@ def build_table(sweep: Sweep, records: dict[str, dict[str, Any]],
         "error": [r["error"] for r in rows],
         "computed": [r["run_id"] in computed for r in rows],
         "wall_s": [float(r["wall_s"]) for r in rows],
+        "worker": [str(r.get("worker", "")) for r in rows],
     }
     for key in sweep.keys:
-        table[key] = _override_column([spec.overrides.get(key) for spec in sweep.runs])
+        values = [get_path(s.resolved, key, s.overrides.get(key)) for s in sweep.runs]
+        table[key] = _override_column(values)
     names = list(dict.fromkeys(k for r in rows for k in r["metrics"]))
     for name in names:
         table[name] = [_metric(r["metrics"].get(name)) for r in rows]

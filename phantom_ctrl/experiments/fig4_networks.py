@@ -74,10 +74,19 @@ def _attach(log: RunLog, nn: np.ndarray, observer: str) -> RunLog:
     return RunLog(np.array(log.t), sig, dict(log.metadata))
 
 
-def run(params: Params, base: SimConfig, progress: bool = False) -> Fig4Result:
-    """Collect once, train the three models, separate on both test sets."""
-    train = fw.collect_training(params, base, progress)
-    tests = fw.simulate_tests(params, base)
+def run(
+    params: Params,
+    base: SimConfig,
+    progress: bool = False,
+    train: Any = None,
+    tests: dict[str, RunLog] | None = None,
+) -> Fig4Result:
+    """Collect once, train the three models, separate on both test sets.
+
+    ``train`` (a Dataset) and ``tests`` (test logs) may be passed in to reuse earlier runs.
+    """
+    train = fw.collect_training(params, base, progress) if train is None else train
+    tests = fw.simulate_tests(params, base) if tests is None else tests
     logs: dict[str, dict[str, RunLog]] = {}
     metrics: dict[str, dict[str, SeparationMetrics]] = {}
     seconds: dict[str, float] = {}

@@ -35,10 +35,18 @@ class ModelErrorResult:
     metrics: dict[float, dict[str, SeparationMetrics]]
 
 
-def run(params: Params, base: SimConfig, progress: bool = False) -> ModelErrorResult:
-    """Run the framework once per model-error level."""
+def run(
+    params: Params,
+    base: SimConfig,
+    progress: bool = False,
+    done: dict[float, Any] | None = None,
+) -> ModelErrorResult:
+    """Run the framework once per model-error level (``done``: reuse FrameworkResults by e)."""
     logs, metrics = {}, {}
     for e in params.levels:
+        if done and e in done:
+            logs[e], metrics[e] = done[e].tests, done[e].metrics
+            continue
         if not 0.0 <= e <= 1.0:
             from phantom_ctrl.errors import ConfigError
 

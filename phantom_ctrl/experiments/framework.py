@@ -126,16 +126,23 @@ def evaluate(
     return out, {k: score_log(log, params.observer, params.skip_s) for k, log in out.items()}
 
 
-def run(params: Params, base: SimConfig, progress: bool = False) -> FrameworkResult:
-    """Collect, train, test."""
+def run(
+    params: Params,
+    base: SimConfig,
+    progress: bool = False,
+    train: Dataset | None = None,
+    tests: dict[str, RunLog] | None = None,
+) -> FrameworkResult:
+    """Collect, train, test (``train``/``tests`` may be passed in to reuse earlier runs)."""
     import time
 
-    train = collect_training(params, base, progress)
+    train = collect_training(params, base, progress) if train is None else train
     model = make_regressor(params.model)
     t0 = time.perf_counter()
     model.fit(train.X, train.y)
     seconds = time.perf_counter() - t0
-    logs, metrics = evaluate(params, model, simulate_tests(params, base))
+    tests = simulate_tests(params, base) if tests is None else tests
+    logs, metrics = evaluate(params, model, tests)
     return FrameworkResult(params, train, model, logs, metrics, seconds)
 
 

@@ -36,15 +36,26 @@ class LearningCurveResult:
     train_seconds: dict[int, float]
 
 
-def run(params: Params, base: SimConfig, progress: bool = False) -> LearningCurveResult:
-    """Collect once, train on nested subsets, score each."""
+def run(
+    params: Params,
+    base: SimConfig,
+    progress: bool = False,
+    data: Any = None,
+    tests: dict[str, Any] | None = None,
+) -> LearningCurveResult:
+    """Collect once, train on nested subsets, score each (``data``/``tests`` may be reused)."""
     if not params.sizes or min(params.sizes) < 1:
         from phantom_ctrl.errors import ConfigError
 
         raise ConfigError("params.sizes: give positive numbers of trajectories")
-    big = params.model_copy(update={"n_train": max(params.sizes)})
-    data = fw.collect_training(big, base, progress)
-    tests = fw.simulate_tests(params, base)
+    if data is None:
+        big = params.model_copy(update={"n_train": max(params.sizes)})
+        data = fw.collect_training(big, base, progress)
+    if len(data.runs) < max(params.sizes):
+        from phantom_ctrl.errors import ConfigError
+
+        raise ConfigError(f"params.sizes: the dataset has only {len(data.runs)} trajectories")
+    tests = fw.simulate_tests(params, base) if tests is None else tests
     metrics, seconds = {}, {}
     for n in sorted(set(params.sizes)):
         sub = data.subset(np.arange(n))

@@ -108,8 +108,15 @@ class StribeckFriction:
         else:
             V = as_batch(v, self.nv, "v")
         s = np.sign(V) if self.smooth_velocity is None else np.tanh(V / self.smooth_velocity)
-        stribeck = np.exp(-(np.abs(V / self.vs) ** self.sigma))
-        return s * (self.Fc + self._dF * stribeck) + self.Fv * V
+        r = V / self.vs
+        r = r * r if self.sigma == 2.0 else np.abs(r) ** self.sigma  # |r|² = r·r exactly
+        np.negative(r, out=r)
+        stribeck = np.exp(r, out=r)
+        stribeck *= self._dF
+        stribeck += self.Fc
+        stribeck *= s
+        stribeck += self.Fv * V
+        return stribeck
 
     def __repr__(self) -> str:
         return f"StribeckFriction(n={self.nv}, sigma={self.sigma}, smooth={self.smooth_velocity})"

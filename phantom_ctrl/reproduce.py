@@ -1,0 +1,149 @@
+"""``python -m phantom_ctrl.reproduce [--quick] [--out DIR]``: every paper figure and REPORT.md.
+
+Runs Fig. 3 (observers), the framework at 10 % model error (shared by Fig. 4, the learning
+curve and Fig. 7), Figs. 5/6 (the other model-error levels) and Fig. 7 (virtual fixture), and
+writes the PNG figures and ``REPORT.md`` with every metric table beside what the paper states.
+The configs are the shipped ``configs/*.yaml``; ``--quick`` shrinks the data (8 trajectories of
+10 s, 100 epochs) for a run of about a minute.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from phantom_ctrl.errors import PhantomCtrlError
+
+__all__ = ["reproduce", "main", "CONFIG_DIR", "QUICK"]
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
+QUICK = {
+    "n_train": 8, "train_duration": 10.0, "test_duration": 10.0,
+    "model": {"type": "bayesian", "hidden": 12, "max_epochs": 100, "random_state": 0},
+}
+CLAIMS = {
+    "fig3": "All four observers quickly and accurately estimate the 22 g payload; the ESO needs "
+            "slightly longer, the other three are comparable.",
+    "fig4": "No significant difference between fNN and cNN; NARX much worse (its training data "
+            "are concatenated from separate trajectories).",
+    "curve": "fNN and cNN are already relatively good with 8 exciting trajectories; more data "
+             "improves slowly.",
+    "fig56": "Model error 0, 10, 50 % give no significant difference; 100 % is worse but "
+             "acceptable.",
+    "fig7": "With NDOB compensation the contact force is extremely large; with the fNN the robot "
+            "stays compliant with a much smaller contact force.",
+}
+
+
+def _load(name: str, quick: bool, extra: dict | None = None) -> tuple[Any, Any, Any]:
+    from phantom_ctrl.experiments.registry import parse_experiment
+    from phantom_ctrl.sim.config import read_yaml
+
+    raw = read_yaml(CONFIG_DIR / f"{name}.yaml")
+    if quick and name != "fig3_observers":
+        raw["params"] = dict(raw.get("params") or {}, **QUICK, **(extra or {}))
+    return parse_experiment(raw)
+
+
+def _section(title: str, claim: str, table: str, figures: list[str], command: str) -> str:
+    figs = "\n".join(f"![{f}]({f})" for f in figures)
+    return (f"## {title}\n\n**Paper:** {claim}\n\n**Ours:**\n\n{table}\n\n{figs}\n\n"
+            f"Reproduce alone: `{command}`\n")
+
+
+def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
+    """Run every figure experiment into ``out`` and write ``out/REPORT.md``."""
+    from phantom_ctrl.experiments import fig3_observers, fig4_networks, fig7_virtual_fixture
+    from phantom_ctrl.experiments import fig5_fig6_model_error as fig56
+    from phantom_ctrl.experiments import framework as fw
+    from phantom_ctrl.experiments import learning_curve as lc
+    from phantom_ctrl.sim.output import atomic_output
+
+    t0 = time.perf_counter()
+    sections = []
+    with atomic_output(out) as tmp:
+        mod, base, params = _load("fig3_observers", quick)
+        r3 = fig3_observers.run(params, base)
+        fig3_observers.write(r3, _sub(tmp, "fig3"))
+        sections.append(_section("Fig. 3 — observers", CLAIMS["fig3"],
+                                 fig3_observers.metrics_table(r3), ["fig3/fig3_observers.png"],
+                                 "python -m phantom_ctrl.sim --config configs/fig3_observers.yaml"))
+        _, base, p4 = _load("fig4_networks", quick,
+                            {"narx_max_epochs": 100} if quick else None)
+        fparams = fw.Params(**p4.model_dump(exclude={"narx_respect_boundaries",
+                                                     "narx_max_epochs"}))
+        sizes = [1, 2, 4, 8] if quick else [1, 2, 4, 8, 16, 38]
+        big = fparams.model_copy(update={"n_train": max(fparams.n_train, max(sizes))})
+        data = fw.collect_training(big, base, progress)
+        train = data.subset(range(fparams.n_train))
+        tests = fw.simulate_tests(fparams, base)
+        rf = fw.run(fparams, base, train=train, tests=tests)
+        fw.write(rf, _sub(tmp, "framework"))
+        sections.append(_section("Framework (10 % model error)", "τ̂_ext = τ_NDOB − fNN(x, ẋ) "
+                                 "separates the external disturbance.",
+                                 fw.metrics_table(rf.metrics), ["framework/separation.png"],
+                                 "python -m phantom_ctrl.sim --config configs/framework.yaml"))
+        r4 = fig4_networks.run(p4, base, train=train, tests=tests)
+        fig4_networks.write(r4, _sub(tmp, "fig4"))
+        sections.append(_section("Fig. 4 — fNN vs cNN vs NARX", CLAIMS["fig4"],
+                                 fig4_networks.metrics_table(r4), ["fig4/fig4_networks.png"],
+                                 "python -m phantom_ctrl.sim --config configs/fig4_networks.yaml"))
+        pc = lc.Params(**dict(fparams.model_dump(), sizes=sizes))
+        rc = lc.run(pc, base, data=data, tests=tests)
+        lc.write(rc, _sub(tmp, "learning_curve"))
+        sections.append(_section("Learning curve", CLAIMS["curve"], lc.metrics_table(rc),
+                                 ["learning_curve/learning_curve.png"],
+                                 "python -m phantom_ctrl.sim --config configs/learning_curve.yaml"))
+        _, base56, p56 = _load("fig5_fig6_model_error", quick)
+        r56 = fig56.run(p56, base56, progress, done={fparams.model_error: rf})
+        fig56.write(r56, _sub(tmp, "fig5_fig6"))
+        sections.append(_section("Figs. 5 and 6 — model error", CLAIMS["fig56"],
+                                 fig56.metrics_table(r56),
+                                 ["fig5_fig6/fig5_model_error_figure_eight.png",
+                                  "fig5_fig6/fig6_model_error_exciting.png"],
+                                 "python -m phantom_ctrl.sim --config "
+                                 "configs/fig5_fig6_model_error.yaml"))
+        _, base7, p7 = _load("fig7_virtual_fixture", quick,
+                             {"duration": 6.0} if quick else None)
+        r7 = fig7_virtual_fixture.run(p7, base7, model=rf.model)
+        fig7_virtual_fixture.write(r7, _sub(tmp, "fig7"))
+        sections.append(_section("Fig. 7 — virtual fixture", CLAIMS["fig7"],
+                                 fig7_virtual_fixture.metrics_table(r7),
+                                 ["fig7/fig7_virtual_fixture.png",
+                                  "fig7/fig7_virtual_fixture_saturated.png"],
+                                 "python -m phantom_ctrl.sim --config "
+                                 "configs/fig7_virtual_fixture.yaml"))
+        head = (f"# phantom_ctrl: reproduction report\n\nMode: {'quick' if quick else 'full'}; "
+                f"wall time {time.perf_counter() - t0:.0f} s.\n\n")
+        (tmp / "REPORT.md").write_text(head + "\n".join(sections))
+    return out / "REPORT.md"
+
+
+def _sub(tmp: Path, name: str) -> Path:
+    d = tmp / name
+    d.mkdir(exist_ok=True)
+    return d
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    p = argparse.ArgumentParser(prog="python -m phantom_ctrl.reproduce",
+                                description="Regenerate every paper figure and REPORT.md.")
+    p.add_argument("--quick", action="store_true", help="small data, about a minute")
+    p.add_argument("--out", default="out/reproduce", help="output folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    args = p.parse_args(argv)
+    try:
+        report = reproduce(Path(args.out), args.quick, progress=not args.quiet)
+    except PhantomCtrlError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"report written to {report}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,204 @@
+"""Many configs in parallel: joblib processes locally, or a Dask distributed cluster.
+
+``python -m phantom_ctrl.sweep --config SWEEP.yaml [--out DIR] [--scheduler ADDRESS |
+--local-cluster N] [--n-jobs N]`` expands a sweep config (see :mod:`phantom_ctrl.sweep_spec`)
+into runs, executes the ones not already stored in ``DIR/runs/``, and writes one row per run
+to ``DIR/sweep.parquet``: ``run_id, status, error, computed, wall_s``, the override values
+(e.g. ``estimate.model_error``) and the flattened metrics, units in the names (e.g.
+``tracking_rms_mm``, ``tau_hat_ndob_rms_error_Nm_j2``). A failed run is an ``error`` row and
+does not stop the others. A bad sweep config exits with status 2 and one line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from phantom_ctrl.errors import ConfigError, PhantomCtrlError
+from phantom_ctrl.sweep_run import RunOutcome, execute_run
+from phantom_ctrl.sweep_spec import RunSpec, Sweep, load_sweep
+from phantom_ctrl.sweep_store import build_table, load_record, store_record, write_table
+
+__all__ = ["SweepResult", "run_sweep", "main", "TABLE_NAME"]
+
+TABLE_NAME = "sweep.parquet"
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """A finished sweep.
+
+    Attributes:
+        table: One row per run, in sweep order (also written to ``path``).
+        path: The Parquet file.
+        n_computed: Runs computed in this invocation.
+        n_cached: Runs reused from ``DIR/runs/``.
+    """
+
+    table: pd.DataFrame
+    path: Path
+    n_computed: int
+    n_cached: int
+
+    @property
+    def n_failed(self) -> int:
+        """Runs whose status is ``error``."""
+        return int((self.table["status"] != "ok").sum())
+
+
+@contextmanager
+def _dask_backend(scheduler: str | None, local_cluster: int | None) -> Iterator[None]:
+    """Route joblib to Dask: an existing scheduler, or a loopback-only LocalCluster."""
+    try:
+        import joblib
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise ConfigError("a Dask cluster needs dask[distributed]: "
+                          "pip install 'phantom_ctrl[dask]'") from None
+    if local_cluster is not None:
+        cluster = LocalCluster(n_workers=local_cluster, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None)
+        with cluster, Client(cluster), joblib.parallel_config(backend="dask"):
+            yield
+    else:
+        with Client(scheduler), joblib.parallel_config(backend="dask"):
+            yield
+
+
+@contextmanager
+def _backend(scheduler: str | None, local_cluster: int | None) -> Iterator[None]:
+    if scheduler is not None or local_cluster is not None:
+        with _dask_backend(scheduler, local_cluster):
+            yield
+    else:
+        import joblib
+
+        with joblib.parallel_config(backend="loky"):
+            yield
+
+
+def _execute(todo: list[RunSpec], n_jobs: int, progress: bool) -> Iterator[RunOutcome]:
+    """Outcomes of ``todo`` as they finish (any order), behind a tqdm bar."""
+    from joblib import Parallel, delayed
+    from tqdm import tqdm
+
+    parallel = Parallel(n_jobs=n_jobs, return_as="generator_unordered")
+    outcomes = parallel(delayed(execute_run)(s.run_id, s.resolved) for s in todo)
+    yield from tqdm(outcomes, total=len(todo), desc="sweep", unit="run", disable=not progress)
+
+
+def _check_backend_args(n_jobs: int, scheduler: str | None, local_cluster: int | None) -> None:
+    if scheduler is not None and local_cluster is not None:
+        raise ConfigError("--scheduler and --local-cluster are exclusive")
+    if local_cluster is not None and local_cluster < 1:
+        raise ConfigError(f"--local-cluster: need at least 1 worker, got {local_cluster}")
+    if n_jobs == 0:
+        raise ConfigError("--n-jobs: must be nonzero (-1 = all cores)")
+
+
+def run_sweep(
+    sweep: Sweep | str | Path | dict[str, Any],
+    out: str | Path,
+    *,
+    n_jobs: int = -1,
+    scheduler: str | None = None,
+    local_cluster: int | None = None,
+    progress: bool = False,
+    retry_failed: bool = False,
+) -> SweepResult:
+    """Run a sweep, reusing stored runs, and write its table atomically.
+
+    Args:
+        sweep: A loaded :class:`Sweep`, a sweep YAML path, or a raw sweep mapping.
+        out: Output folder: ``out/runs/<run_id>.json`` per run, ``out/sweep.parquet``.
+        n_jobs: Parallel jobs (joblib semantics: -1 = all cores, 1 = in this process).
+        scheduler: Address of a Dask scheduler (``tcp://host:port``) to run on.
+        local_cluster: Start a loopback-only Dask LocalCluster with this many worker
+            processes (one thread each) for the sweep.
+        progress: Show a tqdm progress bar.
+        retry_failed: Recompute runs whose stored record is an error.
+
+    Raises:
+        ConfigError: An invalid sweep config (raised before any run starts) or backend options.
+    """
+    _check_backend_args(n_jobs, scheduler, local_cluster)
+    if not isinstance(sweep, Sweep):
+        sweep = load_sweep(sweep)
+    out = Path(out)
+    runs_dir = out / "runs"
+    records: dict[str, dict[str, Any]] = {}
+    for spec in sweep.runs:
+        record = load_record(runs_dir, spec)
+        if record is not None and (record["status"] == "ok" or not retry_failed):
+            records[spec.run_id] = record
+    todo = [spec for spec in sweep.runs if spec.run_id not in records]
+    by_id = {spec.run_id: spec for spec in todo}
+    if todo:
+        with _backend(scheduler, local_cluster):
+            for outcome in _execute(todo, n_jobs, progress):
+                records[outcome.run_id] = store_record(runs_dir, by_id[outcome.run_id], outcome)
+    table = build_table(sweep, records, set(by_id))
+    from phantom_ctrl import __version__
+
+    path = write_table(table, out / TABLE_NAME, {"sweep": sweep.source, "version": __version__})
+    return SweepResult(table, path, len(todo), len(sweep.runs) - len(todo))
+
+
+def summary(result: SweepResult) -> str:
+    """Lines for the CLI: counts, and the first failures."""
+    n = len(result.table)
+    lines = [f"{n} runs: {result.n_computed} computed, {result.n_cached} reused; "
+             f"{n - result.n_failed} ok, {result.n_failed} failed"]
+    failed = result.table[result.table["status"] != "ok"]
+    for run, error in list(zip(failed["run_id"], failed["error"], strict=True))[:5]:
+        lines.append(f"  run {run} failed: {error}")
+    lines.append(f"table written to {result.path}")
+    return "\n".join(lines)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m phantom_ctrl.sweep",
+                                description=__doc__.split("\n")[0])
+    p.add_argument("--config", required=True, help="sweep YAML file")
+    p.add_argument("--out", default=None, help="output folder (default: out/<config name>)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="run on a Dask distributed scheduler, e.g. tcp://10.0.0.5:8786")
+    where.add_argument("--local-cluster", type=int, default=None, metavar="N",
+                       help="start a loopback-only Dask LocalCluster with N worker processes")
+    p.add_argument("--n-jobs", type=int, default=-1, help="parallel jobs (default -1: all cores)")
+    p.add_argument("--retry-failed", action="store_true", help="recompute stored failed runs")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the process exit status (2 for a bad sweep config)."""
+    args = _parser().parse_args(argv)
+    out = Path(args.out) if args.out else Path("out") / Path(args.config).stem
+    try:
+        result = run_sweep(args.config, out, n_jobs=args.n_jobs, scheduler=args.scheduler,
+                           local_cluster=args.local_cluster, progress=not args.quiet,
+                           retry_failed=args.retry_failed)
+    except PhantomCtrlError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # e.g. an unreachable --scheduler
+        print(f"error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("error: interrupted (finished runs are stored; rerun to resume)", file=sys.stderr)
+        return 130
+    print(summary(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
