@@ -42,7 +42,8 @@ def report(label: str, times: list[float], periods: int, runs: int, sim_s: float
     best, med = min(times), float(np.median(times))
     print(f"{label}")
     print(f"  wall time        best {best:8.3f} s   median {med:8.3f} s  ({len(times)} repeats)")
-    print(f"  per period       best {best / periods * 1e6:8.1f} µs  median {med / periods * 1e6:8.1f} µs")
+    us = 1e6 / periods
+    print(f"  per period       best {best * us:8.1f} µs  median {med * us:8.1f} µs")
     if runs > 1:
         print(f"  per run·period   best {best / periods / runs * 1e6:8.2f} µs")
     print(f"  real-time factor best {runs * sim_s / best:8.1f}×  median {runs * sim_s / med:8.1f}×"
@@ -70,8 +71,7 @@ def main() -> None:
     )
     note = f"{a.batch} exciting trajectories, {a.batch_s:g} s each"
     if a.batch_s != 20.0:
-        note += " (the 20 s data set costs 20/{:g} = {:g}× this wall time)".format(
-            a.batch_s, 20.0 / a.batch_s)
+        note += f" (the 20 s data set costs {20.0 / a.batch_s:g}× this wall time)"
     report(note, times, K, B, a.batch_s)
 
 

@@ -12,6 +12,7 @@ does not stop the others. A bad sweep config exits with status 2 and one line on
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -54,43 +55,60 @@ class SweepResult:
 
 
 @contextmanager
-def _dask_backend(scheduler: str | None, local_cluster: int | None) -> Iterator[None]:
-    """Route joblib to Dask: an existing scheduler, or a loopback-only LocalCluster."""
+def _client(scheduler: str | None, local_cluster: int | None) -> Iterator[Any]:
+    """A Dask client: of an existing scheduler, or of a loopback-only LocalCluster."""
     try:
-        import joblib
         from dask.distributed import Client, LocalCluster
     except ImportError:
         raise ConfigError("a Dask cluster needs dask[distributed]: "
                           "pip install 'phantom_ctrl[dask]'") from None
-    if local_cluster is not None:
-        cluster = LocalCluster(n_workers=local_cluster, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None)
-        with cluster, Client(cluster), joblib.parallel_config(backend="dask"):
-            yield
-    else:
-        with Client(scheduler), joblib.parallel_config(backend="dask"):
-            yield
+    if local_cluster is None:
+        with Client(scheduler) as client:
+            yield client
+        return
+    cluster = LocalCluster(n_workers=local_cluster, threads_per_worker=1, processes=True,
+                           host="127.0.0.1", dashboard_address=None)
+    with cluster, Client(cluster) as client:
+        yield client
 
 
-@contextmanager
-def _backend(scheduler: str | None, local_cluster: int | None) -> Iterator[None]:
-    if scheduler is not None or local_cluster is not None:
-        with _dask_backend(scheduler, local_cluster):
-            yield
-    else:
-        import joblib
+def _dask_outcomes(todo: list[RunSpec], scheduler: str | None,
+                   local_cluster: int | None) -> Iterator[RunOutcome]:
+    """Run on Dask workers, one task per run; a lost worker is that run's error.
 
-        with joblib.parallel_config(backend="loky"):
-            yield
+    The tasks go straight to the client (``submit`` + ``as_completed``): joblib's Dask backend
+    runs everything in the calling process when the cluster has a single thread in total.
+    """
+    from dask.distributed import as_completed
+
+    with _client(scheduler, local_cluster) as client:
+        futures = {client.submit(execute_run, s.run_id, s.resolved, pure=False): s for s in todo}
+        for future in as_completed(futures):
+            try:
+                yield future.result()
+            except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: record, carry on
+                message = f"{type(exc).__name__}: {exc}"
+                yield RunOutcome(futures[future].run_id, "error", message, {}, math.nan, "")
 
 
-def _execute(todo: list[RunSpec], n_jobs: int, progress: bool) -> Iterator[RunOutcome]:
+def _local_outcomes(todo: list[RunSpec], n_jobs: int) -> Iterator[RunOutcome]:
+    """Run in joblib (loky) worker processes, or in this process for ``n_jobs == 1``."""
+    from joblib import Parallel, delayed, parallel_config
+
+    with parallel_config(backend="loky"):
+        parallel = Parallel(n_jobs=n_jobs, return_as="generator_unordered")
+        yield from parallel(delayed(execute_run)(s.run_id, s.resolved) for s in todo)
+
+
+def _execute(todo: list[RunSpec], n_jobs: int, scheduler: str | None,
+             local_cluster: int | None, progress: bool) -> Iterator[RunOutcome]:
     """Outcomes of ``todo`` as they finish (any order), behind a tqdm bar."""
-    from joblib import Parallel, delayed
     from tqdm import tqdm
 
-    parallel = Parallel(n_jobs=n_jobs, return_as="generator_unordered")
-    outcomes = parallel(delayed(execute_run)(s.run_id, s.resolved) for s in todo)
+    if scheduler is not None or local_cluster is not None:
+        outcomes = _dask_outcomes(todo, scheduler, local_cluster)
+    else:
+        outcomes = _local_outcomes(todo, n_jobs)
     yield from tqdm(outcomes, total=len(todo), desc="sweep", unit="run", disable=not progress)
 
 
@@ -118,7 +136,8 @@ def run_sweep(
     Args:
         sweep: A loaded :class:`Sweep`, a sweep YAML path, or a raw sweep mapping.
         out: Output folder: ``out/runs/<run_id>.json`` per run, ``out/sweep.parquet``.
-        n_jobs: Parallel jobs (joblib semantics: -1 = all cores, 1 = in this process).
+        n_jobs: Local parallel jobs (joblib semantics: -1 = all cores, 1 = in this process);
+            on Dask the cluster's worker threads set the concurrency instead.
         scheduler: Address of a Dask scheduler (``tcp://host:port``) to run on.
         local_cluster: Start a loopback-only Dask LocalCluster with this many worker
             processes (one thread each) for the sweep.
@@ -140,10 +159,8 @@ def run_sweep(
             records[spec.run_id] = record
     todo = [spec for spec in sweep.runs if spec.run_id not in records]
     by_id = {spec.run_id: spec for spec in todo}
-    if todo:
-        with _backend(scheduler, local_cluster):
-            for outcome in _execute(todo, n_jobs, progress):
-                records[outcome.run_id] = store_record(runs_dir, by_id[outcome.run_id], outcome)
+    for outcome in _execute(todo, n_jobs, scheduler, local_cluster, progress) if todo else ():
+        records[outcome.run_id] = store_record(runs_dir, by_id[outcome.run_id], outcome)
     table = build_table(sweep, records, set(by_id))
     from phantom_ctrl import __version__
 
@@ -173,7 +190,8 @@ def _parser() -> argparse.ArgumentParser:
                        help="run on a Dask distributed scheduler, e.g. tcp://10.0.0.5:8786")
     where.add_argument("--local-cluster", type=int, default=None, metavar="N",
                        help="start a loopback-only Dask LocalCluster with N worker processes")
-    p.add_argument("--n-jobs", type=int, default=-1, help="parallel jobs (default -1: all cores)")
+    p.add_argument("--n-jobs", type=int, default=-1,
+                   help="local parallel jobs (default -1: all cores; ignored on Dask)")
     p.add_argument("--retry-failed", action="store_true", help="recompute stored failed runs")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p

@@ -177,7 +177,8 @@ def expand(cfg: SweepConfig, base_raw: dict[str, Any]) -> Sweep:
     for key, value in cfg.fixed.items():
         set_path(fixed, key, copy.deepcopy(value))
     combos = _combinations(cfg)
-    runs, seen = [], {}
+    runs: list[RunSpec] = []
+    seen: dict[str, int] = {}
     for index, overrides in enumerate(combos):
         rid = run_id(overrides)
         if rid in seen:

@@ -200,12 +200,14 @@ def test_rerun_reuses_finished_runs_and_computes_only_new_ones(local, tmp_path):
 
 
 def test_changed_fixed_section_recomputes(local, tmp_path):
-    src, _ = local
+    src, first = local
     out = tmp_path / "changed"
     shutil.copytree(src, out)
     raw = _with(fixed={"sim.duration": 0.2}, list=SMALL["list"][:1])
     result = run_sweep(raw, out, n_jobs=1)
-    assert result.n_computed == 2 and result.table.duration_s.max() < 0.2
+    assert result.n_computed == 2  # same run ids, but their resolved configs changed
+    assert set(result.table.run_id) <= set(first.table.run_id)
+    assert result.table.duration_s.max() < first.table.duration_s.min()
 
 
 def test_dask_local_cluster_gives_the_same_table(local, tmp_path):

@@ -15,13 +15,13 @@ from phantom_ctrl.controllers.compensation import (
 )
 from phantom_ctrl.controllers.impedance import ImpedanceController
 from phantom_ctrl.controllers.pd_gravity import PDGravityController
-from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.errors import ConfigError, FrameNotFound, GainError, ModelError, ShapeError
 from phantom_ctrl.model.estimate import EstimateModel
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.observers.base import make_observer
 from phantom_ctrl.sim import config as C
 from phantom_ctrl.sim.build_sources import build_disturbances, build_friction, build_trajectory
-from phantom_ctrl.sim.engine import Simulation, SimSettings
+from phantom_ctrl.sim.engine import SimSettings, Simulation
 
 __all__ = ["Built", "build", "load_robot_cfg", "load_regressor"]
 
@@ -40,7 +40,12 @@ def load_robot_cfg(cfg: C.RobotCfg) -> RobotModel:
     from phantom_ctrl.model.loading import load_phantom, load_robot
 
     if cfg.urdf is not None:
-        return load_robot(cfg.urdf, ee_frame=cfg.ee_frame, task_frame=cfg.task_frame)
+        try:
+            return load_robot(cfg.urdf, ee_frame=cfg.ee_frame, task_frame=cfg.task_frame)
+        except FrameNotFound:
+            raise
+        except ModelError as exc:
+            raise ModelError(f"robot.urdf: {exc}") from None
     if cfg.name == "phantom" and cfg.ee_frame is None and cfg.task_frame is None:
         return load_phantom()
     if cfg.name == "phantom":
@@ -94,6 +99,16 @@ def _compensation(cfg: C.CompensationCfg, observers: dict[str, Any]) -> Any:
     return LearnedCompensation(load_regressor(cfg.model))
 
 
+def _observers(cfg: C.SimConfig, n: int) -> dict[str, Any]:
+    out = {}
+    for i, o in enumerate(cfg.observer_list()):
+        try:
+            out[o.name] = make_observer(o.name, n, **o.params)
+        except (ConfigError, GainError, ShapeError) as exc:
+            raise type(exc)(f"observers[{i}]: {exc}") from None
+    return out
+
+
 def _start(cfg: C.SimConfig, robot: RobotModel) -> np.ndarray:
     if cfg.robot.q0 is None:
         zero = np.zeros(robot.nv)
@@ -124,7 +139,7 @@ def build(
     robot = load_robot_cfg(cfg.robot) if robot is None else robot
     s = cfg.sim
     settings = SimSettings(s.duration, s.dt, s.substeps, s.integrator, s.log_every, s.saturate)
-    observers = {o.name: make_observer(o.name, robot.nv, **o.params) for o in cfg.observer_list()}
+    observers = _observers(cfg, robot.nv)
     if len(observers) != len(cfg.observer_list()):
         raise ConfigError("observers: each observer may appear only once")
     if residual_model is None and cfg.residual_model is not None:

@@ -17,7 +17,9 @@ __all__ = ["main"]
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m phantom_ctrl.sim", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(
+        prog="python -m phantom_ctrl.sim", description=__doc__.split("\n")[0]
+    )
     p.add_argument("--config", required=True, help="YAML config file")
     p.add_argument("--out", default=None, help="output folder (default: out/<config name>)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",

@@ -220,4 +220,5 @@ def _progress(enabled: bool, total_s: float) -> Any:
         return None
     from tqdm.auto import tqdm
 
-    return tqdm(total=round(total_s, 3), unit="sim s", desc="simulating", leave=False)
+    # disable=None: no bar when stderr is not a terminal (logs, pipes, the CLI under test)
+    return tqdm(total=round(total_s, 3), unit="sim s", desc="simulating", leave=False, disable=None)

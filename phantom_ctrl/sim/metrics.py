@@ -20,7 +20,8 @@ def tracking_rms_mm(log: RunLog) -> np.ndarray:
 def summarize(log: RunLog) -> dict[str, Any]:
     """Per-run metrics: tracking RMS [mm] and each estimate's RMS error [N·m] per joint."""
     out: dict[str, Any] = {
-        "duration_s": float(log.t[-1] - log.t[0]) if len(log.t) > 1 else 0.0,
+        # samples × log interval: the simulated horizon (the last sample is one interval early)
+        "duration_s": float(len(log.t) * (log.t[1] - log.t[0])) if len(log.t) > 1 else 0.0,
         "n_runs": log.n_runs,
         "tracking_rms_mm": tracking_rms_mm(log).tolist(),
         "max_contact_force_N": np.linalg.norm(log["F_contact"], axis=2).max(axis=0).tolist(),

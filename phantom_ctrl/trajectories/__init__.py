@@ -1,8 +1,9 @@
-"""Reference trajectories: exciting Fourier series, the figure-eight of Eq. (9), set points."""
+"""Reference trajectories: exciting series, the figure-eight of Eq. (9), set points, holds."""
 
 from phantom_ctrl.trajectories.base import Reference, Trajectory
 from phantom_ctrl.trajectories.exciting import ExcitingTrajectory
 from phantom_ctrl.trajectories.figure_eight import FigureEight, quintic_blend
+from phantom_ctrl.trajectories.holds import HoldsTrajectory
 from phantom_ctrl.trajectories.setpoint import JointSetPoint, SetPoint
 
 __all__ = [
@@ -13,4 +14,5 @@ __all__ = [
     "quintic_blend",
     "SetPoint",
     "JointSetPoint",
+    "HoldsTrajectory",
 ]

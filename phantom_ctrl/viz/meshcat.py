@@ -230,7 +230,7 @@ def replay(
     for i, region in enumerate(_regions(obstacle)):
         path = f"{OBSTACLE_PATH}/{i}"
         _draw_obstacle(vis, path, region, (R, p), x_task.mean(axis=0), halfspace_size)
-    arrows: list[np.ndarray] = []
+    arrows: list[tuple[np.ndarray, float]] = []
     if "F_contact" in log.signals:
         import meshcat.geometry as mg
 

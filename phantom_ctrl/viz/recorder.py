@@ -136,10 +136,11 @@ class SceneRecorder:
 
     def html(self, title: str = "phantom_ctrl replay") -> str:
         """The self-contained HTML page: three.js bundle plus the recorded commands."""
+        import meshcat
         import umsgpack
-        from meshcat.servers.zmqserver import VIEWER_ROOT
 
-        bundle = (Path(VIEWER_ROOT) / "main.min.js").read_text(encoding="utf-8")
+        dist = Path(meshcat.__file__).parent / "viewer" / "dist"  # meshcat's VIEWER_ROOT
+        bundle = (dist / "main.min.js").read_text(encoding="utf-8")
         encoded = (base64.b64encode(umsgpack.packb(c)).decode("ascii") for c in self.commands())
         commands = ",\n".join(f'"{e}"' for e in encoded)
         # The bundle is a <script> body: make sure nothing in it closes the tag early.

@@ -100,7 +100,7 @@ def _serve() -> None:
     from meshcat.servers import zmqserver as zs
 
     class LoopbackApplication(tornado.web.Application):
-        def listen(self, port: int, address: str = LOOPBACK, **kwargs: Any) -> Any:
+        def listen(self, port: int, address: str | None = None, **kwargs: Any) -> Any:  # type: ignore[override]
             return super().listen(port, address=LOOPBACK, **kwargs)
 
     class LoopbackBridge(zs.ZMQWebSocketBridge):

@@ -52,8 +52,17 @@ def phantom_trajectory(seed=1, duration=20.0):
     """A random rest-to-rest series that also keeps the Phantom's tree joints in range."""
     q_center = np.array([0.0, 0.7, 0.9])
     return ExcitingTrajectory.random(
-        1, [-1.4, 0.2, 0.4], [1.4, 1.2, 1.4], 2.0, 10.0, n_harmonics=5, base_frequency=0.2,
-        duration=duration, margin=0.05, rng_or_seed=seed, q_center=q_center,
+        1,
+        [-1.4, 0.2, 0.4],
+        [1.4, 1.2, 1.4],
+        2.0,
+        10.0,
+        n_harmonics=5,
+        base_frequency=0.2,
+        duration=duration,
+        margin=0.05,
+        rng_or_seed=seed,
+        q_center=q_center,
     )
 
 
@@ -61,3 +70,13 @@ def sample(traj, duration, rate=1000.0):
     t = np.arange(0.0, duration, 1.0 / rate)
     ref = traj.sample(t)
     return t, ref.pos[:, 0], ref.vel[:, 0], ref.acc[:, 0]
+
+
+@pytest.fixture(scope="session")
+def helpers():
+    class H:
+        pass
+
+    h = H()
+    h.true_beta, h.trajectory, h.sample = true_beta, phantom_trajectory, sample
+    return h

@@ -1,0 +1,79 @@
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from identification.__main__ import main
+from phantom_ctrl.model.identified import load_identified
+
+REPO = Path(__file__).resolve().parents[2]
+QUICK = {
+    "robot": "phantom",
+    "regressor": {"smooth_velocity": 0.01},
+    "excitation": {"n_random": 4, "n_restarts": 1, "maxiter": 3},
+    "data": {
+        "source": "simulate",
+        "duration": 5.0,
+        "rate": 200.0,
+        "friction": {
+            "Fc": [0.0049, 0.0031, 0.001],
+            "Fv": [0.06, 0.048, 0.032],
+            "smooth_velocity": 0.01,
+        },
+    },
+    "estimation": {"stribeck": True},
+    "output": "quick.yaml",
+}
+
+
+def _write(tmp_path, cfg):
+    path = tmp_path / "cfg.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    return path
+
+
+def test_cli_prints_the_table_and_writes_a_loadable_file(tmp_path, capsys, phantom):
+    out = tmp_path / "out"
+    assert main(["--config", str(_write(tmp_path, QUICK)), "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "error %" in text and "kg·m²" in text and "base parameters: 14 (8 inertial)" in text
+    model = load_identified(out / "quick.yaml", phantom)
+    assert model.nv == 3
+    doc = yaml.safe_load((out / "quick.yaml").read_text())
+    assert doc["friction"]["stribeck"] is not None
+
+
+@pytest.mark.parametrize(
+    "patch, message",
+    [({"bogus": 1}, "bogus: unknown key"), ({"data": {"source": "log", "path": "/no/file"}}, "")],
+)
+def test_cli_errors_are_one_line_exit_2_no_output(tmp_path, patch, message):
+    cfg = dict(QUICK, **patch)
+    out = tmp_path / "out"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "identification",
+            "--config",
+            str(_write(tmp_path, cfg)),
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and proc.stderr.startswith("error:")
+    assert message in proc.stderr and "Traceback" not in proc.stderr
+    assert not out.exists()
+
+
+def test_shipped_config_is_valid():
+    from identification import load_identification_config
+
+    cfg = load_identification_config(REPO / "configs" / "identification_phantom.yaml")
+    assert cfg.data.source == "simulate" and cfg.excitation is not None

@@ -1,0 +1,69 @@
+"""``python -m phantom_ctrl.viz``: HTML from a log; bad input exits 2, leaving no file."""
+
+import subprocess
+import sys
+
+import pytest
+
+from phantom_ctrl.viz.cli import main
+
+
+def test_writes_html_with_robot_and_obstacle_from_the_config(phantom_parquet, tmp_path, capsys):
+    out = tmp_path / "replay.html"
+    assert main(["--log", str(phantom_parquet), "--html", str(out), "--downsample", "5"]) == 0
+    text = out.read_text(encoding="utf-8")
+    assert "MeshCat.Viewer" in text
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["replay.html"]
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_obstacle_can_be_left_out(phantom_parquet, tmp_path):
+    with_obstacle, without = tmp_path / "a.html", tmp_path / "b.html"
+    assert main(["--log", str(phantom_parquet), "--html", str(with_obstacle)]) == 0
+    assert (
+        main(["--log", str(phantom_parquet), "--html", str(without), "--no-obstacle-from-config"])
+        == 0
+    )
+    assert without.stat().st_size < with_obstacle.stat().st_size
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--log", "{missing}"], "log file not found"),
+        (["--log", "{log}", "--robot", "no_such_robot"], "unknown robot"),
+        (["--log", "{log}", "--robot", "ur5"], "coordinates"),
+        (["--log", "{log}", "--downsample", "0"], "downsample"),
+        (["--log", "{junk}"], "error"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line_and_no_file(
+    args, message, phantom_parquet, tmp_path, capsys
+):
+    junk = tmp_path / "junk.parquet"
+    junk.write_text("not parquet")
+    out = tmp_path / "out.html"
+    subs = {"missing": tmp_path / "missing.parquet", "log": phantom_parquet, "junk": junk}
+    argv = [a.format(**subs) for a in args] + ["--html", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["junk.parquet"]
+
+
+def test_module_entry_point_exit_status(tmp_path):
+    out = tmp_path / "out.html"
+    cmd = [
+        sys.executable,
+        "-m",
+        "phantom_ctrl.viz",
+        "--log",
+        str(tmp_path / "none.parquet"),
+        "--html",
+        str(out),
+    ]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2 and result.stderr.startswith("error: log file not found")
+    assert not out.exists()
+    usage = subprocess.run(cmd[:3], capture_output=True, text=True, timeout=60)
+    assert usage.returncode == 2 and usage.stderr.count("\n") == 1
