@@ -17,7 +17,7 @@ from typing import Any
 
 from phantom_ctrl.errors import PhantomCtrlError
 
-__all__ = ["reproduce", "main", "CONFIG_DIR", "QUICK"]
+__all__ = ["reproduce", "main", "load_experiment", "CONFIG_DIR", "QUICK"]
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
 QUICK = {
@@ -38,7 +38,10 @@ CLAIMS = {
 }
 
 
-def _load(name: str, quick: bool, extra: dict | None = None) -> tuple[Any, Any, Any]:
+def load_experiment(
+    name: str, quick: bool = False, extra: dict | None = None
+) -> tuple[Any, Any, Any]:
+    """(module, base, params) of a shipped experiment config, optionally at quick size."""
     from phantom_ctrl.experiments.registry import parse_experiment
     from phantom_ctrl.sim.config import read_yaml
 
@@ -65,13 +68,13 @@ def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
     t0 = time.perf_counter()
     sections = []
     with atomic_output(out) as tmp:
-        mod, base, params = _load("fig3_observers", quick)
+        mod, base, params = load_experiment("fig3_observers", quick)
         r3 = fig3_observers.run(params, base)
         fig3_observers.write(r3, _sub(tmp, "fig3"))
         sections.append(_section("Fig. 3 — observers", CLAIMS["fig3"],
                                  fig3_observers.metrics_table(r3), ["fig3/fig3_observers.png"],
                                  "python -m phantom_ctrl.sim --config configs/fig3_observers.yaml"))
-        _, base, p4 = _load("fig4_networks", quick,
+        _, base, p4 = load_experiment("fig4_networks", quick,
                             {"narx_max_epochs": 100} if quick else None)
         fparams = fw.Params(**p4.model_dump(exclude={"narx_respect_boundaries",
                                                      "narx_max_epochs"}))
@@ -97,7 +100,7 @@ def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
         sections.append(_section("Learning curve", CLAIMS["curve"], lc.metrics_table(rc),
                                  ["learning_curve/learning_curve.png"],
                                  "python -m phantom_ctrl.sim --config configs/learning_curve.yaml"))
-        _, base56, p56 = _load("fig5_fig6_model_error", quick)
+        _, base56, p56 = load_experiment("fig5_fig6_model_error", quick)
         r56 = fig56.run(p56, base56, progress, done={fparams.model_error: rf})
         fig56.write(r56, _sub(tmp, "fig5_fig6"))
         sections.append(_section("Figs. 5 and 6 — model error", CLAIMS["fig56"],
@@ -106,7 +109,7 @@ def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
                                   "fig5_fig6/fig6_model_error_exciting.png"],
                                  "python -m phantom_ctrl.sim --config "
                                  "configs/fig5_fig6_model_error.yaml"))
-        _, base7, p7 = _load("fig7_virtual_fixture", quick,
+        _, base7, p7 = load_experiment("fig7_virtual_fixture", quick,
                              {"duration": 6.0} if quick else None)
         r7 = fig7_virtual_fixture.run(p7, base7, model=rf.model)
         fig7_virtual_fixture.write(r7, _sub(tmp, "fig7"))

@@ -20,6 +20,7 @@ from phantom_ctrl.experiments.step_metrics import StepMetrics, step_metrics
 from phantom_ctrl.sim.config import SimConfig, parse_config
 from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.sim.run import simulate
+from phantom_ctrl.viz.plots import save_figure
 
 __all__ = ["Params", "Fig3Result", "run", "plot", "write", "metrics_table"]
 
@@ -73,11 +74,9 @@ def metrics_table(result: Fig3Result) -> str:
 
 def plot(result: Fig3Result) -> Any:
     """Tracking error τ̂ − τ_dist of each observer on the loaded joint, over time."""
-    import matplotlib
+    from phantom_ctrl.viz.plots import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     log, j = result.log, result.joint
     fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
     truth = log["tau_dist"][:, 0, j]
@@ -111,7 +110,7 @@ def write(result: Fig3Result, out: Path) -> str:
     from phantom_ctrl.sim.output import write_json
 
     fig = plot(result)
-    fig.savefig(out / "fig3_observers.png", dpi=120)
+    save_figure(fig, out / "fig3_observers.png")
     table = metrics_table(result)
     (out / "metrics.md").write_text(table + "\n")
     write_json(out / "metrics.json", {k: asdict(m) for k, m in result.metrics.items()})

@@ -22,6 +22,7 @@ from phantom_ctrl.learning.factory import ModelCfg, make_regressor
 from phantom_ctrl.learning.separation import SeparationMetrics, score_log
 from phantom_ctrl.sim.config import SimConfig
 from phantom_ctrl.sim.log import RunLog
+from phantom_ctrl.viz.plots import save_figure
 
 __all__ = ["Params", "Fig4Result", "run", "plot", "write", "NARXSeparator"]
 
@@ -124,9 +125,9 @@ def metrics_table(result: Fig4Result) -> str:
 
 def plot(result: Fig4Result, joint: int = 1) -> Any:
     """τ̂_ext of each model against the truth on one joint (default joint 2), both test sets."""
-    from phantom_ctrl.viz.plots import _plt
+    from phantom_ctrl.viz.plots import pyplot
 
-    plt = _plt()
+    plt = pyplot()
     sets = list(next(iter(result.logs.values())))
     fig, axes = plt.subplots(2, len(sets), figsize=(5.5 * len(sets), 5), squeeze=False,
                              sharex="col")
@@ -153,7 +154,7 @@ def write(result: Fig4Result, out: Path) -> str:
     """Figure, table, metrics.json; returns the summary."""
     from phantom_ctrl.sim.output import write_json
 
-    plot(result).savefig(out / "fig4_networks.png", dpi=120)
+    save_figure(plot(result), out / "fig4_networks.png")
     table = metrics_table(result)
     (out / "metrics.md").write_text(table + "\n")
     write_json(out / "metrics.json", {

@@ -17,6 +17,7 @@ from phantom_ctrl.experiments import framework as fw
 from phantom_ctrl.learning.separation import SeparationMetrics
 from phantom_ctrl.sim.config import SimConfig
 from phantom_ctrl.sim.log import RunLog
+from phantom_ctrl.viz.plots import save_figure
 
 __all__ = ["Params", "ModelErrorResult", "run", "plot", "write", "metrics_table"]
 
@@ -72,9 +73,9 @@ def metrics_table(result: ModelErrorResult) -> str:
 
 def plot(result: ModelErrorResult, test_set: str, joint: int = 1) -> Any:
     """(a) τ̂_ext per level against the truth, (b) the estimation errors, on one joint."""
-    from phantom_ctrl.viz.plots import _plt
+    from phantom_ctrl.viz.plots import pyplot
 
-    plt = _plt()
+    plt = pyplot()
     fig, (a, b) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
     styles = ["-", "--", "-.", ":"]
     for k, (e, per_set) in enumerate(result.logs.items()):
@@ -101,8 +102,8 @@ def write(result: ModelErrorResult, out: Path) -> str:
     """Both figures, the table and metrics.json; returns the summary."""
     from phantom_ctrl.sim.output import write_json
 
-    plot(result, "figure_eight").savefig(out / "fig5_model_error_figure_eight.png", dpi=120)
-    plot(result, "exciting").savefig(out / "fig6_model_error_exciting.png", dpi=120)
+    save_figure(plot(result, "figure_eight"), out / "fig5_model_error_figure_eight.png")
+    save_figure(plot(result, "exciting"), out / "fig6_model_error_exciting.png")
     table = metrics_table(result)
     (out / "metrics.md").write_text(table + "\n")
     write_json(out / "metrics.json", {

@@ -23,6 +23,7 @@ from phantom_ctrl.learning.factory import make_regressor
 from phantom_ctrl.sim.build import build, load_regressor
 from phantom_ctrl.sim.config import SimConfig, parse_config
 from phantom_ctrl.sim.log import RunLog
+from phantom_ctrl.viz.plots import save_figure
 
 __all__ = ["Params", "Fig7Result", "run", "plot", "write", "metrics_table", "contact_metrics"]
 
@@ -118,9 +119,9 @@ def metrics_table(result: Fig7Result) -> str:
 
 def plot(result: Fig7Result, saturate: bool = False) -> Any:
     """Per condition: the y–x path with the obstacle, contact force and joint-2 torque."""
-    from phantom_ctrl.viz.plots import _plt
+    from phantom_ctrl.viz.plots import pyplot
 
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(3, 2, figsize=(10, 8))
     p = result.params
     for c, cond in enumerate(("ndob", "fnn")):
@@ -156,7 +157,7 @@ def write(result: Fig7Result, out: Path) -> str:
 
     for sat in result.params.saturation:
         suffix = "_saturated" if sat else ""
-        plot(result, sat).savefig(out / f"fig7_virtual_fixture{suffix}.png", dpi=120)
+        save_figure(plot(result, sat), out / f"fig7_virtual_fixture{suffix}.png")
         for cond in ("ndob", "fnn"):
             result.logs[(cond, sat)].to_parquet(out / f"condition_{cond}{suffix}.parquet")
     table = metrics_table(result)

@@ -23,6 +23,7 @@ from phantom_ctrl.learning.separation import SeparationMetrics, attach_separatio
 from phantom_ctrl.sim.config import SimConfig, parse_config
 from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.sim.run import simulate
+from phantom_ctrl.viz.plots import save_figure
 
 __all__ = [
     "Params",
@@ -177,7 +178,7 @@ def write(result: FrameworkResult, out: Path) -> str:
     table = metrics_table(result.metrics)
     (out / "metrics.md").write_text(table + "\n")
     fig = plot_separation(result.tests)
-    fig.savefig(out / "separation.png", dpi=120)
+    save_figure(fig, out / "separation.png")
     return (f"trained {result.params.model.type} on {result.train.n_rows} rows in "
             f"{result.train_seconds:.1f} s\n{table}")
 

@@ -18,6 +18,7 @@ from phantom_ctrl.experiments import framework as fw
 from phantom_ctrl.learning.factory import make_regressor
 from phantom_ctrl.learning.separation import SeparationMetrics
 from phantom_ctrl.sim.config import SimConfig
+from phantom_ctrl.viz.plots import save_figure
 
 __all__ = ["Params", "LearningCurveResult", "run", "plot", "write", "metrics_table"]
 
@@ -80,9 +81,9 @@ def metrics_table(result: LearningCurveResult) -> str:
 
 def plot(result: LearningCurveResult) -> Any:
     """Mean NRMSE vs number of training trajectories (log x)."""
-    from phantom_ctrl.viz.plots import _plt
+    from phantom_ctrl.viz.plots import pyplot
 
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 3.8))
     sizes = list(result.metrics)
     for s in next(iter(result.metrics.values())):
@@ -102,7 +103,7 @@ def write(result: LearningCurveResult, out: Path) -> str:
     """Figure, table, metrics.json; returns the summary."""
     from phantom_ctrl.sim.output import write_json
 
-    plot(result).savefig(out / "learning_curve.png", dpi=120)
+    save_figure(plot(result), out / "learning_curve.png")
     table = metrics_table(result)
     (out / "metrics.md").write_text(table + "\n")
     write_json(out / "metrics.json", {

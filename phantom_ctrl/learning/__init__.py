@@ -17,9 +17,9 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from phantom_ctrl.learning.bayesian import BayesianMLPRegressor
     from phantom_ctrl.learning.cascade import CascadeForwardRegressor
-    from phantom_ctrl.learning.fnn import make_bayesian_fnn, make_fnn
     from phantom_ctrl.learning.dataset import Dataset
     from phantom_ctrl.learning.factory import ModelCfg, make_regressor
+    from phantom_ctrl.learning.fnn import make_bayesian_fnn, make_fnn
     from phantom_ctrl.learning.narx import NARXRegressor
     from phantom_ctrl.learning.separation import (
         SeparationMetrics,

@@ -10,9 +10,12 @@ __all__ = ["ModelCfg", "make_regressor"]
 
 
 class ModelCfg(BaseModel):
-    """Which learned model: ``bayesian`` (fNN + trainbr-style Bayesian regularisation, the
-    paper's), ``mlp`` (scikit-learn MLPRegressor, Adam + early stopping on a random 0.8/0.2
-    split) or ``cascade`` (cNN + Bayesian regularisation); ``hidden`` tanh units."""
+    """Which learned model to train, with ``hidden`` tanh units.
+
+    ``bayesian``: the fNN with trainbr-style Bayesian regularisation (the paper's);
+    ``mlp``: scikit-learn MLPRegressor (Adam, early stopping on a random 0.8/0.2 split);
+    ``cascade``: the cNN with Bayesian regularisation.
+    """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
     type: Literal["bayesian", "mlp", "cascade"] = "bayesian"

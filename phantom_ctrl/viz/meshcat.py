@@ -26,6 +26,8 @@ from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.viz.robot_visuals import RobotVisuals
 
 __all__ = [
+    "html_page",
+    "notebook_view",
     "Replay",
     "replay",
     "show",
@@ -275,14 +277,10 @@ def write_html(
     Returns:
         The path written.
     """
-    from phantom_ctrl.viz.recorder import SceneRecorder
-
     path = Path(path)
     if not path.parent.is_dir():
         raise PhantomCtrlError(f"output folder does not exist: {path.parent}")
-    recorder = SceneRecorder()
-    replay(recorder.visualizer(), log, robot, obstacle, **kwargs)
-    page = recorder.html(title=f"phantom_ctrl: {robot.name}")
+    page = html_page(log, robot, obstacle, **kwargs)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
     try:
         with open(tmp, "x", encoding="utf-8") as f:  # mode 0o666 & ~umask, like any file
@@ -292,6 +290,28 @@ def write_html(
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def html_page(log: RunLog, robot: RobotModel, obstacle: Obstacles = None, **kwargs: Any) -> str:
+    """The self-contained HTML animation of one run, as a string (see :func:`write_html`)."""
+    from phantom_ctrl.viz.recorder import SceneRecorder
+
+    recorder = SceneRecorder()
+    replay(recorder.visualizer(), log, robot, obstacle, **kwargs)
+    return recorder.html(title=f"phantom_ctrl: {robot.name}")
+
+
+def notebook_view(
+    log: RunLog, robot: RobotModel, obstacle: Obstacles = None, height: int = 480, **kwargs: Any
+) -> Any:
+    """An IPython display object embedding the animation (an iframe with ``srcdoc``)."""
+    import html
+
+    from IPython.display import HTML
+
+    page = html.escape(html_page(log, robot, obstacle, **kwargs), quote=True)
+    return HTML(f'<iframe srcdoc="{page}" style="width:100%;height:{height}px;border:0">'
+                "</iframe>")
 
 
 def show(

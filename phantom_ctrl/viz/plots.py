@@ -1,4 +1,4 @@
-"""Matplotlib figures shared by the experiments (headless: the Agg backend)."""
+"""Matplotlib figures shared by the experiments (the Agg backend unless one is already active)."""
 
 from __future__ import annotations
 
@@ -7,21 +7,31 @@ from typing import Any
 
 from phantom_ctrl.sim.log import RunLog
 
-__all__ = ["plot_separation"]
+__all__ = ["plot_separation", "pyplot", "save_figure"]
 
 
-def _plt() -> Any:
+def pyplot() -> Any:
+    """matplotlib.pyplot, on the Agg backend for scripts (notebooks keep theirs)."""
+    import sys
+
     import matplotlib
 
-    matplotlib.use("Agg")
+    if "matplotlib.pyplot" not in sys.modules and "ipykernel" not in sys.modules:
+        matplotlib.use("Agg")  # headless scripts and the CLI; notebooks keep their backend
     import matplotlib.pyplot as plt
 
     return plt
 
 
+def save_figure(fig: Any, path: Any, dpi: int = 120) -> None:
+    """Save a figure and close it (experiments make many; keep memory flat)."""
+    fig.savefig(path, dpi=dpi)
+    pyplot().close(fig)
+
+
 def plot_separation(tests: Mapping[str, RunLog], observer: str = "ndob") -> Any:
     """True τ_ext, the separated τ̂_ext = τ̂_dist − NN and the observer alone, per joint."""
-    plt = _plt()
+    plt = pyplot()
     n = next(iter(tests.values()))["tau_ext"].shape[2]
     fig, axes = plt.subplots(n, len(tests), figsize=(5 * len(tests), 2.2 * n), squeeze=False,
                              sharex="col")

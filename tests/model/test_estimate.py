@@ -63,8 +63,11 @@ def test_perturbation_is_seeded(phantom, states):
 
     np.testing.assert_array_equal(g_of(7), g_of(7))
     assert not np.allclose(g_of(7), g_of(8))
-    rel = np.abs(g_of(7) - true.g) / np.abs(true.g).max()
-    assert 0 < rel.max() < 0.1  # factors in U(0.9, 1.1): within the spread
+    est = EstimateModel.perturbed(phantom, 0.1, 7).robot
+    ratio = np.array([est.pin_model.inertias[j].mass / phantom.pin_model.inertias[j].mass
+                      for j in range(1, phantom.pin_model.njoints)
+                      if phantom.pin_model.inertias[j].mass > 0])
+    assert np.all((0.9 <= ratio) & (ratio <= 1.1)) and np.ptp(ratio) > 0
 
 
 def test_zero_spread_perturbation_is_the_true_robot(phantom, states):
