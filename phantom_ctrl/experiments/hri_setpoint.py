@@ -41,7 +41,7 @@ from phantom_ctrl.sim.config import SimConfig, parse_config
 from phantom_ctrl.sim.log import RunLog
 
 __all__ = [
-    "Params", "HoldsParams", "Push", "PushMetrics", "HriResult", "collect_holds",
+    "QUICK", "Params", "HoldsParams", "Push", "PushMetrics", "HriResult", "collect_holds",
     "train_models", "run_conditions", "push_metrics", "run", "metrics_table", "plot", "write",
     "report_section",
 ]
@@ -51,6 +51,13 @@ CONDITIONS: tuple[Condition, ...] = ("ndob", "fnn_traj", "fnn_both")
 LABELS = {"ndob": "NDOB compensation", "fnn_traj": "fNN, trajectories only (paper)",
           "fnn_both": "fNN, trajectories + holds (ours)"}
 MAX_DISPLACEMENT_M = 0.03
+#: Extra quick-size params (on top of ``phantom_ctrl.reproduce.QUICK``) for notebooks/reports.
+QUICK = {
+    "holds": {"n_runs": 4, "duration": 12.0}, "t_hold": 3.0, "duration": 6.5,
+    "pushes": [{"direction": [1.0, 0.0, 0.0], "magnitude": 0.2},
+               {"direction": [0.0, -1.0, 0.0], "magnitude": 0.2},
+               {"direction": [0.0, 0.0, 1.0], "magnitude": 0.1}],
+}
 _Feature = Literal["x", "xdot", "tanh_xdot"]
 
 
@@ -86,8 +93,8 @@ def _default_pushes() -> list[Push]:
 class Params(fw.Params):
     """Framework training parameters plus the holds, the pushes and their timing [s]."""
 
-    holds: HoldsParams = Field(default_factory=HoldsParams)
-    features: list[_Feature] = Field(default_factory=lambda: ["x", "xdot"])
+    holds: HoldsParams = Field(default_factory=lambda: HoldsParams.model_validate({}))
+    features: list[_Feature] = Field(default_factory=lambda: ["x", "xdot"])  # type: ignore[arg-type]
     velocity_scale: float = Field(0.005, gt=0)
     pushes: list[Push] = Field(default_factory=_default_pushes, min_length=1)
     t_start: float = Field(0.5, ge=0)
@@ -181,8 +188,8 @@ def collect_holds(
 def concat(a: Dataset, b: Dataset) -> Dataset:
     """The rows of two datasets (run indices must already be disjoint)."""
     keys = ("X", "y", "tau_int", "tau_ext", "tau_dist", "run", "t")
-    return Dataset(*(np.concatenate([getattr(a, k), getattr(b, k)]) for k in keys),
-                   metadata={"parts": [a.metadata, b.metadata]})
+    parts = {k: np.concatenate([getattr(a, k), getattr(b, k)]) for k in keys}
+    return Dataset(**parts, metadata={"parts": [a.metadata, b.metadata]})
 
 
 def train_models(
@@ -237,7 +244,7 @@ def _check_displacements(params: Params, K: np.ndarray) -> None:
 
 def run_conditions(params: Params, base: SimConfig, models: dict[str, Any]) -> dict[str, RunLog]:
     """Run every condition (one batch, one run per push) and attach F̂_ext."""
-    logs = {}
+    logs: dict[str, RunLog] = {}
     for cond in params.conditions:
         cfg = _free_motion_config(params, base, params.duration)
         if cond != "ndob":

@@ -25,6 +25,7 @@ EXPERIMENTS = {
     "fig5_fig6_model_error": "phantom_ctrl.experiments.fig5_fig6_model_error",
     "learning_curve": "phantom_ctrl.experiments.learning_curve",
     "fig7_virtual_fixture": "phantom_ctrl.experiments.fig7_virtual_fixture",
+    "hri_setpoint": "phantom_ctrl.experiments.hri_setpoint",
 }
 
 

@@ -10,10 +10,12 @@ the damped least-squares solution of min ‖Jᵀ F − τ̂‖² + λ² ‖F‖�
 (Nakamura & Hanafusa; Maciejewski & Klein): λ² = λ_max² (1 − (σ_min / ε)²) when the smallest
 singular value σ_min is below the threshold ε, and 0 otherwise. Away from singularities the
 estimate is the exact (pseudo-)inverse, F̂ = J⁻ᵀ τ̂ for a square J; near one, the gain along
-the weakest direction is bounded by 1 / (2 λ_max) instead of growing like 1 / σ_min.
+the weakest direction, σ / (σ² + λ²), stays continuous and bounded by
+1 / (2 λ_max √(1 − λ_max²/ε²)) instead of growing like 1 / σ_min, and a direction with σ = 0
+(a torque that no force can produce) gets no force at all.
 
 Defaults for the PHANToM (J has singular values ≈ 0.17–0.215 m/rad at θ = 0): ε = 0.02 m/rad
-(about a tenth of the nominal lever arm) and λ_max = 0.01 m/rad, i.e. at most 50 N per N·m.
+(about a tenth of the nominal lever arm) and λ_max = 0.01 m/rad, i.e. at most ≈ 58 N per N·m.
 """
 
 from __future__ import annotations

@@ -1,0 +1,117 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.experiments import hri_setpoint as hri
+from phantom_ctrl.experiments.registry import parse_experiment
+from phantom_ctrl.sim.config import read_yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _raw(**params):
+    raw = read_yaml(ROOT / "configs/hri_setpoint.yaml")
+    raw["params"].update(params)
+    return raw
+
+
+@pytest.fixture(scope="module")
+def result():
+    raw = _raw(n_train=8, train_duration=20.0, holds={"n_runs": 8, "duration": 20.0},
+               model={"type": "bayesian", "max_epochs": 100, "random_state": 0})
+    _, base, params = parse_experiment(raw)
+    return hri.run(params, base)
+
+
+def _print(result):
+    print("\n" + hri.metrics_table(result))
+
+
+def test_ours_yields_like_the_designed_impedance(result):
+    _print(result)
+    for m in result.metrics["fnn_both"]:
+        assert m.off_axis_mm < 0.1 * m.expected_mm
+        if m.magnitude_N >= 0.1:  # static friction dominates smaller pushes (see report)
+            assert abs(m.displacement_ratio - 1.0) <= 0.15, m
+        else:
+            assert 0.5 < m.displacement_ratio < 1.0, m
+
+
+def test_ndob_compensation_cancels_the_human(result):
+    for m in result.metrics["ndob"]:
+        assert abs(m.displacement_ratio) < 0.1, m
+
+
+def test_paper_fnn_is_reported_and_yields(result):
+    ms = result.metrics["fnn_traj"]
+    assert len(ms) == len(result.params.pushes)
+    assert all(0.3 < m.displacement_ratio < 1.15 for m in ms)
+
+
+def test_sensorless_force_tracks_the_human_force(result):
+    for m in result.metrics["fnn_both"]:
+        if m.magnitude_N >= 0.1:
+            assert m.force_nrmse <= 0.15, m
+    log = result.logs["fnn_both"]
+    plateau, _ = hri.hold_windows(result.params, log.t)
+    assert not np.any(log["F_ext"][~plateau & (log.t < result.params.t_start)])
+
+
+def test_holds_dataset_covers_zero_velocity(result):
+    _, base, params = parse_experiment(_raw(holds={"n_runs": 2, "duration": 6.0}))
+    holds = hri.collect_holds(params, base, run_offset=10)
+    assert set(holds.runs) == {10, 11}
+    assert np.all(holds.tau_ext == 0.0)  # free motion: only internal sources
+    speed = np.linalg.norm(holds.X[:, 3:], axis=1)
+    assert np.mean(speed < 1e-3) > 0.3  # a large share of the rows is at rest
+    assert speed.max() < 0.1  # slow approaches
+    assert result.train_rows["fnn_both"] > result.train_rows["fnn_traj"]
+
+
+def test_written_outputs_and_report(result, tmp_path):
+    summary = hri.write(result, tmp_path)
+    assert "displacement" in summary
+    for name in ("metrics.md", "metrics.json", "hri_setpoint.png", "model_fnn_both.joblib",
+                 "condition_fnn_both_push1.parquet", "condition_ndob_push8.parquet"):
+        assert (tmp_path / name).is_file(), name
+    from phantom_ctrl.sim.log import read_log
+
+    log = read_log(tmp_path / "condition_fnn_both_push1.parquet")
+    assert {"F_ext_hat", "F_ext", "tau_ext_hat"} <= set(log.signals)
+    cols = log.columns()
+    assert {"F_ext_hat_1", "F_ext_hat_2", "F_ext_hat_3"} <= set(cols)
+    section = hri.report_section(result)
+    assert section.startswith("## ") and "| condition |" in section
+    for cond in hri.CONDITIONS:
+        assert hri.LABELS[cond] in section
+
+
+def test_config_validation():
+    with pytest.raises(ConfigError, match="F/K_m"):
+        _, base, params = parse_experiment(_raw(pushes=[{"direction": [1, 0, 0],
+                                                         "magnitude": 0.5}]))
+        hri.run(params, base, models={})
+    with pytest.raises(ConfigError, match="params"):
+        parse_experiment(_raw(duration=3.0))
+    with pytest.raises(ConfigError, match="params.features"):
+        parse_experiment(_raw(features=["q"]))
+
+
+def test_notebook_executes_quick_and_shows_table_and_figure():
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    nb = nbformat.read(ROOT / "notebooks/hri_setpoint.ipynb", as_version=4)
+    codes = [c for c in nb.cells if c.cell_type == "code"]
+    assert all(c.outputs == [] and c.execution_count is None for c in codes)
+    flag = [c for c in codes if c.source.startswith("QUICK = ")]
+    assert len(flag) == 1
+    flag[0].source = "QUICK = True"
+    nbclient.NotebookClient(nb, timeout=120, kernel_name="python3",
+                            resources={"metadata": {"path": str(ROOT)}}).execute()
+    outputs = [o for c in codes for o in c.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    text = "".join(str(o.get("data", {}).get("text/markdown", "")) for o in outputs)
+    assert "displacement / (F/K_m)" in text and "ours" in text
+    assert any("image/png" in o.get("data", {}) for o in outputs)
