@@ -119,6 +119,12 @@ def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
                                   "fig7/fig7_virtual_fixture_saturated.png"],
                                  "python -m phantom_ctrl.sim --config "
                                  "configs/fig7_virtual_fixture.yaml"))
+        from phantom_ctrl.experiments import hri_setpoint as hri
+
+        _, base_h, p_h = load_experiment("hri_setpoint", quick, hri.QUICK if quick else None)
+        rh = hri.run(p_h, base_h, progress)
+        hri.write(rh, _sub(tmp, "hri_setpoint"))
+        sections.append(hri.report_section(rh))
         head = (f"# phantom_ctrl: reproduction report\n\nMode: {'quick' if quick else 'full'}; "
                 f"wall time {time.perf_counter() - t0:.0f} s.\n\n")
         (tmp / "REPORT.md").write_text(head + "\n".join(sections))
