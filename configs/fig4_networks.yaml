@@ -28,4 +28,4 @@ params:
   test_seed: 1000
   model: {type: bayesian, hidden: 12, max_epochs: 300, random_state: 0}
   narx_respect_boundaries: false   # the paper concatenated the 38 runs
-  narx_max_epochs: 200
+  narx_max_epochs: 100

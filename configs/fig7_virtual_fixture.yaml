@@ -32,5 +32,5 @@ params:
   normal: [0.0, -1.0, 0.0]  # exit normal: the obstacle is the region above y = 10 mm
   stiffness: 2000.0         # [N/m]
   damping: 5.0              # [N s/m]
-  substeps: 10              # plant substeps per 1 ms control period in contact
+  substeps: 2               # plant substeps per 1 ms period (1 already converges: peak force changes 0.04 %)
   saturation: [false, true]

@@ -122,13 +122,35 @@ def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
         from phantom_ctrl.experiments import hri_setpoint as hri
 
         _, base_h, p_h = load_experiment("hri_setpoint", quick, hri.QUICK if quick else None)
-        rh = hri.run(p_h, base_h, progress)
+        rh = hri.run(p_h, base_h, progress, models=_hri_models(hri, p_h, base_h, data, rf, base))
         hri.write(rh, _sub(tmp, "hri_setpoint"))
         sections.append(hri.report_section(rh))
         head = (f"# phantom_ctrl: reproduction report\n\nMode: {'quick' if quick else 'full'}; "
                 f"wall time {time.perf_counter() - t0:.0f} s.\n\n")
         (tmp / "REPORT.md").write_text(head + "\n".join(sections))
     return out / "REPORT.md"
+
+
+def _hri_models(
+    hri: Any, params: Any, base: Any, data: Any, framework: Any, framework_base: Any
+) -> Any:
+    """Reuse the framework's data and fNN (the paper-style model) when the settings match.
+
+    Returns the models for :func:`hri_setpoint.run`, or None to let it train its own.
+    """
+    from phantom_ctrl.learning.factory import make_regressor
+
+    fp = framework.params
+    keys = ("n_train", "train_duration", "model_error", "seed", "skip_s", "observer", "model")
+    sections = ("robot", "sim", "estimate", "friction", "controller", "observers", "trajectory")
+    same = all(getattr(params, k) == getattr(fp, k) for k in keys) and all(
+        getattr(base, s) == getattr(framework_base, s) for s in sections)
+    if not same or list(params.features) != ["x", "xdot"]:
+        return None
+    traj = data.subset(range(fp.n_train))
+    both = hri.concat(traj, hri.collect_holds(params, base, run_offset=fp.n_train))
+    return {"fnn_traj": framework.model,
+            "fnn_both": make_regressor(params.model).fit(both.X, both.y)}
 
 
 def _sub(tmp: Path, name: str) -> Path:

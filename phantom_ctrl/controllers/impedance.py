@@ -7,45 +7,93 @@ import numpy as np
 from phantom_ctrl.controllers.base import TaskReference
 from phantom_ctrl.controllers.gains import task_gain
 from phantom_ctrl.controllers.jacobian import solve_jacobian
+from phantom_ctrl.controllers.null_space import NullSpacePosture
+from phantom_ctrl.errors import DivergenceError, GainError
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-__all__ = ["ImpedanceController"]
+__all__ = ["ImpedanceController", "DEFAULT_SINGULAR_DAMPING"]
+
+DEFAULT_SINGULAR_DAMPING = 1e-2  # [m], λ of the damped least-squares J⁻¹ for a non-square J
 
 
 class ImpedanceController:
-    """Impedance law of Eq. (3) on the estimate model (M̂, Ŝ, ĝ).
+    """Impedance law of Eq. (3) on the estimate model (M̂, Ŝ, ĝ), for any number of joints.
 
-    τ = M̂ J⁻¹(ẍ_d − J̇ q̇) + Ŝ q̇ + ĝ + Jᵀ[D_m(ẋ_d − ẋ) + K_m(x_d − x)]
+    τ = M̂ J⁻¹(ẍ_d − J̇ q̇) + Ŝ q̇ + ĝ + Jᵀ[D_m(ẋ_d − ẋ) + K_m(x_d − x)]  (+ τ_null)
 
     Eq. (3) writes the feedforward terms with q̇_d = J⁻¹ẋ_d; we evaluate them at the measured
     q̇ (Ŝ q̇ and J̇ q̇ are what one dynamics pass gives), which is Eq. (3) whenever the robot
     tracks. With M_m = M_x the closed loop is the impedance of Eq. (2).
 
+    **Position-only task on any arm.** J is the 3 × n *position* Jacobian of the end-effector
+    frame origin in the task frame, so the impedance acts on the end-effector position only.
+    For the 3-DOF PHANToM J is square and J⁻¹ is the exact inverse (the paper's law). For a
+    6/7-DOF arm (UR5, Panda) J⁻¹ is the damped least-squares inverse Jᵀ(JJᵀ + λ²I)⁻¹ and the
+    orientation (and the Panda's elbow) is *left free*: it is not servoed, but it is held by
+    the optional null-space posture term ``null_space`` (:class:`NullSpacePosture`), which adds
+    τ_null = (I − Jᵀ J̄ᵀ)[K_null(q_home − q) − D_null q̇]; with the default dynamically
+    consistent J̄ this causes no end-effector acceleration, so the task impedance is unchanged.
+    Null-space damping alone makes every self-motion decay; a small posture stiffness also
+    keeps the configuration a function of the end-effector position, which the learned
+    internal model NN(x, ẋ) relies on.
+
+    **Singularities.** λ = ``singular_damping`` [m] bounds ‖J⁻¹‖ by 1/(2λ). Default (None): the
+    exact solve for a square J (the paper's Phantom, bit-identical) and λ = 1e-2 m for a
+    non-square J (a relative bias λ²/σ² below 0.2 % at the UR5 and Panda home postures,
+    σ_min ≈ 0.3 m). A non-finite torque (an exactly singular square J with λ = 0) raises
+    :class:`DivergenceError` naming the time; the controller never returns NaN.
+
     Args:
         stiffness: K_m, scalar, (3,) diagonal or (3, 3) [N/m] (Table I: 7.5).
         damping: D_m [N·s/m]; None gives 2·√K_m (Table I: 2√7.5).
-        singular_damping: Damping λ of the damped least-squares J⁻¹ used when J is not square
-            or is near-singular [m/rad]; 0 uses an exact solve for square J.
+        singular_damping: λ of the damped least-squares J⁻¹ [m]; None: see above.
+        null_space: Null-space posture term for redundant arms, or None (no term).
+
+    Raises:
+        GainError: On invalid gains or a negative λ.
     """
 
     def __init__(
         self,
         stiffness: float | np.ndarray = 7.5,
         damping: float | np.ndarray | None = None,
-        singular_damping: float = 0.0,
+        singular_damping: float | None = None,
+        null_space: NullSpacePosture | None = None,
     ):
         self.K = task_gain(stiffness, "stiffness")
         self.D = task_gain(2.0 * np.sqrt(self.K) if damping is None else damping, "damping")
-        self.singular_damping = float(singular_damping)
+        if singular_damping is not None and not (
+            np.isfinite(singular_damping) and singular_damping >= 0
+        ):
+            raise GainError(f"singular_damping must be >= 0 [m], got {singular_damping}")
+        self.singular_damping = None if singular_damping is None else float(singular_damping)
+        self.null_space = null_space
         self._KT, self._DT = self.K.T.copy(), self.D.T.copy()
 
     def reset(self, state0: State) -> None:
-        """Stateless: nothing to reset."""
+        """Reset the null-space term (the impedance law itself is stateless)."""
+        if self.null_space is not None:
+            self.null_space.reset(state0)
+
+    def _lambda(self, J: np.ndarray) -> float:
+        if self.singular_damping is not None:
+            return self.singular_damping
+        return 0.0 if J.shape[1] == J.shape[2] else DEFAULT_SINGULAR_DAMPING
 
     def compute(self, state: State, reference: TaskReference, terms: DynamicsTerms) -> np.ndarray:
-        """Commanded torque (B, n) [N·m] for the task reference and estimate-model terms."""
+        """Commanded torque (B, n) [N·m] for the task reference and estimate-model terms.
+
+        Raises:
+            DivergenceError: If the torque is not finite (singular J with λ = 0, NaN input).
+        """
         F = (reference.x - terms.x) @ self._KT + (reference.xdot - terms.xdot) @ self._DT
-        qdd_ref = solve_jacobian(terms.J, reference.xddot - terms.Jdot_v, self.singular_damping)
+        qdd_ref = solve_jacobian(terms.J, reference.xddot - terms.Jdot_v, self._lambda(terms.J))
         tau = np.einsum("bij,bj->bi", terms.M, qdd_ref)
         tau += terms.Cv + terms.g + np.einsum("bji,bj->bi", terms.J, F)
+        if self.null_space is not None:
+            tau += self.null_space.torque(state, terms)
+        if not np.isfinite(tau).all():
+            raise DivergenceError(
+                "impedance controller diverged: non-finite torque (singular task Jacobian? "
+                "set controller.singular_damping > 0)", float(state.t))
         return tau

@@ -38,7 +38,7 @@ class Params(fw.Params):
     normal: Vec3 = Field(default_factory=lambda: [0.0, -1.0, 0.0])
     stiffness: float = Field(2000.0, gt=0)
     damping: float = Field(5.0, ge=0)
-    substeps: int = Field(10, ge=1)
+    substeps: int = Field(2, ge=1)
     saturation: list[bool] = Field(default_factory=lambda: [False, True])
     model_file: str | None = None
 

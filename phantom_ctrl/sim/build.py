@@ -13,10 +13,12 @@ from phantom_ctrl.controllers.compensation import (
     NoCompensation,
     ObserverCompensation,
 )
-from phantom_ctrl.controllers.impedance import ImpedanceController
+from phantom_ctrl.controllers.impedance import DEFAULT_SINGULAR_DAMPING, ImpedanceController
+from phantom_ctrl.controllers.null_space import NullSpacePosture
 from phantom_ctrl.controllers.pd_gravity import PDGravityController
 from phantom_ctrl.errors import ConfigError, FrameNotFound, GainError, ModelError, ShapeError
 from phantom_ctrl.model.estimate import EstimateModel
+from phantom_ctrl.model.home import home_posture
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.observers.base import make_observer
 from phantom_ctrl.sim import config as C
@@ -77,11 +79,22 @@ def _estimate(cfg: C.EstimateCfg, robot: RobotModel) -> EstimateModel:
     return EstimateModel.scaled(robot.nv, cfg.model_error, cfg.mass_matrix)
 
 
-def _controller(cfg: C.ControllerCfg) -> Any:
+def _controller(cfg: C.ControllerCfg, q_home: np.ndarray) -> Any:
     damping = None if cfg.damping is None else np.asarray(cfg.damping)
-    if cfg.type == "impedance":
-        return ImpedanceController(np.asarray(cfg.stiffness), damping)
-    return PDGravityController(np.asarray(cfg.stiffness), damping)
+    if cfg.type == "pd_gravity":
+        if cfg.null_space is not None or cfg.singular_damping is not None:
+            raise ConfigError("controller.null_space/singular_damping: impedance only")
+        return PDGravityController(np.asarray(cfg.stiffness), damping)
+    null = None
+    if cfg.null_space is not None:
+        ns = cfg.null_space
+        lam = DEFAULT_SINGULAR_DAMPING if cfg.singular_damping is None else cfg.singular_damping
+        try:
+            null = NullSpacePosture(np.asarray(ns.damping), np.asarray(ns.stiffness), q_home,
+                                    ns.projector, lam)
+        except (GainError, ShapeError) as exc:
+            raise type(exc)(f"controller.null_space: {exc}") from None
+    return ImpedanceController(np.asarray(cfg.stiffness), damping, cfg.singular_damping, null)
 
 
 def _compensation(cfg: C.CompensationCfg, observers: dict[str, Any]) -> Any:
@@ -110,10 +123,9 @@ def _observers(cfg: C.SimConfig, n: int) -> dict[str, Any]:
 
 
 def _start(cfg: C.SimConfig, robot: RobotModel) -> np.ndarray:
+    """``robot.q0``, or the robot's default home posture (:func:`home_posture`)."""
     if cfg.robot.q0 is None:
-        zero = np.zeros(robot.nv)
-        inside = (robot.q_lower <= zero) & (zero <= robot.q_upper)
-        return np.where(inside, zero, 0.5 * (robot.q_lower + robot.q_upper))
+        return home_posture(robot)
     q0 = np.asarray(cfg.robot.q0, dtype=float)
     if q0.shape != (robot.nv,):
         raise ConfigError(f"robot.q0: expected {robot.nv} joint values, got {q0.size}")
@@ -158,7 +170,7 @@ def build(
     sim = Simulation(
         plant=plant,
         estimate=_estimate(cfg.estimate, robot),
-        controller=_controller(cfg.controller),
+        controller=_controller(cfg.controller, q_start),
         trajectory=traj,
         observers=observers,
         compensation=compensation,

@@ -10,7 +10,7 @@ from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.sim import config as C
 
-__all__ = ["build_trajectory", "build_disturbances", "build_friction"]
+__all__ = ["build_trajectory", "build_disturbances", "build_friction", "up_axis"]
 
 
 def build_trajectory(
@@ -72,7 +72,8 @@ def build_disturbances(cfg: C.SimConfig, robot: RobotModel, traj: Any) -> tuple[
                     raise ConfigError(f"{where}: a rigid payload cannot have a start_time")
                 rigid += dc.mass
             else:
-                out.append(D.PayloadWeight(mass=dc.mass, start_time=dc.start_time))
+                out.append(D.PayloadWeight(mass=dc.mass, start_time=dc.start_time,
+                                           up_axis=up_axis(robot)))
         elif isinstance(dc, C.FourierForceCfg):
             out.append(D.FourierForce(scale=dc.scale, start_time=dc.start_time))
         elif isinstance(dc, C.VirtualFixtureCfg):
@@ -86,6 +87,22 @@ def build_disturbances(cfg: C.SimConfig, robot: RobotModel, traj: Any) -> tuple[
                 raise ConfigError(f"{where}.torque: expected {robot.nv} values, got {tau.size}")
             out.append(D.JointTorque(tau, external=dc.external))
     return out, rigid
+
+
+def up_axis(robot: RobotModel) -> np.ndarray:
+    """Task-frame unit vector against the model's gravity (y for the PHANToM, z for UR5/Panda).
+
+    Components below 1e-12 (rounding of the task-frame rotation) are zeroed, so the PHANToM's
+    device frame gives exactly (0, 1, 0).
+    """
+    g = np.asarray(robot.pin_model.gravity.linear, dtype=float)
+    norm = float(np.linalg.norm(g))
+    if norm == 0.0:
+        raise ConfigError(f"robot {robot.name!r} has zero gravity: a payload weight is undefined")
+    R, _ = robot.task_pose
+    up = R.T @ (-g / norm)
+    up[np.abs(up) < 1e-12] = 0.0
+    return up / np.linalg.norm(up)
 
 
 def _fixture(dc: C.VirtualFixtureCfg, where: str) -> Any:

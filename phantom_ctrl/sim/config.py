@@ -72,12 +72,31 @@ class FrictionCfg(_Strict):
     smooth_velocity: float | None = Field(None, gt=0)
 
 
+class NullSpaceCfg(_Strict):
+    """Null-space posture term of a redundant arm (impedance only, see NullSpacePosture).
+
+    D_null [N·m·s/rad] and K_null [N·m/rad] per joint (or scalar); the posture target is the
+    run's start pose (``robot.q0`` or the robot's home posture); projector ``dynamic``
+    (dynamically consistent, J M̂⁻¹ τ_null = 0) or ``simple`` (J τ_null = 0).
+    """
+
+    damping: Gain = 0.0
+    stiffness: Gain = 0.0
+    projector: Literal["dynamic", "simple"] = "dynamic"
+
+
 class ControllerCfg(_Strict):
-    """Impedance (Eq. 3) or PD with gravity compensation (Eq. 4); K_m [N/m], D_m [N·s/m]."""
+    """Impedance (Eq. 3) or PD with gravity compensation (Eq. 4); K_m [N/m], D_m [N·s/m].
+
+    ``singular_damping`` λ [m] of the damped least-squares J⁻¹ (None: exact for a square J,
+    1e-2 m otherwise); ``null_space``: posture damping/stiffness for 6/7-DOF arms.
+    """
 
     type: Literal["impedance", "pd_gravity"] = "impedance"
     stiffness: Gain = 7.5
     damping: Gain | None = None
+    singular_damping: float | None = Field(None, ge=0)
+    null_space: NullSpaceCfg | None = None
 
 
 class ObserverCfg(_Strict):
