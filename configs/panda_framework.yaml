@@ -6,12 +6,13 @@
 #   force x 20 at the end effector -> tau_ext_hat = tau_NDOB - NN(x, xdot).
 # Run: python -m phantom_ctrl.sim --config configs/panda_framework.yaml --out out/panda_framework
 # Gains (see the report / ImpedanceController docstring):
-#   K_m = 500 N/m, D_m = 100 N s/m (about critical for the 3.4-8 kg task inertia at home);
+#   K_m = 300 N/m, D_m = 50 N s/m (about critical for the 0.9-4.9 kg task inertia at home);
 #   null space: K_null = 100 diag(M(q_home)) [N m/rad], D_null = 20 diag(M(q_home))
 #   [N m s/rad]: a 10 rad/s, about critically damped posture loop that holds the free
 #   orientation, so the configuration stays a function of x (what NN(x, xdot) needs);
 #   NDOB: M_hat = true M(q) (estimate.mass_matrix: null), Y = 80 M(q_home) [N m s/rad], so
-#   L = Y M(q)^-1 = 80 I s^-1 at home (eigenvalues 45-190 s^-1 within +-0.4 rad of it).
+#   L = Y M(q)^-1 = 80 I s^-1 at home (eigenvalues 26-243 s^-1 within +-0.3 rad of it;
+#   explicit Euler needs < 2000).
 experiment: framework
 base:
   robot: {name: panda, ee_frame: panda_hand_tcp}  # q0 default: [0, -0.785, 0, -2.356, 0, 1.571, 0.785] rad

@@ -10,7 +10,7 @@
 #   [N m s/rad]: a 10 rad/s, about critically damped posture loop that holds the free
 #   orientation, so the configuration stays a function of x (what NN(x, xdot) needs);
 #   NDOB: M_hat = true M(q) (estimate.mass_matrix: null), Y = 80 M(q_home) [N m s/rad], so
-#   L = Y M(q)^-1 = 80 I s^-1 at home (eigenvalues 45-190 s^-1 within +-0.4 rad of it).
+#   L = Y M(q)^-1 = 80 I s^-1 at home (eigenvalues 47-165 s^-1 within +-0.3 rad of it).
 experiment: framework
 base:
   robot: {name: ur5, ee_frame: tool0}   # q0 default: [0, -1.57, 1.57, -1.57, -1.57, 0] rad

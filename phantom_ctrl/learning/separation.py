@@ -37,7 +37,8 @@ class SeparationMetrics:
 
     Attributes:
         rmse_Nm: RMSE of τ̂_ext [N·m], shape (n,).
-        nrmse: RMSE / RMS of the true τ_ext (dimensionless), shape (n,).
+        nrmse: RMSE / RMS of the true τ_ext (dimensionless), shape (n,); NaN on joints the
+            external disturbance does not reach (RMS below 1e-9 of the largest joint's).
         rms_true_Nm: RMS of the true τ_ext [N·m], shape (n,).
         baseline_rmse_Nm: RMSE of the observer alone used as τ̂_ext [N·m].
         baseline_nrmse: Its normalised RMSE.
@@ -72,7 +73,9 @@ def separation_metrics(
         tau_dist_hat: The observer's lumped estimate (the baseline τ̂_ext), shape (N, n).
     """
     rms_true = _rms(tau_ext)
-    denom = np.where(rms_true > 0, rms_true, np.nan)
+    # joints the external disturbance does not reach (round-off only) get NaN, not 1e15 %
+    floor = 1e-9 * max(float(rms_true.max(initial=0.0)), np.finfo(float).tiny)
+    denom = np.where(rms_true > floor, rms_true, np.nan)
     rmse = _rms(tau_ext_hat - tau_ext)
     base = _rms(tau_dist_hat - tau_ext)
     return SeparationMetrics(rmse, rmse / denom, rms_true, base, base / denom)
