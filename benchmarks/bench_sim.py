@@ -73,6 +73,24 @@ def main() -> None:
     if a.batch_s != 20.0:
         note += f" (the 20 s data set costs {20.0 / a.batch_s:g}× this wall time)"
     report(note, times, K, B, a.batch_s)
+    observer_costs(a.repeats)
+
+
+def observer_costs(repeats: int, duration: float = 2.0) -> None:
+    """Per-period cost of one figure-eight run with each observer (and with none)."""
+    print(f"per-period cost by observer (figure-eight, 1 run, {duration:g} s, best of {repeats})")
+    base_us = None
+    for name in ("none", "ndob", "gmo", "eso", "eso_position", "dkf"):
+        if name == "none":
+            sets = ["observers=[]", "compensation.source=none"]
+        else:
+            sets = [f"observers=[{name}]", f"compensation.observer={name}"]
+        times, K, _, _ = time_run("configs/figure_eight.yaml",
+                                  [f"sim.duration={duration}", *sets], repeats)
+        us = min(times) / K * 1e6
+        base_us = us if base_us is None else base_us
+        extra = "" if name == "none" else f"  (+{us - base_us:5.1f} µs for the observer)"
+        print(f"  {name:13s} {us:7.1f} µs per period{extra}")
 
 
 if __name__ == "__main__":

@@ -26,8 +26,12 @@ def test_committed_without_outputs(path):
             assert cell.outputs == [] and cell.execution_count is None, path
 
 
+# hri_setpoint.ipynb is executed (and its content checked) by tests/experiments/test_hri_setpoint.py
+EXECUTED_HERE = [p for p in NOTEBOOKS if p.stem != "hri_setpoint"]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", EXECUTED_HERE, ids=lambda p: p.stem)
 def test_notebook_executes(path, tmp_path):
     nb = nbformat.read(path, as_version=4)
     flags = [c for c in nb.cells if c.cell_type == "code" and c.source.startswith("QUICK = ")]
