@@ -5,6 +5,10 @@ The Phantom with impedance control (Eq. 3), NDOB compensation (Eq. 7), Stribeck 
 ``configs/exciting.yaml``. Each case is timed several times (the machine is shared); the best
 and the median wall time are printed with the real-time factor (simulated s per wall s).
 
+The batch is timed with the generic Pinocchio backend and with the Phantom's closed-form
+``analytic`` backend (``robot.backend: analytic``), which vectorises the per-state dynamics and
+the joint-to-task reference mapping over the runs.
+
 Run: ``python benchmarks/bench_sim.py [--single-s 20] [--batch-s 2] [--repeats 5]``.
 Prints figures; it is not a timed test. The batch is timed on a shorter horizon than the
 20 s of the paper's data set: the cost per control period does not depend on the horizon,
@@ -72,7 +76,13 @@ def main() -> None:
     note = f"{a.batch} exciting trajectories, {a.batch_s:g} s each"
     if a.batch_s != 20.0:
         note += f" (the 20 s data set costs {20.0 / a.batch_s:g}× this wall time)"
-    report(note, times, K, B, a.batch_s)
+    report(note + ", Pinocchio backend", times, K, B, a.batch_s)
+    times, K, B, _ = time_run(
+        "configs/exciting.yaml",
+        [f"sim.duration={a.batch_s}", f"trajectory.n_runs={a.batch}", "robot.backend=analytic"],
+        a.repeats,
+    )
+    report(note + ", analytic backend (robot.backend: analytic)", times, K, B, a.batch_s)
     observer_costs(a.repeats)
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -57,97 +58,129 @@ def _section(title: str, claim: str, table: str, figures: list[str], command: st
             f"Reproduce alone: `{command}`\n")
 
 
-def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
-    """Run every figure experiment into ``out`` and write ``out/REPORT.md``."""
-    from phantom_ctrl.experiments import fig3_observers, fig4_networks, fig7_virtual_fixture
-    from phantom_ctrl.experiments import fig5_fig6_model_error as fig56
+@dataclass(frozen=True)
+class _Shared:
+    """What the framework run shares with the later figures (data, tests, fNN)."""
+
+    base: Any
+    params: Any
+    data: Any
+    tests: Any
+    framework: Any
+
+
+def _cmd(config: str) -> str:
+    return f"python -m phantom_ctrl.sim --config configs/{config}.yaml"
+
+
+def _fig3(tmp: Path, quick: bool) -> str:
+    from phantom_ctrl.experiments import fig3_observers as fig3
+
+    _, base, params = load_experiment("fig3_observers", quick)
+    r = fig3.run(params, base)
+    fig3.write(r, _sub(tmp, "fig3"))
+    return _section("Fig. 3 — observers", CLAIMS["fig3"], fig3.metrics_table(r),
+                    ["fig3/fig3_observers.png"], _cmd("fig3_observers"))
+
+
+def _framework_group(tmp: Path, quick: bool, progress: bool) -> tuple[list[str], _Shared]:
+    """Framework, Fig. 4 and the learning curve on one collected dataset."""
+    from phantom_ctrl.experiments import fig4_networks as fig4
     from phantom_ctrl.experiments import framework as fw
     from phantom_ctrl.experiments import learning_curve as lc
+
+    _, base, p4 = load_experiment("fig4_networks", quick,
+                                  {"narx_max_epochs": 100} if quick else None)
+    fparams = fw.Params(**p4.model_dump(exclude={"narx_respect_boundaries", "narx_max_epochs"}))
+    sizes = [1, 2, 4, 8] if quick else [1, 2, 4, 8, 16, 38]
+    big = fparams.model_copy(update={"n_train": max(fparams.n_train, max(sizes))})
+    data = fw.collect_training(big, base, progress)
+    train = data.subset(range(fparams.n_train))
+    tests = fw.simulate_tests(fparams, base)
+    rf = fw.run(fparams, base, train=train, tests=tests)
+    fw.write(rf, _sub(tmp, "framework"))
+    r4 = fig4.run(p4, base, train=train, tests=tests)
+    fig4.write(r4, _sub(tmp, "fig4"))
+    rc = lc.run(lc.Params(**dict(fparams.model_dump(), sizes=sizes)), base, data=data,
+                tests=tests)
+    lc.write(rc, _sub(tmp, "learning_curve"))
+    sections = [
+        _section("Framework (10 % model error)",
+                 "τ̂_ext = τ_NDOB − fNN(x, ẋ) separates the external disturbance.",
+                 fw.metrics_table(rf.metrics), ["framework/separation.png"], _cmd("framework")),
+        _section("Fig. 4 — fNN vs cNN vs NARX", CLAIMS["fig4"], fig4.metrics_table(r4),
+                 ["fig4/fig4_networks.png"], _cmd("fig4_networks")),
+        _section("Learning curve", CLAIMS["curve"], lc.metrics_table(rc),
+                 ["learning_curve/learning_curve.png"], _cmd("learning_curve")),
+    ]
+    return sections, _Shared(base, fparams, data, tests, rf)
+
+
+def _fig56(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
+    from phantom_ctrl.experiments import fig5_fig6_model_error as fig56
+
+    _, base, params = load_experiment("fig5_fig6_model_error", quick)
+    r = fig56.run(params, base, progress, done={shared.params.model_error: shared.framework})
+    fig56.write(r, _sub(tmp, "fig5_fig6"))
+    return _section("Figs. 5 and 6 — model error", CLAIMS["fig56"], fig56.metrics_table(r),
+                    ["fig5_fig6/fig5_model_error_figure_eight.png",
+                     "fig5_fig6/fig6_model_error_exciting.png"], _cmd("fig5_fig6_model_error"))
+
+
+def _fig7(tmp: Path, quick: bool, shared: _Shared) -> str:
+    from phantom_ctrl.experiments import fig7_virtual_fixture as fig7
+
+    _, base, params = load_experiment("fig7_virtual_fixture", quick,
+                                      {"duration": 6.0} if quick else None)
+    r = fig7.run(params, base, model=shared.framework.model)
+    fig7.write(r, _sub(tmp, "fig7"))
+    return _section("Fig. 7 — virtual fixture", CLAIMS["fig7"], fig7.metrics_table(r),
+                    ["fig7/fig7_virtual_fixture.png", "fig7/fig7_virtual_fixture_saturated.png"],
+                    _cmd("fig7_virtual_fixture"))
+
+
+def _hri(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
+    from phantom_ctrl.experiments import hri_setpoint as hri
+
+    _, base, params = load_experiment("hri_setpoint", quick, hri.QUICK if quick else None)
+    r = hri.run(params, base, progress, models=_hri_models(hri, params, base, shared))
+    hri.write(r, _sub(tmp, "hri_setpoint"))
+    return hri.report_section(r)
+
+
+def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
+    """Run every figure experiment into ``out`` and write ``out/REPORT.md``."""
     from phantom_ctrl.sim.output import atomic_output
 
     t0 = time.perf_counter()
-    sections = []
     with atomic_output(out) as tmp:
-        mod, base, params = load_experiment("fig3_observers", quick)
-        r3 = fig3_observers.run(params, base)
-        fig3_observers.write(r3, _sub(tmp, "fig3"))
-        sections.append(_section("Fig. 3 — observers", CLAIMS["fig3"],
-                                 fig3_observers.metrics_table(r3), ["fig3/fig3_observers.png"],
-                                 "python -m phantom_ctrl.sim --config configs/fig3_observers.yaml"))
-        _, base, p4 = load_experiment("fig4_networks", quick,
-                            {"narx_max_epochs": 100} if quick else None)
-        fparams = fw.Params(**p4.model_dump(exclude={"narx_respect_boundaries",
-                                                     "narx_max_epochs"}))
-        sizes = [1, 2, 4, 8] if quick else [1, 2, 4, 8, 16, 38]
-        big = fparams.model_copy(update={"n_train": max(fparams.n_train, max(sizes))})
-        data = fw.collect_training(big, base, progress)
-        train = data.subset(range(fparams.n_train))
-        tests = fw.simulate_tests(fparams, base)
-        rf = fw.run(fparams, base, train=train, tests=tests)
-        fw.write(rf, _sub(tmp, "framework"))
-        sections.append(_section("Framework (10 % model error)", "τ̂_ext = τ_NDOB − fNN(x, ẋ) "
-                                 "separates the external disturbance.",
-                                 fw.metrics_table(rf.metrics), ["framework/separation.png"],
-                                 "python -m phantom_ctrl.sim --config configs/framework.yaml"))
-        r4 = fig4_networks.run(p4, base, train=train, tests=tests)
-        fig4_networks.write(r4, _sub(tmp, "fig4"))
-        sections.append(_section("Fig. 4 — fNN vs cNN vs NARX", CLAIMS["fig4"],
-                                 fig4_networks.metrics_table(r4), ["fig4/fig4_networks.png"],
-                                 "python -m phantom_ctrl.sim --config configs/fig4_networks.yaml"))
-        pc = lc.Params(**dict(fparams.model_dump(), sizes=sizes))
-        rc = lc.run(pc, base, data=data, tests=tests)
-        lc.write(rc, _sub(tmp, "learning_curve"))
-        sections.append(_section("Learning curve", CLAIMS["curve"], lc.metrics_table(rc),
-                                 ["learning_curve/learning_curve.png"],
-                                 "python -m phantom_ctrl.sim --config configs/learning_curve.yaml"))
-        _, base56, p56 = load_experiment("fig5_fig6_model_error", quick)
-        r56 = fig56.run(p56, base56, progress, done={fparams.model_error: rf})
-        fig56.write(r56, _sub(tmp, "fig5_fig6"))
-        sections.append(_section("Figs. 5 and 6 — model error", CLAIMS["fig56"],
-                                 fig56.metrics_table(r56),
-                                 ["fig5_fig6/fig5_model_error_figure_eight.png",
-                                  "fig5_fig6/fig6_model_error_exciting.png"],
-                                 "python -m phantom_ctrl.sim --config "
-                                 "configs/fig5_fig6_model_error.yaml"))
-        _, base7, p7 = load_experiment("fig7_virtual_fixture", quick,
-                             {"duration": 6.0} if quick else None)
-        r7 = fig7_virtual_fixture.run(p7, base7, model=rf.model)
-        fig7_virtual_fixture.write(r7, _sub(tmp, "fig7"))
-        sections.append(_section("Fig. 7 — virtual fixture", CLAIMS["fig7"],
-                                 fig7_virtual_fixture.metrics_table(r7),
-                                 ["fig7/fig7_virtual_fixture.png",
-                                  "fig7/fig7_virtual_fixture_saturated.png"],
-                                 "python -m phantom_ctrl.sim --config "
-                                 "configs/fig7_virtual_fixture.yaml"))
-        from phantom_ctrl.experiments import hri_setpoint as hri
-
-        _, base_h, p_h = load_experiment("hri_setpoint", quick, hri.QUICK if quick else None)
-        rh = hri.run(p_h, base_h, progress, models=_hri_models(hri, p_h, base_h, data, rf, base))
-        hri.write(rh, _sub(tmp, "hri_setpoint"))
-        sections.append(hri.report_section(rh))
+        sections = [_fig3(tmp, quick)]
+        group, shared = _framework_group(tmp, quick, progress)
+        sections += group
+        sections.append(_fig56(tmp, quick, progress, shared))
+        sections.append(_fig7(tmp, quick, shared))
+        sections.append(_hri(tmp, quick, progress, shared))
         head = (f"# phantom_ctrl: reproduction report\n\nMode: {'quick' if quick else 'full'}; "
                 f"wall time {time.perf_counter() - t0:.0f} s.\n\n")
         (tmp / "REPORT.md").write_text(head + "\n".join(sections))
     return out / "REPORT.md"
 
 
-def _hri_models(
-    hri: Any, params: Any, base: Any, data: Any, framework: Any, framework_base: Any
-) -> Any:
+def _hri_models(hri: Any, params: Any, base: Any, shared: _Shared) -> Any:
     """Reuse the framework's data and fNN (the paper-style model) when the settings match.
 
     Returns the models for :func:`hri_setpoint.run`, or None to let it train its own.
     """
     from phantom_ctrl.learning.factory import make_regressor
 
-    fp = framework.params
+    fp, framework = shared.params, shared.framework
     keys = ("n_train", "train_duration", "model_error", "seed", "skip_s", "observer", "model")
     sections = ("robot", "sim", "estimate", "friction", "controller", "observers", "trajectory")
     same = all(getattr(params, k) == getattr(fp, k) for k in keys) and all(
-        getattr(base, s) == getattr(framework_base, s) for s in sections)
+        getattr(base, s) == getattr(shared.base, s) for s in sections)
     if not same or list(params.features) != ["x", "xdot"]:
         return None
-    traj = data.subset(range(fp.n_train))
+    traj = shared.data.subset(range(fp.n_train))
     both = hri.concat(traj, hri.collect_holds(params, base, run_offset=fp.n_train))
     return {"fnn_traj": framework.model,
             "fnn_both": make_regressor(params.model).fit(both.X, both.y)}

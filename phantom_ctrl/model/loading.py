@@ -88,16 +88,31 @@ def _load_named(name: str, ee_frame: str | None, task_frame: str | None) -> Robo
     return RobotModel(model, np.eye(model.nv), ee, task_frame, name=name, urdf_path=robot.urdf)
 
 
-def load_phantom() -> RobotModel:
+def load_phantom(backend: str = "pinocchio") -> RobotModel:
     """The PHANToM Premium 1.5A: 5-joint tree with coupling G, in Cavusoglu angles θ1..θ3.
 
     The end-effector frame is ``"ee"`` (gimbal centre) and the task frame ``"device"``
     (x user's right, y up, z toward the user; origin at the end effector at θ = 0).
 
+    Args:
+        backend: ``"pinocchio"`` (default), or ``"analytic"`` for the closed-form batched hot
+            path of :class:`~phantom_ctrl.model.phantom_analytic.PhantomAnalyticModel`
+            (checked against Pinocchio at load; same interface).
+
     Returns:
         The Phantom model, with the armature declared in its URDF.
+
+    Raises:
+        ModelError: On an unknown backend.
     """
-    return _load_urdf(PHANTOM_URDF, "ee", "device")
+    robot = _load_urdf(PHANTOM_URDF, "ee", "device")
+    if backend == "pinocchio":
+        return robot
+    if backend == "analytic":
+        from phantom_ctrl.model.phantom_analytic import PhantomAnalyticModel
+
+        return PhantomAnalyticModel(robot)
+    raise ModelError(f"unknown backend {backend!r}; choose 'pinocchio' or 'analytic'")
 
 
 def load_robot(

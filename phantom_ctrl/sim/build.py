@@ -48,8 +48,10 @@ def load_robot_cfg(cfg: C.RobotCfg) -> RobotModel:
             raise
         except ModelError as exc:
             raise ModelError(f"robot.urdf: {exc}") from None
+    if cfg.backend != "pinocchio" and (cfg.name != "phantom" or cfg.urdf is not None):
+        raise ConfigError("robot.backend: 'analytic' exists only for the phantom preset")
     if cfg.name == "phantom" and cfg.ee_frame is None and cfg.task_frame is None:
-        return load_phantom()
+        return load_phantom(cfg.backend)
     if cfg.name == "phantom":
         raise ConfigError("robot.ee_frame/task_frame cannot be changed for the phantom preset")
     return load_robot(cfg.name, ee_frame=cfg.ee_frame, task_frame=cfg.task_frame)

@@ -24,9 +24,14 @@ class _Strict(BaseModel):
 
 
 class RobotCfg(_Strict):
-    """Which robot: ``phantom``, an example-robot-data name, or ``urdf: path``."""
+    """Which robot: ``phantom``, an example-robot-data name, or ``urdf: path``.
+
+    ``backend: analytic`` (phantom only) evaluates the batched hot path with the closed-form
+    Cavusoglu model, checked against Pinocchio at load; ``pinocchio`` is the default.
+    """
 
     name: str = "phantom"
+    backend: Literal["pinocchio", "analytic"] = "pinocchio"
     urdf: str | None = None
     ee_frame: str | None = None
     task_frame: str | None = None
