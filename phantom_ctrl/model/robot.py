@@ -21,9 +21,10 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-from phantom_ctrl.errors import FrameNotFound, GainError, ModelError, ShapeError
+from phantom_ctrl.errors import FrameNotFound, ModelError, ShapeError
 from phantom_ctrl.model.coupling import CoordinateMap, movable_joint_names
 from phantom_ctrl.model.terms import DynamicsTerms, as_batch, readonly
+from phantom_ctrl.model.variants import add_point_mass, scale_inertias
 
 __all__ = ["RobotModel"]
 
@@ -398,51 +399,19 @@ class RobotModel:
     def with_point_mass(
         self, mass: float, frame: str | None = None, offset: Sequence[float] = (0.0, 0.0, 0.0)
     ) -> RobotModel:
-        """Copy of the model with a point mass rigidly attached at a frame.
+        """Copy with a point mass [kg] at a frame (default the ee frame) + offset [m].
 
-        Args:
-            mass: Point mass [kg], >= 0.
-            frame: Frame it is attached to; default the end-effector frame.
-            offset: Position of the mass in that frame [m].
-
-        Returns:
-            A new RobotModel; this one is unchanged.
+        See :func:`phantom_ctrl.model.variants.add_point_mass`; this model is unchanged.
         """
-        if not np.isfinite(mass) or mass < 0:
-            raise GainError(f"mass must be finite and >= 0 [kg], got {mass}")
-        off = np.asarray(offset, dtype=float)
-        if off.shape != (3,) or not np.all(np.isfinite(off)):
-            raise ShapeError(f"offset must be 3 finite numbers [m], got {offset!r}")
-        model = pin.Model(self._model)
-        f = model.frames[self._frame_id(self.ee_frame if frame is None else frame)]
-        where = f.placement * pin.SE3(np.eye(3), off)
-        point = where.act(pin.Inertia.FromSphere(float(mass), 0.0))
-        model.inertias[f.parentJoint] = model.inertias[f.parentJoint] + point
-        return self._with_model(model)
+        fid = self._frame_id(self.ee_frame if frame is None else frame)
+        return self._with_model(add_point_mass(self._model, fid, mass, offset))
 
     def with_scaled_inertias(self, factors: Sequence[float]) -> RobotModel:
-        """Copy where each body's mass and rotational inertia are scaled (COM unchanged).
+        """Copy with each body's mass and inertia scaled, one factor per :attr:`body_names`.
 
-        Scaling mass and inertia by the same positive factor keeps every body physically
-        consistent. Joint armature is not scaled.
-
-        Args:
-            factors: One positive factor per body, ordered as :attr:`body_names`.
-
-        Returns:
-            A new RobotModel; this one is unchanged.
+        See :func:`phantom_ctrl.model.variants.scale_inertias`; armature is not scaled.
         """
-        f = np.asarray(factors, dtype=float)
-        nb = self._model.njoints - 1
-        if f.shape != (nb,):
-            raise ShapeError(f"factors must have shape ({nb},) (one per body), got {f.shape}")
-        if not np.all(np.isfinite(f)) or np.any(f <= 0):
-            raise GainError(f"inertia scale factors must be finite and > 0, got {f}")
-        model = pin.Model(self._model)
-        for j, k in enumerate(f, start=1):
-            inertia = model.inertias[j]
-            model.inertias[j] = pin.Inertia(k * inertia.mass, inertia.lever, k * inertia.inertia)
-        return self._with_model(model)
+        return self._with_model(scale_inertias(self._model, factors))
 
     def __repr__(self) -> str:
         return f"RobotModel({self.name!r}, n={self.nv}, ee={self.ee_frame!r})"

@@ -134,23 +134,12 @@ class Simulation:
         Raises:
             DivergenceError: On a NaN state or a joint far past its limit, with the time.
         """
-        n = self.plant.nv
-        q = as_batch(q0, n, "q0").copy()
-        v = np.zeros_like(q) if v0 is None else as_batch(v0, n, "v0").copy()
-        if v.shape != q.shape:
-            raise ConfigError(f"v0 shape {v.shape} does not match q0 shape {q.shape}")
+        q, v = self._initial_state(q0, v0)
         s = self.settings
-        K, B = s.n_periods, q.shape[0]
+        K, (B, n) = s.n_periods, q.shape
         ref = task_reference(self.plant, self.trajectory, np.arange(K) * s.dt, B)
-        rng = np.random.default_rng(0) if rng is None else rng
-        for d in self.disturbances:
-            d.reset(rng)
         plant = Plant(self.plant, self.friction, self.disturbances, self.nominal, s)
-        true = plant.terms(q, v)
-        est = self.estimate.terms(q, v, plant.nominal_terms(q, v, true))
-        self.controller.reset(State(0.0, q, v))
-        for obs in self.observers.values():
-            obs.reset(State(0.0, q, v), est)
+        true, est = self._reset(plant, q, v, np.random.default_rng(0) if rng is None else rng)
         rec = Recorder(-(-K // s.log_every), B, n, self._estimate_names())
         hats = {name: np.zeros((B, n)) for name in self.observers}
         tau = np.zeros((B, n))
@@ -177,6 +166,29 @@ class Simulation:
         if bar is not None:
             bar.close()
         return rec.finish(dict(self.metadata))
+
+    def _initial_state(
+        self, q0: np.ndarray, v0: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        n = self.plant.nv
+        q = as_batch(q0, n, "q0").copy()
+        v = np.zeros_like(q) if v0 is None else as_batch(v0, n, "v0").copy()
+        if v.shape != q.shape:
+            raise ConfigError(f"v0 shape {v.shape} does not match q0 shape {q.shape}")
+        return q, v
+
+    def _reset(
+        self, plant: Plant, q: np.ndarray, v: np.ndarray, rng: np.random.Generator
+    ) -> tuple[DynamicsTerms, DynamicsTerms]:
+        """Reset every component at t = 0; return the true and estimate terms there."""
+        for d in self.disturbances:
+            d.reset(rng)
+        true = plant.terms(q, v)
+        est = self.estimate.terms(q, v, plant.nominal_terms(q, v, true))
+        self.controller.reset(State(0.0, q, v))
+        for obs in self.observers.values():
+            obs.reset(State(0.0, q, v), est)
+        return true, est
 
     def _estimate_names(self) -> tuple[str, ...]:
         names = tuple(f"tau_hat_{nm}" for nm in self.observers)
