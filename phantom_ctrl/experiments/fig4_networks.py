@@ -18,8 +18,9 @@ import numpy as np
 from pydantic import Field
 
 from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
-from phantom_ctrl.learning.separation import SeparationMetrics, score_log
+from phantom_ctrl.learning.separation import SeparationMetrics, attach_separation, score_log
 from phantom_ctrl.sim.config import SimConfig
 from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.viz.plots import save_figure
@@ -67,14 +68,6 @@ def _fit_narx(params: Params, train: Any) -> Any:
     return narx
 
 
-def _attach(log: RunLog, nn: np.ndarray, observer: str) -> RunLog:
-    key = f"tau_hat_{observer}"
-    nn3 = nn[:, None, :]
-    sig = {k: np.array(v) for k, v in log.signals.items()}
-    sig.update(tau_nn=nn3, tau_ext_hat=log[key] - nn3)
-    return RunLog(np.array(log.t), sig, dict(log.metadata))
-
-
 def run(
     params: Params,
     base: SimConfig,
@@ -100,8 +93,11 @@ def run(
     t0 = time.perf_counter()
     narx = NARXSeparator(_fit_narx(params, train))
     seconds["NARX"] = time.perf_counter() - t0
-    logs["NARX"] = {k: _attach(v, narx.predict_log(v, params.observer), params.observer)
-                    for k, v in tests.items()}
+    logs["NARX"] = {
+        k: attach_separation(v, observer=params.observer,
+                             tau_nn=narx.predict_log(v, params.observer))
+        for k, v in tests.items()
+    }
     metrics["NARX"] = {k: score_log(v, params.observer, params.skip_s)
                        for k, v in logs["NARX"].items()}
     return Fig4Result(logs, metrics, seconds)
@@ -111,15 +107,12 @@ def metrics_table(result: Fig4Result) -> str:
     """Markdown: NRMSE [%] per model, test set and joint, with the observer-alone baseline."""
     first = next(iter(result.metrics.values()))
     n = len(next(iter(first.values())).nrmse)
-    head = "| model | test set | " + " | ".join(f"NRMSE j{i + 1} [%]" for i in range(n))
-    rows = [head + " | train time [s] |", "|---" * (n + 3) + "|"]
+    rows = [nrmse_header(["model", "test set"], n, ["train time [s]"])]
     for model, per_set in result.metrics.items():
         for ts, m in per_set.items():
-            vals = " | ".join(f"{100 * x:.1f}" for x in m.nrmse)
-            rows.append(f"| {model} | {ts} | {vals} | {result.train_seconds[model]:.1f} |")
+            rows.append(nrmse_row([model, ts], m.nrmse, [f"{result.train_seconds[model]:.1f}"]))
     for ts, m in first.items():
-        vals = " | ".join(f"{100 * x:.1f}" for x in m.baseline_nrmse)
-        rows.append(f"| NDOB alone | {ts} | {vals} | – |")
+        rows.append(nrmse_row(["NDOB alone", ts], m.baseline_nrmse, ["–"]))
     return "\n".join(rows)
 
 

@@ -14,6 +14,7 @@ from typing import Any
 from pydantic import Field
 
 from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row
 from phantom_ctrl.learning.separation import SeparationMetrics
 from phantom_ctrl.sim.config import SimConfig
 from phantom_ctrl.sim.log import RunLog
@@ -62,12 +63,10 @@ def metrics_table(result: ModelErrorResult) -> str:
     """Markdown: NRMSE [%] per level, test set and joint."""
     first = next(iter(result.metrics.values()))
     n = len(next(iter(first.values())).nrmse)
-    head = "| model error | test set | " + " | ".join(f"NRMSE j{i + 1} [%]" for i in range(n))
-    rows = [head + " |", "|---" * (n + 2) + "|"]
+    rows = [nrmse_header(["model error", "test set"], n)]
     for e, per_set in result.metrics.items():
         for ts, m in per_set.items():
-            vals = " | ".join(f"{100 * x:.1f}" for x in m.nrmse)
-            rows.append(f"| {100 * e:.0f} % | {ts} | {vals} |")
+            rows.append(nrmse_row([f"{100 * e:.0f} %", ts], m.nrmse))
     return "\n".join(rows)
 
 

@@ -81,18 +81,25 @@ def separation_metrics(
     return SeparationMetrics(rmse, rmse / denom, rms_true, base, base / denom)
 
 
-def attach_separation(log: RunLog, model: Any, observer: str = "ndob") -> RunLog:
-    """Add ``tau_nn`` = NN(x, ẋ) and ``tau_ext_hat`` = τ̂_<observer> − NN to a RunLog.
+def attach_separation(
+    log: RunLog, model: Any = None, observer: str = "ndob", tau_nn: np.ndarray | None = None
+) -> RunLog:
+    """Add ``tau_nn`` and ``tau_ext_hat`` = τ̂_<observer> − τ_nn to a RunLog.
 
-    Valid offline whenever the model was not in the loop (it only separates; the observer or
-    nothing compensated), and then identical to logging it online.
+    ``tau_nn`` is NN(x, ẋ) of ``model`` on the logged task state, or given directly as an
+    array (K, B, n) or (K, n) (e.g. a closed-loop NARX prediction). Valid offline whenever the
+    model was not in the loop (it only separates), and then identical to logging it online.
     """
     key = f"tau_hat_{observer}"
     if key not in log.signals:
         raise PhantomCtrlError(f"log has no estimate {key!r}")
     K, B, n = log[key].shape
-    X = np.concatenate([log["x"], log["xdot"]], axis=2).reshape(K * B, 6)
-    nn = np.asarray(model.predict(X), dtype=float).reshape(K, B, n)
+    if tau_nn is None:
+        if model is None:
+            raise PhantomCtrlError("attach_separation needs a model or tau_nn")
+        X = np.concatenate([log["x"], log["xdot"]], axis=2).reshape(K * B, 6)
+        tau_nn = np.asarray(model.predict(X), dtype=float)
+    nn = np.asarray(tau_nn, dtype=float).reshape(K, B, n)
     signals = dict(log.signals, tau_nn=nn, tau_ext_hat=log[key] - nn)
     return RunLog(np.array(log.t), {k: np.array(v) for k, v in signals.items()},
                   dict(log.metadata))

@@ -139,7 +139,9 @@ class Simulation:
         K, (B, n) = s.n_periods, q.shape
         ref = task_reference(self.plant, self.trajectory, np.arange(K) * s.dt, B)
         plant = Plant(self.plant, self.friction, self.disturbances, self.nominal, s)
-        true, est = self._reset(plant, q, v, np.random.default_rng(0) if rng is None else rng)
+        true, nominal, est = self._reset(
+            plant, q, v, np.random.default_rng(0) if rng is None else rng
+        )
         rec = Recorder(-(-K // s.log_every), B, n, self._estimate_names())
         hats = {name: np.zeros((B, n)) for name in self.observers}
         tau = np.zeros((B, n))
@@ -151,7 +153,8 @@ class Simulation:
             state = State(t, q, v)
             if k > 0:
                 true = plant.terms(q, v)
-                est = self.estimate.terms(q, v, plant.nominal_terms(q, v, true))
+                nominal = plant.nominal_terms(q, v, true)
+                est = self.estimate.terms(q, v, nominal)
                 hats = {nm: o.update(state, tau, est, s.dt) for nm, o in self.observers.items()}
             r = TaskReference(ref[0][k], ref[1][k], ref[2][k])
             tau = self.controller.compute(state, r, est) - self.compensation.torque(est, hats)
@@ -159,7 +162,7 @@ class Simulation:
                 lim = self.plant.effort_limit
                 tau = np.clip(tau, -lim, lim)
             log_row = k % s.log_every == 0
-            q, v, step = plant.advance(t, q, v, true, tau, want_truth=log_row)
+            q, v, step = plant.advance(t, q, v, true, tau, want_truth=log_row, nominal=nominal)
             if log_row:
                 self._record(rec, t, state, true, est, r, tau, step, hats)
             plant.check(q, v, t + s.dt)
@@ -179,16 +182,17 @@ class Simulation:
 
     def _reset(
         self, plant: Plant, q: np.ndarray, v: np.ndarray, rng: np.random.Generator
-    ) -> tuple[DynamicsTerms, DynamicsTerms]:
-        """Reset every component at t = 0; return the true and estimate terms there."""
+    ) -> tuple[DynamicsTerms, DynamicsTerms, DynamicsTerms]:
+        """Reset every component at t = 0; return the true, nominal and estimate terms there."""
         for d in self.disturbances:
             d.reset(rng)
         true = plant.terms(q, v)
-        est = self.estimate.terms(q, v, plant.nominal_terms(q, v, true))
+        nominal = plant.nominal_terms(q, v, true)
+        est = self.estimate.terms(q, v, nominal)
         self.controller.reset(State(0.0, q, v))
         for obs in self.observers.values():
             obs.reset(State(0.0, q, v), est)
-        return true, est
+        return true, nominal, est
 
     def _estimate_names(self) -> tuple[str, ...]:
         names = tuple(f"tau_hat_{nm}" for nm in self.observers)

@@ -115,8 +115,13 @@ class Plant:
         terms: DynamicsTerms,
         tau: np.ndarray,
         want_truth: bool = False,
+        nominal: DynamicsTerms | None = None,
     ) -> tuple[np.ndarray, np.ndarray, PlantStep | None]:
-        """Integrate one control period; return the new (q, v) and the ground truth at t."""
+        """Integrate one control period; return the new (q, v) and the ground truth at t.
+
+        ``nominal`` are the payload-free terms at (q, v) if the caller has them already
+        (:meth:`nominal_terms`); otherwise they are computed for the ground truth.
+        """
         h = self.dt / self.substeps
         step = None
         for s in range(self.substeps):
@@ -125,7 +130,7 @@ class Plant:
                 terms = self.robot.terms_unchecked(q, v)
             qdd, parts = self._accel(ts, q, v, terms, tau)
             if s == 0 and want_truth:
-                step = self._truth(q, v, terms, qdd, parts)
+                step = self._truth(q, v, terms, qdd, parts, nominal)
             if self.rk4:
                 q, v = self._rk4(ts, q, v, h, tau, qdd)
             else:
@@ -147,7 +152,7 @@ class Plant:
         v_new = v + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
         return q_new, v_new
 
-    def _truth(self, q, v, terms, qdd, parts) -> PlantStep:
+    def _truth(self, q, v, terms, qdd, parts, nominal=None) -> PlantStep:
         fric, forces = parts
         if fric is None:
             fric = np.zeros_like(q)
@@ -156,9 +161,11 @@ class Plant:
             F_ext, F_contact = np.zeros((q.shape[0], 3)), np.zeros((q.shape[0], 3))
         else:
             ext, internal, F_ext, F_contact = forces
-        nominal = None
-        if self.nominal is not None:
-            nominal = self.nominal.terms_unchecked(q, v)
+        if self.nominal is None:
+            nominal = None
+        else:
+            if nominal is None or nominal is terms:
+                nominal = self.nominal.terms_unchecked(q, v)
             payload = -(
                 np.einsum("bij,bj->bi", terms.M - nominal.M, qdd)
                 + (terms.Cv - nominal.Cv)
