@@ -1,12 +1,13 @@
 """A closed-form fast path for the PHANToM: the published Cavusoglu model, vectorised over runs.
 
 For a batch of B states, :class:`PhantomAnalyticModel` evaluates M, C·v, g, J, J̇·v, x and ẋ
-with a few dozen NumPy operations on arrays of length B instead of B Pinocchio passes. Its
-coefficients are *read off the Pinocchio model it wraps* (so it follows the URDF, armature
-included) and the closed form is checked against Pinocchio at construction: a URDF that does
-not have the Phantom's structure raises :class:`ModelError`. Every other method, small
-batches (B < ``min_batch``, where Pinocchio is faster) and all model variants (payload,
-perturbation) stay on Pinocchio.
+with one compiled loop over the states (:mod:`~phantom_ctrl.model.phantom_kernels`, the same
+kernels the compiled simulation loop uses) instead of B Pinocchio passes. Its coefficients are
+*read off the Pinocchio model it wraps* (so it follows the URDF, armature included) and the
+closed form is checked against Pinocchio at construction: a URDF that does not have the
+Phantom's structure raises :class:`ModelError`. Every other method, batches below
+``min_batch`` (default 1: none) and all model variants (payload, perturbation) stay on
+Pinocchio.
 
 Closed form (reference/phantom-model.md §2, §4), θ = (θ1, θ2, θ3)::
 
@@ -17,11 +18,12 @@ Closed form (reference/phantom-model.md §2, §4), θ = (θ1, θ2, θ3)::
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import astuple, dataclass
 
 import numpy as np
 
 from phantom_ctrl.errors import ModelError
+from phantom_ctrl.model import phantom_kernels as kernels
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms
 
@@ -65,20 +67,22 @@ class PhantomAnalyticModel(RobotModel):
 
     Args:
         robot: The Pinocchio Phantom (e.g. :func:`~phantom_ctrl.model.loading.load_phantom`).
-        min_batch: Batches smaller than this use Pinocchio (faster for a handful of states).
+        min_batch: Batches smaller than this use Pinocchio (default 1: the closed form always).
         tol: Largest relative deviation from Pinocchio accepted at construction.
 
     Raises:
         ModelError: If the robot does not follow the Phantom's closed form.
     """
 
-    def __init__(self, robot: RobotModel, min_batch: int = 16, tol: float = 1e-9):
+    def __init__(self, robot: RobotModel, min_batch: int = 1, tol: float = 1e-9):
         super().__init__(robot.pin_model, robot.G, robot.ee_frame, robot.task_frame,
                          robot.name, robot.urdf_path, robot.actuated_names)
         if self.nv != 3:
             raise ModelError(f"the analytic Phantom backend needs 3 joints, got {self.nv}")
         self.min_batch = int(min_batch)
         self.parameters = _fit(self, np.random.default_rng(0))
+        self._p = np.array(astuple(self.parameters), dtype=float)
+        self._p.flags.writeable = False
         self._verify(tol)
 
     def _verify(self, tol: float) -> None:
@@ -102,52 +106,18 @@ class PhantomAnalyticModel(RobotModel):
         self, q: np.ndarray, v: np.ndarray, a: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """x, ẋ = J v, ẍ = J a + J̇ v in the device frame, vectorised [m, m/s, m/s²]."""
-        Q, V, A = (np.asarray(z, dtype=float).reshape(-1, 3) for z in (q, v, a))
-        x, J, Jdot_v = self._kinematics(Q, V)
-        return x, np.einsum("bij,bj->bi", J, V), np.einsum("bij,bj->bi", J, A) + Jdot_v
+        Q, V, A = (np.ascontiguousarray(z, dtype=float).reshape(-1, 3) for z in (q, v, a))
+        x, J, Jdot_v, xdot = kernels.kinematics_batch(self._p, Q, V)
+        return x, xdot, np.einsum("bij,bj->bi", J, A) + Jdot_v
 
-    def _kinematics(self, Q: np.ndarray, V: np.ndarray):
-        p = self.parameters
-        s1, c1 = np.sin(Q[:, 0]), np.cos(Q[:, 0])
-        s2, c2 = np.sin(Q[:, 1]), np.cos(Q[:, 1])
-        s3, c3 = np.sin(Q[:, 2]), np.cos(Q[:, 2])
-        w1, w2, w3 = V[:, 0], V[:, 1], V[:, 2]
-        r = p.l1 * c2 + p.l2 * s3
-        rd = -p.l1 * s2 * w2 + p.l2 * c3 * w3
-        rdd = -p.l1 * c2 * w2**2 - p.l2 * s3 * w3**2  # at zero joint acceleration
-        x = np.stack([s1 * r, p.l2 - p.l2 * c3 + p.l1 * s2, -p.l1 + c1 * r], axis=1)
-        J = np.empty((Q.shape[0], 3, 3))
-        J[:, 0] = np.stack([c1 * r, -p.l1 * s1 * s2, p.l2 * s1 * c3], axis=1)
-        J[:, 1] = np.stack([np.zeros_like(r), p.l1 * c2, p.l2 * s3], axis=1)
-        J[:, 2] = np.stack([-s1 * r, -p.l1 * c1 * s2, p.l2 * c1 * c3], axis=1)
-        Jdot_v = np.stack([
-            -s1 * w1**2 * r + 2 * c1 * w1 * rd + s1 * rdd,
-            p.l2 * c3 * w3**2 - p.l1 * s2 * w2**2,
-            -c1 * w1**2 * r - 2 * s1 * w1 * rd + c1 * rdd,
-        ], axis=1)
-        return x, J, Jdot_v
+    @property
+    def parameter_vector(self) -> np.ndarray:
+        """The parameters as the (10,) array the compiled kernels take (read-only)."""
+        return self._p
 
     def _closed_form(self, Q: np.ndarray, V: np.ndarray) -> DynamicsTerms:
-        p = self.parameters
-        t2, t3 = Q[:, 1], Q[:, 2]
-        w1, w2, w3 = V[:, 0], V[:, 1], V[:, 2]
-        s23, c23 = np.sin(t2 - t3), np.cos(t2 - t3)
-        B = Q.shape[0]
-        M = np.zeros((B, 3, 3))
-        M[:, 0, 0] = (p.A0 + p.A2 * np.cos(2 * t2) + p.A3 * np.cos(2 * t3)
-                      + p.K * np.cos(t2) * np.sin(t3))
-        M[:, 1, 1], M[:, 2, 2] = p.M22, p.M33
-        M[:, 1, 2] = M[:, 2, 1] = -0.5 * p.K * s23
-        # C v from the Christoffel symbols of M (phantom-model.md §4.2), X2 = 8 A2, X3 = −8 A3
-        a = -(8 * p.A2 * np.sin(2 * t2) + 4 * p.K * np.sin(t2) * np.sin(t3)) / 8
-        b = (4 * p.K * np.cos(t2) * np.cos(t3) - 8 * p.A3 * np.sin(2 * t3)) / 8
-        h = 0.5 * p.K * c23
-        Cv = np.stack([2 * a * w1 * w2 + 2 * b * w1 * w3,
-                       -a * w1**2 + h * w3**2,
-                       -b * w1**2 - h * w2**2], axis=1)
-        g = np.stack([np.zeros(B), p.kg2 * np.cos(t2), p.kg3 * np.sin(t3)], axis=1)
-        x, J, Jdot_v = self._kinematics(Q, V)
-        xdot = np.einsum("bij,bj->bi", J, V)
+        Q, V = np.ascontiguousarray(Q, dtype=float), np.ascontiguousarray(V, dtype=float)
+        M, Cv, g, x, J, Jdot_v, xdot = kernels.terms_batch(self._p, Q, V)
         for arr in (M, Cv, g, J, Jdot_v, x, xdot):
             arr.flags.writeable = False
         return DynamicsTerms(M=M, Cv=Cv, g=g, J=J, Jdot_v=Jdot_v, x=x, xdot=xdot)

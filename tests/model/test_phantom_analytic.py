@@ -33,12 +33,21 @@ def test_task_motion_matches_pinocchio(pair):
         np.testing.assert_allclose(u, w, atol=1e-13)
 
 
-def test_small_batches_stay_on_pinocchio_bit_for_bit(pair):
-    pin_model, ana = pair
+def test_batches_below_min_batch_stay_on_pinocchio_bit_for_bit(pair):
+    pin_model = pair[0]
+    ana = PhantomAnalyticModel(pin_model, min_batch=4)
     Q, V = np.full((3, 3), 0.2), np.full((3, 3), -0.4)
     a, b = ana.terms(Q, V), pin_model.terms(Q, V)
     for name in FIELDS:
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+def test_one_state_uses_the_closed_form_by_default(pair):
+    pin_model, ana = pair
+    q, v = np.array([0.3, -0.2, 0.5]), np.array([1.0, -2.0, 0.5])
+    a, b = ana.terms(q, v), pin_model.terms(q, v)
+    for name in FIELDS:
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-12, atol=1e-15)
 
 
 def test_coefficients_follow_the_published_model(pair):
