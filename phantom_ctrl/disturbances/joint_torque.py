@@ -43,6 +43,11 @@ class JointTorque:
             self._const = readonly(arr)
         self._cache: np.ndarray | None = None
 
+    @property
+    def constant(self) -> np.ndarray | None:
+        """The constant torque (n,) or (B, n) [N·m] (read-only), or None for a function."""
+        return self._const
+
     def reset(self, rng: np.random.Generator) -> None:
         """No internal state; nothing to do."""
 

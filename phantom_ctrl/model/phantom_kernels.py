@@ -27,7 +27,7 @@ __all__ = ["kinematics", "dynamics", "kinematics_batch", "terms_batch"]
 
 @njit(cache=True)
 def kinematics(p, q, v, x, J, Jdv, xd):  # pragma: no cover - compiled
-    """x [m], J [m/rad], J̇ v [m/s²] and ẋ = J v [m/s] of one state, written into the outputs."""
+    """X [m], J [m/rad], J̇ v [m/s²] and ẋ = J v [m/s] of one state, written into the outputs."""
     l1, l2 = p[8], p[9]
     s1, c1 = math.sin(q[0]), math.cos(q[0])
     s2, c2 = math.sin(q[1]), math.cos(q[1])
@@ -70,7 +70,7 @@ def dynamics(p, q, v, M, Cv, g):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def kinematics_batch(p, Q, V):  # pragma: no cover - compiled
-    """x (B, 3), J (B, 3, 3), J̇ v (B, 3), ẋ (B, 3) for the states (B, 3)."""
+    """X (B, 3), J (B, 3, 3), J̇ v (B, 3), ẋ (B, 3) for the states (B, 3)."""
     B = Q.shape[0]
     x, J = np.empty((B, 3)), np.empty((B, 3, 3))
     Jdv, xd = np.empty((B, 3)), np.empty((B, 3))

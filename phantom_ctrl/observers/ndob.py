@@ -12,7 +12,7 @@ from .base import register
 from .conformance import check_reset, check_update, frozen, matvec
 from .gains import positive_definite
 
-__all__ = ["NonlinearDisturbanceObserver"]
+__all__ = ["NonlinearDisturbanceObserver", "check_explicit_stable"]
 
 
 @register("ndob")
@@ -105,12 +105,17 @@ class NonlinearDisturbanceObserver:
             return
         self._L = self.Y @ A_bar
         if dt != self._dt and self.method == "explicit":
-            eig = np.linalg.eigvals(dt * self._L)
-            if np.any(np.abs(1.0 - eig) >= 1.0):
-                raise GainError(
-                    f"Y: explicit Euler is unstable, max |L|·dt = {np.max(np.abs(eig)):.3g} "
-                    "(needs < 2); lower Y or use method='implicit'"
-                )
+            check_explicit_stable(self._L, dt)
         if self.method == "implicit":
             self._W = np.linalg.inv(np.eye(self.n) + dt * self._L)
         self._A_used, self._dt = A_bar, dt
+
+
+def check_explicit_stable(L: np.ndarray, dt: float) -> None:
+    """Raise GainError unless explicit Euler with the gain L (…, n, n) [1/s] is stable at dt."""
+    eig = np.linalg.eigvals(dt * L)
+    if np.any(np.abs(1.0 - eig) >= 1.0):
+        raise GainError(
+            f"Y: explicit Euler is unstable, max |L|·dt = {np.max(np.abs(eig)):.3g} "
+            "(needs < 2); lower Y or use method='implicit'"
+        )

@@ -39,7 +39,7 @@ class RobotCfg(_Strict):
 
 
 class SimCfg(_Strict):
-    """Timing: duration [s], control period dt [s], substeps, integrator, logging, seed."""
+    """Timing: duration [s], control period dt [s], substeps, integrator, logging, seed, engine."""
 
     duration: float = Field(20.0, gt=0)
     dt: float = Field(1e-3, gt=0, le=0.1)
@@ -48,6 +48,7 @@ class SimCfg(_Strict):
     log_every: int = Field(10, ge=1)
     seed: int = Field(0, ge=0)
     saturate: bool = False
+    engine: Literal["auto", "compiled", "numpy"] = "auto"
 
 
 class PerturbationCfg(_Strict):

@@ -50,6 +50,8 @@ class SimSettings:
         log_every: Log a row every this many control periods (10 → 100 Hz).
         saturate: Clip the commanded torque to the plant's effort limits.
         divergence_margin: A joint this far past its limit [rad] counts as divergence.
+        engine: ``"auto"`` (the compiled loop when every component has a compiled form, see
+            :mod:`phantom_ctrl.sim.compiled`; NumPy otherwise), ``"compiled"`` or ``"numpy"``.
     """
 
     duration: float = 20.0
@@ -59,6 +61,7 @@ class SimSettings:
     log_every: int = 10
     saturate: bool = False
     divergence_margin: float = 1.0
+    engine: str = "auto"
 
     def __post_init__(self) -> None:
         if not self.duration > 0:
@@ -72,6 +75,10 @@ class SimSettings:
         if self.integrator not in ("semi_implicit_euler", "rk4"):
             raise ConfigError(
                 f"sim.integrator must be 'semi_implicit_euler' or 'rk4', got {self.integrator!r}"
+            )
+        if self.engine not in ("auto", "compiled", "numpy"):
+            raise ConfigError(
+                f"sim.engine must be 'auto', 'compiled' or 'numpy', got {self.engine!r}"
             )
 
     @property
@@ -136,12 +143,27 @@ class Simulation:
         """
         q, v = self._initial_state(q0, v0)
         s = self.settings
+        rng = np.random.default_rng(0) if rng is None else rng
+        if s.engine != "numpy":
+            from phantom_ctrl.sim.compiled import run_compiled, unsupported_reason
+
+            if s.engine == "compiled" or unsupported_reason(self) is None:
+                bar = _progress(progress, s.n_periods * s.dt)
+                try:
+                    return run_compiled(self, q, v, rng, bar)
+                finally:
+                    if bar is not None:
+                        bar.close()
+        return self._run_numpy(q, v, rng, progress)
+
+    def _run_numpy(
+        self, q: np.ndarray, v: np.ndarray, rng: np.random.Generator, progress: bool
+    ) -> RunLog:
+        s = self.settings
         K, (B, n) = s.n_periods, q.shape
         ref = task_reference(self.plant, self.trajectory, np.arange(K) * s.dt, B)
         plant = Plant(self.plant, self.friction, self.disturbances, self.nominal, s)
-        true, nominal, est = self._reset(
-            plant, q, v, np.random.default_rng(0) if rng is None else rng
-        )
+        true, nominal, est = self._reset(plant, q, v, rng)
         rec = Recorder(-(-K // s.log_every), B, n, self._estimate_names())
         hats = {name: np.zeros((B, n)) for name in self.observers}
         tau = np.zeros((B, n))
@@ -168,7 +190,7 @@ class Simulation:
             plant.check(q, v, t + s.dt)
         if bar is not None:
             bar.close()
-        return rec.finish(dict(self.metadata))
+        return rec.finish(dict(self.metadata, engine="numpy"))
 
     def _initial_state(
         self, q0: np.ndarray, v0: np.ndarray | None

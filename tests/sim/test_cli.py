@@ -26,6 +26,11 @@ BAD = {
     "bad_set_syntax": (GOOD, ["--set", "sim.duration"], "--set"),
     "diverging_run": ({"controller": {"stiffness": 1e7}, "sim": {"duration": 0.5}}, [],
                       "diverged"),
+    "diverging_compiled_run": ({"controller": {"stiffness": 1e7}, "sim": {"duration": 0.5},
+                                "robot": {"name": "phantom", "backend": "analytic"}}, [],
+                               "diverged"),
+    "compiled_engine_unsupported": (GOOD, ["--set", "sim.engine=compiled"], "robot.backend"),
+    "unknown_engine": (GOOD, ["--set", "sim.engine=jit"], "sim.engine"),
 }
 
 

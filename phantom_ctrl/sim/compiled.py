@@ -1,0 +1,147 @@
+"""Lowering a :class:`~phantom_ctrl.sim.engine.Simulation` to the compiled loop, and running it.
+
+``sim.engine: auto`` (the default) runs a simulation on the compiled loop of
+:mod:`phantom_ctrl.sim.kernel` when every component has a compiled form, and on the NumPy
+engine otherwise; ``compiled`` insists (a ConfigError names the component that has none);
+``numpy`` never compiles. The compiled loop covers the paper's closed loop on the Phantom:
+
+* plant and estimate: the closed-form Phantom (``robot.backend: analytic``), the paper's
+  scaled estimate (Ŝ = (1 − e)S, ĝ = (1 − e)g, constant M̂), Stribeck friction, semi-implicit
+  Euler with any number of substeps, optional saturation;
+* controller: impedance (Eq. 3, no null-space term) or PD with gravity compensation (Eq. 4);
+* observer: none or one NDOB (Eq. 7, explicit or implicit), compensation none or observer;
+* disturbances: payload weight, Fourier force (Eq. 8), human force profile, constant joint
+  torque (all sampled over the horizon at the substep times beforehand), half-space and box
+  virtual fixtures (evaluated in the loop on the true state).
+
+Anything else — other robots (Pinocchio), GMO/ESO/DKF, learned compensation or a logged
+``tau_nn``, a rigid payload, RK4, a perturbed or identified estimate — runs on NumPy. Both
+engines evaluate the same expressions in the same order; they differ by round-off only
+(libm vs NumPy transcendental functions, the 3 × 3 solve), see ``tests/sim/test_compiled.py``.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+from typing import Any
+
+import numpy as np
+
+from phantom_ctrl.errors import ConfigError, DivergenceError
+from phantom_ctrl.sim.log import RunLog
+from phantom_ctrl.sim.lowering import lower_disturbances, lower_observer, unsupported_reason
+from phantom_ctrl.sim.recorder import Recorder
+from phantom_ctrl.sim.reference import task_reference
+
+__all__ = ["run_compiled", "unsupported_reason", "CHUNK_PERIODS"]
+
+CHUNK_PERIODS = 1000  # periods per kernel call: the progress bar moves once per simulated s
+
+PlantArrays = namedtuple("PlantArrays", "p dt substeps has_friction Fc dF Fv vs sigma smooth "
+                                        "lower upper")
+EstimateArrays = namedtuple("EstimateArrays", "k M_hat")
+ControlArrays = namedtuple("ControlArrays", "kind K D lam saturate limit")
+ReferenceArrays = namedtuple("ReferenceArrays", "x xd xdd")
+RunState = namedtuple("RunState", "q v tau z p n hat")
+
+
+def _plant(sim: Any) -> PlantArrays:
+    s, f, robot = sim.settings, sim.friction, sim.plant
+    zeros = np.zeros(3)
+    has = f is not None
+    return PlantArrays(
+        robot.parameter_vector, float(s.dt), int(s.substeps), has,
+        f.Fc if has else zeros, f.Fs - f.Fc if has else zeros, f.Fv if has else zeros,
+        f.vs if has else np.ones(3), float(f.sigma) if has else 2.0,
+        float(f.smooth_velocity or 0.0) if has else 0.0,
+        robot.q_lower - s.divergence_margin, robot.q_upper + s.divergence_margin,
+    )
+
+
+def _control(sim: Any) -> ControlArrays:
+    from phantom_ctrl.controllers.pd_gravity import PDGravityController
+
+    c = sim.controller
+    pd = isinstance(c, PDGravityController)
+    lam = 0.0 if pd or c.singular_damping is None else c.singular_damping
+    limit = np.asarray(sim.plant.effort_limit, dtype=float)
+    return ControlArrays(int(pd), c.K, c.D, float(lam), bool(sim.settings.saturate), limit)
+
+
+def _compact(a: np.ndarray) -> np.ndarray:
+    """A (K, B, 3) reference as a contiguous array, keeping a broadcast run axis at length 1."""
+    if a.shape[1] > 1 and a.strides[1] == 0:
+        a = a[:, :1]
+    return np.ascontiguousarray(a, dtype=float)
+
+
+def _start(sim: Any, q: np.ndarray, v: np.ndarray, est: EstimateArrays, obs: Any) -> RunState:
+    """Run state at t = 0: the NDOB's z_0 = −Y q̇_0, n_0 = Ŝ q̇_0 + ĝ_0 (estimate zero)."""
+    terms = sim.plant.terms(q, v)
+    p = v @ obs.Y.T
+    return RunState(q.copy(), v.copy(), np.zeros_like(q), -p, p,
+                    est.k * terms.Cv + est.k * terms.g, np.zeros_like(q))
+
+
+def run_compiled(
+    sim: Any, q: np.ndarray, v: np.ndarray, rng: np.random.Generator, progress: Any
+) -> RunLog:
+    """Run ``sim`` from (q, v) (B, 3) on the compiled loop; ``progress`` is a tqdm bar or None.
+
+    Raises:
+        ConfigError: If a component has no compiled form (:func:`unsupported_reason`).
+        DivergenceError: As the NumPy engine, with the simulated time.
+    """
+    from phantom_ctrl.sim import kernel
+
+    reason = unsupported_reason(sim)
+    if reason is not None:
+        raise ConfigError(f"sim.engine: 'compiled' cannot run this simulation: {reason}")
+    s = sim.settings
+    K, B = s.n_periods, q.shape[0]
+    for d in sim.disturbances:
+        d.reset(rng)
+    est = EstimateArrays(1.0 - sim.estimate.model_error, np.asarray(sim.estimate.M_hat))
+    obs, names = lower_observer(sim, est.M_hat)
+    ref = ReferenceArrays(*(_compact(a) for a in task_reference(
+        sim.plant, sim.trajectory, np.arange(K) * s.dt, B)))
+    forces = lower_disturbances(sim.disturbances, K, B, s)
+    state = _start(sim, q, v, est, obs)
+    rows = -(-K // s.log_every)
+    buf = np.zeros((len(kernel.SIGNALS) + len(names), rows, B, 3))
+    status = np.zeros((B, 3), dtype=np.int64)
+    args = (_plant(sim), est, _control(sim), obs, forces, ref, state, buf, s.log_every, status)
+    for k0 in range(0, K, CHUNK_PERIODS):
+        k1 = min(k0 + CHUNK_PERIODS, K)
+        kernel.run_periods(k0, k1, *args)
+        if status[:, 0].any():
+            raise _divergence(sim, state, status)
+        if progress is not None:
+            progress.update((k1 - k0) * s.dt)
+    t = np.arange(rows) * s.log_every * s.dt
+    sig = dict(zip(kernel.SIGNALS + names, buf, strict=True))
+    order = Recorder.JOINT + Recorder.TASK + names
+    return RunLog(t, {name: sig[name] for name in order}, dict(sim.metadata, engine="compiled"))
+
+
+def _divergence(sim: Any, state: RunState, status: np.ndarray) -> DivergenceError:
+    """The error of the earliest diverged run, worded as the NumPy engine's."""
+    from phantom_ctrl.sim import kernel
+
+    dt = sim.settings.dt
+    bad = np.flatnonzero(status[:, 0])
+    # a state diverges at the end of its period (t_k + dt); a torque at its start (t_k)
+    when = [(2 * status[b, 1] + (status[b, 0] != kernel.TORQUE_NON_FINITE), b) for b in bad]
+    first, b = min(when)
+    code, k, i = status[b]
+    if code == kernel.TORQUE_NON_FINITE:
+        return DivergenceError(
+            "impedance controller diverged: non-finite torque (singular task Jacobian? "
+            "set controller.singular_damping > 0)", k * dt)
+    t = k * dt + dt
+    if any(status[c, 0] == kernel.NON_FINITE for w, c in when if w == first):
+        return DivergenceError("simulation diverged: non-finite state", t)
+    robot = sim.plant
+    return DivergenceError(
+        f"simulation diverged: run {b} joint {i + 1} at {state.q[b, i]:.3f} rad is far past "
+        f"its limits [{robot.q_lower[i]:.3f}, {robot.q_upper[i]:.3f}] rad", t)

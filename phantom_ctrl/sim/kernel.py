@@ -1,0 +1,295 @@
+"""The compiled 1 kHz loop: the control period of :mod:`phantom_ctrl.sim.engine` in Numba.
+
+The same period as the NumPy engine (DESIGN §3), for the component set that
+:mod:`phantom_ctrl.sim.compiled` can lower to plain arrays: the Phantom closed form
+(:mod:`phantom_ctrl.model.phantom_kernels`) as plant and estimate model, Stribeck friction,
+the impedance (Eq. 3) or PD-gravity (Eq. 4) law, the NDOB (Eq. 7), compensation with its
+estimate, saturation, time-only task forces and joint torques (precomputed per substep),
+virtual fixtures (half-space, box) and the 100 Hz log with its ground truth.
+
+Runs are independent, so each run advances through the periods [k0, k1) in turn; a run that
+diverges stops and leaves its code in ``status[b] = (code, period, joint)`` (codes below).
+The arguments are the namedtuples of :mod:`phantom_ctrl.sim.compiled` and the state arrays,
+which are updated in place so that a horizon can be run in chunks (for the progress bar).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
+
+__all__ = ["run_periods", "SIGNALS", "OK", "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE"]
+
+#: The logged signals, in the order of the first axis of the log buffer (then tau_hat).
+SIGNALS = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist",
+           "x", "xdot", "x_des", "F_ext", "F_contact")
+OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
+_HAT = len(SIGNALS)
+
+
+@njit(cache=True)
+def _solve3(A, r, out):  # pragma: no cover - compiled
+    """Out = A⁻¹ r for a 3 × 3 A (LU with partial pivoting, as LAPACK gesv)."""
+    a = np.empty((3, 4))
+    for i in range(3):
+        for j in range(3):
+            a[i, j] = A[i, j]
+        a[i, 3] = r[i]
+    for c in range(3):
+        piv = c
+        for i in range(c + 1, 3):
+            if abs(a[i, c]) > abs(a[piv, c]):
+                piv = i
+        if piv != c:
+            for j in range(4):
+                a[c, j], a[piv, j] = a[piv, j], a[c, j]
+        for i in range(c + 1, 3):
+            f = a[i, c] / a[c, c]
+            for j in range(c + 1, 4):
+                a[i, j] -= f * a[c, j]
+    for i in range(2, -1, -1):
+        s = a[i, 3]
+        for j in range(i + 1, 3):
+            s -= a[i, j] * out[j]
+        out[i] = s / a[i, i]
+
+
+@njit(cache=True)
+def _matvec(A, x, out):  # pragma: no cover - compiled
+    for i in range(3):
+        out[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
+
+
+@njit(cache=True)
+def _tmatvec(A, x, out):  # pragma: no cover - compiled
+    """Out = Aᵀ x (Jᵀ F)."""
+    for i in range(3):
+        out[i] = A[0, i] * x[0] + A[1, i] * x[1] + A[2, i] * x[2]
+
+
+@njit(cache=True)
+def _row(arr, k, b):  # pragma: no cover - compiled
+    """Row (k, b) of a (K | 1, B | 1, 3) profile, broadcasting the length-1 axes."""
+    return arr[k if arr.shape[0] > 1 else 0, b if arr.shape[1] > 1 else 0]
+
+
+@njit(cache=True)
+def _friction(pl, v, out):  # pragma: no cover - compiled
+    """Stribeck friction of Eq. (5) [N·m] (zero without friction)."""
+    for i in range(3):
+        if not pl.has_friction:
+            out[i] = 0.0
+            continue
+        if pl.smooth > 0.0:
+            s = math.tanh(v[i] / pl.smooth)
+        else:
+            s = 1.0 if v[i] > 0.0 else (-1.0 if v[i] < 0.0 else 0.0)
+        r = v[i] / pl.vs[i]
+        r = r * r if pl.sigma == 2.0 else abs(r) ** pl.sigma
+        out[i] = (math.exp(-r) * pl.dF[i] + pl.Fc[i]) * s + pl.Fv[i] * v[i]
+
+
+@njit(cache=True)
+def _contact(fo, j, x, xd, F):  # pragma: no cover - compiled
+    """Force F [N] of fixture j at the end-effector state; returns whether it touches."""
+    if fo.fx_kind[j] == 0:  # half-space: depth max(0, p·n − x·n), normal n
+        n = fo.fx_a[j]
+        depth = max(fo.fx_off[j] - (x[0] * n[0] + x[1] * n[1] + x[2] * n[2]), 0.0)
+        face = -1
+    else:  # box: distance to the nearest face, ties to the first of −x, −y, −z, +x, +y, +z
+        face, depth = 0, x[0] - fo.fx_a[j, 0]
+        for f in range(1, 6):
+            d = x[f] - fo.fx_a[j, f] if f < 3 else fo.fx_b[j, f - 3] - x[f - 3]
+            if d < depth:
+                face, depth = f, d
+        depth = max(depth, 0.0)
+    if not depth > 0.0:
+        return False
+    for i in range(3):
+        F[i] = (fo.fx_a[j, i] if face < 0 else (-1.0 if face == i else (1.0 if face == i + 3
+                                                                           else 0.0)))
+    fn = max(fo.fx_k[j] * depth - fo.fx_d[j] * (xd[0] * F[0] + xd[1] * F[1] + xd[2] * F[2]), 0.0)
+    for i in range(3):
+        F[i] *= fn
+    return True
+
+
+@njit(cache=True)
+def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con):  # pragma: no cover - compiled
+    """External and internal torques [N·m] and task forces [N] at substep index ks."""
+    Fe, Fi = _row(fo.F_ext, ks, b), _row(fo.F_int, ks, b)
+    Te, Ti = _row(fo.T_ext, ks, b), _row(fo.T_int, ks, b)
+    Fint, F, tmp = np.empty(3), np.empty(3), np.empty(3)
+    for i in range(3):
+        F_ext[i], F_con[i], Fint[i] = Fe[i], 0.0, Fi[i]
+    for j in range(fo.fx_kind.shape[0]):
+        if _contact(fo, j, x, xd, F):
+            for i in range(3):
+                if fo.fx_external[j]:
+                    F_ext[i] += F[i]
+                    F_con[i] += F[i]
+                else:
+                    Fint[i] += F[i]
+    _tmatvec(J, F_ext, ext)
+    _tmatvec(J, Fint, tmp)
+    for i in range(3):
+        ext[i] += Te[i]
+        internal[i] = tmp[i] + Ti[i]
+
+
+@njit(cache=True)
+def _control(ct, es, xr, xdr, xddr, T, tau):  # pragma: no cover - compiled
+    """Impedance (Eq. 3) or PD-gravity (Eq. 4) torque on the estimate model [N·m]."""
+    M, Cv, g, x, J, Jdv, xd = T
+    e, F, r, qdd = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    for i in range(3):
+        e[i] = xr[i] - x[i]
+        r[i] = xdr[i] - xd[i] if ct.kind == 0 else -xd[i]
+    for i in range(3):
+        F[i] = (ct.K[i, 0] * e[0] + ct.K[i, 1] * e[1] + ct.K[i, 2] * e[2]
+                + ct.D[i, 0] * r[0] + ct.D[i, 1] * r[1] + ct.D[i, 2] * r[2])
+    _tmatvec(J, F, tau)
+    if ct.kind == 1:
+        for i in range(3):
+            tau[i] += es.k * g[i]
+        return
+    for i in range(3):
+        r[i] = xddr[i] - Jdv[i]
+    if ct.lam > 0.0:  # damped least squares Jᵀ(JJᵀ + λ²I)⁻¹ r
+        JJt, y = np.empty((3, 3)), np.empty(3)
+        for i in range(3):
+            for j in range(3):
+                JJt[i, j] = J[i, 0] * J[j, 0] + J[i, 1] * J[j, 1] + J[i, 2] * J[j, 2]
+            JJt[i, i] += ct.lam * ct.lam
+        _solve3(JJt, r, y)
+        _tmatvec(J, y, qdd)
+    else:
+        _solve3(J, r, qdd)
+    _matvec(es.M_hat, qdd, e)
+    for i in range(3):
+        tau[i] = e[i] + (es.k * Cv[i] + es.k * g[i] + tau[i])
+
+
+@njit(cache=True)
+def _ndob(ob, es, st, b, v, Cv, g, dt):  # pragma: no cover - compiled
+    """One NDOB update (Eq. 7, trapezoidal averages) with the torque of the last period."""
+    n_new, w, a_bar, f, p = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    for i in range(3):
+        n_new[i] = es.k * Cv[i] + es.k * g[i]
+        w[i] = st.tau[b, i] - 0.5 * (st.n[b, i] + n_new[i])
+    _matvec(ob.A, w, a_bar)
+    _matvec(ob.Y, a_bar, f)
+    _matvec(ob.Y, v, p)
+    for i in range(3):
+        w[i] = st.z[b, i] + st.p[b, i] if ob.explicit else p[i]
+    _matvec(ob.L, w, a_bar)
+    for i in range(3):
+        w[i] = st.z[b, i] - dt * f[i] - dt * a_bar[i]
+    if ob.explicit:
+        for i in range(3):
+            st.z[b, i] = w[i]
+    else:
+        _matvec(ob.W, w, st.z[b])
+    for i in range(3):
+        st.p[b, i], st.n[b, i] = p[i], n_new[i]
+        st.hat[b, i] = st.z[b, i] + p[i]
+
+
+@njit(cache=True)
+def _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, es, hat):
+    """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg]."""
+    M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
+    dM, dMq = np.empty((3, 3)), np.empty(3)
+    for i in range(3):
+        for j in range(3):
+            dM[i, j] = M[i, j] - es.M_hat[i, j]
+    _matvec(dM, qdd, dMq)
+    for i in range(3):
+        tau_int = internal[i] - (fric[i] + dMq[i] + (Cv[i] - es.k * Cv[i])
+                                 + (g[i] - es.k * g[i]))
+        vals = (q[i], v[i], tau[i], ext[i], tau_int, ext[i] + tau_int, x[i], xd[i], xr[i],
+                F_ext[i], F_con[i])
+        for s in range(len(vals)):
+            buf[s, row, b, i] = vals[s]
+        if buf.shape[0] > _HAT:
+            buf[_HAT, row, b, i] = hat[i]
+
+
+@njit(cache=True)
+def _advance(pl, fo, k, b, q, v, T, tau, logging, buf, row, es, xr, hat):  # pragma: no cover
+    """Integrate one control period (semi-implicit Euler substeps); log at substep 0."""
+    M, Cv, g, x, J, Jdv, xd = T
+    ext, internal, F_ext, F_con = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    fric, rhs, qdd = np.empty(3), np.empty(3), np.empty(3)
+    h = pl.dt / pl.substeps
+    for s in range(pl.substeps):
+        if s > 0:
+            dynamics(pl.p, q, v, M, Cv, g)
+            kinematics(pl.p, q, v, x, J, Jdv, xd)
+        _forces(fo, k * pl.substeps + s, b, x, xd, J, ext, internal, F_ext, F_con)
+        _friction(pl, v, fric)
+        for i in range(3):
+            rhs[i] = (tau[i] + ext[i] + internal[i]) - Cv[i] - g[i] - fric[i]
+        _solve3(M, rhs, qdd)
+        if s == 0 and logging:
+            _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, es,
+                 hat)
+        for i in range(3):
+            v[i] = v[i] + h * qdd[i]
+            q[i] = q[i] + h * v[i]
+
+
+@njit(cache=True)
+def _check(pl, q, v):  # pragma: no cover - compiled
+    """Divergence code of a state and the offending joint."""
+    for i in range(3):
+        if not (math.isfinite(q[i]) and math.isfinite(v[i])):
+            return NON_FINITE, i
+    for i in range(3):
+        if q[i] < pl.lower[i] or q[i] > pl.upper[i]:
+            return PAST_LIMIT, i
+    return OK, 0
+
+
+@njit(cache=True)
+def _period(pl, es, ct, ob, fo, ref, st, buf, k, b, log_every, T, tau):  # pragma: no cover
+    """One control period of run b; returns the divergence code and joint."""
+    q, v = st.q[b], st.v[b]
+    M, Cv, g, x, J, Jdv, xd = T
+    dynamics(pl.p, q, v, M, Cv, g)
+    kinematics(pl.p, q, v, x, J, Jdv, xd)
+    if ob.kind == 1 and k > 0:
+        _ndob(ob, es, st, b, v, Cv, g, pl.dt)
+    xr = _row(ref.x, k, b)
+    _control(ct, es, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), T, tau)
+    for i in range(3):
+        if not math.isfinite(tau[i]):
+            return TORQUE_NON_FINITE, i
+        if ob.compensate:
+            tau[i] -= st.hat[b, i]
+        if ct.saturate:
+            tau[i] = min(max(tau[i], -ct.limit[i]), ct.limit[i])
+        st.tau[b, i] = tau[i]
+    logging = k % log_every == 0
+    _advance(pl, fo, k, b, q, v, T, tau, logging, buf, k // log_every, es, xr, st.hat[b])
+    return _check(pl, q, v)
+
+
+@njit(cache=True)
+def run_periods(k0, k1, pl, es, ct, ob, fo, ref, st, buf, log_every, status):  # pragma: no cover
+    """Advance every run through the periods [k0, k1); divergence codes into ``status``."""
+    T = (np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)),
+         np.empty(3), np.empty(3))
+    tau = np.empty(3)
+    for b in range(st.q.shape[0]):
+        if status[b, 0] != OK:
+            continue
+        for k in range(k0, k1):
+            code, joint = _period(pl, es, ct, ob, fo, ref, st, buf, k, b, log_every, T, tau)
+            if code != OK:
+                status[b, 0], status[b, 1], status[b, 2] = code, k, joint
+                break

@@ -1,0 +1,176 @@
+"""The compiled loop against the NumPy engine, its fallbacks, errors and determinism."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from phantom_ctrl.errors import ConfigError, DivergenceError
+from phantom_ctrl.sim import compiled
+from phantom_ctrl.sim.build import build
+from phantom_ctrl.sim.config import parse_config
+from phantom_ctrl.sim.run import simulate
+from phantom_ctrl.trajectories import ExcitingTrajectory
+
+ANALYTIC = {"name": "phantom", "backend": "analytic"}
+SMOOTH = {"smooth_velocity": 0.01}  # sign(v) at rest would amplify round-off (see below)
+SIGNALS = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist", "x", "xdot", "x_des",
+           "F_ext", "F_contact")
+
+
+def both(cfg: dict) -> tuple:
+    """The same config on the compiled loop and on the NumPy engine."""
+    sim = dict(cfg.get("sim", {}))
+    a = simulate(dict(cfg, robot=ANALYTIC, sim=dict(sim, engine="compiled")))
+    b = simulate(dict(cfg, robot=ANALYTIC, sim=dict(sim, engine="numpy")))
+    assert a.metadata["engine"] == "compiled" and b.metadata["engine"] == "numpy"
+    return a, b
+
+
+def assert_same(a, b, rel: float = 1e-10) -> None:
+    assert list(a.signals) == list(b.signals)
+    np.testing.assert_array_equal(a.t, b.t)
+    for name in b.signals:
+        scale = max(np.abs(b[name]).max(), 1e-12)
+        assert np.abs(a[name] - b[name]).max() <= rel * scale, name
+
+
+CASES = {
+    "figure_eight_ndob": {},
+    "exciting_batch": {"trajectory": {"type": "exciting", "n_runs": 4, "seed": 2}},
+    "payload_fourier_human": {"disturbances": [
+        {"type": "payload", "start_time": 0.3},
+        {"type": "fourier_force", "scale": 0.5, "start_time": 0.1},
+        {"type": "human", "direction": [0, 0, 1], "magnitude": 0.2, "t_start": 0.2,
+         "t_ramp": 0.1, "t_hold": 0.2, "t_release": 0.1},
+    ]},
+    "joint_torques": {"disturbances": [
+        {"type": "joint_torque", "torque": [1e-3, -2e-3, 5e-4]},
+        {"type": "joint_torque", "torque": [-1e-3, 0, 2e-3], "external": False},
+    ]},
+    "halfspace_substeps": {"sim": {"substeps": 3}, "disturbances": [
+        {"type": "virtual_fixture", "point": [0, 0.01, 0], "normal": [0, -1, 0]}]},
+    "box_saturated": {"sim": {"saturate": True}, "disturbances": [
+        {"type": "virtual_fixture", "shape": "box", "lower": [-0.05, 0.008, -0.05],
+         "upper": [0.05, 0.05, 0.05], "stiffness": 5000}]},
+    "implicit_ndob_no_compensation": {
+        "observers": [{"name": "ndob", "params": {"method": "implicit", "Y": 0.2}}],
+        "compensation": {"source": "none"}, "estimate": {"model_error": 0.5}},
+    "pd_gravity_setpoint": {"controller": {"type": "pd_gravity"}, "observers": [],
+                            "compensation": {"source": "none"},
+                            "trajectory": {"type": "setpoint", "offset": [0.01, 0, 0]}},
+    "damped_jacobian_no_friction": {"controller": {"singular_damping": 0.05},
+                                    "friction": {"enabled": False}},
+}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_compiled_loop_matches_numpy_engine(case):
+    cfg = dict(CASES[case])
+    cfg["sim"] = dict({"duration": 1.0}, **cfg.get("sim", {}))
+    cfg["friction"] = dict(SMOOTH, **cfg.get("friction", {}))
+    a, b = both(cfg)
+    assert_same(a, b)
+
+
+def test_contact_and_payload_cases_exercise_the_ground_truth():
+    # the comparison above is only meaningful if those runs feel their sources
+    for case, signal in (("halfspace_substeps", "F_contact"), ("payload_fourier_human", "F_ext"),
+                         ("joint_torques", "tau_ext")):
+        cfg = dict(CASES[case], sim=dict({"duration": 1.0}, **CASES[case].get("sim", {})))
+        log = simulate(dict(cfg, robot=ANALYTIC))
+        assert log.metadata["engine"] == "compiled"
+        assert np.abs(log[signal]).max() > 1e-4, case
+
+
+def test_with_stribeck_sign_friction_the_engines_stay_close():
+    cfg = {"sim": {"duration": 1.0}, "trajectory": {"type": "exciting", "n_runs": 6, "seed": 3}}
+    a, b = both(cfg)
+    # sign(v) at rest turns one-ulp differences into friction flips; friction dissipates them
+    assert np.abs(a["q"] - b["q"]).max() < 1e-5  # rad
+    assert np.abs(a["x"] - b["x"]).max() < 1e-6  # m
+
+
+def test_batch_equals_runs_one_by_one_and_repeats_bit_for_bit():
+    cfg = {"robot": ANALYTIC, "sim": {"duration": 0.5, "engine": "compiled"},
+           "trajectory": {"type": "exciting", "n_runs": 3, "seed": 5}}
+    batch, again = simulate(cfg), simulate(cfg)
+    for name in batch.signals:
+        np.testing.assert_array_equal(batch[name], again[name])
+    built = build(parse_config(cfg))
+    sim, traj = built.simulation, built.simulation.trajectory
+    a, b = traj.coefficients
+    for r in range(3):
+        one = ExcitingTrajectory(traj.q_center[r], a[r:r + 1], b[r:r + 1],
+                                 traj.base_frequency, traj.duration)
+        single = dataclasses.replace(sim, trajectory=one).run(built.q0[r], built.v0[r])
+        assert single.metadata["engine"] == "compiled"
+        for name in batch.signals:
+            np.testing.assert_allclose(single[name][:, 0], batch[name][:, r], rtol=0,
+                                       atol=1e-12, err_msg=name)
+
+
+def test_chunking_does_not_change_the_result(monkeypatch):
+    cfg = {"robot": ANALYTIC, "sim": {"duration": 0.35, "engine": "compiled"}}
+    ref = simulate(cfg)
+    monkeypatch.setattr(compiled, "CHUNK_PERIODS", 7)
+    chunked = simulate(cfg)
+    for name in ref.signals:
+        np.testing.assert_array_equal(ref[name], chunked[name])
+
+
+def test_ground_truth_is_consistent_on_the_compiled_loop():
+    """τ_dist = M̂ q̈ + Ŝ q̇ + ĝ − τ, with q̈ = (v_{k+1} − v_k)/dt exact for semi-implicit Euler."""
+    from phantom_ctrl.model.loading import load_phantom
+
+    log = simulate({"robot": ANALYTIC, "sim": {"duration": 1.0, "log_every": 1}})
+    assert log.metadata["engine"] == "compiled"
+    assert not np.abs(log["tau_ext"]).any()  # no external sources: exactly zero
+    q, v = log["q"][:, 0], log["v"][:, 0]
+    terms = load_phantom().terms(q[:-1], v[:-1])
+    lhs = 1e-3 * (v[1:] - v[:-1]) / 1e-3 + 0.9 * (terms.Cv + terms.g) - log["tau_cmd"][:-1, 0]
+    scale = np.abs(log["tau_dist"]).max()
+    assert scale > 1e-3
+    np.testing.assert_allclose(lhs, log["tau_dist"][:-1, 0], rtol=0, atol=1e-9 * scale)
+
+
+@pytest.mark.parametrize("change, reason", [
+    ({"robot": {"name": "phantom"}}, "closed-form Phantom"),
+    ({"observers": ["ndob", "gmo"]}, "one observer"),
+    ({"observers": ["eso"], "compensation": {"observer": "eso"}}, "only the NDOB"),
+    ({"sim": {"integrator": "rk4"}}, "semi-implicit Euler"),
+    ({"disturbances": [{"type": "payload", "rigid": True}]}, "rigid payload"),
+    ({"estimate": {"perturbation": {"spread": 0.1}}}, "scaled estimate"),
+])
+def test_unsupported_components_fall_back_or_are_named(change, reason):
+    cfg = dict({"robot": ANALYTIC, "sim": {"duration": 0.05}}, **change)
+    auto = simulate(cfg)
+    assert auto.metadata["engine"] == "numpy"
+    forced = dict(cfg, sim=dict(cfg["sim"], engine="compiled"))
+    with pytest.raises(ConfigError, match=reason):
+        simulate(forced)
+
+
+def test_numpy_engine_is_kept_when_asked():
+    log = simulate({"robot": ANALYTIC, "sim": {"duration": 0.05, "engine": "numpy"}})
+    assert log.metadata["engine"] == "numpy"
+
+
+def test_unknown_engine_is_a_config_error():
+    with pytest.raises(ConfigError, match="sim.engine"):
+        simulate({"sim": {"duration": 0.05, "engine": "jit"}})
+
+
+@pytest.mark.parametrize("engine", ["compiled", "numpy"])
+def test_divergence_is_reported_with_the_same_time_by_both_engines(engine):
+    # a huge joint torque throws joint 1 past its limit
+    cfg = {"robot": ANALYTIC, "sim": {"duration": 2.0, "engine": engine},
+           "compensation": {"source": "none"},
+           "disturbances": [{"type": "joint_torque", "torque": [2.0, 0, 0]}]}
+    with pytest.raises(DivergenceError, match="run 0 joint 1") as err:
+        simulate(cfg)
+    other = dict(cfg, sim=dict(cfg["sim"], engine="numpy" if engine == "compiled" else "compiled"))
+    with pytest.raises(DivergenceError) as err2:
+        simulate(other)
+    assert err.value.t == pytest.approx(err2.value.t, abs=1e-12)
+    assert 0 < err.value.t < 2.0
