@@ -5,9 +5,10 @@ The Phantom with impedance control (Eq. 3), NDOB compensation (Eq. 7), Stribeck 
 ``configs/exciting.yaml``. Each case is timed several times (the machine is shared); the best
 and the median wall time are printed with the real-time factor (simulated s per wall s).
 
-The batch is timed with the generic Pinocchio backend and with the Phantom's closed-form
-``analytic`` backend (``robot.backend: analytic``), which vectorises the per-state dynamics and
-the joint-to-task reference mapping over the runs.
+Each is timed with the generic Pinocchio backend (NumPy engine) and with the Phantom's
+closed-form ``analytic`` backend (``robot.backend: analytic``), on which ``sim.engine: auto``
+runs the compiled loop of :mod:`phantom_ctrl.sim.kernel`; the batch also on the analytic
+backend with the NumPy engine. The engine that ran is printed in brackets.
 
 Run: ``python benchmarks/bench_sim.py [--single-s 20] [--batch-s 2] [--repeats 5]``.
 Prints figures; it is not a timed test. The batch is timed on a shorter horizon than the
@@ -39,7 +40,7 @@ def time_run(path: str, overrides: list[str], repeats: int) -> tuple[list[float]
         times.append(time.perf_counter() - t0)
     assert log is not None
     periods = int(round(cfg.sim.duration / cfg.sim.dt))
-    return times, periods, log.n_runs, summarize(log)
+    return times, periods, log.n_runs, dict(summarize(log), engine=log.metadata["engine"])
 
 
 def report(label: str, times: list[float], periods: int, runs: int, sim_s: float) -> None:
@@ -61,29 +62,35 @@ def main() -> None:
     p.add_argument("--batch", type=int, default=38, help="number of exciting trajectories")
     p.add_argument("--repeats", type=int, default=5)
     a = p.parse_args()
-
-    times, K, B, m = time_run(
-        "configs/figure_eight.yaml", [f"sim.duration={a.single_s}"], a.repeats
-    )
-    report(f"figure-eight, 1 run, {a.single_s:g} s (impedance + NDOB + friction + log)",
-           times, K, B, a.single_s)
-    print(f"  tracking RMS     {m['tracking_rms_mm'][0]:.4f} mm")
-    times, K, B, _ = time_run(
-        "configs/exciting.yaml",
-        [f"sim.duration={a.batch_s}", f"trajectory.n_runs={a.batch}"],
-        a.repeats,
-    )
+    print(f"first compiled run (compilation, or loading Numba's on-disk cache): "
+          f"{warm_up():.2f} s, not counted below")
+    single = [f"sim.duration={a.single_s}"]
+    for label, extra in (("Pinocchio backend, NumPy engine", []),
+                         ("robot.backend: analytic, compiled loop", ANALYTIC)):
+        times, K, B, m = time_run("configs/figure_eight.yaml", single + extra, a.repeats)
+        report(f"figure-eight, 1 run, {a.single_s:g} s (impedance + NDOB + friction + log), "
+               f"{label} [{m['engine']}]", times, K, B, a.single_s)
+        print(f"  tracking RMS     {m['tracking_rms_mm'][0]:.4f} mm")
     note = f"{a.batch} exciting trajectories, {a.batch_s:g} s each"
     if a.batch_s != 20.0:
         note += f" (the 20 s data set costs {20.0 / a.batch_s:g}× this wall time)"
-    report(note + ", Pinocchio backend", times, K, B, a.batch_s)
-    times, K, B, _ = time_run(
-        "configs/exciting.yaml",
-        [f"sim.duration={a.batch_s}", f"trajectory.n_runs={a.batch}", "robot.backend=analytic"],
-        a.repeats,
-    )
-    report(note + ", analytic backend (robot.backend: analytic)", times, K, B, a.batch_s)
+    batch = [f"sim.duration={a.batch_s}", f"trajectory.n_runs={a.batch}"]
+    for label, extra in (("Pinocchio backend, NumPy engine", []),
+                         ("robot.backend: analytic, NumPy engine", ANALYTIC + ["sim.engine=numpy"]),
+                         ("robot.backend: analytic, compiled loop", ANALYTIC)):
+        times, K, B, m = time_run("configs/exciting.yaml", batch + extra, a.repeats)
+        report(f"{note}, {label} [{m['engine']}]", times, K, B, a.batch_s)
     observer_costs(a.repeats)
+
+
+ANALYTIC = ["robot.backend=analytic"]
+
+
+def warm_up() -> float:
+    """Wall time [s] of a first short compiled run (compiles, or loads the cache)."""
+    t0 = time.perf_counter()
+    time_run("configs/figure_eight.yaml", ["sim.duration=0.01", *ANALYTIC], 1)
+    return time.perf_counter() - t0
 
 
 def observer_costs(repeats: int, duration: float = 2.0) -> None:

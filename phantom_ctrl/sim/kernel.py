@@ -16,6 +16,7 @@ which are updated in place so that a horizon can be run in chunks (for the progr
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
@@ -29,12 +30,14 @@ SIGNALS = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist",
            "x", "xdot", "x_des", "F_ext", "F_contact")
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 _HAT = len(SIGNALS)
+# Scratch reused by every period (no allocation in the loop): vectors v[0..19], a 3 × 3 matrix
+# and the (3, 4) elimination array of the solve. Each helper owns fixed rows of v.
+Workspace = namedtuple("Workspace", "v m lu")
 
 
 @njit(cache=True)
-def _solve3(A, r, out):  # pragma: no cover - compiled
-    """Out = A⁻¹ r for a 3 × 3 A (LU with partial pivoting, as LAPACK gesv)."""
-    a = np.empty((3, 4))
+def _solve3(A, r, out, a):  # pragma: no cover - compiled
+    """Solve A out = r, A 3 × 3 (LU with partial pivoting, as LAPACK gesv); a: (3, 4) scratch."""
     for i in range(3):
         for j in range(3):
             a[i, j] = A[i, j]
@@ -66,7 +69,7 @@ def _matvec(A, x, out):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _tmatvec(A, x, out):  # pragma: no cover - compiled
-    """Out = Aᵀ x (Jᵀ F)."""
+    """The product out = Aᵀ x (Jᵀ F)."""
     for i in range(3):
         out[i] = A[0, i] * x[0] + A[1, i] * x[1] + A[2, i] * x[2]
 
@@ -119,11 +122,11 @@ def _contact(fo, j, x, xd, F):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con):  # pragma: no cover - compiled
+def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no cover
     """External and internal torques [N·m] and task forces [N] at substep index ks."""
     Fe, Fi = _row(fo.F_ext, ks, b), _row(fo.F_int, ks, b)
     Te, Ti = _row(fo.T_ext, ks, b), _row(fo.T_int, ks, b)
-    Fint, F, tmp = np.empty(3), np.empty(3), np.empty(3)
+    Fint, F, tmp = ws.v[16], ws.v[17], ws.v[18]
     for i in range(3):
         F_ext[i], F_con[i], Fint[i] = Fe[i], 0.0, Fi[i]
     for j in range(fo.fx_kind.shape[0]):
@@ -142,10 +145,10 @@ def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con):  # pragma: no cov
 
 
 @njit(cache=True)
-def _control(ct, es, xr, xdr, xddr, T, tau):  # pragma: no cover - compiled
+def _control(ct, es, xr, xdr, xddr, T, tau, ws):  # pragma: no cover - compiled
     """Impedance (Eq. 3) or PD-gravity (Eq. 4) torque on the estimate model [N·m]."""
     M, Cv, g, x, J, Jdv, xd = T
-    e, F, r, qdd = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    e, F, r, qdd = ws.v[0], ws.v[1], ws.v[2], ws.v[3]
     for i in range(3):
         e[i] = xr[i] - x[i]
         r[i] = xdr[i] - xd[i] if ct.kind == 0 else -xd[i]
@@ -160,24 +163,24 @@ def _control(ct, es, xr, xdr, xddr, T, tau):  # pragma: no cover - compiled
     for i in range(3):
         r[i] = xddr[i] - Jdv[i]
     if ct.lam > 0.0:  # damped least squares Jᵀ(JJᵀ + λ²I)⁻¹ r
-        JJt, y = np.empty((3, 3)), np.empty(3)
+        JJt, y = ws.m, ws.v[4]
         for i in range(3):
             for j in range(3):
                 JJt[i, j] = J[i, 0] * J[j, 0] + J[i, 1] * J[j, 1] + J[i, 2] * J[j, 2]
             JJt[i, i] += ct.lam * ct.lam
-        _solve3(JJt, r, y)
+        _solve3(JJt, r, y, ws.lu)
         _tmatvec(J, y, qdd)
     else:
-        _solve3(J, r, qdd)
+        _solve3(J, r, qdd, ws.lu)
     _matvec(es.M_hat, qdd, e)
     for i in range(3):
         tau[i] = e[i] + (es.k * Cv[i] + es.k * g[i] + tau[i])
 
 
 @njit(cache=True)
-def _ndob(ob, es, st, b, v, Cv, g, dt):  # pragma: no cover - compiled
+def _ndob(ob, es, st, b, v, Cv, g, dt, ws):  # pragma: no cover - compiled
     """One NDOB update (Eq. 7, trapezoidal averages) with the torque of the last period."""
-    n_new, w, a_bar, f, p = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    n_new, w, a_bar, f, p = ws.v[5], ws.v[6], ws.v[7], ws.v[8], ws.v[9]
     for i in range(3):
         n_new[i] = es.k * Cv[i] + es.k * g[i]
         w[i] = st.tau[b, i] - 0.5 * (st.n[b, i] + n_new[i])
@@ -203,13 +206,11 @@ def _ndob(ob, es, st, b, v, Cv, g, dt):  # pragma: no cover - compiled
 def _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, es, hat):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg]."""
     M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
-    dM, dMq = np.empty((3, 3)), np.empty(3)
+    H = es.M_hat
     for i in range(3):
-        for j in range(3):
-            dM[i, j] = M[i, j] - es.M_hat[i, j]
-    _matvec(dM, qdd, dMq)
-    for i in range(3):
-        tau_int = internal[i] - (fric[i] + dMq[i] + (Cv[i] - es.k * Cv[i])
+        dMq = ((M[i, 0] - H[i, 0]) * qdd[0] + (M[i, 1] - H[i, 1]) * qdd[1]
+               + (M[i, 2] - H[i, 2]) * qdd[2])
+        tau_int = internal[i] - (fric[i] + dMq + (Cv[i] - es.k * Cv[i])
                                  + (g[i] - es.k * g[i]))
         vals = (q[i], v[i], tau[i], ext[i], tau_int, ext[i] + tau_int, x[i], xd[i], xr[i],
                 F_ext[i], F_con[i])
@@ -220,21 +221,21 @@ def _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, 
 
 
 @njit(cache=True)
-def _advance(pl, fo, k, b, q, v, T, tau, logging, buf, row, es, xr, hat):  # pragma: no cover
+def _advance(pl, fo, k, b, q, v, T, tau, logging, buf, row, es, xr, hat, ws):  # pragma: no cover
     """Integrate one control period (semi-implicit Euler substeps); log at substep 0."""
     M, Cv, g, x, J, Jdv, xd = T
-    ext, internal, F_ext, F_con = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    fric, rhs, qdd = np.empty(3), np.empty(3), np.empty(3)
+    ext, internal, F_ext, F_con = ws.v[10], ws.v[11], ws.v[12], ws.v[13]
+    fric, rhs, qdd = ws.v[14], ws.v[15], ws.v[19]
     h = pl.dt / pl.substeps
     for s in range(pl.substeps):
         if s > 0:
             dynamics(pl.p, q, v, M, Cv, g)
             kinematics(pl.p, q, v, x, J, Jdv, xd)
-        _forces(fo, k * pl.substeps + s, b, x, xd, J, ext, internal, F_ext, F_con)
+        _forces(fo, k * pl.substeps + s, b, x, xd, J, ext, internal, F_ext, F_con, ws)
         _friction(pl, v, fric)
         for i in range(3):
             rhs[i] = (tau[i] + ext[i] + internal[i]) - Cv[i] - g[i] - fric[i]
-        _solve3(M, rhs, qdd)
+        _solve3(M, rhs, qdd, ws.lu)
         if s == 0 and logging:
             _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, es,
                  hat)
@@ -256,16 +257,16 @@ def _check(pl, q, v):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _period(pl, es, ct, ob, fo, ref, st, buf, k, b, log_every, T, tau):  # pragma: no cover
+def _period(pl, es, ct, ob, fo, ref, st, buf, k, b, log_every, T, tau, ws):  # pragma: no cover
     """One control period of run b; returns the divergence code and joint."""
     q, v = st.q[b], st.v[b]
     M, Cv, g, x, J, Jdv, xd = T
     dynamics(pl.p, q, v, M, Cv, g)
     kinematics(pl.p, q, v, x, J, Jdv, xd)
     if ob.kind == 1 and k > 0:
-        _ndob(ob, es, st, b, v, Cv, g, pl.dt)
+        _ndob(ob, es, st, b, v, Cv, g, pl.dt, ws)
     xr = _row(ref.x, k, b)
-    _control(ct, es, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), T, tau)
+    _control(ct, es, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), T, tau, ws)
     for i in range(3):
         if not math.isfinite(tau[i]):
             return TORQUE_NON_FINITE, i
@@ -275,7 +276,7 @@ def _period(pl, es, ct, ob, fo, ref, st, buf, k, b, log_every, T, tau):  # pragm
             tau[i] = min(max(tau[i], -ct.limit[i]), ct.limit[i])
         st.tau[b, i] = tau[i]
     logging = k % log_every == 0
-    _advance(pl, fo, k, b, q, v, T, tau, logging, buf, k // log_every, es, xr, st.hat[b])
+    _advance(pl, fo, k, b, q, v, T, tau, logging, buf, k // log_every, es, xr, st.hat[b], ws)
     return _check(pl, q, v)
 
 
@@ -285,11 +286,12 @@ def run_periods(k0, k1, pl, es, ct, ob, fo, ref, st, buf, log_every, status):  #
     T = (np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)),
          np.empty(3), np.empty(3))
     tau = np.empty(3)
+    ws = Workspace(np.empty((20, 3)), np.empty((3, 3)), np.empty((3, 4)))
     for b in range(st.q.shape[0]):
         if status[b, 0] != OK:
             continue
         for k in range(k0, k1):
-            code, joint = _period(pl, es, ct, ob, fo, ref, st, buf, k, b, log_every, T, tau)
+            code, joint = _period(pl, es, ct, ob, fo, ref, st, buf, k, b, log_every, T, tau, ws)
             if code != OK:
                 status[b, 0], status[b, 1], status[b, 2] = code, k, joint
                 break
