@@ -41,6 +41,9 @@ def load_robot_cfg(cfg: C.RobotCfg) -> RobotModel:
     """Load the robot a config names."""
     from phantom_ctrl.model.loading import load_phantom, load_robot
 
+    preset = cfg.urdf is None and cfg.name == "phantom"
+    if cfg.backend == "analytic" and not preset:
+        raise ConfigError("robot.backend: 'analytic' exists only for the phantom preset")
     if cfg.urdf is not None:
         try:
             return load_robot(cfg.urdf, ee_frame=cfg.ee_frame, task_frame=cfg.task_frame)
@@ -48,10 +51,8 @@ def load_robot_cfg(cfg: C.RobotCfg) -> RobotModel:
             raise
         except ModelError as exc:
             raise ModelError(f"robot.urdf: {exc}") from None
-    if cfg.backend != "pinocchio" and (cfg.name != "phantom" or cfg.urdf is not None):
-        raise ConfigError("robot.backend: 'analytic' exists only for the phantom preset")
-    if cfg.name == "phantom" and cfg.ee_frame is None and cfg.task_frame is None:
-        return load_phantom(cfg.backend)
+    if preset and cfg.ee_frame is None and cfg.task_frame is None:
+        return load_phantom("pinocchio" if cfg.backend == "pinocchio" else "analytic")
     if cfg.name == "phantom":
         raise ConfigError("robot.ee_frame/task_frame cannot be changed for the phantom preset")
     return load_robot(cfg.name, ee_frame=cfg.ee_frame, task_frame=cfg.task_frame)

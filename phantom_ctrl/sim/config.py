@@ -26,12 +26,14 @@ class _Strict(BaseModel):
 class RobotCfg(_Strict):
     """Which robot: ``phantom``, an example-robot-data name, or ``urdf: path``.
 
-    ``backend: analytic`` (phantom only) evaluates the batched hot path with the closed-form
-    Cavusoglu model, checked against Pinocchio at load; ``pinocchio`` is the default.
+    ``backend``: ``pinocchio`` evaluates every term with Pinocchio; ``analytic`` (phantom only)
+    with the closed-form Cavusoglu model, whose coefficients are read off the Pinocchio model
+    and checked against it at load, and which the compiled loop (``sim.engine``) runs on;
+    ``auto`` (default) is ``analytic`` for the phantom preset and ``pinocchio`` otherwise.
     """
 
     name: str = "phantom"
-    backend: Literal["pinocchio", "analytic"] = "pinocchio"
+    backend: Literal["auto", "pinocchio", "analytic"] = "auto"
     urdf: str | None = None
     ee_frame: str | None = None
     task_frame: str | None = None

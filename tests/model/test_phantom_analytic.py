@@ -68,17 +68,18 @@ def test_other_robots_are_rejected():
 
 def test_a_batch_simulates_the_same_on_both_backends():
     # smooth friction: with sign(v) a one-ulp difference at rest flips the Stribeck term
-    cfg = {"sim": {"duration": 0.5}, "friction": {"smooth_velocity": 0.01},
+    cfg = {"sim": {"duration": 0.5, "engine": "numpy"}, "friction": {"smooth_velocity": 0.01},
            "trajectory": {"type": "exciting", "n_runs": 20, "seed": 3}}
-    a = simulate(cfg)
+    a = simulate(dict(cfg, robot={"name": "phantom", "backend": "pinocchio"}))
     b = simulate(dict(cfg, robot={"name": "phantom", "backend": "analytic"}))
     np.testing.assert_allclose(a["q"], b["q"], atol=1e-12)
     np.testing.assert_allclose(a["tau_hat_ndob"], b["tau_hat_ndob"], atol=1e-12)
 
 
 def test_with_stribeck_friction_the_backends_stay_close():
-    cfg = {"sim": {"duration": 0.5}, "trajectory": {"type": "exciting", "n_runs": 20, "seed": 3}}
-    a = simulate(cfg)
+    cfg = {"sim": {"duration": 0.5, "engine": "numpy"},
+           "trajectory": {"type": "exciting", "n_runs": 20, "seed": 3}}
+    a = simulate(dict(cfg, robot={"name": "phantom", "backend": "pinocchio"}))
     b = simulate(dict(cfg, robot={"name": "phantom", "backend": "analytic"}))
     # sign(v) at rest amplifies round-off, but the dissipative friction keeps it bounded
     assert np.abs(a["q"] - b["q"]).max() < 1e-4  # rad
@@ -88,3 +89,12 @@ def test_with_stribeck_friction_the_backends_stay_close():
 def test_backend_is_phantom_only():
     with pytest.raises(ConfigError, match="robot.backend"):
         simulate({"robot": {"name": "ur5", "backend": "analytic"}, "sim": {"duration": 0.01}})
+
+
+def test_auto_backend_is_analytic_for_the_phantom_and_pinocchio_elsewhere():
+    from phantom_ctrl.sim.build import load_robot_cfg
+    from phantom_ctrl.sim.config import RobotCfg
+
+    assert isinstance(load_robot_cfg(RobotCfg()), PhantomAnalyticModel)
+    assert not isinstance(load_robot_cfg(RobotCfg(backend="pinocchio")), PhantomAnalyticModel)
+    assert not isinstance(load_robot_cfg(RobotCfg(name="ur5")), PhantomAnalyticModel)

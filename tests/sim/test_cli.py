@@ -29,7 +29,8 @@ BAD = {
     "diverging_compiled_run": ({"controller": {"stiffness": 1e7}, "sim": {"duration": 0.5},
                                 "robot": {"name": "phantom", "backend": "analytic"}}, [],
                                "diverged"),
-    "compiled_engine_unsupported": (GOOD, ["--set", "sim.engine=compiled"], "robot.backend"),
+    "compiled_engine_unsupported": (GOOD, ["--set", "sim.engine=compiled", "--set",
+                                           "robot.backend=pinocchio"], "robot.backend"),
     "unknown_engine": (GOOD, ["--set", "sim.engine=jit"], "sim.engine"),
 }
 

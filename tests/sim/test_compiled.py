@@ -135,7 +135,7 @@ def test_ground_truth_is_consistent_on_the_compiled_loop():
 
 
 @pytest.mark.parametrize("change, reason", [
-    ({"robot": {"name": "phantom"}}, "closed-form Phantom"),
+    ({"robot": {"name": "phantom", "backend": "pinocchio"}}, "closed-form Phantom"),
     ({"observers": ["ndob", "gmo"]}, "one observer"),
     ({"observers": ["eso"], "compensation": {"observer": "eso"}}, "only the NDOB"),
     ({"sim": {"integrator": "rk4"}}, "semi-implicit Euler"),
