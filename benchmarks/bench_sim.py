@@ -65,8 +65,8 @@ def main() -> None:
     print(f"first compiled run (compilation, or loading Numba's on-disk cache): "
           f"{warm_up():.2f} s, not counted below")
     single = [f"sim.duration={a.single_s}"]
-    for label, extra in (("Pinocchio backend, NumPy engine", []),
-                         ("robot.backend: analytic, compiled loop", ANALYTIC)):
+    for label, extra in (("robot.backend: pinocchio, NumPy engine", PINOCCHIO),
+                         ("robot.backend: auto (analytic), sim.engine: auto (compiled)", [])):
         times, K, B, m = time_run("configs/figure_eight.yaml", single + extra, a.repeats)
         report(f"figure-eight, 1 run, {a.single_s:g} s (impedance + NDOB + friction + log), "
                f"{label} [{m['engine']}]", times, K, B, a.single_s)
@@ -75,27 +75,32 @@ def main() -> None:
     if a.batch_s != 20.0:
         note += f" (the 20 s data set costs {20.0 / a.batch_s:g}× this wall time)"
     batch = [f"sim.duration={a.batch_s}", f"trajectory.n_runs={a.batch}"]
-    for label, extra in (("Pinocchio backend, NumPy engine", []),
-                         ("robot.backend: analytic, NumPy engine", ANALYTIC + ["sim.engine=numpy"]),
-                         ("robot.backend: analytic, compiled loop", ANALYTIC)):
+    for label, extra in (("robot.backend: pinocchio, NumPy engine", PINOCCHIO),
+                         ("robot.backend: analytic, sim.engine: numpy", ["sim.engine=numpy"]),
+                         ("robot.backend: auto (analytic), sim.engine: auto (compiled)", [])):
         times, K, B, m = time_run("configs/exciting.yaml", batch + extra, a.repeats)
         report(f"{note}, {label} [{m['engine']}]", times, K, B, a.batch_s)
     observer_costs(a.repeats)
 
 
-ANALYTIC = ["robot.backend=analytic"]
+PINOCCHIO = ["robot.backend=pinocchio"]
 
 
 def warm_up() -> float:
     """Wall time [s] of a first short compiled run (compiles, or loads the cache)."""
     t0 = time.perf_counter()
-    time_run("configs/figure_eight.yaml", ["sim.duration=0.01", *ANALYTIC], 1)
+    time_run("configs/figure_eight.yaml", ["sim.duration=0.01"], 1)
     return time.perf_counter() - t0
 
 
 def observer_costs(repeats: int, duration: float = 2.0) -> None:
-    """Per-period cost of one figure-eight run with each observer (and with none)."""
-    print(f"per-period cost by observer (figure-eight, 1 run, {duration:g} s, best of {repeats})")
+    """Per-period cost of one figure-eight run with each observer (and with none), NumPy engine.
+
+    Only the NDOB has a compiled form, so the comparison is made on the NumPy engine
+    (Pinocchio backend), where every observer runs the same way.
+    """
+    print(f"per-period cost by observer (figure-eight, 1 run, {duration:g} s, best of {repeats}, "
+          "Pinocchio backend, NumPy engine)")
     base_us = None
     for name in ("none", "ndob", "gmo", "eso", "eso_position", "dkf"):
         if name == "none":
@@ -103,7 +108,7 @@ def observer_costs(repeats: int, duration: float = 2.0) -> None:
         else:
             sets = [f"observers=[{name}]", f"compensation.observer={name}"]
         times, K, _, _ = time_run("configs/figure_eight.yaml",
-                                  [f"sim.duration={duration}", *sets], repeats)
+                                  [f"sim.duration={duration}", *PINOCCHIO, *sets], repeats)
         us = min(times) / K * 1e6
         base_us = us if base_us is None else base_us
         extra = "" if name == "none" else f"  (+{us - base_us:5.1f} µs for the observer)"
