@@ -94,25 +94,28 @@ def warm_up() -> float:
 
 
 def observer_costs(repeats: int, duration: float = 2.0) -> None:
-    """Per-period cost of one figure-eight run with each observer (and with none), NumPy engine.
+    """Per-period cost of one figure-eight run with each observer (and with none), both engines.
 
-    Only the NDOB has a compiled form, so the comparison is made on the NumPy engine
-    (Pinocchio backend), where every observer runs the same way.
+    NumPy engine on the Pinocchio backend; compiled loop on the default closed-form backend.
     """
-    print(f"per-period cost by observer (figure-eight, 1 run, {duration:g} s, best of {repeats}, "
-          "Pinocchio backend, NumPy engine)")
-    base_us = None
+    print(f"per-period cost by observer (figure-eight, 1 run, {duration:g} s, best of {repeats})")
+    print(f"  {'observer':13s} {'NumPy engine (Pinocchio)':>34s} {'compiled loop':>30s}")
+    base: dict[str, float] = {}
     for name in ("none", "ndob", "gmo", "eso", "eso_position", "dkf"):
         if name == "none":
             sets = ["observers=[]", "compensation.source=none"]
         else:
             sets = [f"observers=[{name}]", f"compensation.observer={name}"]
-        times, K, _, _ = time_run("configs/figure_eight.yaml",
-                                  [f"sim.duration={duration}", *PINOCCHIO, *sets], repeats)
-        us = min(times) / K * 1e6
-        base_us = us if base_us is None else base_us
-        extra = "" if name == "none" else f"  (+{us - base_us:5.1f} µs for the observer)"
-        print(f"  {name:13s} {us:7.1f} µs per period{extra}")
+        cells = []
+        for engine, extra in (("numpy", PINOCCHIO), ("compiled", [])):
+            times, K, _, m = time_run("configs/figure_eight.yaml",
+                                      [f"sim.duration={duration}", *extra, *sets], repeats)
+            assert m["engine"] == engine
+            us = min(times) / K * 1e6
+            base.setdefault(engine, us)
+            extra_us = "" if name == "none" else f" (+{us - base[engine]:5.2f})"
+            cells.append(f"{us:7.2f} µs{extra_us}")
+        print(f"  {name:13s} {cells[0]:>34s} {cells[1]:>30s}")
 
 
 if __name__ == "__main__":

@@ -110,13 +110,24 @@ class DisturbanceKalmanFilter:
         """Rebuild F and Q when M̂ or dt changed."""
         if A_bar is self._A_used and dt == self._dt:
             return
+        self._F, self._Q, self._R = self.discrete_model(A_bar, self._acc.M, dt)
+        self._A_used, self._dt = A_bar, dt
+
+    def discrete_model(
+        self, A_bar: np.ndarray, M: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Transition F, process noise Q (…, 2n, 2n) and measurement noise R (n, n).
+
+        Args:
+            A_bar: Interval-average M̂⁻¹, (n, n) or (B, n, n) [1/(kg·m²)].
+            M: M̂ at the latest sample, same shape [kg·m²].
+            dt: Period [s].
+        """
         n = self.n
         lead = A_bar.shape[:-2]
         F = np.broadcast_to(np.eye(2 * n), lead + (2 * n, 2 * n)).copy()
         F[..., :n, n:] = dt * A_bar
-        M = self._acc.M
         Q = np.zeros(lead + (2 * n, 2 * n))
         Q[..., :n, :n] = np.diag(self.q_p)
         Q[..., n:, n:] = (M * (self.omega**4 * dt**2 * self.r)) @ np.swapaxes(M, -1, -2)
-        self._F, self._Q, self._R = F, Q, np.diag(self.r)
-        self._A_used, self._dt = A_bar, dt
+        return F, Q, np.diag(self.r)

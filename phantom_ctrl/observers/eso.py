@@ -97,18 +97,27 @@ class ExtendedStateObserver:
     def _measurement(self, state: State) -> np.ndarray:
         return np.asarray(state.v if self._ORDER == 2 else state.q, dtype=float)
 
-    def _set_gains(self, dt: float) -> None:
-        """Discrete Φ, Γ and the per-joint current-estimator gains (n, order) for dt [s]."""
+    def discrete_model(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Φ (order, order), Γ (order,) and the current-estimator gains (n, order) at dt [s]."""
         h, b = dt, np.exp(-self.omega * dt)
         if self._ORDER == 2:
-            self._Phi = np.array([[1.0, h], [0.0, 1.0]])
-            self._Gamma = np.array([h, 0.0])
+            Phi = np.array([[1.0, h], [0.0, 1.0]])
+            Gamma = np.array([h, 0.0])
             gains = [1.0 - b**2, (1.0 - b) ** 2 / h]
         else:
-            self._Phi = np.array([[1.0, h, h * h / 2], [0.0, 1.0, h], [0.0, 0.0, 1.0]])
-            self._Gamma = np.array([h * h / 2, h, 0.0])
+            Phi = np.array([[1.0, h, h * h / 2], [0.0, 1.0, h], [0.0, 0.0, 1.0]])
+            Gamma = np.array([h * h / 2, h, 0.0])
             gains = [1.0 - b**3, 1.5 / h * (1.0 - b) ** 2 * (1.0 + b), (1.0 - b) ** 3 / h**2]
-        self._gain = np.stack(gains, axis=-1)
+        return Phi, Gamma, np.stack(gains, axis=-1)
+
+    @property
+    def order(self) -> int:
+        """Observer order: 2 (velocity measured) or 3 (position measured)."""
+        return self._ORDER
+
+    def _set_gains(self, dt: float) -> None:
+        """Discrete Φ, Γ and the per-joint current-estimator gains (n, order) for dt [s]."""
+        self._Phi, self._Gamma, self._gain = self.discrete_model(dt)
         self._dt = dt
 
 

@@ -108,10 +108,18 @@ class GeneralizedMomentumObserver:
             raise ConfigError("gmo: terms.C vanished after reset (Christoffel form)")
         return matvec(np.swapaxes(terms.C, -1, -2), v) - terms.g
 
-    def _set_pole(self, dt: float) -> None:
-        """Set the per-joint discrete pole a for the period dt [s]."""
+    def discrete_pole(self, dt: float) -> np.ndarray:
+        """The per-joint discrete pole a (n,) of r_k = a r_{k-1} + (1 − a) x_k at dt [s].
+
+        Raises:
+            GainError: If form A is unstable at dt (K_O·dt ≥ 2).
+        """
         kh = self.K_O * dt
         if self.form == "A" and np.any(kh >= 2.0):
             raise GainError(f"K_O: form A is unstable, K_O·dt = {kh.max():.3g} (needs < 2)")
-        self._a = np.exp(-kh) if self.form == "B" else 1.0 - kh
+        return np.exp(-kh) if self.form == "B" else 1.0 - kh
+
+    def _set_pole(self, dt: float) -> None:
+        """Set the per-joint discrete pole a for the period dt [s]."""
+        self._a = self.discrete_pole(dt)
         self._dt = dt

@@ -9,12 +9,13 @@ engine otherwise; ``compiled`` insists (a ConfigError names the component that h
   scaled estimate (Ŝ = (1 − e)S, ĝ = (1 − e)g, constant M̂), Stribeck friction, semi-implicit
   Euler with any number of substeps, optional saturation;
 * controller: impedance (Eq. 3, no null-space term) or PD with gravity compensation (Eq. 4);
-* observer: none or one NDOB (Eq. 7, explicit or implicit), compensation none or observer;
+* observers: any of NDOB (Eq. 7, explicit or implicit), GMO, ESO (velocity or position) and
+  DKF side by side, compensation none or with one of their estimates;
 * disturbances: payload weight, Fourier force (Eq. 8), human force profile, constant joint
   torque (all sampled over the horizon at the substep times beforehand), half-space and box
   virtual fixtures (evaluated in the loop on the true state).
 
-Anything else — other robots (Pinocchio), GMO/ESO/DKF, learned compensation or a logged
+Anything else — other robots (Pinocchio), learned compensation or a logged
 ``tau_nn``, a rigid payload, RK4, a perturbed or identified estimate — runs on NumPy. Both
 engines evaluate the same expressions in the same order; they differ by round-off only
 (libm vs NumPy transcendental functions, the 3 × 3 solve), see ``tests/sim/test_compiled.py``.
@@ -29,7 +30,13 @@ import numpy as np
 
 from phantom_ctrl.errors import ConfigError, DivergenceError
 from phantom_ctrl.sim.log import RunLog
-from phantom_ctrl.sim.lowering import lower_disturbances, lower_observer, unsupported_reason
+from phantom_ctrl.sim.lowering import (
+    RunState,
+    initial_state,
+    lower_disturbances,
+    lower_observers,
+    unsupported_reason,
+)
 from phantom_ctrl.sim.recorder import Recorder
 from phantom_ctrl.sim.reference import task_reference
 
@@ -42,7 +49,6 @@ PlantArrays = namedtuple("PlantArrays", "p dt substeps has_friction Fc dF Fv vs 
 EstimateArrays = namedtuple("EstimateArrays", "k M_hat")
 ControlArrays = namedtuple("ControlArrays", "kind K D lam saturate limit")
 ReferenceArrays = namedtuple("ReferenceArrays", "x xd xdd")
-RunState = namedtuple("RunState", "q v tau z p n hat")
 
 
 def _plant(sim: Any) -> PlantArrays:
@@ -75,12 +81,23 @@ def _compact(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=float)
 
 
-def _start(sim: Any, q: np.ndarray, v: np.ndarray, est: EstimateArrays, obs: Any) -> RunState:
-    """Run state at t = 0: the NDOB's z_0 = −Y q̇_0, n_0 = Ŝ q̇_0 + ĝ_0 (estimate zero)."""
-    terms = sim.plant.terms(q, v)
-    p = v @ obs.Y.T
-    return RunState(q.copy(), v.copy(), np.zeros_like(q), -p, p,
-                    est.k * terms.Cv + est.k * terms.g, np.zeros_like(q))
+def _uniform(bundle: Any) -> Any:
+    """The bundle with one type per field: writable C-contiguous arrays, Python scalars.
+
+    Numba compiles one machine-code version per argument type, and read-only, strided or
+    differently typed inputs are distinct types; uniform inputs keep it to one compilation.
+    """
+    def fix(value: Any) -> Any:
+        if isinstance(value, np.ndarray):
+            dtype = value.dtype if value.dtype in (np.bool_, np.int64) else np.float64
+            return np.array(value, dtype=dtype, order="C", copy=True)
+        if isinstance(value, (bool, np.bool_)):
+            return bool(value)
+        if isinstance(value, (int, np.integer)):
+            return int(value)
+        return float(value)
+
+    return type(bundle)(*(fix(v) for v in bundle))
 
 
 def run_compiled(
@@ -102,15 +119,16 @@ def run_compiled(
     for d in sim.disturbances:
         d.reset(rng)
     est = EstimateArrays(1.0 - sim.estimate.model_error, np.asarray(sim.estimate.M_hat))
-    obs, names = lower_observer(sim, est.M_hat)
+    obs, names = lower_observers(sim, est.M_hat)
     ref = ReferenceArrays(*(_compact(a) for a in task_reference(
         sim.plant, sim.trajectory, np.arange(K) * s.dt, B)))
     forces = lower_disturbances(sim.disturbances, K, B, s)
-    state = _start(sim, q, v, est, obs)
+    state = _uniform(initial_state(sim, q, v, est.k, obs))  # updated in place by the kernel
     rows = -(-K // s.log_every)
     buf = np.zeros((len(kernel.SIGNALS) + len(names), rows, B, 3))
     status = np.zeros((B, 3), dtype=np.int64)
-    args = (_plant(sim), est, _control(sim), obs, forces, ref, state, buf, s.log_every, status)
+    parts = (_plant(sim), est, _control(sim), obs, forces, ref)
+    args = (*(_uniform(p) for p in parts), state, buf, int(s.log_every), status)
     for k0 in range(0, K, CHUNK_PERIODS):
         k1 = min(k0 + CHUNK_PERIODS, K)
         kernel.run_periods(k0, k1, *args)

@@ -3,13 +3,15 @@
 The same period as the NumPy engine (DESIGN §3), for the component set that
 :mod:`phantom_ctrl.sim.compiled` can lower to plain arrays: the Phantom closed form
 (:mod:`phantom_ctrl.model.phantom_kernels`) as plant and estimate model, Stribeck friction,
-the impedance (Eq. 3) or PD-gravity (Eq. 4) law, the NDOB (Eq. 7), compensation with its
-estimate, saturation, time-only task forces and joint torques (precomputed per substep),
-virtual fixtures (half-space, box) and the 100 Hz log with its ground truth.
+the impedance (Eq. 3) or PD-gravity (Eq. 4) law, the observers NDOB (Eq. 7), GMO, ESO and DKF
+(:mod:`phantom_ctrl.sim.kernel_observers`), compensation with one of their estimates,
+saturation, time-only task forces and joint torques (precomputed per substep), virtual
+fixtures (half-space, box) and the 100 Hz log with its ground truth.
 
 Runs are independent, so each run advances through the periods [k0, k1) in turn; a run that
 diverges stops and leaves its code in ``status[b] = (code, period, joint)`` (codes below).
-The arguments are the namedtuples of :mod:`phantom_ctrl.sim.compiled` and the state arrays,
+The arguments are the namedtuples of :mod:`phantom_ctrl.sim.compiled` and
+:mod:`phantom_ctrl.sim.lowering` and the state arrays,
 which are updated in place so that a horizon can be run in chunks (for the progress bar).
 """
 
@@ -22,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
+from phantom_ctrl.sim.kernel_observers import observe
 
 __all__ = ["run_periods", "SIGNALS", "OK", "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE"]
 
@@ -30,9 +33,10 @@ SIGNALS = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist",
            "x", "xdot", "x_des", "F_ext", "F_contact")
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 _HAT = len(SIGNALS)
-# Scratch reused by every period (no allocation in the loop): vectors v[0..19], a 3 × 3 matrix
-# and the (3, 4) elimination array of the solve. Each helper owns fixed rows of v.
-Workspace = namedtuple("Workspace", "v m lu")
+# Scratch reused by every period (no allocation in the loop): vectors v[0..19], a 3 × 3 matrix,
+# the (3, 4) elimination array of the solve and six 6 × 6 matrices for the DKF. Each helper
+# owns fixed rows of v (the observers rows 12–19, used before the plant's rows 10–19).
+Workspace = namedtuple("Workspace", "v m lu m6")
 
 
 @njit(cache=True)
@@ -178,31 +182,6 @@ def _control(ct, es, xr, xdr, xddr, T, tau, ws):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _ndob(ob, es, st, b, v, Cv, g, dt, ws):  # pragma: no cover - compiled
-    """One NDOB update (Eq. 7, trapezoidal averages) with the torque of the last period."""
-    n_new, w, a_bar, f, p = ws.v[5], ws.v[6], ws.v[7], ws.v[8], ws.v[9]
-    for i in range(3):
-        n_new[i] = es.k * Cv[i] + es.k * g[i]
-        w[i] = st.tau[b, i] - 0.5 * (st.n[b, i] + n_new[i])
-    _matvec(ob.A, w, a_bar)
-    _matvec(ob.Y, a_bar, f)
-    _matvec(ob.Y, v, p)
-    for i in range(3):
-        w[i] = st.z[b, i] + st.p[b, i] if ob.explicit else p[i]
-    _matvec(ob.L, w, a_bar)
-    for i in range(3):
-        w[i] = st.z[b, i] - dt * f[i] - dt * a_bar[i]
-    if ob.explicit:
-        for i in range(3):
-            st.z[b, i] = w[i]
-    else:
-        _matvec(ob.W, w, st.z[b])
-    for i in range(3):
-        st.p[b, i], st.n[b, i] = p[i], n_new[i]
-        st.hat[b, i] = st.z[b, i] + p[i]
-
-
-@njit(cache=True)
 def _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, es, hat):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg]."""
     M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
@@ -216,8 +195,8 @@ def _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, 
                 F_ext[i], F_con[i])
         for s in range(len(vals)):
             buf[s, row, b, i] = vals[s]
-        if buf.shape[0] > _HAT:
-            buf[_HAT, row, b, i] = hat[i]
+        for o in range(hat.shape[0]):  # the observers' estimates (n_obs, 3)
+            buf[_HAT + o, row, b, i] = hat[o, i]
 
 
 @njit(cache=True)
@@ -263,20 +242,24 @@ def _period(pl, es, ct, ob, fo, ref, st, buf, k, b, log_every, T, tau, ws):  # p
     M, Cv, g, x, J, Jdv, xd = T
     dynamics(pl.p, q, v, M, Cv, g)
     kinematics(pl.p, q, v, x, J, Jdv, xd)
-    if ob.kind == 1 and k > 0:
-        _ndob(ob, es, st, b, v, Cv, g, pl.dt, ws)
+    if k > 0 and st.hat.shape[0] > 0:
+        n_new = ws.v[5]
+        for i in range(3):
+            n_new[i] = es.k * Cv[i] + es.k * g[i]
+        observe(ob, st, b, q, v, n_new, pl.dt, ws.v[12:20], ws.m6)
     xr = _row(ref.x, k, b)
     _control(ct, es, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), T, tau, ws)
     for i in range(3):
         if not math.isfinite(tau[i]):
             return TORQUE_NON_FINITE, i
-        if ob.compensate:
-            tau[i] -= st.hat[b, i]
+        if ob.comp >= 0:
+            tau[i] -= st.hat[ob.comp, b, i]
         if ct.saturate:
             tau[i] = min(max(tau[i], -ct.limit[i]), ct.limit[i])
         st.tau[b, i] = tau[i]
     logging = k % log_every == 0
-    _advance(pl, fo, k, b, q, v, T, tau, logging, buf, k // log_every, es, xr, st.hat[b], ws)
+    _advance(pl, fo, k, b, q, v, T, tau, logging, buf, k // log_every, es, xr, st.hat[:, b],
+             ws)
     return _check(pl, q, v)
 
 
@@ -286,7 +269,7 @@ def run_periods(k0, k1, pl, es, ct, ob, fo, ref, st, buf, log_every, status):  #
     T = (np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)),
          np.empty(3), np.empty(3))
     tau = np.empty(3)
-    ws = Workspace(np.empty((20, 3)), np.empty((3, 3)), np.empty((3, 4)))
+    ws = Workspace(np.empty((20, 3)), np.empty((3, 3)), np.empty((3, 4)), np.empty((6, 6, 6)))
     for b in range(st.q.shape[0]):
         if status[b, 0] != OK:
             continue

@@ -25,12 +25,20 @@ from phantom_ctrl.disturbances.payload import PayloadWeight
 from phantom_ctrl.disturbances.virtual_fixture import Box, HalfSpace
 from phantom_ctrl.errors import ShapeError
 from phantom_ctrl.model.friction import StribeckFriction
+from phantom_ctrl.observers.dkf import DisturbanceKalmanFilter
+from phantom_ctrl.observers.eso import ExtendedStateObserver, PositionExtendedStateObserver
+from phantom_ctrl.observers.gmo import GeneralizedMomentumObserver
 from phantom_ctrl.observers.ndob import NonlinearDisturbanceObserver, check_explicit_stable
+from phantom_ctrl.sim.kernel_observers import DKF, ESO, ESO_POSITION, GMO, NDOB
 
-__all__ = ["unsupported_reason", "lower_observer", "lower_disturbances",
-           "ObserverArrays", "ForceArrays"]
+__all__ = ["unsupported_reason", "lower_observers", "lower_disturbances", "initial_state",
+           "ObserverSet", "ForceArrays", "RunState"]
 
-ObserverArrays = namedtuple("ObserverArrays", "kind explicit Y A L W compensate")
+# slot[kind] = row of the observer's estimate in ``hat`` (−1: absent); comp = row compensated
+ObserverSet = namedtuple("ObserverSet", "slot comp nd_explicit nd_Y nd_A nd_L nd_W gm_a gm_M "
+                         "es_Phi es_Gamma es_gain es_A es_M ep_Phi ep_Gamma ep_gain ep_A ep_M "
+                         "dk_A dk_F dk_Q dk_R dk_r")
+RunState = namedtuple("RunState", "q v tau n hat nd_z nd_p gm_v es_z ep_z dk_x dk_P")
 # fixtures: kind 0 half-space (fx_a = unit normal, fx_off = p·n), kind 1 box (fx_a, fx_b = corners)
 ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fx_kind fx_a fx_b fx_off "
                                         "fx_k fx_d fx_external")
@@ -70,14 +78,12 @@ def _controller_reason(sim: Any) -> str | None:
 
 
 def _observer_reason(sim: Any) -> str | None:
-    obs = dict(sim.observers)
-    if len(obs) > 1:
-        return "only one observer is compiled"
-    if obs and type(next(iter(obs.values()))) is not NonlinearDisturbanceObserver:
-        return f"observer {next(iter(obs))!r} is not compiled (only the NDOB)"
+    for name, o in sim.observers.items():
+        if type(o) not in _OBSERVERS:
+            return f"observer {name!r} ({type(o).__name__}) is not compiled"
     comp = sim.compensation
     if type(comp) is NoCompensation or (
-        type(comp) is ObserverCompensation and comp.observer in obs
+        type(comp) is ObserverCompensation and comp.observer in sim.observers
     ):
         return None
     return f"compensation {type(comp).__name__} is not compiled"
@@ -92,21 +98,74 @@ def _disturbance_reason(sim: Any) -> str | None:
     return None
 
 
-def lower_observer(sim: Any, M_hat: np.ndarray) -> tuple[ObserverArrays, tuple[str, ...]]:
-    """The NDOB (or none) as arrays, with the names of the logged estimates."""
-    if not sim.observers:
-        zero = np.zeros((3, 3))
-        return ObserverArrays(0, True, zero, zero, zero, zero, False), ()
-    (name, o), = sim.observers.items()
-    dt = sim.settings.dt
-    A = np.linalg.inv(o.M_hat if o.M_hat is not None else M_hat)
+def lower_observers(sim: Any, M_hat: np.ndarray) -> tuple[Any, tuple[str, ...]]:
+    """The observers as an ObserverSet (absent ones as zeros), with their logged names."""
+    dt, fields = sim.settings.dt, dict(_ABSENT)
+    slot = np.full(5, -1, dtype=np.int64)
+    A = np.linalg.inv(M_hat)
+    for i, o in enumerate(sim.observers.values()):
+        kind = _OBSERVERS[type(o)]
+        slot[kind] = i
+        fields.update(_LOWER[kind](o, A, M_hat, dt))
+    comp = sim.compensation
+    index = list(sim.observers).index(comp.observer) if type(comp) is ObserverCompensation else -1
+    names = tuple(f"tau_hat_{name}" for name in sim.observers)
+    return ObserverSet(slot=slot, comp=index, **fields), names
+
+
+def _ndob(o: Any, A: np.ndarray, M_hat: np.ndarray, dt: float) -> dict:
+    A = np.linalg.inv(o.M_hat) if o.M_hat is not None else A
     L = o.Y @ A
     if o.method == "explicit":
         check_explicit_stable(L, dt)
-    W = np.linalg.inv(np.eye(3) + dt * L)
-    compensate = type(sim.compensation) is ObserverCompensation
-    return ObserverArrays(1, o.method == "explicit", o.Y, A, L, W, compensate), (
-        f"tau_hat_{name}",)
+    return dict(nd_explicit=o.method == "explicit", nd_Y=o.Y, nd_A=A, nd_L=L,
+                nd_W=np.linalg.inv(np.eye(3) + dt * L))
+
+
+def _gmo(o: Any, A: np.ndarray, M_hat: np.ndarray, dt: float) -> dict:
+    return dict(gm_a=o.discrete_pole(dt), gm_M=M_hat)
+
+
+def _eso(o: Any, A: np.ndarray, M_hat: np.ndarray, dt: float) -> dict:
+    Phi, Gamma, gain = o.discrete_model(dt)
+    pre = "es" if o.order == 2 else "ep"
+    return {f"{pre}_Phi": Phi, f"{pre}_Gamma": Gamma, f"{pre}_gain": gain, f"{pre}_A": A,
+            f"{pre}_M": M_hat}
+
+
+def _dkf(o: Any, A: np.ndarray, M_hat: np.ndarray, dt: float) -> dict:
+    F, Q, R = o.discrete_model(A, M_hat, dt)
+    return dict(dk_A=A, dk_F=F, dk_Q=Q, dk_R=R, dk_r=np.asarray(o.r, dtype=float))
+
+
+_OBSERVERS = {NonlinearDisturbanceObserver: NDOB, GeneralizedMomentumObserver: GMO,
+              ExtendedStateObserver: ESO, PositionExtendedStateObserver: ESO_POSITION,
+              DisturbanceKalmanFilter: DKF}
+_LOWER = {NDOB: _ndob, GMO: _gmo, ESO: _eso, ESO_POSITION: _eso, DKF: _dkf}
+_Z3, _Z6 = np.zeros((3, 3)), np.zeros((6, 6))
+_ABSENT = dict(
+    nd_explicit=True, nd_Y=_Z3, nd_A=_Z3, nd_L=_Z3, nd_W=_Z3, gm_a=np.zeros(3), gm_M=_Z3,
+    es_Phi=np.zeros((2, 2)), es_Gamma=np.zeros(2), es_gain=np.zeros((3, 2)), es_A=_Z3,
+    es_M=_Z3, ep_Phi=_Z3, ep_Gamma=np.zeros(3), ep_gain=_Z3, ep_A=_Z3, ep_M=_Z3,
+    dk_A=_Z3, dk_F=_Z6, dk_Q=_Z6, dk_R=_Z3, dk_r=np.zeros(3),
+)
+
+
+def initial_state(sim: Any, q: np.ndarray, v: np.ndarray, k_est: float, ob: Any) -> Any:
+    """Run state at t = 0 as each observer's ``reset`` sets it (every estimate zero)."""
+    B = q.shape[0]
+    terms = sim.plant.terms(q, v)
+    p = v @ ob.nd_Y.T
+    es_z, ep_z = np.zeros((B, 3, 2)), np.zeros((B, 3, 3))
+    es_z[..., 0], ep_z[..., 0], ep_z[..., 1] = v, q, v
+    dk_x = np.concatenate([v, np.zeros_like(v)], axis=1)
+    dk_P = np.zeros((B, 6, 6))
+    dk_P[:, :3, :3] = np.diag(ob.dk_r)
+    return RunState(
+        q=q.copy(), v=v.copy(), tau=np.zeros_like(q), n=k_est * terms.Cv + k_est * terms.g,
+        hat=np.zeros((len(sim.observers), B, 3)), nd_z=-p, nd_p=p, gm_v=v.copy(),
+        es_z=es_z, ep_z=ep_z, dk_x=dk_x, dk_P=dk_P,
+    )
 
 
 def _profile(arrays: list[np.ndarray], B: int) -> np.ndarray:

@@ -61,6 +61,15 @@ CASES = {
                             "trajectory": {"type": "setpoint", "offset": [0.01, 0, 0]}},
     "damped_jacobian_no_friction": {"controller": {"singular_damping": 0.05},
                                     "friction": {"enabled": False}},
+    "all_observers_gmo_compensates": {
+        "observers": ["ndob", "gmo", "eso", "eso_position", "dkf"],
+        "compensation": {"observer": "gmo"}, "disturbances": [{"type": "payload"}]},
+    "eso_compensates": {"observers": ["eso"], "compensation": {"observer": "eso"}},
+    "position_eso_compensates": {"observers": ["eso_position"],
+                                 "compensation": {"observer": "eso_position"}},
+    "dkf_compensates_form_a_gmo": {
+        "observers": ["dkf", {"name": "gmo", "params": {"form": "A"}}],
+        "compensation": {"observer": "dkf"}, "disturbances": [{"type": "fourier_force"}]},
 }
 
 
@@ -136,8 +145,6 @@ def test_ground_truth_is_consistent_on_the_compiled_loop():
 
 @pytest.mark.parametrize("change, reason", [
     ({"robot": {"name": "phantom", "backend": "pinocchio"}}, "closed-form Phantom"),
-    ({"observers": ["ndob", "gmo"]}, "one observer"),
-    ({"observers": ["eso"], "compensation": {"observer": "eso"}}, "only the NDOB"),
     ({"sim": {"integrator": "rk4"}}, "semi-implicit Euler"),
     ({"disturbances": [{"type": "payload", "rigid": True}]}, "rigid payload"),
     ({"estimate": {"perturbation": {"spread": 0.1}}}, "scaled estimate"),
@@ -149,6 +156,24 @@ def test_unsupported_components_fall_back_or_are_named(change, reason):
     forced = dict(cfg, sim=dict(cfg["sim"], engine="compiled"))
     with pytest.raises(ConfigError, match=reason):
         simulate(forced)
+
+
+def test_a_learned_model_falls_back_to_numpy():
+    from sklearn.dummy import DummyRegressor
+
+    model = DummyRegressor(strategy="constant", constant=[0.0, 0.0, 0.0])
+    model.fit(np.zeros((2, 6)), np.zeros((2, 3)))
+    log = simulate({"robot": ANALYTIC, "sim": {"duration": 0.05}}, residual_model=model)
+    assert log.metadata["engine"] == "numpy" and "tau_nn" in log.signals
+
+
+def test_every_supported_config_shares_one_compiled_version():
+    from phantom_ctrl.sim import kernel
+
+    for case in ("figure_eight_ndob", "all_observers_gmo_compensates", "box_saturated"):
+        cfg = dict(CASES[case], sim=dict({"duration": 0.05}, **CASES[case].get("sim", {})))
+        assert simulate(dict(cfg, robot=ANALYTIC)).metadata["engine"] == "compiled"
+    assert len(kernel.run_periods.signatures) == 1  # uniform argument types: one compilation
 
 
 def test_numpy_engine_is_kept_when_asked():

@@ -1,0 +1,204 @@
+"""The four observers of the paper (NDOB, GMO, ESO, DKF) as compiled per-run updates.
+
+Each function advances one observer of run b by one period, exactly as its NumPy class in
+:mod:`phantom_ctrl.observers` does for a constant M̂ (the only case the compiled loop
+lowers), and writes τ̂_dist [N·m] into its row of ``st.hat``. They share the estimate's
+n = Ŝ q̇ + ĝ at the previous and the new sample (``n_prev``, ``n_new``) and the trapezoidal
+model acceleration ā = M̂⁻¹ (τ_{k-1} − ½(n_prev + n_new)) of
+:class:`~phantom_ctrl.observers.acceleration.ModelAcceleration`. Parameters (``ob``) and
+states (``st``) are the namedtuples of :mod:`phantom_ctrl.sim.lowering`.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+__all__ = ["observe", "NDOB", "GMO", "ESO", "ESO_POSITION", "DKF"]
+
+NDOB, GMO, ESO, ESO_POSITION, DKF = 0, 1, 2, 3, 4
+
+
+@njit(cache=True)
+def _mv(A, x, out):  # pragma: no cover - compiled
+    """Out = A x for any small A (m, n)."""
+    for i in range(A.shape[0]):
+        s = 0.0
+        for j in range(A.shape[1]):
+            s += A[i, j] * x[j]
+        out[i] = s
+
+
+@njit(cache=True)
+def _model_acc(A, tau, n_prev, n_new, w, out):  # pragma: no cover - compiled
+    """ā = A (τ − ½(n_prev + n_new)) [rad/s²] (w: scratch)."""
+    for i in range(3):
+        w[i] = tau[i] - 0.5 * (n_prev[i] + n_new[i])
+    _mv(A, w, out)
+
+
+@njit(cache=True)
+def _ndob(ob, st, b, v, tau, n_prev, n_new, dt, ws):  # pragma: no cover - compiled
+    """NDOB, Eq. (7): z_k from z_{k-1} (explicit or implicit Euler), τ̂ = z + Y q̇."""
+    w, a_bar, f, p = ws[0], ws[1], ws[2], ws[3]
+    _model_acc(ob.nd_A, tau, n_prev, n_new, w, a_bar)
+    _mv(ob.nd_Y, a_bar, f)
+    _mv(ob.nd_Y, v, p)
+    for i in range(3):
+        w[i] = st.nd_z[b, i] + st.nd_p[b, i] if ob.nd_explicit else p[i]
+    _mv(ob.nd_L, w, a_bar)
+    for i in range(3):
+        w[i] = st.nd_z[b, i] - dt * f[i] - dt * a_bar[i]
+    if ob.nd_explicit:
+        st.nd_z[b, :] = w
+    else:
+        _mv(ob.nd_W, w, st.nd_z[b])
+    hat = st.hat[ob.slot[NDOB], b]
+    for i in range(3):
+        st.nd_p[b, i] = p[i]
+        hat[i] = st.nd_z[b, i] + p[i]
+
+
+@njit(cache=True)
+def _gmo(ob, st, b, v, tau, n_prev, n_new, dt, ws):  # pragma: no cover - compiled
+    """GMO (general form): r_k = a r_{k-1} + (1 − a)[M̂ Δq̇/h − τ + ½(n_prev + n_new)]."""
+    dv, dp = ws[0], ws[1]
+    for i in range(3):
+        dv[i] = v[i] - st.gm_v[b, i]
+    _mv(ob.gm_M, dv, dp)
+    hat = st.hat[ob.slot[GMO], b]
+    for i in range(3):
+        x = dp[i] / dt - tau[i] + 0.5 * (n_new[i] + n_prev[i])
+        hat[i] = ob.gm_a[i] * hat[i] + (1.0 - ob.gm_a[i]) * x
+        st.gm_v[b, i] = v[i]
+
+
+@njit(cache=True)
+def _eso(Phi, Gamma, gain, A, M, z, meas, tau, n_prev, n_new, dt, hat, ws):  # pragma: no cover
+    """Linear ESO of order 2 (measures q̇) or 3 (measures q), per joint; τ̂ = M̂ f̂."""
+    w, a_bar, delta, zb, f = ws[0], ws[1], ws[2], ws[3], ws[4]
+    order = Phi.shape[0]
+    _model_acc(A, tau, n_prev, n_new, w, a_bar)
+    if order == 3:
+        for i in range(3):
+            w[i] = n_prev[i] - n_new[i]
+        _mv(A, w, delta)
+    for j in range(3):
+        for i in range(order):
+            s = 0.0
+            for m in range(order):
+                s += z[j, m] * Phi[i, m]
+            zb[i] = s + a_bar[j] * Gamma[i]
+        if order == 3:  # position row: ∫∫a over the period = h²/2 (ā − δ/6)
+            zb[0] -= (dt * dt / 12.0) * delta[j]
+        err = meas[j] - zb[0]
+        for i in range(order):
+            z[j, i] = zb[i] + err * gain[j, i]
+        f[j] = z[j, order - 1]
+    _mv(M, f, hat)
+
+
+@njit(cache=True)
+def _mm(A, B, out, transpose_b):  # pragma: no cover - compiled
+    """Out = A B, or A Bᵀ with ``transpose_b``, for small square matrices."""
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for m in range(n):
+                s += A[i, m] * (B[j, m] if transpose_b else B[m, j])
+            out[i, j] = s
+
+
+@njit(cache=True)
+def _dkf(ob, st, b, v, tau, n_prev, n_new, dt, ws, wm):  # pragma: no cover - compiled
+    """Kalman filter on [q̇; τ_dist] (6 states), velocity measured; τ̂ = x[3:]."""
+    w, a_bar, e, col = ws[0], ws[1], ws[2], ws[3]
+    xp, Pp, T, K, S, lu = ws[4], wm[0], wm[1], wm[2], wm[3][:3, :3], wm[4][:3, :4]
+    x, P = st.dk_x[b], st.dk_P[b]
+    _model_acc(ob.dk_A, tau, n_prev, n_new, w, a_bar)
+    _mv(ob.dk_F, x, xp)
+    for i in range(3):
+        xp[i] += dt * a_bar[i]
+    _mm(ob.dk_F, P, T, False)
+    _mm(T, ob.dk_F, Pp, True)
+    for i in range(6):
+        for j in range(6):
+            Pp[i, j] += ob.dk_Q[i, j]
+    for i in range(3):
+        for j in range(3):
+            S[i, j] = Pp[i, j] + ob.dk_R[i, j]
+    for j in range(6):  # K = (S⁻¹ P_pred[:3, :])ᵀ, (6, 3)
+        _solve_small(S, Pp[:3, j], col, lu)
+        for i in range(3):
+            K[j, i] = col[i]
+    _dkf_correct(ob, x, P, xp, Pp, K, T, v, e, wm[5])
+    for i in range(3):
+        st.hat[ob.slot[DKF], b, i] = x[3 + i]
+
+
+@njit(cache=True)
+def _dkf_correct(ob, x, P, xp, Pp, K, T, v, e, ws_ikc):  # pragma: no cover - compiled
+    """X = x_pred + K (q̇ − x_pred[:3]); Joseph form P = (I − KC) P_pred (I − KC)ᵀ + K R Kᵀ."""
+    for i in range(3):
+        e[i] = v[i] - xp[i]
+    for i in range(6):
+        x[i] = xp[i] + K[i, 0] * e[0] + K[i, 1] * e[1] + K[i, 2] * e[2]
+    IKC = ws_ikc
+    for i in range(6):
+        for j in range(6):
+            IKC[i, j] = (1.0 if i == j else 0.0) - (K[i, j] if j < 3 else 0.0)
+    _mm(IKC, Pp, T, False)
+    _mm(T, IKC, P, True)
+    for i in range(6):
+        for j in range(6):
+            P[i, j] += (K[i, 0] * ob.dk_r[0] * K[j, 0] + K[i, 1] * ob.dk_r[1] * K[j, 1]
+                        + K[i, 2] * ob.dk_r[2] * K[j, 2])
+    for i in range(6):
+        for j in range(i + 1, 6):
+            P[i, j] = P[j, i] = 0.5 * (P[i, j] + P[j, i])
+
+
+@njit(cache=True)
+def _solve_small(A, r, out, a):  # pragma: no cover - compiled
+    """Solve A out = r, A 3 × 3, by LU with partial pivoting (a: (3, 4) scratch)."""
+    for i in range(3):
+        for j in range(3):
+            a[i, j] = A[i, j]
+        a[i, 3] = r[i]
+    for c in range(3):
+        piv = c
+        for i in range(c + 1, 3):
+            if abs(a[i, c]) > abs(a[piv, c]):
+                piv = i
+        if piv != c:
+            for j in range(4):
+                a[c, j], a[piv, j] = a[piv, j], a[c, j]
+        for i in range(c + 1, 3):
+            f = a[i, c] / a[c, c]
+            for j in range(c + 1, 4):
+                a[i, j] -= f * a[c, j]
+    for i in range(2, -1, -1):
+        s = a[i, 3]
+        for j in range(i + 1, 3):
+            s -= a[i, j] * out[j]
+        out[i] = s / a[i, i]
+
+
+@njit(cache=True)
+def observe(ob, st, b, q, v, n_new, dt, ws, wm):  # pragma: no cover - compiled
+    """Update every enabled observer of run b with the torque of the last period."""
+    tau, n_prev = st.tau[b], st.n[b]
+    if ob.slot[NDOB] >= 0:
+        _ndob(ob, st, b, v, tau, n_prev, n_new, dt, ws)
+    if ob.slot[GMO] >= 0:
+        _gmo(ob, st, b, v, tau, n_prev, n_new, dt, ws)
+    if ob.slot[ESO] >= 0:
+        _eso(ob.es_Phi, ob.es_Gamma, ob.es_gain, ob.es_A, ob.es_M, st.es_z[b], v, tau,
+             n_prev, n_new, dt, st.hat[ob.slot[ESO], b], ws)
+    if ob.slot[ESO_POSITION] >= 0:
+        _eso(ob.ep_Phi, ob.ep_Gamma, ob.ep_gain, ob.ep_A, ob.ep_M, st.ep_z[b], q, tau,
+             n_prev, n_new, dt, st.hat[ob.slot[ESO_POSITION], b], ws)
+    if ob.slot[DKF] >= 0:
+        _dkf(ob, st, b, v, tau, n_prev, n_new, dt, ws, wm)
+    for i in range(3):
+        n_prev[i] = n_new[i]
