@@ -36,7 +36,7 @@ _HAT = len(SIGNALS)
 # Scratch reused by every period (no allocation in the loop): vectors v[0..19], a 3 × 3 matrix,
 # the (3, 4) elimination array of the solve and six 6 × 6 matrices for the DKF. Each helper
 # owns fixed rows of v (the observers rows 12–19, used before the plant's rows 10–19).
-Workspace = namedtuple("Workspace", "v m lu m6")
+Workspace = namedtuple("Workspace", "v m lu m6 o")
 
 
 @njit(cache=True)
@@ -87,45 +87,47 @@ def _row(arr, k, b):  # pragma: no cover - compiled
 @njit(cache=True)
 def _friction(pl, v, out):  # pragma: no cover - compiled
     """Stribeck friction of Eq. (5) [N·m] (zero without friction)."""
+    # fields are read into locals once: each read of a tuple field costs a reference count
+    has, smooth, sigma, vs, dF, Fc, Fv = pl.has_friction, pl.smooth, pl.sigma, pl.vs, pl.dF, \
+        pl.Fc, pl.Fv
     for i in range(3):
-        if not pl.has_friction:
+        if not has:
             out[i] = 0.0
             continue
-        if pl.smooth > 0.0:
-            s = math.tanh(v[i] / pl.smooth)
+        if smooth > 0.0:
+            s = math.tanh(v[i] / smooth)
         else:
             s = 1.0 if v[i] > 0.0 else (-1.0 if v[i] < 0.0 else 0.0)
-        r = v[i] / pl.vs[i]
-        r = r * r if pl.sigma == 2.0 else abs(r) ** pl.sigma
-        out[i] = (math.exp(-r) * pl.dF[i] + pl.Fc[i]) * s + pl.Fv[i] * v[i]
+        r = v[i] / vs[i]
+        r = r * r if sigma == 2.0 else abs(r) ** sigma
+        out[i] = (math.exp(-r) * dF[i] + Fc[i]) * s + Fv[i] * v[i]
 
 
 @njit(cache=True)
 def _contact(fo, j, x, xd, F):  # pragma: no cover - compiled
     """Force F [N] of fixture j at the end-effector state; returns whether it touches."""
-    if fo.fx_kind[j] == 0:  # half-space: depth max(0, p·n − x·n), normal n
-        n = fo.fx_a[j]
-        depth = max(fo.fx_off[j] - (x[0] * n[0] + x[1] * n[1] + x[2] * n[2]), 0.0)
+    a, ub = fo.fx_a[j], fo.fx_b[j]
+    if fo.fx_kind[j] == 0:  # half-space: depth max(0, p·n − x·n), normal n = a
+        depth = max(fo.fx_off[j] - (x[0] * a[0] + x[1] * a[1] + x[2] * a[2]), 0.0)
         face = -1
-    else:  # box: distance to the nearest face, ties to the first of −x, −y, −z, +x, +y, +z
-        face, depth = 0, x[0] - fo.fx_a[j, 0]
+    else:  # box a < x < ub: distance to the nearest face, ties to the first of −x … +z
+        face, depth = 0, x[0] - a[0]
         for f in range(1, 6):
-            d = x[f] - fo.fx_a[j, f] if f < 3 else fo.fx_b[j, f - 3] - x[f - 3]
+            d = x[f] - a[f] if f < 3 else ub[f - 3] - x[f - 3]
             if d < depth:
                 face, depth = f, d
         depth = max(depth, 0.0)
     if not depth > 0.0:
         return False
     for i in range(3):
-        F[i] = (fo.fx_a[j, i] if face < 0 else (-1.0 if face == i else (1.0 if face == i + 3
-                                                                           else 0.0)))
+        F[i] = a[i] if face < 0 else (-1.0 if face == i else (1.0 if face == i + 3 else 0.0))
     fn = max(fo.fx_k[j] * depth - fo.fx_d[j] * (xd[0] * F[0] + xd[1] * F[1] + xd[2] * F[2]), 0.0)
     for i in range(3):
         F[i] *= fn
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no cover
     """External and internal torques [N·m] and task forces [N] at substep index ks."""
     Fe, Fi = _row(fo.F_ext, ks, b), _row(fo.F_int, ks, b)
@@ -135,8 +137,9 @@ def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no
         F_ext[i], F_con[i], Fint[i] = Fe[i], 0.0, Fi[i]
     for j in range(fo.fx_kind.shape[0]):
         if _contact(fo, j, x, xd, F):
+            external = fo.fx_external[j]
             for i in range(3):
-                if fo.fx_external[j]:
+                if external:
                     F_ext[i] += F[i]
                     F_con[i] += F[i]
                 else:
@@ -148,49 +151,50 @@ def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no
         internal[i] = tmp[i] + Ti[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _control(ct, es, xr, xdr, xddr, T, tau, ws):  # pragma: no cover - compiled
     """Impedance (Eq. 3) or PD-gravity (Eq. 4) torque on the estimate model [N·m]."""
     M, Cv, g, x, J, Jdv, xd = T
-    e, F, r, qdd = ws.v[0], ws.v[1], ws.v[2], ws.v[3]
+    v = ws.v
+    e, F, r, qdd = v[0], v[1], v[2], v[3]
+    K, D, kind, lam, k = ct.K, ct.D, ct.kind, ct.lam, es.k
     for i in range(3):
         e[i] = xr[i] - x[i]
-        r[i] = xdr[i] - xd[i] if ct.kind == 0 else -xd[i]
+        r[i] = xdr[i] - xd[i] if kind == 0 else -xd[i]
     for i in range(3):
-        F[i] = (ct.K[i, 0] * e[0] + ct.K[i, 1] * e[1] + ct.K[i, 2] * e[2]
-                + ct.D[i, 0] * r[0] + ct.D[i, 1] * r[1] + ct.D[i, 2] * r[2])
+        F[i] = (K[i, 0] * e[0] + K[i, 1] * e[1] + K[i, 2] * e[2]
+                + D[i, 0] * r[0] + D[i, 1] * r[1] + D[i, 2] * r[2])
     _tmatvec(J, F, tau)
-    if ct.kind == 1:
+    if kind == 1:
         for i in range(3):
-            tau[i] += es.k * g[i]
+            tau[i] += k * g[i]
         return
     for i in range(3):
         r[i] = xddr[i] - Jdv[i]
-    if ct.lam > 0.0:  # damped least squares Jᵀ(JJᵀ + λ²I)⁻¹ r
-        JJt, y = ws.m, ws.v[4]
+    if lam > 0.0:  # damped least squares Jᵀ(JJᵀ + λ²I)⁻¹ r
+        JJt, y = ws.m, v[4]
         for i in range(3):
             for j in range(3):
                 JJt[i, j] = J[i, 0] * J[j, 0] + J[i, 1] * J[j, 1] + J[i, 2] * J[j, 2]
-            JJt[i, i] += ct.lam * ct.lam
+            JJt[i, i] += lam * lam
         _solve3(JJt, r, y, ws.lu)
         _tmatvec(J, y, qdd)
     else:
         _solve3(J, r, qdd, ws.lu)
     _matvec(es.M_hat, qdd, e)
     for i in range(3):
-        tau[i] = e[i] + (es.k * Cv[i] + es.k * g[i] + tau[i])
+        tau[i] = e[i] + (k * Cv[i] + k * g[i] + tau[i])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, es, hat):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg]."""
     M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
-    H = es.M_hat
+    H, k = es.M_hat, es.k
     for i in range(3):
         dMq = ((M[i, 0] - H[i, 0]) * qdd[0] + (M[i, 1] - H[i, 1]) * qdd[1]
                + (M[i, 2] - H[i, 2]) * qdd[2])
-        tau_int = internal[i] - (fric[i] + dMq + (Cv[i] - es.k * Cv[i])
-                                 + (g[i] - es.k * g[i]))
+        tau_int = internal[i] - (fric[i] + dMq + (Cv[i] - k * Cv[i]) + (g[i] - k * g[i]))
         vals = (q[i], v[i], tau[i], ext[i], tau_int, ext[i] + tau_int, x[i], xd[i], xr[i],
                 F_ext[i], F_con[i])
         for s in range(len(vals)):
@@ -199,18 +203,19 @@ def _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, 
             buf[_HAT + o, row, b, i] = hat[o, i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _advance(pl, fo, k, b, q, v, T, tau, logging, buf, row, es, xr, hat, ws):  # pragma: no cover
     """Integrate one control period (semi-implicit Euler substeps); log at substep 0."""
     M, Cv, g, x, J, Jdv, xd = T
-    ext, internal, F_ext, F_con = ws.v[10], ws.v[11], ws.v[12], ws.v[13]
-    fric, rhs, qdd = ws.v[14], ws.v[15], ws.v[19]
-    h = pl.dt / pl.substeps
-    for s in range(pl.substeps):
+    w, p, substeps = ws.v, pl.p, pl.substeps
+    ext, internal, F_ext, F_con = w[10], w[11], w[12], w[13]
+    fric, rhs, qdd = w[14], w[15], w[19]
+    h = pl.dt / substeps
+    for s in range(substeps):
         if s > 0:
-            dynamics(pl.p, q, v, M, Cv, g)
-            kinematics(pl.p, q, v, x, J, Jdv, xd)
-        _forces(fo, k * pl.substeps + s, b, x, xd, J, ext, internal, F_ext, F_con, ws)
+            dynamics(p, q, v, M, Cv, g)
+            kinematics(p, q, v, x, J, Jdv, xd)
+        _forces(fo, k * substeps + s, b, x, xd, J, ext, internal, F_ext, F_con, ws)
         _friction(pl, v, fric)
         for i in range(3):
             rhs[i] = (tau[i] + ext[i] + internal[i]) - Cv[i] - g[i] - fric[i]
@@ -229,37 +234,38 @@ def _check(pl, q, v):  # pragma: no cover - compiled
     for i in range(3):
         if not (math.isfinite(q[i]) and math.isfinite(v[i])):
             return NON_FINITE, i
+    lower, upper = pl.lower, pl.upper
     for i in range(3):
-        if q[i] < pl.lower[i] or q[i] > pl.upper[i]:
+        if q[i] < lower[i] or q[i] > upper[i]:
             return PAST_LIMIT, i
     return OK, 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _period(pl, es, ct, ob, fo, ref, st, buf, k, b, log_every, T, tau, ws):  # pragma: no cover
     """One control period of run b; returns the divergence code and joint."""
-    q, v = st.q[b], st.v[b]
+    q, v, hats, tau_applied = st.q[b], st.v[b], st.hat[:, b], st.tau[b]
     M, Cv, g, x, J, Jdv, xd = T
     dynamics(pl.p, q, v, M, Cv, g)
     kinematics(pl.p, q, v, x, J, Jdv, xd)
-    if k > 0 and st.hat.shape[0] > 0:
-        n_new = ws.v[5]
+    if k > 0 and hats.shape[0] > 0:
+        n_new, k_est = ws.v[5], es.k
         for i in range(3):
-            n_new[i] = es.k * Cv[i] + es.k * g[i]
-        observe(ob, st, b, q, v, n_new, pl.dt, ws.v[12:20], ws.m6)
+            n_new[i] = k_est * Cv[i] + k_est * g[i]
+        observe(ob, st, b, q, v, n_new, pl.dt, ws.o, ws.m6)
     xr = _row(ref.x, k, b)
     _control(ct, es, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), T, tau, ws)
+    comp, saturate, limit = ob.comp, ct.saturate, ct.limit
     for i in range(3):
         if not math.isfinite(tau[i]):
             return TORQUE_NON_FINITE, i
-        if ob.comp >= 0:
-            tau[i] -= st.hat[ob.comp, b, i]
-        if ct.saturate:
-            tau[i] = min(max(tau[i], -ct.limit[i]), ct.limit[i])
-        st.tau[b, i] = tau[i]
+        if comp >= 0:
+            tau[i] -= hats[comp, i]
+        if saturate:
+            tau[i] = min(max(tau[i], -limit[i]), limit[i])
+        tau_applied[i] = tau[i]
     logging = k % log_every == 0
-    _advance(pl, fo, k, b, q, v, T, tau, logging, buf, k // log_every, es, xr, st.hat[:, b],
-             ws)
+    _advance(pl, fo, k, b, q, v, T, tau, logging, buf, k // log_every, es, xr, hats, ws)
     return _check(pl, q, v)
 
 
@@ -269,7 +275,8 @@ def run_periods(k0, k1, pl, es, ct, ob, fo, ref, st, buf, log_every, status):  #
     T = (np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)),
          np.empty(3), np.empty(3))
     tau = np.empty(3)
-    ws = Workspace(np.empty((20, 3)), np.empty((3, 3)), np.empty((3, 4)), np.empty((6, 6, 6)))
+    ws = Workspace(np.empty((20, 3)), np.empty((3, 3)), np.empty((3, 4)), np.empty((6, 6, 6)),
+                   np.empty((8, 3)))
     for b in range(st.q.shape[0]):
         if status[b, 0] != OK:
             continue

@@ -36,40 +36,43 @@ def _model_acc(A, tau, n_prev, n_new, w, out):  # pragma: no cover - compiled
     _mv(A, w, out)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _ndob(ob, st, b, v, tau, n_prev, n_new, dt, ws):  # pragma: no cover - compiled
     """NDOB, Eq. (7): z_k from z_{k-1} (explicit or implicit Euler), τ̂ = z + Y q̇."""
+    # fields are read into locals once: each read of a tuple field costs a reference count
     w, a_bar, f, p = ws[0], ws[1], ws[2], ws[3]
+    z, p_prev, hat = st.nd_z[b], st.nd_p[b], st.hat[ob.slot[NDOB], b]
+    Y, explicit = ob.nd_Y, ob.nd_explicit
     _model_acc(ob.nd_A, tau, n_prev, n_new, w, a_bar)
-    _mv(ob.nd_Y, a_bar, f)
-    _mv(ob.nd_Y, v, p)
+    _mv(Y, a_bar, f)
+    _mv(Y, v, p)
     for i in range(3):
-        w[i] = st.nd_z[b, i] + st.nd_p[b, i] if ob.nd_explicit else p[i]
+        w[i] = z[i] + p_prev[i] if explicit else p[i]
     _mv(ob.nd_L, w, a_bar)
     for i in range(3):
-        w[i] = st.nd_z[b, i] - dt * f[i] - dt * a_bar[i]
-    if ob.nd_explicit:
-        st.nd_z[b, :] = w
+        w[i] = z[i] - dt * f[i] - dt * a_bar[i]
+    if explicit:
+        for i in range(3):
+            z[i] = w[i]
     else:
-        _mv(ob.nd_W, w, st.nd_z[b])
-    hat = st.hat[ob.slot[NDOB], b]
+        _mv(ob.nd_W, w, z)
     for i in range(3):
-        st.nd_p[b, i] = p[i]
-        hat[i] = st.nd_z[b, i] + p[i]
+        p_prev[i] = p[i]
+        hat[i] = z[i] + p[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _gmo(ob, st, b, v, tau, n_prev, n_new, dt, ws):  # pragma: no cover - compiled
     """GMO (general form): r_k = a r_{k-1} + (1 − a)[M̂ Δq̇/h − τ + ½(n_prev + n_new)]."""
     dv, dp = ws[0], ws[1]
+    v_prev, hat, a = st.gm_v[b], st.hat[ob.slot[GMO], b], ob.gm_a
     for i in range(3):
-        dv[i] = v[i] - st.gm_v[b, i]
+        dv[i] = v[i] - v_prev[i]
     _mv(ob.gm_M, dv, dp)
-    hat = st.hat[ob.slot[GMO], b]
     for i in range(3):
         x = dp[i] / dt - tau[i] + 0.5 * (n_new[i] + n_prev[i])
-        hat[i] = ob.gm_a[i] * hat[i] + (1.0 - ob.gm_a[i]) * x
-        st.gm_v[b, i] = v[i]
+        hat[i] = a[i] * hat[i] + (1.0 - a[i]) * x
+        v_prev[i] = v[i]
 
 
 @njit(cache=True)
@@ -109,35 +112,36 @@ def _mm(A, B, out, transpose_b):  # pragma: no cover - compiled
             out[i, j] = s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _dkf(ob, st, b, v, tau, n_prev, n_new, dt, ws, wm):  # pragma: no cover - compiled
     """Kalman filter on [q̇; τ_dist] (6 states), velocity measured; τ̂ = x[3:]."""
     w, a_bar, e, col = ws[0], ws[1], ws[2], ws[3]
     xp, Pp, T, K, S, lu = ws[4], wm[0], wm[1], wm[2], wm[3][:3, :3], wm[4][:3, :4]
-    x, P = st.dk_x[b], st.dk_P[b]
+    x, P, F, Q, R = st.dk_x[b], st.dk_P[b], ob.dk_F, ob.dk_Q, ob.dk_R
     _model_acc(ob.dk_A, tau, n_prev, n_new, w, a_bar)
-    _mv(ob.dk_F, x, xp)
+    _mv(F, x, xp)
     for i in range(3):
         xp[i] += dt * a_bar[i]
-    _mm(ob.dk_F, P, T, False)
-    _mm(T, ob.dk_F, Pp, True)
+    _mm(F, P, T, False)
+    _mm(T, F, Pp, True)
     for i in range(6):
         for j in range(6):
-            Pp[i, j] += ob.dk_Q[i, j]
+            Pp[i, j] += Q[i, j]
     for i in range(3):
         for j in range(3):
-            S[i, j] = Pp[i, j] + ob.dk_R[i, j]
+            S[i, j] = Pp[i, j] + R[i, j]
     for j in range(6):  # K = (S⁻¹ P_pred[:3, :])ᵀ, (6, 3)
         _solve_small(S, Pp[:3, j], col, lu)
         for i in range(3):
             K[j, i] = col[i]
-    _dkf_correct(ob, x, P, xp, Pp, K, T, v, e, wm[5])
+    _dkf_correct(ob.dk_r, x, P, xp, Pp, K, T, v, e, wm[5])
+    hat = st.hat[ob.slot[DKF], b]
     for i in range(3):
-        st.hat[ob.slot[DKF], b, i] = x[3 + i]
+        hat[i] = x[3 + i]
 
 
-@njit(cache=True)
-def _dkf_correct(ob, x, P, xp, Pp, K, T, v, e, ws_ikc):  # pragma: no cover - compiled
+@njit(cache=True, inline="always")
+def _dkf_correct(r, x, P, xp, Pp, K, T, v, e, ws_ikc):  # pragma: no cover - compiled
     """X = x_pred + K (q̇ − x_pred[:3]); Joseph form P = (I − KC) P_pred (I − KC)ᵀ + K R Kᵀ."""
     for i in range(3):
         e[i] = v[i] - xp[i]
@@ -151,8 +155,8 @@ def _dkf_correct(ob, x, P, xp, Pp, K, T, v, e, ws_ikc):  # pragma: no cover - co
     _mm(T, IKC, P, True)
     for i in range(6):
         for j in range(6):
-            P[i, j] += (K[i, 0] * ob.dk_r[0] * K[j, 0] + K[i, 1] * ob.dk_r[1] * K[j, 1]
-                        + K[i, 2] * ob.dk_r[2] * K[j, 2])
+            P[i, j] += (K[i, 0] * r[0] * K[j, 0] + K[i, 1] * r[1] * K[j, 1]
+                        + K[i, 2] * r[2] * K[j, 2])
     for i in range(6):
         for j in range(i + 1, 6):
             P[i, j] = P[j, i] = 0.5 * (P[i, j] + P[j, i])
@@ -184,21 +188,21 @@ def _solve_small(A, r, out, a):  # pragma: no cover - compiled
         out[i] = s / a[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def observe(ob, st, b, q, v, n_new, dt, ws, wm):  # pragma: no cover - compiled
     """Update every enabled observer of run b with the torque of the last period."""
-    tau, n_prev = st.tau[b], st.n[b]
-    if ob.slot[NDOB] >= 0:
+    tau, n_prev, slot = st.tau[b], st.n[b], ob.slot
+    if slot[NDOB] >= 0:
         _ndob(ob, st, b, v, tau, n_prev, n_new, dt, ws)
-    if ob.slot[GMO] >= 0:
+    if slot[GMO] >= 0:
         _gmo(ob, st, b, v, tau, n_prev, n_new, dt, ws)
-    if ob.slot[ESO] >= 0:
+    if slot[ESO] >= 0:
         _eso(ob.es_Phi, ob.es_Gamma, ob.es_gain, ob.es_A, ob.es_M, st.es_z[b], v, tau,
-             n_prev, n_new, dt, st.hat[ob.slot[ESO], b], ws)
-    if ob.slot[ESO_POSITION] >= 0:
+             n_prev, n_new, dt, st.hat[slot[ESO], b], ws)
+    if slot[ESO_POSITION] >= 0:
         _eso(ob.ep_Phi, ob.ep_Gamma, ob.ep_gain, ob.ep_A, ob.ep_M, st.ep_z[b], q, tau,
-             n_prev, n_new, dt, st.hat[ob.slot[ESO_POSITION], b], ws)
-    if ob.slot[DKF] >= 0:
+             n_prev, n_new, dt, st.hat[slot[ESO_POSITION], b], ws)
+    if slot[DKF] >= 0:
         _dkf(ob, st, b, v, tau, n_prev, n_new, dt, ws, wm)
     for i in range(3):
         n_prev[i] = n_new[i]
