@@ -21,6 +21,7 @@ from phantom_ctrl.errors import ConfigError, NotFittedError, ShapeError
 from phantom_ctrl.learning.mapminmax import MapMinMax
 from phantom_ctrl.learning.network import (
     NetLayout,
+    TanhNetwork,
     forward,
     hidden,
     initnw,
@@ -247,6 +248,16 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         self.loss_curve_ = _read_only(result.loss_curve)
         self.stop_reason_ = result.stop_reason
         self.n_features_in_, self.n_outputs_ = layout.n_in, layout.n_out
+
+    def tanh_network(self) -> TanhNetwork:
+        """The fitted network as plain arrays (:class:`TanhNetwork`), e.g. for compiled use.
+
+        Raises:
+            NotFittedError: Before :meth:`fit`.
+        """
+        if not hasattr(self, "_w"):
+            raise NotFittedError(f"{type(self).__name__} is not fitted; call fit first")
+        return TanhNetwork.from_packed(self._layout, self._w, self.x_map_, self.y_map_)
 
     def _predict_2d(self, x: FloatArray) -> FloatArray:
         """Predict in target units from a validated 2-D input (no checks; fast path)."""

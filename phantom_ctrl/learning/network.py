@@ -19,11 +19,13 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "TanhNetwork",
     "NetLayout",
     "initnw",
     "hidden",
@@ -113,6 +115,41 @@ def output(layout: NetLayout, w: FloatArray, xs: FloatArray, h: FloatArray) -> F
     w2b, n_h = layout.unpack(w)[1], layout.n_hidden
     ys = h @ w2b[:, :n_h].T + w2b[:, n_h]
     return ys + xs @ w2b[:, n_h + 1 :].T if layout.direct else ys
+
+
+@dataclass(frozen=True)
+class TanhNetwork:
+    """A fitted one-hidden-layer tanh network with its input and output maps, as arrays.
+
+    y = g_y ⊙ (W2 tanh(W1 x~ + b1) + b2 [+ W_d x~]) + c_y,  x~ = (x − c_x) / g_x (0 where
+    g_x = 0): what :meth:`BayesianMLPRegressor.predict` evaluates, for compiled evaluation.
+
+    Attributes:
+        x_offset, x_gain: Input map (n_in,) in input units.
+        W1, b1: Hidden layer (H, n_in), (H,).
+        W2, b2: Output layer (n_out, H), (n_out,).
+        W_direct: Direct input-output weights (n_out, n_in) of a cascade net, or None.
+        y_gain, y_offset: Output map (n_out,) in target units.
+    """
+
+    x_offset: FloatArray
+    x_gain: FloatArray
+    W1: FloatArray
+    b1: FloatArray
+    W2: FloatArray
+    b2: FloatArray
+    W_direct: FloatArray | None
+    y_gain: FloatArray
+    y_offset: FloatArray
+
+    @classmethod
+    def from_packed(cls, layout: NetLayout, w: FloatArray, x_map: Any, y_map: Any) -> TanhNetwork:
+        """Unpack the parameter vector ``w`` of ``layout`` with the fitted maps."""
+        w1b, w2b = layout.unpack(w)
+        n_h = layout.n_hidden
+        direct = w2b[:, n_h + 1 :] if layout.direct else None
+        return cls(x_map.offset, x_map.gain, w1b[:, :-1], w1b[:, -1], w2b[:, :n_h],
+                   w2b[:, n_h], direct, y_map.gain, y_map.offset)
 
 
 def forward(layout: NetLayout, w: FloatArray, xs: FloatArray) -> FloatArray:

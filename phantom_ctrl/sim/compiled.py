@@ -10,15 +10,19 @@ engine otherwise; ``compiled`` insists (a ConfigError names the component that h
   Euler with any number of substeps, optional saturation;
 * controller: impedance (Eq. 3, no null-space term) or PD with gravity compensation (Eq. 4);
 * observers: any of NDOB (Eq. 7, explicit or implicit), GMO, ESO (velocity or position) and
-  DKF side by side, compensation none or with one of their estimates;
+  DKF side by side;
+* compensation: none, one observer's estimate, or the learned fNN / cNN of
+  :mod:`phantom_ctrl.learning` (``BayesianMLPRegressor``, ``CascadeForwardRegressor``) on
+  [x, ẋ], which can also be logged as ``tau_nn`` / ``tau_ext_hat``;
 * disturbances: payload weight, Fourier force (Eq. 8), human force profile, constant joint
   torque (all sampled over the horizon at the substep times beforehand), half-space and box
   virtual fixtures (evaluated in the loop on the true state).
 
-Anything else — other robots (Pinocchio), learned compensation or a logged
-``tau_nn``, a rigid payload, RK4, a perturbed or identified estimate — runs on NumPy. Both
-engines evaluate the same expressions in the same order; they differ by round-off only
-(libm vs NumPy transcendental functions, the 3 × 3 solve), see ``tests/sim/test_compiled.py``.
+Anything else — other robots (Pinocchio), other regressors (scikit-learn pipelines, NARX,
+feature transforms), a rigid payload, RK4, a perturbed or identified estimate — runs on
+NumPy. Both engines evaluate the same expressions in the same order; they differ by
+round-off only (libm vs NumPy transcendental functions, the 3 × 3 solve), see
+``tests/sim/test_compiled.py``.
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ from phantom_ctrl.sim.lowering import (
     RunState,
     initial_state,
     lower_disturbances,
+    lower_network,
     lower_observers,
     unsupported_reason,
 )
@@ -120,6 +125,9 @@ def run_compiled(
         d.reset(rng)
     est = EstimateArrays(1.0 - sim.estimate.model_error, np.asarray(sim.estimate.M_hat))
     obs, names = lower_observers(sim, est.M_hat)
+    nn = lower_network(sim)
+    if nn.log:
+        names += ("tau_nn",) + (("tau_ext_hat",) if nn.sep >= 0 else ())
     ref = ReferenceArrays(*(_compact(a) for a in task_reference(
         sim.plant, sim.trajectory, np.arange(K) * s.dt, B)))
     forces = lower_disturbances(sim.disturbances, K, B, s)
@@ -127,7 +135,7 @@ def run_compiled(
     rows = -(-K // s.log_every)
     buf = np.zeros((len(kernel.SIGNALS) + len(names), rows, B, 3))
     status = np.zeros((B, 3), dtype=np.int64)
-    parts = (_plant(sim), est, _control(sim), obs, forces, ref)
+    parts = (_plant(sim), est, _control(sim), obs, forces, nn, ref)
     args = (*(_uniform(p) for p in parts), state, buf, int(s.log_every), status)
     for k0 in range(0, K, CHUNK_PERIODS):
         k1 = min(k0 + CHUNK_PERIODS, K)

@@ -36,7 +36,7 @@ _HAT = len(SIGNALS)
 # Scratch reused by every period (no allocation in the loop): vectors v[0..19], a 3 × 3 matrix,
 # the (3, 4) elimination array of the solve and six 6 × 6 matrices for the DKF. Each helper
 # owns fixed rows of v (the observers rows 12–19, used before the plant's rows 10–19).
-Workspace = namedtuple("Workspace", "v m lu m6 o")
+Workspace = namedtuple("Workspace", "v m lu m6 o xs h")
 
 
 @njit(cache=True)
@@ -186,8 +186,35 @@ def _control(ct, es, xr, xdr, xddr, T, tau, ws):  # pragma: no cover - compiled
         tau[i] = e[i] + (k * Cv[i] + k * g[i] + tau[i])
 
 
+@njit(cache=True)
+def _network(nn, x, xd, xs, h, out):  # pragma: no cover - compiled
+    """τ_int ≈ NN([x, ẋ]) [N·m] of the learned model (:class:`TanhNetwork`)."""
+    off, gain, W1, b1, W2, b2, Wd = nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, \
+        nn.W_direct
+    for c in range(6):
+        f = x[c] if c < 3 else xd[c - 3]
+        xs[c] = 0.0 if gain[c] == 0.0 else (f - off[c]) / gain[c]
+    for j in range(W1.shape[0]):
+        s = 0.0
+        for c in range(6):
+            s += xs[c] * W1[j, c]
+        h[j] = math.tanh(s + b1[j])
+    for o in range(3):
+        s = 0.0
+        for j in range(W1.shape[0]):
+            s += h[j] * W2[o, j]
+        s += b2[o]
+        if nn.direct:
+            d = 0.0
+            for c in range(6):
+                d += xs[c] * Wd[o, c]
+            s += d
+        out[o] = s * nn.y_gain[o] + nn.y_offset[o]
+
+
 @njit(cache=True, inline="always")
-def _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, es, hat):
+def _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, es, hat, nn,
+         nn_out):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg]."""
     M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
     H, k = es.M_hat, es.k
@@ -199,12 +226,17 @@ def _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, 
                 F_ext[i], F_con[i])
         for s in range(len(vals)):
             buf[s, row, b, i] = vals[s]
-        for o in range(hat.shape[0]):  # the observers' estimates (n_obs, 3)
+        n_obs = hat.shape[0]
+        for o in range(n_obs):  # the observers' estimates (n_obs, 3)
             buf[_HAT + o, row, b, i] = hat[o, i]
+        if nn.log:  # tau_nn, and tau_ext_hat = tau_hat[sep] − tau_nn
+            buf[_HAT + n_obs, row, b, i] = nn_out[i]
+            if nn.sep >= 0:
+                buf[_HAT + n_obs + 1, row, b, i] = hat[nn.sep, i] - nn_out[i]
 
 
 @njit(cache=True, inline="always")
-def _advance(pl, fo, k, b, q, v, T, tau, logging, buf, row, es, xr, hat, ws):  # pragma: no cover
+def _advance(pl, fo, nn, k, b, q, v, T, tau, logging, buf, row, es, xr, hat, ws):
     """Integrate one control period (semi-implicit Euler substeps); log at substep 0."""
     M, Cv, g, x, J, Jdv, xd = T
     w, p, substeps = ws.v, pl.p, pl.substeps
@@ -222,7 +254,7 @@ def _advance(pl, fo, k, b, q, v, T, tau, logging, buf, row, es, xr, hat, ws):  #
         _solve3(M, rhs, qdd, ws.lu)
         if s == 0 and logging:
             _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, es,
-                 hat)
+                 hat, nn, w[6])
         for i in range(3):
             v[i] = v[i] + h * qdd[i]
             q[i] = q[i] + h * v[i]
@@ -242,7 +274,7 @@ def _check(pl, q, v):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline="always")
-def _period(pl, es, ct, ob, fo, ref, st, buf, k, b, log_every, T, tau, ws):  # pragma: no cover
+def _period(pl, es, ct, ob, fo, nn, ref, st, buf, k, b, log_every, T, tau, ws):  # pragma: no cover
     """One control period of run b; returns the divergence code and joint."""
     q, v, hats, tau_applied = st.q[b], st.v[b], st.hat[:, b], st.tau[b]
     M, Cv, g, x, J, Jdv, xd = T
@@ -253,6 +285,10 @@ def _period(pl, es, ct, ob, fo, ref, st, buf, k, b, log_every, T, tau, ws):  # p
         for i in range(3):
             n_new[i] = k_est * Cv[i] + k_est * g[i]
         observe(ob, st, b, q, v, n_new, pl.dt, ws.o, ws.m6)
+    logging = k % log_every == 0
+    learned, nn_out = nn.compensate, ws.v[6]
+    if learned or (logging and nn.log):
+        _network(nn, x, xd, ws.xs, ws.h, nn_out)
     xr = _row(ref.x, k, b)
     _control(ct, es, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), T, tau, ws)
     comp, saturate, limit = ob.comp, ct.saturate, ct.limit
@@ -261,27 +297,29 @@ def _period(pl, es, ct, ob, fo, ref, st, buf, k, b, log_every, T, tau, ws):  # p
             return TORQUE_NON_FINITE, i
         if comp >= 0:
             tau[i] -= hats[comp, i]
+        elif learned:
+            tau[i] -= nn_out[i]
         if saturate:
             tau[i] = min(max(tau[i], -limit[i]), limit[i])
         tau_applied[i] = tau[i]
-    logging = k % log_every == 0
-    _advance(pl, fo, k, b, q, v, T, tau, logging, buf, k // log_every, es, xr, hats, ws)
+    _advance(pl, fo, nn, k, b, q, v, T, tau, logging, buf, k // log_every, es, xr, hats, ws)
     return _check(pl, q, v)
 
 
 @njit(cache=True)
-def run_periods(k0, k1, pl, es, ct, ob, fo, ref, st, buf, log_every, status):  # pragma: no cover
+def run_periods(k0, k1, pl, es, ct, ob, fo, nn, ref, st, buf, log_every, status):
     """Advance every run through the periods [k0, k1); divergence codes into ``status``."""
     T = (np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)),
          np.empty(3), np.empty(3))
     tau = np.empty(3)
     ws = Workspace(np.empty((20, 3)), np.empty((3, 3)), np.empty((3, 4)), np.empty((6, 6, 6)),
-                   np.empty((8, 3)))
+                   np.empty((8, 3)), np.empty(6), np.empty(nn.W1.shape[0]))
     for b in range(st.q.shape[0]):
         if status[b, 0] != OK:
             continue
         for k in range(k0, k1):
-            code, joint = _period(pl, es, ct, ob, fo, ref, st, buf, k, b, log_every, T, tau, ws)
+            code, joint = _period(pl, es, ct, ob, fo, nn, ref, st, buf, k, b, log_every, T, tau,
+                                  ws)
             if code != OK:
                 status[b, 0], status[b, 1], status[b, 2] = code, k, joint
                 break

@@ -15,7 +15,11 @@ from typing import Any
 
 import numpy as np
 
-from phantom_ctrl.controllers.compensation import NoCompensation, ObserverCompensation
+from phantom_ctrl.controllers.compensation import (
+    LearnedCompensation,
+    NoCompensation,
+    ObserverCompensation,
+)
 from phantom_ctrl.controllers.impedance import ImpedanceController
 from phantom_ctrl.controllers.pd_gravity import PDGravityController
 from phantom_ctrl.disturbances.fourier_force import FourierForce
@@ -24,6 +28,7 @@ from phantom_ctrl.disturbances.joint_torque import JointTorque
 from phantom_ctrl.disturbances.payload import PayloadWeight
 from phantom_ctrl.disturbances.virtual_fixture import Box, HalfSpace
 from phantom_ctrl.errors import ShapeError
+from phantom_ctrl.learning.bayesian import BayesianMLPRegressor
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.observers.dkf import DisturbanceKalmanFilter
 from phantom_ctrl.observers.eso import ExtendedStateObserver, PositionExtendedStateObserver
@@ -31,14 +36,18 @@ from phantom_ctrl.observers.gmo import GeneralizedMomentumObserver
 from phantom_ctrl.observers.ndob import NonlinearDisturbanceObserver, check_explicit_stable
 from phantom_ctrl.sim.kernel_observers import DKF, ESO, ESO_POSITION, GMO, NDOB
 
-__all__ = ["unsupported_reason", "lower_observers", "lower_disturbances", "initial_state",
-           "ObserverSet", "ForceArrays", "RunState"]
+__all__ = ["unsupported_reason", "lower_observers", "lower_disturbances", "lower_network",
+           "initial_state", "ObserverSet", "ForceArrays", "RunState", "NetworkArrays"]
 
 # slot[kind] = row of the observer's estimate in ``hat`` (−1: absent); comp = row compensated
 ObserverSet = namedtuple("ObserverSet", "slot comp nd_explicit nd_Y nd_A nd_L nd_W gm_a gm_M "
                          "es_Phi es_Gamma es_gain es_A es_M ep_Phi ep_Gamma ep_gain ep_A ep_M "
                          "dk_A dk_F dk_Q dk_R dk_r")
 RunState = namedtuple("RunState", "q v tau n hat nd_z nd_p gm_v es_z ep_z dk_x dk_P")
+# a learned τ_int model on [x, ẋ]: used as compensation and/or logged (tau_nn, and
+# tau_ext_hat = tau_hat[sep] − tau_nn when there is an observer)
+NetworkArrays = namedtuple("NetworkArrays", "compensate log sep direct x_offset x_gain W1 b1 W2 "
+                                            "b2 W_direct y_gain y_offset")
 # fixtures: kind 0 half-space (fx_a = unit normal, fx_off = p·n), kind 1 box (fx_a, fx_b = corners)
 ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fx_kind fx_a fx_b fx_off "
                                         "fx_k fx_d fx_external")
@@ -58,14 +67,14 @@ def unsupported_reason(sim: Any) -> str | None:
         (sim.settings.integrator != "semi_implicit_euler", "only semi-implicit Euler is compiled"),
         (sim.estimate.robot is not None or sim.estimate.M_hat is None,
          "only the scaled estimate with a constant M_hat is compiled"),
-        (sim.residual_model is not None, "a learned model is evaluated in Python"),
         (sim.friction is not None and type(sim.friction) is not StribeckFriction,
          "friction must be StribeckFriction"),
     )
     for failed, why in checks:
         if failed:
             return why
-    return _controller_reason(sim) or _observer_reason(sim) or _disturbance_reason(sim)
+    return (_controller_reason(sim) or _observer_reason(sim) or _disturbance_reason(sim)
+            or _network_reason(sim))
 
 
 def _controller_reason(sim: Any) -> str | None:
@@ -82,11 +91,51 @@ def _observer_reason(sim: Any) -> str | None:
         if type(o) not in _OBSERVERS:
             return f"observer {name!r} ({type(o).__name__}) is not compiled"
     comp = sim.compensation
-    if type(comp) is NoCompensation or (
+    if type(comp) in (NoCompensation, LearnedCompensation) or (
         type(comp) is ObserverCompensation and comp.observer in sim.observers
     ):
         return None
     return f"compensation {type(comp).__name__} is not compiled"
+
+
+def _learned_models(sim: Any) -> list[Any]:
+    """The learned τ_int models the run evaluates (compensation, logged residual)."""
+    models = [sim.residual_model] if sim.residual_model is not None else []
+    if type(sim.compensation) is LearnedCompensation:
+        models.append(sim.compensation.model)
+    return models
+
+
+def _network_reason(sim: Any) -> str | None:
+    models = _learned_models(sim)
+    if len({id(m) for m in models}) > 1:
+        return "two different learned models are evaluated in Python"
+    for m in models[:1]:
+        if not isinstance(m, BayesianMLPRegressor) or not hasattr(m, "_w"):
+            return (f"the learned model {type(m).__name__} is evaluated in Python (only the "
+                    "fitted fNN/cNN of phantom_ctrl.learning are compiled)")
+        if m.n_features_in_ != 6 or m.n_outputs_ != 3 or m._y_1d:
+            return "the learned model does not map [x, ẋ] (6) to τ_int (3)"
+    return None
+
+
+def lower_network(sim: Any) -> Any:
+    """The learned model as NetworkArrays (zeros when there is none)."""
+    models = _learned_models(sim)
+    compensate = type(sim.compensation) is LearnedCompensation
+    log = sim.residual_model is not None
+    names = list(sim.observers)
+    sep = (names.index(sim.separation_observer or names[0]) if log and names else -1)
+    if not models:
+        z = np.zeros
+        return NetworkArrays(False, False, -1, False, z(6), z(6), z((1, 6)), z(1), z((3, 1)),
+                             z(3), z((3, 6)), z(3), z(3))
+    net = models[0].tanh_network()
+    direct = net.W_direct is not None
+    return NetworkArrays(compensate, log, sep, direct, net.x_offset, net.x_gain, net.W1,
+                         net.b1, net.W2, net.b2,
+                         net.W_direct if direct else np.zeros((3, 6)), net.y_gain,
+                         net.y_offset)
 
 
 def _disturbance_reason(sim: Any) -> str | None:

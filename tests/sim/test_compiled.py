@@ -158,13 +158,42 @@ def test_unsupported_components_fall_back_or_are_named(change, reason):
         simulate(forced)
 
 
-def test_a_learned_model_falls_back_to_numpy():
+@pytest.fixture(scope="module")
+def fitted_nets():
+    """A small fNN and cNN fitted to a smooth map [x, ẋ] → τ (6 → 3)."""
+    from phantom_ctrl.learning import BayesianMLPRegressor, CascadeForwardRegressor
+
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(300, 6)) * [0.02, 0.02, 0.02, 0.05, 0.05, 0.05]
+    y = np.tanh(X @ rng.normal(size=(6, 3)) * 20) * 0.005
+    return {cls.__name__: cls(hidden_layer_sizes=5, max_epochs=20, random_state=0).fit(X, y)
+            for cls in (BayesianMLPRegressor, CascadeForwardRegressor)}
+
+
+@pytest.mark.filterwarnings("ignore::scipy.linalg.LinAlgWarning")
+@pytest.mark.parametrize("net", ["BayesianMLPRegressor", "CascadeForwardRegressor"])
+@pytest.mark.parametrize("source", ["learned", "observer"])
+def test_learned_models_run_compiled_and_match_numpy(fitted_nets, net, source):
+    cfg = {"robot": ANALYTIC, "sim": {"duration": 0.5}, "friction": SMOOTH,
+           "compensation": {"source": source}, "disturbances": [{"type": "payload"}]}
+    model = fitted_nets[net]
+    a = simulate(dict(cfg, sim={"duration": 0.5, "engine": "compiled"}), residual_model=model)
+    b = simulate(dict(cfg, sim={"duration": 0.5, "engine": "numpy"}), residual_model=model)
+    assert a.metadata["engine"] == "compiled" and {"tau_nn", "tau_ext_hat"} <= set(a.signals)
+    assert np.abs(a["tau_nn"]).max() > 1e-4  # the network does contribute
+    assert_same(a, b)
+
+
+def test_other_learned_models_fall_back_to_numpy():
     from sklearn.dummy import DummyRegressor
 
     model = DummyRegressor(strategy="constant", constant=[0.0, 0.0, 0.0])
     model.fit(np.zeros((2, 6)), np.zeros((2, 3)))
-    log = simulate({"robot": ANALYTIC, "sim": {"duration": 0.05}}, residual_model=model)
+    cfg = {"robot": ANALYTIC, "sim": {"duration": 0.05}}
+    log = simulate(cfg, residual_model=model)
     assert log.metadata["engine"] == "numpy" and "tau_nn" in log.signals
+    with pytest.raises(ConfigError, match="DummyRegressor is evaluated in Python"):
+        simulate(dict(cfg, sim={"duration": 0.05, "engine": "compiled"}), residual_model=model)
 
 
 def test_every_supported_config_shares_one_compiled_version():
