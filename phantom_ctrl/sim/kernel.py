@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
+from phantom_ctrl.sim.kernel_linalg import matvec3, solve3, tmatvec3
 from phantom_ctrl.sim.kernel_observers import observe
 
 __all__ = ["run_periods", "SIGNALS", "OK", "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE"]
@@ -37,45 +38,6 @@ _HAT = len(SIGNALS)
 # the (3, 4) elimination array of the solve and six 6 × 6 matrices for the DKF. Each helper
 # owns fixed rows of v (the observers rows 12–19, used before the plant's rows 10–19).
 Workspace = namedtuple("Workspace", "v m lu m6 o xs h")
-
-
-@njit(cache=True)
-def _solve3(A, r, out, a):  # pragma: no cover - compiled
-    """Solve A out = r, A 3 × 3 (LU with partial pivoting, as LAPACK gesv); a: (3, 4) scratch."""
-    for i in range(3):
-        for j in range(3):
-            a[i, j] = A[i, j]
-        a[i, 3] = r[i]
-    for c in range(3):
-        piv = c
-        for i in range(c + 1, 3):
-            if abs(a[i, c]) > abs(a[piv, c]):
-                piv = i
-        if piv != c:
-            for j in range(4):
-                a[c, j], a[piv, j] = a[piv, j], a[c, j]
-        for i in range(c + 1, 3):
-            f = a[i, c] / a[c, c]
-            for j in range(c + 1, 4):
-                a[i, j] -= f * a[c, j]
-    for i in range(2, -1, -1):
-        s = a[i, 3]
-        for j in range(i + 1, 3):
-            s -= a[i, j] * out[j]
-        out[i] = s / a[i, i]
-
-
-@njit(cache=True)
-def _matvec(A, x, out):  # pragma: no cover - compiled
-    for i in range(3):
-        out[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
-
-
-@njit(cache=True)
-def _tmatvec(A, x, out):  # pragma: no cover - compiled
-    """The product out = Aᵀ x (Jᵀ F)."""
-    for i in range(3):
-        out[i] = A[0, i] * x[0] + A[1, i] * x[1] + A[2, i] * x[2]
 
 
 @njit(cache=True)
@@ -144,8 +106,8 @@ def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no
                     F_con[i] += F[i]
                 else:
                     Fint[i] += F[i]
-    _tmatvec(J, F_ext, ext)
-    _tmatvec(J, Fint, tmp)
+    tmatvec3(J, F_ext, ext)
+    tmatvec3(J, Fint, tmp)
     for i in range(3):
         ext[i] += Te[i]
         internal[i] = tmp[i] + Ti[i]
@@ -164,7 +126,7 @@ def _control(ct, es, xr, xdr, xddr, T, tau, ws):  # pragma: no cover - compiled
     for i in range(3):
         F[i] = (K[i, 0] * e[0] + K[i, 1] * e[1] + K[i, 2] * e[2]
                 + D[i, 0] * r[0] + D[i, 1] * r[1] + D[i, 2] * r[2])
-    _tmatvec(J, F, tau)
+    tmatvec3(J, F, tau)
     if kind == 1:
         for i in range(3):
             tau[i] += k * g[i]
@@ -177,11 +139,11 @@ def _control(ct, es, xr, xdr, xddr, T, tau, ws):  # pragma: no cover - compiled
             for j in range(3):
                 JJt[i, j] = J[i, 0] * J[j, 0] + J[i, 1] * J[j, 1] + J[i, 2] * J[j, 2]
             JJt[i, i] += lam * lam
-        _solve3(JJt, r, y, ws.lu)
-        _tmatvec(J, y, qdd)
+        solve3(JJt, r, y, ws.lu)
+        tmatvec3(J, y, qdd)
     else:
-        _solve3(J, r, qdd, ws.lu)
-    _matvec(es.M_hat, qdd, e)
+        solve3(J, r, qdd, ws.lu)
+    matvec3(es.M_hat, qdd, e)
     for i in range(3):
         tau[i] = e[i] + (k * Cv[i] + k * g[i] + tau[i])
 
@@ -251,7 +213,7 @@ def _advance(pl, fo, nn, k, b, q, v, T, tau, logging, buf, row, es, xr, hat, ws)
         _friction(pl, v, fric)
         for i in range(3):
             rhs[i] = (tau[i] + ext[i] + internal[i]) - Cv[i] - g[i] - fric[i]
-        _solve3(M, rhs, qdd, ws.lu)
+        solve3(M, rhs, qdd, ws.lu)
         if s == 0 and logging:
             _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, es,
                  hat, nn, w[6])

@@ -13,19 +13,11 @@ from __future__ import annotations
 
 from numba import njit
 
+from phantom_ctrl.sim.kernel_linalg import matmul, matvec, solve3
+
 __all__ = ["observe", "NDOB", "GMO", "ESO", "ESO_POSITION", "DKF"]
 
 NDOB, GMO, ESO, ESO_POSITION, DKF = 0, 1, 2, 3, 4
-
-
-@njit(cache=True)
-def _mv(A, x, out):  # pragma: no cover - compiled
-    """Out = A x for any small A (m, n)."""
-    for i in range(A.shape[0]):
-        s = 0.0
-        for j in range(A.shape[1]):
-            s += A[i, j] * x[j]
-        out[i] = s
 
 
 @njit(cache=True)
@@ -33,7 +25,7 @@ def _model_acc(A, tau, n_prev, n_new, w, out):  # pragma: no cover - compiled
     """ā = A (τ − ½(n_prev + n_new)) [rad/s²] (w: scratch)."""
     for i in range(3):
         w[i] = tau[i] - 0.5 * (n_prev[i] + n_new[i])
-    _mv(A, w, out)
+    matvec(A, w, out)
 
 
 @njit(cache=True, inline="always")
@@ -44,18 +36,18 @@ def _ndob(ob, st, b, v, tau, n_prev, n_new, dt, ws):  # pragma: no cover - compi
     z, p_prev, hat = st.nd_z[b], st.nd_p[b], st.hat[ob.slot[NDOB], b]
     Y, explicit = ob.nd_Y, ob.nd_explicit
     _model_acc(ob.nd_A, tau, n_prev, n_new, w, a_bar)
-    _mv(Y, a_bar, f)
-    _mv(Y, v, p)
+    matvec(Y, a_bar, f)
+    matvec(Y, v, p)
     for i in range(3):
         w[i] = z[i] + p_prev[i] if explicit else p[i]
-    _mv(ob.nd_L, w, a_bar)
+    matvec(ob.nd_L, w, a_bar)
     for i in range(3):
         w[i] = z[i] - dt * f[i] - dt * a_bar[i]
     if explicit:
         for i in range(3):
             z[i] = w[i]
     else:
-        _mv(ob.nd_W, w, z)
+        matvec(ob.nd_W, w, z)
     for i in range(3):
         p_prev[i] = p[i]
         hat[i] = z[i] + p[i]
@@ -68,7 +60,7 @@ def _gmo(ob, st, b, v, tau, n_prev, n_new, dt, ws):  # pragma: no cover - compil
     v_prev, hat, a = st.gm_v[b], st.hat[ob.slot[GMO], b], ob.gm_a
     for i in range(3):
         dv[i] = v[i] - v_prev[i]
-    _mv(ob.gm_M, dv, dp)
+    matvec(ob.gm_M, dv, dp)
     for i in range(3):
         x = dp[i] / dt - tau[i] + 0.5 * (n_new[i] + n_prev[i])
         hat[i] = a[i] * hat[i] + (1.0 - a[i]) * x
@@ -84,7 +76,7 @@ def _eso(Phi, Gamma, gain, A, M, z, meas, tau, n_prev, n_new, dt, hat, ws):  # p
     if order == 3:
         for i in range(3):
             w[i] = n_prev[i] - n_new[i]
-        _mv(A, w, delta)
+        matvec(A, w, delta)
     for j in range(3):
         for i in range(order):
             s = 0.0
@@ -97,19 +89,7 @@ def _eso(Phi, Gamma, gain, A, M, z, meas, tau, n_prev, n_new, dt, hat, ws):  # p
         for i in range(order):
             z[j, i] = zb[i] + err * gain[j, i]
         f[j] = z[j, order - 1]
-    _mv(M, f, hat)
-
-
-@njit(cache=True)
-def _mm(A, B, out, transpose_b):  # pragma: no cover - compiled
-    """Out = A B, or A Bᵀ with ``transpose_b``, for small square matrices."""
-    n = A.shape[0]
-    for i in range(n):
-        for j in range(n):
-            s = 0.0
-            for m in range(n):
-                s += A[i, m] * (B[j, m] if transpose_b else B[m, j])
-            out[i, j] = s
+    matvec(M, f, hat)
 
 
 @njit(cache=True, inline="always")
@@ -119,11 +99,11 @@ def _dkf(ob, st, b, v, tau, n_prev, n_new, dt, ws, wm):  # pragma: no cover - co
     xp, Pp, T, K, S, lu = ws[4], wm[0], wm[1], wm[2], wm[3][:3, :3], wm[4][:3, :4]
     x, P, F, Q, R = st.dk_x[b], st.dk_P[b], ob.dk_F, ob.dk_Q, ob.dk_R
     _model_acc(ob.dk_A, tau, n_prev, n_new, w, a_bar)
-    _mv(F, x, xp)
+    matvec(F, x, xp)
     for i in range(3):
         xp[i] += dt * a_bar[i]
-    _mm(F, P, T, False)
-    _mm(T, F, Pp, True)
+    matmul(F, P, T, False)
+    matmul(T, F, Pp, True)
     for i in range(6):
         for j in range(6):
             Pp[i, j] += Q[i, j]
@@ -131,7 +111,7 @@ def _dkf(ob, st, b, v, tau, n_prev, n_new, dt, ws, wm):  # pragma: no cover - co
         for j in range(3):
             S[i, j] = Pp[i, j] + R[i, j]
     for j in range(6):  # K = (S⁻¹ P_pred[:3, :])ᵀ, (6, 3)
-        _solve_small(S, Pp[:3, j], col, lu)
+        solve3(S, Pp[:3, j], col, lu)
         for i in range(3):
             K[j, i] = col[i]
     _dkf_correct(ob.dk_r, x, P, xp, Pp, K, T, v, e, wm[5])
@@ -151,8 +131,8 @@ def _dkf_correct(r, x, P, xp, Pp, K, T, v, e, ws_ikc):  # pragma: no cover - com
     for i in range(6):
         for j in range(6):
             IKC[i, j] = (1.0 if i == j else 0.0) - (K[i, j] if j < 3 else 0.0)
-    _mm(IKC, Pp, T, False)
-    _mm(T, IKC, P, True)
+    matmul(IKC, Pp, T, False)
+    matmul(T, IKC, P, True)
     for i in range(6):
         for j in range(6):
             P[i, j] += (K[i, 0] * r[0] * K[j, 0] + K[i, 1] * r[1] * K[j, 1]
@@ -160,32 +140,6 @@ def _dkf_correct(r, x, P, xp, Pp, K, T, v, e, ws_ikc):  # pragma: no cover - com
     for i in range(6):
         for j in range(i + 1, 6):
             P[i, j] = P[j, i] = 0.5 * (P[i, j] + P[j, i])
-
-
-@njit(cache=True)
-def _solve_small(A, r, out, a):  # pragma: no cover - compiled
-    """Solve A out = r, A 3 × 3, by LU with partial pivoting (a: (3, 4) scratch)."""
-    for i in range(3):
-        for j in range(3):
-            a[i, j] = A[i, j]
-        a[i, 3] = r[i]
-    for c in range(3):
-        piv = c
-        for i in range(c + 1, 3):
-            if abs(a[i, c]) > abs(a[piv, c]):
-                piv = i
-        if piv != c:
-            for j in range(4):
-                a[c, j], a[piv, j] = a[piv, j], a[c, j]
-        for i in range(c + 1, 3):
-            f = a[i, c] / a[c, c]
-            for j in range(c + 1, 4):
-                a[i, j] -= f * a[c, j]
-    for i in range(2, -1, -1):
-        s = a[i, 3]
-        for j in range(i + 1, 3):
-            s -= a[i, j] * out[j]
-        out[i] = s / a[i, i]
 
 
 @njit(cache=True, inline="always")
