@@ -95,9 +95,10 @@ def load_phantom(backend: str = "pinocchio") -> RobotModel:
     (x user's right, y up, z toward the user; origin at the end effector at θ = 0).
 
     Args:
-        backend: ``"pinocchio"`` (default), or ``"analytic"`` for the closed-form batched hot
-            path of :class:`~phantom_ctrl.model.phantom_analytic.PhantomAnalyticModel`
-            (checked against Pinocchio at load; same interface).
+        backend: ``"pinocchio"`` (default), or ``"analytic"`` for the closed form of
+            :class:`~phantom_ctrl.model.phantom_analytic.PhantomAnalyticModel` (checked
+            against Pinocchio at load; same interface), which the compiled simulation loop
+            needs. A config's ``robot.backend: auto`` (its default) loads ``"analytic"``.
 
     Returns:
         The Phantom model, with the armature declared in its URDF.
