@@ -10,10 +10,10 @@ closed-form ``analytic`` backend (``robot.backend: analytic``), on which ``sim.e
 runs the compiled loop of :mod:`phantom_ctrl.sim.kernel`; the batch also on the analytic
 backend with the NumPy engine. The engine that ran is printed in brackets.
 
-Run: ``python benchmarks/bench_sim.py [--single-s 20] [--batch-s 2] [--repeats 5]``.
-Prints figures; it is not a timed test. The batch is timed on a shorter horizon than the
-20 s of the paper's data set: the cost per control period does not depend on the horizon,
-so the aggregate real-time factor carries over.
+Run: ``python benchmarks/bench_sim.py [--single-s 20] [--batch-s 20] [--repeats 3]``.
+Prints figures; it is not a timed test. By default both horizons are the paper's 20 s; a
+shorter ``--batch-s`` gives the same cost per control period (it does not depend on the
+horizon) in less time.
 """
 
 from __future__ import annotations
@@ -58,9 +58,9 @@ def report(label: str, times: list[float], periods: int, runs: int, sim_s: float
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--single-s", type=float, default=20.0, help="figure-eight horizon [s]")
-    p.add_argument("--batch-s", type=float, default=2.0, help="exciting batch horizon [s]")
+    p.add_argument("--batch-s", type=float, default=20.0, help="exciting batch horizon [s]")
     p.add_argument("--batch", type=int, default=38, help="number of exciting trajectories")
-    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--repeats", type=int, default=3)
     a = p.parse_args()
     print(f"first compiled run (compilation, or loading Numba's on-disk cache): "
           f"{warm_up():.2f} s, not counted below")

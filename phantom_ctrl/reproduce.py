@@ -4,7 +4,7 @@ Runs Fig. 3 (observers), the framework at 10 % model error (shared by Fig. 4, th
 curve and Fig. 7), Figs. 5/6 (the other model-error levels) and Fig. 7 (virtual fixture), and
 writes the PNG figures and ``REPORT.md`` with every metric table beside what the paper states.
 The configs are the shipped ``configs/*.yaml``; ``--quick`` shrinks the data (8 trajectories of
-10 s, 100 epochs) for a run of about a minute.
+10 s, 100 epochs) for a run of about 20 s.
 """
 
 from __future__ import annotations
@@ -196,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     p = argparse.ArgumentParser(prog="python -m phantom_ctrl.reproduce",
                                 description="Regenerate every paper figure and REPORT.md.")
-    p.add_argument("--quick", action="store_true", help="small data, about a minute")
+    p.add_argument("--quick", action="store_true", help="small data, about 20 s")
     p.add_argument("--out", default="out/reproduce", help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     args = p.parse_args(argv)
