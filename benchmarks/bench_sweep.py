@@ -2,7 +2,8 @@
 
 A sweep of 8 figure-eight runs of 2 s (``--duration``) (configs/figure_eight_quick.yaml, model error
 0/0.1/0.5/1.0 x NDOB/GMO compensation), each into a fresh folder so nothing is reused. The
-wall time includes starting the worker processes (loky) or the LocalCluster.
+wall time includes starting the worker processes (loky) or the LocalCluster; each case runs
+twice, "cold" (first use in the process or workers) and "warm" (loky reuses its workers).
 
 Run: python benchmarks/bench_sweep.py [--dask] [--duration 2.0]
 """
@@ -48,8 +49,12 @@ def main() -> None:
     p.add_argument("--duration", type=float, default=2.0, help="simulated s per run")
     args = p.parse_args()
     print(f"cores: {os.cpu_count()}")
-    bench("1 worker (in process)", args.duration, n_jobs=1)
-    bench("2 workers (joblib loky)", args.duration, n_jobs=2)
+    # the first sweep of a process (and of each loky worker) also loads Numba's compiled loop
+    # from its on-disk cache and imports the stack (≈ 1 s); a second sweep shows the steady cost
+    bench("1 worker (in process), cold", args.duration, n_jobs=1)
+    bench("1 worker (in process), warm", args.duration, n_jobs=1)
+    bench("2 workers (joblib loky), cold", args.duration, n_jobs=2)
+    bench("2 workers (joblib loky), warm", args.duration, n_jobs=2)
     if args.dask:
         bench("2 workers (Dask LocalCluster)", args.duration, local_cluster=2)
 
