@@ -81,7 +81,8 @@ def from_log(
     get = lambda s: np.array(log.signals[s][:, run]) if s in log.signals else None  # noqa: E731
     v = get("v") if use_velocity else None
     a = get("a") if use_velocity else None
-    return JointData(np.array(log.t, dtype=float), get("q"), get(torque), v, a)
+    q, tau = np.array(log.signals["q"][:, run]), np.array(log.signals[torque][:, run])
+    return JointData(np.array(log.t, dtype=float), q, tau, v, a)
 
 
 def simulate_data(

@@ -153,6 +153,7 @@ def identify(
         raise ConfigError("identify needs complete data (q, v, a, tau); call condition() first")
     c = Conditioning() if conditioning is None else conditioning
     q, v, a = data.q, data.v, data.a
+    assert v is not None and a is not None  # data.complete
     W_b = base.project(regressor.matrix(q, v, a))
     tau = data.tau - regressor.known_torque(q, v, a)
     W_b, tau = lowpass(W_b, data.dt, c.cutoff, c.order), lowpass(tau, data.dt, c.cutoff, c.order)

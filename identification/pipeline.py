@@ -78,7 +78,7 @@ def _design(cfg: IdentificationConfig, reg: Regressor, base: BaseParameters):
 
 
 def _true_friction(cfg: IdentificationConfig, n: int) -> StribeckFriction | None:
-    f = cfg.data.friction
+    f = getattr(cfg.data, "friction", None)  # simulated data only
     if f is None:
         return None
     if len(f.Fc) != n or len(f.Fv) != n:
@@ -90,7 +90,7 @@ def _true_friction(cfg: IdentificationConfig, n: int) -> StribeckFriction | None
 
 def _data(
     cfg: IdentificationConfig, robot: RobotModel, design
-) -> tuple[JointData, np.ndarray | None]:
+) -> tuple[JointData, StribeckFriction | None]:
     """The data and the true friction coefficients by regressor kind (if known)."""
     d = cfg.data
     if d.source == "log":
@@ -122,13 +122,15 @@ def _true_beta(reg: Regressor, base: BaseParameters, friction) -> np.ndarray:
     }
     for k, name in enumerate(reg.names):
         kind, _, coord = name.rpartition(".")
-        if values.get(kind) is not None:
-            pi[k] = values[kind][reg.robot.actuated_names.index(coord)]
+        known = values.get(kind)
+        if known is not None:
+            pi[k] = known[reg.robot.actuated_names.index(coord)]
     return base.from_standard(pi)
 
 
 def _stribeck(reg: Regressor, base: BaseParameters, est: Estimate, data: JointData) -> StribeckFit:
     """Fit Stribeck friction to τ minus the identified rigid-body (non-friction) part."""
+    assert data.v is not None and data.a is not None  # conditioned data
     W_b = base.project(reg.matrix(data.q, data.v, data.a))
     rigid = np.array(
         [

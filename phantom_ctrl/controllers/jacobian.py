@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 __all__ = ["solve_batch", "solve_jacobian"]
@@ -9,7 +11,7 @@ __all__ = ["solve_batch", "solve_jacobian"]
 try:  # the gufunc behind np.linalg.solve, without its per-call wrapper (~3 µs at B = 1)
     from numpy.linalg import _umath_linalg
 
-    _solve1 = _umath_linalg.solve1
+    _solve1: Any = _umath_linalg.solve1
 except (ImportError, AttributeError):  # pragma: no cover - other numpy layouts
     _solve1 = None
 

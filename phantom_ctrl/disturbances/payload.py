@@ -42,7 +42,7 @@ class PayloadWeight:
         self,
         mass: float = 0.022,
         gravity: float = 9.81,
-        up_axis: tuple[float, float, float] = (0.0, 1.0, 0.0),
+        up_axis: tuple[float, float, float] | np.ndarray = (0.0, 1.0, 0.0),
         external: bool = True,
         start_time: float = 0.0,
     ):

@@ -8,6 +8,7 @@ boundary), and the ground truth τ_int, τ_ext, τ_dist for scoring. It round-tr
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -93,11 +94,11 @@ class Dataset:
         return cls(X, flat(log[key]), flat(log["tau_int"]), flat(log["tau_ext"]),
                    flat(log["tau_dist"]), run, t, meta)
 
-    def subset(self, runs: np.ndarray | list[int]) -> Dataset:
+    def subset(self, runs: np.ndarray | Sequence[int]) -> Dataset:
         """The rows of the given runs."""
         mask = np.isin(self.run, np.asarray(runs))
-        return Dataset(*(np.array(getattr(self, k)[mask]) for k in (*_ARRAYS, "run", "t")),
-                       metadata=dict(self.metadata))
+        arrays = [np.array(getattr(self, k)[mask]) for k in (*_ARRAYS, "run", "t")]
+        return Dataset(*arrays, metadata=dict(self.metadata))  # type: ignore[misc, arg-type]
 
     def to_parquet(self, path: str | Path) -> Path:
         """Write the dataset to Parquet (columns run, t, x_j, xdot_j, y_i, tau_*_i)."""

@@ -50,7 +50,7 @@ class SeparationMetrics:
     baseline_rmse_Nm: np.ndarray
     baseline_nrmse: np.ndarray
 
-    def as_dict(self) -> dict[str, list[float]]:
+    def as_dict(self) -> dict[str, list[float | None]]:
         """JSON-friendly form (units in the keys)."""
         return {
             k: [None if not np.isfinite(x) else float(x) for x in getattr(self, k)]

@@ -406,7 +406,7 @@ class RobotModel:
         fid = self._frame_id(self.ee_frame if frame is None else frame)
         return self._with_model(add_point_mass(self._model, fid, mass, offset))
 
-    def with_scaled_inertias(self, factors: Sequence[float]) -> RobotModel:
+    def with_scaled_inertias(self, factors: Sequence[float] | np.ndarray) -> RobotModel:
         """Copy with each body's mass and inertia scaled, one factor per :attr:`body_names`.
 
         See :func:`phantom_ctrl.model.variants.scale_inertias`; armature is not scaled.

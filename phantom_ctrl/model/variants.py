@@ -38,7 +38,7 @@ def add_point_mass(
     return out
 
 
-def scale_inertias(model: pin.Model, factors: Sequence[float]) -> pin.Model:
+def scale_inertias(model: pin.Model, factors: Sequence[float] | np.ndarray) -> pin.Model:
     """Copy of ``model`` with each body's mass and rotational inertia scaled (COM unchanged).
 
     Scaling mass and inertia by one positive factor keeps a body physically consistent.

@@ -42,8 +42,8 @@ class ModelAcceleration:
             M_const: A constant inertia (n, n) [kg·m²] to use instead of ``terms.M``.
         """
         self._const = M_const
-        self.M = np.empty((0, 0))
-        self.A = np.empty((0, 0))
+        self.M: np.ndarray = np.empty((0, 0))
+        self.A: np.ndarray = np.empty((0, 0))
         self.changed = False
         self._n_prev = np.empty((0, 0))
 

@@ -33,10 +33,10 @@ def build_trajectory(
     if isinstance(tc, C.FigureEightCfg):
         # Eq. (9) starts at center + (0, R, 0) moving; start the robot on it, at its velocity.
         center = x0 - np.array([0.0, tc.R, 0.0]) if tc.ramp_time == 0 else x0
-        traj = FigureEight(center, R=tc.R, period=tc.period, ramp_time=tc.ramp_time)
-        xdot0 = traj.sample(np.zeros(1)).vel[0, 0]
+        eight = FigureEight(center, R=tc.R, period=tc.period, ramp_time=tc.ramp_time)
+        xdot0 = eight.sample(np.zeros(1)).vel[0, 0]
         v0 = np.linalg.lstsq(robot.jacobian(q_start), xdot0, rcond=None)[0]
-        return traj, q_start[None, :], v0[None, :]
+        return eight, q_start[None, :], v0[None, :]
     target = np.asarray(tc.x if tc.x is not None else x0 + np.asarray(tc.offset), dtype=float)
     return SetPoint(target), q_start[None, :], np.zeros((1, robot.nv))
 
@@ -136,4 +136,5 @@ def build_friction(cfg: C.FrictionCfg, robot: RobotModel) -> Any:
         if val.shape != (robot.nv,):
             raise ConfigError(f"friction.{key}: expected {robot.nv} values, got {val.size}")
         values[key] = val
-    return StribeckFriction(**values, smooth_velocity=cfg.smooth_velocity)
+    return StribeckFriction(values["Fc"], values["Fs"], values["Fv"], values["vs"],
+                            smooth_velocity=cfg.smooth_velocity)

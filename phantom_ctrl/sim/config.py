@@ -234,7 +234,7 @@ class SimConfig(_Strict):
     estimate: EstimateCfg = Field(default_factory=EstimateCfg)
     friction: FrictionCfg = Field(default_factory=FrictionCfg)
     controller: ControllerCfg = Field(default_factory=ControllerCfg)
-    observers: list[ObserverCfg | str] = Field(default_factory=lambda: ["ndob"])
+    observers: list[ObserverCfg | str] = Field(default_factory=lambda: ["ndob"])  # type: ignore[arg-type]
     compensation: CompensationCfg = Field(default_factory=CompensationCfg)
     trajectory: TrajectoryCfg = Field(default_factory=lambda: FigureEightCfg(type="figure_eight"))
     disturbances: list[DisturbanceCfg] = Field(default_factory=list)

@@ -185,7 +185,7 @@ class Simulation:
                 tau = np.clip(tau, -lim, lim)
             log_row = k % s.log_every == 0
             q, v, step = plant.advance(t, q, v, true, tau, want_truth=log_row, nominal=nominal)
-            if log_row:
+            if step is not None:  # a log row
                 self._record(rec, t, state, true, est, r, tau, step, hats)
             plant.check(q, v, t + s.dt)
         if bar is not None:

@@ -245,14 +245,15 @@ def lower_disturbances(disturbances: Sequence[Any], K: int, B: int, settings: An
     """Time-only sources sampled at the substep times t_k + s·h; fixtures as parameters."""
     S, dt = settings.substeps, settings.dt
     ts = (np.arange(K)[:, None] * dt + np.arange(S)[None] * (dt / S)).reshape(-1)
-    F = {True: [], False: []}
-    T = {True: [], False: []}
+    F: dict[bool, list[np.ndarray]] = {True: [], False: []}
+    T: dict[bool, list[np.ndarray]] = {True: [], False: []}
     fixtures = [d for d in disturbances if type(d) in (HalfSpace, Box)]
     for d in disturbances:
         if type(d) in _TIME_FORCES:
             F[d.external].append(_time_force(d, ts))
         elif type(d) is JointTorque:
             c = d.constant
+            assert c is not None  # unsupported_reason rejected torque functions
             T[d.external].append(c.reshape(1, -1 if c.ndim == 2 else 1, c.shape[-1]))
     nf = len(fixtures)
     fx_a, fx_b, fx_off = np.zeros((nf, 3)), np.zeros((nf, 3)), np.zeros(nf)
