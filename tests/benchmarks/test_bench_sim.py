@@ -1,0 +1,26 @@
+"""benchmarks/bench_sim.py runs on short horizons and measures the engine each label names."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_bench_sim_reports_both_engines_with_units():
+    out = subprocess.run(
+        [sys.executable, "benchmarks/bench_sim.py", "--single-s", "0.2", "--batch-s", "0.1",
+         "--batch", "3", "--repeats", "1"],
+        cwd=ROOT, capture_output=True, text=True, timeout=600, check=True,
+    ).stdout
+    # every case prints its cost per period [µs] and its real-time factor
+    assert len(re.findall(r"per period\s+best\s+[\d.]+ µs", out)) == 5
+    assert len(re.findall(r"real-time factor best\s+[\d.]+×", out)) == 5
+    # the labels say which engine ran, and the run's own metadata agrees
+    for line in out.splitlines():
+        if "robot.backend: pinocchio" in line:
+            assert line.endswith("[numpy]"), line
+        if "sim.engine: auto (compiled)" in line:
+            assert line.endswith("[compiled]"), line
+    assert "3 exciting trajectories" in out and "tracking RMS" in out
