@@ -26,4 +26,6 @@ params:
   test_duration: 20.0     # [s]
   seed: 0
   test_seed: 1000
+  # the paper's fNN; type: mlp | cascade; features: [x, xdot] (paper) or add tanh_xdot
+  # (with velocity_scale [m/s]) for a smooth velocity sign at the friction step
   model: {type: bayesian, hidden: 12, max_epochs: 300, random_state: 0}

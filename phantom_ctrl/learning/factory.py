@@ -15,6 +15,10 @@ class ModelCfg(BaseModel):
     ``bayesian``: the fNN with trainbr-style Bayesian regularisation (the paper's);
     ``mlp``: scikit-learn MLPRegressor (Adam, early stopping on a random 0.8/0.2 split);
     ``cascade``: the cNN with Bayesian regularisation.
+
+    ``features``: the network inputs built from [x, ẋ] (:mod:`phantom_ctrl.learning.features`);
+    the default ``[x, xdot]`` is the paper's, ``tanh_xdot`` adds tanh(ẋ / velocity_scale)
+    (velocity_scale [m/s]), a smooth velocity sign for the friction step at ẋ = 0.
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -22,15 +26,25 @@ class ModelCfg(BaseModel):
     hidden: int = Field(12, ge=1)
     max_epochs: int = Field(300, ge=1)
     random_state: int = Field(0, ge=0)
+    features: list[Literal["x", "xdot", "tanh_xdot"]] = Field(
+        default_factory=lambda: ["x", "xdot"], min_length=1
+    )
+    velocity_scale: float = Field(0.005, gt=0)
 
 
 def make_regressor(cfg: ModelCfg) -> Any:
-    """An unfitted scikit-learn compatible regressor for X = [x, ẋ] → τ_int."""
+    """An unfitted scikit-learn compatible regressor for X = [x, ẋ] → τ_int (features inside)."""
     from phantom_ctrl.learning import BayesianMLPRegressor, CascadeForwardRegressor, make_fnn
+    from phantom_ctrl.learning.features import FeatureRegressor
 
+    model: Any
     if cfg.type == "mlp":
-        return make_fnn(random_state=cfg.random_state, hidden=cfg.hidden,
-                        max_iter=cfg.max_epochs)
-    cls = BayesianMLPRegressor if cfg.type == "bayesian" else CascadeForwardRegressor
-    return cls(hidden_layer_sizes=cfg.hidden, max_epochs=cfg.max_epochs,
-               random_state=cfg.random_state)
+        model = make_fnn(random_state=cfg.random_state, hidden=cfg.hidden,
+                         max_iter=cfg.max_epochs)
+    else:
+        cls = BayesianMLPRegressor if cfg.type == "bayesian" else CascadeForwardRegressor
+        model = cls(hidden_layer_sizes=cfg.hidden, max_epochs=cfg.max_epochs,
+                    random_state=cfg.random_state)
+    if list(cfg.features) == ["x", "xdot"]:
+        return model
+    return FeatureRegressor(model, tuple(cfg.features), cfg.velocity_scale)

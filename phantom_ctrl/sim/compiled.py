@@ -13,13 +13,14 @@ engine otherwise; ``compiled`` insists (a ConfigError names the component that h
   DKF side by side;
 * compensation: none, one observer's estimate, or the learned fNN / cNN of
   :mod:`phantom_ctrl.learning` (``BayesianMLPRegressor``, ``CascadeForwardRegressor``) on
-  [x, ẋ], which can also be logged as ``tau_nn`` / ``tau_ext_hat``;
+  [x, ẋ] or on the features of a ``FeatureRegressor`` (x, ẋ, tanh(ẋ / v0)), which can also be
+  logged as ``tau_nn`` / ``tau_ext_hat``;
 * disturbances: payload weight, Fourier force (Eq. 8), human force profile, constant joint
   torque (all sampled over the horizon at the substep times beforehand), half-space and box
   virtual fixtures (evaluated in the loop on the true state).
 
-Anything else — other robots (Pinocchio), other regressors (scikit-learn pipelines, NARX,
-feature transforms), a rigid payload, RK4, a perturbed or identified estimate — runs on
+Anything else — other robots (Pinocchio), other regressors (scikit-learn pipelines, NARX),
+a rigid payload, RK4, a perturbed or identified estimate — runs on
 NumPy. Both engines evaluate the same expressions in the same order; they differ by
 round-off only (libm vs NumPy transcendental functions, the 3 × 3 solve), see
 ``tests/sim/test_compiled.py``.

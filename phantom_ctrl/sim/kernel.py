@@ -150,15 +150,17 @@ def _control(ct, es, xr, xdr, xddr, T, tau, ws):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _network(nn, x, xd, xs, h, out):  # pragma: no cover - compiled
-    """τ_int ≈ NN([x, ẋ]) [N·m] of the learned model (:class:`TanhNetwork`)."""
+    """τ_int ≈ NN(features of [x, ẋ]) [N·m] of the learned model (:class:`TanhNetwork`)."""
     off, gain, W1, b1, W2, b2, Wd = nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, \
         nn.W_direct
-    for c in range(6):
-        f = x[c] if c < 3 else xd[c - 3]
+    codes, v0, n_in = nn.features, nn.v0, W1.shape[1]
+    for c in range(n_in):
+        kind, i = codes[c // 3], c % 3  # x, xdot or tanh(xdot / v0)
+        f = x[i] if kind == 0 else (xd[i] if kind == 1 else math.tanh(xd[i] / v0))
         xs[c] = 0.0 if gain[c] == 0.0 else (f - off[c]) / gain[c]
     for j in range(W1.shape[0]):
         s = 0.0
-        for c in range(6):
+        for c in range(n_in):
             s += xs[c] * W1[j, c]
         h[j] = math.tanh(s + b1[j])
     for o in range(3):
@@ -168,7 +170,7 @@ def _network(nn, x, xd, xs, h, out):  # pragma: no cover - compiled
         s += b2[o]
         if nn.direct:
             d = 0.0
-            for c in range(6):
+            for c in range(n_in):
                 d += xs[c] * Wd[o, c]
             s += d
         out[o] = s * nn.y_gain[o] + nn.y_offset[o]
@@ -275,7 +277,7 @@ def run_periods(k0, k1, pl, es, ct, ob, fo, nn, ref, st, buf, log_every, status)
          np.empty(3), np.empty(3))
     tau = np.empty(3)
     ws = Workspace(np.empty((20, 3)), np.empty((3, 3)), np.empty((3, 4)), np.empty((6, 6, 6)),
-                   np.empty((8, 3)), np.empty(6), np.empty(nn.W1.shape[0]))
+                   np.empty((8, 3)), np.empty(nn.W1.shape[1]), np.empty(nn.W1.shape[0]))
     for b in range(st.q.shape[0]):
         if status[b, 0] != OK:
             continue

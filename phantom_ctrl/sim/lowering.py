@@ -29,6 +29,7 @@ from phantom_ctrl.disturbances.payload import PayloadWeight
 from phantom_ctrl.disturbances.virtual_fixture import Box, HalfSpace
 from phantom_ctrl.errors import ShapeError
 from phantom_ctrl.learning.bayesian import BayesianMLPRegressor
+from phantom_ctrl.learning.features import FEATURES, FeatureRegressor
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.observers.dkf import DisturbanceKalmanFilter
 from phantom_ctrl.observers.eso import ExtendedStateObserver, PositionExtendedStateObserver
@@ -46,8 +47,9 @@ ObserverSet = namedtuple("ObserverSet", "slot comp nd_explicit nd_Y nd_A nd_L nd
 RunState = namedtuple("RunState", "q v tau n hat nd_z nd_p gm_v es_z ep_z dk_x dk_P")
 # a learned τ_int model on [x, ẋ]: used as compensation and/or logged (tau_nn, and
 # tau_ext_hat = tau_hat[sep] − tau_nn when there is an observer)
-NetworkArrays = namedtuple("NetworkArrays", "compensate log sep direct x_offset x_gain W1 b1 W2 "
-                                            "b2 W_direct y_gain y_offset")
+# features: input blocks by FEATURES index (x, xdot, tanh(xdot / v0)), 3 columns each
+NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features v0 direct x_offset "
+                                            "x_gain W1 b1 W2 b2 W_direct y_gain y_offset")
 # fixtures: kind 0 half-space (fx_a = unit normal, fx_off = p·n), kind 1 box (fx_a, fx_b = corners)
 ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fx_kind fx_a fx_b fx_off "
                                         "fx_k fx_d fx_external")
@@ -106,16 +108,24 @@ def _learned_models(sim: Any) -> list[Any]:
     return models
 
 
+def _network_and_features(model: Any) -> tuple[Any, tuple[str, ...], float]:
+    """The inner network of a (feature-wrapped) model, its input features and v0 [m/s]."""
+    if type(model) is FeatureRegressor and hasattr(model, "estimator_"):
+        return model.estimator_, tuple(model.features), float(model.velocity_scale)
+    return model, ("x", "xdot"), 1.0
+
+
 def _network_reason(sim: Any) -> str | None:
     models = _learned_models(sim)
     if len({id(m) for m in models}) > 1:
         return "two different learned models are evaluated in Python"
-    for m in models[:1]:
+    for model in models[:1]:
+        m, features, _ = _network_and_features(model)
         if not isinstance(m, BayesianMLPRegressor) or not hasattr(m, "_w"):
             return (f"the learned model {type(m).__name__} is evaluated in Python (only the "
                     "fitted fNN/cNN of phantom_ctrl.learning are compiled)")
-        if m.n_features_in_ != 6 or m.n_outputs_ != 3 or m._y_1d:
-            return "the learned model does not map [x, ẋ] (6) to τ_int (3)"
+        if m.n_features_in_ != 3 * len(features) or m.n_outputs_ != 3 or m._y_1d:
+            return "the learned model does not map its [x, ẋ] features to τ_int (3)"
     return None
 
 
@@ -128,14 +138,16 @@ def lower_network(sim: Any) -> Any:
     sep = (names.index(sim.separation_observer or names[0]) if log and names else -1)
     if not models:
         z = np.zeros
-        return NetworkArrays(False, False, -1, False, z(6), z(6), z((1, 6)), z(1), z((3, 1)),
-                             z(3), z((3, 6)), z(3), z(3))
-    net = models[0].tanh_network()
+        return NetworkArrays(False, False, -1, np.zeros(2, dtype=np.int64), 1.0, False, z(6),
+                             z(6), z((1, 6)), z(1), z((3, 1)), z(3), z((3, 6)), z(3), z(3))
+    inner, features, v0 = _network_and_features(models[0])
+    net = inner.tanh_network()
+    codes = np.array([FEATURES.index(f) for f in features], dtype=np.int64)
     direct = net.W_direct is not None
-    return NetworkArrays(compensate, log, sep, direct, net.x_offset, net.x_gain, net.W1,
-                         net.b1, net.W2, net.b2,
-                         net.W_direct if direct else np.zeros((3, 6)), net.y_gain,
-                         net.y_offset)
+    return NetworkArrays(compensate, log, sep, codes, v0, direct, net.x_offset, net.x_gain,
+                         net.W1, net.b1, net.W2, net.b2,
+                         net.W_direct if direct else np.zeros((3, net.W1.shape[1])),
+                         net.y_gain, net.y_offset)
 
 
 def _disturbance_reason(sim: Any) -> str | None:

@@ -12,6 +12,10 @@ from phantom_ctrl.sim.config import parse_config
 from phantom_ctrl.sim.run import simulate
 from phantom_ctrl.trajectories import ExcitingTrajectory
 
+# toy fits of the small networks meet near-singular Levenberg-Marquardt steps
+pytestmark = pytest.mark.filterwarnings("ignore::scipy.linalg.LinAlgWarning")
+
+
 ANALYTIC = {"name": "phantom", "backend": "analytic"}
 SMOOTH = {"smooth_velocity": 0.01}  # sign(v) at rest would amplify round-off (see below)
 SIGNALS = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist", "x", "xdot", "x_des",
@@ -166,12 +170,16 @@ def fitted_nets():
     rng = np.random.default_rng(0)
     X = rng.normal(size=(300, 6)) * [0.02, 0.02, 0.02, 0.05, 0.05, 0.05]
     y = np.tanh(X @ rng.normal(size=(6, 3)) * 20) * 0.005
-    return {cls.__name__: cls(hidden_layer_sizes=5, max_epochs=20, random_state=0).fit(X, y)
+    from phantom_ctrl.learning.features import FeatureRegressor
+
+    nets = {cls.__name__: cls(hidden_layer_sizes=5, max_epochs=20, random_state=0).fit(X, y)
             for cls in (BayesianMLPRegressor, CascadeForwardRegressor)}
+    inner = BayesianMLPRegressor(hidden_layer_sizes=5, max_epochs=20, random_state=0)
+    nets["tanh_xdot"] = FeatureRegressor(inner, ("x", "xdot", "tanh_xdot"), 0.01).fit(X, y)
+    return nets
 
 
-@pytest.mark.filterwarnings("ignore::scipy.linalg.LinAlgWarning")
-@pytest.mark.parametrize("net", ["BayesianMLPRegressor", "CascadeForwardRegressor"])
+@pytest.mark.parametrize("net", ["BayesianMLPRegressor", "CascadeForwardRegressor", "tanh_xdot"])
 @pytest.mark.parametrize("source", ["learned", "observer"])
 def test_learned_models_run_compiled_and_match_numpy(fitted_nets, net, source):
     cfg = {"robot": ANALYTIC, "sim": {"duration": 0.5}, "friction": SMOOTH,
