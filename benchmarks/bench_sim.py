@@ -77,7 +77,9 @@ def main() -> None:
     batch = [f"sim.duration={a.batch_s}", f"trajectory.n_runs={a.batch}"]
     for label, extra in (("robot.backend: pinocchio, NumPy engine", PINOCCHIO),
                          ("robot.backend: analytic, sim.engine: numpy", ["sim.engine=numpy"]),
-                         ("robot.backend: auto (analytic), sim.engine: auto (compiled)", [])):
+                         ("robot.backend: auto (analytic), sim.engine: auto (compiled)", []),
+                         ("compiled loop, sim.threads: 0 (one thread per core)",
+                          ["sim.threads=0"])):
         times, K, B, m = time_run("configs/exciting.yaml", batch + extra, a.repeats)
         report(f"{note}, {label} [{m['engine']}]", times, K, B, a.batch_s)
     observer_costs(a.repeats)

@@ -8,6 +8,9 @@ from pydantic import BaseModel, ConfigDict, Field
 
 __all__ = ["ModelCfg", "make_regressor"]
 
+Feature = Literal["x", "xdot", "tanh_xdot"]
+_PAPER_FEATURES: list[Feature] = ["x", "xdot"]
+
 
 class ModelCfg(BaseModel):
     """Which learned model to train, with ``hidden`` tanh units.
@@ -26,9 +29,7 @@ class ModelCfg(BaseModel):
     hidden: int = Field(12, ge=1)
     max_epochs: int = Field(300, ge=1)
     random_state: int = Field(0, ge=0)
-    features: list[Literal["x", "xdot", "tanh_xdot"]] = Field(
-        default_factory=lambda: ["x", "xdot"], min_length=1
-    )
+    features: list[Feature] = Field(default_factory=lambda: _PAPER_FEATURES.copy(), min_length=1)
     velocity_scale: float = Field(0.005, gt=0)
 
 

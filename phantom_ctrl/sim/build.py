@@ -154,7 +154,7 @@ def build(
     robot = load_robot_cfg(cfg.robot) if robot is None else robot
     s = cfg.sim
     settings = SimSettings(s.duration, s.dt, s.substeps, s.integrator, s.log_every, s.saturate,
-                           engine=s.engine)
+                           engine=s.engine, threads=s.threads)
     observers = _observers(cfg, robot.nv)
     if len(observers) != len(cfg.observer_list()):
         raise ConfigError("observers: each observer may appear only once")

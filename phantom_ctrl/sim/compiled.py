@@ -28,7 +28,10 @@ round-off only (libm vs NumPy transcendental functions, the 3 × 3 solve), see
 
 from __future__ import annotations
 
+import os
 from collections import namedtuple
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
 from typing import Any
 
 import numpy as np
@@ -138,13 +141,20 @@ def run_compiled(
     status = np.zeros((B, 3), dtype=np.int64)
     parts = (_plant(sim), est, _control(sim), obs, forces, nn, ref)
     args = (*(_uniform(p) for p in parts), state, buf, int(s.log_every), status)
-    for k0 in range(0, K, CHUNK_PERIODS):
-        k1 = min(k0 + CHUNK_PERIODS, K)
-        kernel.run_periods(k0, k1, *args)
-        if status[:, 0].any():
-            raise _divergence(sim, state, status)
-        if progress is not None:
-            progress.update((k1 - k0) * s.dt)
+    edges = np.linspace(0, B, min(s.threads or os.cpu_count() or 1, B) + 1).astype(int)
+    blocks = list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
+    with ThreadPoolExecutor(len(blocks)) if len(blocks) > 1 else nullcontext() as pool:
+        for k0 in range(0, K, CHUNK_PERIODS):
+            k1 = min(k0 + CHUNK_PERIODS, K)
+            if pool is None:
+                kernel.run_periods(k0, k1, 0, B, *args)
+            else:  # disjoint run ranges, the GIL released: the threads run in parallel
+                list(pool.map(lambda r, k0=k0, k1=k1: kernel.run_periods(k0, k1, *r, *args),
+                              blocks))
+            if status[:, 0].any():
+                raise _divergence(sim, state, status)
+            if progress is not None:
+                progress.update((k1 - k0) * s.dt)
     t = np.arange(rows) * s.log_every * s.dt
     sig = dict(zip(kernel.SIGNALS + names, buf, strict=True))
     order = Recorder.JOINT + Recorder.TASK + names

@@ -51,6 +51,7 @@ class SimCfg(_Strict):
     seed: int = Field(0, ge=0)
     saturate: bool = False
     engine: Literal["auto", "compiled", "numpy"] = "auto"
+    threads: int = Field(1, ge=0)  # compiled loop: threads over the runs (0: one per core)
 
 
 class PerturbationCfg(_Strict):

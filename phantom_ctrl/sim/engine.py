@@ -52,6 +52,8 @@ class SimSettings:
         divergence_margin: A joint this far past its limit [rad] counts as divergence.
         engine: ``"auto"`` (the compiled loop when every component has a compiled form, see
             :mod:`phantom_ctrl.sim.compiled`; NumPy otherwise), ``"compiled"`` or ``"numpy"``.
+        threads: Threads over which the compiled loop spreads the runs of a batch (0: one
+            per core); the runs are independent, so the result does not depend on it.
     """
 
     duration: float = 20.0
@@ -62,6 +64,7 @@ class SimSettings:
     saturate: bool = False
     divergence_margin: float = 1.0
     engine: str = "auto"
+    threads: int = 1
 
     def __post_init__(self) -> None:
         if not self.duration > 0:
@@ -76,6 +79,8 @@ class SimSettings:
             raise ConfigError(
                 f"sim.integrator must be 'semi_implicit_euler' or 'rk4', got {self.integrator!r}"
             )
+        if self.threads < 0:
+            raise ConfigError(f"sim.threads must be >= 0 (0: one per core), got {self.threads}")
         if self.engine not in ("auto", "compiled", "numpy"):
             raise ConfigError(
                 f"sim.engine must be 'auto', 'compiled' or 'numpy', got {self.engine!r}"

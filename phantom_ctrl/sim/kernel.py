@@ -270,15 +270,19 @@ def _period(pl, es, ct, ob, fo, nn, ref, st, buf, k, b, log_every, T, tau, ws): 
     return _check(pl, q, v)
 
 
-@njit(cache=True)
-def run_periods(k0, k1, pl, es, ct, ob, fo, nn, ref, st, buf, log_every, status):
-    """Advance every run through the periods [k0, k1); divergence codes into ``status``."""
+@njit(cache=True, nogil=True)
+def run_periods(k0, k1, b0, b1, pl, es, ct, ob, fo, nn, ref, st, buf, log_every, status):
+    """Advance runs [b0, b1) through the periods [k0, k1); divergence codes into ``status``.
+
+    Runs only touch their own rows of the state, log and status arrays, and the GIL is
+    released, so disjoint run ranges can advance in parallel threads.
+    """
     T = (np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)),
          np.empty(3), np.empty(3))
     tau = np.empty(3)
     ws = Workspace(np.empty((20, 3)), np.empty((3, 3)), np.empty((3, 4)), np.empty((6, 6, 6)),
                    np.empty((8, 3)), np.empty(nn.W1.shape[1]), np.empty(nn.W1.shape[0]))
-    for b in range(st.q.shape[0]):
+    for b in range(b0, b1):
         if status[b, 0] != OK:
             continue
         for k in range(k0, k1):

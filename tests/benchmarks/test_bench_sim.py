@@ -15,12 +15,12 @@ def test_bench_sim_reports_both_engines_with_units():
         cwd=ROOT, capture_output=True, text=True, timeout=600, check=True,
     ).stdout
     # every case prints its cost per period [µs] and its real-time factor
-    assert len(re.findall(r"per period\s+best\s+[\d.]+ µs", out)) == 5
-    assert len(re.findall(r"real-time factor best\s+[\d.]+×", out)) == 5
+    assert len(re.findall(r"per period\s+best\s+[\d.]+ µs", out)) == 6
+    assert len(re.findall(r"real-time factor best\s+[\d.]+×", out)) == 6
     # the labels say which engine ran, and the run's own metadata agrees
     for line in out.splitlines():
         if "robot.backend: pinocchio" in line:
             assert line.endswith("[numpy]"), line
-        if "sim.engine: auto (compiled)" in line:
+        if "sim.engine: auto (compiled)" in line or "sim.threads: 0" in line:
             assert line.endswith("[compiled]"), line
     assert "3 exciting trajectories" in out and "tracking RMS" in out

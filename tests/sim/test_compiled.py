@@ -123,6 +123,23 @@ def test_batch_equals_runs_one_by_one_and_repeats_bit_for_bit():
                                        atol=1e-12, err_msg=name)
 
 
+def test_threads_split_the_runs_without_changing_a_bit():
+    cfg = {"robot": ANALYTIC, "sim": {"duration": 0.3},
+           "trajectory": {"type": "exciting", "n_runs": 5, "seed": 2},
+           "disturbances": [{"type": "virtual_fixture", "point": [0, 0.005, 0],
+                             "normal": [0, -1, 0]}]}
+    logs = [simulate(dict(cfg, sim={"duration": 0.3, "threads": n})) for n in (1, 2, 0, 9)]
+    for log in logs[1:]:
+        assert log.metadata["engine"] == "compiled"
+        for name in logs[0].signals:
+            np.testing.assert_array_equal(logs[0][name], log[name], err_msg=name)
+
+
+def test_negative_threads_are_a_config_error():
+    with pytest.raises(ConfigError, match="sim.threads"):
+        simulate({"sim": {"duration": 0.05, "threads": -1}})
+
+
 def test_chunking_does_not_change_the_result(monkeypatch):
     cfg = {"robot": ANALYTIC, "sim": {"duration": 0.35, "engine": "compiled"}}
     ref = simulate(cfg)
