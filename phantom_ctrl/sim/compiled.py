@@ -5,9 +5,10 @@
 engine otherwise; ``compiled`` insists (a ConfigError names the component that has none);
 ``numpy`` never compiles. The compiled loop covers the paper's closed loop on the Phantom:
 
-* plant and estimate: the closed-form Phantom (``robot.backend: analytic``), the paper's
-  scaled estimate (Ŝ = (1 − e)S, ĝ = (1 − e)g, constant M̂), Stribeck friction, semi-implicit
-  Euler with any number of substeps, optional saturation;
+* plant and estimate: the closed-form Phantom (``robot.backend: analytic``), also carrying a
+  rigid payload; the paper's scaled estimate (Ŝ = (1 − e)S, ĝ = (1 − e)g) of the plant or of
+  its own (perturbed, identified) Phantom, with a constant M̂; Stribeck friction;
+  semi-implicit Euler with any number of substeps; optional saturation;
 * controller: impedance (Eq. 3, no null-space term) or PD with gravity compensation (Eq. 4);
 * observers: any of NDOB (Eq. 7, explicit or implicit), GMO, ESO (velocity or position) and
   DKF side by side;
@@ -20,7 +21,7 @@ engine otherwise; ``compiled`` insists (a ConfigError names the component that h
   virtual fixtures (evaluated in the loop on the true state).
 
 Anything else — other robots (Pinocchio), other regressors (scikit-learn pipelines, NARX),
-a rigid payload, RK4, a perturbed or identified estimate — runs on
+RK4, a state-dependent M̂ (``estimate.mass_matrix: null``) — runs on
 NumPy. Both engines evaluate the same expressions in the same order; they differ by
 round-off only (libm vs NumPy transcendental functions, the 3 × 3 solve), see
 ``tests/sim/test_compiled.py``.
@@ -40,6 +41,7 @@ from phantom_ctrl.errors import ConfigError, DivergenceError
 from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.sim.lowering import (
     RunState,
+    closed_form,
     initial_state,
     lower_disturbances,
     lower_network,
@@ -53,9 +55,11 @@ __all__ = ["run_compiled", "unsupported_reason", "CHUNK_PERIODS"]
 
 CHUNK_PERIODS = 1000  # periods per kernel call: the progress bar moves once per simulated s
 
-PlantArrays = namedtuple("PlantArrays", "p dt substeps has_friction Fc dF Fv vs sigma smooth "
-                                        "lower upper")
-EstimateArrays = namedtuple("EstimateArrays", "k M_hat")
+# p: the plant's closed-form parameters; p_nom: the payload-free robot's (rigid payload)
+PlantArrays = namedtuple("PlantArrays", "p p_nom rigid dt substeps has_friction Fc dF Fv vs "
+                                        "sigma smooth lower upper")
+# k = 1 − e; p: the estimate's own robot (perturbed, identified) if ``own``
+EstimateArrays = namedtuple("EstimateArrays", "k M_hat p own")
 ControlArrays = namedtuple("ControlArrays", "kind K D lam saturate limit")
 ReferenceArrays = namedtuple("ReferenceArrays", "x xd xdd")
 
@@ -64,8 +68,11 @@ def _plant(sim: Any) -> PlantArrays:
     s, f, robot = sim.settings, sim.friction, sim.plant
     zeros = np.zeros(3)
     has = f is not None
+    p = closed_form(robot).parameter_vector
+    rigid = sim.nominal is not None
+    p_nom = closed_form(sim.nominal).parameter_vector if rigid else p
     return PlantArrays(
-        robot.parameter_vector, float(s.dt), int(s.substeps), has,
+        p, p_nom, rigid, float(s.dt), int(s.substeps), has,
         f.Fc if has else zeros, f.Fs - f.Fc if has else zeros, f.Fv if has else zeros,
         f.vs if has else np.ones(3), float(f.sigma) if has else 2.0,
         float(f.smooth_velocity or 0.0) if has else 0.0,
@@ -127,7 +134,10 @@ def run_compiled(
     K, B = s.n_periods, q.shape[0]
     for d in sim.disturbances:
         d.reset(rng)
-    est = EstimateArrays(1.0 - sim.estimate.model_error, np.asarray(sim.estimate.M_hat))
+    own = sim.estimate.robot is not None
+    p_est = closed_form(sim.estimate.robot).parameter_vector if own else np.zeros(10)
+    est = EstimateArrays(1.0 - sim.estimate.model_error, np.asarray(sim.estimate.M_hat), p_est,
+                         own)
     obs, names = lower_observers(sim, est.M_hat)
     nn = lower_network(sim)
     if nn.log:

@@ -35,9 +35,11 @@ SIGNALS = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist",
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 _HAT = len(SIGNALS)
 # Scratch reused by every period (no allocation in the loop): vectors v[0..19], a 3 × 3 matrix,
-# the (3, 4) elimination array of the solve and six 6 × 6 matrices for the DKF. Each helper
-# owns fixed rows of v (the observers rows 12–19, used before the plant's rows 10–19).
-Workspace = namedtuple("Workspace", "v m lu m6 o xs h")
+# the (3, 4) elimination array of the solve, six 6 × 6 matrices for the DKF, the observers'
+# rows o, the network's inputs xs and hidden units h, the nominal M (nm) with C v, g, Ŝ q̇, ĝ
+# and the estimate robot's C v, g (nv), the estimate robot's M (em) and the payload rows (pay).
+# Each helper owns fixed rows of v (plant rows 10–19).
+Workspace = namedtuple("Workspace", "v m lu m6 o xs h nm nv em pay")
 
 
 @njit(cache=True)
@@ -114,12 +116,12 @@ def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no
 
 
 @njit(cache=True, inline="always")
-def _control(ct, es, xr, xdr, xddr, T, tau, ws):  # pragma: no cover - compiled
+def _control(ct, es, xr, xdr, xddr, T, Sh, gh, tau, ws):  # pragma: no cover - compiled
     """Impedance (Eq. 3) or PD-gravity (Eq. 4) torque on the estimate model [N·m]."""
     M, Cv, g, x, J, Jdv, xd = T
     v = ws.v
     e, F, r, qdd = v[0], v[1], v[2], v[3]
-    K, D, kind, lam, k = ct.K, ct.D, ct.kind, ct.lam, es.k
+    K, D, kind, lam = ct.K, ct.D, ct.kind, ct.lam
     for i in range(3):
         e[i] = xr[i] - x[i]
         r[i] = xdr[i] - xd[i] if kind == 0 else -xd[i]
@@ -129,7 +131,7 @@ def _control(ct, es, xr, xdr, xddr, T, tau, ws):  # pragma: no cover - compiled
     tmatvec3(J, F, tau)
     if kind == 1:
         for i in range(3):
-            tau[i] += k * g[i]
+            tau[i] += gh[i]
         return
     for i in range(3):
         r[i] = xddr[i] - Jdv[i]
@@ -145,7 +147,7 @@ def _control(ct, es, xr, xdr, xddr, T, tau, ws):  # pragma: no cover - compiled
         solve3(J, r, qdd, ws.lu)
     matvec3(es.M_hat, qdd, e)
     for i in range(3):
-        tau[i] = e[i] + (k * Cv[i] + k * g[i] + tau[i])
+        tau[i] = e[i] + (Sh[i] + gh[i] + tau[i])
 
 
 @njit(cache=True)
@@ -178,16 +180,35 @@ def _network(nn, x, xd, xs, h, out):  # pragma: no cover - compiled
 
 @njit(cache=True, inline="always")
 def _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, es, hat, nn,
-         nn_out):
-    """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg]."""
+         nn_out, Nom, rigid, ws):
+    """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg].
+
+    Δ is nominal − estimate; with a rigid payload the nominal robot is the payload-free one
+    and the payload's torque −[(M − M_n) q̈ + (C v − C_n v) + (g − g_n)] counts as external.
+    """
     M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
-    H, k = es.M_hat, es.k
+    Mn, Cvn, gn, Sh, gh = Nom
+    H = es.M_hat
+    tau_ext, F_e = ws.pay[0], ws.pay[1]
     for i in range(3):
-        dMq = ((M[i, 0] - H[i, 0]) * qdd[0] + (M[i, 1] - H[i, 1]) * qdd[1]
-               + (M[i, 2] - H[i, 2]) * qdd[2])
-        tau_int = internal[i] - (fric[i] + dMq + (Cv[i] - k * Cv[i]) + (g[i] - k * g[i]))
-        vals = (q[i], v[i], tau[i], ext[i], tau_int, ext[i] + tau_int, x[i], xd[i], xr[i],
-                F_ext[i], F_con[i])
+        tau_ext[i], F_e[i] = ext[i], F_ext[i]
+    if rigid:
+        payload, Jt, F_pay = ws.pay[2], ws.m, ws.pay[3]
+        for i in range(3):
+            payload[i] = -(((M[i, 0] - Mn[i, 0]) * qdd[0] + (M[i, 1] - Mn[i, 1]) * qdd[1]
+                            + (M[i, 2] - Mn[i, 2]) * qdd[2]) + (Cv[i] - Cvn[i]) + (g[i] - gn[i]))
+            for j in range(3):
+                Jt[i, j] = J[j, i]
+        solve3(Jt, payload, F_pay, ws.lu)
+        for i in range(3):
+            tau_ext[i] = tau_ext[i] + payload[i]
+            F_e[i] = F_e[i] + F_pay[i]
+    for i in range(3):
+        dMq = ((Mn[i, 0] - H[i, 0]) * qdd[0] + (Mn[i, 1] - H[i, 1]) * qdd[1]
+               + (Mn[i, 2] - H[i, 2]) * qdd[2])
+        tau_int = internal[i] - (fric[i] + dMq + (Cvn[i] - Sh[i]) + (gn[i] - gh[i]))
+        vals = (q[i], v[i], tau[i], tau_ext[i], tau_int, tau_ext[i] + tau_int, x[i], xd[i],
+                xr[i], F_e[i], F_con[i])
         for s in range(len(vals)):
             buf[s, row, b, i] = vals[s]
         n_obs = hat.shape[0]
@@ -200,7 +221,7 @@ def _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, 
 
 
 @njit(cache=True, inline="always")
-def _advance(pl, fo, nn, k, b, q, v, T, tau, logging, buf, row, es, xr, hat, ws):
+def _advance(pl, fo, nn, k, b, q, v, T, Nom, tau, logging, buf, row, es, xr, hat, ws):
     """Integrate one control period (semi-implicit Euler substeps); log at substep 0."""
     M, Cv, g, x, J, Jdv, xd = T
     w, p, substeps = ws.v, pl.p, pl.substeps
@@ -218,7 +239,7 @@ def _advance(pl, fo, nn, k, b, q, v, T, tau, logging, buf, row, es, xr, hat, ws)
         solve3(M, rhs, qdd, ws.lu)
         if s == 0 and logging:
             _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, es,
-                 hat, nn, w[6])
+                 hat, nn, w[6], Nom, pl.rigid, ws)
         for i in range(3):
             v[i] = v[i] + h * qdd[i]
             q[i] = q[i] + h * v[i]
@@ -238,23 +259,47 @@ def _check(pl, q, v):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline="always")
+def _estimate(pl, es, q, v, M, Cv, g, ws):  # pragma: no cover - compiled
+    """Nominal terms (M_n, C_n v, g_n) and the estimate's Ŝ q̇ = (1 − e) S q̇, ĝ = (1 − e) g.
+
+    The nominal robot is the plant, or the payload-free robot under a rigid payload; the
+    estimate scales the nominal terms, or those of its own (perturbed, identified) robot.
+    """
+    Mn, Cvn, gn, Sh, gh = ws.nm, ws.nv[0], ws.nv[1], ws.nv[2], ws.nv[3]
+    if pl.rigid:
+        dynamics(pl.p_nom, q, v, Mn, Cvn, gn)
+    else:
+        Mn, Cvn, gn = M, Cv, g
+    Cs, gs = Cvn, gn
+    if es.own:
+        Cs, gs = ws.nv[4], ws.nv[5]
+        dynamics(es.p, q, v, ws.em, Cs, gs)
+    k = es.k
+    for i in range(3):
+        Sh[i], gh[i] = k * Cs[i], k * gs[i]
+    return Mn, Cvn, gn, Sh, gh
+
+
+@njit(cache=True, inline="always")
 def _period(pl, es, ct, ob, fo, nn, ref, st, buf, k, b, log_every, T, tau, ws):  # pragma: no cover
     """One control period of run b; returns the divergence code and joint."""
     q, v, hats, tau_applied = st.q[b], st.v[b], st.hat[:, b], st.tau[b]
     M, Cv, g, x, J, Jdv, xd = T
     dynamics(pl.p, q, v, M, Cv, g)
     kinematics(pl.p, q, v, x, J, Jdv, xd)
+    Nom = _estimate(pl, es, q, v, M, Cv, g, ws)
+    Sh, gh = Nom[3], Nom[4]
     if k > 0 and hats.shape[0] > 0:
-        n_new, k_est = ws.v[5], es.k
+        n_new = ws.v[5]
         for i in range(3):
-            n_new[i] = k_est * Cv[i] + k_est * g[i]
+            n_new[i] = Sh[i] + gh[i]
         observe(ob, st, b, q, v, n_new, pl.dt, ws.o, ws.m6)
     logging = k % log_every == 0
     learned, nn_out = nn.compensate, ws.v[6]
     if learned or (logging and nn.log):
         _network(nn, x, xd, ws.xs, ws.h, nn_out)
     xr = _row(ref.x, k, b)
-    _control(ct, es, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), T, tau, ws)
+    _control(ct, es, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), T, Sh, gh, tau, ws)
     comp, saturate, limit = ob.comp, ct.saturate, ct.limit
     for i in range(3):
         if not math.isfinite(tau[i]):
@@ -266,7 +311,8 @@ def _period(pl, es, ct, ob, fo, nn, ref, st, buf, k, b, log_every, T, tau, ws): 
         if saturate:
             tau[i] = min(max(tau[i], -limit[i]), limit[i])
         tau_applied[i] = tau[i]
-    _advance(pl, fo, nn, k, b, q, v, T, tau, logging, buf, k // log_every, es, xr, hats, ws)
+    _advance(pl, fo, nn, k, b, q, v, T, Nom, tau, logging, buf, k // log_every, es, xr, hats,
+             ws)
     return _check(pl, q, v)
 
 
@@ -281,7 +327,8 @@ def run_periods(k0, k1, b0, b1, pl, es, ct, ob, fo, nn, ref, st, buf, log_every,
          np.empty(3), np.empty(3))
     tau = np.empty(3)
     ws = Workspace(np.empty((20, 3)), np.empty((3, 3)), np.empty((3, 4)), np.empty((6, 6, 6)),
-                   np.empty((8, 3)), np.empty(nn.W1.shape[1]), np.empty(nn.W1.shape[0]))
+                   np.empty((8, 3)), np.empty(nn.W1.shape[1]), np.empty(nn.W1.shape[0]),
+                   np.empty((3, 3)), np.empty((6, 3)), np.empty((3, 3)), np.empty((4, 3)))
     for b in range(b0, b1):
         if status[b, 0] != OK:
             continue

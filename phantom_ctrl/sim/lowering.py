@@ -27,7 +27,7 @@ from phantom_ctrl.disturbances.human import HumanForce
 from phantom_ctrl.disturbances.joint_torque import JointTorque
 from phantom_ctrl.disturbances.payload import PayloadWeight
 from phantom_ctrl.disturbances.virtual_fixture import Box, HalfSpace
-from phantom_ctrl.errors import ShapeError
+from phantom_ctrl.errors import ModelError, ShapeError
 from phantom_ctrl.learning.bayesian import BayesianMLPRegressor
 from phantom_ctrl.learning.features import FEATURES, FeatureRegressor
 from phantom_ctrl.model.friction import StribeckFriction
@@ -37,8 +37,9 @@ from phantom_ctrl.observers.gmo import GeneralizedMomentumObserver
 from phantom_ctrl.observers.ndob import NonlinearDisturbanceObserver, check_explicit_stable
 from phantom_ctrl.sim.kernel_observers import DKF, ESO, ESO_POSITION, GMO, NDOB
 
-__all__ = ["unsupported_reason", "lower_observers", "lower_disturbances", "lower_network",
-           "initial_state", "ObserverSet", "ForceArrays", "RunState", "NetworkArrays"]
+__all__ = ["unsupported_reason", "closed_form", "lower_observers", "lower_disturbances",
+           "lower_network", "initial_state", "ObserverSet", "ForceArrays", "RunState",
+           "NetworkArrays"]
 
 # slot[kind] = row of the observer's estimate in ``hat`` (−1: absent); comp = row compensated
 ObserverSet = namedtuple("ObserverSet", "slot comp nd_explicit nd_Y nd_A nd_L nd_W gm_a gm_M "
@@ -61,14 +62,18 @@ def unsupported_reason(sim: Any) -> str | None:
     """Why ``sim`` cannot run on the compiled loop, or None if it can."""
     from phantom_ctrl.model.phantom_analytic import PhantomAnalyticModel
 
+    rigid = sim.nominal is not None
     checks = (
         (importlib.util.find_spec("numba") is None, "numba is not installed"),
-        (sim.nominal is not None, "a rigid payload changes the plant model"),
-        (not isinstance(sim.plant, PhantomAnalyticModel),
+        (not rigid and not isinstance(sim.plant, PhantomAnalyticModel),
          "the robot is not the closed-form Phantom (set robot.backend: analytic)"),
+        (rigid and (closed_form(sim.plant) is None or closed_form(sim.nominal) is None),
+         "the robot with its rigid payload does not follow the Phantom closed form"),
         (sim.settings.integrator != "semi_implicit_euler", "only semi-implicit Euler is compiled"),
-        (sim.estimate.robot is not None or sim.estimate.M_hat is None,
-         "only the scaled estimate with a constant M_hat is compiled"),
+        (sim.estimate.M_hat is None,
+         "only a constant M_hat is compiled (estimate.mass_matrix)"),
+        (sim.estimate.robot is not None and closed_form(sim.estimate.robot) is None,
+         "the estimate robot does not follow the Phantom closed form"),
         (sim.friction is not None and type(sim.friction) is not StribeckFriction,
          "friction must be StribeckFriction"),
     )
@@ -77,6 +82,18 @@ def unsupported_reason(sim: Any) -> str | None:
             return why
     return (_controller_reason(sim) or _observer_reason(sim) or _disturbance_reason(sim)
             or _network_reason(sim))
+
+
+def closed_form(robot: Any) -> Any:
+    """The robot as a PhantomAnalyticModel (fitted and verified), or None if it is not one."""
+    from phantom_ctrl.model.phantom_analytic import PhantomAnalyticModel
+
+    if isinstance(robot, PhantomAnalyticModel):
+        return robot
+    try:
+        return PhantomAnalyticModel(robot)
+    except ModelError:
+        return None
 
 
 def _controller_reason(sim: Any) -> str | None:
@@ -215,7 +232,8 @@ _ABSENT = dict(
 def initial_state(sim: Any, q: np.ndarray, v: np.ndarray, k_est: float, ob: Any) -> Any:
     """Run state at t = 0 as each observer's ``reset`` sets it (every estimate zero)."""
     B = q.shape[0]
-    terms = sim.plant.terms(q, v)
+    source = sim.estimate.robot or sim.nominal or sim.plant  # the estimate scales its terms
+    terms = closed_form(source).terms(q, v)
     p = v @ ob.nd_Y.T
     es_z, ep_z = np.zeros((B, 3, 2)), np.zeros((B, 3, 3))
     es_z[..., 0], ep_z[..., 0], ep_z[..., 1] = v, q, v

@@ -71,6 +71,16 @@ CASES = {
     "eso_compensates": {"observers": ["eso"], "compensation": {"observer": "eso"}},
     "position_eso_compensates": {"observers": ["eso_position"],
                                  "compensation": {"observer": "eso_position"}},
+    "rigid_payload_fixture_two_observers": {
+        "observers": ["ndob", "dkf"],
+        "disturbances": [{"type": "payload", "rigid": True, "mass": 0.05},
+                         {"type": "virtual_fixture", "point": [0, 0.01, 0], "normal": [0, -1, 0]}]},
+    "perturbed_estimate": {"estimate": {"perturbation": {"spread": 0.3, "seed": 2}}},
+    "perturbed_estimate_pd_gravity": {
+        "estimate": {"perturbation": {"spread": 0.3, "seed": 2}, "model_error": 0.5},
+        "controller": {"type": "pd_gravity"}, "observers": ["gmo"],
+        "compensation": {"source": "none"},
+        "trajectory": {"type": "setpoint", "offset": [0.01, 0, 0]}},
     "dkf_compensates_form_a_gmo": {
         "observers": ["dkf", {"name": "gmo", "params": {"form": "A"}}],
         "compensation": {"observer": "dkf"}, "disturbances": [{"type": "fourier_force"}]},
@@ -89,7 +99,8 @@ def test_compiled_loop_matches_numpy_engine(case):
 def test_contact_and_payload_cases_exercise_the_ground_truth():
     # the comparison above is only meaningful if those runs feel their sources
     for case, signal in (("halfspace_substeps", "F_contact"), ("payload_fourier_human", "F_ext"),
-                         ("joint_torques", "tau_ext")):
+                         ("joint_torques", "tau_ext"),
+                         ("rigid_payload_fixture_two_observers", "F_ext")):
         cfg = dict(CASES[case], sim=dict({"duration": 1.0}, **CASES[case].get("sim", {})))
         log = simulate(dict(cfg, robot=ANALYTIC))
         assert log.metadata["engine"] == "compiled"
@@ -167,8 +178,10 @@ def test_ground_truth_is_consistent_on_the_compiled_loop():
 @pytest.mark.parametrize("change, reason", [
     ({"robot": {"name": "phantom", "backend": "pinocchio"}}, "closed-form Phantom"),
     ({"sim": {"integrator": "rk4"}}, "semi-implicit Euler"),
-    ({"disturbances": [{"type": "payload", "rigid": True}]}, "rigid payload"),
-    ({"estimate": {"perturbation": {"spread": 0.1}}}, "scaled estimate"),
+    ({"estimate": {"mass_matrix": None}}, "constant M_hat"),
+    ({"robot": {"name": "ur5"}, "friction": {"enabled": False}, "observers": [],
+      "compensation": {"source": "none"}},
+     "closed-form Phantom"),
 ])
 def test_unsupported_components_fall_back_or_are_named(change, reason):
     cfg = dict({"robot": ANALYTIC, "sim": {"duration": 0.05}}, **change)
