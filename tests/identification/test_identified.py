@@ -60,5 +60,9 @@ def test_sim_config_runs_on_the_identified_model(model_file):
     }
     log = simulate(cfg)
     assert np.all(np.isfinite(log["q"]))
+    # the identified Phantom keeps the closed form: the compiled loop runs it, as NumPy does
+    assert log.metadata["engine"] == "compiled"
+    ref = simulate(dict(cfg, sim={"duration": 0.2, "engine": "numpy"}))
+    assert np.abs(log["tau_cmd"] - ref["tau_cmd"]).max() < 1e-9 * np.abs(ref["tau_cmd"]).max()
     cfg["estimate"] = {"identified": str(model_file), "mass_matrix": None}
     assert np.all(np.isfinite(simulate(cfg)["tau_cmd"]))
