@@ -107,12 +107,10 @@ def write(result: Fig3Result, out: Path) -> str:
     """Write the figure, the table, metrics.json and the log; return the printed summary."""
     from dataclasses import asdict
 
-    from phantom_ctrl.sim.output import write_json
+    from phantom_ctrl.sim.output import write_metrics
 
-    fig = plot(result)
-    save_figure(fig, out / "fig3_observers.png")
+    save_figure(plot(result), out / "fig3_observers.png")
     table = metrics_table(result)
-    (out / "metrics.md").write_text(table + "\n")
-    write_json(out / "metrics.json", {k: asdict(m) for k, m in result.metrics.items()})
+    write_metrics(out, table, {k: asdict(m) for k, m in result.metrics.items()})
     result.log.to_parquet(out / "log.parquet")
     return f"Fig. 3 (joint {result.joint + 1}, payload step at {result.t_step} s):\n{table}"

@@ -145,12 +145,11 @@ def plot(result: Fig4Result, joint: int = 1) -> Any:
 
 def write(result: Fig4Result, out: Path) -> str:
     """Figure, table, metrics.json; returns the summary."""
-    from phantom_ctrl.sim.output import write_json
+    from phantom_ctrl.sim.output import write_metrics
 
     save_figure(plot(result), out / "fig4_networks.png")
     table = metrics_table(result)
-    (out / "metrics.md").write_text(table + "\n")
-    write_json(out / "metrics.json", {
+    write_metrics(out, table, {
         "train_seconds": result.train_seconds,
         **{m: {k: v.as_dict() for k, v in d.items()} for m, d in result.metrics.items()},
     })

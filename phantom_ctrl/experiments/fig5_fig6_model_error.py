@@ -99,13 +99,12 @@ def plot(result: ModelErrorResult, test_set: str, joint: int = 1) -> Any:
 
 def write(result: ModelErrorResult, out: Path) -> str:
     """Both figures, the table and metrics.json; returns the summary."""
-    from phantom_ctrl.sim.output import write_json
+    from phantom_ctrl.sim.output import write_metrics
 
     save_figure(plot(result, "figure_eight"), out / "fig5_model_error_figure_eight.png")
     save_figure(plot(result, "exciting"), out / "fig6_model_error_exciting.png")
     table = metrics_table(result)
-    (out / "metrics.md").write_text(table + "\n")
-    write_json(out / "metrics.json", {
+    write_metrics(out, table, {
         f"{e:g}": {k: v.as_dict() for k, v in d.items()} for e, d in result.metrics.items()
     })
     return "Figs. 5/6 (fNN external-disturbance NRMSE vs model error):\n" + table

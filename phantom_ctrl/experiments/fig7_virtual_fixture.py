@@ -153,7 +153,7 @@ def plot(result: Fig7Result, saturate: bool = False) -> Any:
 
 def write(result: Fig7Result, out: Path) -> str:
     """Figures, logs (condition_ndob/fnn.parquet), table, metrics.json; returns the summary."""
-    from phantom_ctrl.sim.output import write_json
+    from phantom_ctrl.sim.output import write_metrics
 
     for sat in result.params.saturation:
         suffix = "_saturated" if sat else ""
@@ -161,8 +161,7 @@ def write(result: Fig7Result, out: Path) -> str:
         for cond in ("ndob", "fnn"):
             result.logs[(cond, sat)].to_parquet(out / f"condition_{cond}{suffix}.parquet")
     table = metrics_table(result)
-    (out / "metrics.md").write_text(table + "\n")
     metrics = {f"{c}{'_saturated' if s else ''}": contact_metrics(log, result.stiffness_Npm)
                for (c, s), log in result.logs.items()}
-    write_json(out / "metrics.json", metrics)
+    write_metrics(out, table, metrics)
     return "Fig. 7 (virtual fixture):\n" + table

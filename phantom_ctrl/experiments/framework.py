@@ -164,19 +164,18 @@ def write(result: FrameworkResult, out: Path) -> str:
     """Write test logs, the trained model, the training dataset, metrics and a figure."""
     import joblib
 
-    from phantom_ctrl.sim.output import write_json
+    from phantom_ctrl.sim.output import write_metrics
     from phantom_ctrl.viz.plots import plot_separation
 
     for name, log in result.tests.items():
         log.to_parquet(out / f"test_{name}.parquet")
     joblib.dump(result.model, out / "model.joblib")
     result.train.to_parquet(out / "dataset_train.parquet")
-    write_json(out / "metrics.json", {
+    table = metrics_table(result.metrics)
+    write_metrics(out, table, {
         "train_rows": result.train.n_rows, "train_seconds": result.train_seconds,
         **{k: m.as_dict() for k, m in result.metrics.items()},
     })
-    table = metrics_table(result.metrics)
-    (out / "metrics.md").write_text(table + "\n")
     fig = plot_separation(result.tests)
     save_figure(fig, out / "separation.png")
     return (f"trained {result.params.model.type} on {result.train.n_rows} rows in "

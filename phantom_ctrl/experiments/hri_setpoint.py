@@ -358,7 +358,7 @@ def write(result: HriResult, out: Path) -> str:
     """Logs (condition_<c>_push<k>.parquet), models, metrics.json/.md and the figure."""
     import joblib
 
-    from phantom_ctrl.sim.output import write_json
+    from phantom_ctrl.sim.output import write_metrics
     from phantom_ctrl.viz.plots import save_figure
 
     for cond, log in result.logs.items():
@@ -366,11 +366,10 @@ def write(result: HriResult, out: Path) -> str:
             log.to_parquet(out / f"condition_{cond}_push{b + 1}.parquet", b=b)
     for name, model in result.models.items():
         joblib.dump(model, out / f"model_{name}.joblib")
-    write_json(out / "metrics.json", {
+    table = metrics_table(result)
+    write_metrics(out, table, {
         "train_rows": result.train_rows, "train_seconds": result.train_seconds,
         **{c: [m.as_dict() for m in ms] for c, ms in result.metrics.items()}})
-    table = metrics_table(result)
-    (out / "metrics.md").write_text(table + "\n")
     save_figure(plot(result), out / "hri_setpoint.png")
     return "Set-point HRI (human push, sensorless force):\n" + table
 

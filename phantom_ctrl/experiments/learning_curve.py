@@ -101,12 +101,11 @@ def plot(result: LearningCurveResult) -> Any:
 
 def write(result: LearningCurveResult, out: Path) -> str:
     """Figure, table, metrics.json; returns the summary."""
-    from phantom_ctrl.sim.output import write_json
+    from phantom_ctrl.sim.output import write_metrics
 
     save_figure(plot(result), out / "learning_curve.png")
     table = metrics_table(result)
-    (out / "metrics.md").write_text(table + "\n")
-    write_json(out / "metrics.json", {
+    write_metrics(out, table, {
         str(n): {k: v.as_dict() for k, v in d.items()} for n, d in result.metrics.items()
     })
     return "Learning curve (fNN):\n" + table

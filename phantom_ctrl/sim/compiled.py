@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import os
 from collections import namedtuple
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import nullcontext
 from typing import Any
@@ -40,8 +41,9 @@ import numpy as np
 from phantom_ctrl.errors import ConfigError, DivergenceError
 from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.sim.lowering import (
+    ClosedForms,
     RunState,
-    closed_form,
+    closed_forms,
     initial_state,
     lower_disturbances,
     lower_network,
@@ -64,15 +66,13 @@ ControlArrays = namedtuple("ControlArrays", "kind K D lam saturate limit")
 ReferenceArrays = namedtuple("ReferenceArrays", "x xd xdd")
 
 
-def _plant(sim: Any) -> PlantArrays:
+def _plant(sim: Any, forms: ClosedForms) -> PlantArrays:
     s, f, robot = sim.settings, sim.friction, sim.plant
     zeros = np.zeros(3)
     has = f is not None
-    p = closed_form(robot).parameter_vector
-    rigid = sim.nominal is not None
-    p_nom = closed_form(sim.nominal).parameter_vector if rigid else p
     return PlantArrays(
-        p, p_nom, rigid, float(s.dt), int(s.substeps), has,
+        forms.plant.parameter_vector, forms.nominal.parameter_vector, sim.nominal is not None,
+        float(s.dt), int(s.substeps), has,
         f.Fc if has else zeros, f.Fs - f.Fc if has else zeros, f.Fv if has else zeros,
         f.vs if has else np.ones(3), float(f.sigma) if has else 2.0,
         float(f.smooth_velocity or 0.0) if has else 0.0,
@@ -117,25 +117,51 @@ def _uniform(bundle: Any) -> Any:
 
 
 def run_compiled(
-    sim: Any, q: np.ndarray, v: np.ndarray, rng: np.random.Generator, progress: Any
-) -> RunLog:
-    """Run ``sim`` from (q, v) (B, 3) on the compiled loop; ``progress`` is a tqdm bar or None.
+    sim: Any,
+    q: np.ndarray,
+    v: np.ndarray,
+    rng: np.random.Generator,
+    progress: Callable[[], Any] | None = None,
+    strict: bool = True,
+) -> RunLog | None:
+    """Run ``sim`` from (q, v) (B, 3) on the compiled loop.
+
+    Args:
+        sim: The simulation.
+        q: Initial joint positions (B, 3) [rad].
+        v: Initial joint velocities (B, 3) [rad/s].
+        rng: Generator handed to the disturbances' ``reset``.
+        progress: Makes the tqdm bar (or None) once the run is known to be compiled.
+        strict: Raise if ``sim`` has no compiled form; otherwise return None for it.
 
     Raises:
-        ConfigError: If a component has no compiled form (:func:`unsupported_reason`).
+        ConfigError: If strict and a component has no compiled form (:func:`unsupported_reason`).
         DivergenceError: As the NumPy engine, with the simulated time.
     """
+    forms = closed_forms(sim)
+    reason = unsupported_reason(sim, forms)
+    if reason is not None:
+        if not strict:
+            return None
+        raise ConfigError(f"sim.engine: 'compiled' cannot run this simulation: {reason}")
+    bar = None if progress is None else progress()
+    try:
+        return _run(sim, forms, q, v, rng, bar)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _run(sim: Any, forms: ClosedForms, q: np.ndarray, v: np.ndarray,
+         rng: np.random.Generator, progress: Any) -> RunLog:
     from phantom_ctrl.sim import kernel
 
-    reason = unsupported_reason(sim)
-    if reason is not None:
-        raise ConfigError(f"sim.engine: 'compiled' cannot run this simulation: {reason}")
     s = sim.settings
     K, B = s.n_periods, q.shape[0]
     for d in sim.disturbances:
         d.reset(rng)
-    own = sim.estimate.robot is not None
-    p_est = closed_form(sim.estimate.robot).parameter_vector if own else np.zeros(10)
+    own = forms.estimate is not None
+    p_est = forms.estimate.parameter_vector if own else np.zeros(10)
     est = EstimateArrays(1.0 - sim.estimate.model_error, np.asarray(sim.estimate.M_hat), p_est,
                          own)
     obs, names = lower_observers(sim, est.M_hat)
@@ -145,11 +171,11 @@ def run_compiled(
     ref = ReferenceArrays(*(_compact(a) for a in task_reference(
         sim.plant, sim.trajectory, np.arange(K) * s.dt, B)))
     forces = lower_disturbances(sim.disturbances, K, B, s)
-    state = _uniform(initial_state(sim, q, v, est.k, obs))  # updated in place by the kernel
+    state = _uniform(initial_state(forms, q, v, est.k, obs, len(sim.observers)))  # in place
     rows = -(-K // s.log_every)
     buf = np.zeros((len(kernel.SIGNALS) + len(names), rows, B, 3))
     status = np.zeros((B, 3), dtype=np.int64)
-    parts = (_plant(sim), est, _control(sim), obs, forces, nn, ref)
+    parts = (_plant(sim, forms), est, _control(sim), obs, forces, nn, ref)
     args = (*(_uniform(p) for p in parts), state, buf, int(s.log_every), status)
     edges = np.linspace(0, B, min(s.threads or os.cpu_count() or 1, B) + 1).astype(int)
     blocks = list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))

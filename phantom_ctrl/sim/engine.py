@@ -150,15 +150,12 @@ class Simulation:
         s = self.settings
         rng = np.random.default_rng(0) if rng is None else rng
         if s.engine != "numpy":
-            from phantom_ctrl.sim.compiled import run_compiled, unsupported_reason
+            from phantom_ctrl.sim.compiled import run_compiled
 
-            if s.engine == "compiled" or unsupported_reason(self) is None:
-                bar = _progress(progress, s.n_periods * s.dt)
-                try:
-                    return run_compiled(self, q, v, rng, bar)
-                finally:
-                    if bar is not None:
-                        bar.close()
+            log = run_compiled(self, q, v, rng, lambda: _progress(progress, s.n_periods * s.dt),
+                               strict=s.engine == "compiled")
+            if log is not None:
+                return log
         return self._run_numpy(q, v, rng, progress)
 
     def _run_numpy(

@@ -37,9 +37,9 @@ from phantom_ctrl.observers.gmo import GeneralizedMomentumObserver
 from phantom_ctrl.observers.ndob import NonlinearDisturbanceObserver, check_explicit_stable
 from phantom_ctrl.sim.kernel_observers import DKF, ESO, ESO_POSITION, GMO, NDOB
 
-__all__ = ["unsupported_reason", "closed_form", "lower_observers", "lower_disturbances",
-           "lower_network", "initial_state", "ObserverSet", "ForceArrays", "RunState",
-           "NetworkArrays"]
+__all__ = ["unsupported_reason", "closed_form", "closed_forms", "lower_observers",
+           "lower_disturbances", "lower_network", "initial_state", "ClosedForms", "ObserverSet",
+           "ForceArrays", "RunState", "NetworkArrays"]
 
 # slot[kind] = row of the observer's estimate in ``hat`` (−1: absent); comp = row compensated
 ObserverSet = namedtuple("ObserverSet", "slot comp nd_explicit nd_Y nd_A nd_L nd_W gm_a gm_M "
@@ -54,25 +54,43 @@ NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features v0 dire
 # fixtures: kind 0 half-space (fx_a = unit normal, fx_off = p·n), kind 1 box (fx_a, fx_b = corners)
 ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fx_kind fx_a fx_b fx_off "
                                         "fx_k fx_d fx_external")
+# PhantomAnalyticModel of the plant, the payload-free robot and the estimate's own robot
+ClosedForms = namedtuple("ClosedForms", "plant nominal estimate")
 _TIME_FORCES = (PayloadWeight, FourierForce, HumanForce)
 _LOWERED = _TIME_FORCES + (JointTorque, HalfSpace, Box)
 
 
-def unsupported_reason(sim: Any) -> str | None:
-    """Why ``sim`` cannot run on the compiled loop, or None if it can."""
+def closed_forms(sim: Any) -> ClosedForms:
+    """The closed forms of the plant, the payload-free robot and the estimate's own robot.
+
+    A variant model (rigid payload, perturbed or identified estimate) is fitted once here;
+    an absent model, or one that does not follow the Phantom closed form, is None.
+    """
     from phantom_ctrl.model.phantom_analytic import PhantomAnalyticModel
 
     rigid = sim.nominal is not None
+    plant = (closed_form(sim.plant) if rigid
+             else sim.plant if isinstance(sim.plant, PhantomAnalyticModel) else None)
+    nominal = closed_form(sim.nominal) if rigid else plant
+    own = sim.estimate.robot
+    return ClosedForms(plant, nominal, None if own is None else closed_form(own))
+
+
+def unsupported_reason(sim: Any, forms: ClosedForms | None = None) -> str | None:
+    """Why ``sim`` cannot run on the compiled loop, or None if it can."""
+    if importlib.util.find_spec("numba") is None:
+        return "numba is not installed"
+    forms = closed_forms(sim) if forms is None else forms
+    rigid = sim.nominal is not None
     checks = (
-        (importlib.util.find_spec("numba") is None, "numba is not installed"),
-        (not rigid and not isinstance(sim.plant, PhantomAnalyticModel),
+        (not rigid and forms.plant is None,
          "the robot is not the closed-form Phantom (set robot.backend: analytic)"),
-        (rigid and (closed_form(sim.plant) is None or closed_form(sim.nominal) is None),
+        (rigid and (forms.plant is None or forms.nominal is None),
          "the robot with its rigid payload does not follow the Phantom closed form"),
         (sim.settings.integrator != "semi_implicit_euler", "only semi-implicit Euler is compiled"),
         (sim.estimate.M_hat is None,
          "only a constant M_hat is compiled (estimate.mass_matrix)"),
-        (sim.estimate.robot is not None and closed_form(sim.estimate.robot) is None,
+        (sim.estimate.robot is not None and forms.estimate is None,
          "the estimate robot does not follow the Phantom closed form"),
         (sim.friction is not None and type(sim.friction) is not StribeckFriction,
          "friction must be StribeckFriction"),
@@ -229,11 +247,13 @@ _ABSENT = dict(
 )
 
 
-def initial_state(sim: Any, q: np.ndarray, v: np.ndarray, k_est: float, ob: Any) -> Any:
+def initial_state(
+    forms: ClosedForms, q: np.ndarray, v: np.ndarray, k_est: float, ob: Any, n_obs: int
+) -> Any:
     """Run state at t = 0 as each observer's ``reset`` sets it (every estimate zero)."""
     B = q.shape[0]
-    source = sim.estimate.robot or sim.nominal or sim.plant  # the estimate scales its terms
-    terms = closed_form(source).terms(q, v)
+    source = forms.estimate or forms.nominal  # the robot whose terms the estimate scales
+    terms = source.terms(q, v)
     p = v @ ob.nd_Y.T
     es_z, ep_z = np.zeros((B, 3, 2)), np.zeros((B, 3, 3))
     es_z[..., 0], ep_z[..., 0], ep_z[..., 1] = v, q, v
@@ -242,7 +262,7 @@ def initial_state(sim: Any, q: np.ndarray, v: np.ndarray, k_est: float, ob: Any)
     dk_P[:, :3, :3] = np.diag(ob.dk_r)
     return RunState(
         q=q.copy(), v=v.copy(), tau=np.zeros_like(q), n=k_est * terms.Cv + k_est * terms.g,
-        hat=np.zeros((len(sim.observers), B, 3)), nd_z=-p, nd_p=p, gm_v=v.copy(),
+        hat=np.zeros((n_obs, B, 3)), nd_z=-p, nd_p=p, gm_v=v.copy(),
         es_z=es_z, ep_z=ep_z, dk_x=dk_x, dk_P=dk_P,
     )
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import yaml
 
-__all__ = ["atomic_output", "write_json", "write_yaml"]
+__all__ = ["atomic_output", "write_json", "write_metrics", "write_yaml"]
 
 
 @contextmanager
@@ -41,6 +41,12 @@ def write_json(path: Path, data: Any) -> Path:
     """Write JSON with sorted keys (units live in the key names)."""
     path.write_text(json.dumps(data, indent=2, sort_keys=True, default=float) + "\n")
     return path
+
+
+def write_metrics(out: Path, table: str, metrics: Any) -> None:
+    """An experiment's metrics: the Markdown table as metrics.md, the values as metrics.json."""
+    (out / "metrics.md").write_text(table + "\n")
+    write_json(out / "metrics.json", metrics)
 
 
 def write_yaml(path: Path, data: Any) -> Path:
