@@ -249,6 +249,16 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         self.stop_reason_ = result.stop_reason
         self.n_features_in_, self.n_outputs_ = layout.n_in, layout.n_out
 
+    @property
+    def is_fitted(self) -> bool:
+        """Whether :meth:`fit` has run."""
+        return hasattr(self, "_w")
+
+    @property
+    def single_output(self) -> bool:
+        """Whether it was fitted on a 1-d target (``predict`` then returns a 1-d array)."""
+        return bool(getattr(self, "_y_1d", False))
+
     def tanh_network(self) -> TanhNetwork:
         """The fitted network as plain arrays (:class:`TanhNetwork`), e.g. for compiled use.
 

@@ -1,6 +1,7 @@
 """Disturbance observers: each estimates τ_dist of M̂ q̈ + Ŝ q̇ + ĝ = τ + τ_dist (DESIGN §2).
 
-Registered names: ``ndob`` (Eq. (7) of the paper), ``gmo``, ``eso``, ``eso_position``, ``dkf``.
+Registered names: ``ndob`` (Eq. (7) of the paper), ``gmo``, ``eso``, ``eso_position``, ``dkf``,
+``smo``.
 Their defaults share the NDOB's −3 dB bandwidth of 95.8 rad/s.
 """
 
@@ -9,6 +10,7 @@ from .dkf import DisturbanceKalmanFilter
 from .eso import ExtendedStateObserver, PositionExtendedStateObserver
 from .gmo import GeneralizedMomentumObserver
 from .ndob import NonlinearDisturbanceObserver
+from .smo import SlidingModeMomentumObserver
 
 __all__ = [
     "Observer",
@@ -20,4 +22,5 @@ __all__ = [
     "ExtendedStateObserver",
     "PositionExtendedStateObserver",
     "DisturbanceKalmanFilter",
+    "SlidingModeMomentumObserver",
 ]

@@ -63,7 +63,7 @@ def make_observer(name: str, n: int, **params: Any) -> Observer:
     """Build a registered observer by name.
 
     Args:
-        name: Registry name (``ndob``, ``gmo``, ``eso``, ``eso_position``, ``dkf``).
+        name: Registry name (``ndob``, ``gmo``, ``eso``, ``eso_position``, ``dkf``, ``smo``).
         n: Number of actuated joints.
         **params: Gains, passed to the observer's constructor.
 
@@ -83,7 +83,7 @@ def _load_builtin() -> None:
     # Importing the modules runs their @register decorators; deferred to avoid import cycles.
     import importlib
 
-    for mod in ("ndob", "gmo", "eso", "dkf"):
+    for mod in ("ndob", "gmo", "eso", "dkf", "smo"):
         try:
             importlib.import_module(f"phantom_ctrl.observers.{mod}")
         except ModuleNotFoundError as exc:

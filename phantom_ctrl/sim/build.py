@@ -38,24 +38,36 @@ class Built:
 
 
 def load_robot_cfg(cfg: C.RobotCfg) -> RobotModel:
-    """Load the robot a config names."""
+    """Load the robot a config names, on the backend it asks for."""
+    from phantom_ctrl.model.compiled_robot import CompiledRobotModel
     from phantom_ctrl.model.loading import load_phantom, load_robot
 
     preset = cfg.urdf is None and cfg.name == "phantom"
     if cfg.backend == "analytic" and not preset:
         raise ConfigError("robot.backend: 'analytic' exists only for the phantom preset")
-    if cfg.urdf is not None:
+    if preset and (cfg.ee_frame is not None or cfg.task_frame is not None):
+        raise ConfigError("robot.ee_frame/task_frame cannot be changed for the phantom preset")
+    if preset and cfg.backend in ("auto", "analytic"):
+        return load_phantom("analytic")
+    if preset:
+        robot = load_phantom("pinocchio")
+    elif cfg.urdf is not None:
         try:
-            return load_robot(cfg.urdf, ee_frame=cfg.ee_frame, task_frame=cfg.task_frame)
+            robot = load_robot(cfg.urdf, ee_frame=cfg.ee_frame, task_frame=cfg.task_frame)
         except FrameNotFound:
             raise
         except ModelError as exc:
             raise ModelError(f"robot.urdf: {exc}") from None
-    if preset and cfg.ee_frame is None and cfg.task_frame is None:
-        return load_phantom("pinocchio" if cfg.backend == "pinocchio" else "analytic")
-    if cfg.name == "phantom":
-        raise ConfigError("robot.ee_frame/task_frame cannot be changed for the phantom preset")
-    return load_robot(cfg.name, ee_frame=cfg.ee_frame, task_frame=cfg.task_frame)
+    else:
+        robot = load_robot(cfg.name, ee_frame=cfg.ee_frame, task_frame=cfg.task_frame)
+    if cfg.backend == "pinocchio":
+        return robot
+    try:
+        return CompiledRobotModel(robot)
+    except ModelError:
+        if cfg.backend == "compiled":
+            raise
+        return robot  # auto: a tree the compiled terms do not model stays on Pinocchio
 
 
 def load_regressor(path: str | Path) -> Any:

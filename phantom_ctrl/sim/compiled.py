@@ -3,13 +3,16 @@
 ``sim.engine: auto`` (the default) runs a simulation on the compiled loop of
 :mod:`phantom_ctrl.sim.kernel` when every component has a compiled form, and on the NumPy
 engine otherwise; ``compiled`` insists (a ConfigError names the component that has none);
-``numpy`` never compiles. The compiled loop covers the paper's closed loop on the Phantom:
+``numpy`` never compiles. The compiled loop covers the closed loop on any robot:
 
-* plant and estimate: the closed-form Phantom (``robot.backend: analytic``), also carrying a
-  rigid payload; the paper's scaled estimate (Ŝ = (1 − e)S, ĝ = (1 − e)g) of the plant or of
-  its own (perturbed, identified) Phantom, with a constant M̂; Stribeck friction;
-  semi-implicit Euler with any number of substeps; optional saturation;
-* controller: impedance (Eq. 3, no null-space term) or PD with gravity compensation (Eq. 4);
+* plant and estimate: compiled rigid-body terms of any tree of revolute and prismatic joints
+  (``robot.backend: compiled``, the default for every robot but the PHANToM preset, checked
+  against Pinocchio at load) or the PHANToM closed form (``analytic``), also carrying a rigid
+  payload; the paper's scaled estimate (Ŝ = (1 − e)S, ĝ = (1 − e)g) of the plant or of its
+  own (perturbed, identified) robot, with a constant M̂ or M̂(q) (``estimate.mass_matrix:
+  null``); Stribeck friction; semi-implicit Euler with any number of substeps; saturation;
+* controller: impedance (Eq. 3, with the null-space posture term and the damped
+  least-squares J⁻¹ of a non-square J) or PD with gravity compensation (Eq. 4);
 * observers: any of NDOB (Eq. 7, explicit or implicit), GMO, ESO (velocity or position) and
   DKF side by side;
 * compensation: none, one observer's estimate, or the learned fNN / cNN of
@@ -20,11 +23,11 @@ engine otherwise; ``compiled`` insists (a ConfigError names the component that h
   torque (all sampled over the horizon at the substep times beforehand), half-space and box
   virtual fixtures (evaluated in the loop on the true state).
 
-Anything else — other robots (Pinocchio), other regressors (scikit-learn pipelines, NARX),
-RK4, a state-dependent M̂ (``estimate.mass_matrix: null``) — runs on
-NumPy. Both engines evaluate the same expressions in the same order; they differ by
-round-off only (libm vs NumPy transcendental functions, the 3 × 3 solve), see
-``tests/sim/test_compiled.py``.
+Anything else — ``robot.backend: pinocchio`` (every term on Pinocchio, unless ``sim.engine:
+compiled`` insists), other regressors (scikit-learn pipelines, NARX), RK4, the GMO's
+Christoffel form — runs on NumPy. Both engines evaluate the same expressions in the same
+order; they differ by round-off only (libm vs NumPy transcendental functions, the solves),
+see ``tests/sim/test_compiled.py``.
 """
 
 from __future__ import annotations
@@ -38,16 +41,18 @@ from typing import Any
 
 import numpy as np
 
+from phantom_ctrl.controllers.pd_gravity import PDGravityController as PDGravity
 from phantom_ctrl.errors import ConfigError, DivergenceError
 from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.sim.lowering import (
-    ClosedForms,
+    RobotForms,
     RunState,
-    closed_forms,
+    control_lambda,
     initial_state,
     lower_disturbances,
     lower_network,
     lower_observers,
+    robot_forms,
     unsupported_reason,
 )
 from phantom_ctrl.sim.recorder import Recorder
@@ -57,37 +62,45 @@ __all__ = ["run_compiled", "unsupported_reason", "CHUNK_PERIODS"]
 
 CHUNK_PERIODS = 1000  # periods per kernel call: the progress bar moves once per simulated s
 
-# p: the plant's closed-form parameters; p_nom: the payload-free robot's (rigid payload)
-PlantArrays = namedtuple("PlantArrays", "p p_nom rigid dt substeps has_friction Fc dF Fv vs "
-                                        "sigma smooth lower upper")
-# k = 1 − e; p: the estimate's own robot (perturbed, identified) if ``own``
-EstimateArrays = namedtuple("EstimateArrays", "k M_hat p own")
-ControlArrays = namedtuple("ControlArrays", "kind K D lam saturate limit")
+# the plant's settings; its robot and the payload-free robot's are separate RobotArrays
+PlantArrays = namedtuple("PlantArrays", "rigid dt substeps friction lower upper")
+FrictionArrays = namedtuple("FrictionArrays", "has smooth sigma vs dF Fc Fv")
+# k = 1 − e; const: M̂ is the constant M_hat (A_hat = M̂⁻¹), else the M of the robot it scales;
+# rob: the estimate's own robot (perturbed, identified) if ``own``
+EstimateArrays = namedtuple("EstimateArrays", "k const need_inverse M_hat A_hat own")
+# ns*: the null-space posture term (gains per joint, dynamic or simple projector, its λ)
+ControlArrays = namedtuple("ControlArrays", "kind K D lam saturate limit ns ns_K ns_D "
+                                            "ns_dynamic ns_lam")
 ReferenceArrays = namedtuple("ReferenceArrays", "x xd xdd")
 
 
-def _plant(sim: Any, forms: ClosedForms) -> PlantArrays:
+def _plant(sim: Any, forms: RobotForms) -> PlantArrays:
     s, f, robot = sim.settings, sim.friction, sim.plant
-    zeros = np.zeros(3)
+    n = robot.nv
+    zeros = np.zeros(n)
     has = f is not None
-    return PlantArrays(
-        forms.plant.parameter_vector, forms.nominal.parameter_vector, sim.nominal is not None,
-        float(s.dt), int(s.substeps), has,
-        f.Fc if has else zeros, f.Fs - f.Fc if has else zeros, f.Fv if has else zeros,
-        f.vs if has else np.ones(3), float(f.sigma) if has else 2.0,
-        float(f.smooth_velocity or 0.0) if has else 0.0,
-        robot.q_lower - s.divergence_margin, robot.q_upper + s.divergence_margin,
-    )
+    friction = FrictionArrays(
+        has, float(f.smooth_velocity or 0.0) if has else 0.0, float(f.sigma) if has else 2.0,
+        f.vs if has else np.ones(n), f.Fs - f.Fc if has else zeros, f.Fc if has else zeros,
+        f.Fv if has else zeros)
+    return PlantArrays(sim.nominal is not None, float(s.dt), int(s.substeps), friction,
+                       robot.q_lower - s.divergence_margin, robot.q_upper + s.divergence_margin)
 
 
 def _control(sim: Any) -> ControlArrays:
     from phantom_ctrl.controllers.pd_gravity import PDGravityController
 
-    c = sim.controller
+    c, n = sim.controller, sim.plant.nv
     pd = isinstance(c, PDGravityController)
-    lam = 0.0 if pd or c.singular_damping is None else c.singular_damping
+    lam = 0.0 if pd else control_lambda(c, n)
     limit = np.asarray(sim.plant.effort_limit, dtype=float)
-    return ControlArrays(int(pd), c.K, c.D, float(lam), bool(sim.settings.saturate), limit)
+    ns = None if pd else c.null_space
+    ones = np.ones(n)
+    return ControlArrays(
+        int(pd), c.K, c.D, float(lam), bool(sim.settings.saturate), limit, ns is not None,
+        ns.K * ones if ns is not None else 0.0 * ones,
+        ns.D * ones if ns is not None else 0.0 * ones,
+        ns is None or ns.projector == "dynamic", ns.singular_damping if ns is not None else 0.0)
 
 
 def _compact(a: np.ndarray) -> np.ndarray:
@@ -97,23 +110,26 @@ def _compact(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=float)
 
 
+def _fix(value: Any) -> Any:
+    if isinstance(value, tuple) and hasattr(value, "_fields"):
+        return _uniform(value)
+    if isinstance(value, np.ndarray):
+        dtype = value.dtype if value.dtype in (np.bool_, np.int64) else np.float64
+        return np.array(value, dtype=dtype, order="C", copy=True)
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    return float(value)
+
+
 def _uniform(bundle: Any) -> Any:
     """The bundle with one type per field: writable C-contiguous arrays, Python scalars.
 
     Numba compiles one machine-code version per argument type, and read-only, strided or
     differently typed inputs are distinct types; uniform inputs keep it to one compilation.
     """
-    def fix(value: Any) -> Any:
-        if isinstance(value, np.ndarray):
-            dtype = value.dtype if value.dtype in (np.bool_, np.int64) else np.float64
-            return np.array(value, dtype=dtype, order="C", copy=True)
-        if isinstance(value, (bool, np.bool_)):
-            return bool(value)
-        if isinstance(value, (int, np.integer)):
-            return int(value)
-        return float(value)
-
-    return type(bundle)(*(fix(v) for v in bundle))
+    return type(bundle)(*(_fix(v) for v in bundle))
 
 
 def run_compiled(
@@ -124,12 +140,12 @@ def run_compiled(
     progress: Callable[[], Any] | None = None,
     strict: bool = True,
 ) -> RunLog | None:
-    """Run ``sim`` from (q, v) (B, 3) on the compiled loop.
+    """Run ``sim`` from (q, v) (B, n) on the compiled loop.
 
     Args:
         sim: The simulation.
-        q: Initial joint positions (B, 3) [rad].
-        v: Initial joint velocities (B, 3) [rad/s].
+        q: Initial joint positions (B, n) [rad].
+        v: Initial joint velocities (B, n) [rad/s].
         rng: Generator handed to the disturbances' ``reset``.
         progress: Makes the tqdm bar (or None) once the run is known to be compiled.
         strict: Raise if ``sim`` has no compiled form; otherwise return None for it.
@@ -138,12 +154,13 @@ def run_compiled(
         ConfigError: If strict and a component has no compiled form (:func:`unsupported_reason`).
         DivergenceError: As the NumPy engine, with the simulated time.
     """
-    forms = closed_forms(sim)
-    reason = unsupported_reason(sim, forms)
+    forms = robot_forms(sim, strict)
+    reason = unsupported_reason(sim, forms, strict)
     if reason is not None:
         if not strict:
             return None
         raise ConfigError(f"sim.engine: 'compiled' cannot run this simulation: {reason}")
+    assert forms is not None
     bar = None if progress is None else progress()
     try:
         return _run(sim, forms, q, v, rng, bar)
@@ -152,31 +169,56 @@ def run_compiled(
             bar.close()
 
 
-def _run(sim: Any, forms: ClosedForms, q: np.ndarray, v: np.ndarray,
+def _estimate(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray):
+    """EstimateArrays and the estimate's n = Ŝ q̇ + ĝ and M̂ at the initial states."""
+    est = sim.estimate
+    true = sim.plant.terms(q, v)
+    nominal = true if sim.nominal is None else sim.nominal.terms(q, v)
+    terms0 = est.terms(q, v, nominal)
+    n = sim.plant.nv
+    const = est.M_hat is not None
+    M_hat = np.asarray(est.M_hat) if const else np.eye(n)
+    own = forms.estimate is not None
+    need_inverse = bool(sim.observers) or (
+        not isinstance(sim.controller, PDGravity) and sim.controller.null_space is not None)
+    arrays = EstimateArrays(1.0 - est.model_error, const, need_inverse, M_hat,
+                            np.linalg.inv(M_hat), own)
+    M0 = np.array(np.broadcast_to(terms0.M, (q.shape[0], n, n)))
+    return arrays, terms0.Cv + terms0.g, M0
+
+
+def _home(sim: Any, q: np.ndarray) -> np.ndarray:
+    """The null-space posture target of every run: q_home, or the run's start pose."""
+    ns = getattr(sim.controller, "null_space", None)
+    if ns is None or ns.q_home is None:
+        return q.copy()
+    return np.broadcast_to(ns.q_home, q.shape).copy()
+
+
+def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
          rng: np.random.Generator, progress: Any) -> RunLog:
     from phantom_ctrl.sim import kernel
 
     s = sim.settings
-    K, B = s.n_periods, q.shape[0]
+    K, (B, n) = s.n_periods, q.shape
     for d in sim.disturbances:
         d.reset(rng)
-    own = forms.estimate is not None
-    p_est = forms.estimate.parameter_vector if own else np.zeros(10)
-    est = EstimateArrays(1.0 - sim.estimate.model_error, np.asarray(sim.estimate.M_hat), p_est,
-                         own)
-    obs, names = lower_observers(sim, est.M_hat)
+    est, n0, M0 = _estimate(sim, forms, q, v)
+    obs, names = lower_observers(sim, M0, est.const)
     nn = lower_network(sim)
     if nn.log:
         names += ("tau_nn",) + (("tau_ext_hat",) if nn.sep >= 0 else ())
     ref = ReferenceArrays(*(_compact(a) for a in task_reference(
         sim.plant, sim.trajectory, np.arange(K) * s.dt, B)))
-    forces = lower_disturbances(sim.disturbances, K, B, s)
-    state = _uniform(initial_state(forms, q, v, est.k, obs, len(sim.observers)))  # in place
+    forces = lower_disturbances(sim.disturbances, K, B, n, s)
+    state = _uniform(initial_state(q, v, n0, M0, _home(sim, q), obs, len(sim.observers)))
     rows = -(-K // s.log_every)
-    buf = np.zeros((len(kernel.SIGNALS) + len(names), rows, B, 3))
+    jb = np.zeros((len(kernel.JOINT_SIGNALS) + len(names), rows, B, n))
+    tb = np.zeros((len(kernel.TASK_SIGNALS), rows, B, 3))
     status = np.zeros((B, 3), dtype=np.int64)
-    parts = (_plant(sim, forms), est, _control(sim), obs, forces, nn, ref)
-    args = (*(_uniform(p) for p in parts), state, buf, int(s.log_every), status)
+    parts = (_plant(sim, forms), forms.plant, forms.nominal, forms.estimate or forms.nominal, est,
+             _control(sim), obs, forces, nn, ref)
+    args = (*(_uniform(p) for p in parts), state, jb, tb, int(s.log_every), status)
     edges = np.linspace(0, B, min(s.threads or os.cpu_count() or 1, B) + 1).astype(int)
     blocks = list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
     with ThreadPoolExecutor(len(blocks)) if len(blocks) > 1 else nullcontext() as pool:
@@ -192,7 +234,8 @@ def _run(sim: Any, forms: ClosedForms, q: np.ndarray, v: np.ndarray,
             if progress is not None:
                 progress.update((k1 - k0) * s.dt)
     t = np.arange(rows) * s.log_every * s.dt
-    sig = dict(zip(kernel.SIGNALS + names, buf, strict=True))
+    sig = dict(zip(kernel.JOINT_SIGNALS + names, jb, strict=True))
+    sig.update(zip(kernel.TASK_SIGNALS, tb, strict=True))
     order = Recorder.JOINT + Recorder.TASK + names
     return RunLog(t, {name: sig[name] for name in order}, dict(sim.metadata, engine="compiled"))
 

@@ -26,14 +26,15 @@ class _Strict(BaseModel):
 class RobotCfg(_Strict):
     """Which robot: ``phantom``, an example-robot-data name, or ``urdf: path``.
 
-    ``backend``: ``pinocchio`` evaluates every term with Pinocchio; ``analytic`` (phantom only)
-    with the closed-form Cavusoglu model, whose coefficients are read off the Pinocchio model
-    and checked against it at load, and which the compiled loop (``sim.engine``) runs on;
-    ``auto`` (default) is ``analytic`` for the phantom preset and ``pinocchio`` otherwise.
+    ``backend``: ``pinocchio`` evaluates every term with Pinocchio; ``compiled`` with the
+    compiled rigid-body algorithms (any tree of revolute/prismatic joints), ``analytic``
+    (phantom only) with the closed-form Cavusoglu model; both are checked against Pinocchio at
+    load and are what the compiled loop (``sim.engine``) runs on. ``auto`` (default) is
+    ``analytic`` for the phantom preset and ``compiled`` otherwise.
     """
 
     name: str = "phantom"
-    backend: Literal["auto", "pinocchio", "analytic"] = "auto"
+    backend: Literal["auto", "pinocchio", "analytic", "compiled"] = "auto"
     urdf: str | None = None
     ee_frame: str | None = None
     task_frame: str | None = None

@@ -1,18 +1,20 @@
-"""The compiled 1 kHz loop: the control period of :mod:`phantom_ctrl.sim.engine` in Numba.
+"""The compiled 1 kHz loop: the control period of :mod:`phantom_ctrl.sim.engine` in Numba, any n.
 
-The same period as the NumPy engine (DESIGN §3), for the component set that
-:mod:`phantom_ctrl.sim.compiled` can lower to plain arrays: the Phantom closed form
-(:mod:`phantom_ctrl.model.phantom_kernels`) as plant and estimate model, Stribeck friction,
-the impedance (Eq. 3) or PD-gravity (Eq. 4) law, the observers NDOB (Eq. 7), GMO, ESO and DKF
-(:mod:`phantom_ctrl.sim.kernel_observers`), compensation with one of their estimates,
-saturation, time-only task forces and joint torques (precomputed per substep), virtual
-fixtures (half-space, box) and the 100 Hz log with its ground truth.
+The same period as the NumPy engine (docs/design.md, "one control period"), for the
+component set that :mod:`phantom_ctrl.sim.compiled` lowers to plain arrays: the plant and the
+estimate model as compiled rigid-body terms of any tree (:mod:`phantom_ctrl.model.rbd_kernels`)
+or as the PHANToM closed form (:mod:`phantom_ctrl.model.phantom_kernels`), behind one
+:func:`robot_terms`; Stribeck friction; the impedance (Eq. 3, with the null-space posture term
+and damped least-squares J⁻¹) or PD-gravity (Eq. 4) law on a constant or configuration-dependent
+M̂; the observers of :mod:`phantom_ctrl.sim.kernel_observers`; compensation with one of
+their estimates or the learned network; saturation; time-only task forces and joint torques
+(precomputed per substep); virtual fixtures (half-space, box); the log with its ground truth.
 
 Runs are independent, so each run advances through the periods [k0, k1) in turn; a run that
 diverges stops and leaves its code in ``status[b] = (code, period, joint)`` (codes below).
 The arguments are the namedtuples of :mod:`phantom_ctrl.sim.compiled` and
-:mod:`phantom_ctrl.sim.lowering` and the state arrays,
-which are updated in place so that a horizon can be run in chunks (for the progress bar).
+:mod:`phantom_ctrl.sim.lowering` and the state arrays, which are updated in place so that a
+horizon can be run in chunks (for the progress bar).
 """
 
 from __future__ import annotations
@@ -24,37 +26,56 @@ import numpy as np
 from numba import njit
 
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
-from phantom_ctrl.sim.kernel_linalg import matvec3, solve3, tmatvec3
+from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
+from phantom_ctrl.sim.kernel_linalg import inverse, matvec, solve, tmatvec
 from phantom_ctrl.sim.kernel_observers import observe
 
-__all__ = ["run_periods", "SIGNALS", "OK", "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE"]
+__all__ = ["run_periods", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK", "NON_FINITE",
+           "PAST_LIMIT", "TORQUE_NON_FINITE", "PHANTOM", "RIGID_BODY"]
 
-#: The logged signals, in the order of the first axis of the log buffer (then tau_hat).
-SIGNALS = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist",
-           "x", "xdot", "x_des", "F_ext", "F_contact")
+#: The logged signals: per joint (n) first, then the estimates; per task axis (3).
+JOINT_SIGNALS = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist")
+TASK_SIGNALS = ("x", "xdot", "x_des", "F_ext", "F_contact")
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
-_HAT = len(SIGNALS)
-# Scratch reused by every period (no allocation in the loop): vectors v[0..19], a 3 × 3 matrix,
-# the (3, 4) elimination array of the solve, six 6 × 6 matrices for the DKF, the observers'
-# rows o, the network's inputs xs and hidden units h, the nominal M (nm) with C v, g, Ŝ q̇, ĝ
-# and the estimate robot's C v, g (nv), the estimate robot's M (em) and the payload rows (pay).
-# Each helper owns fixed rows of v (plant rows 10–19).
-Workspace = namedtuple("Workspace", "v m lu m6 o xs h nm nv em pay")
+PHANTOM, RIGID_BODY = 0, 1
+_HAT = len(JOINT_SIGNALS)
+# Scratch reused by every period (no allocation in the loop): joint vectors v[0..23] (the
+# plant owns rows 12–23), task vectors t[0..12], n × n matrices m, an n × 3 matrix x3, the LU
+# scratch lu
+# (n, 2n + 1) and lu3 (3, 7), a 3 × 3 matrix s3, the observers' rows o and matrices om, the
+# network's inputs xs and hidden units h, and the rigid-body scratch of the plant (rw), the
+# payload-free robot (rn) and the estimate's own robot (re).
+Workspace = namedtuple("Workspace", "v t m x3 lu lu3 s3 o om xs h")
+# the rigid-body scratch of the plant, the payload-free robot and the estimate's own robot
+RobotWork = namedtuple("RobotWork", "plant nominal estimate")
+
+
+@njit(cache=True, inline="always")
+def robot_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
+    """M, C v, g (and with ``kin`` x, J, J̇ v, ẋ) of the robot ``rob`` into the tuple T."""
+    M, Cv, g, x, J, Jdv, xd = T
+    if rob.kind == PHANTOM:
+        dynamics(rob.p, q, v, M, Cv, g)
+        if kin:
+            kinematics(rob.p, q, v, x, J, Jdv, xd)
+    elif kin:
+        rbd_terms(rob.rb, q, v, M, Cv, g, x, J, Jdv, xd, w)
+    else:
+        rbd_dynamics(rob.rb, q, v, M, Cv, g, w)
 
 
 @njit(cache=True)
 def _row(arr, k, b):  # pragma: no cover - compiled
-    """Row (k, b) of a (K | 1, B | 1, 3) profile, broadcasting the length-1 axes."""
+    """Row (k, b) of a (K | 1, B | 1, d) profile, broadcasting the length-1 axes."""
     return arr[k if arr.shape[0] > 1 else 0, b if arr.shape[1] > 1 else 0]
 
 
 @njit(cache=True)
-def _friction(pl, v, out):  # pragma: no cover - compiled
+def _friction(fr, v, out):  # pragma: no cover - compiled
     """Stribeck friction of Eq. (5) [N·m] (zero without friction)."""
     # fields are read into locals once: each read of a tuple field costs a reference count
-    has, smooth, sigma, vs, dF, Fc, Fv = pl.has_friction, pl.smooth, pl.sigma, pl.vs, pl.dF, \
-        pl.Fc, pl.Fv
-    for i in range(3):
+    has, smooth, sigma, vs, dF, Fc, Fv = fr
+    for i in range(v.shape[0]):
         if not has:
             out[i] = 0.0
             continue
@@ -96,7 +117,7 @@ def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no
     """External and internal torques [N·m] and task forces [N] at substep index ks."""
     Fe, Fi = _row(fo.F_ext, ks, b), _row(fo.F_int, ks, b)
     Te, Ti = _row(fo.T_ext, ks, b), _row(fo.T_int, ks, b)
-    Fint, F, tmp = ws.v[16], ws.v[17], ws.v[18]
+    Fint, F, tmp = ws.t[8], ws.t[9], ws.v[23]
     for i in range(3):
         F_ext[i], F_con[i], Fint[i] = Fe[i], 0.0, Fi[i]
     for j in range(fo.fx_kind.shape[0]):
@@ -108,19 +129,63 @@ def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no
                     F_con[i] += F[i]
                 else:
                     Fint[i] += F[i]
-    tmatvec3(J, F_ext, ext)
-    tmatvec3(J, Fint, tmp)
-    for i in range(3):
+    tmatvec(J, F_ext, ext)
+    tmatvec(J, Fint, tmp)
+    for i in range(ext.shape[0]):
         ext[i] += Te[i]
         internal[i] = tmp[i] + Ti[i]
 
 
 @njit(cache=True, inline="always")
-def _control(ct, es, xr, xdr, xddr, T, Sh, gh, tau, ws):  # pragma: no cover - compiled
-    """Impedance (Eq. 3) or PD-gravity (Eq. 4) torque on the estimate model [N·m]."""
+def _null_space(ct, J, Mh, Ah, q, v, home, out, ws):  # pragma: no cover - compiled
+    """τ_null = τ₀ − Jᵀ f, τ₀ = K_null(q_home − q) − D_null q̇ (see NullSpacePosture)."""
+    n = q.shape[0]
+    tau0, x0 = ws.v[7], ws.v[8]
+    A3, w3, f3 = ws.s3, ws.t[5], ws.t[6]
+    lam2 = ct.ns_lam * ct.ns_lam
+    for i in range(n):
+        tau0[i] = ct.ns_K[i] * (home[i] - q[i]) - ct.ns_D[i] * v[i]
+    if ct.ns_dynamic:  # A = J M̂⁻¹ Jᵀ + μ I, w = J M̂⁻¹ τ₀, μ = λ² tr(M̂⁻¹)/n
+        X = ws.x3
+        tr = 0.0
+        for i in range(n):
+            tr += Ah[i, i]
+        mu = lam2 * tr / n
+        for i in range(n):  # X = M̂⁻¹ Jᵀ (n, 3) in the first 3 columns
+            for c in range(3):
+                s = 0.0
+                for m in range(n):
+                    s += Ah[i, m] * J[c, m]
+                X[i, c] = s
+        matvec(Ah, tau0, x0)
+        for r in range(3):
+            for c in range(3):
+                s = 0.0
+                for m in range(n):
+                    s += J[r, m] * X[m, c]
+                A3[r, c] = s + (mu if r == c else 0.0)
+        matvec(J, x0, w3)
+    else:  # A = J Jᵀ + λ² I, w = J τ₀
+        for r in range(3):
+            for c in range(3):
+                s = 0.0
+                for m in range(n):
+                    s += J[r, m] * J[c, m]
+                A3[r, c] = s + (lam2 if r == c else 0.0)
+        matvec(J, tau0, w3)
+    solve(A3, w3, f3, ws.lu3)
+    tmatvec(J, f3, out)
+    for i in range(n):
+        out[i] = tau0[i] - out[i]
+
+
+@njit(cache=True, inline="always")
+def _control(ct, Sh, gh, Mh, Ah, xr, xdr, xddr, T, q, v, home, tau, ws):  # pragma: no cover
+    """Impedance (Eq. 3, + τ_null) or PD-gravity (Eq. 4) torque on the estimate model [N·m]."""
     M, Cv, g, x, J, Jdv, xd = T
-    v = ws.v
-    e, F, r, qdd = v[0], v[1], v[2], v[3]
+    n = q.shape[0]
+    e, F, r = ws.t[0], ws.t[1], ws.t[2]
+    qdd, y = ws.v[4], ws.v[5]
     K, D, kind, lam = ct.K, ct.D, ct.kind, ct.lam
     for i in range(3):
         e[i] = xr[i] - x[i]
@@ -128,26 +193,34 @@ def _control(ct, es, xr, xdr, xddr, T, Sh, gh, tau, ws):  # pragma: no cover - c
     for i in range(3):
         F[i] = (K[i, 0] * e[0] + K[i, 1] * e[1] + K[i, 2] * e[2]
                 + D[i, 0] * r[0] + D[i, 1] * r[1] + D[i, 2] * r[2])
-    tmatvec3(J, F, tau)
+    tmatvec(J, F, tau)
     if kind == 1:
-        for i in range(3):
+        for i in range(n):
             tau[i] += gh[i]
         return
     for i in range(3):
         r[i] = xddr[i] - Jdv[i]
     if lam > 0.0:  # damped least squares Jᵀ(JJᵀ + λ²I)⁻¹ r
-        JJt, y = ws.m, v[4]
+        JJt, y3 = ws.s3, ws.t[3]
         for i in range(3):
             for j in range(3):
-                JJt[i, j] = J[i, 0] * J[j, 0] + J[i, 1] * J[j, 1] + J[i, 2] * J[j, 2]
+                s = 0.0
+                for m in range(n):
+                    s += J[i, m] * J[j, m]
+                JJt[i, j] = s
             JJt[i, i] += lam * lam
-        solve3(JJt, r, y, ws.lu)
-        tmatvec3(J, y, qdd)
+        solve(JJt, r, y3, ws.lu3)
+        tmatvec(J, y3, qdd)
     else:
-        solve3(J, r, qdd, ws.lu)
-    matvec3(es.M_hat, qdd, e)
-    for i in range(3):
-        tau[i] = e[i] + (Sh[i] + gh[i] + tau[i])
+        solve(J, r, qdd, ws.lu)
+    matvec(Mh, qdd, y)
+    for i in range(n):
+        tau[i] = y[i] + (Sh[i] + gh[i] + tau[i])
+    if ct.ns:
+        tn = ws.v[6]
+        _null_space(ct, J, Mh, Ah, q, v, home, tn, ws)
+        for i in range(n):
+            tau[i] += tn[i]
 
 
 @njit(cache=True)
@@ -165,7 +238,7 @@ def _network(nn, x, xd, xs, h, out):  # pragma: no cover - compiled
         for c in range(n_in):
             s += xs[c] * W1[j, c]
         h[j] = math.tanh(s + b1[j])
-    for o in range(3):
+    for o in range(W2.shape[0]):
         s = 0.0
         for j in range(W1.shape[0]):
             s += h[j] * W2[o, j]
@@ -179,7 +252,29 @@ def _network(nn, x, xd, xs, h, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline="always")
-def _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, es, hat, nn,
+def _payload_force(J, payload, F, ws):  # pragma: no cover - compiled
+    """Task force F [N] with Jᵀ F = τ_payload (least squares, J Jᵀ F = J τ, for n ≠ 3)."""
+    n = J.shape[1]
+    if n == 3:
+        Jt = ws.s3
+        for i in range(3):
+            for j in range(3):
+                Jt[i, j] = J[j, i]
+        solve(Jt, payload, F, ws.lu3)
+        return
+    A3, w3 = ws.s3, ws.t[7]
+    for r in range(3):
+        for c in range(3):
+            s = 0.0
+            for m in range(n):
+                s += J[r, m] * J[c, m]
+            A3[r, c] = s
+    matvec(J, payload, w3)
+    solve(A3, w3, F, ws.lu3)
+
+
+@njit(cache=True, inline="always")
+def _log(jb, tb, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, Mh, hat, nn,
          nn_out, Nom, rigid, ws):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg].
 
@@ -188,120 +283,137 @@ def _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, 
     """
     M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
     Mn, Cvn, gn, Sh, gh = Nom
-    H = es.M_hat
-    tau_ext, F_e = ws.pay[0], ws.pay[1]
+    n = q.shape[0]
+    tau_ext, F_e = ws.v[20], ws.t[10]
+    for i in range(n):
+        tau_ext[i] = ext[i]
     for i in range(3):
-        tau_ext[i], F_e[i] = ext[i], F_ext[i]
+        F_e[i] = F_ext[i]
     if rigid:
-        payload, Jt, F_pay = ws.pay[2], ws.m, ws.pay[3]
-        for i in range(3):
-            payload[i] = -(((M[i, 0] - Mn[i, 0]) * qdd[0] + (M[i, 1] - Mn[i, 1]) * qdd[1]
-                            + (M[i, 2] - Mn[i, 2]) * qdd[2]) + (Cv[i] - Cvn[i]) + (g[i] - gn[i]))
-            for j in range(3):
-                Jt[i, j] = J[j, i]
-        solve3(Jt, payload, F_pay, ws.lu)
-        for i in range(3):
+        payload, F_pay = ws.v[21], ws.t[11]
+        for i in range(n):
+            s = 0.0
+            for j in range(n):
+                s += (M[i, j] - Mn[i, j]) * qdd[j]
+            payload[i] = -(s + (Cv[i] - Cvn[i]) + (g[i] - gn[i]))
+        _payload_force(J, payload, F_pay, ws)
+        for i in range(n):
             tau_ext[i] = tau_ext[i] + payload[i]
+        for i in range(3):
             F_e[i] = F_e[i] + F_pay[i]
-    for i in range(3):
-        dMq = ((Mn[i, 0] - H[i, 0]) * qdd[0] + (Mn[i, 1] - H[i, 1]) * qdd[1]
-               + (Mn[i, 2] - H[i, 2]) * qdd[2])
+    n_obs = hat.shape[0]
+    for i in range(n):
+        dMq = 0.0
+        for j in range(n):
+            dMq += (Mn[i, j] - Mh[i, j]) * qdd[j]
         tau_int = internal[i] - (fric[i] + dMq + (Cvn[i] - Sh[i]) + (gn[i] - gh[i]))
-        vals = (q[i], v[i], tau[i], tau_ext[i], tau_int, tau_ext[i] + tau_int, x[i], xd[i],
-                xr[i], F_e[i], F_con[i])
-        for s in range(len(vals)):
-            buf[s, row, b, i] = vals[s]
-        n_obs = hat.shape[0]
-        for o in range(n_obs):  # the observers' estimates (n_obs, 3)
-            buf[_HAT + o, row, b, i] = hat[o, i]
+        jb[0, row, b, i], jb[1, row, b, i], jb[2, row, b, i] = q[i], v[i], tau[i]
+        jb[3, row, b, i], jb[4, row, b, i] = tau_ext[i], tau_int
+        jb[5, row, b, i] = tau_ext[i] + tau_int
+        for o in range(n_obs):  # the observers' estimates (n_obs, n)
+            jb[_HAT + o, row, b, i] = hat[o, i]
         if nn.log:  # tau_nn, and tau_ext_hat = tau_hat[sep] − tau_nn
-            buf[_HAT + n_obs, row, b, i] = nn_out[i]
+            jb[_HAT + n_obs, row, b, i] = nn_out[i]
             if nn.sep >= 0:
-                buf[_HAT + n_obs + 1, row, b, i] = hat[nn.sep, i] - nn_out[i]
+                jb[_HAT + n_obs + 1, row, b, i] = hat[nn.sep, i] - nn_out[i]
+    for i in range(3):
+        tb[0, row, b, i], tb[1, row, b, i], tb[2, row, b, i] = x[i], xd[i], xr[i]
+        tb[3, row, b, i], tb[4, row, b, i] = F_e[i], F_con[i]
 
 
 @njit(cache=True, inline="always")
-def _advance(pl, fo, nn, k, b, q, v, T, Nom, tau, logging, buf, row, es, xr, hat, ws):
+def _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, logging, jb, tb, row, xr, hat, ws,
+             rw):
     """Integrate one control period (semi-implicit Euler substeps); log at substep 0."""
-    M, Cv, g, x, J, Jdv, xd = T
-    w, p, substeps = ws.v, pl.p, pl.substeps
-    ext, internal, F_ext, F_con = w[10], w[11], w[12], w[13]
-    fric, rhs, qdd = w[14], w[15], w[19]
+    M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
+    w, substeps = ws.v, pl.substeps
+    n = q.shape[0]
+    ext, internal, fric, rhs, qdd = w[12], w[13], w[14], w[15], w[16]
+    F_ext, F_con = ws.t[4], ws.t[12]
     h = pl.dt / substeps
     for s in range(substeps):
         if s > 0:
-            dynamics(p, q, v, M, Cv, g)
-            kinematics(p, q, v, x, J, Jdv, xd)
+            robot_terms(rp, q, v, T, rw.plant, True)
         _forces(fo, k * substeps + s, b, x, xd, J, ext, internal, F_ext, F_con, ws)
-        _friction(pl, v, fric)
-        for i in range(3):
+        _friction(pl.friction, v, fric)
+        for i in range(n):
             rhs[i] = (tau[i] + ext[i] + internal[i]) - Cv[i] - g[i] - fric[i]
-        solve3(M, rhs, qdd, ws.lu)
+        solve(M, rhs, qdd, ws.lu)
         if s == 0 and logging:
-            _log(buf, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, es,
-                 hat, nn, w[6], Nom, pl.rigid, ws)
-        for i in range(3):
+            _log(jb, tb, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, Mh,
+                 hat, nn, w[3], Nom, pl.rigid, ws)
+        for i in range(n):
             v[i] = v[i] + h * qdd[i]
             q[i] = q[i] + h * v[i]
 
 
 @njit(cache=True)
-def _check(pl, q, v):  # pragma: no cover - compiled
+def _check(lower, upper, q, v):  # pragma: no cover - compiled
     """Divergence code of a state and the offending joint."""
-    for i in range(3):
+    n = q.shape[0]
+    for i in range(n):
         if not (math.isfinite(q[i]) and math.isfinite(v[i])):
             return NON_FINITE, i
-    lower, upper = pl.lower, pl.upper
-    for i in range(3):
+    for i in range(n):
         if q[i] < lower[i] or q[i] > upper[i]:
             return PAST_LIMIT, i
     return OK, 0
 
 
 @njit(cache=True, inline="always")
-def _estimate(pl, es, q, v, M, Cv, g, ws):  # pragma: no cover - compiled
-    """Nominal terms (M_n, C_n v, g_n) and the estimate's Ŝ q̇ = (1 − e) S q̇, ĝ = (1 − e) g.
+def _estimate(pl, es, rn, re, q, v, T, ws, rw):  # pragma: no cover - compiled
+    """Nominal terms (M_n, C_n v, g_n), the estimate's Ŝ q̇ = (1 − e) S q̇, ĝ = (1 − e) g, M̂, M̂⁻¹.
 
     The nominal robot is the plant, or the payload-free robot under a rigid payload; the
-    estimate scales the nominal terms, or those of its own (perturbed, identified) robot.
+    estimate scales the nominal terms, or those of its own (perturbed, identified) robot; M̂
+    is constant or the unscaled M of the robot it scales.
     """
-    Mn, Cvn, gn, Sh, gh = ws.nm, ws.nv[0], ws.nv[1], ws.nv[2], ws.nv[3]
+    M, Cv, g = T[0], T[1], T[2]
+    w = ws.v
+    Mn, Cvn, gn, Sh, gh = ws.m[0], w[17], w[18], w[9], w[10]
     if pl.rigid:
-        dynamics(pl.p_nom, q, v, Mn, Cvn, gn)
+        robot_terms(rn, q, v, (Mn, Cvn, gn, T[3], T[4], T[5], T[6]), rw.nominal, False)
     else:
         Mn, Cvn, gn = M, Cv, g
-    Cs, gs = Cvn, gn
+    Ms, Cs, gs = Mn, Cvn, gn
     if es.own:
-        Cs, gs = ws.nv[4], ws.nv[5]
-        dynamics(es.p, q, v, ws.em, Cs, gs)
+        Ms, Cs, gs = ws.m[1], w[19], w[22]
+        robot_terms(re, q, v, (Ms, Cs, gs, T[3], T[4], T[5], T[6]), rw.estimate, False)
     k = es.k
-    for i in range(3):
+    for i in range(q.shape[0]):
         Sh[i], gh[i] = k * Cs[i], k * gs[i]
-    return Mn, Cvn, gn, Sh, gh
+    if es.const:
+        return Mn, Cvn, gn, Sh, gh, es.M_hat, es.A_hat
+    Ah = ws.m[2]
+    if es.need_inverse:
+        inverse(Ms, Ah, ws.lu)
+    return Mn, Cvn, gn, Sh, gh, Ms, Ah
 
 
 @njit(cache=True, inline="always")
-def _period(pl, es, ct, ob, fo, nn, ref, st, buf, k, b, log_every, T, tau, ws):  # pragma: no cover
+def _period(pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, k, b, log_every, T, tau,
+            ws, rw):  # pragma: no cover
     """One control period of run b; returns the divergence code and joint."""
     q, v, hats, tau_applied = st.q[b], st.v[b], st.hat[:, b], st.tau[b]
-    M, Cv, g, x, J, Jdv, xd = T
-    dynamics(pl.p, q, v, M, Cv, g)
-    kinematics(pl.p, q, v, x, J, Jdv, xd)
-    Nom = _estimate(pl, es, q, v, M, Cv, g, ws)
-    Sh, gh = Nom[3], Nom[4]
+    n = q.shape[0]
+    robot_terms(rp, q, v, T, rw.plant, True)
+    Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(pl, es, rn, re, q, v, T, ws, rw)
+    Nom = (Mn, Cvn, gn, Sh, gh)
     if k > 0 and hats.shape[0] > 0:
-        n_new = ws.v[5]
-        for i in range(3):
+        n_new = ws.v[11]
+        for i in range(n):
             n_new[i] = Sh[i] + gh[i]
-        observe(ob, st, b, q, v, n_new, pl.dt, ws.o, ws.m6)
+        observe(ob, st, b, q, v, n_new, Ah, Mh, es.const, pl.dt, ws.o, ws.om)
     logging = k % log_every == 0
-    learned, nn_out = nn.compensate, ws.v[6]
+    learned, nn_out = nn.compensate, ws.v[3]
+    x, xd = T[3], T[6]
     if learned or (logging and nn.log):
         _network(nn, x, xd, ws.xs, ws.h, nn_out)
     xr = _row(ref.x, k, b)
-    _control(ct, es, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), T, Sh, gh, tau, ws)
+    _control(ct, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), T, q, v,
+             st.home[b], tau, ws)
     comp, saturate, limit = ob.comp, ct.saturate, ct.limit
-    for i in range(3):
+    for i in range(n):
         if not math.isfinite(tau[i]):
             return TORQUE_NON_FINITE, i
         if comp >= 0:
@@ -311,30 +423,39 @@ def _period(pl, es, ct, ob, fo, nn, ref, st, buf, k, b, log_every, T, tau, ws): 
         if saturate:
             tau[i] = min(max(tau[i], -limit[i]), limit[i])
         tau_applied[i] = tau[i]
-    _advance(pl, fo, nn, k, b, q, v, T, Nom, tau, logging, buf, k // log_every, es, xr, hats,
-             ws)
-    return _check(pl, q, v)
+    _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, logging, jb, tb, k // log_every, xr,
+             hats, ws, rw)
+    return _check(pl.lower, pl.upper, q, v)
+
+
+@njit(cache=True)
+def _workspace(nn, n):  # pragma: no cover - compiled
+    e = np.empty
+    return Workspace(e((24, n)), e((13, 3)), e((6, n, n)), e((n, 3)), e((n, 2 * n + 1)), e((3, 7)),
+                     e((3, 3)), e((12, n)), e((10, 2 * n, 2 * n + 1)), e(nn.W1.shape[1]),
+                     e(nn.W1.shape[0]))
 
 
 @njit(cache=True, nogil=True)
-def run_periods(k0, k1, b0, b1, pl, es, ct, ob, fo, nn, ref, st, buf, log_every, status):
+def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, log_every,
+                status):
     """Advance runs [b0, b1) through the periods [k0, k1); divergence codes into ``status``.
 
     Runs only touch their own rows of the state, log and status arrays, and the GIL is
     released, so disjoint run ranges can advance in parallel threads.
     """
-    T = (np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)),
+    n = st.q.shape[1]
+    T = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
          np.empty(3), np.empty(3))
-    tau = np.empty(3)
-    ws = Workspace(np.empty((20, 3)), np.empty((3, 3)), np.empty((3, 4)), np.empty((6, 6, 6)),
-                   np.empty((8, 3)), np.empty(nn.W1.shape[1]), np.empty(nn.W1.shape[0]),
-                   np.empty((3, 3)), np.empty((6, 3)), np.empty((3, 3)), np.empty((4, 3)))
+    tau = np.empty(n)
+    ws = _workspace(nn, n)
+    rw = RobotWork(workspace(rp.rb), workspace(rn.rb), workspace(re.rb))
     for b in range(b0, b1):
         if status[b, 0] != OK:
             continue
         for k in range(k0, k1):
-            code, joint = _period(pl, es, ct, ob, fo, nn, ref, st, buf, k, b, log_every, T, tau,
-                                  ws)
+            code, joint = _period(pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, k, b,
+                                  log_every, T, tau, ws, rw)
             if code != OK:
                 status[b, 0], status[b, 1], status[b, 2] = code, k, joint
                 break

@@ -1,54 +1,75 @@
-"""Small dense linear algebra for the compiled loop (3 × 3 solves, matrix-vector products).
+"""Small dense linear algebra for the compiled loop, for any size (solves, inverses, products).
 
 Written out as loops so that they compile to a few instructions inside the 1 kHz kernel
-(:mod:`phantom_ctrl.sim.kernel`, :mod:`phantom_ctrl.sim.kernel_observers`).
+(:mod:`phantom_ctrl.sim.kernel`, :mod:`phantom_ctrl.sim.kernel_observers`). Scratch arrays are
+passed in: nothing here allocates.
 """
 
 from __future__ import annotations
 
 from numba import njit
 
-__all__ = ["solve3", "matvec3", "tmatvec3", "matvec", "matmul"]
+__all__ = ["solve", "inverse", "matvec", "tmatvec", "matmul"]
 
 
 @njit(cache=True)
-def solve3(A, r, out, a):  # pragma: no cover - compiled
-    """Solve A out = r, A 3 × 3 (LU with partial pivoting, as LAPACK gesv); a: (3, 4) scratch."""
-    for i in range(3):
-        for j in range(3):
+def solve(A, r, out, a):  # pragma: no cover - compiled
+    """Solve A out = r for a square A (n, n) (LU with partial pivoting, as LAPACK gesv).
+
+    ``a`` is (≥ n, ≥ n + 1) scratch; ``out`` may be ``r``.
+    """
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(n):
             a[i, j] = A[i, j]
-        a[i, 3] = r[i]
-    for c in range(3):
+        a[i, n] = r[i]
+    for c in range(n):
         piv = c
-        for i in range(c + 1, 3):
+        for i in range(c + 1, n):
             if abs(a[i, c]) > abs(a[piv, c]):
                 piv = i
         if piv != c:
-            for j in range(4):
+            for j in range(n + 1):
                 a[c, j], a[piv, j] = a[piv, j], a[c, j]
-        for i in range(c + 1, 3):
+        for i in range(c + 1, n):
             f = a[i, c] / a[c, c]
-            for j in range(c + 1, 4):
+            for j in range(c + 1, n + 1):
                 a[i, j] -= f * a[c, j]
-    for i in range(2, -1, -1):
-        s = a[i, 3]
-        for j in range(i + 1, 3):
+    for i in range(n - 1, -1, -1):
+        s = a[i, n]
+        for j in range(i + 1, n):
             s -= a[i, j] * out[j]
         out[i] = s / a[i, i]
 
 
 @njit(cache=True)
-def matvec3(A, x, out):  # pragma: no cover - compiled
-    """The product out = A x for a 3 × 3 A."""
-    for i in range(3):
-        out[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
-
-
-@njit(cache=True)
-def tmatvec3(A, x, out):  # pragma: no cover - compiled
-    """The product out = Aᵀ x (Jᵀ F)."""
-    for i in range(3):
-        out[i] = A[0, i] * x[0] + A[1, i] * x[1] + A[2, i] * x[2]
+def inverse(A, out, a):  # pragma: no cover - compiled
+    """Out = A⁻¹ for a square A (n, n) (Gauss–Jordan with partial pivoting); a: (n, 2n) scratch."""
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(n):
+            a[i, j] = A[i, j]
+            a[i, n + j] = 1.0 if i == j else 0.0
+    for c in range(n):
+        piv = c
+        for i in range(c + 1, n):
+            if abs(a[i, c]) > abs(a[piv, c]):
+                piv = i
+        if piv != c:
+            for j in range(2 * n):
+                a[c, j], a[piv, j] = a[piv, j], a[c, j]
+        d = 1.0 / a[c, c]
+        for j in range(2 * n):
+            a[c, j] *= d
+        for i in range(n):
+            if i != c:
+                f = a[i, c]
+                if f != 0.0:
+                    for j in range(c, 2 * n):
+                        a[i, j] -= f * a[c, j]
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = a[i, n + j]
 
 
 @njit(cache=True)
@@ -59,6 +80,16 @@ def matvec(A, x, out):  # pragma: no cover - compiled
         for j in range(A.shape[1]):
             s += A[i, j] * x[j]
         out[i] = s
+
+
+@njit(cache=True)
+def tmatvec(A, x, out):  # pragma: no cover - compiled
+    """The product out = Aᵀ x for any small A (m, n) (e.g. Jᵀ F)."""
+    for j in range(A.shape[1]):
+        s = 0.0
+        for i in range(A.shape[0]):
+            s += A[i, j] * x[i]
+        out[j] = s
 
 
 @njit(cache=True)

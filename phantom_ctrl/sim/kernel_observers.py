@@ -1,162 +1,258 @@
-"""The four observers of the paper (NDOB, GMO, ESO, DKF) as compiled per-run updates.
+"""The observers (NDOB, GMO, ESO, position ESO, DKF, SMO) as compiled per-run updates, any n.
 
-Each function advances one observer of run b by one period, exactly as its NumPy class in
-:mod:`phantom_ctrl.observers` does for a constant M̂ (the only case the compiled loop
-lowers), and writes τ̂_dist [N·m] into its row of ``st.hat``. They share the estimate's
-n = Ŝ q̇ + ĝ at the previous and the new sample (``n_prev``, ``n_new``) and the trapezoidal
-model acceleration ā = M̂⁻¹ (τ_{k-1} − ½(n_prev + n_new)) of
-:class:`~phantom_ctrl.observers.acceleration.ModelAcceleration`. Parameters (``ob``) and
-states (``st``) are the namedtuples of :mod:`phantom_ctrl.sim.lowering`.
+Each function advances one observer of run b by one period, as its class in
+:mod:`phantom_ctrl.observers` does, and writes τ̂_dist [N·m] into its row of ``st.hat``. They
+share the estimate's n = Ŝ q̇ + ĝ at the previous and the new sample and the trapezoidal
+interval averages of :class:`~phantom_ctrl.observers.acceleration.ModelAcceleration`,
+
+    Ā = ½(M̂_{k-1}⁻¹ + M̂_k⁻¹),  ā = ½[M̂_{k-1}⁻¹(τ − n_{k-1}) + M̂_k⁻¹(τ − n_k)],  δ = a_k − a_{k-1},
+
+formed once per period (:func:`observe`) for a constant or a configuration-dependent M̂.
+Parameters (``ob``) and states (``st``) are the namedtuples of :mod:`phantom_ctrl.sim.lowering`.
 """
 
 from __future__ import annotations
 
+import math
+
 from numba import njit
 
-from phantom_ctrl.sim.kernel_linalg import matmul, matvec, solve3
+from phantom_ctrl.sim.kernel_linalg import inverse, matmul, matvec, solve
 
-__all__ = ["observe", "NDOB", "GMO", "ESO", "ESO_POSITION", "DKF"]
+__all__ = ["observe", "NDOB", "GMO", "ESO", "ESO_POSITION", "DKF", "SMO", "N_KINDS"]
 
-NDOB, GMO, ESO, ESO_POSITION, DKF = 0, 1, 2, 3, 4
-
-
-@njit(cache=True)
-def _model_acc(A, tau, n_prev, n_new, w, out):  # pragma: no cover - compiled
-    """ā = A (τ − ½(n_prev + n_new)) [rad/s²] (w: scratch)."""
-    for i in range(3):
-        w[i] = tau[i] - 0.5 * (n_prev[i] + n_new[i])
-    matvec(A, w, out)
+NDOB, GMO, ESO, ESO_POSITION, DKF, SMO = 0, 1, 2, 3, 4, 5
+N_KINDS = 6
 
 
 @njit(cache=True, inline="always")
-def _ndob(ob, st, b, v, tau, n_prev, n_new, dt, ws):  # pragma: no cover - compiled
+def _ndob(ob, st, b, v, tau, n_prev, n_new, Abar, abar, dt, ws, wm):  # pragma: no cover
     """NDOB, Eq. (7): z_k from z_{k-1} (explicit or implicit Euler), τ̂ = z + Y q̇."""
-    # fields are read into locals once: each read of a tuple field costs a reference count
-    w, a_bar, f, p = ws[0], ws[1], ws[2], ws[3]
+    n = v.shape[0]
+    w, a_own, f, p, La = ws[0], ws[1], ws[2], ws[3], ws[4]
     z, p_prev, hat = st.nd_z[b], st.nd_p[b], st.hat[ob.slot[NDOB], b]
     Y, explicit = ob.nd_Y, ob.nd_explicit
-    _model_acc(ob.nd_A, tau, n_prev, n_new, w, a_bar)
-    matvec(Y, a_bar, f)
+    if ob.nd_own:  # the observer's own constant M̂
+        for i in range(n):
+            w[i] = tau[i] - 0.5 * (n_prev[i] + n_new[i])
+        matvec(ob.nd_A, w, a_own)
+        abar = a_own
+    L = ob.nd_L
+    if not ob.nd_fixed:  # L̄ = Y Ā, with the configuration-dependent M̂
+        L = wm[0][:n, :n]
+        matmul(Y, Abar, L, False)
+    matvec(Y, abar, f)
     matvec(Y, v, p)
-    for i in range(3):
+    for i in range(n):
         w[i] = z[i] + p_prev[i] if explicit else p[i]
-    matvec(ob.nd_L, w, a_bar)
-    for i in range(3):
-        w[i] = z[i] - dt * f[i] - dt * a_bar[i]
+    matvec(L, w, La)
+    for i in range(n):
+        w[i] = z[i] - dt * f[i] - dt * La[i]
     if explicit:
-        for i in range(3):
+        for i in range(n):
             z[i] = w[i]
-    else:
+    elif ob.nd_fixed:
         matvec(ob.nd_W, w, z)
-    for i in range(3):
+    else:  # (I + h L̄) z = w
+        IL = wm[1][:n, :n]
+        for i in range(n):
+            for j in range(n):
+                IL[i, j] = (1.0 if i == j else 0.0) + dt * L[i, j]
+        solve(IL, w, z, wm[2])
+    for i in range(n):
         p_prev[i] = p[i]
         hat[i] = z[i] + p[i]
 
 
 @njit(cache=True, inline="always")
-def _gmo(ob, st, b, v, tau, n_prev, n_new, dt, ws):  # pragma: no cover - compiled
-    """GMO (general form): r_k = a r_{k-1} + (1 − a)[M̂ Δq̇/h − τ + ½(n_prev + n_new)]."""
+def _gmo(ob, st, b, v, tau, n_prev, n_new, M_new, dt, ws):  # pragma: no cover - compiled
+    """GMO (general form): r_k = a r_{k-1} + (1 − a)[½(M̂_k + M̂_{k-1})Δq̇/h − τ + n̄]."""
+    n = v.shape[0]
     dv, dp = ws[0], ws[1]
-    v_prev, hat, a = st.gm_v[b], st.hat[ob.slot[GMO], b], ob.gm_a
-    for i in range(3):
+    v_prev, M_prev, hat, a = st.gm_v[b], st.gm_M[b], st.hat[ob.slot[GMO], b], ob.gm_a
+    for i in range(n):
         dv[i] = v[i] - v_prev[i]
-    matvec(ob.gm_M, dv, dp)
-    for i in range(3):
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += 0.5 * (M_new[i, j] + M_prev[i, j]) * dv[j]
+        dp[i] = s
+    for i in range(n):
         x = dp[i] / dt - tau[i] + 0.5 * (n_new[i] + n_prev[i])
         hat[i] = a[i] * hat[i] + (1.0 - a[i]) * x
         v_prev[i] = v[i]
+        for j in range(n):
+            M_prev[i, j] = M_new[i, j]
+
+
+@njit(cache=True, inline="always")
+def _smo(ob, st, b, v, tau, n_prev, n_new, M_new, dt):  # pragma: no cover - compiled
+    """Super-twisting momentum observer: P += h x, σ = P − P̂, r = ζ + K1σ + S1√|σ| sgn σ."""
+    n = v.shape[0]
+    v_prev, M_prev, P, Ph, zeta = st.sm_v[b], st.sm_M[b], st.sm_P[b], st.sm_Ph[b], st.sm_z[b]
+    hat, K1, K2, S1, S2 = st.hat[ob.slot[SMO], b], ob.sm_K1, ob.sm_K2, ob.sm_S1, ob.sm_S2
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += 0.5 * (M_new[i, j] + M_prev[i, j]) * (v[j] - v_prev[j])
+        x = s / dt - tau[i] + 0.5 * (n_new[i] + n_prev[i])
+        P[i] = P[i] + dt * x
+    for i in range(n):
+        sigma = P[i] - Ph[i]
+        sgn = 1.0 if sigma > 0.0 else (-1.0 if sigma < 0.0 else 0.0)
+        r = zeta[i] + K1[i] * sigma + S1[i] * math.sqrt(abs(sigma)) * sgn
+        Ph[i] = Ph[i] + dt * r
+        zeta[i] = zeta[i] + dt * (K2[i] * sigma + S2[i] * sgn)
+        hat[i] = r
+        v_prev[i] = v[i]
+        for j in range(n):
+            M_prev[i, j] = M_new[i, j]
 
 
 @njit(cache=True)
-def _eso(Phi, Gamma, gain, A, M, z, meas, tau, n_prev, n_new, dt, hat, ws):  # pragma: no cover
+def _eso(Phi, Gamma, gain, M, z, meas, abar, delta, dt, hat, f):  # pragma: no cover - compiled
     """Linear ESO of order 2 (measures q̇) or 3 (measures q), per joint; τ̂ = M̂ f̂."""
-    w, a_bar, delta, zb, f = ws[0], ws[1], ws[2], ws[3], ws[4]
-    order = Phi.shape[0]
-    _model_acc(A, tau, n_prev, n_new, w, a_bar)
-    if order == 3:
-        for i in range(3):
-            w[i] = n_prev[i] - n_new[i]
-        matvec(A, w, delta)
-    for j in range(3):
+    n, order = meas.shape[0], Phi.shape[0]
+    zb0, zb1, zb2 = 0.0, 0.0, 0.0
+    for j in range(n):
+        zj = z[j]
         for i in range(order):
             s = 0.0
             for m in range(order):
-                s += z[j, m] * Phi[i, m]
-            zb[i] = s + a_bar[j] * Gamma[i]
+                s += zj[m] * Phi[i, m]
+            s += abar[j] * Gamma[i]
+            if i == 0:
+                zb0 = s
+            elif i == 1:
+                zb1 = s
+            else:
+                zb2 = s
         if order == 3:  # position row: ∫∫a over the period = h²/2 (ā − δ/6)
-            zb[0] -= (dt * dt / 12.0) * delta[j]
-        err = meas[j] - zb[0]
-        for i in range(order):
-            z[j, i] = zb[i] + err * gain[j, i]
-        f[j] = z[j, order - 1]
+            zb0 -= (dt * dt / 12.0) * delta[j]
+        err = meas[j] - zb0
+        zj[0] = zb0 + err * gain[j, 0]
+        zj[1] = zb1 + err * gain[j, 1]
+        if order == 3:
+            zj[2] = zb2 + err * gain[j, 2]
+        f[j] = zj[order - 1]
     matvec(M, f, hat)
 
 
 @njit(cache=True, inline="always")
-def _dkf(ob, st, b, v, tau, n_prev, n_new, dt, ws, wm):  # pragma: no cover - compiled
-    """Kalman filter on [q̇; τ_dist] (6 states), velocity measured; τ̂ = x[3:]."""
-    w, a_bar, e, col = ws[0], ws[1], ws[2], ws[3]
-    xp, Pp, T, K, S, lu = ws[4], wm[0], wm[1], wm[2], wm[3][:3, :3], wm[4][:3, :4]
-    x, P, F, Q, R = st.dk_x[b], st.dk_P[b], ob.dk_F, ob.dk_Q, ob.dk_R
-    _model_acc(ob.dk_A, tau, n_prev, n_new, w, a_bar)
+def _dkf(ob, st, b, v, abar, Abar, M_new, const, dt, ws, wm):  # pragma: no cover - compiled
+    """Kalman filter on [q̇; τ_dist] (2n states), velocity measured; τ̂ = x[n:]."""
+    n = v.shape[0]
+    m2 = 2 * n
+    xp, e = wm[9][0, :m2], ws[1]
+    x, P = st.dk_x[b], st.dk_P[b]
+    Pp, T, K, IKC = wm[0][:m2, :m2], wm[1][:m2, :m2], wm[2][:m2, :n], wm[3][:m2, :m2]
+    Sinv, scratch = wm[4][:n, :n], wm[5]
+    F, Q = ob.dk_F, ob.dk_Q
+    if not const:  # F = [[I, hĀ], [0, I]], Q = diag(q_p, M̂ diag(ω⁴h²r) M̂ᵀ) at this sample
+        F, Q = wm[6][:m2, :m2], wm[7][:m2, :m2]
+        for i in range(m2):
+            for j in range(m2):
+                F[i, j] = 1.0 if i == j else 0.0
+                Q[i, j] = 0.0
+        for i in range(n):
+            Q[i, i] = ob.dk_qp[i]
+            for j in range(n):
+                F[i, n + j] = dt * Abar[i, j]
+                s = 0.0
+                for k in range(n):
+                    s += M_new[i, k] * ob.dk_w[k] * M_new[j, k]
+                Q[n + i, n + j] = s
     matvec(F, x, xp)
-    for i in range(3):
-        xp[i] += dt * a_bar[i]
+    for i in range(n):
+        xp[i] += dt * abar[i]
     matmul(F, P, T, False)
     matmul(T, F, Pp, True)
-    for i in range(6):
-        for j in range(6):
+    for i in range(m2):
+        for j in range(m2):
             Pp[i, j] += Q[i, j]
-    for i in range(3):
-        for j in range(3):
-            S[i, j] = Pp[i, j] + R[i, j]
-    for j in range(6):  # K = (S⁻¹ P_pred[:3, :])ᵀ, (6, 3)
-        solve3(S, Pp[:3, j], col, lu)
-        for i in range(3):
-            K[j, i] = col[i]
-    _dkf_correct(ob.dk_r, x, P, xp, Pp, K, T, v, e, wm[5])
-    hat = st.hat[ob.slot[DKF], b]
-    for i in range(3):
-        hat[i] = x[3 + i]
-
-
-@njit(cache=True, inline="always")
-def _dkf_correct(r, x, P, xp, Pp, K, T, v, e, ws_ikc):  # pragma: no cover - compiled
-    """X = x_pred + K (q̇ − x_pred[:3]); Joseph form P = (I − KC) P_pred (I − KC)ᵀ + K R Kᵀ."""
-    for i in range(3):
+    S = T[:n, :n]
+    for i in range(n):
+        for j in range(n):
+            S[i, j] = Pp[i, j] + ob.dk_R[i, j]
+    inverse(S, Sinv, scratch)
+    for j in range(m2):  # K = (S⁻¹ P_pred[:n, :])ᵀ, (2n, n)
+        for i in range(n):
+            s = 0.0
+            for m in range(n):
+                s += Sinv[i, m] * Pp[m, j]
+            K[j, i] = s
+    for i in range(n):
         e[i] = v[i] - xp[i]
-    for i in range(6):
-        x[i] = xp[i] + K[i, 0] * e[0] + K[i, 1] * e[1] + K[i, 2] * e[2]
-    IKC = ws_ikc
-    for i in range(6):
-        for j in range(6):
-            IKC[i, j] = (1.0 if i == j else 0.0) - (K[i, j] if j < 3 else 0.0)
+    for i in range(m2):
+        s = 0.0
+        for j in range(n):
+            s += K[i, j] * e[j]
+        x[i] = xp[i] + s
+    for i in range(m2):  # Joseph form P = (I − KC) P_pred (I − KC)ᵀ + K R Kᵀ
+        for j in range(m2):
+            IKC[i, j] = (1.0 if i == j else 0.0) - (K[i, j] if j < n else 0.0)
     matmul(IKC, Pp, T, False)
     matmul(T, IKC, P, True)
-    for i in range(6):
-        for j in range(6):
-            P[i, j] += (K[i, 0] * r[0] * K[j, 0] + K[i, 1] * r[1] * K[j, 1]
-                        + K[i, 2] * r[2] * K[j, 2])
-    for i in range(6):
-        for j in range(i + 1, 6):
+    r = ob.dk_r
+    for i in range(m2):
+        for j in range(m2):
+            s = 0.0
+            for m in range(n):
+                s += K[i, m] * r[m] * K[j, m]
+            P[i, j] += s
+    for i in range(m2):
+        for j in range(i + 1, m2):
             P[i, j] = P[j, i] = 0.5 * (P[i, j] + P[j, i])
+    hat = st.hat[ob.slot[DKF], b]
+    for i in range(n):
+        hat[i] = x[n + i]
 
 
 @njit(cache=True, inline="always")
-def observe(ob, st, b, q, v, n_new, dt, ws, wm):  # pragma: no cover - compiled
-    """Update every enabled observer of run b with the torque of the last period."""
-    tau, n_prev, slot = st.tau[b], st.n[b], ob.slot
+def observe(ob, st, b, q, v, n_new, A_new, M_new, const, dt, ws, wm):  # pragma: no cover
+    """Update every enabled observer of run b with the torque of the last period.
+
+    ``A_new`` = M̂_k⁻¹ and ``M_new`` = M̂_k at the new sample; ``const``: M̂ does not change.
+    """
+    n = q.shape[0]
+    tau, n_prev, A_prev, slot = st.tau[b], st.n[b], st.A[b], ob.slot
+    abar, delta, w, a_prev = ws[8], ws[9], ws[10], ws[11]
+    Abar = wm[8][:n, :n]
+    if const:  # ā = A (τ − ½(n_prev + n_new)), δ = A (n_prev − n_new)
+        for i in range(n):
+            w[i] = tau[i] - 0.5 * (n_prev[i] + n_new[i])
+        matvec(A_new, w, abar)
+        for i in range(n):
+            w[i] = n_prev[i] - n_new[i]
+        matvec(A_new, w, delta)
+        Abar = A_new
+    else:
+        for i in range(n):
+            w[i] = tau[i] - n_prev[i]
+        matvec(A_prev, w, a_prev)
+        for i in range(n):
+            w[i] = tau[i] - n_new[i]
+        matvec(A_new, w, delta)
+        for i in range(n):
+            abar[i] = 0.5 * (a_prev[i] + delta[i])
+            delta[i] = delta[i] - a_prev[i]
+            for j in range(n):
+                Abar[i, j] = 0.5 * (A_prev[i, j] + A_new[i, j])
     if slot[NDOB] >= 0:
-        _ndob(ob, st, b, v, tau, n_prev, n_new, dt, ws)
+        _ndob(ob, st, b, v, tau, n_prev, n_new, Abar, abar, dt, ws, wm)
     if slot[GMO] >= 0:
-        _gmo(ob, st, b, v, tau, n_prev, n_new, dt, ws)
+        _gmo(ob, st, b, v, tau, n_prev, n_new, M_new, dt, ws)
     if slot[ESO] >= 0:
-        _eso(ob.es_Phi, ob.es_Gamma, ob.es_gain, ob.es_A, ob.es_M, st.es_z[b], v, tau,
-             n_prev, n_new, dt, st.hat[slot[ESO], b], ws)
+        _eso(ob.es_Phi, ob.es_Gamma, ob.es_gain, M_new, st.es_z[b], v, abar, delta, dt,
+             st.hat[slot[ESO], b], ws[0])
     if slot[ESO_POSITION] >= 0:
-        _eso(ob.ep_Phi, ob.ep_Gamma, ob.ep_gain, ob.ep_A, ob.ep_M, st.ep_z[b], q, tau,
-             n_prev, n_new, dt, st.hat[slot[ESO_POSITION], b], ws)
+        _eso(ob.ep_Phi, ob.ep_Gamma, ob.ep_gain, M_new, st.ep_z[b], q, abar, delta, dt,
+             st.hat[slot[ESO_POSITION], b], ws[0])
     if slot[DKF] >= 0:
-        _dkf(ob, st, b, v, tau, n_prev, n_new, dt, ws, wm)
-    for i in range(3):
+        _dkf(ob, st, b, v, abar, Abar, M_new, const, dt, ws, wm)
+    if slot[SMO] >= 0:
+        _smo(ob, st, b, v, tau, n_prev, n_new, M_new, dt)
+    for i in range(n):
         n_prev[i] = n_new[i]
+        for j in range(n):
+            A_prev[i, j] = A_new[i, j]

@@ -1,9 +1,10 @@
-"""Which simulations have a compiled form, and their observer and disturbances as arrays.
+"""Which simulations have a compiled form, and their components as plain arrays.
 
 :func:`unsupported_reason` names the first component of a
 :class:`~phantom_ctrl.sim.engine.Simulation` that the compiled loop cannot run (None if it can
-run all of them); :func:`lower_observer` and :func:`lower_disturbances` turn the supported
-components into the plain arrays the kernel takes. See :mod:`phantom_ctrl.sim.compiled`.
+run all of them); :func:`robot_arrays`, :func:`lower_observers`, :func:`lower_network` and
+:func:`lower_disturbances` turn the supported components into the plain arrays the kernel
+takes. See :mod:`phantom_ctrl.sim.compiled`.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from phantom_ctrl.controllers.compensation import (
     NoCompensation,
     ObserverCompensation,
 )
-from phantom_ctrl.controllers.impedance import ImpedanceController
+from phantom_ctrl.controllers.impedance import DEFAULT_SINGULAR_DAMPING, ImpedanceController
 from phantom_ctrl.controllers.pd_gravity import PDGravityController
 from phantom_ctrl.disturbances.fourier_force import FourierForce
 from phantom_ctrl.disturbances.human import HumanForce
@@ -30,22 +31,28 @@ from phantom_ctrl.disturbances.virtual_fixture import Box, HalfSpace
 from phantom_ctrl.errors import ModelError, ShapeError
 from phantom_ctrl.learning.bayesian import BayesianMLPRegressor
 from phantom_ctrl.learning.features import FEATURES, FeatureRegressor
+from phantom_ctrl.model import rbd_kernels
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.observers.dkf import DisturbanceKalmanFilter
 from phantom_ctrl.observers.eso import ExtendedStateObserver, PositionExtendedStateObserver
 from phantom_ctrl.observers.gmo import GeneralizedMomentumObserver
 from phantom_ctrl.observers.ndob import NonlinearDisturbanceObserver, check_explicit_stable
-from phantom_ctrl.sim.kernel_observers import DKF, ESO, ESO_POSITION, GMO, NDOB
+from phantom_ctrl.observers.smo import SlidingModeMomentumObserver
+from phantom_ctrl.sim.kernel_observers import DKF, ESO, ESO_POSITION, GMO, N_KINDS, NDOB, SMO
 
-__all__ = ["unsupported_reason", "closed_form", "closed_forms", "lower_observers",
-           "lower_disturbances", "lower_network", "initial_state", "ClosedForms", "ObserverSet",
-           "ForceArrays", "RunState", "NetworkArrays"]
+__all__ = ["unsupported_reason", "robot_forms", "robot_arrays", "lower_observers",
+           "lower_disturbances", "lower_network", "initial_state", "RobotForms", "RobotArrays",
+           "ObserverSet", "ForceArrays", "RunState", "NetworkArrays"]
 
-# slot[kind] = row of the observer's estimate in ``hat`` (−1: absent); comp = row compensated
-ObserverSet = namedtuple("ObserverSet", "slot comp nd_explicit nd_Y nd_A nd_L nd_W gm_a gm_M "
-                         "es_Phi es_Gamma es_gain es_A es_M ep_Phi ep_Gamma ep_gain ep_A ep_M "
-                         "dk_A dk_F dk_Q dk_R dk_r")
-RunState = namedtuple("RunState", "q v tau n hat nd_z nd_p gm_v es_z ep_z dk_x dk_P")
+# kind PHANTOM: the closed form with parameters p; RIGID_BODY: the rigid-body arrays rb
+RobotArrays = namedtuple("RobotArrays", "kind p rb")
+# slot[kind] = row of the observer's estimate in ``hat`` (−1: absent); comp = row compensated;
+# nd_own: the NDOB has its own constant M̂; nd_fixed: L and W are constant (precomputed)
+ObserverSet = namedtuple("ObserverSet", "slot comp nd_explicit nd_own nd_fixed nd_Y nd_A nd_L "
+                         "nd_W gm_a es_Phi es_Gamma es_gain ep_Phi ep_Gamma ep_gain dk_F dk_Q "
+                         "dk_R dk_r dk_qp dk_w sm_K1 sm_K2 sm_S1 sm_S2")
+RunState = namedtuple("RunState", "q v tau n A hat home nd_z nd_p gm_v gm_M es_z ep_z dk_x dk_P "
+                                  "sm_v sm_M sm_P sm_Ph sm_z")
 # a learned τ_int model on [x, ẋ]: used as compensation and/or logged (tau_nn, and
 # tau_ext_hat = tau_hat[sep] − tau_nn when there is an observer)
 # features: input blocks by FEATURES index (x, xdot, tanh(xdot / v0)), 3 columns each
@@ -54,45 +61,80 @@ NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features v0 dire
 # fixtures: kind 0 half-space (fx_a = unit normal, fx_off = p·n), kind 1 box (fx_a, fx_b = corners)
 ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fx_kind fx_a fx_b fx_off "
                                         "fx_k fx_d fx_external")
-# PhantomAnalyticModel of the plant, the payload-free robot and the estimate's own robot
-ClosedForms = namedtuple("ClosedForms", "plant nominal estimate")
+# the compiled forms (RobotArrays) of the plant, the payload-free robot and the estimate's robot
+RobotForms = namedtuple("RobotForms", "plant nominal estimate")
 _TIME_FORCES = (PayloadWeight, FourierForce, HumanForce)
 _LOWERED = _TIME_FORCES + (JointTorque, HalfSpace, Box)
 
 
-def closed_forms(sim: Any) -> ClosedForms:
-    """The closed forms of the plant, the payload-free robot and the estimate's own robot.
+def _dummy_rigid_body() -> rbd_kernels.RigidBodyArrays:
+    """A one-joint placeholder for the unused rigid-body slot of a closed-form robot."""
+    eye = np.eye(3)
+    body = rbd_kernels.pack_body([0.0, 0.0, 1.0], eye, np.zeros(3), [1.0], np.zeros(3), eye, [0.0])
+    frame = rbd_kernels.pack_frame(np.zeros(3), eye, np.zeros(3), eye, np.zeros(3))
+    return rbd_kernels.RigidBodyArrays(np.array([[-1, 0]]), body, np.eye(1), frame, True, 0)
 
-    A variant model (rigid payload, perturbed or identified estimate) is fitted once here;
-    an absent model, or one that does not follow the Phantom closed form, is None.
+
+def robot_arrays(robot: Any, closed_form: bool) -> RobotArrays | None:
+    """A robot's compiled form (RobotArrays), or None if it has none.
+
+    The PHANToM closed form if the robot follows it (and ``closed_form``), else its
+    rigid-body arrays (verified against Pinocchio).
     """
+    from phantom_ctrl.model.compiled_robot import CompiledRobotModel, rigid_body_arrays
     from phantom_ctrl.model.phantom_analytic import PhantomAnalyticModel
 
-    rigid = sim.nominal is not None
-    plant = (closed_form(sim.plant) if rigid
-             else sim.plant if isinstance(sim.plant, PhantomAnalyticModel) else None)
-    nominal = closed_form(sim.nominal) if rigid else plant
+    if isinstance(robot, PhantomAnalyticModel):
+        return RobotArrays(0, robot.parameter_vector, _dummy_rigid_body())
+    if closed_form and robot.nv == 3:
+        try:
+            p = PhantomAnalyticModel(robot).parameter_vector
+            return RobotArrays(0, p, _dummy_rigid_body())
+        except ModelError:
+            pass
+    try:
+        rb = robot.arrays if isinstance(robot, CompiledRobotModel) else rigid_body_arrays(robot)
+    except ModelError:
+        return None
+    return RobotArrays(1, np.zeros(10), rb)
+
+
+def robot_forms(sim: Any, strict: bool = False) -> RobotForms | None:
+    """The compiled forms of the plant, the payload-free robot and the estimate's own robot.
+
+    The plant must be a compiled backend (closed-form PHANToM or compiled rigid body); a
+    Pinocchio-backend plant is compiled only when ``strict`` (``sim.engine: compiled``).
+    Variants (rigid payload, perturbed or identified estimate) follow the plant's form.
+    Returns None when the plant (or a variant) has no compiled form.
+    """
+    from phantom_ctrl.model.compiled_robot import CompiledRobotModel
+    from phantom_ctrl.model.phantom_analytic import PhantomAnalyticModel
+
+    top = sim.nominal if sim.nominal is not None else sim.plant
+    if not strict and not isinstance(top, (PhantomAnalyticModel, CompiledRobotModel)):
+        return None
+    closed = isinstance(top, PhantomAnalyticModel) or (strict and top.nv == 3)
+    plant = robot_arrays(sim.plant, closed)
+    nominal = plant if sim.nominal is None else robot_arrays(sim.nominal, closed)
     own = sim.estimate.robot
-    return ClosedForms(plant, nominal, None if own is None else closed_form(own))
+    estimate = None if own is None else robot_arrays(own, closed)
+    if plant is None or nominal is None or (own is not None and estimate is None):
+        return None
+    return RobotForms(plant, nominal, estimate)
 
 
-def unsupported_reason(sim: Any, forms: ClosedForms | None = None) -> str | None:
+def unsupported_reason(sim: Any, forms: RobotForms | None, strict: bool = False) -> str | None:
     """Why ``sim`` cannot run on the compiled loop, or None if it can."""
     if importlib.util.find_spec("numba") is None:
         return "numba is not installed"
-    forms = closed_forms(sim) if forms is None else forms
-    rigid = sim.nominal is not None
+    if forms is None:
+        if not strict:
+            return ("robot.backend: pinocchio evaluates every term with Pinocchio (set "
+                    "robot.backend: auto or compiled)")
+        return "the robot (or a model variant of it) has joints the compiled terms do not model"
     checks = (
-        (not rigid and forms.plant is None,
-         "the robot is not the closed-form Phantom (set robot.backend: analytic)"),
-        (rigid and (forms.plant is None or forms.nominal is None),
-         "the robot with its rigid payload does not follow the Phantom closed form"),
         (sim.settings.integrator != "semi_implicit_euler", "only semi-implicit Euler is compiled"),
-        (sim.estimate.M_hat is None,
-         "only a constant M_hat is compiled (estimate.mass_matrix)"),
-        (sim.estimate.robot is not None and forms.estimate is None,
-         "the estimate robot does not follow the Phantom closed form"),
-        (sim.friction is not None and type(sim.friction) is not StribeckFriction,
+        (sim.friction is not None and not isinstance(sim.friction, StribeckFriction),
          "friction must be StribeckFriction"),
     )
     for failed, why in checks:
@@ -102,23 +144,9 @@ def unsupported_reason(sim: Any, forms: ClosedForms | None = None) -> str | None
             or _network_reason(sim))
 
 
-def closed_form(robot: Any) -> Any:
-    """The robot as a PhantomAnalyticModel (fitted and verified), or None if it is not one."""
-    from phantom_ctrl.model.phantom_analytic import PhantomAnalyticModel
-
-    if isinstance(robot, PhantomAnalyticModel):
-        return robot
-    try:
-        return PhantomAnalyticModel(robot)
-    except ModelError:
-        return None
-
-
 def _controller_reason(sim: Any) -> str | None:
     c = sim.controller
-    if type(c) is ImpedanceController:
-        return None if c.null_space is None else "the null-space posture term is not compiled"
-    if type(c) is PDGravityController:
+    if type(c) in (ImpedanceController, PDGravityController):
         return None
     return f"controller {type(c).__name__} is not compiled"
 
@@ -127,6 +155,8 @@ def _observer_reason(sim: Any) -> str | None:
     for name, o in sim.observers.items():
         if type(o) not in _OBSERVERS:
             return f"observer {name!r} ({type(o).__name__}) is not compiled"
+        if type(o) is GeneralizedMomentumObserver and o.christoffel:
+            return f"observer {name!r}: the Christoffel form of the GMO is not compiled"
     comp = sim.compensation
     if type(comp) in (NoCompensation, LearnedCompensation) or (
         type(comp) is ObserverCompensation and comp.observer in sim.observers
@@ -154,19 +184,21 @@ def _network_reason(sim: Any) -> str | None:
     models = _learned_models(sim)
     if len({id(m) for m in models}) > 1:
         return "two different learned models are evaluated in Python"
+    n = sim.plant.nv
     for model in models[:1]:
         m, features, _ = _network_and_features(model)
-        if not isinstance(m, BayesianMLPRegressor) or not hasattr(m, "_w"):
+        if not isinstance(m, BayesianMLPRegressor) or not m.is_fitted:
             return (f"the learned model {type(m).__name__} is evaluated in Python (only the "
                     "fitted fNN/cNN of phantom_ctrl.learning are compiled)")
-        if m.n_features_in_ != 3 * len(features) or m.n_outputs_ != 3 or m._y_1d:
-            return "the learned model does not map its [x, ẋ] features to τ_int (3)"
+        if m.n_features_in_ != 3 * len(features) or m.n_outputs_ != n or m.single_output:
+            return f"the learned model does not map its [x, ẋ] features to τ_int ({n})"
     return None
 
 
 def lower_network(sim: Any) -> Any:
     """The learned model as NetworkArrays (zeros when there is none)."""
     models = _learned_models(sim)
+    n = sim.plant.nv
     compensate = type(sim.compensation) is LearnedCompensation
     log = sim.residual_model is not None
     names = list(sim.observers)
@@ -174,14 +206,14 @@ def lower_network(sim: Any) -> Any:
     if not models:
         z = np.zeros
         return NetworkArrays(False, False, -1, np.zeros(2, dtype=np.int64), 1.0, False, z(6),
-                             z(6), z((1, 6)), z(1), z((3, 1)), z(3), z((3, 6)), z(3), z(3))
+                             z(6), z((1, 6)), z(1), z((n, 1)), z(n), z((n, 6)), z(n), z(n))
     inner, features, v0 = _network_and_features(models[0])
     net = inner.tanh_network()
     codes = np.array([FEATURES.index(f) for f in features], dtype=np.int64)
     direct = net.W_direct is not None
     return NetworkArrays(compensate, log, sep, codes, v0, direct, net.x_offset, net.x_gain,
                          net.W1, net.b1, net.W2, net.b2,
-                         net.W_direct if direct else np.zeros((3, net.W1.shape[1])),
+                         net.W_direct if direct else np.zeros((n, net.W1.shape[1])),
                          net.y_gain, net.y_offset)
 
 
@@ -194,87 +226,121 @@ def _disturbance_reason(sim: Any) -> str | None:
     return None
 
 
-def lower_observers(sim: Any, M_hat: np.ndarray) -> tuple[Any, tuple[str, ...]]:
-    """The observers as an ObserverSet (absent ones as zeros), with their logged names."""
-    dt, fields = sim.settings.dt, dict(_ABSENT)
-    slot = np.full(5, -1, dtype=np.int64)
-    A = np.linalg.inv(M_hat)
+def lower_observers(
+    sim: Any, M0: np.ndarray, const: bool
+) -> tuple[Any, tuple[str, ...]]:
+    """The observers as an ObserverSet (absent ones as zeros), with their logged names.
+
+    Args:
+        sim: The simulation.
+        M0: The estimate's M̂ at the initial states, (B, n, n) [kg·m²].
+        const: Whether M̂ is constant (then the discretisations are precomputed).
+
+    Raises:
+        GainError: If an explicit NDOB is unstable at dt (at the initial M̂ when it varies).
+    """
+    n, dt = sim.plant.nv, sim.settings.dt
+    fields = _absent(n)
+    slot = np.full(N_KINDS, -1, dtype=np.int64)
+    A0 = np.linalg.inv(M0)
     for i, o in enumerate(sim.observers.values()):
         kind = _OBSERVERS[type(o)]
         slot[kind] = i
-        fields.update(_LOWER[kind](o, A, M_hat, dt))
+        fields.update(_LOWER[kind](o, A0, M0, const, dt))
     comp = sim.compensation
     index = list(sim.observers).index(comp.observer) if type(comp) is ObserverCompensation else -1
     names = tuple(f"tau_hat_{name}" for name in sim.observers)
     return ObserverSet(slot=slot, comp=index, **fields), names
 
 
-def _ndob(o: Any, A: np.ndarray, M_hat: np.ndarray, dt: float) -> dict:
-    A = np.linalg.inv(o.M_hat) if o.M_hat is not None else A
+def _ndob(o: Any, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
+    own = o.M_hat is not None
+    fixed = own or const
+    A = np.linalg.inv(o.M_hat) if own else A0[0]
     L = o.Y @ A
-    if o.method == "explicit":
-        check_explicit_stable(L, dt)
-    return dict(nd_explicit=o.method == "explicit", nd_Y=o.Y, nd_A=A, nd_L=L,
-                nd_W=np.linalg.inv(np.eye(3) + dt * L))
+    if o.method == "explicit":  # a build-time error, before any period runs
+        check_explicit_stable(L if fixed else o.Y @ A0, dt)
+    n = L.shape[0]
+    return dict(nd_explicit=o.method == "explicit", nd_own=own, nd_fixed=fixed, nd_Y=o.Y,
+                nd_A=A, nd_L=L, nd_W=np.linalg.inv(np.eye(n) + dt * L))
 
 
-def _gmo(o: Any, A: np.ndarray, M_hat: np.ndarray, dt: float) -> dict:
-    return dict(gm_a=o.discrete_pole(dt), gm_M=M_hat)
+def _gmo(o: Any, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
+    return dict(gm_a=o.discrete_pole(dt))
 
 
-def _eso(o: Any, A: np.ndarray, M_hat: np.ndarray, dt: float) -> dict:
+def _eso(o: Any, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
     Phi, Gamma, gain = o.discrete_model(dt)
     pre = "es" if o.order == 2 else "ep"
-    return {f"{pre}_Phi": Phi, f"{pre}_Gamma": Gamma, f"{pre}_gain": gain, f"{pre}_A": A,
-            f"{pre}_M": M_hat}
+    return {f"{pre}_Phi": Phi, f"{pre}_Gamma": Gamma, f"{pre}_gain": gain}
 
 
-def _dkf(o: Any, A: np.ndarray, M_hat: np.ndarray, dt: float) -> dict:
-    F, Q, R = o.discrete_model(A, M_hat, dt)
-    return dict(dk_A=A, dk_F=F, dk_Q=Q, dk_R=R, dk_r=np.asarray(o.r, dtype=float))
+def _dkf(o: Any, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
+    F, Q, R = o.discrete_model(A0[0], M0[0], dt)
+    return dict(dk_F=F, dk_Q=Q, dk_R=R, dk_r=np.asarray(o.r, dtype=float),
+                dk_qp=np.asarray(o.q_p, dtype=float),
+                dk_w=np.asarray(o.omega**4 * dt**2 * o.r, dtype=float))
+
+
+def _smo(o: Any, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
+    o.discrete_model(dt)  # GainError if the linear part is unstable at dt
+    return dict(sm_K1=o.K1, sm_K2=o.K2, sm_S1=o.S1, sm_S2=o.S2)
 
 
 _OBSERVERS = {NonlinearDisturbanceObserver: NDOB, GeneralizedMomentumObserver: GMO,
               ExtendedStateObserver: ESO, PositionExtendedStateObserver: ESO_POSITION,
-              DisturbanceKalmanFilter: DKF}
-_LOWER = {NDOB: _ndob, GMO: _gmo, ESO: _eso, ESO_POSITION: _eso, DKF: _dkf}
-_Z3, _Z6 = np.zeros((3, 3)), np.zeros((6, 6))
-_ABSENT = dict(
-    nd_explicit=True, nd_Y=_Z3, nd_A=_Z3, nd_L=_Z3, nd_W=_Z3, gm_a=np.zeros(3), gm_M=_Z3,
-    es_Phi=np.zeros((2, 2)), es_Gamma=np.zeros(2), es_gain=np.zeros((3, 2)), es_A=_Z3,
-    es_M=_Z3, ep_Phi=_Z3, ep_Gamma=np.zeros(3), ep_gain=_Z3, ep_A=_Z3, ep_M=_Z3,
-    dk_A=_Z3, dk_F=_Z6, dk_Q=_Z6, dk_R=_Z3, dk_r=np.zeros(3),
-)
+              DisturbanceKalmanFilter: DKF, SlidingModeMomentumObserver: SMO}
+_LOWER = {NDOB: _ndob, GMO: _gmo, ESO: _eso, ESO_POSITION: _eso, DKF: _dkf, SMO: _smo}
 
 
-def initial_state(
-    forms: ClosedForms, q: np.ndarray, v: np.ndarray, k_est: float, ob: Any, n_obs: int
-) -> Any:
-    """Run state at t = 0 as each observer's ``reset`` sets it (every estimate zero)."""
-    B = q.shape[0]
-    source = forms.estimate or forms.nominal  # the robot whose terms the estimate scales
-    terms = source.terms(q, v)
-    p = v @ ob.nd_Y.T
-    es_z, ep_z = np.zeros((B, 3, 2)), np.zeros((B, 3, 3))
-    es_z[..., 0], ep_z[..., 0], ep_z[..., 1] = v, q, v
-    dk_x = np.concatenate([v, np.zeros_like(v)], axis=1)
-    dk_P = np.zeros((B, 6, 6))
-    dk_P[:, :3, :3] = np.diag(ob.dk_r)
-    return RunState(
-        q=q.copy(), v=v.copy(), tau=np.zeros_like(q), n=k_est * terms.Cv + k_est * terms.g,
-        hat=np.zeros((n_obs, B, 3)), nd_z=-p, nd_p=p, gm_v=v.copy(),
-        es_z=es_z, ep_z=ep_z, dk_x=dk_x, dk_P=dk_P,
+def _absent(n: int) -> dict:
+    z, Z, Z2 = np.zeros(n), np.zeros((n, n)), np.zeros((2 * n, 2 * n))
+    return dict(
+        nd_explicit=True, nd_own=False, nd_fixed=True, nd_Y=Z, nd_A=Z, nd_L=Z, nd_W=Z, gm_a=z,
+        es_Phi=np.zeros((2, 2)), es_Gamma=np.zeros(2), es_gain=np.zeros((n, 2)),
+        ep_Phi=np.zeros((3, 3)), ep_Gamma=np.zeros(3), ep_gain=np.zeros((n, 3)),
+        dk_F=Z2, dk_Q=Z2, dk_R=Z, dk_r=z, dk_qp=z, dk_w=z, sm_K1=z, sm_K2=z, sm_S1=z, sm_S2=z,
     )
 
 
-def _profile(arrays: list[np.ndarray], B: int) -> np.ndarray:
-    """Sum of (KS | 1, B | 1, 3) profiles, keeping length-1 axes where all agree."""
+def initial_state(
+    q: np.ndarray, v: np.ndarray, n0: np.ndarray, M0: np.ndarray, home: np.ndarray, ob: Any,
+    n_obs: int
+) -> Any:
+    """Run state at t = 0 as each observer's ``reset`` sets it (every estimate zero).
+
+    Args:
+        q: Initial positions (B, n) [rad].
+        v: Initial velocities (B, n) [rad/s].
+        n0: The estimate's Ŝ q̇ + ĝ there (B, n) [N·m].
+        M0: The estimate's M̂ there (B, n, n) [kg·m²].
+        home: The null-space posture target of every run (B, n) [rad].
+        ob: The ObserverSet.
+        n_obs: Number of observers.
+    """
+    B, n = q.shape
+    p = v @ ob.nd_Y.T
+    es_z, ep_z = np.zeros((B, n, 2)), np.zeros((B, n, 3))
+    es_z[..., 0], ep_z[..., 0], ep_z[..., 1] = v, q, v
+    dk_x = np.concatenate([v, np.zeros_like(v)], axis=1)
+    dk_P = np.zeros((B, 2 * n, 2 * n))
+    dk_P[:, :n, :n] = np.diag(ob.dk_r)
+    return RunState(
+        q=q.copy(), v=v.copy(), tau=np.zeros_like(q), n=n0.copy(), A=np.linalg.inv(M0),
+        hat=np.zeros((n_obs, B, n)), home=home.copy(), nd_z=-p, nd_p=p, gm_v=v.copy(),
+        gm_M=M0.copy(), es_z=es_z, ep_z=ep_z, dk_x=dk_x, dk_P=dk_P, sm_v=v.copy(),
+        sm_M=M0.copy(), sm_P=np.zeros_like(q), sm_Ph=np.zeros_like(q), sm_z=np.zeros_like(q),
+    )
+
+
+def _profile(arrays: list[np.ndarray], B: int, width: int) -> np.ndarray:
+    """Sum of (KS | 1, B | 1, width) profiles, keeping length-1 axes where all agree."""
     if not arrays:
-        return np.zeros((1, 1, 3))
+        return np.zeros((1, 1, width))
     for a in arrays:
-        if a.shape[1] not in (1, B) or a.shape[2] != 3:
+        if a.shape[1] not in (1, B) or a.shape[2] != width:
             raise ShapeError(f"a disturbance gives {a.shape[1]} runs of {a.shape[2]} values; "
-                             f"the simulation has {B} runs of 3")
+                             f"the simulation has {B} runs of {width}")
     shape = np.broadcast_shapes(*(a.shape for a in arrays))
     out = np.zeros(shape)
     for a in arrays:
@@ -291,7 +357,9 @@ def _time_force(d: Any, ts: np.ndarray) -> np.ndarray:
     return F[:, None] if F.ndim == 2 else F
 
 
-def lower_disturbances(disturbances: Sequence[Any], K: int, B: int, settings: Any) -> Any:
+def lower_disturbances(
+    disturbances: Sequence[Any], K: int, B: int, n: int, settings: Any
+) -> Any:
     """Time-only sources sampled at the substep times t_k + s·h; fixtures as parameters."""
     S, dt = settings.substeps, settings.dt
     ts = (np.arange(K)[:, None] * dt + np.arange(S)[None] * (dt / S)).reshape(-1)
@@ -313,9 +381,18 @@ def lower_disturbances(disturbances: Sequence[Any], K: int, B: int, settings: An
         else:
             fx_a[j], fx_b[j] = f.lower, f.upper
     return ForceArrays(
-        _profile(F[True], B), _profile(F[False], B), _profile(T[True], B), _profile(T[False], B),
+        _profile(F[True], B, 3), _profile(F[False], B, 3), _profile(T[True], B, n),
+        _profile(T[False], B, n),
         np.array([int(type(f) is Box) for f in fixtures], dtype=np.int64), fx_a, fx_b, fx_off,
         np.array([f.stiffness for f in fixtures], dtype=float),
         np.array([f.damping for f in fixtures], dtype=float),
         np.array([f.external for f in fixtures], dtype=np.bool_),
     )
+
+
+def control_lambda(controller: Any, n: int) -> float:
+    """λ [m] of the controller's J⁻¹: as ImpedanceController uses it (0: exact square solve)."""
+    lam = controller.singular_damping
+    if lam is None:
+        return 0.0 if n == 3 else DEFAULT_SINGULAR_DAMPING
+    return float(lam)

@@ -23,7 +23,7 @@ def _start(sim, B, seed=0):
 
 
 def test_registry_lists_all_builtin_observers():
-    assert set(NAMES) == {"ndob", "gmo", "eso", "eso_position", "dkf"}
+    assert set(NAMES) == {"ndob", "gmo", "eso", "eso_position", "dkf", "smo"}
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -150,6 +150,7 @@ BAD_GAINS = {
     "eso": [{"omega": -149.0}, {"omega": np.ones((2, 2))}, {"omega": np.nan}],
     "eso_position": [{"omega": 0.0}, {"omega": [1.0, 2.0]}],
     "dkf": [{"omega": -96.0}, {"r": 0.0}, {"q_p": -1.0}, {"r": np.ones(5)}],
+    "smo": [{"K1": -95.14}, {"K2": 0.0}, {"S1": -0.1}, {"S2": np.ones(4)}, {"K1": np.ones((3, 3))}],
 }
 
 

@@ -30,7 +30,7 @@ BAD = {
                                 "robot": {"name": "phantom", "backend": "analytic"}}, [],
                                "diverged"),
     "compiled_engine_unsupported": (GOOD, ["--set", "sim.engine=compiled", "--set",
-                                           "robot.backend=pinocchio"], "robot.backend"),
+                                           "sim.integrator=rk4"], "semi-implicit Euler"),
     "unknown_engine": (GOOD, ["--set", "sim.engine=jit"], "sim.engine"),
 }
 

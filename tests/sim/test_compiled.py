@@ -176,12 +176,9 @@ def test_ground_truth_is_consistent_on_the_compiled_loop():
 
 
 @pytest.mark.parametrize("change, reason", [
-    ({"robot": {"name": "phantom", "backend": "pinocchio"}}, "closed-form Phantom"),
     ({"sim": {"integrator": "rk4"}}, "semi-implicit Euler"),
-    ({"estimate": {"mass_matrix": None}}, "constant M_hat"),
-    ({"robot": {"name": "ur5"}, "friction": {"enabled": False}, "observers": [],
-      "compensation": {"source": "none"}},
-     "closed-form Phantom"),
+    ({"observers": [{"name": "gmo", "params": {"christoffel": True}}],
+      "compensation": {"source": "observer", "observer": "gmo"}}, "Christoffel"),
 ])
 def test_unsupported_components_fall_back_or_are_named(change, reason):
     cfg = dict({"robot": ANALYTIC, "sim": {"duration": 0.05}}, **change)
@@ -190,6 +187,18 @@ def test_unsupported_components_fall_back_or_are_named(change, reason):
     forced = dict(cfg, sim=dict(cfg["sim"], engine="compiled"))
     with pytest.raises(ConfigError, match=reason):
         simulate(forced)
+
+
+def test_pinocchio_backend_runs_on_numpy_unless_compiled_is_forced():
+    cfg = {"robot": {"name": "phantom", "backend": "pinocchio"},
+           "friction": {"smooth_velocity": 0.01}, "sim": {"duration": 0.5}}
+    auto = simulate(cfg)
+    assert auto.metadata["engine"] == "numpy"
+    forced = simulate(dict(cfg, sim=dict(cfg["sim"], engine="compiled")))
+    assert forced.metadata["engine"] == "compiled"
+    for name in auto.signals:
+        scale = max(np.abs(auto[name]).max(), 1e-12)
+        np.testing.assert_allclose(forced[name], auto[name], rtol=0, atol=1e-9 * scale)
 
 
 @pytest.fixture(scope="module")

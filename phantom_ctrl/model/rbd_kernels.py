@@ -1,0 +1,352 @@
+"""Rigid-body algorithms for any tree of 1-dof joints, compiled (Numba), in actuated coordinates.
+
+One call evaluates every term the 1 kHz loop needs — M, C·v, g, the end-effector position
+Jacobian J, J̇·v, x and ẋ — for a kinematic tree of revolute and prismatic joints (fixed
+joints are merged into their parent bodies by the URDF parser) with the constant coupling
+``q_tree = G θ`` of :mod:`phantom_ctrl.model.coupling`. The arrays come from a Pinocchio model
+(:func:`~phantom_ctrl.model.compiled_robot.rigid_body_arrays`), which stays the reference:
+every term is checked against Pinocchio when the arrays are made.
+
+Spatial algebra in world coordinates about the world origin (docs/algorithms.md, "compiled
+rigid-body terms"): a spatial velocity is V = (v_O, ω) (linear part first, as Pinocchio), the
+motion subspace of a revolute joint with world axis a through the point p is S = (p × a, a),
+of a prismatic joint S = (a, 0); a body's spatial inertia about the origin is its mass m,
+first moment h = m c and rotational inertia I_O = I_c + m(|c|² I − c cᵀ), which add up over a
+subtree. Then, with no coordinate transforms between bodies,
+
+* velocities V_i = V_λ(i) + S_i q̇_i and bias accelerations A_i = A_λ(i) + V_i × S_i q̇_i;
+* C·v (RNEA without gravity): f_i = I_i A_i + V_i ×* I_i V_i, τ_i = S_iᵀ Σ_subtree f;
+* g: the uniform acceleration (−g, 0) on every body gives τ_i = S_iᵀ (−m_sub g, −h_sub × g);
+* M (CRBA): M_ij = S_jᵀ I_sub(i) S_i for j on the path from i to the root, plus armature;
+* the end-effector point p_e: ẋ = v_O + ω × p_e and the classical acceleration
+  J̇·v = A_lin + α × p_e + ω × ẋ of its joint, Jacobian columns S_lin + S_ang × p_e.
+
+The arrays are packed into a few 2-d arrays with the column offsets below: a tuple of arrays
+costs a reference count per array wherever it is passed, which at 1 kHz is not free.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+__all__ = ["RigidBodyArrays", "RbdWork", "workspace", "rbd_terms", "rbd_dynamics",
+           "terms_batch", "REVOLUTE", "PRISMATIC", "pack_body", "pack_frame"]
+
+REVOLUTE, PRISMATIC = 0, 1
+
+#: topo (nt, 2) int: parent tree index (−1: the world) and kind of each joint, in Pinocchio
+#: order (parent before child); body (nt, 29): local axis, joint placement in the parent
+#: (R0, p0), body mass [kg], centre of mass [m] and inertia about it [kg·m²] in the joint
+#: frame, armature; G (nt, n) the coupling; frame (27,): gravity [m/s²], the end-effector
+#: frame's placement in its joint (R, p) and the task frame's pose in the world (R, p);
+#: identity: G = I; ee_joint: the end-effector frame's joint (−1: fixed to the world).
+RigidBodyArrays = namedtuple("RigidBodyArrays", "topo body G frame identity ee_joint")
+#: Scratch of one evaluation: per-joint values jw (nt, 56), the tree inertia Mt (nt, nt) and
+#: vectors sc (40,) — no allocation per call.
+RbdWork = namedtuple("RbdWork", "jw Mt sc")
+
+# columns of ``body``
+_AX, _R0, _P0, _MASS, _COM, _IN, _ARM = 0, 3, 12, 15, 16, 19, 28
+# entries of ``frame``
+_GRAV, _EER, _EEP, _TR, _TP = 0, 3, 12, 15, 24
+# columns of ``jw``: tree q, q̇, world R (row-major), p, S, V, A, f, composite m, h, I_O, C v, g
+_Q, _V, _R, _P, _S, _VEL, _ACC, _F, _CM, _CH, _CI, _CT, _GT = (0, 1, 2, 11, 14, 20, 26, 32, 38,
+                                                              39, 42, 51, 52)
+_JW = 53  # then the joint's Jacobian column in task axes (3)
+
+
+def pack_body(axis, R0, p0, mass, com, inertia, armature) -> np.ndarray:
+    """The (nt, 29) ``body`` array from per-joint axes, placements, inertias and armature."""
+    nt = len(mass)
+    return np.concatenate([np.reshape(axis, (nt, 3)), np.reshape(R0, (nt, 9)),
+                           np.reshape(p0, (nt, 3)), np.reshape(mass, (nt, 1)),
+                           np.reshape(com, (nt, 3)), np.reshape(inertia, (nt, 9)),
+                           np.reshape(armature, (nt, 1))], axis=1).astype(float)
+
+
+def pack_frame(gravity, ee_R, ee_p, task_R, task_p) -> np.ndarray:
+    """The (27,) ``frame`` array."""
+    return np.concatenate([np.ravel(a) for a in (gravity, ee_R, ee_p, task_R, task_p)]).astype(
+        float)
+
+
+@njit(cache=True)
+def workspace(ra):  # pragma: no cover - compiled
+    """Scratch arrays (:class:`RbdWork`) for :func:`rbd_terms` on the model ``ra``."""
+    nt = ra.topo.shape[0]
+    return RbdWork(np.zeros((nt, _JW + 3)), np.zeros((nt, nt)), np.zeros(40))
+
+
+@njit(cache=True, inline="always")
+def _placements(topo, body, jw):  # pragma: no cover - compiled
+    """World pose (R_i, p_i) and motion subspace S_i = (p × a, a) | (a, 0) of every joint."""
+    for i in range(topo.shape[0]):
+        par = topo[i, 0]
+        for r in range(3):  # R_i = R_λ R0, p_i = p_λ + R_λ p0
+            if par < 0:
+                jw[i, _P + r] = body[i, _P0 + r]
+                for c in range(3):
+                    jw[i, _R + 3 * r + c] = body[i, _R0 + 3 * r + c]
+            else:
+                s = jw[par, _P + r]
+                for m in range(3):
+                    s += jw[par, _R + 3 * r + m] * body[i, _P0 + m]
+                jw[i, _P + r] = s
+                for c in range(3):
+                    s = 0.0
+                    for m in range(3):
+                        s += jw[par, _R + 3 * r + m] * body[i, _R0 + 3 * m + c]
+                    jw[i, _R + 3 * r + c] = s
+        ax0, ax1, ax2 = body[i, _AX], body[i, _AX + 1], body[i, _AX + 2]
+        a0 = jw[i, _R] * ax0 + jw[i, _R + 1] * ax1 + jw[i, _R + 2] * ax2  # world axis
+        a1 = jw[i, _R + 3] * ax0 + jw[i, _R + 4] * ax1 + jw[i, _R + 5] * ax2
+        a2 = jw[i, _R + 6] * ax0 + jw[i, _R + 7] * ax1 + jw[i, _R + 8] * ax2
+        qi = jw[i, _Q]
+        if topo[i, 1] == REVOLUTE:
+            # R_i ← R_i Rot(axis, q) = cos q R_i + sin q [a_w]× R_i + (1 − cos q) a_w a_wᵀ R_i
+            cq, sq = math.cos(qi), math.sin(qi)
+            for c in range(3):
+                x0, x1, x2 = jw[i, _R + c], jw[i, _R + 3 + c], jw[i, _R + 6 + c]
+                d = (1.0 - cq) * (a0 * x0 + a1 * x1 + a2 * x2)
+                jw[i, _R + c] = cq * x0 + sq * (a1 * x2 - a2 * x1) + d * a0
+                jw[i, _R + 3 + c] = cq * x1 + sq * (a2 * x0 - a0 * x2) + d * a1
+                jw[i, _R + 6 + c] = cq * x2 + sq * (a0 * x1 - a1 * x0) + d * a2
+            p0, p1, p2 = jw[i, _P], jw[i, _P + 1], jw[i, _P + 2]
+            jw[i, _S], jw[i, _S + 1], jw[i, _S + 2] = p1 * a2 - p2 * a1, p2 * a0 - p0 * a2, \
+                p0 * a1 - p1 * a0
+            jw[i, _S + 3], jw[i, _S + 4], jw[i, _S + 5] = a0, a1, a2
+        else:
+            jw[i, _P] += a0 * qi
+            jw[i, _P + 1] += a1 * qi
+            jw[i, _P + 2] += a2 * qi
+            jw[i, _S], jw[i, _S + 1], jw[i, _S + 2] = a0, a1, a2
+            jw[i, _S + 3], jw[i, _S + 4], jw[i, _S + 5] = 0.0, 0.0, 0.0
+
+
+@njit(cache=True, inline="always")
+def _bodies(body, jw, sc):  # pragma: no cover - compiled
+    """Each body's mass, first moment h = m c and I_O = I_c + m(|c|² I − c cᵀ), world frame."""
+    for i in range(body.shape[0]):
+        m = body[i, _MASS]
+        for r in range(3):  # c = p + R com
+            s = jw[i, _P + r]
+            for k in range(3):
+                s += jw[i, _R + 3 * r + k] * body[i, _COM + k]
+            sc[r] = s
+        jw[i, _CM] = m
+        for r in range(3):
+            jw[i, _CH + r] = m * sc[r]
+        for r in range(3):  # T = R I_c into sc[3:12]
+            for k in range(3):
+                s = 0.0
+                for j in range(3):
+                    s += jw[i, _R + 3 * r + j] * body[i, _IN + 3 * j + k]
+                sc[3 + 3 * r + k] = s
+        cc = sc[0] * sc[0] + sc[1] * sc[1] + sc[2] * sc[2]
+        for r in range(3):
+            for k in range(3):
+                s = 0.0
+                for j in range(3):
+                    s += sc[3 + 3 * r + j] * jw[i, _R + 3 * k + j]
+                jw[i, _CI + 3 * r + k] = s - m * sc[r] * sc[k] + (m * cc if r == k else 0.0)
+
+
+@njit(cache=True, inline="always")
+def _inertia_times(jw, i, v0, v1, v2, w0, w1, w2, out, o):  # pragma: no cover - compiled
+    """out[o:o+6] = I V for body i's (m, h, I_O) and V = (v, ω): (m v − h × ω, h × v + I_O ω)."""
+    m = jw[i, _CM]
+    h0, h1, h2 = jw[i, _CH], jw[i, _CH + 1], jw[i, _CH + 2]
+    out[o] = m * v0 - (h1 * w2 - h2 * w1)
+    out[o + 1] = m * v1 - (h2 * w0 - h0 * w2)
+    out[o + 2] = m * v2 - (h0 * w1 - h1 * w0)
+    c = _CI
+    out[o + 3] = (h1 * v2 - h2 * v1) + jw[i, c] * w0 + jw[i, c + 1] * w1 + jw[i, c + 2] * w2
+    out[o + 4] = (h2 * v0 - h0 * v2) + jw[i, c + 3] * w0 + jw[i, c + 4] * w1 + jw[i, c + 5] * w2
+    out[o + 5] = (h0 * v1 - h1 * v0) + jw[i, c + 6] * w0 + jw[i, c + 7] * w1 + jw[i, c + 8] * w2
+
+
+@njit(cache=True, inline="always")
+def _bias(topo, jw, sc):  # pragma: no cover - compiled
+    """Velocities V_i, bias accelerations A_i (q̈ = 0, no gravity) and C v of the tree (ct)."""
+    nt = topo.shape[0]
+    for i in range(nt):
+        par, qd = topo[i, 0], jw[i, _V]
+        for r in range(6):
+            jw[i, _VEL + r] = (jw[par, _VEL + r] if par >= 0 else 0.0) + jw[i, _S + r] * qd
+            jw[i, _ACC + r] = jw[par, _ACC + r] if par >= 0 else 0.0
+        v0, v1, v2 = jw[i, _VEL], jw[i, _VEL + 1], jw[i, _VEL + 2]
+        w0, w1, w2 = jw[i, _VEL + 3], jw[i, _VEL + 4], jw[i, _VEL + 5]
+        s0, s1, s2 = jw[i, _S], jw[i, _S + 1], jw[i, _S + 2]
+        s3, s4, s5 = jw[i, _S + 3], jw[i, _S + 4], jw[i, _S + 5]
+        # A_i += V_i ×m S_i q̇_i with V ×m W = (ω × w_v + v × w_ω, ω × w_ω)
+        jw[i, _ACC] += qd * ((w1 * s2 - w2 * s1) + (v1 * s5 - v2 * s4))
+        jw[i, _ACC + 1] += qd * ((w2 * s0 - w0 * s2) + (v2 * s3 - v0 * s5))
+        jw[i, _ACC + 2] += qd * ((w0 * s1 - w1 * s0) + (v0 * s4 - v1 * s3))
+        jw[i, _ACC + 3] += qd * (w1 * s5 - w2 * s4)
+        jw[i, _ACC + 4] += qd * (w2 * s3 - w0 * s5)
+        jw[i, _ACC + 5] += qd * (w0 * s4 - w1 * s3)
+        # f_i = I A_i + V_i ×f (I V_i), V ×f F = (ω × F_v, v × F_v + ω × F_ω); h = I V in sc
+        _inertia_times(jw, i, jw[i, _ACC], jw[i, _ACC + 1], jw[i, _ACC + 2], jw[i, _ACC + 3],
+                       jw[i, _ACC + 4], jw[i, _ACC + 5], sc, 12)
+        _inertia_times(jw, i, v0, v1, v2, w0, w1, w2, sc, 18)
+        g0, g1, g2, g3, g4, g5 = sc[18], sc[19], sc[20], sc[21], sc[22], sc[23]
+        jw[i, _F] = sc[12] + (w1 * g2 - w2 * g1)
+        jw[i, _F + 1] = sc[13] + (w2 * g0 - w0 * g2)
+        jw[i, _F + 2] = sc[14] + (w0 * g1 - w1 * g0)
+        jw[i, _F + 3] = sc[15] + (v1 * g2 - v2 * g1) + (w1 * g5 - w2 * g4)
+        jw[i, _F + 4] = sc[16] + (v2 * g0 - v0 * g2) + (w2 * g3 - w0 * g5)
+        jw[i, _F + 5] = sc[17] + (v0 * g1 - v1 * g0) + (w0 * g4 - w1 * g3)
+    for i in range(nt - 1, -1, -1):
+        s = 0.0
+        for r in range(6):
+            s += jw[i, _S + r] * jw[i, _F + r]
+        jw[i, _CT] = s
+        par = topo[i, 0]
+        if par >= 0:
+            for r in range(6):
+                jw[par, _F + r] += jw[i, _F + r]
+
+
+@njit(cache=True, inline="always")
+def _composite(topo, body, frame, jw, Mt, sc):  # pragma: no cover - compiled
+    """M of the tree (CRBA) and its gravity torque g from the subtree inertias (in place)."""
+    nt = topo.shape[0]
+    gv0, gv1, gv2 = frame[_GRAV], frame[_GRAV + 1], frame[_GRAV + 2]
+    for i in range(nt):
+        for j in range(nt):
+            Mt[i, j] = 0.0  # joints on different branches do not couple
+    for i in range(nt - 1, -1, -1):  # the subtree sums (children come after parents)
+        par = topo[i, 0]
+        if par >= 0:
+            for r in range(_CM, _CT):
+                jw[par, r] += jw[i, r]
+    for i in range(nt):
+        m, h0, h1, h2 = jw[i, _CM], jw[i, _CH], jw[i, _CH + 1], jw[i, _CH + 2]
+        s0, s1, s2 = jw[i, _S], jw[i, _S + 1], jw[i, _S + 2]
+        s3, s4, s5 = jw[i, _S + 3], jw[i, _S + 4], jw[i, _S + 5]
+        # gravity: τ_i = S_iᵀ (−m g, −h × g), with g the gravity acceleration (0, 0, −9.81)
+        jw[i, _GT] = -(s0 * m * gv0 + s1 * m * gv1 + s2 * m * gv2
+                       + s3 * (h1 * gv2 - h2 * gv1) + s4 * (h2 * gv0 - h0 * gv2)
+                       + s5 * (h0 * gv1 - h1 * gv0))
+        _inertia_times(jw, i, s0, s1, s2, s3, s4, s5, sc, 12)
+        Mt[i, i] = (s0 * sc[12] + s1 * sc[13] + s2 * sc[14] + s3 * sc[15] + s4 * sc[16]
+                    + s5 * sc[17]) + body[i, _ARM]
+        j = topo[i, 0]
+        while j >= 0:
+            v = 0.0
+            for r in range(6):
+                v += jw[j, _S + r] * sc[12 + r]
+            Mt[i, j] = Mt[j, i] = v
+            j = topo[j, 0]
+
+
+@njit(cache=True)
+def rbd_dynamics(ra, q, v, M, Cv, g, w):  # pragma: no cover - compiled
+    """M(θ) [kg·m²], C(θ, θ̇)θ̇ and g(θ) [N·m] in actuated coordinates; w: :func:`workspace`."""
+    topo, body, G, frame, identity = ra.topo, ra.body, ra.G, ra.frame, ra.identity
+    jw, Mt, sc = w.jw, w.Mt, w.sc
+    nt, n = G.shape
+    for i in range(nt):  # q_tree = G θ, v_tree = G θ̇
+        if identity:
+            jw[i, _Q], jw[i, _V] = q[i], v[i]
+            continue
+        sq, sv = 0.0, 0.0
+        for c in range(n):
+            sq += G[i, c] * q[c]
+            sv += G[i, c] * v[c]
+        jw[i, _Q], jw[i, _V] = sq, sv
+    _placements(topo, body, jw)
+    _bodies(body, jw, sc)
+    _bias(topo, jw, sc)
+    _composite(topo, body, frame, jw, Mt, sc)
+    if identity:
+        for i in range(n):
+            Cv[i], g[i] = jw[i, _CT], jw[i, _GT]
+            for j in range(n):
+                M[i, j] = Mt[i, j]
+        return
+    for a in range(n):  # M = Gᵀ M_tree G, C v = Gᵀ (C v)_tree, g = Gᵀ g_tree
+        sc_, sg = 0.0, 0.0
+        for i in range(nt):
+            sc_ += G[i, a] * jw[i, _CT]
+            sg += G[i, a] * jw[i, _GT]
+        Cv[a], g[a] = sc_, sg
+        for b in range(n):
+            s = 0.0
+            for i in range(nt):
+                gi = G[i, a]
+                if gi != 0.0:
+                    for k in range(nt):
+                        s += gi * Mt[i, k] * G[k, b]
+            M[a, b] = s
+
+
+@njit(cache=True)
+def rbd_terms(ra, q, v, M, Cv, g, x, J, Jdv, xd, w):  # pragma: no cover - compiled
+    """Every term at (θ, θ̇): :func:`rbd_dynamics` and the end-effector kinematics.
+
+    The end-effector position x [m], position Jacobian J (3, n) [m/rad], J̇·v [m/s²] and
+    ẋ [m/s] are in the task frame.
+    """
+    rbd_dynamics(ra, q, v, M, Cv, g, w)
+    topo, G, f, identity, je = ra.topo, ra.G, ra.frame, ra.identity, ra.ee_joint
+    jw, sc = w.jw, w.sc
+    nt, n = G.shape
+    pe, ve, ae = sc[24:27], sc[27:30], sc[30:33]
+    if je < 0:
+        for r in range(3):
+            pe[r], ve[r], ae[r] = f[_EEP + r], 0.0, 0.0
+    else:
+        for r in range(3):
+            s = jw[je, _P + r]
+            for k in range(3):
+                s += jw[je, _R + 3 * r + k] * f[_EEP + k]
+            pe[r] = s
+        om0, om1, om2 = jw[je, _VEL + 3], jw[je, _VEL + 4], jw[je, _VEL + 5]
+        al0, al1, al2 = jw[je, _ACC + 3], jw[je, _ACC + 4], jw[je, _ACC + 5]
+        ve[0] = jw[je, _VEL] + om1 * pe[2] - om2 * pe[1]
+        ve[1] = jw[je, _VEL + 1] + om2 * pe[0] - om0 * pe[2]
+        ve[2] = jw[je, _VEL + 2] + om0 * pe[1] - om1 * pe[0]
+        ae[0] = jw[je, _ACC] + (al1 * pe[2] - al2 * pe[1]) + (om1 * ve[2] - om2 * ve[1])
+        ae[1] = jw[je, _ACC + 1] + (al2 * pe[0] - al0 * pe[2]) + (om2 * ve[0] - om0 * ve[2])
+        ae[2] = jw[je, _ACC + 2] + (al0 * pe[1] - al1 * pe[0]) + (om0 * ve[1] - om1 * ve[0])
+    for i in range(nt):  # world-axis columns S_lin + S_ang × p_e on the path to the root
+        jw[i, _JW], jw[i, _JW + 1], jw[i, _JW + 2] = 0.0, 0.0, 0.0
+    k = je
+    while k >= 0:
+        s0, s1, s2 = jw[k, _S], jw[k, _S + 1], jw[k, _S + 2]
+        s3, s4, s5 = jw[k, _S + 3], jw[k, _S + 4], jw[k, _S + 5]
+        j0 = s0 + s4 * pe[2] - s5 * pe[1]
+        j1 = s1 + s5 * pe[0] - s3 * pe[2]
+        j2 = s2 + s3 * pe[1] - s4 * pe[0]
+        for r in range(3):  # task axes: R_taskᵀ (·)
+            jw[k, _JW + r] = f[_TR + r] * j0 + f[_TR + 3 + r] * j1 + f[_TR + 6 + r] * j2
+        k = topo[k, 0]
+    for r in range(3):
+        x[r] = (f[_TR + r] * (pe[0] - f[_TP]) + f[_TR + 3 + r] * (pe[1] - f[_TP + 1])
+                + f[_TR + 6 + r] * (pe[2] - f[_TP + 2]))
+        xd[r] = f[_TR + r] * ve[0] + f[_TR + 3 + r] * ve[1] + f[_TR + 6 + r] * ve[2]
+        Jdv[r] = f[_TR + r] * ae[0] + f[_TR + 3 + r] * ae[1] + f[_TR + 6 + r] * ae[2]
+        for c in range(n):
+            if identity:
+                J[r, c] = jw[c, _JW + r]
+                continue
+            s = 0.0
+            for i in range(nt):
+                s += jw[i, _JW + r] * G[i, c]
+            J[r, c] = s
+
+
+@njit(cache=True)
+def terms_batch(ra, Q, V, w):  # pragma: no cover - compiled
+    """:func:`rbd_terms` for a batch (B, n) of states: fresh (M, Cv, g, x, J, Jdot_v, xdot)."""
+    B, n = Q.shape
+    M, Cv, g = np.empty((B, n, n)), np.empty((B, n)), np.empty((B, n))
+    x, J, Jdv, xd = np.empty((B, 3)), np.empty((B, 3, n)), np.empty((B, 3)), np.empty((B, 3))
+    for b in range(B):
+        rbd_terms(ra, Q[b], V[b], M[b], Cv[b], g[b], x[b], J[b], Jdv[b], xd[b], w)
+    return M, Cv, g, x, J, Jdv, xd

@@ -1,0 +1,189 @@
+"""Sliding-mode (super-twisting) momentum observer (SMO) on the generalized momentum."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from phantom_ctrl.errors import GainError
+from phantom_ctrl.model.terms import DynamicsTerms, State
+
+from .base import register
+from .conformance import check_reset, check_update, frozen, matvec
+from .gains import nonnegative_diagonal, positive_diagonal
+
+__all__ = ["SlidingModeMomentumObserver", "linear_gains", "minus_3db_bandwidth"]
+
+
+def minus_3db_bandwidth(K1: float | np.ndarray, K2: float | np.ndarray) -> np.ndarray:
+    """−3 dB frequency of r/τ_dist = (K1 s + K2)/(s² + K1 s + K2) [rad/s].
+
+    |H(jw)|² = 1/2 gives w⁴ − (K1² + 2K2) w² − K2² = 0, so
+    w² = ½ [K1² + 2K2 + √((K1² + 2K2)² + 4K2²)].
+
+    Args:
+        K1: Proportional gain [1/s].
+        K2: Integral gain [1/s²].
+    """
+    b = np.asarray(K1, dtype=float) ** 2 + 2.0 * np.asarray(K2, dtype=float)
+    return np.sqrt(0.5 * (b + np.sqrt(b * b + 4.0 * np.asarray(K2, dtype=float) ** 2)))
+
+
+def linear_gains(bandwidth: float, damping: float) -> tuple[float, float]:
+    """(K1, K2) = (2ξω_n, ω_n²) whose filter has the −3 dB bandwidth ``bandwidth``.
+
+    With K1 = 2ξω_n, K2 = ω_n² the bandwidth is w_b = ω_n c(ξ),
+    c² = ½ [4ξ² + 2 + √((4ξ² + 2)² + 4)], so ω_n = w_b / c(ξ); c(1) = √(3 + √10) = 2.482.
+
+    Args:
+        bandwidth: −3 dB bandwidth w_b [rad/s], > 0.
+        damping: Damping ratio ξ of s² + K1 s + K2, > 0.
+
+    Returns:
+        (K1 [1/s], K2 [1/s²]).
+
+    Raises:
+        GainError: If bandwidth or damping is not positive.
+    """
+    if not (bandwidth > 0.0 and damping > 0.0):
+        raise GainError(f"bandwidth and damping must be > 0, got {bandwidth}, {damping}")
+    b = 4.0 * damping**2 + 2.0
+    omega_n = bandwidth / np.sqrt(0.5 * (b + np.sqrt(b * b + 4.0)))
+    return float(2.0 * damping * omega_n), float(omega_n**2)
+
+
+@register("smo")
+class SlidingModeMomentumObserver:
+    """Super-twisting observer of the integrated momentum residual, τ̂_dist = r [N·m].
+
+    Momentum residual (general, non-Christoffel form of the GMO): at update k, with the state
+    at t_k, the torque τ_{k-1} held over [t_{k-1}, t_k) and n = Ŝq̇ + ĝ from the estimate terms,
+
+        x_k = ½(M̂_k + M̂_{k-1})(q̇_k − q̇_{k-1})/h − τ_{k-1} + ½(n_k + n_{k-1})    [N·m]
+
+    is the interval average of τ_dist, and P_k = P_{k-1} + h x_k (P_0 = 0) is its integral,
+    the momentum not explained by the model [N·m·s]. The observer tracks P with P̂ and the
+    super-twisting integral state ζ (P̂_0 = ζ_0 = 0, so τ̂_0 = 0), per joint:
+
+        σ_k = P_k − P̂_{k-1}                                      [N·m·s]
+        r_k = ζ_{k-1} + K1 σ_k + S1 √|σ_k| sign(σ_k)              [N·m]  (τ̂_dist = r_k)
+        P̂_k = P̂_{k-1} + h r_k
+        ζ_k = ζ_{k-1} + h (K2 σ_k + S2 sign(σ_k))                 [N·m]
+
+    Gains (diagonal, per joint): K1 [1/s] > 0, K2 [1/s²] > 0, S1 [√(N·m/s)] >= 0 and
+    S2 [N·m/s] >= 0. In continuous time σ̇ = τ_dist − ζ − K1σ − S1√|σ|sign σ and
+    ζ̇ = K2σ + S2 sign σ: a linear PI part plus the super-twisting algorithm (STA). With
+    z = τ_dist − ζ the STA part is Levant's, σ̇ = −S1√|σ|sign σ + z, ż = τ̇_dist − S2 sign σ,
+    which reaches σ = σ̇ = 0 (so r = τ_dist) in finite time for |τ̇_dist| ≤ L when, e.g.,
+    S2 = 1.1 L, S1 = 1.5 √L. The explicit discretisation then chatters with an amplitude of
+    order S2·h in τ̂, and for small σ the √|σ| term dominates K1σ, so the sliding terms also
+    react to the O(1e-10) N·m model-integration residuals.
+
+    Linear part (S1 = S2 = 0): r/τ_dist = (K1 s + K2)/(s² + K1 s + K2) and the error
+    e = τ_dist − r obeys e/τ_dist = s²/(s² + K1 s + K2) (zero steady-state error for ramps).
+    The discrete recursion, for the deviations of [P − P̂; ζ] from their equilibrium, has the
+    error map A = [[1 − hK1, −h], [hK2, 1]] (see :meth:`discrete_model`) with characteristic
+    polynomial z² − (2 − hK1) z + 1 − hK1 + h²K2; it is stable iff hK2 < K1 < 2/h + hK2/2
+    (checked from the eigenvalues at every new dt, GainError otherwise). In z,
+    r/x = h z [K1(z − 1) + hK2] / (z² − (2 − hK1) z + 1 − hK1 + h²K2), DC gain 1. As σ → 0
+    means P̂_{k-1} → P_k, P̂ is a one-step-ahead estimate: for a ramp τ̂_k → x_{k+1}, i.e. it
+    leads τ_dist(t_k) by h/2.
+
+    Defaults. The zero at −K2/K1 widens the bandwidth and makes the step response overshoot.
+    Critical damping, K1 = 2ω, K2 = ω², would meet the NDOB's −3 dB bandwidth of 95.8 rad/s at
+    ω = 95.8/√(3 + √10) = 38.59 rad/s (K1 = 77.18 s⁻¹, K2 = 1489 s⁻²), but its step response
+    overshoots by e⁻² = 13.5 % and is still 5 % off after 10 NDOB time constants (10.4 ms
+    each). The defaults use the damping ratio ξ = 6 instead (:func:`linear_gains`):
+    ω_n = 7.928 rad/s, K1 = 95.14 s⁻¹, K2 = 62.86 s⁻², −3 dB bandwidth 95.8 rad/s, poles at
+    −94.5 and −0.665 s⁻¹, step overshoot 0.66 %. The sliding gains default to S1 = S2 = 0: already
+    S1 = 1e-3, S2 = 1e-6 lift a disturbance-free run above 1e-9 N·m, and gains that matter
+    for 0.01 N·m disturbances chatter at S2·h ~ 1e-5 N·m.
+    """
+
+    DEFAULT_DAMPING = 6.0
+
+    def __init__(
+        self,
+        n: int,
+        K1: float | np.ndarray = 95.14,
+        K2: float | np.ndarray = 62.86,
+        S1: float | np.ndarray = 0.0,
+        S2: float | np.ndarray = 0.0,
+    ):
+        """Create the observer.
+
+        Args:
+            n: Number of joints.
+            K1: Linear proportional gain [1/s]: scalar, (n,) or diagonal (n, n), > 0.
+            K2: Linear integral gain [1/s²]: scalar, (n,) or diagonal (n, n), > 0.
+            S1: Super-twisting gain of √|σ| sign σ [√(N·m/s)], >= 0.
+            S2: Super-twisting gain of the integrated sign σ [N·m/s], >= 0.
+
+        Raises:
+            GainError: If a gain is invalid.
+        """
+        self.n = n
+        self.K1 = positive_diagonal(K1, n, "K1")
+        self.K2 = positive_diagonal(K2, n, "K2")
+        self.S1 = nonnegative_diagonal(S1, n, "S1")
+        self.S2 = nonnegative_diagonal(S2, n, "S2")
+        self._batch: int | None = None
+
+    def reset(self, state0: State, terms0: DynamicsTerms) -> None:
+        """Start at t = 0 with P = P̂ = ζ = 0, so τ̂_0 = 0."""
+        self._batch = check_reset(state0, terms0, self.n)
+        self._M = np.array(terms0.M, dtype=float)
+        self._v = np.array(state0.v, dtype=float)
+        self._nq = terms0.Cv + terms0.g
+        self._P = np.zeros_like(self._v)
+        self._P_hat = np.zeros_like(self._v)
+        self._zeta = np.zeros_like(self._v)
+        self._dt: float | None = None
+
+    def update(
+        self, state: State, tau_applied: np.ndarray, terms: DynamicsTerms, dt: float
+    ) -> np.ndarray:
+        """Advance one period and return τ̂_dist = r (B, n) [N·m] (read-only copy)."""
+        tau = check_update(state, tau_applied, terms, dt, self._batch)
+        if dt != self._dt:
+            self.discrete_model(dt)  # raises GainError if the linear part is unstable
+            self._dt = dt
+        M, v = terms.M, state.v
+        nq = terms.Cv + terms.g
+        x = matvec(0.5 * (M + self._M), v - self._v) / dt - tau + 0.5 * (nq + self._nq)
+        self._P = self._P + dt * x
+        sigma = self._P - self._P_hat
+        sgn = np.sign(sigma)
+        r = self._zeta + self.K1 * sigma + self.S1 * np.sqrt(np.abs(sigma)) * sgn
+        self._P_hat = self._P_hat + dt * r
+        self._zeta = self._zeta + dt * (self.K2 * sigma + self.S2 * sgn)
+        self._M, self._v, self._nq = M.copy(), v.copy(), nq
+        return frozen(r)
+
+    def discrete_model(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Per-joint discrete linear part (S1 = S2 = 0) at dt [s] as a state-space model.
+
+        With the state s_k = [P_k − P̂_k; ζ_k] and the input x_k [N·m]:
+        s_k = A s_{k-1} + b x_k and r_k = c s_{k-1} + d x_k, where
+        A = [[1 − hK1, −h], [hK2, 1]], b = [(1 − hK1) h, h²K2], c = [K1, 1], d = hK1.
+
+        Returns:
+            (A (n, 2, 2), b (n, 2), c (n, 2), d (n,)).
+
+        Raises:
+            GainError: If A has an eigenvalue on or outside the unit circle.
+        """
+        h, k1, k2 = dt, self.K1, self.K2
+        A = np.empty((self.n, 2, 2))
+        A[:, 0, 0], A[:, 0, 1] = 1.0 - h * k1, -h
+        A[:, 1, 0], A[:, 1, 1] = h * k2, 1.0
+        rho = np.max(np.abs(np.linalg.eigvals(A)), axis=-1)
+        if np.any(rho >= 1.0):
+            j = int(np.argmax(rho))
+            raise GainError(
+                f"K1, K2: the discrete linear part is unstable at dt = {dt:.3g} s (joint {j}: "
+                f"spectral radius {rho[j]:.3g}, K1·dt = {h * k1[j]:.3g}, K2·dt² = "
+                f"{h * h * k2[j]:.3g}); needs dt·K2 < K1 < 2/dt + dt·K2/2"
+            )
+        b = np.stack([(1.0 - h * k1) * h, h * h * k2], axis=-1)
+        c = np.stack([k1, np.ones(self.n)], axis=-1)
+        return A, b, c, h * k1

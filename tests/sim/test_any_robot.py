@@ -1,0 +1,108 @@
+"""The compiled loop on any robot: the plant's step, engine parity, a user URDF, speed-free.
+
+The physics check: with friction off and every period logged, the logged motion satisfies the
+plant's semi-implicit Euler step, RNEA(q_k, v_k, (v_{k+1} − v_k)/dt) = τ_cmd,k + τ_ext,k, with
+the RNEA evaluated by Pinocchio itself (not by the compiled kernels the loop ran on).
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from phantom_ctrl.model.loading import load_robot
+from phantom_ctrl.sim.config import read_yaml
+from phantom_ctrl.sim.run import simulate
+
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+
+PLANAR_2R = """<?xml version="1.0"?>
+<robot name="planar_2r">
+  <link name="base"/>
+  <link name="upper"><inertial><origin xyz="0.15 0 0"/><mass value="1.0"/>
+    <inertia ixx="0.001" iyy="0.008" izz="0.008" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="fore"><inertial><origin xyz="0.12 0 0"/><mass value="0.7"/>
+    <inertia ixx="0.0007" iyy="0.004" izz="0.004" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="upper"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="30" velocity="5"/></joint>
+  <joint name="j2" type="revolute"><parent link="upper"/><child link="fore"/>
+    <origin xyz="0.3 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="30" velocity="5"/></joint>
+  <joint name="tip_joint" type="fixed"><parent link="fore"/><child link="tip"/>
+    <origin xyz="0.25 0 0"/></joint>
+</robot>
+"""
+
+
+def _base(robot: str) -> dict:
+    raw = read_yaml(CONFIGS / f"{robot}_framework.yaml")
+    return copy.deepcopy(raw["base"])
+
+
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_logged_motion_satisfies_the_plant_step(robot):
+    cfg = _base(robot)
+    cfg["friction"] = {"enabled": False}
+    cfg["sim"] = dict(cfg["sim"], duration=0.4, log_every=1)
+    cfg["trajectory"] = {"type": "figure_eight"}
+    cfg["disturbances"] = [{"type": "payload", "mass": 1.0}, {"type": "fourier_force",
+                                                              "scale": 20.0}]
+    log = simulate(cfg)
+    assert log.metadata["engine"] == "compiled"
+    q, v = log["q"][:, 0], log["v"][:, 0]
+    tau = log["tau_cmd"][:-1, 0] + log["tau_ext"][:-1, 0]
+    model = load_robot(robot)  # the Pinocchio backend: RNEA by Pinocchio
+    rnea = model.inverse_dynamics(q[:-1], v[:-1], (v[1:] - v[:-1]) / 1e-3)
+    scale = np.abs(tau).max()
+    assert np.abs(log["tau_ext"]).max() > 0.5  # the external torque is in the balance
+    np.testing.assert_allclose(rnea, tau, rtol=0, atol=1e-9 * scale)
+
+
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_compiled_loop_matches_numpy_engine_with_every_term(robot):
+    cfg = _base(robot)
+    cfg["sim"] = dict(cfg["sim"], duration=0.3)
+    cfg["trajectory"] = dict(cfg["trajectory"], n_runs=2)
+    cfg["observers"] = cfg["observers"] + ["gmo", "eso", "dkf", "smo"]
+    cfg["disturbances"] = [{"type": "payload", "mass": 1.0, "rigid": True},
+                           {"type": "fourier_force", "scale": 20.0}]
+    compiled = simulate(cfg)
+    numpy = simulate(dict(cfg, sim=dict(cfg["sim"], engine="numpy")))
+    assert (compiled.metadata["engine"], numpy.metadata["engine"]) == ("compiled", "numpy")
+    for name in numpy.signals:
+        ref = numpy[name]
+        np.testing.assert_allclose(compiled[name], ref, rtol=0,
+                                   atol=1e-9 * max(np.abs(ref).max(), 1e-12), err_msg=name)
+
+
+@pytest.fixture(scope="module")
+def planar_urdf(tmp_path_factory):
+    path = tmp_path_factory.mktemp("urdf") / "planar_2r.urdf"
+    path.write_text(PLANAR_2R)
+    return str(path)
+
+
+def test_user_urdf_two_link_arm_runs_compiled_and_tracks(planar_urdf):
+    cfg = {"robot": {"urdf": planar_urdf, "ee_frame": "tip", "q0": [0.3, 1.2]},
+           "sim": {"duration": 5.0, "engine": "compiled"},
+           "estimate": {"model_error": 0.1, "mass_matrix": None},
+           "friction": {"Fc": [0.05, 0.05], "Fs": [0.06, 0.06], "Fv": [0.05, 0.05],
+                        "vs": [0.02, 0.02], "smooth_velocity": 0.05},
+           "controller": {"stiffness": 400.0, "damping": 40.0},
+           "observers": [{"name": "ndob", "params": {"Y": 5.0}}],
+           "trajectory": {"type": "figure_eight"}}
+    log = simulate(cfg)
+    assert log.metadata["engine"] == "compiled"
+    numpy = simulate(dict(cfg, sim=dict(cfg["sim"], engine="numpy")))
+    for name in numpy.signals:
+        ref = numpy[name]
+        np.testing.assert_allclose(log[name], ref, rtol=0,
+                                   atol=1e-9 * max(np.abs(ref).max(), 1e-12), err_msg=name)
+    # the planar arm reaches the x–y part of the path: in-plane tracking error < 1 mm
+    late = log.t >= 1.0
+    err = np.linalg.norm((log["x"] - log["x_des"])[late, 0, :2], axis=-1)
+    assert err.max() < 1e-3

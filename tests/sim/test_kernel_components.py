@@ -1,0 +1,100 @@
+"""Per-component parity of the compiled loop's steps with the library's classes, random states.
+
+Each compiled step (observers, friction, null-space term) is run alone, on random states of a
+7-joint system with a configuration-dependent, non-diagonal M̂, against the class the NumPy
+engine uses. CI runs this file once more with ``NUMBA_DISABLE_JIT=1`` (coverage of kernels).
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from phantom_ctrl.controllers.compensation import NoCompensation
+from phantom_ctrl.controllers.null_space import null_space_torque
+from phantom_ctrl.model.friction import StribeckFriction
+from phantom_ctrl.model.terms import DynamicsTerms, State
+from phantom_ctrl.observers import make_observer
+from phantom_ctrl.sim import kernel, kernel_observers
+from phantom_ctrl.sim.compiled import ControlArrays, _uniform
+from phantom_ctrl.sim.lowering import initial_state, lower_observers
+
+N, B, DT = 7, 3, 1e-3
+
+
+def _spd(rng, n):
+    A = rng.normal(size=(n, n))
+    return A @ A.T / n + np.eye(n)
+
+
+def _terms(rng, M):
+    z3 = np.zeros((B, 3))
+    return DynamicsTerms(M=M, Cv=rng.normal(size=(B, N)), g=rng.normal(size=(B, N)),
+                         J=np.zeros((B, 3, N)), Jdot_v=z3, x=z3, xdot=z3)
+
+
+@pytest.mark.parametrize("const", [True, False])
+@pytest.mark.parametrize("name", ["ndob", "gmo", "eso", "eso_position", "dkf", "smo"])
+def test_each_observer_step_matches_its_class(name, const):
+    rng = np.random.default_rng(3)
+    M0 = np.broadcast_to(_spd(rng, N), (B, N, N)).copy()
+    params = {"Y": 2.0} if name == "ndob" else {}
+    obs = make_observer(name, N, **params)
+    sim = SimpleNamespace(plant=SimpleNamespace(nv=N), settings=SimpleNamespace(dt=DT),
+                          observers={name: obs}, compensation=NoCompensation())
+    q0, v0 = rng.normal(size=(B, N)), rng.normal(size=(B, N))
+    t0 = _terms(rng, M0)
+    obs.reset(State(0.0, q0, v0), t0)
+    ob, _ = lower_observers(sim, M0, const)
+    ob = _uniform(ob)
+    st = _uniform(initial_state(q0, v0, t0.Cv + t0.g, M0, q0, ob, 1))
+    ws, wm = np.zeros((12, N)), np.zeros((10, 2 * N, 2 * N + 1))
+    for k in range(1, 6):
+        q, v = rng.normal(size=(B, N)), rng.normal(size=(B, N))
+        M = M0 if const else np.stack([_spd(rng, N) for _ in range(B)])
+        terms = _terms(rng, M)
+        tau = rng.normal(size=(B, N))
+        st.tau[:] = tau
+        ref = obs.update(State(k * DT, q, v), tau, terms, DT)
+        for b in range(B):
+            n_new = terms.Cv[b] + terms.g[b]
+            kernel_observers.observe(ob, st, b, q[b], v[b], n_new, np.linalg.inv(M[b]),
+                                     np.ascontiguousarray(M[b]), const, DT, ws, wm)
+        np.testing.assert_allclose(st.hat[0], ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())
+
+
+def test_friction_step_matches_stribeck_friction():
+    rng = np.random.default_rng(4)
+    f = StribeckFriction(Fc=rng.uniform(0.1, 1, N), Fs=rng.uniform(1, 2, N),
+                         Fv=rng.uniform(0, 1, N), vs=rng.uniform(0.01, 0.1, N), sigma=2.0,
+                         smooth_velocity=0.05)
+    fr = (True, 0.05, 2.0, f.vs, f.Fs - f.Fc, f.Fc, f.Fv)
+    out = np.empty(N)
+    for v in rng.normal(scale=0.1, size=(20, N)):
+        kernel._friction(fr, v, out)
+        np.testing.assert_allclose(out, f.torque(v[None])[0], rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("projector", ["dynamic", "simple"])
+def test_null_space_step_matches_null_space_torque_and_is_task_free(projector):
+    rng = np.random.default_rng(5)
+    J = rng.normal(size=(3, N))
+    M = _spd(rng, N)
+    q, v, home = rng.normal(size=N), rng.normal(size=N), rng.normal(size=N)
+    K, D = rng.uniform(0, 5, N), rng.uniform(0, 2, N)
+    ct = ControlArrays(0, np.eye(3), np.eye(3), 0.0, False, np.ones(N), True, K, D,
+                       projector == "dynamic", 0.0)
+    z = np.zeros
+    ws = kernel.Workspace(z((24, N)), z((13, 3)), z((6, N, N)), z((N, 3)), z((N, 2 * N + 1)),
+                          z((3, 7)), z((3, 3)), z((12, N)), z((10, 2 * N, 2 * N + 1)), z(6),
+                          z(1))
+    out = np.empty(N)
+    kernel._null_space(ct, J, M, np.linalg.inv(M), q, v, home, out, ws)
+    tau0 = K * (home - q) - D * v
+    ref = null_space_torque(tau0[None], J[None], M[None], projector, 0.0)[0]
+    np.testing.assert_allclose(out, ref, rtol=1e-9, atol=1e-12)
+    # no task-space effect: J M⁻¹ τ_null = 0 (dynamic) or J τ_null = 0 (simple)
+    effect = J @ np.linalg.solve(M, out) if projector == "dynamic" else J @ out
+    assert np.abs(effect).max() <= 1e-10 * np.abs(J).max() * np.abs(out).max()
