@@ -25,7 +25,7 @@ from numba import njit
 __all__ = ["kinematics", "dynamics", "kinematics_batch", "terms_batch"]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def kinematics(p, q, v, x, J, Jdv, xd):  # pragma: no cover - compiled
     """X [m], J [m/rad], J̇ v [m/s²] and ẋ = J v [m/s] of one state, written into the outputs."""
     l1, l2 = p[8], p[9]
@@ -47,7 +47,7 @@ def kinematics(p, q, v, x, J, Jdv, xd):  # pragma: no cover - compiled
         xd[i] = J[i, 0] * w1 + J[i, 1] * w2 + J[i, 2] * w3
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def dynamics(p, q, v, M, Cv, g):  # pragma: no cover - compiled
     """M [kg·m²], C(q, v) v and g [N·m] of one state, written into the outputs."""
     A0, A2, A3, K, M22, M33, kg2, kg3 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7]

@@ -81,7 +81,7 @@ def workspace(ra):  # pragma: no cover - compiled
     return RbdWork(np.zeros((nt, _JW + 3)), np.zeros((nt, nt)), np.zeros(40))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _placements(topo, body, jw):  # pragma: no cover - compiled
     """World pose (R_i, p_i) and motion subspace S_i = (p × a, a) | (a, 0) of every joint."""
     for i in range(topo.shape[0]):
@@ -127,7 +127,7 @@ def _placements(topo, body, jw):  # pragma: no cover - compiled
             jw[i, _S + 3], jw[i, _S + 4], jw[i, _S + 5] = 0.0, 0.0, 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _bodies(body, jw, sc):  # pragma: no cover - compiled
     """Each body's mass, first moment h = m c and I_O = I_c + m(|c|² I − c cᵀ), world frame."""
     for i in range(body.shape[0]):
@@ -155,7 +155,7 @@ def _bodies(body, jw, sc):  # pragma: no cover - compiled
                 jw[i, _CI + 3 * r + k] = s - m * sc[r] * sc[k] + (m * cc if r == k else 0.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _inertia_times(jw, i, v0, v1, v2, w0, w1, w2, out, o):  # pragma: no cover - compiled
     """out[o:o+6] = I V for body i's (m, h, I_O) and V = (v, ω): (m v − h × ω, h × v + I_O ω)."""
     m = jw[i, _CM]
@@ -169,7 +169,7 @@ def _inertia_times(jw, i, v0, v1, v2, w0, w1, w2, out, o):  # pragma: no cover -
     out[o + 5] = (h0 * v1 - h1 * v0) + jw[i, c + 6] * w0 + jw[i, c + 7] * w1 + jw[i, c + 8] * w2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _bias(topo, jw, sc):  # pragma: no cover - compiled
     """Velocities V_i, bias accelerations A_i (q̈ = 0, no gravity) and C v of the tree (ct)."""
     nt = topo.shape[0]
@@ -211,7 +211,7 @@ def _bias(topo, jw, sc):  # pragma: no cover - compiled
                 jw[par, _F + r] += jw[i, _F + r]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _composite(topo, body, frame, jw, Mt, sc):  # pragma: no cover - compiled
     """M of the tree (CRBA) and its gravity torque g from the subtree inertias (in place)."""
     nt = topo.shape[0]
@@ -244,7 +244,7 @@ def _composite(topo, body, frame, jw, Mt, sc):  # pragma: no cover - compiled
             j = topo[j, 0]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rbd_dynamics(ra, q, v, M, Cv, g, w):  # pragma: no cover - compiled
     """M(θ) [kg·m²], C(θ, θ̇)θ̇ and g(θ) [N·m] in actuated coordinates; w: :func:`workspace`."""
     topo, body, G, frame, identity = ra.topo, ra.body, ra.G, ra.frame, ra.identity
@@ -285,7 +285,7 @@ def rbd_dynamics(ra, q, v, M, Cv, g, w):  # pragma: no cover - compiled
             M[a, b] = s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rbd_terms(ra, q, v, M, Cv, g, x, J, Jdv, xd, w):  # pragma: no cover - compiled
     """Every term at (θ, θ̇): :func:`rbd_dynamics` and the end-effector kinematics.
 

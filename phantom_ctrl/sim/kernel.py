@@ -50,7 +50,7 @@ Workspace = namedtuple("Workspace", "v t m x3 lu lu3 s3 o om xs h")
 RobotWork = namedtuple("RobotWork", "plant nominal estimate")
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def robot_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
     """M, C v, g (and with ``kin`` x, J, J̇ v, ẋ) of the robot ``rob`` into the tuple T."""
     M, Cv, g, x, J, Jdv, xd = T
@@ -64,13 +64,13 @@ def robot_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
         rbd_dynamics(rob.rb, q, v, M, Cv, g, w)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False, inline="always")
 def _row(arr, k, b):  # pragma: no cover - compiled
     """Row (k, b) of a (K | 1, B | 1, d) profile, broadcasting the length-1 axes."""
     return arr[k if arr.shape[0] > 1 else 0, b if arr.shape[1] > 1 else 0]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _friction(fr, v, out):  # pragma: no cover - compiled
     """Stribeck friction of Eq. (5) [N·m] (zero without friction)."""
     # fields are read into locals once: each read of a tuple field costs a reference count
@@ -88,7 +88,7 @@ def _friction(fr, v, out):  # pragma: no cover - compiled
         out[i] = (math.exp(-r) * dF[i] + Fc[i]) * s + Fv[i] * v[i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _contact(fo, j, x, xd, F):  # pragma: no cover - compiled
     """Force F [N] of fixture j at the end-effector state; returns whether it touches."""
     a, ub = fo.fx_a[j], fo.fx_b[j]
@@ -112,7 +112,7 @@ def _contact(fo, j, x, xd, F):  # pragma: no cover - compiled
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no cover
     """External and internal torques [N·m] and task forces [N] at substep index ks."""
     Fe, Fi = _row(fo.F_ext, ks, b), _row(fo.F_int, ks, b)
@@ -136,7 +136,7 @@ def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no
         internal[i] = tmp[i] + Ti[i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _null_space(ct, J, Mh, Ah, q, v, home, out, ws):  # pragma: no cover - compiled
     """τ_null = τ₀ − Jᵀ f, τ₀ = K_null(q_home − q) − D_null q̇ (see NullSpacePosture)."""
     n = q.shape[0]
@@ -179,7 +179,7 @@ def _null_space(ct, J, Mh, Ah, q, v, home, out, ws):  # pragma: no cover - compi
         out[i] = tau0[i] - out[i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _control(ct, Sh, gh, Mh, Ah, xr, xdr, xddr, T, q, v, home, tau, ws):  # pragma: no cover
     """Impedance (Eq. 3, + τ_null) or PD-gravity (Eq. 4) torque on the estimate model [N·m]."""
     M, Cv, g, x, J, Jdv, xd = T
@@ -223,7 +223,7 @@ def _control(ct, Sh, gh, Mh, Ah, xr, xdr, xddr, T, q, v, home, tau, ws):  # prag
             tau[i] += tn[i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _network(nn, x, xd, xs, h, out):  # pragma: no cover - compiled
     """τ_int ≈ NN(features of [x, ẋ]) [N·m] of the learned model (:class:`TanhNetwork`)."""
     off, gain, W1, b1, W2, b2, Wd = nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, \
@@ -251,7 +251,7 @@ def _network(nn, x, xd, xs, h, out):  # pragma: no cover - compiled
         out[o] = s * nn.y_gain[o] + nn.y_offset[o]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _payload_force(J, payload, F, ws):  # pragma: no cover - compiled
     """Task force F [N] with Jᵀ F = τ_payload (least squares, J Jᵀ F = J τ, for n ≠ 3)."""
     n = J.shape[1]
@@ -273,7 +273,7 @@ def _payload_force(J, payload, F, ws):  # pragma: no cover - compiled
     solve(A3, w3, F, ws.lu3)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _log(jb, tb, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, Mh, hat, nn,
          nn_out, Nom, rigid, ws):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg].
@@ -321,7 +321,7 @@ def _log(jb, tb, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_co
         tb[3, row, b, i], tb[4, row, b, i] = F_e[i], F_con[i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, logging, jb, tb, row, xr, hat, ws,
              rw):
     """Integrate one control period (semi-implicit Euler substeps); log at substep 0."""
@@ -347,7 +347,7 @@ def _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, logging, jb, tb, row, 
             q[i] = q[i] + h * v[i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _check(lower, upper, q, v):  # pragma: no cover - compiled
     """Divergence code of a state and the offending joint."""
     n = q.shape[0]
@@ -360,7 +360,7 @@ def _check(lower, upper, q, v):  # pragma: no cover - compiled
     return OK, 0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _estimate(pl, es, rn, re, q, v, T, ws, rw):  # pragma: no cover - compiled
     """Nominal terms (M_n, C_n v, g_n), the estimate's Ŝ q̇ = (1 − e) S q̇, ĝ = (1 − e) g, M̂, M̂⁻¹.
 
@@ -390,7 +390,7 @@ def _estimate(pl, es, rn, re, q, v, T, ws, rw):  # pragma: no cover - compiled
     return Mn, Cvn, gn, Sh, gh, Ms, Ah
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False, inline="always")
 def _period(pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, k, b, log_every, T, tau,
             ws, rw):  # pragma: no cover
     """One control period of run b; returns the divergence code and joint."""
@@ -436,6 +436,25 @@ def _workspace(nn, n):  # pragma: no cover - compiled
                      e(nn.W1.shape[0]))
 
 
+@njit(cache=True, _nrt=False, nogil=True)
+def _runs(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, log_every,
+          status, T, tau, ws, rw):  # pragma: no cover - compiled
+    """The period loop of :func:`run_periods` on preallocated scratch, without reference counts.
+
+    Compiled with Numba's runtime (reference counting of arrays) switched off: nothing here
+    allocates, and at 1 kHz the counting of every array passed or sliced dominated the period.
+    """
+    for b in range(b0, b1):
+        if status[b, 0] != OK:
+            continue
+        for k in range(k0, k1):
+            code, joint = _period(pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, k, b,
+                                  log_every, T, tau, ws, rw)
+            if code != OK:
+                status[b, 0], status[b, 1], status[b, 2] = code, k, joint
+                break
+
+
 @njit(cache=True, nogil=True)
 def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, log_every,
                 status):
@@ -450,12 +469,5 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb,
     tau = np.empty(n)
     ws = _workspace(nn, n)
     rw = RobotWork(workspace(rp.rb), workspace(rn.rb), workspace(re.rb))
-    for b in range(b0, b1):
-        if status[b, 0] != OK:
-            continue
-        for k in range(k0, k1):
-            code, joint = _period(pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, k, b,
-                                  log_every, T, tau, ws, rw)
-            if code != OK:
-                status[b, 0], status[b, 1], status[b, 2] = code, k, joint
-                break
+    _runs(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, log_every, status,
+          T, tau, ws, rw)

@@ -12,7 +12,7 @@ from numba import njit
 __all__ = ["solve", "inverse", "matvec", "tmatvec", "matmul"]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def solve(A, r, out, a):  # pragma: no cover - compiled
     """Solve A out = r for a square A (n, n) (LU with partial pivoting, as LAPACK gesv).
 
@@ -42,7 +42,7 @@ def solve(A, r, out, a):  # pragma: no cover - compiled
         out[i] = s / a[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def inverse(A, out, a):  # pragma: no cover - compiled
     """Out = A⁻¹ for a square A (n, n) (Gauss–Jordan with partial pivoting); a: (n, 2n) scratch."""
     n = A.shape[0]
@@ -72,7 +72,7 @@ def inverse(A, out, a):  # pragma: no cover - compiled
             out[i, j] = a[i, n + j]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def matvec(A, x, out):  # pragma: no cover - compiled
     """The product out = A x for any small A (m, n)."""
     for i in range(A.shape[0]):
@@ -82,7 +82,7 @@ def matvec(A, x, out):  # pragma: no cover - compiled
         out[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def tmatvec(A, x, out):  # pragma: no cover - compiled
     """The product out = Aᵀ x for any small A (m, n) (e.g. Jᵀ F)."""
     for j in range(A.shape[1]):
@@ -92,7 +92,7 @@ def tmatvec(A, x, out):  # pragma: no cover - compiled
         out[j] = s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def matmul(A, B, out, transpose_b):  # pragma: no cover - compiled
     """The product out = A B, or A Bᵀ with ``transpose_b``, for small square matrices."""
     n = A.shape[0]
