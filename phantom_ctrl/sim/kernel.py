@@ -136,7 +136,7 @@ def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no
         internal[i] = tmp[i] + Ti[i]
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def _null_space(ct, J, Mh, Ah, q, v, home, out, ws):  # pragma: no cover - compiled
     """τ_null = τ₀ − Jᵀ f, τ₀ = K_null(q_home − q) − D_null q̇ (see NullSpacePosture)."""
     n = q.shape[0]
@@ -251,7 +251,7 @@ def _network(nn, x, xd, xs, h, out):  # pragma: no cover - compiled
         out[o] = s * nn.y_gain[o] + nn.y_offset[o]
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def _payload_force(J, payload, F, ws):  # pragma: no cover - compiled
     """Task force F [N] with Jᵀ F = τ_payload (least squares, J Jᵀ F = J τ, for n ≠ 3)."""
     n = J.shape[1]
@@ -273,7 +273,7 @@ def _payload_force(J, payload, F, ws):  # pragma: no cover - compiled
     solve(A3, w3, F, ws.lu3)
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def _log(jb, tb, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, Mh, hat, nn,
          nn_out, Nom, rigid, ws):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg].

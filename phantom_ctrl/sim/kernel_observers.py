@@ -25,7 +25,7 @@ NDOB, GMO, ESO, ESO_POSITION, DKF, SMO = 0, 1, 2, 3, 4, 5
 N_KINDS = 6
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def _ndob(ob, st, b, v, tau, n_prev, n_new, Abar, abar, dt, ws, wm):  # pragma: no cover
     """NDOB, Eq. (7): z_k from z_{k-1} (explicit or implicit Euler), τ̂ = z + Y q̇."""
     n = v.shape[0]
@@ -64,7 +64,7 @@ def _ndob(ob, st, b, v, tau, n_prev, n_new, Abar, abar, dt, ws, wm):  # pragma: 
         hat[i] = z[i] + p[i]
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def _gmo(ob, st, b, v, tau, n_prev, n_new, M_new, dt, ws):  # pragma: no cover - compiled
     """GMO (general form): r_k = a r_{k-1} + (1 − a)[½(M̂_k + M̂_{k-1})Δq̇/h − τ + n̄]."""
     n = v.shape[0]
@@ -85,7 +85,7 @@ def _gmo(ob, st, b, v, tau, n_prev, n_new, M_new, dt, ws):  # pragma: no cover -
             M_prev[i, j] = M_new[i, j]
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def _smo(ob, st, b, v, tau, n_prev, n_new, M_new, dt):  # pragma: no cover - compiled
     """Super-twisting momentum observer: P += h x, σ = P − P̂, r = ζ + K1σ + S1√|σ| sgn σ."""
     n = v.shape[0]
@@ -138,7 +138,7 @@ def _eso(Phi, Gamma, gain, M, z, meas, abar, delta, dt, hat, f):  # pragma: no c
     matvec(M, f, hat)
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def _dkf(ob, st, b, v, abar, Abar, M_new, const, dt, ws, wm):  # pragma: no cover - compiled
     """Kalman filter on [q̇; τ_dist] (2n states), velocity measured; τ̂ = x[n:]."""
     n = v.shape[0]
@@ -208,7 +208,7 @@ def _dkf(ob, st, b, v, abar, Abar, M_new, const, dt, ws, wm):  # pragma: no cove
         hat[i] = x[n + i]
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def observe(ob, st, b, q, v, n_new, A_new, M_new, const, dt, ws, wm):  # pragma: no cover
     """Update every enabled observer of run b with the torque of the last period.
 
