@@ -9,28 +9,79 @@ zero-order-hold period [t_{k-1}, t_k] with the applied torque τ_{k-1}, the trap
 so that the measured velocity increment is q̇_k − q̇_{k-1} = h (ā_k + Ā_k τ_dist) + O(h³).
 The position increment needs the endpoint-weighted ⅔a_{k-1} + ⅓a_k = ā_k − δ_k/6, with
 δ_k = a_k − a_{k-1} the change of the model acceleration over the period.
-Averaging the state-dependent terms (algorithms.md §0) keeps the discrete observers unbiased
-along a moving trajectory; evaluating them at one end of the period would leave an O(h) bias.
+Averaging the state-dependent terms (docs/algorithms.md, "interval averages") keeps the
+discrete observers unbiased along a moving trajectory; evaluating them at one end of the period
+would leave an O(h) bias.
+
+:func:`interval_averages` is the per-run step, compiled; the 1 kHz loop calls it once per
+period for all its observers, and :class:`ModelAcceleration` calls it for each run of a batch.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
+from phantom_ctrl.linalg import inverse, matvec
 from phantom_ctrl.model.terms import DynamicsTerms
 
-from .conformance import matvec
+__all__ = ["ModelAcceleration", "interval_averages"]
 
-__all__ = ["ModelAcceleration"]
+
+@njit(cache=True, _nrt=False)
+def interval_averages(const, A_prev, A_new, tau, n_prev, n_new, Abar, abar, delta, w,
+                      a_prev):  # pragma: no cover - compiled
+    """Ā, ā and δ of one run into ``Abar``, ``abar``, ``delta`` (w, a_prev: (n,) scratch).
+
+    ``const``: M̂ did not change (A_prev = A_new), so ā = A (τ − ½(n_prev + n_new)) and
+    δ = A (n_prev − n_new).
+    """
+    n = tau.shape[0]
+    if const:
+        for i in range(n):
+            w[i] = tau[i] - 0.5 * (n_prev[i] + n_new[i])
+        matvec(A_new, w, abar)
+        for i in range(n):
+            w[i] = n_prev[i] - n_new[i]
+        matvec(A_new, w, delta)
+        for i in range(n):
+            for j in range(n):
+                Abar[i, j] = A_new[i, j]
+        return
+    for i in range(n):
+        w[i] = tau[i] - n_prev[i]
+    matvec(A_prev, w, a_prev)
+    for i in range(n):
+        w[i] = tau[i] - n_new[i]
+    matvec(A_new, w, delta)
+    for i in range(n):
+        abar[i] = 0.5 * (a_prev[i] + delta[i])
+        delta[i] = delta[i] - a_prev[i]
+        for j in range(n):
+            Abar[i, j] = 0.5 * (A_prev[i, j] + A_new[i, j])
+
+
+@njit(cache=True)
+def _step_batch(const, A_prev, M_new, A_new, tau, n_prev, n_new):  # pragma: no cover - compiled
+    """:func:`interval_averages` for B runs; A_new = M_new⁻¹ unless ``const``."""
+    B, n = tau.shape
+    Abar, abar, delta = np.empty((B, n, n)), np.empty((B, n)), np.empty((B, n))
+    w, a_prev, lu = np.empty(n), np.empty(n), np.empty((n, 2 * n + 1))
+    for b in range(B):
+        if not const:
+            inverse(M_new[b], A_new[b], lu)
+        interval_averages(const, A_prev[b], A_new[b], tau[b], n_prev[b], n_new[b], Abar[b],
+                          abar[b], delta[b], w, a_prev)
+    return Abar, abar, delta
 
 
 class ModelAcceleration:
-    """Track M̂⁻¹ and n = Ŝq̇ + ĝ between updates and form the interval averages.
+    """Track M̂⁻¹ and n = Ŝq̇ + ĝ of every run between updates and form the interval averages.
 
     M̂⁻¹ is recomputed only when M̂ changes (the paper's M̂ = 1e-3·I is inverted once).
 
     Attributes:
-        M: Inertia at the latest sample, (n, n) if constant else (B, n, n) [kg·m²].
+        M: Inertia at the latest sample, (B, n, n) [kg·m²].
         A: Its inverse at the latest sample [1/(kg·m²)].
         changed: Whether M̂ changed at the latest :meth:`step`.
     """
@@ -42,41 +93,38 @@ class ModelAcceleration:
             M_const: A constant inertia (n, n) [kg·m²] to use instead of ``terms.M``.
         """
         self._const = M_const
-        self.M: np.ndarray = np.empty((0, 0))
-        self.A: np.ndarray = np.empty((0, 0))
+        self.M: np.ndarray = np.empty((0, 0, 0))
+        self.A: np.ndarray = np.empty((0, 0, 0))
         self.changed = False
         self._n_prev = np.empty((0, 0))
 
     def reset(self, terms0: DynamicsTerms) -> None:
         """Start from the terms at t = 0."""
-        self.M = np.array(self._const if self._const is not None else terms0.M, dtype=float)
+        B = terms0.Cv.shape[0]
+        M = terms0.M if self._const is None else self._const
+        self.M = np.array(np.broadcast_to(M, (B,) + np.shape(M)[-2:]), dtype=float)
         self.A = np.linalg.inv(self.M)
         self.changed = True
-        self._n_prev = terms0.Cv + terms0.g
+        self._n_prev = np.array(terms0.Cv + terms0.g, dtype=float)
 
     def step(
-        self, tau: np.ndarray, terms: DynamicsTerms, increment: bool = False
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        self, tau: np.ndarray, terms: DynamicsTerms
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Advance to the new sample.
 
         Args:
             tau: Torque applied over the period, (B, n) [N·m].
             terms: Estimate-model terms at the new sample.
-            increment: Also return δ_k = a_k − a_{k-1}.
 
         Returns:
-            (Ā, ā, δ): average inverse inertia, (n, n) or (B, n, n) [1/(kg·m²)]; average model
-            acceleration, (B, n) [rad/s²]; δ_k (B, n) [rad/s²] or None.
+            (Ā (B, n, n) [1/(kg·m²)], ā (B, n) [rad/s²], δ_k (B, n) [rad/s²]).
         """
-        n_new = terms.Cv + terms.g
+        n_new = np.ascontiguousarray(terms.Cv + terms.g, dtype=float)
         n_prev, self._n_prev = self._n_prev, n_new
         self.changed = self._const is None and not np.array_equal(terms.M, self.M)
-        if not self.changed:
-            delta = matvec(self.A, n_prev - n_new) if increment else None
-            return self.A, matvec(self.A, tau - 0.5 * (n_prev + n_new)), delta
         A_prev = self.A
-        self.M = terms.M.copy()
-        self.A = np.linalg.inv(self.M)
-        a_prev, a_new = matvec(A_prev, tau - n_prev), matvec(self.A, tau - n_new)
-        delta = a_new - a_prev if increment else None
-        return 0.5 * (A_prev + self.A), 0.5 * (a_prev + a_new), delta
+        if self.changed:
+            self.M = np.array(np.broadcast_to(terms.M, self.M.shape), dtype=float)
+            self.A = np.empty_like(self.M)
+        return _step_batch(not self.changed, A_prev, self.M, self.A,
+                           np.ascontiguousarray(tau, dtype=float), n_prev, n_new)

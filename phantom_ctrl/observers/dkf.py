@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
+from phantom_ctrl.linalg import inverse, matmul, matvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 from .acceleration import ModelAcceleration
@@ -11,7 +13,89 @@ from .base import register
 from .conformance import check_reset, check_update, frozen
 from .gains import nonnegative_diagonal, positive_diagonal
 
-__all__ = ["DisturbanceKalmanFilter"]
+__all__ = ["DisturbanceKalmanFilter", "dkf_step"]
+
+
+@njit(cache=True, _nrt=False)
+def dkf_step(F_c, Q_c, R, r, qp, wq, const, x, P, hat, v, abar, Abar, M_new, dt, ws,
+             wm):  # pragma: no cover - compiled
+    """One DKF period of one run on [q̇; τ_dist]: predict, gain, Joseph update; τ̂ = x[n:].
+
+    ``const``: F, Q are the constant ``F_c``, ``Q_c``; otherwise F = [[I, hĀ], [0, I]] and
+    Q = diag(q_p, M̂ diag(wq) M̂ᵀ), wq = ω⁴h²r, are formed here. ``x`` (2n) and ``P`` (2n, 2n)
+    are updated in place; ws: (2, n), wm: (10, 2n, 2n + 1) scratch.
+    """
+    n = v.shape[0]
+    m2 = 2 * n
+    xp, e = wm[9][0, :m2], ws[1]
+    Pp, T, K, IKC = wm[0][:m2, :m2], wm[1][:m2, :m2], wm[2][:m2, :n], wm[3][:m2, :m2]
+    Sinv, scratch = wm[4][:n, :n], wm[5]
+    F, Q = F_c, Q_c
+    if not const:
+        F, Q = wm[6][:m2, :m2], wm[7][:m2, :m2]
+        for i in range(m2):
+            for j in range(m2):
+                F[i, j] = 1.0 if i == j else 0.0
+                Q[i, j] = 0.0
+        for i in range(n):
+            Q[i, i] = qp[i]
+            for j in range(n):
+                F[i, n + j] = dt * Abar[i, j]
+                s = 0.0
+                for k in range(n):
+                    s += M_new[i, k] * wq[k] * M_new[j, k]
+                Q[n + i, n + j] = s
+    matvec(F, x, xp)
+    for i in range(n):
+        xp[i] += dt * abar[i]
+    matmul(F, P, T, False)
+    matmul(T, F, Pp, True)
+    for i in range(m2):
+        for j in range(m2):
+            Pp[i, j] += Q[i, j]
+    S = T[:n, :n]
+    for i in range(n):
+        for j in range(n):
+            S[i, j] = Pp[i, j] + R[i, j]
+    inverse(S, Sinv, scratch)
+    for j in range(m2):  # K = (S⁻¹ P_pred[:n, :])ᵀ, (2n, n)
+        for i in range(n):
+            s = 0.0
+            for m in range(n):
+                s += Sinv[i, m] * Pp[m, j]
+            K[j, i] = s
+    for i in range(n):
+        e[i] = v[i] - xp[i]
+    for i in range(m2):
+        s = 0.0
+        for j in range(n):
+            s += K[i, j] * e[j]
+        x[i] = xp[i] + s
+    for i in range(m2):  # Joseph form P = (I − KC) P_pred (I − KC)ᵀ + K R Kᵀ
+        for j in range(m2):
+            IKC[i, j] = (1.0 if i == j else 0.0) - (K[i, j] if j < n else 0.0)
+    matmul(IKC, Pp, T, False)
+    matmul(T, IKC, P, True)
+    for i in range(m2):
+        for j in range(m2):
+            s = 0.0
+            for m in range(n):
+                s += K[i, m] * r[m] * K[j, m]
+            P[i, j] += s
+    for i in range(m2):
+        for j in range(i + 1, m2):
+            P[i, j] = P[j, i] = 0.5 * (P[i, j] + P[j, i])
+    for i in range(n):
+        hat[i] = x[n + i]
+
+
+@njit(cache=True)
+def _update_batch(F, Q, R, r, qp, wq, const, X, P, HAT, V, AB, ABAR, M, dt):  # pragma: no cover
+    n = V.shape[1]
+    ws, wm = np.empty((2, n)), np.empty((10, 2 * n, 2 * n + 1))
+    for b in range(V.shape[0]):
+        dkf_step(F, Q, R, r, qp, wq, const, X[b], P[b], HAT[b], V[b], AB[b], ABAR[b], M[b], dt,
+                 ws, wm)
 
 
 @register("dkf")
@@ -80,38 +164,30 @@ class DisturbanceKalmanFilter:
         self._P = np.broadcast_to(p0, (self._batch, 2 * n, 2 * n)).copy()
         self._dt: float | None = None
         self._A_used: np.ndarray | None = None
+        self._F, self._Q = np.eye(2 * n), np.zeros((2 * n, 2 * n))
+        self._R = np.diag(self.r)
 
     def update(
         self, state: State, tau_applied: np.ndarray, terms: DynamicsTerms, dt: float
     ) -> np.ndarray:
         """Advance one period and return τ̂_dist (B, n) [N·m] (read-only copy)."""
         tau = check_update(state, tau_applied, terms, dt, self._batch)
-        n = self.n
         A_bar, a_bar, _ = self._acc.step(tau, terms)
-        self._refresh(A_bar, dt)
-        x_pred = self._x @ self._F.T if A_bar.ndim == 2 else (self._F @ self._x[..., None])[..., 0]
-        x_pred[:, :n] += dt * a_bar
-        P_pred = self._F @ self._P @ np.swapaxes(self._F, -1, -2) + self._Q
-        S = P_pred[:, :n, :n] + self._R
-        K = np.swapaxes(np.linalg.solve(S, P_pred[:, :n, :]), -1, -2)  # (B, 2n, n)
-        self._x = x_pred + (K @ (state.v - x_pred[:, :n])[..., None])[..., 0]
-        IKC = np.broadcast_to(np.eye(2 * n), P_pred.shape).copy()
-        IKC[:, :, :n] -= K
-        P = IKC @ P_pred @ np.swapaxes(IKC, -1, -2) + (K * self.r) @ np.swapaxes(K, -1, -2)
-        self._P = 0.5 * (P + np.swapaxes(P, -1, -2))
-        return frozen(self._x[:, n:])
+        const = not self._acc.changed
+        if const and (dt != self._dt or self._A_used is not self._acc.A):
+            self._F, self._Q, self._R = self.discrete_model(A_bar[0], self._acc.M[0], dt)
+            self._A_used = self._acc.A
+        self._dt = dt
+        hat = np.empty((self._batch, self.n))
+        _update_batch(self._F, self._Q, self._R, self.r, self.q_p, self.omega**4 * dt**2 * self.r,
+                      const, self._x, self._P, hat, np.ascontiguousarray(state.v, dtype=float),
+                      a_bar, A_bar, self._acc.M, dt)
+        return frozen(hat)
 
     @property
     def covariance(self) -> np.ndarray:
         """Posterior covariance P of [q̇; τ_dist], (B, 2n, 2n) (read-only copy)."""
         return frozen(self._P)
-
-    def _refresh(self, A_bar: np.ndarray, dt: float) -> None:
-        """Rebuild F and Q when M̂ or dt changed."""
-        if A_bar is self._A_used and dt == self._dt:
-            return
-        self._F, self._Q, self._R = self.discrete_model(A_bar, self._acc.M, dt)
-        self._A_used, self._dt = A_bar, dt
 
     def discrete_model(
         self, A_bar: np.ndarray, M: np.ndarray, dt: float

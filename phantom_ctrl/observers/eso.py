@@ -3,15 +3,58 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
+from phantom_ctrl.linalg import matvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 from .acceleration import ModelAcceleration
 from .base import register
-from .conformance import check_reset, check_update, frozen, matvec
+from .conformance import check_reset, check_update, frozen
 from .gains import positive_diagonal
 
-__all__ = ["ExtendedStateObserver", "PositionExtendedStateObserver"]
+__all__ = ["ExtendedStateObserver", "PositionExtendedStateObserver", "eso_step"]
+
+
+@njit(cache=True, _nrt=False)
+def eso_step(Phi, Gamma, gain, M, z, meas, abar, delta, dt, hat,
+             f):  # pragma: no cover - compiled
+    """One ESO period of one run (order 2: measures q̇; 3: measures q), τ̂ = M̂ f̂ into ``hat``.
+
+    z̄ = Φ z + Γ ā per joint (the position row of order 3 less h²/12 δ), z = z̄ + L (y − z̄_1);
+    ``z`` (n, order) is updated in place; f: (n,) scratch.
+    """
+    n, order = meas.shape[0], Phi.shape[0]
+    zb0, zb1, zb2 = 0.0, 0.0, 0.0
+    for j in range(n):
+        zj = z[j]
+        for i in range(order):
+            s = 0.0
+            for m in range(order):
+                s += zj[m] * Phi[i, m]
+            s += abar[j] * Gamma[i]
+            if i == 0:
+                zb0 = s
+            elif i == 1:
+                zb1 = s
+            else:
+                zb2 = s
+        if order == 3:  # position row: ∫∫a over the period = h²/2 (ā − δ/6)
+            zb0 -= (dt * dt / 12.0) * delta[j]
+        err = meas[j] - zb0
+        zj[0] = zb0 + err * gain[j, 0]
+        zj[1] = zb1 + err * gain[j, 1]
+        if order == 3:
+            zj[2] = zb2 + err * gain[j, 2]
+        f[j] = zj[order - 1]
+    matvec(M, f, hat)
+
+
+@njit(cache=True)
+def _update_batch(Phi, Gamma, gain, M, Z, Y, AB, D, dt, HAT):  # pragma: no cover - compiled
+    f = np.empty(Y.shape[1])
+    for b in range(Y.shape[0]):
+        eso_step(Phi, Gamma, gain, M[b], Z[b], Y[b], AB[b], D[b], dt, HAT[b], f)
 
 
 @register("eso")
@@ -75,13 +118,12 @@ class ExtendedStateObserver:
         tau = check_update(state, tau_applied, terms, dt, self._batch)
         if dt != self._dt:
             self._set_gains(dt)
-        _, a_bar, delta = self._acc.step(tau, terms, increment=self._ORDER == 3)
-        z_bar = self._z @ self._Phi.T + a_bar[..., None] * self._Gamma
-        if delta is not None:  # position row: ∫∫a over the period = h²/2 (ā − δ/6) + O(h⁴)
-            z_bar[..., 0] -= (dt * dt / 12.0) * delta
-        err = self._measurement(state) - z_bar[..., 0]
-        self._z = z_bar + err[..., None] * self._gain
-        return frozen(matvec(self._acc.M, self._z[..., -1]))
+        _, a_bar, delta = self._acc.step(tau, terms)
+        hat = np.empty((self._batch, self.n))
+        _update_batch(self._Phi, self._Gamma, self._gain, self._acc.M, self._z,
+                      np.ascontiguousarray(self._measurement(state), dtype=float), a_bar, delta,
+                      dt, hat)
+        return frozen(hat)
 
     def error_matrix(self, dt: float) -> np.ndarray:
         """Per-joint discrete estimation-error map (I − LC)Φ, shape (n, order, order).

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from phantom_ctrl.errors import ConfigError, GainError
 from phantom_ctrl.model.terms import DynamicsTerms, State
@@ -11,7 +12,34 @@ from .base import register
 from .conformance import check_reset, check_update, frozen, matvec
 from .gains import positive_diagonal
 
-__all__ = ["GeneralizedMomentumObserver"]
+__all__ = ["GeneralizedMomentumObserver", "gmo_step"]
+
+
+@njit(cache=True, _nrt=False)
+def gmo_step(a, M_new, M_prev, v_prev, hat, v, tau, n_prev, n_new,
+             dt):  # pragma: no cover - compiled
+    """One GMO period of one run (general form): r = a r + (1 − a) x, τ̂ = r into ``hat``.
+
+    x = ½(M̂_k + M̂_{k-1})(q̇_k − q̇_{k-1})/h − τ_{k-1} + ½(n_k + n_{k-1}); ``M_prev`` and
+    ``v_prev`` become the new sample's.
+    """
+    n = v.shape[0]
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += 0.5 * (M_new[i, j] + M_prev[i, j]) * (v[j] - v_prev[j])
+        x = s / dt - tau[i] + 0.5 * (n_new[i] + n_prev[i])
+        hat[i] = a[i] * hat[i] + (1.0 - a[i]) * x
+    for i in range(n):
+        v_prev[i] = v[i]
+        for j in range(n):
+            M_prev[i, j] = M_new[i, j]
+
+
+@njit(cache=True)
+def _update_batch(a, M, M_prev, V_prev, HAT, V, TAU, NP, NN, dt):  # pragma: no cover - compiled
+    for b in range(V.shape[0]):
+        gmo_step(a, M[b], M_prev[b], V_prev[b], HAT[b], V[b], TAU[b], NP[b], NN[b], dt)
 
 
 @register("gmo")
@@ -75,7 +103,7 @@ class GeneralizedMomentumObserver:
         """Start at t = 0 with r_0 = 0 and p̂_0 = M̂_0 q̇_0."""
         self._batch = check_reset(state0, terms0, self.n)
         self._use_c = self.christoffel and terms0.C is not None
-        self._M = np.array(terms0.M, dtype=float)
+        self._M = np.array(np.broadcast_to(terms0.M, (self._batch, self.n, self.n)), dtype=float)
         self._v = np.array(state0.v, dtype=float)
         self._w = self._state_terms(terms0, self._v)
         self._r = np.zeros_like(self._v)
@@ -90,14 +118,16 @@ class GeneralizedMomentumObserver:
             self._set_pole(dt)
         M, v = terms.M, state.v
         w = self._state_terms(terms, v)
-        if self._use_c:
+        if self._use_c:  # the Christoffel form, on NumPy (not compiled)
             dp = matvec(M, v) - matvec(self._M, self._v)
             x = dp / dt - tau - 0.5 * (w + self._w)
-        else:
-            dp = matvec(0.5 * (M + self._M), v - self._v)
-            x = dp / dt - tau + 0.5 * (w + self._w)
-        self._r = self._a * self._r + (1.0 - self._a) * x
-        self._M, self._v, self._w = M.copy(), v.copy(), w
+            self._r = self._a * self._r + (1.0 - self._a) * x
+            self._M, self._v, self._w = M.copy(), v.copy(), w
+            return frozen(self._r)
+        _update_batch(self._a, np.ascontiguousarray(np.broadcast_to(M, self._M.shape)), self._M,
+                      self._v, self._r, np.ascontiguousarray(v, dtype=float), tau, self._w,
+                      np.ascontiguousarray(w), dt)
+        self._w = w
         return frozen(self._r)
 
     def _state_terms(self, terms: DynamicsTerms, v: np.ndarray) -> np.ndarray:

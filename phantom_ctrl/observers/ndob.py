@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from phantom_ctrl.errors import ConfigError, GainError
+from phantom_ctrl.linalg import matmul, matvec, solve
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 from .acceleration import ModelAcceleration
 from .base import register
-from .conformance import check_reset, check_update, frozen, matvec
+from .conformance import check_reset, check_update, frozen
+from .conformance import matvec as batch_matvec
 from .gains import positive_definite
 
-__all__ = ["NonlinearDisturbanceObserver", "check_explicit_stable"]
+__all__ = ["NonlinearDisturbanceObserver", "check_explicit_stable", "ndob_step"]
 
 
 @register("ndob")
@@ -78,9 +81,10 @@ class NonlinearDisturbanceObserver:
         """Start at t = 0 with z_0 = −Y q̇_0, so the estimate is zero."""
         self._batch = check_reset(state0, terms0, self.n)
         self._acc.reset(terms0)
-        self._p = matvec(self.Y, np.asarray(state0.v, dtype=float))
+        self._p = np.ascontiguousarray(batch_matvec(self.Y, np.asarray(state0.v, dtype=float)))
         self._z = -self._p
         self._dt: float | None = None
+        self._L, self._W = np.zeros((self.n, self.n)), np.eye(self.n)
         self._A_used: np.ndarray | None = None
 
     def update(
@@ -89,26 +93,63 @@ class NonlinearDisturbanceObserver:
         """Advance one period and return τ̂_dist (B, n) [N·m] (read-only copy)."""
         tau = check_update(state, tau_applied, terms, dt, self._batch)
         A_bar, a_bar, _ = self._acc.step(tau, terms)
-        self._refresh(A_bar, dt)
-        p = matvec(self.Y, state.v)
-        forcing = dt * matvec(self.Y, a_bar)  # = −h L̄ (n̄ − τ_{k-1})
-        if self.method == "explicit":
-            z = self._z - forcing - dt * matvec(self._L, self._z + self._p)
-        else:
-            z = matvec(self._W, self._z - forcing - dt * matvec(self._L, p))
-        self._z, self._p = z, p
-        return frozen(z + p)
-
-    def _refresh(self, A_bar: np.ndarray, dt: float) -> None:
-        """Recompute L̄ = YĀ (and (I + hL̄)⁻¹) when M̂ or dt changed; check stability."""
-        if A_bar is self._A_used and dt == self._dt:
-            return
-        self._L = self.Y @ A_bar
-        if dt != self._dt and self.method == "explicit":
-            check_explicit_stable(self._L, dt)
-        if self.method == "implicit":
+        fixed = not self._acc.changed
+        if fixed and (dt != self._dt or self._A_used is not self._acc.A):
+            self._L = self.Y @ A_bar[0]  # constant M̂: L and W once
             self._W = np.linalg.inv(np.eye(self.n) + dt * self._L)
-        self._A_used, self._dt = A_bar, dt
+            self._A_used = self._acc.A
+        if dt != self._dt and self.method == "explicit":
+            check_explicit_stable(self.Y @ A_bar, dt)
+        self._dt = dt
+        hat = np.empty_like(self._z)
+        _update_batch(self.Y, self._L, self._W, fixed, self.method == "explicit", self._z,
+                      self._p, hat, np.ascontiguousarray(state.v, dtype=float), A_bar, a_bar, dt)
+        return frozen(hat)
+
+
+@njit(cache=True, _nrt=False)
+def ndob_step(Y, L, W, fixed, explicit, z, p_prev, hat, v, Abar, abar, dt, ws,
+              wm):  # pragma: no cover - compiled
+    """One NDOB period of one run: z_k from z_{k-1}, τ̂ = z + Y q̇ (the class docstring).
+
+    ``fixed``: L = Y Ā and W = (I + hL)⁻¹ are the constant ``L``, ``W``; otherwise L̄ = Y Ā is
+    formed here (configuration-dependent M̂). ``z``, ``p_prev`` (= Y q̇_{k-1}) and ``hat`` are
+    updated in place; ws: (4, n) and wm: (3, n, n + 1) scratch.
+    """
+    n = v.shape[0]
+    w, f, p, La = ws[0], ws[1], ws[2], ws[3]
+    if not fixed:
+        L = wm[0][:n, :n]
+        matmul(Y, Abar, L, False)
+    matvec(Y, abar, f)
+    matvec(Y, v, p)
+    for i in range(n):
+        w[i] = z[i] + p_prev[i] if explicit else p[i]
+    matvec(L, w, La)
+    for i in range(n):
+        w[i] = z[i] - dt * f[i] - dt * La[i]
+    if explicit:
+        for i in range(n):
+            z[i] = w[i]
+    elif fixed:
+        matvec(W, w, z)
+    else:  # (I + h L̄) z = w
+        IL = wm[1][:n, :n]
+        for i in range(n):
+            for j in range(n):
+                IL[i, j] = (1.0 if i == j else 0.0) + dt * L[i, j]
+        solve(IL, w, z, wm[2])
+    for i in range(n):
+        p_prev[i] = p[i]
+        hat[i] = z[i] + p[i]
+
+
+@njit(cache=True)
+def _update_batch(Y, L, W, fixed, explicit, Z, P, HAT, V, ABAR, AB, dt):  # pragma: no cover
+    n = Y.shape[0]
+    ws, wm = np.empty((4, n)), np.empty((3, n, n + 1))
+    for b in range(V.shape[0]):
+        ndob_step(Y, L, W, fixed, explicit, Z[b], P[b], HAT[b], V[b], ABAR[b], AB[b], dt, ws, wm)
 
 
 def check_explicit_stable(L: np.ndarray, dt: float) -> None:

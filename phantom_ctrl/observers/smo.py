@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from phantom_ctrl.errors import GainError
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 from .base import register
-from .conformance import check_reset, check_update, frozen, matvec
+from .conformance import check_reset, check_update, frozen
 from .gains import nonnegative_diagonal, positive_diagonal
 
-__all__ = ["SlidingModeMomentumObserver", "linear_gains", "minus_3db_bandwidth"]
+__all__ = ["SlidingModeMomentumObserver", "linear_gains", "minus_3db_bandwidth", "smo_step"]
 
 
 def minus_3db_bandwidth(K1: float | np.ndarray, K2: float | np.ndarray) -> np.ndarray:
@@ -49,6 +52,40 @@ def linear_gains(bandwidth: float, damping: float) -> tuple[float, float]:
     b = 4.0 * damping**2 + 2.0
     omega_n = bandwidth / np.sqrt(0.5 * (b + np.sqrt(b * b + 4.0)))
     return float(2.0 * damping * omega_n), float(omega_n**2)
+
+
+@njit(cache=True, _nrt=False)
+def smo_step(K1, K2, S1, S2, M_new, M_prev, v_prev, P, Ph, zeta, hat, v, tau, n_prev, n_new,
+             dt):  # pragma: no cover - compiled
+    """One SMO period of one run (the class docstring): P += h x, σ = P − P̂, τ̂ = r into ``hat``.
+
+    ``P``, ``Ph`` (P̂), ``zeta`` (ζ), ``M_prev`` and ``v_prev`` are updated in place.
+    """
+    n = v.shape[0]
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += 0.5 * (M_new[i, j] + M_prev[i, j]) * (v[j] - v_prev[j])
+        x = s / dt - tau[i] + 0.5 * (n_new[i] + n_prev[i])
+        P[i] = P[i] + dt * x
+    for i in range(n):
+        sigma = P[i] - Ph[i]
+        sgn = 1.0 if sigma > 0.0 else (-1.0 if sigma < 0.0 else 0.0)
+        r = zeta[i] + K1[i] * sigma + S1[i] * math.sqrt(abs(sigma)) * sgn
+        Ph[i] = Ph[i] + dt * r
+        zeta[i] = zeta[i] + dt * (K2[i] * sigma + S2[i] * sgn)
+        hat[i] = r
+        v_prev[i] = v[i]
+        for j in range(n):
+            M_prev[i, j] = M_new[i, j]
+
+
+@njit(cache=True)
+def _update_batch(K1, K2, S1, S2, M, M_prev, V_prev, P, Ph, Z, HAT, V, TAU, NP, NN,
+                  dt):  # pragma: no cover - compiled
+    for b in range(V.shape[0]):
+        smo_step(K1, K2, S1, S2, M[b], M_prev[b], V_prev[b], P[b], Ph[b], Z[b], HAT[b], V[b],
+                 TAU[b], NP[b], NN[b], dt)
 
 
 @register("smo")
@@ -131,9 +168,9 @@ class SlidingModeMomentumObserver:
     def reset(self, state0: State, terms0: DynamicsTerms) -> None:
         """Start at t = 0 with P = P̂ = ζ = 0, so τ̂_0 = 0."""
         self._batch = check_reset(state0, terms0, self.n)
-        self._M = np.array(terms0.M, dtype=float)
+        self._M = np.array(np.broadcast_to(terms0.M, (self._batch, self.n, self.n)), dtype=float)
         self._v = np.array(state0.v, dtype=float)
-        self._nq = terms0.Cv + terms0.g
+        self._nq = np.ascontiguousarray(terms0.Cv + terms0.g, dtype=float)
         self._P = np.zeros_like(self._v)
         self._P_hat = np.zeros_like(self._v)
         self._zeta = np.zeros_like(self._v)
@@ -147,17 +184,14 @@ class SlidingModeMomentumObserver:
         if dt != self._dt:
             self.discrete_model(dt)  # raises GainError if the linear part is unstable
             self._dt = dt
-        M, v = terms.M, state.v
-        nq = terms.Cv + terms.g
-        x = matvec(0.5 * (M + self._M), v - self._v) / dt - tau + 0.5 * (nq + self._nq)
-        self._P = self._P + dt * x
-        sigma = self._P - self._P_hat
-        sgn = np.sign(sigma)
-        r = self._zeta + self.K1 * sigma + self.S1 * np.sqrt(np.abs(sigma)) * sgn
-        self._P_hat = self._P_hat + dt * r
-        self._zeta = self._zeta + dt * (self.K2 * sigma + self.S2 * sgn)
-        self._M, self._v, self._nq = M.copy(), v.copy(), nq
-        return frozen(r)
+        nq = np.ascontiguousarray(terms.Cv + terms.g, dtype=float)
+        hat = np.empty_like(self._P)
+        _update_batch(self.K1, self.K2, self.S1, self.S2,
+                      np.ascontiguousarray(np.broadcast_to(terms.M, self._M.shape)), self._M,
+                      self._v, self._P, self._P_hat, self._zeta, hat,
+                      np.ascontiguousarray(state.v, dtype=float), tau, self._nq, nq, dt)
+        self._nq = nq
+        return frozen(hat)
 
     def discrete_model(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Per-joint discrete linear part (S1 = S2 = 0) at dt [s] as a state-space model.

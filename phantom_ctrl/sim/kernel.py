@@ -25,9 +25,9 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from phantom_ctrl.linalg import inverse, matvec, solve, tmatvec
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
-from phantom_ctrl.sim.kernel_linalg import inverse, matvec, solve, tmatvec
 from phantom_ctrl.sim.kernel_observers import observe
 
 __all__ = ["run_periods", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK", "NON_FINITE",

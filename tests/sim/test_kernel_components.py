@@ -35,18 +35,43 @@ def _terms(rng, M):
                          J=np.zeros((B, 3, N)), Jdot_v=z3, x=z3, xdot=z3)
 
 
+def _load_oracles():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "observers" / "oracles.py"
+    spec = importlib.util.spec_from_file_location("observer_oracles", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.ORACLES
+
+
+ORACLES = _load_oracles()
+OBSERVERS = ["ndob", "ndob_implicit", "gmo", "eso", "eso_position", "dkf", "smo", "smo_sliding"]
+PARAMS = {"ndob": {"Y": 2.0}, "ndob_implicit": {"Y": 2.0, "method": "implicit"},
+          "smo_sliding": {"S1": 0.05, "S2": 0.5}}
+
+
+def _observer(key):
+    return make_observer(key.split("_implicit")[0].replace("smo_sliding", "smo"), N,
+                         **PARAMS.get(key, {}))
+
+
 @pytest.mark.parametrize("const", [True, False])
-@pytest.mark.parametrize("name", ["ndob", "gmo", "eso", "eso_position", "dkf", "smo"])
-def test_each_observer_step_matches_its_class(name, const):
+@pytest.mark.parametrize("key", OBSERVERS)
+def test_each_observer_class_and_loop_step_match_the_numpy_oracle(key, const):
+    """The class (NumPy engine) and the loop's ``observe`` run the same compiled step; both
+    against an independent NumPy version, with a constant or a varying non-diagonal M̂."""
     rng = np.random.default_rng(3)
     M0 = np.broadcast_to(_spd(rng, N), (B, N, N)).copy()
-    params = {"Y": 2.0} if name == "ndob" else {}
-    obs = make_observer(name, N, **params)
+    obs = _observer(key)
+    oracle = ORACLES[key.replace("_implicit", "").replace("smo_sliding", "smo")](obs)
     sim = SimpleNamespace(plant=SimpleNamespace(nv=N), settings=SimpleNamespace(dt=DT),
-                          observers={name: obs}, compensation=NoCompensation())
+                          observers={key: obs}, compensation=NoCompensation())
     q0, v0 = rng.normal(size=(B, N)), rng.normal(size=(B, N))
     t0 = _terms(rng, M0)
     obs.reset(State(0.0, q0, v0), t0)
+    oracle.reset(State(0.0, q0, v0), t0)
     ob, _ = lower_observers(sim, M0, const)
     ob = _uniform(ob)
     st = _uniform(initial_state(q0, v0, t0.Cv + t0.g, M0, q0, ob, 1))
@@ -57,12 +82,15 @@ def test_each_observer_step_matches_its_class(name, const):
         terms = _terms(rng, M)
         tau = rng.normal(size=(B, N))
         st.tau[:] = tau
-        ref = obs.update(State(k * DT, q, v), tau, terms, DT)
+        ref = oracle.update(State(k * DT, q, v), tau, terms, DT)
+        got = obs.update(State(k * DT, q, v), tau, terms, DT)
         for b in range(B):
             n_new = terms.Cv[b] + terms.g[b]
             kernel_observers.observe(ob, st, b, q[b], v[b], n_new, np.linalg.inv(M[b]),
                                      np.ascontiguousarray(M[b]), const, DT, ws, wm)
-        np.testing.assert_allclose(st.hat[0], ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())
+        tol = 1e-9 * np.abs(ref).max()
+        np.testing.assert_allclose(got, ref, rtol=0, atol=tol)
+        np.testing.assert_allclose(st.hat[0], ref, rtol=0, atol=tol)
 
 
 def test_friction_step_matches_stribeck_friction():

@@ -1,8 +1,8 @@
-"""Small dense linear algebra for the compiled loop, for any size (solves, inverses, products).
+"""Small dense linear algebra for compiled steps, for any size (solves, inverses, products).
 
-Written out as loops so that they compile to a few instructions inside the 1 kHz kernel
-(:mod:`phantom_ctrl.sim.kernel`, :mod:`phantom_ctrl.sim.kernel_observers`). Scratch arrays are
-passed in: nothing here allocates.
+Written out as loops so that they compile to a few instructions inside the components' steps
+and the 1 kHz loop (:mod:`phantom_ctrl.sim.kernel`). Scratch arrays are passed in: nothing here
+allocates (compiled without Numba's reference counting, as every per-period step).
 """
 
 from __future__ import annotations
