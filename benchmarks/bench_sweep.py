@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 from phantom_ctrl.sweep import run_sweep
-from phantom_ctrl.sweep_spec import load_sweep
+from phantom_ctrl.sweep.spec import load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 SWEEP = {

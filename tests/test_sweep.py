@@ -19,8 +19,8 @@ import yaml
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.sim.config import parse_config
 from phantom_ctrl.sweep import TABLE_NAME, main, run_sweep
-from phantom_ctrl.sweep_run import flatten_metrics, flatten_sim_metrics
-from phantom_ctrl.sweep_spec import load_sweep, run_id
+from phantom_ctrl.sweep.run import flatten_metrics, flatten_sim_metrics
+from phantom_ctrl.sweep.spec import load_sweep, run_id
 
 ROOT = Path(__file__).resolve().parents[1]
 QUICK = str(ROOT / "configs" / "figure_eight_quick.yaml")

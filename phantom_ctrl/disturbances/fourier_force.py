@@ -3,15 +3,18 @@
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import numpy as np
+from pydantic import Field
 
+from phantom_ctrl.components import DISTURBANCES, Strict
 from phantom_ctrl.disturbances._common import finite_scalar, task_force_torque
 from phantom_ctrl.disturbances.base import Effect
 from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.model.terms import DynamicsTerms, readonly
 
-__all__ = ["FourierForce"]
+__all__ = ["FourierForceCfg", "FourierForce"]
 
 
 def _triple(value: tuple[float, float, float] | np.ndarray, name: str) -> np.ndarray:
@@ -107,3 +110,17 @@ class FourierForce:
         """Return τ = Jᵀ F(t) for the B runs of ``terms``."""
         F = self._force_at(t)
         return Effect(tau=task_force_torque(terms.J, F), force_task=F[None].repeat(terms.batch, 0))
+
+
+class FourierForceCfg(Strict):
+    """Eq. (8) time-varying force [N], scaled, starting at ``start_time`` [s]."""
+
+    type: Literal["fourier_force"]
+    scale: float = 1.0
+    start_time: float = Field(0.0, ge=0)
+
+
+@DISTURBANCES.register(FourierForceCfg)
+def _from_config(dc: FourierForceCfg, robot, where: str):
+    """The Eq. (8) force, scaled."""
+    return FourierForce(scale=dc.scale, start_time=dc.start_time), 0.0

@@ -3,15 +3,18 @@
 from __future__ import annotations
 
 import bisect
+from typing import Literal
 
 import numpy as np
+from pydantic import Field
 
+from phantom_ctrl.components import DISTURBANCES, Strict, Vec3
 from phantom_ctrl.disturbances._common import finite_scalar, task_force_torque, unit_vector
 from phantom_ctrl.disturbances.base import Effect
 from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.model.terms import DynamicsTerms, readonly
 
-__all__ = ["HumanForce"]
+__all__ = ["HumanCfg", "HumanForce"]
 
 
 def _profile(times: np.ndarray | list[float], forces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -130,3 +133,22 @@ class HumanForce:
         F = self._force_at(t)
         F_batch = F if self.per_run else F[None].repeat(B, 0)
         return Effect(tau=task_force_torque(terms.J, F), force_task=F_batch)
+
+
+class HumanCfg(Strict):
+    """Ramp–hold–release force [N] along ``direction`` at the end effector; times [s]."""
+
+    type: Literal["human"]
+    direction: Vec3
+    magnitude: float = Field(gt=0)
+    t_start: float = Field(1.0, ge=0)
+    t_ramp: float = Field(0.5, ge=0)
+    t_hold: float = Field(2.0, ge=0)
+    t_release: float = Field(0.5, ge=0)
+
+
+@DISTURBANCES.register(HumanCfg)
+def _from_config(dc: HumanCfg, robot, where: str):
+    """A ramp–hold–release push."""
+    return HumanForce.ramp_hold_release(dc.direction, dc.magnitude, dc.t_start, dc.t_ramp,
+                                        dc.t_hold, dc.t_release), 0.0

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Literal
 
 import numpy as np
 
+from phantom_ctrl.components import DISTURBANCES, Strict
 from phantom_ctrl.disturbances.base import Effect
-from phantom_ctrl.errors import ShapeError
+from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.model.terms import DynamicsTerms, readonly
 
-__all__ = ["JointTorque", "TorqueFunction"]
+__all__ = ["JointTorqueCfg", "JointTorque", "TorqueFunction"]
 
 TorqueFunction = Callable[[float, np.ndarray, np.ndarray, DynamicsTerms], np.ndarray]
 """Signature ``func(t, q, v, terms) -> tau`` with tau of shape (n,) or (B, n) [N·m]."""
@@ -66,3 +68,20 @@ class JointTorque:
             assert self._const is not None
             self._cache = self._broadcast(self._const, q.shape)
         return Effect(tau=self._cache)
+
+
+class JointTorqueCfg(Strict):
+    """Constant joint-torque disturbance [N·m], external or internal."""
+
+    type: Literal["joint_torque"]
+    torque: list[float]
+    external: bool = True
+
+
+@DISTURBANCES.register(JointTorqueCfg)
+def _from_config(dc: JointTorqueCfg, robot, where: str):
+    """A constant joint torque, one value per joint."""
+    tau = np.asarray(dc.torque, dtype=float)
+    if tau.shape != (robot.nv,):
+        raise ConfigError(f"{where}.torque: expected {robot.nv} values, got {tau.size}")
+    return JointTorque(tau, external=dc.external), 0.0

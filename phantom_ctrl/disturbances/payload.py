@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Literal
 
+import numpy as np
+from pydantic import Field
+
+from phantom_ctrl.components import DISTURBANCES, Strict
 from phantom_ctrl.disturbances._common import (
     finite_scalar,
     nonnegative,
@@ -11,10 +15,10 @@ from phantom_ctrl.disturbances._common import (
     unit_vector,
 )
 from phantom_ctrl.disturbances.base import Effect
-from phantom_ctrl.errors import GainError
+from phantom_ctrl.errors import ConfigError, GainError
 from phantom_ctrl.model.terms import DynamicsTerms, readonly
 
-__all__ = ["PayloadWeight"]
+__all__ = ["PayloadCfg", "up_axis", "PayloadWeight"]
 
 
 class PayloadWeight:
@@ -74,3 +78,38 @@ class PayloadWeight:
         if t < self.start_time:
             return Effect(tau=np.zeros((B, terms.J.shape[2])), force_task=self._zero_batch)
         return Effect(tau=task_force_torque(terms.J, self._F), force_task=self._F_batch)
+
+
+class PayloadCfg(Strict):
+    """Constant payload [kg] at the end effector: a weight, or a rigid point mass."""
+
+    type: Literal["payload"]
+    mass: float = Field(0.022, gt=0)
+    rigid: bool = False
+    start_time: float = Field(0.0, ge=0)
+
+
+@DISTURBANCES.register(PayloadCfg)
+def _from_config(dc: PayloadCfg, robot, where: str):
+    """The payload's weight as a source, or (rigid) no source and its mass [kg] for the plant."""
+    if dc.rigid:
+        if dc.start_time > 0:
+            raise ConfigError(f"{where}: a rigid payload cannot have a start_time")
+        return None, dc.mass
+    return PayloadWeight(mass=dc.mass, start_time=dc.start_time, up_axis=up_axis(robot)), 0.0
+
+
+def up_axis(robot) -> np.ndarray:
+    """Task-frame unit vector against the model's gravity (y for the PHANToM, z for UR5/Panda).
+
+    Components below 1e-12 (rounding of the task-frame rotation) are zeroed, so the PHANToM's
+    device frame gives exactly (0, 1, 0).
+    """
+    g = np.asarray(robot.pin_model.gravity.linear, dtype=float)
+    norm = float(np.linalg.norm(g))
+    if norm == 0.0:
+        raise ConfigError(f"robot {robot.name!r} has zero gravity: a payload weight is undefined")
+    R, _ = robot.task_pose
+    up = R.T @ (-g / norm)
+    up[np.abs(up) < 1e-12] = 0.0
+    return up / np.linalg.norm(up)

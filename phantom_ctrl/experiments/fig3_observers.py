@@ -17,8 +17,8 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from phantom_ctrl.experiments.step_metrics import StepMetrics, step_metrics
+from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.config import SimConfig, parse_config
-from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.sim.run import simulate
 from phantom_ctrl.viz.plots import save_figure
 

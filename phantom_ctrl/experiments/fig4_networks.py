@@ -21,8 +21,8 @@ from phantom_ctrl.experiments import framework as fw
 from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
 from phantom_ctrl.learning.separation import SeparationMetrics, attach_separation, score_log
+from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.config import SimConfig
-from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.viz.plots import save_figure
 
 __all__ = ["Params", "Fig4Result", "run", "plot", "write", "NARXSeparator"]

@@ -16,8 +16,8 @@ from pydantic import Field
 from phantom_ctrl.experiments import framework as fw
 from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row
 from phantom_ctrl.learning.separation import SeparationMetrics
+from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.config import SimConfig
-from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.viz.plots import save_figure
 
 __all__ = ["Params", "ModelErrorResult", "run", "plot", "write", "metrics_table"]

@@ -20,9 +20,9 @@ from pydantic import Field
 
 from phantom_ctrl.experiments import framework as fw
 from phantom_ctrl.learning.factory import make_regressor
+from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.build import build, load_regressor
 from phantom_ctrl.sim.config import SimConfig, parse_config
-from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.viz.plots import save_figure
 
 __all__ = ["Params", "Fig7Result", "run", "plot", "write", "metrics_table", "contact_metrics"]

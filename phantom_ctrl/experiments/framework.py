@@ -20,8 +20,8 @@ from pydantic import BaseModel, ConfigDict, Field
 from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
 from phantom_ctrl.learning.separation import SeparationMetrics, attach_separation, score_log
+from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.config import SimConfig, parse_config
-from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.sim.run import simulate
 from phantom_ctrl.viz.plots import save_figure
 

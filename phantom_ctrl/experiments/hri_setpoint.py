@@ -36,9 +36,9 @@ from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.factory import make_regressor
 from phantom_ctrl.learning.features import FeatureRegressor
 from phantom_ctrl.learning.force import DEFAULT_DAMPING, DEFAULT_THRESHOLD, attach_force_estimate
+from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.build import build
 from phantom_ctrl.sim.config import SimConfig, parse_config
-from phantom_ctrl.sim.log import RunLog
 
 __all__ = [
     "QUICK", "Params", "HoldsParams", "Push", "PushMetrics", "HriResult", "collect_holds",

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from phantom_ctrl.errors import ConfigError, ShapeError
-from phantom_ctrl.sim.log import RunLog
+from phantom_ctrl.log import RunLog
 
 __all__ = ["DEFAULT_DAMPING", "DEFAULT_THRESHOLD", "task_force", "attach_force_estimate"]
 

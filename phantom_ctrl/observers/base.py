@@ -15,7 +15,8 @@ import numpy as np
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-__all__ = ["Observer", "register", "make_observer", "available_observers"]
+__all__ = ["Observer", "register", "make_observer", "available_observers", "COMPILED",
+           "compiled_classes", "compiled_form"]
 
 
 @runtime_checkable
@@ -41,6 +42,32 @@ class Observer(Protocol):
 
 
 _REGISTRY: dict[str, Callable[..., Observer]] = {}
+
+#: The observers the compiled loop has a step for, in the order of its dispatch
+#: (:func:`phantom_ctrl.sim.kernel_observers.observe`); each class names its own with
+#: ``compiled_name`` and gives its parameters and state (``compiled_*`` methods).
+COMPILED = ("ndob", "gmo", "eso", "eso_position", "dkf", "smo")
+
+
+def compiled_classes() -> tuple[type, ...]:
+    """The registered classes with a compiled form, in :data:`COMPILED` order."""
+    _load_builtin()
+    by_name = {getattr(c, "compiled_name", None): c for c in _REGISTRY.values()}
+    return tuple(by_name[name] for name in COMPILED)
+
+
+def compiled_form(observer: Any) -> type | None:
+    """The class whose compiled step runs ``observer`` in the loop, or None.
+
+    A subclass inherits its parent's compiled form unless it overrides ``update`` (then its
+    own Python update is what runs, on the NumPy engine) or gives a ``not_compiled`` reason.
+    """
+    for cls in type(observer).__mro__:
+        if "compiled_name" in cls.__dict__:
+            if type(observer).update is not cls.update:
+                return None
+            return None if getattr(observer, "not_compiled", None) else cls
+    return None
 
 
 def register(name: str) -> Callable[[Callable[..., Observer]], Callable[..., Observer]]:

@@ -153,6 +153,30 @@ class DisturbanceKalmanFilter:
         self._acc = ModelAcceleration()
         self._batch: int | None = None
 
+    #: The compiled loop's form (:mod:`phantom_ctrl.sim.kernel_observers`).
+    compiled_name = "dkf"
+
+    @staticmethod
+    def compiled_absent(n: int) -> dict:
+        """The loop's parameters when no DKF runs."""
+        z, Z, Z2 = np.zeros(n), np.zeros((n, n)), np.zeros((2 * n, 2 * n))
+        return dict(dk_F=Z2, dk_Q=Z2, dk_R=Z, dk_r=z, dk_qp=z, dk_w=z)
+
+    def compiled_parameters(self, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
+        """F, Q, R at the initial M̂ (used while it is constant), r, q_p and ω⁴h²r."""
+        F, Q, R = self.discrete_model(A0[0], M0[0], dt)
+        return dict(dk_F=F, dk_Q=Q, dk_R=R, dk_r=np.asarray(self.r, dtype=float),
+                    dk_qp=np.asarray(self.q_p, dtype=float),
+                    dk_w=np.asarray(self.omega**4 * dt**2 * self.r, dtype=float))
+
+    @staticmethod
+    def compiled_state(q: np.ndarray, v: np.ndarray, M0: np.ndarray, params: dict) -> dict:
+        """Per-run state at t = 0: x_0 = [q̇_0; 0], P_0 = diag(r, 0)."""
+        B, n = q.shape
+        P = np.zeros((B, 2 * n, 2 * n))
+        P[:, :n, :n] = np.diag(params["dk_r"])
+        return dict(dk_x=np.concatenate([v, np.zeros_like(v)], axis=1), dk_P=P)
+
     def reset(self, state0: State, terms0: DynamicsTerms) -> None:
         """Start at x_0 = [q̇_0; 0] with P_0 = diag(r, 0) for every run."""
         self._batch = check_reset(state0, terms0, self.n)

@@ -100,6 +100,36 @@ class ExtendedStateObserver:
         self._acc = ModelAcceleration()
         self._batch: int | None = None
 
+    #: The compiled loop's form (``eso`` or ``eso_position`` by order).
+    compiled_name = "eso"
+
+    @classmethod
+    def _prefix(cls) -> str:
+        return "es" if cls._ORDER == 2 else "ep"
+
+    @classmethod
+    def compiled_absent(cls, n: int) -> dict:
+        """The loop's parameters when this ESO does not run."""
+        o, pre = cls._ORDER, cls._prefix()
+        return {f"{pre}_Phi": np.zeros((o, o)), f"{pre}_Gamma": np.zeros(o),
+                f"{pre}_gain": np.zeros((n, o))}
+
+    def compiled_parameters(self, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
+        """Φ, Γ and the current-estimator gains at dt."""
+        Phi, Gamma, gain = self.discrete_model(dt)
+        pre = self._prefix()
+        return {f"{pre}_Phi": Phi, f"{pre}_Gamma": Gamma, f"{pre}_gain": gain}
+
+    @classmethod
+    def compiled_state(cls, q: np.ndarray, v: np.ndarray, M0: np.ndarray, params: dict) -> dict:
+        """Per-run state at t = 0: z_1 = the measured state (and z_2 = q̇_0 for order 3)."""
+        B, n = q.shape
+        z = np.zeros((B, n, cls._ORDER))
+        z[..., 0] = v if cls._ORDER == 2 else q
+        if cls._ORDER == 3:
+            z[..., 1] = v
+        return {f"{cls._prefix()}_z": z}
+
     def reset(self, state0: State, terms0: DynamicsTerms) -> None:
         """Start at z_1 = measured state, the intermediate state at q̇_0 and f̂ = 0."""
         self._batch = check_reset(state0, terms0, self.n)
@@ -182,3 +212,4 @@ class PositionExtendedStateObserver(ExtendedStateObserver):
 
     _ORDER = 3
     _DEFAULT_OMEGA = 188.0
+    compiled_name = "eso_position"

@@ -99,6 +99,28 @@ class GeneralizedMomentumObserver:
         self.K_O = positive_diagonal(K_O, n, "K_O")
         self._batch: int | None = None
 
+    #: The compiled loop's form (general form only; the Christoffel form runs on NumPy).
+    compiled_name = "gmo"
+
+    @property
+    def not_compiled(self) -> str | None:
+        """Why the compiled loop cannot run this observer, or None (it can)."""
+        return "the Christoffel form runs in Python" if self.christoffel else None
+
+    @staticmethod
+    def compiled_absent(n: int) -> dict:
+        """The loop's parameters when no GMO runs."""
+        return dict(gm_a=np.zeros(n))
+
+    def compiled_parameters(self, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
+        """The discrete pole a per joint (GainError if form A is unstable at dt)."""
+        return dict(gm_a=self.discrete_pole(dt))
+
+    @staticmethod
+    def compiled_state(q: np.ndarray, v: np.ndarray, M0: np.ndarray, params: dict) -> dict:
+        """Per-run state at t = 0: the previous velocity and M̂."""
+        return dict(gm_v=v.copy(), gm_M=M0.copy())
+
     def reset(self, state0: State, terms0: DynamicsTerms) -> None:
         """Start at t = 0 with r_0 = 0 and p̂_0 = M̂_0 q̇_0."""
         self._batch = check_reset(state0, terms0, self.n)

@@ -77,6 +77,38 @@ class NonlinearDisturbanceObserver:
         self._acc = ModelAcceleration(self.M_hat)
         self._batch: int | None = None
 
+    #: The compiled loop's form (:mod:`phantom_ctrl.sim.kernel_observers`): the name of its
+    #: step in the loop's dispatch, its parameters and its per-run state as arrays.
+    compiled_name = "ndob"
+
+    @staticmethod
+    def compiled_absent(n: int) -> dict:
+        """The loop's parameters when no NDOB runs (zeros of the right shapes)."""
+        Z = np.zeros((n, n))
+        return dict(nd_explicit=True, nd_own=False, nd_fixed=True, nd_Y=Z, nd_A=Z, nd_L=Z,
+                    nd_W=Z)
+
+    def compiled_parameters(self, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
+        """Parameters for the loop: Y, and L, W precomputed for a constant M̂.
+
+        Raises:
+            GainError: If explicit Euler is unstable at dt (at the initial M̂ when it varies).
+        """
+        own = self.M_hat is not None
+        fixed = own or const
+        A = np.linalg.inv(self.M_hat) if own else A0[0]
+        L = self.Y @ A
+        if self.method == "explicit":  # a build-time error, before any period runs
+            check_explicit_stable(L if fixed else self.Y @ A0, dt)
+        return dict(nd_explicit=self.method == "explicit", nd_own=own, nd_fixed=fixed,
+                    nd_Y=self.Y, nd_A=A, nd_L=L, nd_W=np.linalg.inv(np.eye(self.n) + dt * L))
+
+    @staticmethod
+    def compiled_state(q: np.ndarray, v: np.ndarray, M0: np.ndarray, params: dict) -> dict:
+        """Per-run state at t = 0: z_0 = −Y q̇_0, p_0 = Y q̇_0 (so τ̂_0 = 0)."""
+        p = v @ params["nd_Y"].T
+        return dict(nd_z=-p, nd_p=p)
+
     def reset(self, state0: State, terms0: DynamicsTerms) -> None:
         """Start at t = 0 with z_0 = −Y q̇_0, so the estimate is zero."""
         self._batch = check_reset(state0, terms0, self.n)

@@ -165,6 +165,26 @@ class SlidingModeMomentumObserver:
         self.S2 = nonnegative_diagonal(S2, n, "S2")
         self._batch: int | None = None
 
+    #: The compiled loop's form (:mod:`phantom_ctrl.sim.kernel_observers`).
+    compiled_name = "smo"
+
+    @staticmethod
+    def compiled_absent(n: int) -> dict:
+        """The loop's parameters when no SMO runs."""
+        z = np.zeros(n)
+        return dict(sm_K1=z, sm_K2=z, sm_S1=z, sm_S2=z)
+
+    def compiled_parameters(self, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
+        """The four gains (GainError if the linear part is unstable at dt)."""
+        self.discrete_model(dt)
+        return dict(sm_K1=self.K1, sm_K2=self.K2, sm_S1=self.S1, sm_S2=self.S2)
+
+    @staticmethod
+    def compiled_state(q: np.ndarray, v: np.ndarray, M0: np.ndarray, params: dict) -> dict:
+        """Per-run state at t = 0: P = P̂ = ζ = 0, the previous velocity and M̂."""
+        z = np.zeros_like(q)
+        return dict(sm_v=v.copy(), sm_M=M0.copy(), sm_P=z, sm_Ph=z.copy(), sm_z=z.copy())
+
     def reset(self, state0: State, terms0: DynamicsTerms) -> None:
         """Start at t = 0 with P = P̂ = ζ = 0, so τ̂_0 = 0."""
         self._batch = check_reset(state0, terms0, self.n)

@@ -1,7 +1,7 @@
-"""``python -m phantom_ctrl.sim``: see :mod:`phantom_ctrl.sim.cli`."""
+"""``python -m phantom_ctrl.sim``: the entry point of :mod:`phantom_ctrl.cli`."""
 
 import sys
 
-from phantom_ctrl.sim.cli import main
+from phantom_ctrl.cli import main
 
 sys.exit(main())

@@ -43,7 +43,7 @@ import numpy as np
 
 from phantom_ctrl.controllers.pd_gravity import PDGravityController as PDGravity
 from phantom_ctrl.errors import ConfigError, DivergenceError
-from phantom_ctrl.sim.log import RunLog
+from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.lowering import (
     RobotForms,
     RunState,

@@ -1,26 +1,27 @@
-"""Validated experiment configuration (pydantic), loaded from YAML (DESIGN §5).
+"""Validated experiment configuration (pydantic), loaded from YAML.
 
 Unknown keys, wrong types and out-of-range values are :class:`ConfigError` s that name the key.
+The ``trajectory`` and ``disturbances`` sections are the config models their modules register
+(:mod:`phantom_ctrl.components`); importing the two packages registers them.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, Field, ValidationError
 
+import phantom_ctrl.disturbances  # noqa: F401 - registers the disturbance sections
+import phantom_ctrl.trajectories  # noqa: F401 - registers the trajectory sections
+from phantom_ctrl.components import DISTURBANCES, TRAJECTORIES, Gain, Strict
 from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.trajectories.figure_eight import FigureEightCfg
 
 __all__ = ["SimConfig", "load_config", "parse_config", "apply_overrides"]
 
-Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
-Gain = float | list[float]
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+_Strict = Strict  # the base of every section
 
 
 class RobotCfg(_Strict):
@@ -124,108 +125,10 @@ class CompensationCfg(_Strict):
     model: str | None = None
 
 
-class FigureEightCfg(_Strict):
-    """Eq. (9): amplitude R [m], period t1 [s], about the start pose."""
-
-    type: Literal["figure_eight"]
-    R: float = Field(0.02, gt=0)
-    period: float = Field(5.0, gt=0)
-    ramp_time: float = Field(0.0, ge=0)
+TrajectoryCfg = TRAJECTORIES.config_union()
 
 
-class ExcitingCfg(_Strict):
-    """Random finite Fourier series in joint space (algorithms.md §6), one per run.
-
-    The series moves within ``half_range`` [rad] of ``q_center`` (default: the start pose),
-    intersected with the joint limits; v_max [rad/s], a_max [rad/s²] bound its derivatives.
-    """
-
-    type: Literal["exciting"]
-    n_runs: int = Field(1, ge=1)
-    q_center: list[float] | None = None
-    half_range: Gain = 0.4
-    n_harmonics: int = Field(5, ge=2)
-    base_frequency: float = Field(0.1, gt=0)
-    v_max: Gain = 1.0
-    a_max: Gain = 5.0
-    margin: float = Field(0.1, ge=0)
-    seed: int = Field(0, ge=0)
-
-
-class SetPointCfg(_Strict):
-    """Hold a task-space point [m] (default: the start pose plus ``offset``)."""
-
-    type: Literal["setpoint"]
-    x: Vec3 | None = None
-    offset: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
-
-
-TrajectoryCfg = Annotated[FigureEightCfg | ExcitingCfg | SetPointCfg, Field(discriminator="type")]
-
-
-class PayloadCfg(_Strict):
-    """Constant payload [kg] at the end effector: a weight, or a rigid point mass."""
-
-    type: Literal["payload"]
-    mass: float = Field(0.022, gt=0)
-    rigid: bool = False
-    start_time: float = Field(0.0, ge=0)
-
-
-class FourierForceCfg(_Strict):
-    """Eq. (8) time-varying force [N], scaled, starting at ``start_time`` [s]."""
-
-    type: Literal["fourier_force"]
-    scale: float = 1.0
-    start_time: float = Field(0.0, ge=0)
-
-
-class VirtualFixtureCfg(_Strict):
-    """Stiff obstacle in the task frame: half-space (point, outward normal) or box [m].
-
-    Stiffness [N/m], damping [N·s/m]. Substeps: the default ``sim.substeps: 1`` resolves
-    contact up to at least 2e4 N/m. Measured on the figure-eight run into the plane
-    y = 10 mm (normal −y, 2000 N/m, NDOB compensation, 6.9 N peak): halving the substep
-    (1 → 2) changes the peak contact force by 0.04 % (0.3 % without compensation, 0.13 %
-    at 2e4 N/m), so no higher default is needed when a fixture is present
-    (``tests/sim/test_contact.py``). Raise ``sim.substeps`` for stiffer obstacles, keeping
-    the contact frequency √(k/m_x)·dt/substeps well below 1.
-    """
-
-    type: Literal["virtual_fixture"]
-    shape: Literal["halfspace", "box"] = "halfspace"
-    point: Vec3 | None = None
-    normal: Vec3 | None = None
-    lower: Vec3 | None = None
-    upper: Vec3 | None = None
-    stiffness: float = Field(2000.0, gt=0)
-    damping: float = Field(5.0, ge=0)
-
-
-class HumanCfg(_Strict):
-    """Ramp–hold–release force [N] along ``direction`` at the end effector; times [s]."""
-
-    type: Literal["human"]
-    direction: Vec3
-    magnitude: float = Field(gt=0)
-    t_start: float = Field(1.0, ge=0)
-    t_ramp: float = Field(0.5, ge=0)
-    t_hold: float = Field(2.0, ge=0)
-    t_release: float = Field(0.5, ge=0)
-
-
-class JointTorqueCfg(_Strict):
-    """Constant joint-torque disturbance [N·m], external or internal."""
-
-    type: Literal["joint_torque"]
-    torque: list[float]
-    external: bool = True
-
-
-DisturbanceCfg = Annotated[
-    PayloadCfg | FourierForceCfg | VirtualFixtureCfg | HumanCfg | JointTorqueCfg,
-    Field(discriminator="type"),
-]
+DisturbanceCfg = DISTURBANCES.config_union()
 
 
 class SimConfig(_Strict):

@@ -25,11 +25,11 @@ from phantom_ctrl.controllers.compensation import (
 )
 from phantom_ctrl.disturbances.base import Disturbance
 from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.log import RunLog
 from phantom_ctrl.model.estimate import EstimateModel
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms, State, as_batch
 from phantom_ctrl.observers.base import Observer
-from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.sim.plant import Plant, PlantStep
 from phantom_ctrl.sim.recorder import Recorder
 from phantom_ctrl.sim.reference import task_reference

@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from phantom_ctrl.linalg import inverse, matvec, solve, tmatvec
+from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
 from phantom_ctrl.sim.kernel_observers import observe
@@ -33,9 +34,6 @@ from phantom_ctrl.sim.kernel_observers import observe
 __all__ = ["run_periods", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK", "NON_FINITE",
            "PAST_LIMIT", "TORQUE_NON_FINITE", "PHANTOM", "RIGID_BODY"]
 
-#: The logged signals: per joint (n) first, then the estimates; per task axis (3).
-JOINT_SIGNALS = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist")
-TASK_SIGNALS = ("x", "xdot", "x_des", "F_ext", "F_contact")
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 PHANTOM, RIGID_BODY = 0, 1
 _HAT = len(JOINT_SIGNALS)

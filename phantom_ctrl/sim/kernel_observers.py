@@ -14,6 +14,7 @@ from __future__ import annotations
 from numba import njit
 
 from phantom_ctrl.observers.acceleration import interval_averages
+from phantom_ctrl.observers.base import COMPILED
 from phantom_ctrl.observers.dkf import dkf_step
 from phantom_ctrl.observers.eso import eso_step
 from phantom_ctrl.observers.gmo import gmo_step
@@ -22,8 +23,10 @@ from phantom_ctrl.observers.smo import smo_step
 
 __all__ = ["observe", "NDOB", "GMO", "ESO", "ESO_POSITION", "DKF", "SMO", "N_KINDS"]
 
-NDOB, GMO, ESO, ESO_POSITION, DKF, SMO = 0, 1, 2, 3, 4, 5
-N_KINDS = 6
+# the slots of the observers in ``ob.slot``, in the order the observer classes declare
+NDOB, GMO, ESO, ESO_POSITION, DKF, SMO = (COMPILED.index(name) for name in (
+    "ndob", "gmo", "eso", "eso_position", "dkf", "smo"))
+N_KINDS = len(COMPILED)
 
 
 @njit(cache=True, _nrt=False)

@@ -33,12 +33,7 @@ from phantom_ctrl.learning.bayesian import BayesianMLPRegressor
 from phantom_ctrl.learning.features import FEATURES, FeatureRegressor
 from phantom_ctrl.model import rbd_kernels
 from phantom_ctrl.model.friction import StribeckFriction
-from phantom_ctrl.observers.dkf import DisturbanceKalmanFilter
-from phantom_ctrl.observers.eso import ExtendedStateObserver, PositionExtendedStateObserver
-from phantom_ctrl.observers.gmo import GeneralizedMomentumObserver
-from phantom_ctrl.observers.ndob import NonlinearDisturbanceObserver, check_explicit_stable
-from phantom_ctrl.observers.smo import SlidingModeMomentumObserver
-from phantom_ctrl.sim.kernel_observers import DKF, ESO, ESO_POSITION, GMO, N_KINDS, NDOB, SMO
+from phantom_ctrl.observers.base import COMPILED, compiled_classes, compiled_form
 
 __all__ = ["unsupported_reason", "robot_forms", "robot_arrays", "lower_observers",
            "lower_disturbances", "lower_network", "initial_state", "RobotForms", "RobotArrays",
@@ -47,12 +42,16 @@ __all__ = ["unsupported_reason", "robot_forms", "robot_arrays", "lower_observers
 # kind PHANTOM: the closed form with parameters p; RIGID_BODY: the rigid-body arrays rb
 RobotArrays = namedtuple("RobotArrays", "kind p rb")
 # slot[kind] = row of the observer's estimate in ``hat`` (−1: absent); comp = row compensated;
-# nd_own: the NDOB has its own constant M̂; nd_fixed: L and W are constant (precomputed)
-ObserverSet = namedtuple("ObserverSet", "slot comp nd_explicit nd_own nd_fixed nd_Y nd_A nd_L "
-                         "nd_W gm_a es_Phi es_Gamma es_gain ep_Phi ep_Gamma ep_gain dk_F dk_Q "
-                         "dk_R dk_r dk_qp dk_w sm_K1 sm_K2 sm_S1 sm_S2")
-RunState = namedtuple("RunState", "q v tau n A hat home nd_z nd_p gm_v gm_M es_z ep_z dk_x dk_P "
-                                  "sm_v sm_M sm_P sm_Ph sm_z")
+# then the parameters each compiled observer class declares (``compiled_absent``), and the
+# run state: q, v, the torque and n = Ŝq̇ + ĝ of the last period, M̂⁻¹, the estimates, the
+# null-space posture target, then each observer class's ``compiled_state``
+_OBSERVER_CLASSES = compiled_classes()
+ObserverSet = namedtuple("ObserverSet", ("slot", "comp") + tuple(
+    key for cls in _OBSERVER_CLASSES for key in cls.compiled_absent(1)))
+_STATE0 = (np.zeros((1, 1)), np.zeros((1, 1)), np.ones((1, 1, 1)))
+RunState = namedtuple("RunState", ("q", "v", "tau", "n", "A", "hat", "home") + tuple(
+    key for cls in _OBSERVER_CLASSES
+    for key in cls.compiled_state(*_STATE0, cls.compiled_absent(1))))
 # a learned τ_int model on [x, ẋ]: used as compensation and/or logged (tau_nn, and
 # tau_ext_hat = tau_hat[sep] − tau_nn when there is an observer)
 # features: input blocks by FEATURES index (x, xdot, tanh(xdot / v0)), 3 columns each
@@ -153,10 +152,9 @@ def _controller_reason(sim: Any) -> str | None:
 
 def _observer_reason(sim: Any) -> str | None:
     for name, o in sim.observers.items():
-        if type(o) not in _OBSERVERS:
-            return f"observer {name!r} ({type(o).__name__}) is not compiled"
-        if type(o) is GeneralizedMomentumObserver and o.christoffel:
-            return f"observer {name!r}: the Christoffel form of the GMO is not compiled"
+        if compiled_form(o) is None:
+            why = getattr(o, "not_compiled", None) or "it has no compiled step"
+            return f"observer {name!r} ({type(o).__name__}): {why}"
     comp = sim.compensation
     if type(comp) in (NoCompensation, LearnedCompensation) or (
         type(comp) is ObserverCompensation and comp.observer in sim.observers
@@ -237,70 +235,23 @@ def lower_observers(
         const: Whether M̂ is constant (then the discretisations are precomputed).
 
     Raises:
-        GainError: If an explicit NDOB is unstable at dt (at the initial M̂ when it varies).
+        GainError: If an observer is unstable at dt (e.g. an explicit NDOB; at the initial M̂
+            when it varies): a build-time error, before any period runs.
     """
     n, dt = sim.plant.nv, sim.settings.dt
-    fields = _absent(n)
-    slot = np.full(N_KINDS, -1, dtype=np.int64)
+    fields: dict = {}
+    for cls in _OBSERVER_CLASSES:
+        fields.update(cls.compiled_absent(n))
+    slot = np.full(len(COMPILED), -1, dtype=np.int64)
     A0 = np.linalg.inv(M0)
     for i, o in enumerate(sim.observers.values()):
-        kind = _OBSERVERS[type(o)]
-        slot[kind] = i
-        fields.update(_LOWER[kind](o, A0, M0, const, dt))
+        cls = compiled_form(o)
+        slot[COMPILED.index(cls.compiled_name)] = i
+        fields.update(o.compiled_parameters(A0, M0, const, dt))
     comp = sim.compensation
     index = list(sim.observers).index(comp.observer) if type(comp) is ObserverCompensation else -1
     names = tuple(f"tau_hat_{name}" for name in sim.observers)
     return ObserverSet(slot=slot, comp=index, **fields), names
-
-
-def _ndob(o: Any, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
-    own = o.M_hat is not None
-    fixed = own or const
-    A = np.linalg.inv(o.M_hat) if own else A0[0]
-    L = o.Y @ A
-    if o.method == "explicit":  # a build-time error, before any period runs
-        check_explicit_stable(L if fixed else o.Y @ A0, dt)
-    n = L.shape[0]
-    return dict(nd_explicit=o.method == "explicit", nd_own=own, nd_fixed=fixed, nd_Y=o.Y,
-                nd_A=A, nd_L=L, nd_W=np.linalg.inv(np.eye(n) + dt * L))
-
-
-def _gmo(o: Any, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
-    return dict(gm_a=o.discrete_pole(dt))
-
-
-def _eso(o: Any, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
-    Phi, Gamma, gain = o.discrete_model(dt)
-    pre = "es" if o.order == 2 else "ep"
-    return {f"{pre}_Phi": Phi, f"{pre}_Gamma": Gamma, f"{pre}_gain": gain}
-
-
-def _dkf(o: Any, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
-    F, Q, R = o.discrete_model(A0[0], M0[0], dt)
-    return dict(dk_F=F, dk_Q=Q, dk_R=R, dk_r=np.asarray(o.r, dtype=float),
-                dk_qp=np.asarray(o.q_p, dtype=float),
-                dk_w=np.asarray(o.omega**4 * dt**2 * o.r, dtype=float))
-
-
-def _smo(o: Any, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
-    o.discrete_model(dt)  # GainError if the linear part is unstable at dt
-    return dict(sm_K1=o.K1, sm_K2=o.K2, sm_S1=o.S1, sm_S2=o.S2)
-
-
-_OBSERVERS = {NonlinearDisturbanceObserver: NDOB, GeneralizedMomentumObserver: GMO,
-              ExtendedStateObserver: ESO, PositionExtendedStateObserver: ESO_POSITION,
-              DisturbanceKalmanFilter: DKF, SlidingModeMomentumObserver: SMO}
-_LOWER = {NDOB: _ndob, GMO: _gmo, ESO: _eso, ESO_POSITION: _eso, DKF: _dkf, SMO: _smo}
-
-
-def _absent(n: int) -> dict:
-    z, Z, Z2 = np.zeros(n), np.zeros((n, n)), np.zeros((2 * n, 2 * n))
-    return dict(
-        nd_explicit=True, nd_own=False, nd_fixed=True, nd_Y=Z, nd_A=Z, nd_L=Z, nd_W=Z, gm_a=z,
-        es_Phi=np.zeros((2, 2)), es_Gamma=np.zeros(2), es_gain=np.zeros((n, 2)),
-        ep_Phi=np.zeros((3, 3)), ep_Gamma=np.zeros(3), ep_gain=np.zeros((n, 3)),
-        dk_F=Z2, dk_Q=Z2, dk_R=Z, dk_r=z, dk_qp=z, dk_w=z, sm_K1=z, sm_K2=z, sm_S1=z, sm_S2=z,
-    )
 
 
 def initial_state(
@@ -319,18 +270,12 @@ def initial_state(
         n_obs: Number of observers.
     """
     B, n = q.shape
-    p = v @ ob.nd_Y.T
-    es_z, ep_z = np.zeros((B, n, 2)), np.zeros((B, n, 3))
-    es_z[..., 0], ep_z[..., 0], ep_z[..., 1] = v, q, v
-    dk_x = np.concatenate([v, np.zeros_like(v)], axis=1)
-    dk_P = np.zeros((B, 2 * n, 2 * n))
-    dk_P[:, :n, :n] = np.diag(ob.dk_r)
-    return RunState(
-        q=q.copy(), v=v.copy(), tau=np.zeros_like(q), n=n0.copy(), A=np.linalg.inv(M0),
-        hat=np.zeros((n_obs, B, n)), home=home.copy(), nd_z=-p, nd_p=p, gm_v=v.copy(),
-        gm_M=M0.copy(), es_z=es_z, ep_z=ep_z, dk_x=dk_x, dk_P=dk_P, sm_v=v.copy(),
-        sm_M=M0.copy(), sm_P=np.zeros_like(q), sm_Ph=np.zeros_like(q), sm_z=np.zeros_like(q),
-    )
+    params = ob._asdict()
+    state = dict(q=q.copy(), v=v.copy(), tau=np.zeros_like(q), n=n0.copy(),
+                 A=np.linalg.inv(M0), hat=np.zeros((n_obs, B, n)), home=home.copy())
+    for cls in _OBSERVER_CLASSES:
+        state.update(cls.compiled_state(q, v, M0, params))
+    return RunState(**state)
 
 
 def _profile(arrays: list[np.ndarray], B: int, width: int) -> np.ndarray:

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from phantom_ctrl.sim.log import RunLog
+from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS, RunLog
 
 __all__ = ["Recorder"]
 
@@ -21,8 +21,8 @@ class Recorder:
         estimates: Names of the extra per-joint estimate signals (``tau_hat_ndob``, ...).
     """
 
-    JOINT = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist")
-    TASK = ("x", "xdot", "x_des", "F_ext", "F_contact")
+    JOINT = JOINT_SIGNALS
+    TASK = TASK_SIGNALS
 
     def __init__(self, n_rows: int, B: int, n: int, estimates: tuple[str, ...] = ()):
         self.t = np.zeros(n_rows)

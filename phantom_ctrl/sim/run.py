@@ -7,9 +7,9 @@ from typing import Any
 
 import numpy as np
 
+from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.build import build
 from phantom_ctrl.sim.config import SimConfig, load_config, parse_config
-from phantom_ctrl.sim.log import RunLog
 
 __all__ = ["simulate", "resolve_config"]
 

@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Literal
 
+import numpy as np
+from pydantic import Field
+
+from phantom_ctrl.components import TRAJECTORIES, Gain, Strict
 from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.model.terms import readonly
 from phantom_ctrl.trajectories._validate import as_runs, as_times, positive, run_count
 from phantom_ctrl.trajectories.base import Reference
 
-__all__ = ["ExcitingTrajectory"]
+__all__ = ["ExcitingCfg", "ExcitingTrajectory"]
 
 
 def _per_joint(value: float | np.ndarray | list[float], n: int, name: str) -> np.ndarray:
@@ -221,3 +225,52 @@ class ExcitingTrajectory:
         vel = series(c, self._a) + series(s, self._b)
         acc = series(c, self._b_acc) - series(s, self._a_acc)
         return Reference(space="joint", pos=pos, vel=vel, acc=acc)
+
+
+class ExcitingCfg(Strict):
+    """Random finite Fourier series in joint space (algorithms.md §6), one per run.
+
+    The series moves within ``half_range`` [rad] of ``q_center`` (default: the start pose),
+    intersected with the joint limits; v_max [rad/s], a_max [rad/s²] bound its derivatives.
+    """
+
+    type: Literal["exciting"]
+    n_runs: int = Field(1, ge=1)
+    q_center: list[float] | None = None
+    half_range: Gain = 0.4
+    n_harmonics: int = Field(5, ge=2)
+    base_frequency: float = Field(0.1, gt=0)
+    v_max: Gain = 1.0
+    a_max: Gain = 5.0
+    margin: float = Field(0.1, ge=0)
+    seed: int = Field(0, ge=0)
+
+
+@TRAJECTORIES.register(ExcitingCfg)
+def _from_config(tc: ExcitingCfg, robot, q_start: np.ndarray, duration: float):
+    """One seeded exciting series per run, and the states (B, n) they start at (at rest)."""
+    lower, upper, center = _exciting_box(tc, robot, q_start)
+    traj = ExcitingTrajectory.random(
+        tc.n_runs, lower, upper, tc.v_max, tc.a_max,
+        n_harmonics=tc.n_harmonics, base_frequency=tc.base_frequency,
+        duration=duration, margin=tc.margin, rng_or_seed=tc.seed, q_center=center,
+    )
+    q0 = np.array(traj.start)
+    return traj, q0, np.zeros_like(q0)
+
+
+def _exciting_box(
+    tc: ExcitingCfg, robot, q_start: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Joint box [rad] of an exciting trajectory: centre ± half_range within the limits."""
+    center = q_start if tc.q_center is None else np.asarray(tc.q_center, dtype=float)
+    if center.shape != (robot.nv,):
+        raise ConfigError(f"trajectory.q_center: expected {robot.nv} values, got {center.size}")
+    half = np.broadcast_to(np.asarray(tc.half_range, dtype=float), (robot.nv,))
+    if np.any(half <= tc.margin):
+        raise ConfigError("trajectory.half_range must exceed trajectory.margin [rad]")
+    lower = np.maximum(robot.q_lower, center - half - tc.margin)
+    upper = np.minimum(robot.q_upper, center + half + tc.margin)
+    if np.any(center <= lower) or np.any(center >= upper):
+        raise ConfigError("trajectory.q_center must lie inside the joint limits")
+    return lower, upper, center

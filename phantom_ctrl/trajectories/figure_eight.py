@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Literal
 
+import numpy as np
+from pydantic import Field
+
+from phantom_ctrl.components import TRAJECTORIES, Strict
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.terms import readonly
 from phantom_ctrl.trajectories._validate import as_runs, as_times, positive
 from phantom_ctrl.trajectories.base import Reference
 
-__all__ = ["FigureEight", "quintic_blend"]
+__all__ = ["FigureEightCfg", "FigureEight", "quintic_blend"]
 
 
 def quintic_blend(t: np.ndarray, duration: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -118,3 +122,24 @@ class FigureEight:
             vel=np.repeat(vel[:, None, :], self._center.shape[0], axis=1),
             acc=np.repeat(acc[:, None, :], self._center.shape[0], axis=1),
         )
+
+
+class FigureEightCfg(Strict):
+    """Eq. (9): amplitude R [m], period t1 [s], about the start pose."""
+
+    type: Literal["figure_eight"]
+    R: float = Field(0.02, gt=0)
+    period: float = Field(5.0, gt=0)
+    ramp_time: float = Field(0.0, ge=0)
+
+
+@TRAJECTORIES.register(FigureEightCfg)
+def _from_config(tc: FigureEightCfg, robot, q_start: np.ndarray, duration: float):
+    """The figure-eight about the start pose, and the state (1, n) that starts on it."""
+    x0 = robot.fk(q_start)
+    # Eq. (9) starts at center + (0, R, 0) moving; start the robot on it, at its velocity.
+    center = x0 - np.array([0.0, tc.R, 0.0]) if tc.ramp_time == 0 else x0
+    eight = FigureEight(center, R=tc.R, period=tc.period, ramp_time=tc.ramp_time)
+    xdot0 = eight.sample(np.zeros(1)).vel[0, 0]
+    v0 = np.linalg.lstsq(robot.jacobian(q_start), xdot0, rcond=None)[0]
+    return eight, q_start[None, :], v0[None, :]

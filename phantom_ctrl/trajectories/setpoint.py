@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Literal
 
+import numpy as np
+from pydantic import Field
+
+from phantom_ctrl.components import TRAJECTORIES, Strict, Vec3
 from phantom_ctrl.errors import ShapeError
 from phantom_ctrl.model.terms import readonly
 from phantom_ctrl.trajectories._validate import as_runs, as_times
 from phantom_ctrl.trajectories.base import Reference
 
-__all__ = ["SetPoint", "JointSetPoint"]
+__all__ = ["SetPointCfg", "SetPoint", "JointSetPoint"]
 
 
 def _constant(space: str, target: np.ndarray, t: np.ndarray) -> Reference:
@@ -73,3 +77,19 @@ class JointSetPoint:
     def sample(self, t: np.ndarray) -> Reference:
         """Sample the set point at the times ``t`` (K,) [s]; arrays have shape (K, B, n)."""
         return _constant("joint", self._q, t)
+
+
+class SetPointCfg(Strict):
+    """Hold a task-space point [m] (default: the start pose plus ``offset``)."""
+
+    type: Literal["setpoint"]
+    x: Vec3 | None = None
+    offset: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+@TRAJECTORIES.register(SetPointCfg)
+def _from_config(tc: SetPointCfg, robot, q_start: np.ndarray, duration: float):
+    """Hold ``x`` (or the start pose + ``offset``), starting at rest at the start pose."""
+    x0 = robot.fk(q_start)
+    target = np.asarray(tc.x if tc.x is not None else x0 + np.asarray(tc.offset), dtype=float)
+    return SetPoint(target), q_start[None, :], np.zeros((1, robot.nv))

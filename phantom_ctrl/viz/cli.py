@@ -85,7 +85,7 @@ def _obstacles(cfg: Any, robot: Any) -> list[Any]:
 
 def run(args: argparse.Namespace) -> str:
     """Load the log, rebuild robot and obstacles, write the HTML or serve; return a message."""
-    from phantom_ctrl.sim.log import read_log
+    from phantom_ctrl.log import read_log
     from phantom_ctrl.viz.meshcat import show, write_html
 
     log = read_log(args.log)

@@ -21,8 +21,8 @@ import numpy as np
 
 from phantom_ctrl.disturbances.virtual_fixture import FixtureRegion, VirtualFixture
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
+from phantom_ctrl.log import RunLog
 from phantom_ctrl.model.robot import RobotModel
-from phantom_ctrl.sim.log import RunLog
 from phantom_ctrl.viz.robot_visuals import RobotVisuals
 
 __all__ = [

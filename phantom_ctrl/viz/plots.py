@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from phantom_ctrl.sim.log import RunLog
+from phantom_ctrl.log import RunLog
 
 __all__ = ["plot_separation", "pyplot", "save_figure"]
 

@@ -3,7 +3,7 @@ import pytest
 
 from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.learning.force import attach_force_estimate, task_force
-from phantom_ctrl.sim.log import RunLog
+from phantom_ctrl.log import RunLog
 
 
 @pytest.fixture(scope="module")

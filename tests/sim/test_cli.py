@@ -9,8 +9,8 @@ import sys
 import pytest
 import yaml
 
-from phantom_ctrl.sim.cli import main
-from phantom_ctrl.sim.log import read_log
+from phantom_ctrl.cli import main
+from phantom_ctrl.log import read_log
 
 GOOD = {"sim": {"duration": 0.2}}
 

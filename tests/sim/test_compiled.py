@@ -275,3 +275,25 @@ def test_divergence_is_reported_with_the_same_time_by_both_engines(engine):
         simulate(other)
     assert err.value.t == pytest.approx(err2.value.t, abs=1e-12)
     assert 0 < err.value.t < 2.0
+
+
+def test_an_observer_subclass_keeps_the_compiled_form_unless_it_overrides_update():
+    from phantom_ctrl.observers import NonlinearDisturbanceObserver
+    from phantom_ctrl.observers.base import compiled_form
+
+    class TunedNDOB(NonlinearDisturbanceObserver):
+        """Only other defaults."""
+
+    class PythonNDOB(NonlinearDisturbanceObserver):
+        def update(self, state, tau_applied, terms, dt):
+            return super().update(state, tau_applied, terms, dt)
+
+    assert compiled_form(TunedNDOB(3)) is NonlinearDisturbanceObserver
+    assert compiled_form(PythonNDOB(3)) is None
+    from phantom_ctrl.sim.build import build
+    from phantom_ctrl.sim.config import parse_config
+    from phantom_ctrl.sim.lowering import robot_forms, unsupported_reason
+
+    sim = build(parse_config({"sim": {"duration": 0.01}})).simulation
+    sim.observers = {"ndob": PythonNDOB(3)}
+    assert "PythonNDOB" in unsupported_reason(sim, robot_forms(sim))

@@ -1,7 +1,7 @@
 """Many configs in parallel: joblib processes locally, or a Dask distributed cluster.
 
 ``python -m phantom_ctrl.sweep --config SWEEP.yaml [--out DIR] [--scheduler ADDRESS |
---local-cluster N] [--n-jobs N]`` expands a sweep config (see :mod:`phantom_ctrl.sweep_spec`)
+--local-cluster N] [--n-jobs N]`` expands a sweep config (see :mod:`phantom_ctrl.sweep.spec`)
 into runs, executes the ones not already stored in ``DIR/runs/``, and writes one row per run
 to ``DIR/sweep.parquet``: ``run_id, status, error, computed, wall_s``, the override values
 (e.g. ``estimate.model_error``) and the flattened metrics, units in the names (e.g.
@@ -23,9 +23,9 @@ from typing import Any
 import pandas as pd
 
 from phantom_ctrl.errors import ConfigError, PhantomCtrlError
-from phantom_ctrl.sweep_run import RunOutcome, execute_run
-from phantom_ctrl.sweep_spec import RunSpec, Sweep, load_sweep
-from phantom_ctrl.sweep_store import build_table, load_record, store_record, write_table
+from phantom_ctrl.sweep.run import RunOutcome, execute_run
+from phantom_ctrl.sweep.spec import RunSpec, Sweep, load_sweep
+from phantom_ctrl.sweep.store import build_table, load_record, store_record, write_table
 
 __all__ = ["SweepResult", "run_sweep", "main", "TABLE_NAME"]
 
@@ -217,6 +217,3 @@ def main(argv: list[str] | None = None) -> int:
     print(summary(result))
     return 0
 
-
-if __name__ == "__main__":
-    sys.exit(main())

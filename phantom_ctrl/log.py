@@ -1,4 +1,7 @@
-"""RunLog: the logged samples of a batch of runs, and its Parquet form (DESIGN §5)."""
+"""RunLog: the logged samples of a batch of runs, and its Parquet form.
+
+Below the simulator and the learning code, which both read and write it.
+"""
 
 from __future__ import annotations
 
@@ -11,11 +14,13 @@ import numpy as np
 
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
 
-__all__ = ["RunLog", "read_log"]
+__all__ = ["RunLog", "read_log", "JOINT_SIGNALS", "TASK_SIGNALS"]
 
-# Per-joint (i) and per-task-axis (j) signals, in the order they appear in the Parquet columns.
-_JOINT = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist")
-_TASK = ("x", "xdot", "x_des", "F_ext", "F_contact")
+#: Per-joint (i) and per-task-axis (j) signals, in the order they appear in the Parquet columns
+#: (then the per-joint estimates ``tau_hat_<observer>``, ``tau_nn``, ``tau_ext_hat``): the one
+#: list the engines, the recorder and the readers share.
+JOINT_SIGNALS = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist")
+TASK_SIGNALS = ("x", "xdot", "x_des", "F_ext", "F_contact")
 _META_KEY = b"phantom_ctrl"
 
 

@@ -16,8 +16,8 @@ from typing import Any
 
 import pandas as pd
 
-from phantom_ctrl.sweep_run import RunOutcome
-from phantom_ctrl.sweep_spec import RunSpec, Sweep, get_path
+from phantom_ctrl.sweep.run import RunOutcome
+from phantom_ctrl.sweep.spec import RunSpec, Sweep, get_path
 
 __all__ = ["RUN_COLUMNS", "load_record", "store_record", "build_table", "write_table"]
 

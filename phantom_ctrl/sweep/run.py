@@ -123,7 +123,7 @@ def execute_run(run_id: str, resolved: dict[str, Any]) -> RunOutcome:
 
     Args:
         run_id: The run's id (echoed back, results may arrive out of order).
-        resolved: A validated config as JSON data (see :class:`phantom_ctrl.sweep_spec.RunSpec`).
+        resolved: A validated config as JSON data (see :class:`phantom_ctrl.sweep.spec.RunSpec`).
     """
     t0 = time.perf_counter()
     worker = f"{socket.gethostname()}:{os.getpid()}"

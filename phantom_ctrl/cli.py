@@ -1,0 +1,58 @@
+"""``python -m phantom_ctrl.sim --config FILE.yaml [--out DIR] [--set key=value ...]``.
+
+A config with a top-level ``experiment:`` key runs that experiment (collect → train →
+evaluate, figures); any other config is one simulation (one run or a batch). Bad input exits
+with status 2 and one line on stderr, and leaves no partial outputs. This module sits above
+the simulator and the experiments, which it dispatches to.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from phantom_ctrl.errors import PhantomCtrlError
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m phantom_ctrl.sim", description=__doc__.split("\n")[0]
+    )
+    p.add_argument("--config", required=True, help="YAML config file")
+    p.add_argument("--out", default=None, help="output folder (default: out/<config name>)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a config value, e.g. --set sim.duration=2 (repeatable)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the process exit status."""
+    args = _parser().parse_args(argv)
+    try:
+        from phantom_ctrl.sim.config import apply_overrides, read_yaml
+
+        raw = apply_overrides(read_yaml(args.config), args.overrides)
+        if not isinstance(raw, dict):
+            raise PhantomCtrlError("config must be a mapping at the top level")
+        out = Path(args.out) if args.out else Path("out") / Path(args.config).stem
+        if "experiment" in raw:
+            from phantom_ctrl.experiments.registry import run_experiment_cli
+
+            summary = run_experiment_cli(raw, out, progress=not args.quiet)
+        else:
+            from phantom_ctrl.sim.cli import run_simulation_cli
+
+            summary = run_simulation_cli(raw, out, progress=not args.quiet)
+    except PhantomCtrlError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    print(summary)
+    print(f"outputs written to {out}")
+    return 0
