@@ -138,5 +138,5 @@ class CompiledRobotModel(RobotModel):
         """x, ẋ = J v, ẍ = J a + J̇ v in the task frame [m, m/s, m/s²], compiled."""
         n = self.nv
         Q, V, A = (np.ascontiguousarray(z, dtype=float).reshape(-1, n) for z in (q, v, a))
-        t = self.terms_unchecked(Q, V)
-        return t.x, t.xdot, np.einsum("bij,bj->bi", t.J, A) + t.Jdot_v
+        x, J, Jdot_v, xdot = kernels.kinematics_batch(self.arrays, Q, V, self._work)
+        return x, xdot, np.einsum("bij,bj->bi", J, A) + Jdot_v

@@ -34,7 +34,8 @@ import numpy as np
 from numba import njit
 
 __all__ = ["RigidBodyArrays", "RbdWork", "workspace", "rbd_terms", "rbd_dynamics",
-           "terms_batch", "REVOLUTE", "PRISMATIC", "pack_body", "pack_frame"]
+           "rbd_kinematics", "terms_batch", "kinematics_batch", "REVOLUTE", "PRISMATIC",
+           "pack_body", "pack_frame"]
 
 REVOLUTE, PRISMATIC = 0, 1
 
@@ -170,10 +171,9 @@ def _inertia_times(jw, i, v0, v1, v2, w0, w1, w2, out, o):  # pragma: no cover -
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _bias(topo, jw, sc):  # pragma: no cover - compiled
-    """Velocities V_i, bias accelerations A_i (q̈ = 0, no gravity) and C v of the tree (ct)."""
-    nt = topo.shape[0]
-    for i in range(nt):
+def _motion(topo, jw):  # pragma: no cover - compiled
+    """Velocities V_i and bias accelerations A_i (q̈ = 0, no gravity) of every body."""
+    for i in range(topo.shape[0]):
         par, qd = topo[i, 0], jw[i, _V]
         for r in range(6):
             jw[i, _VEL + r] = (jw[par, _VEL + r] if par >= 0 else 0.0) + jw[i, _S + r] * qd
@@ -189,6 +189,15 @@ def _bias(topo, jw, sc):  # pragma: no cover - compiled
         jw[i, _ACC + 3] += qd * (w1 * s5 - w2 * s4)
         jw[i, _ACC + 4] += qd * (w2 * s3 - w0 * s5)
         jw[i, _ACC + 5] += qd * (w0 * s4 - w1 * s3)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _bias(topo, jw, sc):  # pragma: no cover - compiled
+    """C v of the tree (ct) from the velocities and bias accelerations of :func:`_motion`."""
+    nt = topo.shape[0]
+    for i in range(nt):
+        v0, v1, v2 = jw[i, _VEL], jw[i, _VEL + 1], jw[i, _VEL + 2]
+        w0, w1, w2 = jw[i, _VEL + 3], jw[i, _VEL + 4], jw[i, _VEL + 5]
         # f_i = I A_i + V_i ×f (I V_i), V ×f F = (ω × F_v, v × F_v + ω × F_ω); h = I V in sc
         _inertia_times(jw, i, jw[i, _ACC], jw[i, _ACC + 1], jw[i, _ACC + 2], jw[i, _ACC + 3],
                        jw[i, _ACC + 4], jw[i, _ACC + 5], sc, 12)
@@ -244,13 +253,11 @@ def _composite(topo, body, frame, jw, Mt, sc):  # pragma: no cover - compiled
             j = topo[j, 0]
 
 
-@njit(cache=True, _nrt=False)
-def rbd_dynamics(ra, q, v, M, Cv, g, w):  # pragma: no cover - compiled
-    """M(θ) [kg·m²], C(θ, θ̇)θ̇ and g(θ) [N·m] in actuated coordinates; w: :func:`workspace`."""
-    topo, body, G, frame, identity = ra.topo, ra.body, ra.G, ra.frame, ra.identity
-    jw, Mt, sc = w.jw, w.Mt, w.sc
+@njit(cache=True, _nrt=False, inline="always")
+def _to_tree(G, identity, q, v, jw):  # pragma: no cover - compiled
+    """q_tree = G θ and v_tree = G θ̇ into the work array."""
     nt, n = G.shape
-    for i in range(nt):  # q_tree = G θ, v_tree = G θ̇
+    for i in range(nt):
         if identity:
             jw[i, _Q], jw[i, _V] = q[i], v[i]
             continue
@@ -259,8 +266,18 @@ def rbd_dynamics(ra, q, v, M, Cv, g, w):  # pragma: no cover - compiled
             sq += G[i, c] * q[c]
             sv += G[i, c] * v[c]
         jw[i, _Q], jw[i, _V] = sq, sv
+
+
+@njit(cache=True, _nrt=False)
+def rbd_dynamics(ra, q, v, M, Cv, g, w):  # pragma: no cover - compiled
+    """M(θ) [kg·m²], C(θ, θ̇)θ̇ and g(θ) [N·m] in actuated coordinates; w: :func:`workspace`."""
+    topo, body, G, frame, identity = ra.topo, ra.body, ra.G, ra.frame, ra.identity
+    jw, Mt, sc = w.jw, w.Mt, w.sc
+    nt, n = G.shape
+    _to_tree(G, identity, q, v, jw)
     _placements(topo, body, jw)
     _bodies(body, jw, sc)
+    _motion(topo, jw)
     _bias(topo, jw, sc)
     _composite(topo, body, frame, jw, Mt, sc)
     if identity:
@@ -293,6 +310,21 @@ def rbd_terms(ra, q, v, M, Cv, g, x, J, Jdv, xd, w):  # pragma: no cover - compi
     ẋ [m/s] are in the task frame.
     """
     rbd_dynamics(ra, q, v, M, Cv, g, w)
+    _end_effector(ra, x, J, Jdv, xd, w)
+
+
+@njit(cache=True, _nrt=False)
+def rbd_kinematics(ra, q, v, x, J, Jdv, xd, w):  # pragma: no cover - compiled
+    """The end-effector kinematics of :func:`rbd_terms` alone (no dynamics)."""
+    _to_tree(ra.G, ra.identity, q, v, w.jw)
+    _placements(ra.topo, ra.body, w.jw)
+    _motion(ra.topo, w.jw)
+    _end_effector(ra, x, J, Jdv, xd, w)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _end_effector(ra, x, J, Jdv, xd, w):  # pragma: no cover - compiled
+    """x, J, J̇ v and ẋ of the end-effector point from the placements and motion of the tree."""
     topo, G, f, identity, je = ra.topo, ra.G, ra.frame, ra.identity, ra.ee_joint
     jw, sc = w.jw, w.sc
     nt, n = G.shape
@@ -339,6 +371,16 @@ def rbd_terms(ra, q, v, M, Cv, g, x, J, Jdv, xd, w):  # pragma: no cover - compi
             for i in range(nt):
                 s += jw[i, _JW + r] * G[i, c]
             J[r, c] = s
+
+
+@njit(cache=True, nogil=True)
+def kinematics_batch(ra, Q, V, w):  # pragma: no cover - compiled
+    """:func:`rbd_kinematics` for a batch (B, n) of states: fresh (x, J, Jdot_v, xdot)."""
+    B, n = Q.shape
+    x, J, Jdv, xd = np.empty((B, 3)), np.empty((B, 3, n)), np.empty((B, 3)), np.empty((B, 3))
+    for b in range(B):
+        rbd_kinematics(ra, Q[b], V[b], x[b], J[b], Jdv[b], xd[b], w)
+    return x, J, Jdv, xd
 
 
 @njit(cache=True)

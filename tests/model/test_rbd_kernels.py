@@ -65,6 +65,17 @@ def test_every_term_matches_pinocchio_on_random_states(name, robots):
 
 
 @pytest.mark.parametrize("name", NAMES)
+def test_task_motion_kinematics_only_matches_pinocchio(name, robots):
+    robot = robots[name]
+    Q, V = _states(robot, 11)
+    A = np.random.default_rng(12).normal(size=Q.shape)
+    got = CompiledRobotModel(robot).task_motion(Q, V, A)
+    ref = RobotModel.task_motion(robot, Q, V, A)
+    for a, b in zip(got, ref, strict=True):
+        assert np.abs(a - b).max() <= 1e-9 * max(np.abs(b).max(), 1e-12)
+
+
+@pytest.mark.parametrize("name", NAMES)
 def test_mass_matrix_symmetric_positive_definite_and_cv_quadratic(name, robots):
     compiled = CompiledRobotModel(robots[name])
     Q, V = _states(robots[name], 8)
