@@ -9,7 +9,11 @@ from __future__ import annotations
 
 from numba import njit
 
-__all__ = ["solve", "inverse", "matvec", "tmatvec", "matmul"]
+__all__ = ["solve", "inverse", "matvec", "tmatvec", "matmul", "INTERNAL"]
+
+#: Options of compiled functions that only compiled code calls: no Python entry point is
+#: generated for them, which for the loop's large argument bundles saves seconds of compilation.
+INTERNAL = dict(no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
 
 @njit(cache=True, _nrt=False)

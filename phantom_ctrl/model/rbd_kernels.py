@@ -33,6 +33,8 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from phantom_ctrl.linalg import INTERNAL
+
 __all__ = ["RigidBodyArrays", "RbdWork", "workspace", "rbd_terms", "rbd_dynamics",
            "rbd_kinematics", "terms_batch", "kinematics_batch", "REVOLUTE", "PRISMATIC",
            "pack_body", "pack_frame"]
@@ -268,7 +270,7 @@ def _to_tree(G, identity, q, v, jw):  # pragma: no cover - compiled
         jw[i, _Q], jw[i, _V] = sq, sv
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def rbd_dynamics(ra, q, v, M, Cv, g, w):  # pragma: no cover - compiled
     """M(θ) [kg·m²], C(θ, θ̇)θ̇ and g(θ) [N·m] in actuated coordinates; w: :func:`workspace`."""
     topo, body, G, frame, identity = ra.topo, ra.body, ra.G, ra.frame, ra.identity
@@ -302,7 +304,7 @@ def rbd_dynamics(ra, q, v, M, Cv, g, w):  # pragma: no cover - compiled
             M[a, b] = s
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def rbd_terms(ra, q, v, M, Cv, g, x, J, Jdv, xd, w):  # pragma: no cover - compiled
     """Every term at (θ, θ̇): :func:`rbd_dynamics` and the end-effector kinematics.
 
@@ -313,7 +315,7 @@ def rbd_terms(ra, q, v, M, Cv, g, x, J, Jdv, xd, w):  # pragma: no cover - compi
     _end_effector(ra, x, J, Jdv, xd, w)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def rbd_kinematics(ra, q, v, x, J, Jdv, xd, w):  # pragma: no cover - compiled
     """The end-effector kinematics of :func:`rbd_terms` alone (no dynamics)."""
     _to_tree(ra.G, ra.identity, q, v, w.jw)

@@ -22,13 +22,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from phantom_ctrl.linalg import inverse, matvec
+from phantom_ctrl.linalg import INTERNAL, inverse, matvec
 from phantom_ctrl.model.terms import DynamicsTerms
 
 __all__ = ["ModelAcceleration", "interval_averages"]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def interval_averages(const, A_prev, A_new, tau, n_prev, n_new, Abar, abar, delta, w,
                       a_prev):  # pragma: no cover - compiled
     """Ā, ā and δ of one run into ``Abar``, ``abar``, ``delta`` (w, a_prev: (n,) scratch).

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from phantom_ctrl.linalg import inverse, matmul, matvec
+from phantom_ctrl.linalg import INTERNAL, inverse, matmul, matvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 from .acceleration import ModelAcceleration
@@ -16,7 +16,7 @@ from .gains import nonnegative_diagonal, positive_diagonal
 __all__ = ["DisturbanceKalmanFilter", "dkf_step"]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def dkf_step(F_c, Q_c, R, r, qp, wq, const, x, P, hat, v, abar, Abar, M_new, dt, ws,
              wm):  # pragma: no cover - compiled
     """One DKF period of one run on [q̇; τ_dist]: predict, gain, Joseph update; τ̂ = x[n:].

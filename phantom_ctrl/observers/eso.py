@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from phantom_ctrl.linalg import matvec
+from phantom_ctrl.linalg import INTERNAL, matvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 from .acceleration import ModelAcceleration
@@ -16,7 +16,7 @@ from .gains import positive_diagonal
 __all__ = ["ExtendedStateObserver", "PositionExtendedStateObserver", "eso_step"]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def eso_step(Phi, Gamma, gain, M, z, meas, abar, delta, dt, hat,
              f):  # pragma: no cover - compiled
     """One ESO period of one run (order 2: measures q̇; 3: measures q), τ̂ = M̂ f̂ into ``hat``.

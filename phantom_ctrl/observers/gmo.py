@@ -6,6 +6,7 @@ import numpy as np
 from numba import njit
 
 from phantom_ctrl.errors import ConfigError, GainError
+from phantom_ctrl.linalg import INTERNAL
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 from .base import register
@@ -15,7 +16,7 @@ from .gains import positive_diagonal
 __all__ = ["GeneralizedMomentumObserver", "gmo_step"]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def gmo_step(a, M_new, M_prev, v_prev, hat, v, tau, n_prev, n_new,
              dt):  # pragma: no cover - compiled
     """One GMO period of one run (general form): r = a r + (1 − a) x, τ̂ = r into ``hat``.

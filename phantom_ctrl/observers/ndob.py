@@ -6,7 +6,7 @@ import numpy as np
 from numba import njit
 
 from phantom_ctrl.errors import ConfigError, GainError
-from phantom_ctrl.linalg import matmul, matvec, solve
+from phantom_ctrl.linalg import INTERNAL, matmul, matvec, solve
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 from .acceleration import ModelAcceleration
@@ -139,7 +139,7 @@ class NonlinearDisturbanceObserver:
         return frozen(hat)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def ndob_step(Y, L, W, fixed, explicit, z, p_prev, hat, v, Abar, abar, dt, ws,
               wm):  # pragma: no cover - compiled
     """One NDOB period of one run: z_k from z_{k-1}, τ̂ = z + Y q̇ (the class docstring).

@@ -8,6 +8,7 @@ import numpy as np
 from numba import njit
 
 from phantom_ctrl.errors import GainError
+from phantom_ctrl.linalg import INTERNAL
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 from .base import register
@@ -54,7 +55,7 @@ def linear_gains(bandwidth: float, damping: float) -> tuple[float, float]:
     return float(2.0 * damping * omega_n), float(omega_n**2)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def smo_step(K1, K2, S1, S2, M_new, M_prev, v_prev, P, Ph, zeta, hat, v, tau, n_prev, n_new,
              dt):  # pragma: no cover - compiled
     """One SMO period of one run (the class docstring): P += h x, σ = P − P̂, τ̂ = r into ``hat``.

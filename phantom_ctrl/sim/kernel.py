@@ -25,7 +25,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from phantom_ctrl.linalg import inverse, matvec, solve, tmatvec
+from phantom_ctrl.linalg import INTERNAL, inverse, matvec, solve, tmatvec
 from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
@@ -86,7 +86,7 @@ def _friction(fr, v, out):  # pragma: no cover - compiled
         out[i] = (math.exp(-r) * dF[i] + Fc[i]) * s + Fv[i] * v[i]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def _contact(fo, j, x, xd, F):  # pragma: no cover - compiled
     """Force F [N] of fixture j at the end-effector state; returns whether it touches."""
     a, ub = fo.fx_a[j], fo.fx_b[j]
@@ -221,7 +221,7 @@ def _control(ct, Sh, gh, Mh, Ah, xr, xdr, xddr, T, q, v, home, tau, ws):  # prag
             tau[i] += tn[i]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def _network(nn, x, xd, xs, h, out):  # pragma: no cover - compiled
     """τ_int ≈ NN(features of [x, ẋ]) [N·m] of the learned model (:class:`TanhNetwork`)."""
     off, gain, W1, b1, W2, b2, Wd = nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, \
@@ -249,7 +249,7 @@ def _network(nn, x, xd, xs, h, out):  # pragma: no cover - compiled
         out[o] = s * nn.y_gain[o] + nn.y_offset[o]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def _payload_force(J, payload, F, ws):  # pragma: no cover - compiled
     """Task force F [N] with Jᵀ F = τ_payload (least squares, J Jᵀ F = J τ, for n ≠ 3)."""
     n = J.shape[1]
@@ -271,7 +271,7 @@ def _payload_force(J, payload, F, ws):  # pragma: no cover - compiled
     solve(A3, w3, F, ws.lu3)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def _log(jb, tb, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, Mh, hat, nn,
          nn_out, Nom, rigid, ws):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg].
@@ -345,7 +345,7 @@ def _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, logging, jb, tb, row, 
             q[i] = q[i] + h * v[i]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def _check(lower, upper, q, v):  # pragma: no cover - compiled
     """Divergence code of a state and the offending joint."""
     n = q.shape[0]
@@ -434,7 +434,7 @@ def _workspace(nn, n):  # pragma: no cover - compiled
                      e(nn.W1.shape[0]))
 
 
-@njit(cache=True, _nrt=False, nogil=True)
+@njit(cache=True, _nrt=False, nogil=True, **INTERNAL)
 def _runs(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, log_every,
           status, T, tau, ws, rw):  # pragma: no cover - compiled
     """The period loop of :func:`run_periods` on preallocated scratch, without reference counts.
