@@ -15,6 +15,7 @@ would leave an O(h) bias.
 
 :func:`interval_averages` is the per-run step, compiled; the 1 kHz loop calls it once per
 period for all its observers, and :class:`ModelAcceleration` calls it for each run of a batch.
+The momentum observers (GMO, SMO) share :func:`momentum_residual` instead.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from numba import njit
 from phantom_ctrl.linalg import INTERNAL, inverse, matvec
 from phantom_ctrl.model.terms import DynamicsTerms
 
-__all__ = ["ModelAcceleration", "interval_averages"]
+__all__ = ["ModelAcceleration", "interval_averages", "momentum_residual"]
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
@@ -59,6 +60,27 @@ def interval_averages(const, A_prev, A_new, tau, n_prev, n_new, Abar, abar, delt
         delta[i] = delta[i] - a_prev[i]
         for j in range(n):
             Abar[i, j] = 0.5 * (A_prev[i, j] + A_new[i, j])
+
+
+@njit(cache=True, _nrt=False, **INTERNAL)
+def momentum_residual(M_new, M_prev, v_prev, v, tau, n_prev, n_new, dt,
+                      x):  # pragma: no cover - compiled
+    """The momentum observers' interval average of τ_dist [N·m] of one run into ``x``.
+
+    x = ½(M̂_k + M̂_{k-1})(q̇_k − q̇_{k-1})/h − τ_{k-1} + ½(n_k + n_{k-1}) (the general,
+    non-Christoffel form: dM̂/dt q̇ as the finite difference of M̂ times the mean velocity);
+    ``M_prev`` and ``v_prev`` then become the new sample's.
+    """
+    n = v.shape[0]
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += 0.5 * (M_new[i, j] + M_prev[i, j]) * (v[j] - v_prev[j])
+        x[i] = s / dt - tau[i] + 0.5 * (n_new[i] + n_prev[i])
+    for i in range(n):
+        v_prev[i] = v[i]
+        for j in range(n):
+            M_prev[i, j] = M_new[i, j]
 
 
 @njit(cache=True)

@@ -9,6 +9,7 @@ from phantom_ctrl.errors import ConfigError, GainError
 from phantom_ctrl.linalg import INTERNAL
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
+from .acceleration import momentum_residual
 from .base import register
 from .conformance import check_reset, check_update, frozen, matvec
 from .gains import positive_diagonal
@@ -17,30 +18,23 @@ __all__ = ["GeneralizedMomentumObserver", "gmo_step"]
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def gmo_step(a, M_new, M_prev, v_prev, hat, v, tau, n_prev, n_new,
-             dt):  # pragma: no cover - compiled
+def gmo_step(a, M_new, M_prev, v_prev, hat, v, tau, n_prev, n_new, dt,
+             x):  # pragma: no cover - compiled
     """One GMO period of one run (general form): r = a r + (1 − a) x, τ̂ = r into ``hat``.
 
-    x = ½(M̂_k + M̂_{k-1})(q̇_k − q̇_{k-1})/h − τ_{k-1} + ½(n_k + n_{k-1}); ``M_prev`` and
-    ``v_prev`` become the new sample's.
+    x is the :func:`~phantom_ctrl.observers.acceleration.momentum_residual` (n scratch here);
+    ``M_prev`` and ``v_prev`` become the new sample's.
     """
-    n = v.shape[0]
-    for i in range(n):
-        s = 0.0
-        for j in range(n):
-            s += 0.5 * (M_new[i, j] + M_prev[i, j]) * (v[j] - v_prev[j])
-        x = s / dt - tau[i] + 0.5 * (n_new[i] + n_prev[i])
-        hat[i] = a[i] * hat[i] + (1.0 - a[i]) * x
-    for i in range(n):
-        v_prev[i] = v[i]
-        for j in range(n):
-            M_prev[i, j] = M_new[i, j]
+    momentum_residual(M_new, M_prev, v_prev, v, tau, n_prev, n_new, dt, x)
+    for i in range(v.shape[0]):
+        hat[i] = a[i] * hat[i] + (1.0 - a[i]) * x[i]
 
 
 @njit(cache=True)
 def _update_batch(a, M, M_prev, V_prev, HAT, V, TAU, NP, NN, dt):  # pragma: no cover - compiled
+    x = np.empty(V.shape[1])
     for b in range(V.shape[0]):
-        gmo_step(a, M[b], M_prev[b], V_prev[b], HAT[b], V[b], TAU[b], NP[b], NN[b], dt)
+        gmo_step(a, M[b], M_prev[b], V_prev[b], HAT[b], V[b], TAU[b], NP[b], NN[b], dt, x)
 
 
 @register("gmo")

@@ -11,6 +11,7 @@ from phantom_ctrl.errors import GainError
 from phantom_ctrl.linalg import INTERNAL
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
+from .acceleration import momentum_residual
 from .base import register
 from .conformance import check_reset, check_update, frozen
 from .gains import nonnegative_diagonal, positive_diagonal
@@ -57,36 +58,30 @@ def linear_gains(bandwidth: float, damping: float) -> tuple[float, float]:
 
 @njit(cache=True, _nrt=False, **INTERNAL)
 def smo_step(K1, K2, S1, S2, M_new, M_prev, v_prev, P, Ph, zeta, hat, v, tau, n_prev, n_new,
-             dt):  # pragma: no cover - compiled
+             dt, x):  # pragma: no cover - compiled
     """One SMO period of one run (the class docstring): P += h x, σ = P − P̂, τ̂ = r into ``hat``.
 
+    x is the :func:`~phantom_ctrl.observers.acceleration.momentum_residual` (n scratch here);
     ``P``, ``Ph`` (P̂), ``zeta`` (ζ), ``M_prev`` and ``v_prev`` are updated in place.
     """
-    n = v.shape[0]
-    for i in range(n):
-        s = 0.0
-        for j in range(n):
-            s += 0.5 * (M_new[i, j] + M_prev[i, j]) * (v[j] - v_prev[j])
-        x = s / dt - tau[i] + 0.5 * (n_new[i] + n_prev[i])
-        P[i] = P[i] + dt * x
-    for i in range(n):
+    momentum_residual(M_new, M_prev, v_prev, v, tau, n_prev, n_new, dt, x)
+    for i in range(v.shape[0]):
+        P[i] = P[i] + dt * x[i]
         sigma = P[i] - Ph[i]
         sgn = 1.0 if sigma > 0.0 else (-1.0 if sigma < 0.0 else 0.0)
         r = zeta[i] + K1[i] * sigma + S1[i] * math.sqrt(abs(sigma)) * sgn
         Ph[i] = Ph[i] + dt * r
         zeta[i] = zeta[i] + dt * (K2[i] * sigma + S2[i] * sgn)
         hat[i] = r
-        v_prev[i] = v[i]
-        for j in range(n):
-            M_prev[i, j] = M_new[i, j]
 
 
 @njit(cache=True)
 def _update_batch(K1, K2, S1, S2, M, M_prev, V_prev, P, Ph, Z, HAT, V, TAU, NP, NN,
                   dt):  # pragma: no cover - compiled
+    x = np.empty(V.shape[1])
     for b in range(V.shape[0]):
         smo_step(K1, K2, S1, S2, M[b], M_prev[b], V_prev[b], P[b], Ph[b], Z[b], HAT[b], V[b],
-                 TAU[b], NP[b], NN[b], dt)
+                 TAU[b], NP[b], NN[b], dt, x)
 
 
 @register("smo")

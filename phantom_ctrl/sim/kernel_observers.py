@@ -50,7 +50,7 @@ def observe(ob, st, b, q, v, n_new, A_new, M_new, const, dt, ws, wm):  # pragma:
                   st.nd_p[b], st.hat[slot[NDOB], b], v, Ab, ab, dt, ws, wm)
     if slot[GMO] >= 0:
         gmo_step(ob.gm_a, M_new, st.gm_M[b], st.gm_v[b], st.hat[slot[GMO], b], v, tau, n_prev,
-                 n_new, dt)
+                 n_new, dt, ws[5])
     if slot[ESO] >= 0:
         eso_step(ob.es_Phi, ob.es_Gamma, ob.es_gain, M_new, st.es_z[b], v, abar, delta, dt,
                  st.hat[slot[ESO], b], ws[0])
@@ -63,7 +63,7 @@ def observe(ob, st, b, q, v, n_new, A_new, M_new, const, dt, ws, wm):  # pragma:
     if slot[SMO] >= 0:
         smo_step(ob.sm_K1, ob.sm_K2, ob.sm_S1, ob.sm_S2, M_new, st.sm_M[b], st.sm_v[b],
                  st.sm_P[b], st.sm_Ph[b], st.sm_z[b], st.hat[slot[SMO], b], v, tau, n_prev,
-                 n_new, dt)
+                 n_new, dt, ws[5])
     for i in range(n):
         n_prev[i] = n_new[i]
         for j in range(n):
