@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from numba import njit
 
-__all__ = ["solve", "inverse", "matvec", "tmatvec", "matmul", "INTERNAL"]
+__all__ = ["solve", "inverse", "matvec", "tmatvec", "matmul", "gram", "INTERNAL"]
 
 #: Options of compiled functions that only compiled code calls: no Python entry point is
 #: generated for them, which for the loop's large argument bundles saves seconds of compilation.
@@ -106,3 +106,15 @@ def matmul(A, B, out, transpose_b):  # pragma: no cover - compiled
             for m in range(n):
                 s += A[i, m] * (B[j, m] if transpose_b else B[m, j])
             out[i, j] = s
+
+
+@njit(cache=True, _nrt=False)
+def gram(J, K, diag, out):  # pragma: no cover - compiled
+    """The product J Kᵀ + diag·I into out, J and K (m, n) (e.g. the damped J Jᵀ + λ² I)."""
+    m, n = J.shape
+    for r in range(m):
+        for c in range(m):
+            s = 0.0
+            for k in range(n):
+                s += J[r, k] * K[c, k]
+            out[r, c] = s + (diag if r == c else 0.0)

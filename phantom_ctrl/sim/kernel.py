@@ -25,7 +25,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from phantom_ctrl.linalg import INTERNAL, inverse, matvec, solve, tmatvec
+from phantom_ctrl.linalg import INTERNAL, gram, inverse, matvec, solve, tmatvec
 from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
@@ -38,7 +38,7 @@ OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 PHANTOM, RIGID_BODY = 0, 1
 _HAT = len(JOINT_SIGNALS)
 # Scratch reused by every period (no allocation in the loop): joint vectors v[0..23] (the
-# plant owns rows 12–23), task vectors t[0..12], n × n matrices m, an n × 3 matrix x3, the LU
+# plant owns rows 12–23), task vectors t[0..12], n × n matrices m, a 3 × n matrix x3, the LU
 # scratch lu
 # (n, 2n + 1) and lu3 (3, 7), a 3 × 3 matrix s3, the observers' rows o and matrices om, the
 # network's inputs xs and hidden units h, and the rigid-body scratch of the plant (rw), the
@@ -149,27 +149,17 @@ def _null_space(ct, J, Mh, Ah, q, v, home, out, ws):  # pragma: no cover - compi
         for i in range(n):
             tr += Ah[i, i]
         mu = lam2 * tr / n
-        for i in range(n):  # X = M̂⁻¹ Jᵀ (n, 3) in the first 3 columns
-            for c in range(3):
+        for c in range(3):  # X = (M̂⁻¹ Jᵀ)ᵀ = J M̂⁻¹ (M̂ symmetric), (3, n)
+            for i in range(n):
                 s = 0.0
                 for m in range(n):
-                    s += Ah[i, m] * J[c, m]
-                X[i, c] = s
+                    s += J[c, m] * Ah[m, i]
+                X[c, i] = s
         matvec(Ah, tau0, x0)
-        for r in range(3):
-            for c in range(3):
-                s = 0.0
-                for m in range(n):
-                    s += J[r, m] * X[m, c]
-                A3[r, c] = s + (mu if r == c else 0.0)
+        gram(J, X, mu, A3)
         matvec(J, x0, w3)
     else:  # A = J Jᵀ + λ² I, w = J τ₀
-        for r in range(3):
-            for c in range(3):
-                s = 0.0
-                for m in range(n):
-                    s += J[r, m] * J[c, m]
-                A3[r, c] = s + (lam2 if r == c else 0.0)
+        gram(J, J, lam2, A3)
         matvec(J, tau0, w3)
     solve(A3, w3, f3, ws.lu3)
     tmatvec(J, f3, out)
@@ -200,13 +190,7 @@ def _control(ct, Sh, gh, Mh, Ah, xr, xdr, xddr, T, q, v, home, tau, ws):  # prag
         r[i] = xddr[i] - Jdv[i]
     if lam > 0.0:  # damped least squares Jᵀ(JJᵀ + λ²I)⁻¹ r
         JJt, y3 = ws.s3, ws.t[3]
-        for i in range(3):
-            for j in range(3):
-                s = 0.0
-                for m in range(n):
-                    s += J[i, m] * J[j, m]
-                JJt[i, j] = s
-            JJt[i, i] += lam * lam
+        gram(J, J, lam * lam, JJt)
         solve(JJt, r, y3, ws.lu3)
         tmatvec(J, y3, qdd)
     else:
@@ -261,12 +245,7 @@ def _payload_force(J, payload, F, ws):  # pragma: no cover - compiled
         solve(Jt, payload, F, ws.lu3)
         return
     A3, w3 = ws.s3, ws.t[7]
-    for r in range(3):
-        for c in range(3):
-            s = 0.0
-            for m in range(n):
-                s += J[r, m] * J[c, m]
-            A3[r, c] = s
+    gram(J, J, 0.0, A3)
     matvec(J, payload, w3)
     solve(A3, w3, F, ws.lu3)
 
@@ -429,7 +408,7 @@ def _period(pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, k, b, log_every
 @njit(cache=True)
 def _workspace(nn, n):  # pragma: no cover - compiled
     e = np.empty
-    return Workspace(e((24, n)), e((13, 3)), e((6, n, n)), e((n, 3)), e((n, 2 * n + 1)), e((3, 7)),
+    return Workspace(e((24, n)), e((13, 3)), e((6, n, n)), e((3, n)), e((n, 2 * n + 1)), e((3, 7)),
                      e((3, 3)), e((12, n)), e((10, 2 * n, 2 * n + 1)), e(nn.W1.shape[1]),
                      e(nn.W1.shape[0]))
 

@@ -115,7 +115,7 @@ def test_null_space_step_matches_null_space_torque_and_is_task_free(projector):
     ct = ControlArrays(0, np.eye(3), np.eye(3), 0.0, False, np.ones(N), True, K, D,
                        projector == "dynamic", 0.0)
     z = np.zeros
-    ws = kernel.Workspace(z((24, N)), z((13, 3)), z((6, N, N)), z((N, 3)), z((N, 2 * N + 1)),
+    ws = kernel.Workspace(z((24, N)), z((13, 3)), z((6, N, N)), z((3, N)), z((N, 2 * N + 1)),
                           z((3, 7)), z((3, 3)), z((12, N)), z((10, 2 * N, 2 * N + 1)), z(6),
                           z(1))
     out = np.empty(N)
