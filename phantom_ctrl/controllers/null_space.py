@@ -24,11 +24,13 @@ projector is zero and the term vanishes.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from phantom_ctrl.errors import GainError, ShapeError
+from phantom_ctrl.linalg import gram, matvec, solve, tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-__all__ = ["NullSpacePosture", "null_space_torque"]
+__all__ = ["NullSpacePosture", "null_space_torque", "null_space_step"]
 
 PROJECTORS = ("dynamic", "simple")
 
@@ -41,34 +43,80 @@ def _joint_gain(value: float | np.ndarray, name: str) -> np.ndarray:
     return a
 
 
+@njit(cache=True, _nrt=False)
+def null_space_step(K, D, dynamic, lam, J, A, q, v, home, out, tau0, x0, X, A3, w3, f3,
+                    lu3):  # pragma: no cover - compiled
+    """τ_null = τ₀ − Jᵀ f of one run into ``out``, τ₀ = K (q_home − q) − D q̇ (module docstring).
+
+    K, D: posture stiffness and damping per joint (n,); ``dynamic``: the dynamically consistent
+    projector (else the simple one); ``lam``: λ [m] of the projector's inverse; J the task
+    Jacobian (3, n); A = M̂⁻¹ (n, n), used by ``dynamic``; q, v, home: the state and the
+    posture target (n,). tau0, x0 (n,), X (3, n), A3 (3, 3), w3, f3 (3,), lu3 (3, 4+): scratch.
+    """
+    n = q.shape[0]
+    lam2 = lam * lam
+    for i in range(n):
+        tau0[i] = K[i] * (home[i] - q[i]) - D[i] * v[i]
+    if dynamic:  # A = J M̂⁻¹ Jᵀ + μ I, w = J M̂⁻¹ τ₀, μ = λ² tr(M̂⁻¹)/n
+        tr = 0.0
+        for i in range(n):
+            tr += A[i, i]
+        for c in range(3):  # X = J M̂⁻¹ (M̂ symmetric), (3, n)
+            for i in range(n):
+                s = 0.0
+                for m in range(n):
+                    s += J[c, m] * A[m, i]
+                X[c, i] = s
+        matvec(A, tau0, x0)
+        gram(J, X, lam2 * tr / n, A3)
+        matvec(J, x0, w3)
+    else:  # A = J Jᵀ + λ² I, w = J τ₀
+        gram(J, J, lam2, A3)
+        matvec(J, tau0, w3)
+    solve(A3, w3, f3, lu3)
+    tmatvec(J, f3, out)
+    for i in range(n):
+        out[i] = tau0[i] - out[i]
+
+
+@njit(cache=True)
+def _torque_batch(K, D, dynamic, lam, J, A, Q, V, HOME):  # pragma: no cover - compiled
+    B, n = Q.shape
+    out, tau0, x0 = np.empty((B, n)), np.empty(n), np.empty(n)
+    X, A3, w3, f3, lu3 = np.empty((3, n)), np.empty((3, 3)), np.empty(3), np.empty(3), \
+        np.empty((3, 7))
+    for b in range(B):
+        null_space_step(K, D, dynamic, lam, J[b], A[b], Q[b], V[b], HOME[b], out[b], tau0, x0, X,
+                        A3, w3, f3, lu3)
+    return out
+
+
 def null_space_torque(
     tau0: np.ndarray, J: np.ndarray, M: np.ndarray, projector: str = "dynamic",
     singular_damping: float = 0.0,
 ) -> np.ndarray:
     """Project joint torques τ₀ (B, n) [N·m] into the null space of the task Jacobian.
 
+    The compiled :func:`null_space_step` with τ₀ as the posture torque (K = 1, D = 0 about
+    q_home = τ₀, q = 0).
+
     Args:
         tau0: Joint torques to project, shape (B, n) [N·m].
-        J: Task (position) Jacobians, shape (B, m, n) [m/rad].
+        J: Task (position) Jacobians, shape (B, 3, n) [m/rad].
         M: Inertia matrices of the estimate model, shape (B, n, n) [kg·m²] (``"dynamic"``).
         projector: ``"dynamic"`` (J M⁻¹ N = 0) or ``"simple"`` (J^{T+} N = 0).
-        singular_damping: λ [m] regularising the m × m inverse near singularities.
+        singular_damping: λ [m] regularising the 3 × 3 inverse near singularities.
 
     Returns:
         τ_null = τ₀ − Jᵀ f, shape (B, n) [N·m], with f the task force that τ₀ would produce.
     """
-    m = J.shape[1]
-    Jt = J.transpose(0, 2, 1)
-    if projector == "simple":
-        A = J @ Jt + singular_damping**2 * np.eye(m)
-        w = np.einsum("bij,bj->bi", J, tau0)
-    else:
-        X = np.linalg.solve(M, np.concatenate([tau0[:, :, None], Jt], axis=2))
-        mu = singular_damping**2 * np.trace(np.linalg.inv(M), axis1=1, axis2=2) / M.shape[1]
-        A = J @ X[:, :, 1:] + mu[:, None, None] * np.eye(m)
-        w = np.einsum("bij,bj->bi", J, X[:, :, 0])
-    f = np.linalg.solve(A, w[:, :, None])[:, :, 0]
-    return tau0 - np.einsum("bij,bj->bi", Jt, f)
+    tau0 = np.ascontiguousarray(tau0, dtype=float)
+    B, n = tau0.shape
+    A = np.linalg.inv(M) if projector == "dynamic" else np.zeros((B, n, n))
+    zeros = np.zeros((B, n))
+    return _torque_batch(np.ones(n), np.zeros(n), projector == "dynamic",
+                         float(singular_damping), np.ascontiguousarray(J, dtype=float),
+                         np.ascontiguousarray(A), zeros, zeros, tau0)
 
 
 class NullSpacePosture:
@@ -127,6 +175,12 @@ class NullSpacePosture:
 
     def torque(self, state: State, terms: DynamicsTerms) -> np.ndarray:
         """The projected posture torque (B, n) [N·m] on the estimate model's terms."""
-        home = state.q if self._home is None else self._home
-        tau0 = self.K * (home - state.q) - self.D * state.v
-        return null_space_torque(tau0, terms.J, terms.M, self.projector, self.singular_damping)
+        q = np.ascontiguousarray(state.q, dtype=float)
+        home = q if self._home is None else self._home
+        B, n = q.shape
+        dynamic = self.projector == "dynamic"
+        A = np.linalg.inv(terms.M) if dynamic else np.zeros((B, n, n))
+        return _torque_batch(self.K * np.ones(n), self.D * np.ones(n), dynamic,
+                             self.singular_damping, np.ascontiguousarray(terms.J, dtype=float),
+                             np.ascontiguousarray(A), q, np.ascontiguousarray(state.v, dtype=float),
+                             np.ascontiguousarray(home, dtype=float))

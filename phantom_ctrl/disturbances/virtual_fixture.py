@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from numba import njit
 from pydantic import Field
 
 from phantom_ctrl.components import DISTURBANCES, Strict, Vec3
@@ -20,7 +21,65 @@ from phantom_ctrl.disturbances.base import Effect
 from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.model.terms import DynamicsTerms, readonly
 
-__all__ = ["VirtualFixtureCfg", "VirtualFixture", "HalfSpace", "Box", "FixtureRegion"]
+__all__ = ["VirtualFixtureCfg", "VirtualFixture", "HalfSpace", "Box", "FixtureRegion",
+           "fixture_depth", "fixture_force", "HALFSPACE", "BOX"]
+
+#: The compiled geometry kinds: a half-space (a = unit exit normal n, off = p·n) or a box
+#: (a = lower, b = upper corner).
+HALFSPACE, BOX = 0, 1
+
+
+@njit(cache=True, _nrt=False)
+def fixture_depth(kind, a, b, off, x, normal):  # pragma: no cover - compiled
+    """Penetration depth δ ≥ 0 [m] of the point x, and its unit exit normal into ``normal``.
+
+    Half-space: δ = max(0, p·n − x·n), normal n. Box: the distance to the nearest face (ties
+    to the first of −x, −y, −z, +x, +y, +z), 0 outside, normal that face's outward axis.
+    """
+    if kind == HALFSPACE:
+        for i in range(3):
+            normal[i] = a[i]
+        return max(off - (x[0] * a[0] + x[1] * a[1] + x[2] * a[2]), 0.0)
+    face, depth = 0, x[0] - a[0]
+    for f in range(1, 6):
+        d = x[f] - a[f] if f < 3 else b[f - 3] - x[f - 3]
+        if d < depth:
+            face, depth = f, d
+    for i in range(3):
+        normal[i] = -1.0 if face == i else (1.0 if face == i + 3 else 0.0)
+    return max(depth, 0.0)
+
+
+@njit(cache=True, _nrt=False)
+def fixture_force(kind, a, b, off, k, d, x, xd, F):  # pragma: no cover - compiled
+    """Contact force F = max(0, k δ − d ẋ·n) n [N] into F; returns whether the point touches.
+
+    F is only written when it touches.
+    """
+    depth = fixture_depth(kind, a, b, off, x, F)
+    if not depth > 0.0:
+        return False
+    fn = max(k * depth - d * (xd[0] * F[0] + xd[1] * F[1] + xd[2] * F[2]), 0.0)
+    for i in range(3):
+        F[i] *= fn
+    return True
+
+
+@njit(cache=True)
+def _depth_batch(kind, a, b, off, X):  # pragma: no cover - compiled
+    depth, normal = np.empty(X.shape[0]), np.empty((X.shape[0], 3))
+    for i in range(X.shape[0]):
+        depth[i] = fixture_depth(kind, a, b, off, X[i], normal[i])
+    return depth, normal
+
+
+@njit(cache=True)
+def _force_batch(kind, a, b, off, k, d, X, XD):  # pragma: no cover - compiled
+    F = np.zeros((X.shape[0], 3))
+    for i in range(X.shape[0]):
+        if not fixture_force(kind, a, b, off, k, d, X[i], XD[i], F[i]):
+            F[i] = 0.0
+    return F
 
 
 @dataclass(frozen=True)
@@ -73,8 +132,15 @@ class VirtualFixture(ABC):
         self.external = bool(external)
 
     @abstractmethod
+    def geometry(self) -> tuple[int, np.ndarray, np.ndarray, float]:
+        """The compiled geometry (kind, a, b, off) of :func:`fixture_depth`."""
+
     def depth_normal(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Penetration depth (B,) [m] (0 outside) and unit exit normal (B, 3) or (3,)."""
+        """Penetration depth (B,) [m] (0 outside) and unit exit normal (B, 3)."""
+        x = np.asarray(x, dtype=float)
+        if x.ndim != 2 or x.shape[1] != 3:
+            raise ShapeError(f"x must have shape (B, 3), got {x.shape}")
+        return _depth_batch(*self.geometry(), np.ascontiguousarray(x))
 
     @abstractmethod
     def region(self) -> FixtureRegion:
@@ -91,13 +157,10 @@ class VirtualFixture(ABC):
             x: End-effector positions, shape (B, 3) [m].
             xdot: End-effector velocities, shape (B, 3) [m/s].
         """
-        depth, normal = self.depth_normal(x)
-        if not depth.any():  # free motion: the common case, keep it cheap
-            return np.zeros((depth.shape[0], 3))
-        vn = xdot @ normal if normal.ndim == 1 else np.einsum("bj,bj->b", xdot, normal)
-        fn = np.maximum(self.stiffness * depth - self.damping * vn, 0.0)
-        fn *= depth > 0.0
-        return fn[:, None] * normal
+        kind, a, b, off = self.geometry()
+        return _force_batch(kind, a, b, off, self.stiffness, self.damping,
+                            np.ascontiguousarray(x, dtype=float),
+                            np.ascontiguousarray(xdot, dtype=float))
 
     def reset(self, rng: np.random.Generator) -> None:  # noqa: B027 (concrete no-op on purpose)
         """No internal state; nothing to do."""
@@ -135,9 +198,9 @@ class HalfSpace(VirtualFixture):
         self.normal = readonly(unit_vector(normal, "normal"))
         self._offset = float(self.point @ self.normal)
 
-    def depth_normal(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Depth max(0, −(x − p)·n) (B,) [m] and the constant normal n (3,)."""
-        return np.maximum(self._offset - x @ self.normal, 0.0), self.normal
+    def geometry(self) -> tuple[int, np.ndarray, np.ndarray, float]:
+        """(HALFSPACE, n, unused, p·n): depth max(0, −(x − p)·n), normal n."""
+        return HALFSPACE, np.array(self.normal), np.zeros(3), self._offset
 
     def region(self) -> FixtureRegion:
         """The plane point and outward normal."""
@@ -161,7 +224,6 @@ class Box(VirtualFixture):
         ConfigError: If upper <= lower on some axis.
     """
 
-    _FACE_NORMALS = readonly(np.vstack([-np.eye(3), np.eye(3)]))
 
     def __init__(
         self,
@@ -177,14 +239,9 @@ class Box(VirtualFixture):
         if np.any(self.upper <= self.lower):
             raise ConfigError(f"box needs upper > lower, got {self.lower} and {self.upper}")
 
-    def depth_normal(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Depth to the nearest face (B,) [m] (0 outside) and that face's exit normal (B, 3)."""
-        if x.ndim != 2 or x.shape[1] != 3:
-            raise ShapeError(f"x must have shape (B, 3), got {x.shape}")
-        dist = np.concatenate([x - self.lower, self.upper - x], axis=1)
-        face = np.argmin(dist, axis=1)
-        depth = np.maximum(dist[np.arange(x.shape[0]), face], 0.0)
-        return depth, self._FACE_NORMALS[face]
+    def geometry(self) -> tuple[int, np.ndarray, np.ndarray, float]:
+        """(BOX, lower, upper, unused): depth to the nearest face, its outward axis."""
+        return BOX, np.array(self.lower), np.array(self.upper), 0.0
 
     def region(self) -> FixtureRegion:
         """The box corners."""

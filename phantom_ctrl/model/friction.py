@@ -2,14 +2,50 @@
 
 from __future__ import annotations
 
+import math
+from collections import namedtuple
 from collections.abc import Sequence
 
 import numpy as np
+from numba import njit
 
 from phantom_ctrl.errors import GainError
 from phantom_ctrl.model.terms import as_batch
 
-__all__ = ["StribeckFriction"]
+__all__ = ["StribeckFriction", "FrictionArrays", "stribeck_torque"]
+
+#: The law's parameters as the compiled step takes them; ``has`` False: no friction.
+FrictionArrays = namedtuple("FrictionArrays", "has smooth sigma vs dF Fc Fv")
+
+
+@njit(cache=True, _nrt=False)
+def stribeck_torque(fr, v, out):  # pragma: no cover - compiled
+    """τ_fric of Eq. (5) [N·m] of one run into ``out`` (zero when ``fr.has`` is False).
+
+    (Fc + (Fs − Fc) exp(−|v/vs|^σ)) sign(v) + Fv v, with tanh(v / smooth) for sign(v) when
+    ``smooth`` > 0.
+    """
+    # fields are read into locals once
+    has, smooth, sigma, vs, dF, Fc, Fv = fr
+    for i in range(v.shape[0]):
+        if not has:
+            out[i] = 0.0
+            continue
+        if smooth > 0.0:
+            s = math.tanh(v[i] / smooth)
+        else:
+            s = 1.0 if v[i] > 0.0 else (-1.0 if v[i] < 0.0 else 0.0)
+        r = v[i] / vs[i]
+        r = r * r if sigma == 2.0 else abs(r) ** sigma
+        out[i] = (math.exp(-r) * dF[i] + Fc[i]) * s + Fv[i] * v[i]
+
+
+@njit(cache=True)
+def _torque_batch(fr, V):  # pragma: no cover - compiled
+    out = np.empty_like(V)
+    for b in range(V.shape[0]):
+        stribeck_torque(fr, V[b], out[b])
+    return out
 
 
 def _params(value: Sequence[float] | np.ndarray, name: str, n: int | None) -> np.ndarray:
@@ -67,6 +103,9 @@ class StribeckFriction:
         self.sigma = float(sigma)
         self._dF = self.Fs - self.Fc
         self.smooth_velocity = None if smooth_velocity is None else float(smooth_velocity)
+        self._arrays = FrictionArrays(True, self.smooth_velocity or 0.0, self.sigma,
+                                      np.array(self.vs), np.array(self._dF), np.array(self.Fc),
+                                      np.array(self.Fv))
 
     @classmethod
     def phantom(cls, sigma: float = 2.0, smooth_velocity: float | None = None) -> StribeckFriction:
@@ -107,16 +146,17 @@ class StribeckFriction:
             V = v  # the simulator's case: skip the general validation (hot path)
         else:
             V = as_batch(v, self.nv, "v")
-        s = np.sign(V) if self.smooth_velocity is None else np.tanh(V / self.smooth_velocity)
-        r = V / self.vs
-        r = r * r if self.sigma == 2.0 else np.abs(r) ** self.sigma  # |r|² = r·r exactly
-        np.negative(r, out=r)
-        stribeck = np.exp(r, out=r)
-        stribeck *= self._dF
-        stribeck += self.Fc
-        stribeck *= s
-        stribeck += self.Fv * V
-        return stribeck
+        return _torque_batch(self._arrays, np.ascontiguousarray(V))
+
+    def arrays(self) -> FrictionArrays:
+        """The parameters as the compiled step :func:`stribeck_torque` takes them."""
+        return self._arrays
+
+    @staticmethod
+    def none(n: int) -> FrictionArrays:
+        """The compiled step's parameters for no friction on n joints."""
+        z = np.zeros(n)
+        return FrictionArrays(False, 0.0, 2.0, np.ones(n), z, z, z)
 
     def __repr__(self) -> str:
         return f"StribeckFriction(n={self.nv}, sigma={self.sigma}, smooth={self.smooth_velocity})"

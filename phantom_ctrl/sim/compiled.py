@@ -44,6 +44,7 @@ import numpy as np
 from phantom_ctrl.controllers.pd_gravity import PDGravityController as PDGravity
 from phantom_ctrl.errors import ConfigError, DivergenceError
 from phantom_ctrl.log import RunLog
+from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.sim.lowering import (
     RobotForms,
     RunState,
@@ -64,7 +65,6 @@ CHUNK_PERIODS = 1000  # periods per kernel call: the progress bar moves once per
 
 # the plant's settings; its robot and the payload-free robot's are separate RobotArrays
 PlantArrays = namedtuple("PlantArrays", "rigid dt substeps friction lower upper")
-FrictionArrays = namedtuple("FrictionArrays", "has smooth sigma vs dF Fc Fv")
 # k = 1 − e; const: M̂ is the constant M_hat (A_hat = M̂⁻¹), else the M of the robot it scales;
 # rob: the estimate's own robot (perturbed, identified) if ``own``
 EstimateArrays = namedtuple("EstimateArrays", "k const need_inverse M_hat A_hat own")
@@ -76,13 +76,7 @@ ReferenceArrays = namedtuple("ReferenceArrays", "x xd xdd")
 
 def _plant(sim: Any, forms: RobotForms) -> PlantArrays:
     s, f, robot = sim.settings, sim.friction, sim.plant
-    n = robot.nv
-    zeros = np.zeros(n)
-    has = f is not None
-    friction = FrictionArrays(
-        has, float(f.smooth_velocity or 0.0) if has else 0.0, float(f.sigma) if has else 2.0,
-        f.vs if has else np.ones(n), f.Fs - f.Fc if has else zeros, f.Fc if has else zeros,
-        f.Fv if has else zeros)
+    friction = f.arrays() if f is not None else StribeckFriction.none(robot.nv)
     return PlantArrays(sim.nominal is not None, float(s.dt), int(s.substeps), friction,
                        robot.q_lower - s.divergence_margin, robot.q_upper + s.divergence_margin)
 

@@ -25,8 +25,11 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from phantom_ctrl.controllers.null_space import null_space_step
+from phantom_ctrl.disturbances.virtual_fixture import fixture_force
 from phantom_ctrl.linalg import INTERNAL, gram, inverse, matvec, solve, tmatvec
 from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
+from phantom_ctrl.model.friction import stribeck_torque
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
 from phantom_ctrl.sim.kernel_observers import observe
@@ -68,48 +71,6 @@ def _row(arr, k, b):  # pragma: no cover - compiled
     return arr[k if arr.shape[0] > 1 else 0, b if arr.shape[1] > 1 else 0]
 
 
-@njit(cache=True, _nrt=False)
-def _friction(fr, v, out):  # pragma: no cover - compiled
-    """Stribeck friction of Eq. (5) [N·m] (zero without friction)."""
-    # fields are read into locals once: each read of a tuple field costs a reference count
-    has, smooth, sigma, vs, dF, Fc, Fv = fr
-    for i in range(v.shape[0]):
-        if not has:
-            out[i] = 0.0
-            continue
-        if smooth > 0.0:
-            s = math.tanh(v[i] / smooth)
-        else:
-            s = 1.0 if v[i] > 0.0 else (-1.0 if v[i] < 0.0 else 0.0)
-        r = v[i] / vs[i]
-        r = r * r if sigma == 2.0 else abs(r) ** sigma
-        out[i] = (math.exp(-r) * dF[i] + Fc[i]) * s + Fv[i] * v[i]
-
-
-@njit(cache=True, _nrt=False, **INTERNAL)
-def _contact(fo, j, x, xd, F):  # pragma: no cover - compiled
-    """Force F [N] of fixture j at the end-effector state; returns whether it touches."""
-    a, ub = fo.fx_a[j], fo.fx_b[j]
-    if fo.fx_kind[j] == 0:  # half-space: depth max(0, p·n − x·n), normal n = a
-        depth = max(fo.fx_off[j] - (x[0] * a[0] + x[1] * a[1] + x[2] * a[2]), 0.0)
-        face = -1
-    else:  # box a < x < ub: distance to the nearest face, ties to the first of −x … +z
-        face, depth = 0, x[0] - a[0]
-        for f in range(1, 6):
-            d = x[f] - a[f] if f < 3 else ub[f - 3] - x[f - 3]
-            if d < depth:
-                face, depth = f, d
-        depth = max(depth, 0.0)
-    if not depth > 0.0:
-        return False
-    for i in range(3):
-        F[i] = a[i] if face < 0 else (-1.0 if face == i else (1.0 if face == i + 3 else 0.0))
-    fn = max(fo.fx_k[j] * depth - fo.fx_d[j] * (xd[0] * F[0] + xd[1] * F[1] + xd[2] * F[2]), 0.0)
-    for i in range(3):
-        F[i] *= fn
-    return True
-
-
 @njit(cache=True, _nrt=False, inline="always")
 def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no cover
     """External and internal torques [N·m] and task forces [N] at substep index ks."""
@@ -119,7 +80,8 @@ def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no
     for i in range(3):
         F_ext[i], F_con[i], Fint[i] = Fe[i], 0.0, Fi[i]
     for j in range(fo.fx_kind.shape[0]):
-        if _contact(fo, j, x, xd, F):
+        if fixture_force(fo.fx_kind[j], fo.fx_a[j], fo.fx_b[j], fo.fx_off[j], fo.fx_k[j],
+                         fo.fx_d[j], x, xd, F):
             external = fo.fx_external[j]
             for i in range(3):
                 if external:
@@ -134,37 +96,11 @@ def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no
         internal[i] = tmp[i] + Ti[i]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _null_space(ct, J, Mh, Ah, q, v, home, out, ws):  # pragma: no cover - compiled
-    """τ_null = τ₀ − Jᵀ f, τ₀ = K_null(q_home − q) − D_null q̇ (see NullSpacePosture)."""
-    n = q.shape[0]
-    tau0, x0 = ws.v[7], ws.v[8]
-    A3, w3, f3 = ws.s3, ws.t[5], ws.t[6]
-    lam2 = ct.ns_lam * ct.ns_lam
-    for i in range(n):
-        tau0[i] = ct.ns_K[i] * (home[i] - q[i]) - ct.ns_D[i] * v[i]
-    if ct.ns_dynamic:  # A = J M̂⁻¹ Jᵀ + μ I, w = J M̂⁻¹ τ₀, μ = λ² tr(M̂⁻¹)/n
-        X = ws.x3
-        tr = 0.0
-        for i in range(n):
-            tr += Ah[i, i]
-        mu = lam2 * tr / n
-        for c in range(3):  # X = (M̂⁻¹ Jᵀ)ᵀ = J M̂⁻¹ (M̂ symmetric), (3, n)
-            for i in range(n):
-                s = 0.0
-                for m in range(n):
-                    s += J[c, m] * Ah[m, i]
-                X[c, i] = s
-        matvec(Ah, tau0, x0)
-        gram(J, X, mu, A3)
-        matvec(J, x0, w3)
-    else:  # A = J Jᵀ + λ² I, w = J τ₀
-        gram(J, J, lam2, A3)
-        matvec(J, tau0, w3)
-    solve(A3, w3, f3, ws.lu3)
-    tmatvec(J, f3, out)
-    for i in range(n):
-        out[i] = tau0[i] - out[i]
+    """τ_null of :class:`~phantom_ctrl.controllers.null_space.NullSpacePosture` (its step)."""
+    null_space_step(ct.ns_K, ct.ns_D, ct.ns_dynamic, ct.ns_lam, J, Ah, q, v, home, out, ws.v[7],
+                    ws.v[8], ws.x3, ws.s3, ws.t[5], ws.t[6], ws.lu3)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -312,7 +248,7 @@ def _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, logging, jb, tb, row, 
         if s > 0:
             robot_terms(rp, q, v, T, rw.plant, True)
         _forces(fo, k * substeps + s, b, x, xd, J, ext, internal, F_ext, F_con, ws)
-        _friction(pl.friction, v, fric)
+        stribeck_torque(pl.friction, v, fric)
         for i in range(n):
             rhs[i] = (tau[i] + ext[i] + internal[i]) - Cv[i] - g[i] - fric[i]
         solve(M, rhs, qdd, ws.lu)

@@ -320,15 +320,13 @@ def lower_disturbances(
             T[d.external].append(c.reshape(1, -1 if c.ndim == 2 else 1, c.shape[-1]))
     nf = len(fixtures)
     fx_a, fx_b, fx_off = np.zeros((nf, 3)), np.zeros((nf, 3)), np.zeros(nf)
+    kinds = np.zeros(nf, dtype=np.int64)
     for j, f in enumerate(fixtures):
-        if type(f) is HalfSpace:
-            fx_a[j], fx_off[j] = f.normal, float(f.point @ f.normal)
-        else:
-            fx_a[j], fx_b[j] = f.lower, f.upper
+        kinds[j], fx_a[j], fx_b[j], fx_off[j] = f.geometry()
     return ForceArrays(
         _profile(F[True], B, 3), _profile(F[False], B, 3), _profile(T[True], B, n),
         _profile(T[False], B, n),
-        np.array([int(type(f) is Box) for f in fixtures], dtype=np.int64), fx_a, fx_b, fx_off,
+        kinds, fx_a, fx_b, fx_off,
         np.array([f.stiffness for f in fixtures], dtype=float),
         np.array([f.damping for f in fixtures], dtype=float),
         np.array([f.external for f in fixtures], dtype=np.bool_),

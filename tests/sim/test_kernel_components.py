@@ -93,16 +93,23 @@ def test_each_observer_class_and_loop_step_match_the_numpy_oracle(key, const):
         np.testing.assert_allclose(st.hat[0], ref, rtol=0, atol=tol)
 
 
-def test_friction_step_matches_stribeck_friction():
+@pytest.mark.parametrize("smooth", [None, 0.05])
+def test_friction_step_matches_a_numpy_stribeck_law(smooth):
     rng = np.random.default_rng(4)
-    f = StribeckFriction(Fc=rng.uniform(0.1, 1, N), Fs=rng.uniform(1, 2, N),
-                         Fv=rng.uniform(0, 1, N), vs=rng.uniform(0.01, 0.1, N), sigma=2.0,
-                         smooth_velocity=0.05)
-    fr = (True, 0.05, 2.0, f.vs, f.Fs - f.Fc, f.Fc, f.Fv)
+    Fc, Fs = rng.uniform(0.1, 1, N), rng.uniform(1, 2, N)
+    Fv, vs = rng.uniform(0, 1, N), rng.uniform(0.01, 0.1, N)
+    f = StribeckFriction(Fc=Fc, Fs=Fs, Fv=Fv, vs=vs, sigma=2.0, smooth_velocity=smooth)
+    V = rng.normal(scale=0.1, size=(20, N))
+    V[0, :3] = 0.0  # at rest: sign(0) = 0
+    s = np.sign(V) if smooth is None else np.tanh(V / smooth)
+    ref = (Fc + (Fs - Fc) * np.exp(-((V / vs) ** 2))) * s + Fv * V  # Eq. (5), NumPy oracle
+    np.testing.assert_allclose(f.torque(V), ref, rtol=1e-12, atol=1e-15)
     out = np.empty(N)
-    for v in rng.normal(scale=0.1, size=(20, N)):
-        kernel._friction(fr, v, out)
-        np.testing.assert_allclose(out, f.torque(v[None])[0], rtol=1e-12, atol=1e-15)
+    kernel.stribeck_torque(f.arrays(), V[1], out)
+    np.testing.assert_array_equal(out, f.torque(V[1:2])[0])
+    # friction opposes motion and is odd in v
+    assert np.all(f.torque(V) * V >= 0)
+    np.testing.assert_allclose(f.torque(-V), -f.torque(V), rtol=0, atol=1e-15)
 
 
 @pytest.mark.parametrize("projector", ["dynamic", "simple"])
@@ -121,8 +128,13 @@ def test_null_space_step_matches_null_space_torque_and_is_task_free(projector):
     out = np.empty(N)
     kernel._null_space(ct, J, M, np.linalg.inv(M), q, v, home, out, ws)
     tau0 = K * (home - q) - D * v
-    ref = null_space_torque(tau0[None], J[None], M[None], projector, 0.0)[0]
+    # NumPy oracle: f = (J M⁻¹ Jᵀ)⁻¹ J M⁻¹ τ₀ (dynamic) or (J Jᵀ)⁻¹ J τ₀ (simple)
+    W = np.linalg.inv(M) if projector == "dynamic" else np.eye(N)
+    f = np.linalg.solve(J @ W @ J.T, J @ W @ tau0)
+    ref = tau0 - J.T @ f
     np.testing.assert_allclose(out, ref, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(null_space_torque(tau0[None], J[None], M[None], projector, 0.0)[0],
+                               ref, rtol=1e-9, atol=1e-12)
     # no task-space effect: J M⁻¹ τ_null = 0 (dynamic) or J τ_null = 0 (simple)
     effect = J @ np.linalg.solve(M, out) if projector == "dynamic" else J @ out
     assert np.abs(effect).max() <= 1e-10 * np.abs(J).max() * np.abs(out).max()
