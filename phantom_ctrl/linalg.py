@@ -16,11 +16,12 @@ __all__ = ["solve", "inverse", "matvec", "tmatvec", "matmul", "gram", "INTERNAL"
 INTERNAL = dict(no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, error_model="numpy")
 def solve(A, r, out, a):  # pragma: no cover - compiled
     """Solve A out = r for a square A (n, n) (LU with partial pivoting, as LAPACK gesv).
 
-    ``a`` is (≥ n, ≥ n + 1) scratch; ``out`` may be ``r``.
+    ``a`` is (≥ n, ≥ n + 1) scratch; ``out`` may be ``r``. A singular A gives inf or NaN (as
+    NumPy's solve), which the loop's divergence check reports, never an exception.
     """
     n = A.shape[0]
     for i in range(n):
@@ -46,7 +47,7 @@ def solve(A, r, out, a):  # pragma: no cover - compiled
         out[i] = s / a[i, i]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, error_model="numpy")
 def inverse(A, out, a):  # pragma: no cover - compiled
     """Out = A⁻¹ for a square A (n, n) (Gauss–Jordan with partial pivoting); a: (n, 2n) scratch."""
     n = A.shape[0]

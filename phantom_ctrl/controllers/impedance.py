@@ -3,17 +3,60 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from phantom_ctrl.controllers.base import TaskReference
 from phantom_ctrl.controllers.gains import task_gain
-from phantom_ctrl.controllers.jacobian import solve_jacobian
 from phantom_ctrl.controllers.null_space import NullSpacePosture
+from phantom_ctrl.controllers.pd_gravity import task_force
 from phantom_ctrl.errors import DivergenceError, GainError
+from phantom_ctrl.linalg import gram, matvec, solve, tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-__all__ = ["ImpedanceController", "DEFAULT_SINGULAR_DAMPING"]
+__all__ = ["ImpedanceController", "DEFAULT_SINGULAR_DAMPING", "impedance_step"]
 
 DEFAULT_SINGULAR_DAMPING = 1e-2  # [m], λ of the damped least-squares J⁻¹ for a non-square J
+
+
+@njit(cache=True, _nrt=False)
+def impedance_step(K, D, lam, xr, xdr, xddr, x, xd, J, Jdv, Mh, Sh, gh, tau, e, r, F, y3,
+                   JJt, lu3, qdd, y, lu):  # pragma: no cover - compiled
+    """Eq. (3) of one run into ``tau`` [N·m] (without τ_null), the class docstring's law.
+
+    τ = M̂ J⁻¹(ẍ_d − J̇ q̇) + Ŝq̇ + ĝ + Jᵀ[K(x_d − x) + D(ẋ_d − ẋ)], J⁻¹ the exact solve for
+    a square J with ``lam`` = 0, else Jᵀ(JJᵀ + λ²I)⁻¹ (the minimum-norm solution for λ = 0). e, r, F, y3 (3,), JJt (3, 3), lu3 (3, 4+),
+    qdd, y (n,) and lu (n, n + 1+) are scratch.
+    """
+    n = tau.shape[0]
+    for i in range(3):
+        e[i] = xr[i] - x[i]
+        r[i] = xdr[i] - xd[i]
+    task_force(K, D, e, r, F)
+    tmatvec(J, F, tau)
+    for i in range(3):
+        r[i] = xddr[i] - Jdv[i]
+    if lam > 0.0 or n != 3:  # (damped) least squares Jᵀ(JJᵀ + λ²I)⁻¹ r
+        gram(J, J, lam * lam, JJt)
+        solve(JJt, r, y3, lu3)
+        tmatvec(J, y3, qdd)
+    else:
+        solve(J, r, qdd, lu)
+    matvec(Mh, qdd, y)
+    for i in range(n):
+        tau[i] = y[i] + (Sh[i] + gh[i] + tau[i])
+
+
+@njit(cache=True)
+def _compute_batch(K, D, lam, XR, XDR, XDDR, X, XD, J, JDV, M, S, G):  # pragma: no cover
+    B, n = S.shape
+    tau = np.empty((B, n))
+    e, r, F, y3, JJt, lu3 = (np.empty(3), np.empty(3), np.empty(3), np.empty(3),
+                             np.empty((3, 3)), np.empty((3, 7)))
+    qdd, y, lu = np.empty(n), np.empty(n), np.empty((n, 2 * n + 1))
+    for b in range(B):
+        impedance_step(K, D, lam, XR[b], XDR[b], XDDR[b], X[b], XD[b], J[b], JDV[b], M[b],
+                       S[b], G[b], tau[b], e, r, F, y3, JJt, lu3, qdd, y, lu)
+    return tau
 
 
 class ImpedanceController:
@@ -68,7 +111,6 @@ class ImpedanceController:
             raise GainError(f"singular_damping must be >= 0 [m], got {singular_damping}")
         self.singular_damping = None if singular_damping is None else float(singular_damping)
         self.null_space = null_space
-        self._KT, self._DT = self.K.T.copy(), self.D.T.copy()
 
     def reset(self, state0: State) -> None:
         """Reset the null-space term (the impedance law itself is stateless)."""
@@ -86,10 +128,13 @@ class ImpedanceController:
         Raises:
             DivergenceError: If the torque is not finite (singular J with λ = 0, NaN input).
         """
-        F = (reference.x - terms.x) @ self._KT + (reference.xdot - terms.xdot) @ self._DT
-        qdd_ref = solve_jacobian(terms.J, reference.xddot - terms.Jdot_v, self._lambda(terms.J))
-        tau = np.einsum("bij,bj->bi", terms.M, qdd_ref)
-        tau += terms.Cv + terms.g + np.einsum("bji,bj->bi", terms.J, F)
+        c = np.ascontiguousarray
+        B, n = terms.Cv.shape
+        ref = [c(np.broadcast_to(a, (B, 3))) for a in (reference.x, reference.xdot,
+                                                       reference.xddot)]
+        tau = _compute_batch(self.K, self.D, self._lambda(terms.J), *ref, c(terms.x),
+                             c(terms.xdot), c(terms.J), c(terms.Jdot_v),
+                             c(np.broadcast_to(terms.M, (B, n, n))), c(terms.Cv), c(terms.g))
         if self.null_space is not None:
             tau += self.null_space.torque(state, terms)
         if not np.isfinite(tau).all():

@@ -3,12 +3,43 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from phantom_ctrl.controllers.base import TaskReference
 from phantom_ctrl.controllers.gains import task_gain
+from phantom_ctrl.linalg import tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-__all__ = ["PDGravityController"]
+__all__ = ["PDGravityController", "pd_gravity_step", "task_force"]
+
+
+@njit(cache=True, _nrt=False)
+def task_force(K, D, e, r, F):  # pragma: no cover - compiled
+    """The task-space spring–damper F = K e + D r [N] into F (e, r: position, velocity error)."""
+    for i in range(3):
+        F[i] = (K[i, 0] * e[0] + K[i, 1] * e[1] + K[i, 2] * e[2]
+                + D[i, 0] * r[0] + D[i, 1] * r[1] + D[i, 2] * r[2])
+
+
+@njit(cache=True, _nrt=False)
+def pd_gravity_step(K, D, xr, x, xd, J, gh, tau, e, r, F):  # pragma: no cover - compiled
+    """Eq. (4) of one run into ``tau`` [N·m]: τ = Jᵀ[K(x_d − x) − D ẋ] + ĝ; e, r, F: (3,)."""
+    for i in range(3):
+        e[i] = xr[i] - x[i]
+        r[i] = -xd[i]
+    task_force(K, D, e, r, F)
+    tmatvec(J, F, tau)
+    for i in range(tau.shape[0]):
+        tau[i] += gh[i]
+
+
+@njit(cache=True)
+def _compute_batch(K, D, XR, X, XD, J, G):  # pragma: no cover - compiled
+    B, n = G.shape
+    tau, e, r, F = np.empty((B, n)), np.empty(3), np.empty(3), np.empty(3)
+    for b in range(B):
+        pd_gravity_step(K, D, XR[b], X[b], XD[b], J[b], G[b], tau[b], e, r, F)
+    return tau
 
 
 class PDGravityController:
@@ -30,5 +61,7 @@ class PDGravityController:
 
     def compute(self, state: State, reference: TaskReference, terms: DynamicsTerms) -> np.ndarray:
         """Commanded torque (B, n) [N·m]."""
-        F = (reference.x - terms.x) @ self.K.T - terms.xdot @ self.D.T
-        return np.einsum("bji,bj->bi", terms.J, F) + terms.g
+        c = np.ascontiguousarray
+        B = terms.x.shape[0]
+        return _compute_batch(self.K, self.D, c(np.broadcast_to(reference.x, (B, 3))),
+                              c(terms.x), c(terms.xdot), c(terms.J), c(terms.g))

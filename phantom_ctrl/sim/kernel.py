@@ -25,7 +25,9 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from phantom_ctrl.controllers.impedance import impedance_step
 from phantom_ctrl.controllers.null_space import null_space_step
+from phantom_ctrl.controllers.pd_gravity import pd_gravity_step
 from phantom_ctrl.disturbances.virtual_fixture import fixture_force
 from phantom_ctrl.linalg import INTERNAL, gram, inverse, matvec, solve, tmatvec
 from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
@@ -105,35 +107,18 @@ def _null_space(ct, J, Mh, Ah, q, v, home, out, ws):  # pragma: no cover - compi
 
 @njit(cache=True, _nrt=False, inline="always")
 def _control(ct, Sh, gh, Mh, Ah, xr, xdr, xddr, T, q, v, home, tau, ws):  # pragma: no cover
-    """Impedance (Eq. 3, + τ_null) or PD-gravity (Eq. 4) torque on the estimate model [N·m]."""
+    """Impedance (Eq. 3, + τ_null) or PD-gravity (Eq. 4) torque on the estimate model [N·m].
+
+    The controllers' own steps (:mod:`phantom_ctrl.controllers.impedance`, ``pd_gravity``).
+    """
     M, Cv, g, x, J, Jdv, xd = T
     n = q.shape[0]
-    e, F, r = ws.t[0], ws.t[1], ws.t[2]
-    qdd, y = ws.v[4], ws.v[5]
-    K, D, kind, lam = ct.K, ct.D, ct.kind, ct.lam
-    for i in range(3):
-        e[i] = xr[i] - x[i]
-        r[i] = xdr[i] - xd[i] if kind == 0 else -xd[i]
-    for i in range(3):
-        F[i] = (K[i, 0] * e[0] + K[i, 1] * e[1] + K[i, 2] * e[2]
-                + D[i, 0] * r[0] + D[i, 1] * r[1] + D[i, 2] * r[2])
-    tmatvec(J, F, tau)
-    if kind == 1:
-        for i in range(n):
-            tau[i] += gh[i]
+    t = ws.t
+    if ct.kind == 1:
+        pd_gravity_step(ct.K, ct.D, xr, x, xd, J, gh, tau, t[0], t[1], t[2])
         return
-    for i in range(3):
-        r[i] = xddr[i] - Jdv[i]
-    if lam > 0.0:  # damped least squares Jᵀ(JJᵀ + λ²I)⁻¹ r
-        JJt, y3 = ws.s3, ws.t[3]
-        gram(J, J, lam * lam, JJt)
-        solve(JJt, r, y3, ws.lu3)
-        tmatvec(J, y3, qdd)
-    else:
-        solve(J, r, qdd, ws.lu)
-    matvec(Mh, qdd, y)
-    for i in range(n):
-        tau[i] = y[i] + (Sh[i] + gh[i] + tau[i])
+    impedance_step(ct.K, ct.D, ct.lam, xr, xdr, xddr, x, xd, J, Jdv, Mh, Sh, gh, tau, t[0],
+                   t[1], t[2], t[3], ws.s3, ws.lu3, ws.v[4], ws.v[5], ws.lu)
     if ct.ns:
         tn = ws.v[6]
         _null_space(ct, J, Mh, Ah, q, v, home, tn, ws)
