@@ -24,8 +24,8 @@ def impedance_step(K, D, lam, xr, xdr, xddr, x, xd, J, Jdv, Mh, Sh, gh, tau, e, 
     """Eq. (3) of one run into ``tau`` [N·m] (without τ_null), the class docstring's law.
 
     τ = M̂ J⁻¹(ẍ_d − J̇ q̇) + Ŝq̇ + ĝ + Jᵀ[K(x_d − x) + D(ẋ_d − ẋ)], J⁻¹ the exact solve for
-    a square J with ``lam`` = 0, else Jᵀ(JJᵀ + λ²I)⁻¹ (the minimum-norm solution for λ = 0). e, r, F, y3 (3,), JJt (3, 3), lu3 (3, 4+),
-    qdd, y (n,) and lu (n, n + 1+) are scratch.
+    a square J with ``lam`` = 0, else Jᵀ(JJᵀ + λ²I)⁻¹ (the minimum-norm solution for λ = 0).
+    e, r, F, y3 (3,), JJt (3, 3), lu3 (3, 4+), qdd, y (n,) and lu (n, n + 1+) are scratch.
     """
     n = tau.shape[0]
     for i in range(3):
