@@ -22,7 +22,6 @@ from phantom_ctrl.learning.mapminmax import MapMinMax
 from phantom_ctrl.learning.network import (
     NetLayout,
     TanhNetwork,
-    forward,
     hidden,
     initnw,
     normal_equations,
@@ -270,8 +269,15 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         return TanhNetwork.from_packed(self._layout, self._w, self.x_map_, self.y_map_)
 
     def _predict_2d(self, x: FloatArray) -> FloatArray:
-        """Predict in target units from a validated 2-D input (no checks; fast path)."""
-        return self.y_map_.inverse(forward(self._layout, self._w, self.x_map_.transform(x)))
+        """Predict in target units from a validated 2-D input (no checks; fast path).
+
+        The compiled forward pass of :meth:`tanh_network` (:func:`network_step`), the one the
+        1 kHz loop evaluates.
+        """
+        net = self.__dict__.get("_net")
+        if net is None or net[0] is not self._w:
+            net = self.__dict__["_net"] = (self._w, self.tanh_network())
+        return net[1].predict(x)
 
     def predict(self, X: ArrayLike) -> FloatArray:
         """Predict targets.

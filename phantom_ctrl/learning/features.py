@@ -16,17 +16,37 @@ in the loop. ``[x, xdot]`` (the default) is the paper's input set.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from numba import njit
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 
 from phantom_ctrl.errors import ConfigError, NotFittedError, ShapeError
 
-__all__ = ["FEATURES", "task_input_features", "FeatureRegressor"]
+__all__ = ["FEATURES", "task_input_features", "FeatureRegressor", "feature_step"]
 
 FEATURES = ("x", "xdot", "tanh_xdot")
+
+
+@njit(cache=True, _nrt=False)
+def feature_step(codes, v0, x, xd, out):  # pragma: no cover - compiled
+    """One sample's inputs into ``out``: per code (:data:`FEATURES` index) x, ẋ or tanh(ẋ/v0)."""
+    for c in range(codes.shape[0]):
+        kind = codes[c]
+        for i in range(3):
+            out[3 * c + i] = x[i] if kind == 0 else (xd[i] if kind == 1 else
+                                                     math.tanh(xd[i] / v0))
+
+
+@njit(cache=True)
+def _features_batch(codes, v0, X):  # pragma: no cover - compiled
+    out = np.empty((X.shape[0], 3 * codes.shape[0]))
+    for k in range(X.shape[0]):
+        feature_step(codes, v0, X[k, :3], X[k, 3:], out[k])
+    return out
 
 
 def task_input_features(
@@ -42,12 +62,11 @@ def task_input_features(
     X = np.asarray(X, dtype=float)
     if X.ndim != 2 or X.shape[1] != 6:
         raise ShapeError(f"X must be [x, xdot] with shape (N, 6), got {X.shape}")
-    cols = {"x": lambda: X[:, :3], "xdot": lambda: X[:, 3:],
-            "tanh_xdot": lambda: np.tanh(X[:, 3:] / velocity_scale)}
-    unknown = [f for f in features if f not in cols]
+    unknown = [f for f in features if f not in FEATURES]
     if unknown or not features:
         raise ConfigError(f"features: unknown or empty {unknown}; available: {FEATURES}")
-    return np.concatenate([cols[f]() for f in features], axis=1)
+    codes = np.array([FEATURES.index(f) for f in features], dtype=np.int64)
+    return _features_batch(codes, float(velocity_scale), np.ascontiguousarray(X))
 
 
 class FeatureRegressor(RegressorMixin, BaseEstimator):

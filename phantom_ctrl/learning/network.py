@@ -17,15 +17,18 @@ output shares the hidden-layer features, so ``J^T J`` follows from one Gram matr
 
 from __future__ import annotations
 
+import math
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 __all__ = [
     "TanhNetwork",
+    "network_step",
     "NetLayout",
     "initnw",
     "hidden",
@@ -117,6 +120,46 @@ def output(layout: NetLayout, w: FloatArray, xs: FloatArray, h: FloatArray) -> F
     return ys + xs @ w2b[:, n_h + 1 :].T if layout.direct else ys
 
 
+@njit(cache=True, _nrt=False)
+def network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, xin, xs,
+                 h, out):  # pragma: no cover - compiled
+    """One sample of the fitted network into ``out`` (the :class:`TanhNetwork` formula).
+
+    x~ = (x − c_x)/g_x (0 where g_x = 0), h = tanh(W1 x~ + b1), y = g_y (W2 h + b2 [+ W_d x~])
+    + c_y; xs (n_in,), h (H,) are scratch.
+    """
+    n_in = W1.shape[1]
+    for c in range(n_in):
+        xs[c] = 0.0 if x_gain[c] == 0.0 else (xin[c] - x_offset[c]) / x_gain[c]
+    for j in range(W1.shape[0]):
+        s = 0.0
+        for c in range(n_in):
+            s += xs[c] * W1[j, c]
+        h[j] = math.tanh(s + b1[j])
+    for o in range(W2.shape[0]):
+        s = 0.0
+        for j in range(W1.shape[0]):
+            s += h[j] * W2[o, j]
+        s += b2[o]
+        if direct:
+            d = 0.0
+            for c in range(n_in):
+                d += xs[c] * W_direct[o, c]
+            s += d
+        out[o] = s * y_gain[o] + y_offset[o]
+
+
+@njit(cache=True)
+def _predict_batch(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
+                   X):  # pragma: no cover - compiled
+    out = np.empty((X.shape[0], W2.shape[0]))
+    xs, h = np.empty(W1.shape[1]), np.empty(W1.shape[0])
+    for k in range(X.shape[0]):
+        network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, X[k],
+                     xs, h, out[k])
+    return out
+
+
 @dataclass(frozen=True)
 class TanhNetwork:
     """A fitted one-hidden-layer tanh network with its input and output maps, as arrays.
@@ -150,6 +193,19 @@ class TanhNetwork:
         direct = w2b[:, n_h + 1 :] if layout.direct else None
         return cls(x_map.offset, x_map.gain, w1b[:, :-1], w1b[:, -1], w2b[:, :n_h],
                    w2b[:, n_h], direct, y_map.gain, y_map.offset)
+
+    def step_arguments(self) -> tuple:
+        """The parameters as :func:`network_step` takes them (contiguous float arrays)."""
+        c = np.ascontiguousarray
+        direct = self.W_direct is not None
+        Wd = c(self.W_direct) if direct else np.zeros((self.W2.shape[0], self.W1.shape[1]))
+        return (c(self.x_offset, dtype=float), c(self.x_gain, dtype=float), c(self.W1), c(self.b1),
+                c(self.W2), c(self.b2), direct, Wd, c(self.y_gain, dtype=float),
+                c(self.y_offset, dtype=float))
+
+    def predict(self, X: FloatArray) -> FloatArray:
+        """Outputs (N, n_out) in target units for inputs X (N, n_in), compiled."""
+        return _predict_batch(*self.step_arguments(), np.ascontiguousarray(X, dtype=float))
 
 
 def forward(layout: NetLayout, w: FloatArray, xs: FloatArray) -> FloatArray:

@@ -29,6 +29,8 @@ from phantom_ctrl.controllers.impedance import impedance_step
 from phantom_ctrl.controllers.null_space import null_space_step
 from phantom_ctrl.controllers.pd_gravity import pd_gravity_step
 from phantom_ctrl.disturbances.virtual_fixture import fixture_force
+from phantom_ctrl.learning.features import feature_step
+from phantom_ctrl.learning.network import network_step
 from phantom_ctrl.linalg import INTERNAL, gram, inverse, matvec, solve, tmatvec
 from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.model.friction import stribeck_torque
@@ -44,11 +46,10 @@ PHANTOM, RIGID_BODY = 0, 1
 _HAT = len(JOINT_SIGNALS)
 # Scratch reused by every period (no allocation in the loop): joint vectors v[0..23] (the
 # plant owns rows 12–23), task vectors t[0..12], n × n matrices m, a 3 × n matrix x3, the LU
-# scratch lu
-# (n, 2n + 1) and lu3 (3, 7), a 3 × 3 matrix s3, the observers' rows o and matrices om, the
-# network's inputs xs and hidden units h, and the rigid-body scratch of the plant (rw), the
-# payload-free robot (rn) and the estimate's own robot (re).
-Workspace = namedtuple("Workspace", "v t m x3 lu lu3 s3 o om xs h")
+# scratch lu (n, 2n + 1) and lu3 (3, 7), a 3 × 3 matrix s3, the observers' rows o and
+# matrices om, the network's features xi, scaled inputs xs and hidden units h. The rigid-body
+# scratch of the plant, the payload-free robot and the estimate's own robot is RobotWork.
+Workspace = namedtuple("Workspace", "v t m x3 lu lu3 s3 o om xi xs h")
 # the rigid-body scratch of the plant, the payload-free robot and the estimate's own robot
 RobotWork = namedtuple("RobotWork", "plant nominal estimate")
 
@@ -127,31 +128,11 @@ def _control(ct, Sh, gh, Mh, Ah, xr, xdr, xddr, T, q, v, home, tau, ws):  # prag
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def _network(nn, x, xd, xs, h, out):  # pragma: no cover - compiled
-    """τ_int ≈ NN(features of [x, ẋ]) [N·m] of the learned model (:class:`TanhNetwork`)."""
-    off, gain, W1, b1, W2, b2, Wd = nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, \
-        nn.W_direct
-    codes, v0, n_in = nn.features, nn.v0, W1.shape[1]
-    for c in range(n_in):
-        kind, i = codes[c // 3], c % 3  # x, xdot or tanh(xdot / v0)
-        f = x[i] if kind == 0 else (xd[i] if kind == 1 else math.tanh(xd[i] / v0))
-        xs[c] = 0.0 if gain[c] == 0.0 else (f - off[c]) / gain[c]
-    for j in range(W1.shape[0]):
-        s = 0.0
-        for c in range(n_in):
-            s += xs[c] * W1[j, c]
-        h[j] = math.tanh(s + b1[j])
-    for o in range(W2.shape[0]):
-        s = 0.0
-        for j in range(W1.shape[0]):
-            s += h[j] * W2[o, j]
-        s += b2[o]
-        if nn.direct:
-            d = 0.0
-            for c in range(n_in):
-                d += xs[c] * Wd[o, c]
-            s += d
-        out[o] = s * nn.y_gain[o] + nn.y_offset[o]
+def _network(nn, x, xd, xi, xs, h, out):  # pragma: no cover - compiled
+    """τ_int ≈ NN(features of [x, ẋ]) [N·m]: the learned model's own compiled steps."""
+    feature_step(nn.features, nn.v0, x, xd, xi)
+    network_step(nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, nn.direct, nn.W_direct,
+                 nn.y_gain, nn.y_offset, xi, xs, h, out)
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
@@ -306,7 +287,7 @@ def _period(pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, k, b, log_every
     learned, nn_out = nn.compensate, ws.v[3]
     x, xd = T[3], T[6]
     if learned or (logging and nn.log):
-        _network(nn, x, xd, ws.xs, ws.h, nn_out)
+        _network(nn, x, xd, ws.xi, ws.xs, ws.h, nn_out)
     xr = _row(ref.x, k, b)
     _control(ct, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), T, q, v,
              st.home[b], tau, ws)
@@ -329,8 +310,9 @@ def _period(pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, k, b, log_every
 @njit(cache=True)
 def _workspace(nn, n):  # pragma: no cover - compiled
     e = np.empty
-    return Workspace(e((24, n)), e((13, 3)), e((6, n, n)), e((3, n)), e((n, 2 * n + 1)), e((3, 7)),
-                     e((3, 3)), e((12, n)), e((10, 2 * n, 2 * n + 1)), e(nn.W1.shape[1]),
+    n_in = nn.W1.shape[1]
+    return Workspace(e((24, n)), e((13, 3)), e((6, n, n)), e((3, n)), e((n, 2 * n + 1)),
+                     e((3, 7)), e((3, 3)), e((12, n)), e((10, 2 * n, 2 * n + 1)), e(n_in), e(n_in),
                      e(nn.W1.shape[0]))
 
 

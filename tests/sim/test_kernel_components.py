@@ -124,7 +124,7 @@ def test_null_space_step_matches_null_space_torque_and_is_task_free(projector):
     z = np.zeros
     ws = kernel.Workspace(z((24, N)), z((13, 3)), z((6, N, N)), z((3, N)), z((N, 2 * N + 1)),
                           z((3, 7)), z((3, 3)), z((12, N)), z((10, 2 * N, 2 * N + 1)), z(6),
-                          z(1))
+                          z(6), z(1))
     out = np.empty(N)
     kernel._null_space(ct, J, M, np.linalg.inv(M), q, v, home, out, ws)
     tau0 = K * (home - q) - D * v
