@@ -197,4 +197,27 @@ def build(
         settings=settings,
         metadata=dict(metadata or {}),
     )
+    _check_discretisations(sim, q0, v0)
     return Built(sim, q0, v0)
+
+
+def _check_discretisations(sim: Simulation, q0: np.ndarray, v0: np.ndarray) -> None:
+    """Every observer's discretisation at dt and the initial M̂, before any period runs.
+
+    The checks the compiled loop's lowering makes (e.g. the explicit NDOB's stability), for
+    either engine: a gain unstable at the control period is a build-time GainError.
+    """
+    compiled = [(name, o) for name, o in sim.observers.items()
+                if hasattr(o, "compiled_parameters")]
+    if not compiled:
+        return
+    true = sim.plant.terms(q0, v0)
+    nominal = true if sim.nominal is None else sim.nominal.terms(q0, v0)
+    M0 = np.array(np.broadcast_to(sim.estimate.terms(q0, v0, nominal).M,
+                                  (q0.shape[0], sim.plant.nv, sim.plant.nv)))
+    A0 = np.linalg.inv(M0)
+    for name, o in compiled:
+        try:
+            o.compiled_parameters(A0, M0, sim.estimate.M_hat is not None, sim.settings.dt)
+        except GainError as exc:
+            raise GainError(f"observers: {name}: {exc}") from None

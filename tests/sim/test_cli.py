@@ -32,6 +32,8 @@ BAD = {
     "compiled_engine_unsupported": (GOOD, ["--set", "sim.engine=compiled", "--set",
                                            "sim.integrator=rk4"], "semi-implicit Euler"),
     "unknown_engine": (GOOD, ["--set", "sim.engine=jit"], "sim.engine"),
+    "unstable_explicit_ndob": ({"observers": [{"name": "ndob", "params": {"Y": 10.0}}], **GOOD},
+                               ["--set", "sim.engine=numpy"], "explicit Euler is unstable"),
 }
 
 

@@ -297,3 +297,20 @@ def test_an_observer_subclass_keeps_the_compiled_form_unless_it_overrides_update
     sim = build(parse_config({"sim": {"duration": 0.01}})).simulation
     sim.observers = {"ndob": PythonNDOB(3)}
     assert "PythonNDOB" in unsupported_reason(sim, robot_forms(sim))
+
+
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+def test_an_unstable_explicit_ndob_is_a_build_time_error_on_either_engine(engine):
+    from phantom_ctrl.errors import GainError
+    from phantom_ctrl.sim.build import build
+    from phantom_ctrl.sim.config import parse_config
+
+    # Y = 10 N·m·s/rad with M̂ = 1e-3 kg·m²: L·dt = 10 ≥ 2, explicit Euler diverges
+    cfg = parse_config({"sim": {"duration": 0.01, "engine": engine},
+                        "observers": [{"name": "ndob", "params": {"Y": 10.0}}]})
+    with pytest.raises(GainError, match="ndob.*explicit Euler is unstable"):
+        build(cfg)
+    stable = parse_config({"sim": {"duration": 0.01, "engine": engine},
+                           "observers": [{"name": "ndob", "params": {"Y": 10.0,
+                                                                     "method": "implicit"}}]})
+    build(stable)  # the implicit form is stable for any gain
