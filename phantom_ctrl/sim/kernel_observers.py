@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from numba import njit
 
+from phantom_ctrl.linalg import INTERNAL
 from phantom_ctrl.observers.acceleration import interval_averages
 from phantom_ctrl.observers.base import COMPILED
 from phantom_ctrl.observers.dkf import dkf_step
@@ -29,7 +30,7 @@ NDOB, GMO, ESO, ESO_POSITION, DKF, SMO = (COMPILED.index(name) for name in (
 N_KINDS = len(COMPILED)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def observe(ob, st, b, q, v, n_new, A_new, M_new, const, dt, ws, wm):  # pragma: no cover
     """Update every enabled observer of run b with the torque of the last period.
 

@@ -11,6 +11,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from numba import njit
 
 from phantom_ctrl.controllers.compensation import NoCompensation
 from phantom_ctrl.controllers.null_space import null_space_torque
@@ -47,6 +48,12 @@ def _load_oracles():
 
 
 ORACLES = _load_oracles()
+
+
+@njit
+def _observe(ob, st, b, q, v, n_new, A, M, const, dt, ws, wm):
+    """The loop's ``observe`` (compiled code calls it; it has no Python entry point)."""
+    kernel_observers.observe(ob, st, b, q, v, n_new, A, M, const, dt, ws, wm)
 OBSERVERS = ["ndob", "ndob_implicit", "gmo", "eso", "eso_position", "dkf", "smo", "smo_sliding"]
 PARAMS = {"ndob": {"Y": 2.0}, "ndob_implicit": {"Y": 2.0, "method": "implicit"},
           "smo_sliding": {"S1": 0.05, "S2": 0.5}}
@@ -86,7 +93,7 @@ def test_each_observer_class_and_loop_step_match_the_numpy_oracle(key, const):
         got = obs.update(State(k * DT, q, v), tau, terms, DT)
         for b in range(B):
             n_new = terms.Cv[b] + terms.g[b]
-            kernel_observers.observe(ob, st, b, q[b], v[b], n_new, np.linalg.inv(M[b]),
+            _observe(ob, st, b, q[b], v[b], n_new, np.linalg.inv(M[b]),
                                      np.ascontiguousarray(M[b]), const, DT, ws, wm)
         tol = 1e-9 * np.abs(ref).max()
         np.testing.assert_allclose(got, ref, rtol=0, atol=tol)
