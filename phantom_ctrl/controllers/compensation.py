@@ -7,20 +7,29 @@ Condition 1), or a learned internal model NN(x, ẋ) ≈ τ_int (the paper's Con
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
 
+from phantom_ctrl.components import Strict
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.terms import DynamicsTerms
 
-__all__ = [
+__all__ = ["CompensationCfg",
     "Compensator",
     "NoCompensation",
     "ObserverCompensation",
     "LearnedCompensation",
     "task_features",
 ]
+
+
+class CompensationCfg(Strict):
+    """What the controller subtracts: none, an observer's lumped estimate, or a learned model."""
+
+    source: Literal["none", "observer", "learned"] = "observer"
+    observer: str = "ndob"
+    model: str | None = None
 
 
 def task_features(terms: DynamicsTerms) -> np.ndarray:

@@ -23,14 +23,30 @@ projector is zero and the term vanishes.
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 from numba import njit
 
+from phantom_ctrl.components import Gain, Strict
 from phantom_ctrl.errors import GainError, ShapeError
 from phantom_ctrl.linalg import gram, matvec, solve, tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-__all__ = ["NullSpacePosture", "null_space_torque", "null_space_step"]
+__all__ = ["NullSpaceCfg", "NullSpacePosture", "null_space_torque", "null_space_step"]
+
+
+class NullSpaceCfg(Strict):
+    """Null-space posture term of a redundant arm (impedance only, see NullSpacePosture).
+
+    D_null [N·m·s/rad] and K_null [N·m/rad] per joint (or scalar); the posture target is the
+    run's start pose (``robot.q0`` or the robot's home posture); projector ``dynamic``
+    (dynamically consistent, J M̂⁻¹ τ_null = 0) or ``simple`` (J τ_null = 0).
+    """
+
+    damping: Gain = 0.0
+    stiffness: Gain = 0.0
+    projector: Literal["dynamic", "simple"] = "dynamic"
 
 PROJECTORS = ("dynamic", "simple")
 

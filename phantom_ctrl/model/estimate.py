@@ -17,12 +17,30 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydantic import Field
 
+from phantom_ctrl.components import Strict
 from phantom_ctrl.errors import GainError
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms, readonly
 
-__all__ = ["EstimateModel"]
+__all__ = ["PerturbationCfg", "EstimateCfg", "EstimateModel"]
+
+
+class PerturbationCfg(Strict):
+    """Per-body mass/inertia factors drawn from U(1 − spread, 1 + spread)."""
+
+    spread: float = Field(0.1, ge=0, lt=1)
+    seed: int = Field(0, ge=0)
+
+
+class EstimateCfg(Strict):
+    """The controller's model: paper error level e, constant M̂ diagonal [kg·m²], or others."""
+
+    model_error: float = Field(0.1, ge=0, le=1)
+    mass_matrix: float | None = Field(1e-3, gt=0)
+    perturbation: PerturbationCfg | None = None
+    identified: str | None = None
 
 
 @dataclass(frozen=True)

@@ -8,11 +8,24 @@ from collections.abc import Sequence
 
 import numpy as np
 from numba import njit
+from pydantic import Field
 
+from phantom_ctrl.components import Strict
 from phantom_ctrl.errors import GainError
 from phantom_ctrl.model.terms import as_batch
 
-__all__ = ["StribeckFriction", "FrictionArrays", "stribeck_torque"]
+__all__ = ["FrictionCfg", "StribeckFriction", "FrictionArrays", "stribeck_torque"]
+
+
+class FrictionCfg(Strict):
+    """Stribeck friction (Eq. 5) of the true plant; None values take the Phantom's Table I."""
+
+    enabled: bool = True
+    Fc: list[float] | None = None
+    Fs: list[float] | None = None
+    Fv: list[float] | None = None
+    vs: list[float] | None = None
+    smooth_velocity: float | None = Field(None, gt=0)
 
 #: The law's parameters as the compiled step takes them; ``has`` False: no friction.
 FrictionArrays = namedtuple("FrictionArrays", "has smooth sigma vs dF Fc Fv")

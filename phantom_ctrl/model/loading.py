@@ -9,15 +9,35 @@ for ``panda``. The default task frame is the world frame (the PHANToM preset use
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import pinocchio as pin
 
+from phantom_ctrl.components import Strict
 from phantom_ctrl.errors import ModelError
 from phantom_ctrl.model.coupling import apply_armature, build_coupling, parse_coupling
 from phantom_ctrl.model.robot import RobotModel
 
-__all__ = ["PHANTOM_URDF", "load_phantom", "load_robot", "default_ee_frame"]
+__all__ = ["RobotCfg", "PHANTOM_URDF", "load_phantom", "load_robot", "default_ee_frame"]
+
+
+class RobotCfg(Strict):
+    """Which robot: ``phantom``, an example-robot-data name, or ``urdf: path``.
+
+    ``backend``: ``pinocchio`` evaluates every term with Pinocchio; ``compiled`` with the
+    compiled rigid-body algorithms (any tree of revolute/prismatic joints), ``analytic``
+    (phantom only) with the closed-form Cavusoglu model; both are checked against Pinocchio at
+    load and are what the compiled loop (``sim.engine``) runs on. ``auto`` (default) is
+    ``analytic`` for the phantom preset and ``compiled`` otherwise.
+    """
+
+    name: str = "phantom"
+    backend: Literal["auto", "pinocchio", "analytic", "compiled"] = "auto"
+    urdf: str | None = None
+    ee_frame: str | None = None
+    task_frame: str | None = None
+    q0: list[float] | None = None
 
 PHANTOM_URDF = Path(__file__).resolve().parents[2] / "urdf" / "phantom_premium.urdf"
 _PHANTOM_NAMES = ("phantom", "phantom_premium")

@@ -11,12 +11,21 @@ from collections.abc import Callable
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+from pydantic import Field
 
+from phantom_ctrl.components import Strict
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-__all__ = ["Observer", "register", "make_observer", "available_observers", "COMPILED",
-           "compiled_classes", "compiled_form"]
+__all__ = ["ObserverCfg", "Observer", "register", "make_observer", "available_observers",
+           "COMPILED", "compiled_classes", "compiled_form"]
+
+
+class ObserverCfg(Strict):
+    """An observer by registry name with its gains."""
+
+    name: str
+    params: dict[str, Any] = Field(default_factory=dict)
 
 
 @runtime_checkable

@@ -15,31 +15,22 @@ from pydantic import BaseModel, Field, ValidationError
 
 import phantom_ctrl.disturbances  # noqa: F401 - registers the disturbance sections
 import phantom_ctrl.trajectories  # noqa: F401 - registers the trajectory sections
-from phantom_ctrl.components import DISTURBANCES, TRAJECTORIES, Gain, Strict
+from phantom_ctrl.components import DISTURBANCES, TRAJECTORIES, Strict
+from phantom_ctrl.controllers.base import ControllerCfg
+from phantom_ctrl.controllers.compensation import CompensationCfg
+from phantom_ctrl.controllers.null_space import NullSpaceCfg
 from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.model.estimate import EstimateCfg, PerturbationCfg
+from phantom_ctrl.model.friction import FrictionCfg
+from phantom_ctrl.model.loading import RobotCfg
+from phantom_ctrl.observers.base import ObserverCfg
 from phantom_ctrl.trajectories.figure_eight import FigureEightCfg
 
-__all__ = ["SimConfig", "load_config", "parse_config", "apply_overrides"]
+__all__ = ["SimConfig", "load_config", "parse_config", "apply_overrides", "RobotCfg", "SimCfg",
+           "EstimateCfg", "PerturbationCfg", "FrictionCfg", "NullSpaceCfg", "ControllerCfg",
+           "ObserverCfg", "CompensationCfg"]
 
 _Strict = Strict  # the base of every section
-
-
-class RobotCfg(_Strict):
-    """Which robot: ``phantom``, an example-robot-data name, or ``urdf: path``.
-
-    ``backend``: ``pinocchio`` evaluates every term with Pinocchio; ``compiled`` with the
-    compiled rigid-body algorithms (any tree of revolute/prismatic joints), ``analytic``
-    (phantom only) with the closed-form Cavusoglu model; both are checked against Pinocchio at
-    load and are what the compiled loop (``sim.engine``) runs on. ``auto`` (default) is
-    ``analytic`` for the phantom preset and ``compiled`` otherwise.
-    """
-
-    name: str = "phantom"
-    backend: Literal["auto", "pinocchio", "analytic", "compiled"] = "auto"
-    urdf: str | None = None
-    ee_frame: str | None = None
-    task_frame: str | None = None
-    q0: list[float] | None = None
 
 
 class SimCfg(_Strict):
@@ -54,75 +45,6 @@ class SimCfg(_Strict):
     saturate: bool = False
     engine: Literal["auto", "compiled", "numpy"] = "auto"
     threads: int = Field(1, ge=0)  # compiled loop: threads over the runs (0: one per core)
-
-
-class PerturbationCfg(_Strict):
-    """Per-body mass/inertia factors drawn from U(1 − spread, 1 + spread)."""
-
-    spread: float = Field(0.1, ge=0, lt=1)
-    seed: int = Field(0, ge=0)
-
-
-class EstimateCfg(_Strict):
-    """The controller's model: paper error level e, constant M̂ diagonal [kg·m²], or others."""
-
-    model_error: float = Field(0.1, ge=0, le=1)
-    mass_matrix: float | None = Field(1e-3, gt=0)
-    perturbation: PerturbationCfg | None = None
-    identified: str | None = None
-
-
-class FrictionCfg(_Strict):
-    """Stribeck friction (Eq. 5) of the true plant; None values take the Phantom's Table I."""
-
-    enabled: bool = True
-    Fc: list[float] | None = None
-    Fs: list[float] | None = None
-    Fv: list[float] | None = None
-    vs: list[float] | None = None
-    smooth_velocity: float | None = Field(None, gt=0)
-
-
-class NullSpaceCfg(_Strict):
-    """Null-space posture term of a redundant arm (impedance only, see NullSpacePosture).
-
-    D_null [N·m·s/rad] and K_null [N·m/rad] per joint (or scalar); the posture target is the
-    run's start pose (``robot.q0`` or the robot's home posture); projector ``dynamic``
-    (dynamically consistent, J M̂⁻¹ τ_null = 0) or ``simple`` (J τ_null = 0).
-    """
-
-    damping: Gain = 0.0
-    stiffness: Gain = 0.0
-    projector: Literal["dynamic", "simple"] = "dynamic"
-
-
-class ControllerCfg(_Strict):
-    """Impedance (Eq. 3) or PD with gravity compensation (Eq. 4); K_m [N/m], D_m [N·s/m].
-
-    ``singular_damping`` λ [m] of the damped least-squares J⁻¹ (None: exact for a square J,
-    1e-2 m otherwise); ``null_space``: posture damping/stiffness for 6/7-DOF arms.
-    """
-
-    type: Literal["impedance", "pd_gravity"] = "impedance"
-    stiffness: Gain = 7.5
-    damping: Gain | None = None
-    singular_damping: float | None = Field(None, ge=0)
-    null_space: NullSpaceCfg | None = None
-
-
-class ObserverCfg(_Strict):
-    """An observer by registry name with its gains."""
-
-    name: str
-    params: dict[str, Any] = Field(default_factory=dict)
-
-
-class CompensationCfg(_Strict):
-    """What the controller subtracts: none, an observer's lumped estimate, or a learned model."""
-
-    source: Literal["none", "observer", "learned"] = "observer"
-    observer: str = "ndob"
-    model: str | None = None
 
 
 TrajectoryCfg = TRAJECTORIES.config_union()
