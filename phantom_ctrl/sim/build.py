@@ -23,7 +23,7 @@ from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.observers.base import make_observer
 from phantom_ctrl.sim import config as C
 from phantom_ctrl.sim.build_sources import build_disturbances, build_friction, build_trajectory
-from phantom_ctrl.sim.engine import SimSettings, Simulation
+from phantom_ctrl.sim.engine import Simulation
 
 __all__ = ["Built", "build", "load_robot_cfg", "load_regressor"]
 
@@ -164,9 +164,7 @@ def build(
         metadata: Extra metadata for the log.
     """
     robot = load_robot_cfg(cfg.robot) if robot is None else robot
-    s = cfg.sim
-    settings = SimSettings(s.duration, s.dt, s.substeps, s.integrator, s.log_every, s.saturate,
-                           engine=s.engine, threads=s.threads)
+    settings = cfg.sim  # the engines' settings are the config's ``sim:`` section
     observers = _observers(cfg, robot.nv)
     if len(observers) != len(cfg.observer_list()):
         raise ConfigError("observers: each observer may appear only once")

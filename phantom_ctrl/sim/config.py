@@ -8,7 +8,7 @@ The ``trajectory`` and ``disturbances`` sections are the config models their mod
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import yaml
 from pydantic import BaseModel, Field, ValidationError
@@ -24,6 +24,7 @@ from phantom_ctrl.model.estimate import EstimateCfg, PerturbationCfg
 from phantom_ctrl.model.friction import FrictionCfg
 from phantom_ctrl.model.loading import RobotCfg
 from phantom_ctrl.observers.base import ObserverCfg
+from phantom_ctrl.sim.settings import SimSettings
 from phantom_ctrl.trajectories.figure_eight import FigureEightCfg
 
 __all__ = ["SimConfig", "load_config", "parse_config", "apply_overrides", "RobotCfg", "SimCfg",
@@ -33,18 +34,8 @@ __all__ = ["SimConfig", "load_config", "parse_config", "apply_overrides", "Robot
 _Strict = Strict  # the base of every section
 
 
-class SimCfg(_Strict):
-    """Timing: duration [s], control period dt [s], substeps, integrator, logging, seed, engine."""
-
-    duration: float = Field(20.0, gt=0)
-    dt: float = Field(1e-3, gt=0, le=0.1)
-    substeps: int = Field(1, ge=1, le=1000)
-    integrator: Literal["semi_implicit_euler", "rk4"] = "semi_implicit_euler"
-    log_every: int = Field(10, ge=1)
-    seed: int = Field(0, ge=0)
-    saturate: bool = False
-    engine: Literal["auto", "compiled", "numpy"] = "auto"
-    threads: int = Field(1, ge=0)  # compiled loop: threads over the runs (0: one per core)
+#: The ``sim:`` section is the engines' own settings type; ``SimCfg`` is its config-side name.
+SimCfg = SimSettings
 
 
 TrajectoryCfg = TRAJECTORIES.config_union()

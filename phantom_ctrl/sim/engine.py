@@ -33,63 +33,10 @@ from phantom_ctrl.observers.base import Observer
 from phantom_ctrl.sim.plant import Plant, PlantStep
 from phantom_ctrl.sim.recorder import Recorder
 from phantom_ctrl.sim.reference import task_reference
+from phantom_ctrl.sim.settings import SimSettings
 from phantom_ctrl.trajectories.base import Trajectory
 
 __all__ = ["SimSettings", "Simulation"]
-
-
-@dataclass(frozen=True)
-class SimSettings:
-    """Timing and integration settings.
-
-    Attributes:
-        duration: Simulated time [s].
-        dt: Control period [s] (1 kHz in the paper).
-        substeps: Plant integration substeps per control period.
-        integrator: ``"semi_implicit_euler"`` or ``"rk4"``.
-        log_every: Log a row every this many control periods (10 → 100 Hz).
-        saturate: Clip the commanded torque to the plant's effort limits.
-        divergence_margin: A joint this far past its limit [rad] counts as divergence.
-        engine: ``"auto"`` (the compiled loop when every component has a compiled form, see
-            :mod:`phantom_ctrl.sim.compiled`; NumPy otherwise), ``"compiled"`` or ``"numpy"``.
-        threads: Threads over which the compiled loop spreads the runs of a batch (0: one
-            per core); the runs are independent, so the result does not depend on it.
-    """
-
-    duration: float = 20.0
-    dt: float = 1e-3
-    substeps: int = 1
-    integrator: str = "semi_implicit_euler"
-    log_every: int = 10
-    saturate: bool = False
-    divergence_margin: float = 1.0
-    engine: str = "auto"
-    threads: int = 1
-
-    def __post_init__(self) -> None:
-        if not self.duration > 0:
-            raise ConfigError(f"sim.duration must be > 0 s, got {self.duration}")
-        if not self.dt > 0:
-            raise ConfigError(f"sim.dt must be > 0 s, got {self.dt}")
-        if self.substeps < 1:
-            raise ConfigError(f"sim.substeps must be >= 1, got {self.substeps}")
-        if self.log_every < 1:
-            raise ConfigError(f"sim.log_every must be >= 1, got {self.log_every}")
-        if self.integrator not in ("semi_implicit_euler", "rk4"):
-            raise ConfigError(
-                f"sim.integrator must be 'semi_implicit_euler' or 'rk4', got {self.integrator!r}"
-            )
-        if self.threads < 0:
-            raise ConfigError(f"sim.threads must be >= 0 (0: one per core), got {self.threads}")
-        if self.engine not in ("auto", "compiled", "numpy"):
-            raise ConfigError(
-                f"sim.engine must be 'auto', 'compiled' or 'numpy', got {self.engine!r}"
-            )
-
-    @property
-    def n_periods(self) -> int:
-        """Number of control periods in the horizon."""
-        return int(round(self.duration / self.dt))
 
 
 @dataclass
