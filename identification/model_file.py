@@ -16,7 +16,7 @@ from identification.estimation import Estimate
 from identification.regressor import Regressor
 from identification.stribeck import StribeckFit
 from phantom_ctrl.model.coupling import movable_joint_names
-from phantom_ctrl.model.identified import FORMAT, VERSION
+from phantom_ctrl.model.identified import FORMAT, VERSION, portable_urdf
 
 __all__ = ["identified_document", "write_identified"]
 
@@ -96,8 +96,16 @@ def identified_document(
 
 
 def write_identified(path: str | Path, document: dict[str, Any]) -> Path:
-    """Write a document atomically (temporary file, then rename)."""
+    """Write a document atomically (temporary file, then rename).
+
+    The robot's URDF is recorded by the package robot's name or relative to the file
+    (:func:`phantom_ctrl.model.identified.portable_urdf`), so the file can be moved with it.
+    """
     path = Path(path)
+    robot = document.get("robot") or {}
+    if robot.get("urdf") is not None:
+        robot = dict(robot, urdf=portable_urdf(robot["urdf"], path.parent))
+        document = dict(document, robot=robot)
     tmp = path.with_suffix(path.suffix + ".tmp")
     header = f"# {FORMAT} v{VERSION}: see phantom_ctrl/model/identified.py for the format\n"
     tmp.write_text(header + yaml.safe_dump(document, sort_keys=False, width=100))

@@ -1,9 +1,10 @@
-"""``python -m phantom_ctrl.sim --config FILE.yaml [--out DIR] [--set key=value ...]``.
+"""``python -m phantom_ctrl.sim --config FILE.yaml|NAME [--out DIR] [--set key=value ...]``.
 
 A config with a top-level ``experiment:`` key runs that experiment (collect → train →
-evaluate, figures); any other config is one simulation (one run or a batch). Bad input exits
-with status 2 and one line on stderr, and leaves no partial outputs. This module sits above
-the simulator and the experiments, which it dispatches to.
+evaluate, figures); any other config is one simulation (one run or a batch). ``--config NAME``
+runs a shipped config by name when no such file exists; ``--list-configs`` lists them. Bad
+input exits with status 2 and one line on stderr, and leaves no partial outputs. This module sits
+above the simulator and the experiments, which it dispatches to.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import sys
 from pathlib import Path
 
 from phantom_ctrl.errors import PhantomCtrlError
+from phantom_ctrl.resources import resolve_config, shipped_configs
 
 __all__ = ["main"]
 
@@ -21,7 +23,8 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m phantom_ctrl.sim", description=__doc__.split("\n")[0]
     )
-    p.add_argument("--config", required=True, help="YAML config file")
+    p.add_argument("--config", help="YAML config file, or the name of a shipped config")
+    p.add_argument("--list-configs", action="store_true", help="list the shipped configs")
     p.add_argument("--out", default=None, help="output folder (default: out/<config name>)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a config value, e.g. --set sim.duration=2 (repeatable)")
@@ -31,11 +34,17 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the process exit status."""
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.list_configs:
+        print("\n".join(shipped_configs()))
+        return 0
+    if args.config is None:
+        parser.error("the following arguments are required: --config")
     try:
         from phantom_ctrl.sim.config import apply_overrides, read_yaml
 
-        raw = apply_overrides(read_yaml(args.config), args.overrides)
+        raw = apply_overrides(read_yaml(resolve_config(args.config)), args.overrides)
         if not isinstance(raw, dict):
             raise PhantomCtrlError("config must be a mapping at the top level")
         out = Path(args.out) if args.out else Path("out") / Path(args.config).stem

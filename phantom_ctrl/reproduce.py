@@ -17,10 +17,11 @@ from pathlib import Path
 from typing import Any
 
 from phantom_ctrl.errors import PhantomCtrlError
+from phantom_ctrl.resources import package_file
 
 __all__ = ["reproduce", "main", "load_experiment", "CONFIG_DIR", "QUICK"]
 
-CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
+CONFIG_DIR = package_file("configs")  # the shipped configs (configs/*.yaml)
 QUICK = {
     "n_train": 8, "train_duration": 10.0, "test_duration": 10.0,
     "model": {"type": "bayesian", "hidden": 12, "max_epochs": 100, "random_state": 0},

@@ -74,7 +74,8 @@ def _with(base: SimConfig, **sections: Any) -> SimConfig:
 
 
 def _exciting(base: SimConfig, n_runs: int, seed: int) -> dict:
-    tr = base.trajectory.model_dump(mode="json") if base.trajectory.type == "exciting" else {}
+    trajectory: Any = base.trajectory  # one of the registered trajectory sections
+    tr = trajectory.model_dump(mode="json") if trajectory.type == "exciting" else {}
     tr.update(type="exciting", n_runs=n_runs, seed=seed)
     return tr
 

@@ -7,7 +7,8 @@ version 1) holds::
     version: 1
     robot:                      # what was identified (checked against the robot at load time)
       name: phantom_premium     # informational
-      urdf: /path/to/robot.urdf # informational (URDF path or example-robot-data name)
+      urdf: phantom_premium     # informational: a package robot's name, or the URDF's path
+                                # relative to this file (absolute in older files)
       actuated_names: [theta1, theta2, theta3]
       tree_joints: [yaw, drive3, parallel, shoulder, elbow]   # Pinocchio order
       G: [[...], ...]           # coupling (nv_tree, n), q_tree = G θ
@@ -35,6 +36,7 @@ ones that reproduces β̂ exactly: π̂ = π_ref + K_b⁺ (β̂ − K_b π_ref).
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -46,6 +48,7 @@ import yaml
 from phantom_ctrl.errors import ModelError
 from phantom_ctrl.model.coupling import movable_joint_names
 from phantom_ctrl.model.robot import RobotModel
+from phantom_ctrl.resources import PACKAGE_ROBOTS, package_file, package_robot_name
 
 __all__ = [
     "FORMAT",
@@ -56,6 +59,8 @@ __all__ = [
     "standard_parameters",
     "with_parameters",
     "load_identified",
+    "portable_urdf",
+    "resolve_urdf",
 ]
 
 FORMAT = "phantom_ctrl.identified_model"
@@ -97,6 +102,34 @@ class IdentifiedModel:
         return ref + np.linalg.pinv(self.K_b) @ (self.beta - self.K_b @ ref)
 
 
+def portable_urdf(urdf: str | None, folder: str | Path) -> str | None:
+    """How an identified-model file in ``folder`` records the robot's URDF.
+
+    A URDF shipped with the package is recorded by its robot name (``phantom_premium``), any
+    other existing file by its path relative to ``folder``; anything else unchanged.
+    """
+    if urdf is None or not Path(urdf).is_file():
+        return urdf
+    name = package_robot_name(urdf)
+    if name is not None:
+        return name
+    return Path(os.path.relpath(Path(urdf).resolve(), Path(folder).resolve())).as_posix()
+
+
+def resolve_urdf(recorded: str | None, file: str | Path) -> str | None:
+    """The URDF an identified-model file records, as a path usable from anywhere.
+
+    A package robot's name gives the shipped URDF, a relative path is taken relative to the
+    file's folder, and an absolute path (older files) is kept as written.
+    """
+    if recorded is None:
+        return None
+    if recorded in PACKAGE_ROBOTS:
+        return str(package_file(*PACKAGE_ROBOTS[recorded]))
+    path = Path(recorded)
+    return recorded if path.is_absolute() else str(Path(file).parent / path)
+
+
 def _section(raw: dict, key: str, source: str) -> dict:
     value = raw.get(key)
     if not isinstance(value, dict):
@@ -133,6 +166,7 @@ def read_identified(path: str | Path) -> IdentifiedModel:
     if raw.get("version") != VERSION:
         raise ModelError(f"{src}: unsupported version {raw.get('version')!r} (expected {VERSION})")
     robot, params, base = (_section(raw, k, src) for k in ("robot", "parameters", "base"))
+    robot = dict(robot, urdf=resolve_urdf(robot.get("urdf"), path))
     names = tuple(str(n) for n in params.get("names") or ())
     ref = _array(params, "reference", src, 1)
     K_b, beta = _array(base, "K_b", src, 2), _array(base, "beta", src, 1)

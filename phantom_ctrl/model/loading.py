@@ -18,6 +18,7 @@ from phantom_ctrl.components import Strict
 from phantom_ctrl.errors import ModelError
 from phantom_ctrl.model.coupling import apply_armature, build_coupling, parse_coupling
 from phantom_ctrl.model.robot import RobotModel
+from phantom_ctrl.resources import PACKAGE_ROBOTS, package_file
 
 __all__ = ["RobotCfg", "PHANTOM_URDF", "load_phantom", "load_robot", "default_ee_frame"]
 
@@ -39,7 +40,7 @@ class RobotCfg(Strict):
     task_frame: str | None = None
     q0: list[float] | None = None
 
-PHANTOM_URDF = Path(__file__).resolve().parents[2] / "urdf" / "phantom_premium.urdf"
+PHANTOM_URDF = package_file(*PACKAGE_ROBOTS["phantom_premium"])  # shipped with the package
 _PHANTOM_NAMES = ("phantom", "phantom_premium")
 # Joints locked at 0 when a robot is loaded by name (gripper fingers), so nv is the arm's.
 _LOCKED_JOINTS = {"panda": ("panda_finger_joint1", "panda_finger_joint2")}

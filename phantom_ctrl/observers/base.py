@@ -58,14 +58,14 @@ _REGISTRY: dict[str, Callable[..., Observer]] = {}
 COMPILED = ("ndob", "gmo", "eso", "eso_position", "dkf", "smo")
 
 
-def compiled_classes() -> tuple[type, ...]:
+def compiled_classes() -> tuple[Any, ...]:
     """The registered classes with a compiled form, in :data:`COMPILED` order."""
     _load_builtin()
-    by_name = {getattr(c, "compiled_name", None): c for c in _REGISTRY.values()}
+    by_name: dict[Any, Any] = {getattr(c, "compiled_name", None): c for c in _REGISTRY.values()}
     return tuple(by_name[name] for name in COMPILED)
 
 
-def compiled_form(observer: Any) -> type | None:
+def compiled_form(observer: Any) -> Any:
     """The class whose compiled step runs ``observer`` in the loop, or None.
 
     A subclass inherits its parent's compiled form unless it overrides ``update`` (then its
@@ -73,7 +73,7 @@ def compiled_form(observer: Any) -> type | None:
     """
     for cls in type(observer).__mro__:
         if "compiled_name" in cls.__dict__:
-            if type(observer).update is not cls.update:
+            if type(observer).update is not getattr(cls, "update", None):
                 return None
             return None if getattr(observer, "not_compiled", None) else cls
     return None

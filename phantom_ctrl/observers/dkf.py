@@ -202,7 +202,7 @@ class DisturbanceKalmanFilter:
             self._F, self._Q, self._R = self.discrete_model(A_bar[0], self._acc.M[0], dt)
             self._A_used = self._acc.A
         self._dt = dt
-        hat = np.empty((self._batch, self.n))
+        hat = np.empty((tau.shape[0], self.n))
         _update_batch(self._F, self._Q, self._R, self.r, self.q_p, self.omega**4 * dt**2 * self.r,
                       const, self._x, self._P, hat, np.ascontiguousarray(state.v, dtype=float),
                       a_bar, A_bar, self._acc.M, dt)

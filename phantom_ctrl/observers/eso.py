@@ -149,7 +149,7 @@ class ExtendedStateObserver:
         if dt != self._dt:
             self._set_gains(dt)
         _, a_bar, delta = self._acc.step(tau, terms)
-        hat = np.empty((self._batch, self.n))
+        hat = np.empty((tau.shape[0], self.n))
         _update_batch(self._Phi, self._Gamma, self._gain, self._acc.M, self._z,
                       np.ascontiguousarray(self._measurement(state), dtype=float), a_bar, delta,
                       dt, hat)

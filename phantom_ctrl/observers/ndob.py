@@ -96,7 +96,7 @@ class NonlinearDisturbanceObserver:
         """
         own = self.M_hat is not None
         fixed = own or const
-        A = np.linalg.inv(self.M_hat) if own else A0[0]
+        A = np.linalg.inv(self.M_hat) if self.M_hat is not None else A0[0]
         L = self.Y @ A
         if self.method == "explicit":  # a build-time error, before any period runs
             check_explicit_stable(L if fixed else self.Y @ A0, dt)
@@ -116,7 +116,8 @@ class NonlinearDisturbanceObserver:
         self._p = np.ascontiguousarray(batch_matvec(self.Y, np.asarray(state0.v, dtype=float)))
         self._z = -self._p
         self._dt: float | None = None
-        self._L, self._W = np.zeros((self.n, self.n)), np.eye(self.n)
+        self._L: np.ndarray = np.zeros((self.n, self.n))
+        self._W: np.ndarray = np.eye(self.n)
         self._A_used: np.ndarray | None = None
 
     def update(

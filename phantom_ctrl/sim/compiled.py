@@ -47,7 +47,6 @@ from phantom_ctrl.log import RunLog
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.sim.lowering import (
     RobotForms,
-    RunState,
     control_lambda,
     initial_state,
     lower_disturbances,
@@ -234,7 +233,7 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     return RunLog(t, {name: sig[name] for name in order}, dict(sim.metadata, engine="compiled"))
 
 
-def _divergence(sim: Any, state: RunState, status: np.ndarray) -> DivergenceError:
+def _divergence(sim: Any, state: Any, status: np.ndarray) -> DivergenceError:
     """The error of the earliest diverged run, worded as the NumPy engine's."""
     from phantom_ctrl.sim import kernel
 

@@ -54,8 +54,10 @@ class SimConfig(_Strict):
     controller: ControllerCfg = Field(default_factory=ControllerCfg)
     observers: list[ObserverCfg | str] = Field(default_factory=lambda: ["ndob"])  # type: ignore[arg-type]
     compensation: CompensationCfg = Field(default_factory=CompensationCfg)
-    trajectory: TrajectoryCfg = Field(default_factory=lambda: FigureEightCfg(type="figure_eight"))
-    disturbances: list[DisturbanceCfg] = Field(default_factory=list)
+    trajectory: TrajectoryCfg = Field(  # type: ignore[valid-type]  # a registry-built union
+        default_factory=lambda: FigureEightCfg(type="figure_eight")
+    )
+    disturbances: list[DisturbanceCfg] = Field(default_factory=list)  # type: ignore[valid-type]
     residual_model: str | None = None
 
     def observer_list(self) -> list[ObserverCfg]:

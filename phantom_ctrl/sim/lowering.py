@@ -46,10 +46,11 @@ RobotArrays = namedtuple("RobotArrays", "kind p rb")
 # run state: q, v, the torque and n = Ŝq̇ + ĝ of the last period, M̂⁻¹, the estimates, the
 # null-space posture target, then each observer class's ``compiled_state``
 _OBSERVER_CLASSES = compiled_classes()
-ObserverSet = namedtuple("ObserverSet", ("slot", "comp") + tuple(
+_namedtuple: Any = namedtuple  # the fields come from the observer classes, not literals
+ObserverSet = _namedtuple("ObserverSet", ("slot", "comp") + tuple(
     key for cls in _OBSERVER_CLASSES for key in cls.compiled_absent(1)))
 _STATE0 = (np.zeros((1, 1)), np.zeros((1, 1)), np.ones((1, 1, 1)))
-RunState = namedtuple("RunState", ("q", "v", "tau", "n", "A", "hat", "home") + tuple(
+RunState = _namedtuple("RunState", ("q", "v", "tau", "n", "A", "hat", "home") + tuple(
     key for cls in _OBSERVER_CLASSES
     for key in cls.compiled_state(*_STATE0, cls.compiled_absent(1))))
 # a learned τ_int model on [x, ẋ]: used as compensation and/or logged (tau_nn, and

@@ -23,6 +23,7 @@ from typing import Any
 import pandas as pd
 
 from phantom_ctrl.errors import ConfigError, PhantomCtrlError
+from phantom_ctrl.resources import resolve_config
 from phantom_ctrl.sweep.run import RunOutcome, execute_run
 from phantom_ctrl.sweep.spec import RunSpec, Sweep, load_sweep
 from phantom_ctrl.sweep.store import build_table, load_record, store_record, write_table
@@ -202,9 +203,9 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     out = Path(args.out) if args.out else Path("out") / Path(args.config).stem
     try:
-        result = run_sweep(args.config, out, n_jobs=args.n_jobs, scheduler=args.scheduler,
-                           local_cluster=args.local_cluster, progress=not args.quiet,
-                           retry_failed=args.retry_failed)
+        result = run_sweep(resolve_config(args.config), out, n_jobs=args.n_jobs,
+                           scheduler=args.scheduler, local_cluster=args.local_cluster,
+                           progress=not args.quiet, retry_failed=args.retry_failed)
     except PhantomCtrlError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

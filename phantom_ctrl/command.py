@@ -1,0 +1,75 @@
+"""The ``phantom-ctrl`` command: one entry point for every tool of the package.
+
+``phantom-ctrl SUBCOMMAND [ARGS ...]`` hands ``ARGS`` unchanged to the ``main(argv)`` of the
+module the subcommand names (:data:`SUBCOMMANDS`), so ``phantom-ctrl sim --config framework``
+and ``python -m phantom_ctrl.sim --config framework`` behave identically. A subcommand whose
+module is not part of this installation prints ``error: …`` and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Callable
+
+__all__ = ["SUBCOMMANDS", "main"]
+
+# subcommand → ("module:function", one-line help); the function is main(argv) -> exit status.
+SUBCOMMANDS: dict[str, tuple[str, str]] = {
+    "sim": ("phantom_ctrl.cli:main", "run a config: one simulation, a batch or an experiment"),
+    "reproduce": ("phantom_ctrl.reproduce:main", "regenerate every paper figure and REPORT.md"),
+    "sweep": ("phantom_ctrl.sweep.core:main", "run a sweep of config overrides (joblib, Dask)"),
+    "learn": ("phantom_ctrl.learn.cli:main", "learn the internal disturbance from logs"),
+    "export": ("phantom_ctrl.export.cli:main", "export a trained model"),
+    "viz": ("phantom_ctrl.viz.cli:main", "animate a log in Meshcat (HTML or live)"),
+    "identify": ("identification.__main__:main", "excitation design + base-parameter fit"),
+}
+
+
+def _version() -> str:
+    from phantom_ctrl import __version__
+
+    return __version__
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="phantom-ctrl",
+        description="One command for every tool of phantom_ctrl.",
+        epilog="'phantom-ctrl SUBCOMMAND --help' shows the options of a subcommand.",
+    )
+    p.add_argument("--version", action="version", version=f"phantom-ctrl {_version()}")
+    sub = p.add_subparsers(dest="subcommand", metavar="SUBCOMMAND", required=True)
+    for name, (_, help_text) in SUBCOMMANDS.items():
+        sub.add_parser(name, help=help_text, add_help=False)
+    return p
+
+
+def _load(target: str) -> Callable[[list[str] | None], int] | None:
+    """The function ``module:function`` names, or None if that module is not installed."""
+    module_name, _, function = target.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        missing = exc.name or ""
+        if module_name != missing and not module_name.startswith(missing + "."):
+            raise  # a dependency of the module is missing: a real error, not an absent command
+        return None
+    return getattr(module, function)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``phantom-ctrl``; returns the process exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = _parser()
+    if not argv or argv[0] not in SUBCOMMANDS:
+        parser.parse_args(argv)  # --help, --version, or an error naming the subcommands
+        return 2
+    name, rest = argv[0], argv[1:]
+    run = _load(SUBCOMMANDS[name][0])
+    if run is None:
+        print(f"error: subcommand {name!r} is not available in this installation",
+              file=sys.stderr)
+        return 2
+    return int(run(rest))
