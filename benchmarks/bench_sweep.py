@@ -14,14 +14,13 @@ import argparse
 import os
 import tempfile
 import time
-from pathlib import Path
 
+from phantom_ctrl.resources import config_dir
 from phantom_ctrl.sweep import run_sweep
 from phantom_ctrl.sweep.spec import load_sweep
 
-ROOT = Path(__file__).resolve().parents[1]
 SWEEP = {
-    "base": str(ROOT / "configs" / "figure_eight_quick.yaml"),
+    "base": str(config_dir() / "figure_eight_quick.yaml"),
     "grid": {"estimate.model_error": [0.0, 0.1, 0.5, 1.0]},
     "list": [
         {"observers": ["ndob"], "compensation.observer": "ndob"},

@@ -28,13 +28,14 @@ Run: ``python benchmarks/handwritten.py`` (prints µs per period and the real-ti
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import yaml
 
-CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+from phantom_ctrl.resources import config_dir
+
+CONFIGS = config_dir()
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 

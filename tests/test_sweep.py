@@ -17,13 +17,14 @@ import pytest
 import yaml
 
 from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.resources import config_dir
 from phantom_ctrl.sim.config import parse_config
 from phantom_ctrl.sweep import TABLE_NAME, main, run_sweep
 from phantom_ctrl.sweep.run import flatten_metrics, flatten_sim_metrics
 from phantom_ctrl.sweep.spec import load_sweep, run_id
 
 ROOT = Path(__file__).resolve().parents[1]
-QUICK = str(ROOT / "configs" / "figure_eight_quick.yaml")
+QUICK = str(config_dir() / "figure_eight_quick.yaml")
 RUN_COLS = ["run_id", "status", "error", "computed", "wall_s", "worker"]
 
 # 2 model errors x (NDOB, GMO, a diverging stiffness, a q0 of the wrong length) = 8 runs, 4 fail

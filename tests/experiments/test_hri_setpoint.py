@@ -6,13 +6,14 @@ import pytest
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.experiments import hri_setpoint as hri
 from phantom_ctrl.experiments.registry import parse_experiment
+from phantom_ctrl.resources import config_dir
 from phantom_ctrl.sim.config import read_yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def _raw(**params):
-    raw = read_yaml(ROOT / "configs/hri_setpoint.yaml")
+    raw = read_yaml(config_dir() / "hri_setpoint.yaml")
     raw["params"].update(params)
     return raw
 

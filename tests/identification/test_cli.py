@@ -7,6 +7,7 @@ import yaml
 
 from identification.__main__ import main
 from phantom_ctrl.model.identified import load_identified
+from phantom_ctrl.resources import config_dir
 
 REPO = Path(__file__).resolve().parents[2]
 QUICK = {
@@ -75,5 +76,5 @@ def test_cli_errors_are_one_line_exit_2_no_output(tmp_path, patch, message):
 def test_shipped_config_is_valid():
     from identification import load_identification_config
 
-    cfg = load_identification_config(REPO / "configs" / "identification_phantom.yaml")
+    cfg = load_identification_config(config_dir() / "identification_phantom.yaml")
     assert cfg.data.source == "simulate" and cfg.excitation is not None

@@ -8,10 +8,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from phantom_ctrl.resources import config_dir
 from phantom_ctrl.sim.build import build
 from phantom_ctrl.sim.config import load_config
 
-CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+CONFIGS = config_dir()
 
 
 def run_config(path: Path, *overrides: str):

@@ -8,16 +8,16 @@ the RNEA evaluated by Pinocchio itself (not by the compiled kernels the loop ran
 from __future__ import annotations
 
 import copy
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from phantom_ctrl.model.loading import load_robot
+from phantom_ctrl.resources import config_dir
 from phantom_ctrl.sim.config import read_yaml
 from phantom_ctrl.sim.run import simulate
 
-CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+CONFIGS = config_dir()
 
 PLANAR_2R = """<?xml version="1.0"?>
 <robot name="planar_2r">

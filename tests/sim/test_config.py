@@ -10,9 +10,10 @@ from phantom_ctrl.sim.config import SimConfig, apply_overrides, load_config, par
 
 
 def shipped_simulation_configs():
-    from pathlib import Path
 
-    folder = Path(__file__).resolve().parents[2] / "configs"
+    from phantom_ctrl.resources import config_dir
+
+    folder = config_dir()
     paths = sorted(folder.glob("*.yaml"))
     assert paths
     # Other entry points' configs: experiments (`experiment:`), sweeps (`base:` + grid) and

@@ -1,0 +1,60 @@
+"""The phantom-ctrl command: one table of subcommands, the same behaviour as python -m."""
+
+import importlib.util
+
+import pytest
+
+import phantom_ctrl
+from phantom_ctrl.command import SUBCOMMANDS, main
+
+EXPECTED = {"sim", "reproduce", "sweep", "learn", "export", "viz", "identify"}
+OPTIONAL = {"learn", "export"}  # added by other packages of the project
+
+
+def _installed(name):
+    module = SUBCOMMANDS[name][0].partition(":")[0]
+    return importlib.util.find_spec(module.rpartition(".")[0] or module) is not None
+
+
+def test_every_subcommand_is_in_the_table():
+    assert set(SUBCOMMANDS) == EXPECTED
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0 and phantom_ctrl.__version__ in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_each_subcommand_has_help(name, capsys):
+    if name in OPTIONAL and not _installed(name):
+        pytest.skip(f"phantom_ctrl.{name} is not part of this branch")
+    with pytest.raises(SystemExit) as exc:
+        main([name, "--help"])
+    assert exc.value.code == 0 and "--" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("name", sorted(OPTIONAL))
+def test_an_absent_subcommand_module_is_a_clean_error(name, capsys):
+    if _installed(name):
+        pytest.skip(f"phantom_ctrl.{name} is installed")
+    assert main([name]) == 2
+    assert "not available in this installation" in capsys.readouterr().err
+
+
+def test_sim_subcommand_is_the_module_form(capsys):
+    assert main(["sim", "--list-configs"]) == 0
+    listed = capsys.readouterr().out
+    from phantom_ctrl.cli import main as sim_main
+
+    assert sim_main(["--list-configs"]) == 0
+    assert capsys.readouterr().out == listed and "framework" in listed.split()
+
+
+def test_unknown_or_missing_subcommand_exits_2(capsys):
+    for argv in ([], ["bogus"]):
+        with pytest.raises(SystemExit) as exc:
+            main(argv)
+        assert exc.value.code == 2
+    assert "invalid choice" in capsys.readouterr().err
