@@ -1,6 +1,6 @@
 """Dynamic identification of phantom_ctrl robots: base parameters, excitation, LS/WLS.
 
-Pipeline (algorithms.md §6–§7): a torque :class:`Regressor` in actuated coordinates,
+Pipeline (docs/algorithms.md §6–§7): a torque :class:`Regressor` in actuated coordinates,
 :func:`base_parameters` by QR with column pivoting, an optimised exciting trajectory
 (:func:`design_excitation`), data conditioning (:func:`condition`), OLS/WLS
 (:func:`identify`), consistency checks, and the identified-model file that

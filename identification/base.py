@@ -1,4 +1,4 @@
-"""Base parameters by QR with column pivoting (Gautier 1990; algorithms.md §7).
+"""Base parameters by QR with column pivoting (Gautier 1990; docs/algorithms.md §7).
 
 On a stack W of regressors at random states, ``W P = Q R`` with column pivoting; the rank b is
 the number of |R_jj| > tol·|R_11|. With P = [P1 P2] and R = [[R1, R2], [0, ≈0]], the base

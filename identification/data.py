@@ -1,6 +1,6 @@
 """Identification data: logged or simulated joint samples, and their conditioning.
 
-Conditioning (algorithms.md §7): a zero-phase Butterworth low-pass (``butter`` + ``filtfilt``)
+Conditioning (docs/algorithms.md §7): a zero-phase Butterworth low-pass (``butter`` + ``filtfilt``)
 on θ (or on θ̇ when it was measured) and central differences for the missing θ̇, θ̈
 (:func:`condition`); the *same* filter on τ and on the regressor columns (parallel filtering),
 edge trimming and decimation happen in :func:`identification.estimation.identify`.

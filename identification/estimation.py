@@ -1,4 +1,4 @@
-"""Ordinary and weighted least squares of the base parameters (algorithms.md §7).
+"""Ordinary and weighted least squares of the base parameters (docs/algorithms.md §7).
 
 OLS: β̂ = argmin ‖W_b β − τ‖² over the stacked samples. WLS (Gautier): from the OLS residual,
 σ̂_i² = ‖τ_i − W_{b,i} β̂‖² / (K_i − b) per joint i; the rows of joint i are divided by σ̂_i and
@@ -45,8 +45,8 @@ class Estimate:
 def condition_number(W_b: np.ndarray) -> float:
     """Condition number of a stacked base regressor with columns scaled to unit 2-norm.
 
-    Column normalisation makes the number independent of the parameter units (algorithms.md
-    §6 pitfall); a zero column gives ``inf``.
+    Column normalisation makes the number independent of the parameter units
+    (docs/algorithms.md §7); a zero column gives ``inf``.
     """
     W = W_b.reshape(-1, W_b.shape[-1])
     norms = np.linalg.norm(W, axis=0)

@@ -1,4 +1,4 @@
-"""Optimal excitation: finite-Fourier-series trajectories minimising cond(W_b) (algorithms.md §6).
+"""Optimal excitation: Fourier-series trajectories minimising cond(W_b) (docs/algorithms.md §6).
 
 Each candidate is built from raw coefficients x ∈ [−1, 1]^(2·n·N) that are made feasible *by
 construction*: the rest-to-rest projection (Σ_l a_l = 0, Σ_l l·b_l = 0), the exact per-joint

@@ -1,4 +1,4 @@
-"""The PHANToM's 8 closed-form base combinations (phantom-model.md §4.3), read off a model.
+"""The PHANToM's 8 closed-form base combinations (docs/phantom-model.md §4.3), read off a model.
 
 M11 = A0 + A2 cos 2θ2 + A3 cos 2θ3 + K cos θ2 sin θ3,   M23 = −(K/2) sin(θ2 − θ3),
 M22, M33 constant,   g2 = kg2 cos θ2,   g3 = kg3 sin θ3.

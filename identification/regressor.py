@@ -1,4 +1,4 @@
-"""The joint-torque regressor in actuated coordinates: τ_θ = W(θ, θ̇, θ̈) π (algorithms.md §7).
+"""The joint-torque regressor in actuated coordinates: τ_θ = W(θ, θ̇, θ̈) π (docs/algorithms.md §7).
 
 Columns, in order:
 

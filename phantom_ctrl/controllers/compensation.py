@@ -1,6 +1,6 @@
 """The compensation stage: what the controller subtracts, τ = τ_ctrl − τ̂.
 
-Three choices (DESIGN §3 step 4): nothing, an observer's lumped estimate τ̂_dist (the paper's
+Three choices (docs/design.md §3 step 4): nothing, an observer's lumped estimate τ̂_dist (the paper's
 Condition 1), or a learned internal model NN(x, ẋ) ≈ τ_int (the paper's Condition 2).
 """
 

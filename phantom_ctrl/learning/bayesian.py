@@ -2,8 +2,8 @@
 
 The paper's fNN (Fig. 1, Table I, §II-D): 12 tanh ("symmetric sigmoid") hidden units, a linear
 output layer, mapminmax scaling of inputs and outputs to [-1, 1], Nguyen-Widrow initialisation
-and Bayesian-regularisation training (algorithms.md §4). ``direct_connection=True`` adds the
-direct input-to-output weights of ``cascadeforwardnet`` (algorithms.md §5).
+and Bayesian-regularisation training (docs/algorithms.md §4). ``direct_connection=True`` adds the
+direct input-to-output weights of ``cascadeforwardnet`` (docs/algorithms.md §5).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Cascade-forward network: MATLAB ``cascadeforwardnet(12, 'trainbr')`` (algorithms.md §5).
+"""Cascade-forward network: MATLAB ``cascadeforwardnet(12, 'trainbr')`` (docs/algorithms.md §5).
 
 The fNN of Fig. 1 plus direct input-to-output weights,
 ``y = W2 tanh(W1 x~ + b1) + W21 x~ + b2``: exactly ``n_out n_in`` more parameters (141 instead

@@ -56,7 +56,7 @@ def make_bayesian_fnn(
     """The paper's fNN: 12 tanh units, trainbr, mapminmax, random 0.8/0.2 division.
 
     With MATLAB R2012a+ trainbr the validation part is divided off but never used to stop
-    (algorithms.md §4), so training sees 80 % of the data; the other 20 % give
+    (docs/algorithms.md §4), so training sees 80 % of the data; the other 20 % give
     ``validation_score_``. All cores accumulate ``J^T J`` (``n_jobs=-1``).
 
     Args:

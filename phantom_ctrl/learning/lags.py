@@ -1,4 +1,4 @@
-"""Tapped delay lines: lagged regressors for NARX models (MATLAB ``preparets``, algorithms.md §5).
+"""Tapped delay lines: lagged regressors for NARX (MATLAB ``preparets``, docs/algorithms.md §5).
 
 For delays ``(1, 2)`` on both the exogenous input ``u`` and the fed-back output ``y`` the row
 for time ``t`` is ``[u(t-1), u(t-2), y(t-1), y(t-2)]`` with target ``y(t)``; the first

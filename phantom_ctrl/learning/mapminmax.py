@@ -2,7 +2,7 @@
 
 MATLAB scales every row of its (features x samples) matrices with
 ``y = (ymax - ymin) (x - xmin) / (xmax - xmin) + ymin`` and ``[ymin, ymax] = [-1, 1]``
-(algorithms.md §4). Here samples are rows and features are columns, so the map is column-wise.
+(docs/algorithms.md §4). Here samples are rows and features are columns, so the map is column-wise.
 A constant column (``xmax == xmin``) maps to 0 without a division, which is what
 ``removeconstantrows`` achieves by removing it; on the way back it returns the constant.
 """

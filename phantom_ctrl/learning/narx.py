@@ -1,4 +1,4 @@
-"""NARX network: MATLAB ``narxnet(1:2, 1:2, 12)`` trained open loop with trainbr (algorithms.md §5).
+"""NARX network: MATLAB ``narxnet(1:2, 1:2, 12)``, trained open loop (docs/algorithms.md §5).
 
     y(t) = W2 tanh(W_u [u(t-1); u(t-2)] + W_y [y(t-1); y(t-2)] + b1) + b2
 

@@ -1,7 +1,7 @@
 """One-hidden-layer tanh network: parameter layout, forward pass, Nguyen-Widrow init, Jacobian.
 
 The network works on mapminmax-scaled inputs ``x~`` and produces scaled outputs ``y~``
-(Fig. 1 of the paper; algorithms.md §4-5):
+(Fig. 1 of the paper; docs/algorithms.md §4-5):
 
     y~ = W2 tanh(W1 x~ + b1) + b2 [+ W21 x~]     (the bracket only for the cascade-forward net)
 

@@ -1,4 +1,4 @@
-"""MATLAB ``trainbr``: Levenberg-Marquardt with MacKay's evidence updates (algorithms.md §4).
+"""MATLAB ``trainbr``: Levenberg-Marquardt with MacKay's evidence updates (docs/algorithms.md §4).
 
 Minimises ``F = beta E_D + alpha E_W`` with ``E_D`` the sum of squared errors (all samples x
 outputs, ``N_e`` terms) and ``E_W`` the sum of squared weights and biases (``n`` terms).

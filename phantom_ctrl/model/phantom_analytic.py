@@ -9,7 +9,7 @@ Phantom's structure raises :class:`ModelError`. Every other method, batches belo
 ``min_batch`` (default 1: none) and all model variants (payload, perturbation) stay on
 Pinocchio.
 
-Closed form (reference/phantom-model.md §2, §4), θ = (θ1, θ2, θ3)::
+Closed form (docs/phantom-model.md §2, §4), θ = (θ1, θ2, θ3)::
 
     M11 = A0 + A2 cos 2θ2 + A3 cos 2θ3 + K cos θ2 sin θ3,  M22, M33 constant,
     M23 = −(K/2) sin(θ2 − θ3),  g2 = kg2 cos θ2,  g3 = kg3 sin θ3,

@@ -6,7 +6,7 @@ functions inside its 1 kHz loop, so both evaluate the same expressions.
 
 Parameters ``p`` (10,) are, in order, A0, A2, A3, K, M22, M33 [kg·m²], kg2, kg3 [N·m], l1,
 l2 [m] (:class:`~phantom_ctrl.model.phantom_analytic.PhantomParameters`). Closed form
-(reference/phantom-model.md §2, §4), θ = (θ1, θ2, θ3)::
+(docs/phantom-model.md §2, §4), θ = (θ1, θ2, θ3)::
 
     M11 = A0 + A2 cos 2θ2 + A3 cos 2θ3 + K cos θ2 sin θ3,  M22, M33 constant,
     M23 = −(K/2) sin(θ2 − θ3),  g2 = kg2 cos θ2,  g3 = kg3 sin θ3,
@@ -58,7 +58,7 @@ def dynamics(p, q, v, M, Cv, g):  # pragma: no cover - compiled
     M[0, 1] = M[0, 2] = M[1, 0] = M[2, 0] = 0.0
     M[1, 1], M[2, 2] = M22, M33
     M[1, 2] = M[2, 1] = -0.5 * K * s23
-    # C v from the Christoffel symbols of M (phantom-model.md §4.2), X2 = 8 A2, X3 = −8 A3
+    # C v from the Christoffel symbols of M (docs/phantom-model.md §4.2), X2 = 8 A2, X3 = −8 A3
     a = -(8 * A2 * math.sin(2 * t2) + 4 * K * math.sin(t2) * math.sin(t3)) / 8
     b = (4 * K * math.cos(t2) * math.cos(t3) - 8 * A3 * math.sin(2 * t3)) / 8
     h = 0.5 * K * c23

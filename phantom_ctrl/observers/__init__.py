@@ -1,4 +1,4 @@
-"""Disturbance observers: each estimates τ_dist of M̂ q̈ + Ŝ q̇ + ĝ = τ + τ_dist (DESIGN §2).
+"""Disturbance observers: each estimates τ_dist of M̂ q̈ + Ŝ q̇ + ĝ = τ + τ_dist (docs/design.md §2).
 
 Registered names: ``ndob`` (Eq. (7) of the paper), ``gmo``, ``eso``, ``eso_position``, ``dkf``,
 ``smo``.

@@ -1,6 +1,6 @@
 """The Observer protocol and the registry of observers by name.
 
-An observer estimates the lumped disturbance τ_dist of DESIGN §2,
+An observer estimates the lumped disturbance τ_dist of docs/design.md §2,
 M̂ q̈ + Ŝ q̇ + ĝ = τ + τ_dist, from the measured state, the torque that acted over the last
 control period (zero-order hold) and the *estimate* model's dynamics terms.
 """
@@ -32,7 +32,7 @@ class ObserverCfg(Strict):
 class Observer(Protocol):
     """Disturbance observer over a batch of B runs.
 
-    Protocol (DESIGN §4):
+    Protocol (docs/design.md §4):
         reset(state0, terms0): start from the state at t = 0; the estimate is then zero.
         update(state, tau_applied, terms, dt): advance one control period and return the τ_dist
             estimate, shape (B, n) [N·m]. ``tau_applied`` is the torque that acted over the

@@ -1,4 +1,4 @@
-"""Disturbance Kalman filter (DKF) with a random-walk disturbance (algorithms.md §3)."""
+"""Disturbance Kalman filter (DKF) with a random-walk disturbance (docs/algorithms.md §3)."""
 
 from __future__ import annotations
 

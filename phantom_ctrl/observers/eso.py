@@ -1,4 +1,4 @@
-"""Linear extended state observers (ESO), velocity- and position-based (algorithms.md §2)."""
+"""Linear extended state observers (ESO), velocity- and position-based (docs/algorithms.md §2)."""
 
 from __future__ import annotations
 

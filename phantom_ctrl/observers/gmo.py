@@ -1,4 +1,4 @@
-"""Generalized momentum observer (GMO) of De Luca and Mattone (algorithms.md §1)."""
+"""Generalized momentum observer (GMO) of De Luca and Mattone (docs/algorithms.md §1)."""
 
 from __future__ import annotations
 

@@ -45,7 +45,7 @@ DisturbanceCfg = DISTURBANCES.config_union()
 
 
 class SimConfig(_Strict):
-    """One simulation (one run or a batch) as DESIGN §5 describes it."""
+    """One simulation (one run or a batch) as docs/design.md §5 describes it."""
 
     robot: RobotCfg = Field(default_factory=RobotCfg)
     sim: SimCfg = Field(default_factory=SimCfg)

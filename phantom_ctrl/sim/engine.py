@@ -1,4 +1,4 @@
-"""The batched 1 kHz closed loop (DESIGN §3).
+"""The batched 1 kHz closed loop (docs/design.md §3).
 
 One control period, for B runs in lock step:
 1. dynamics terms of the true plant and of the estimate model at the measured state;

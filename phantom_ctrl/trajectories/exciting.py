@@ -1,4 +1,4 @@
-"""Random exciting trajectories: finite Fourier series in joint space (algorithms.md §6)."""
+"""Random exciting trajectories: finite Fourier series in joint space (docs/algorithms.md §6)."""
 
 from __future__ import annotations
 
@@ -70,7 +70,7 @@ def _rest_to_rest(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
 
 class ExcitingTrajectory:
-    """Finite Fourier series in joint space, one per run (algorithms.md §6, Swevers et al.).
+    """Finite Fourier series in joint space, one per run (docs/algorithms.md §6, Swevers et al.).
 
     For joint i of run r, with ω_f = 2π f_f and harmonics l = 1..N::
 
@@ -154,7 +154,7 @@ class ExcitingTrajectory:
             margin: Distance kept from the joint limits [rad].
             rng_or_seed: numpy Generator or integer seed (same seed, same bits).
             q_center: Centre q0, shape (n,) or (B, n) [rad]; default mid-range.
-            safety: Factor in (0, 1] applied to the scale (algorithms.md: 0.9).
+            safety: Factor in (0, 1] applied to the scale (0.9 in docs/algorithms.md §6).
 
         Returns:
             The trajectory, coefficients of shape (B, n, N).
@@ -228,7 +228,7 @@ class ExcitingTrajectory:
 
 
 class ExcitingCfg(Strict):
-    """Random finite Fourier series in joint space (algorithms.md §6), one per run.
+    """Random finite Fourier series in joint space (docs/algorithms.md §6), one per run.
 
     The series moves within ``half_range`` [rad] of ``q_center`` (default: the start pose),
     intersected with the joint limits; v_max [rad/s], a_max [rad/s²] bound its derivatives.

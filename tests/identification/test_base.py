@@ -5,7 +5,7 @@ from identification.base import random_states
 
 
 def test_phantom_has_the_eight_inertial_combinations_of_section_4_3(phantom_base, phantom_reg):
-    # phantom-model.md §4.3: A0, A2, A3, K, M22, M33, kg2, kg3 -> 8, plus 3 viscous + 3 Coulomb
+    # docs/phantom-model.md §4.3: A0, A2, A3, K, M22, M33, kg2, kg3 -> 8, plus 3 viscous + 3 Coulomb
     assert phantom_base.n_inertial == 8
     assert phantom_base.count == 8 + 2 * phantom_reg.nv
     assert phantom_base.K_b.shape == (phantom_base.count, phantom_reg.n_params)

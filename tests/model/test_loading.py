@@ -11,7 +11,7 @@ from phantom_ctrl.errors import FrameNotFound, ModelError
 from phantom_ctrl.model import load_phantom, load_robot
 from phantom_ctrl.model.loading import PHANTOM_URDF
 
-# Cavusoglu parameters, phantom-model.md §3 (typed in independently of the URDF).
+# Cavusoglu parameters, docs/phantom-model.md §3 (typed in independently of the URDF).
 MA, MC, MBE, MDF = 0.0202, 0.0249, 0.2359, 0.1906
 IA = (0.4864e-4, 0.001843e-4, 0.4864e-4)
 IC = (0.959e-4, 0.959e-4, 0.0051e-4)

@@ -52,7 +52,7 @@ def test_one_state_uses_the_closed_form_by_default(pair):
 
 def test_coefficients_follow_the_published_model(pair):
     p = pair[1].parameters
-    # reference/phantom-model.md §4.3 (Cavusoglu values), and the link lengths of §3
+    # docs/phantom-model.md §4.3 (Cavusoglu values), and the link lengths of §3
     assert p.A0 == pytest.approx(2.8328e-3, rel=1e-4)
     assert p.K == pytest.approx(9.1230e-4, rel=1e-4)
     assert p.kg3 == pytest.approx(-0.07376, rel=1e-3)

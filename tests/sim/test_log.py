@@ -1,4 +1,4 @@
-"""RunLog: read-only arrays, the DESIGN §5 column names, Parquet round trip."""
+"""RunLog: read-only arrays, the docs/design.md §5 column names, Parquet round trip."""
 
 from __future__ import annotations
 
