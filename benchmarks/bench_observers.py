@@ -26,7 +26,7 @@ def _terms(B: int, rng: np.random.Generator, M: np.ndarray) -> DynamicsTerms:
 
 
 def bench(name: str, B: int, constant_M: bool) -> float:
-    """Mean wall time of one update [µs] over REPS updates (fresh state arrays each step)."""
+    """Mean wall time of one update [µs] over REPS − 1 updates after a first, untimed one."""
     rng = np.random.default_rng(0)
     M = np.broadcast_to(1e-3 * np.eye(N), (B, N, N)).copy()
     obs = make_observer(name, N)
@@ -37,10 +37,11 @@ def bench(name: str, B: int, constant_M: bool) -> float:
         Mk = M if constant_M else M * (1.0 + 0.1 * np.sin(1e-3 * k))
         q = rng.normal(size=(B, N))
         inputs.append((State(k * DT, q, q), q * 1e-3, _terms(B, rng, Mk)))
+    obs.update(*inputs[0], DT)  # first call: loads (or compiles) the step, not timed
     t0 = time.perf_counter()
-    for state, tau, terms in inputs:
+    for state, tau, terms in inputs[1:]:
         obs.update(state, tau, terms, DT)
-    return (time.perf_counter() - t0) / REPS * 1e6
+    return (time.perf_counter() - t0) / (REPS - 1) * 1e6
 
 
 def main() -> None:

@@ -24,11 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
+from phantom_ctrl.resources import config_dir
 from phantom_ctrl.sim.build import build
 from phantom_ctrl.sim.config import parse_config, read_yaml
 
 HERE = Path(__file__).resolve().parent
-CONFIGS = HERE.parent / "configs"
+CONFIGS = config_dir()
 ROBOTS = {"phantom": "figure_eight.yaml", "ur5": "ur5_framework.yaml",
           "panda": "panda_framework.yaml"}
 
