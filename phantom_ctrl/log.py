@@ -14,13 +14,18 @@ import numpy as np
 
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
 
-__all__ = ["RunLog", "read_log", "JOINT_SIGNALS", "TASK_SIGNALS"]
+__all__ = ["RunLog", "read_log", "JOINT_SIGNALS", "TASK_SIGNALS", "SENSED_JOINT_SIGNALS",
+           "SENSED_TASK_SIGNALS"]
 
 #: Per-joint (i) and per-task-axis (j) signals, in the order they appear in the Parquet columns
 #: (then the per-joint estimates ``tau_hat_<observer>``, ``tau_nn``, ``tau_ext_hat``): the one
 #: list the engines, the recorder and the readers share.
 JOINT_SIGNALS = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist")
 TASK_SIGNALS = ("x", "xdot", "x_des", "F_ext", "F_contact")
+#: What a run with a ``sensors:`` section adds: the measured joint state and the task state
+#: computed from it (what the controller, observers and networks saw).
+SENSED_JOINT_SIGNALS = ("q_meas", "v_meas")
+SENSED_TASK_SIGNALS = ("x_meas", "xdot_meas")
 _META_KEY = b"phantom_ctrl"
 
 
@@ -58,6 +63,10 @@ class RunLog:
             return self.signals[name]
         except KeyError:
             raise KeyError(f"no signal {name!r}; available: {', '.join(self.signals)}") from None
+
+    def measured(self, name: str) -> np.ndarray:
+        """Signal ``name`` as the controller saw it: ``<name>_meas`` if the run had sensors."""
+        return self[f"{name}_meas"] if f"{name}_meas" in self.signals else self[name]
 
     def run(self, b: int) -> RunLog:
         """The log of run ``b`` alone (B = 1)."""

@@ -87,7 +87,7 @@ class Dataset:
             a = a[keep]
             return a.transpose(1, 0, 2).reshape(K * B, a.shape[2])
 
-        X = np.concatenate([flat(log["x"]), flat(log["xdot"])], axis=1)
+        X = np.concatenate([flat(log.measured("x")), flat(log.measured("xdot"))], axis=1)
         run = np.repeat(np.arange(B) + run_offset, K)
         t = np.tile(log.t[keep], B)
         meta = {"observer": observer, "source": log.metadata.get("config", {})}

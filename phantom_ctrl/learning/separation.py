@@ -97,7 +97,7 @@ def attach_separation(
     if tau_nn is None:
         if model is None:
             raise PhantomCtrlError("attach_separation needs a model or tau_nn")
-        X = np.concatenate([log["x"], log["xdot"]], axis=2).reshape(K * B, 6)
+        X = np.concatenate([log.measured("x"), log.measured("xdot")], axis=2).reshape(K * B, 6)
         tau_nn = np.asarray(model.predict(X), dtype=float)
     nn = np.asarray(tau_nn, dtype=float).reshape(K, B, n)
     signals = dict(log.signals, tau_nn=nn, tau_ext_hat=log[key] - nn)

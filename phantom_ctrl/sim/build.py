@@ -193,6 +193,7 @@ def build(
         residual_model=residual_model,
         nominal=nominal,
         settings=settings,
+        sensors=cfg.sensors,
         metadata=dict(metadata or {}),
     )
     _check_discretisations(sim, q0, v0)

@@ -43,7 +43,13 @@ import numpy as np
 
 from phantom_ctrl.controllers.pd_gravity import PDGravityController as PDGravity
 from phantom_ctrl.errors import ConfigError, DivergenceError
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.log import (
+    JOINT_SIGNALS,
+    SENSED_JOINT_SIGNALS,
+    SENSED_TASK_SIGNALS,
+    TASK_SIGNALS,
+    RunLog,
+)
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.sim.lowering import (
     RobotForms,
@@ -56,7 +62,7 @@ from phantom_ctrl.sim.lowering import (
     robot_forms,
     unsupported_reason,
 )
-from phantom_ctrl.sim.recorder import Recorder
+from phantom_ctrl.sensors import initial_sensor_state
 from phantom_ctrl.sim.reference import task_reference
 
 __all__ = ["run_compiled", "unsupported_reason", "CHUNK_PERIODS"]
@@ -164,7 +170,7 @@ def run_compiled(
 
 
 def _estimate(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray):
-    """EstimateArrays and the estimate's n = Ŝ q̇ + ĝ and M̂ at the initial states."""
+    """EstimateArrays and the estimate's n = Ŝ q̇ + ĝ and M̂ at the initial (measured) states."""
     est = sim.estimate
     true = sim.plant.terms(q, v)
     nominal = true if sim.nominal is None else sim.nominal.terms(q, v)
@@ -197,21 +203,28 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     K, (B, n) = s.n_periods, q.shape
     for d in sim.disturbances:
         d.reset(rng)
-    est, n0, M0 = _estimate(sim, forms, q, v)
+    sensors = sim.sensor_arrays()
+    qm, vm = initial_sensor_state(sensors, q, v)[:2] if sensors.on else (q, v)
+    est, n0, M0 = _estimate(sim, forms, qm, vm)
     obs, names = lower_observers(sim, M0, est.const)
     nn = lower_network(sim)
     if nn.log:
         names += ("tau_nn",) + (("tau_ext_hat",) if nn.sep >= 0 else ())
+    task_names = TASK_SIGNALS
+    if sensors.on:  # the kernel writes them last
+        names += SENSED_JOINT_SIGNALS
+        task_names += SENSED_TASK_SIGNALS
     ref = ReferenceArrays(*(_compact(a) for a in task_reference(
         sim.plant, sim.trajectory, np.arange(K) * s.dt, B)))
     forces = lower_disturbances(sim.disturbances, K, B, n, s)
-    state = _uniform(initial_state(q, v, n0, M0, _home(sim, q), obs, len(sim.observers)))
+    state = _uniform(initial_state(q, v, n0, M0, _home(sim, q), obs, len(sim.observers),
+                                   sensors))
     rows = -(-K // s.log_every)
-    jb = np.zeros((len(kernel.JOINT_SIGNALS) + len(names), rows, B, n))
-    tb = np.zeros((len(kernel.TASK_SIGNALS), rows, B, 3))
+    jb = np.zeros((len(JOINT_SIGNALS) + len(names), rows, B, n))
+    tb = np.zeros((len(task_names), rows, B, 3))
     status = np.zeros((B, 3), dtype=np.int64)
     parts = (_plant(sim, forms), forms.plant, forms.nominal, forms.estimate or forms.nominal, est,
-             _control(sim), obs, forces, nn, ref)
+             _control(sim), obs, forces, nn, sensors, ref)
     args = (*(_uniform(p) for p in parts), state, jb, tb, int(s.log_every), status)
     edges = np.linspace(0, B, min(s.threads or os.cpu_count() or 1, B) + 1).astype(int)
     blocks = list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
@@ -228,9 +241,9 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
             if progress is not None:
                 progress.update((k1 - k0) * s.dt)
     t = np.arange(rows) * s.log_every * s.dt
-    sig = dict(zip(kernel.JOINT_SIGNALS + names, jb, strict=True))
-    sig.update(zip(kernel.TASK_SIGNALS, tb, strict=True))
-    order = Recorder.JOINT + Recorder.TASK + names
+    sig = dict(zip(JOINT_SIGNALS + names, jb, strict=True))
+    sig.update(zip(task_names, tb, strict=True))
+    order = JOINT_SIGNALS + TASK_SIGNALS + names + task_names[len(TASK_SIGNALS):]
     return RunLog(t, {name: sig[name] for name in order}, dict(sim.metadata, engine="compiled"))
 
 

@@ -24,12 +24,13 @@ from phantom_ctrl.model.estimate import EstimateCfg, PerturbationCfg
 from phantom_ctrl.model.friction import FrictionCfg
 from phantom_ctrl.model.loading import RobotCfg
 from phantom_ctrl.observers.base import ObserverCfg
+from phantom_ctrl.sensors import SensorsCfg
 from phantom_ctrl.sim.settings import SimSettings
 from phantom_ctrl.trajectories.figure_eight import FigureEightCfg
 
 __all__ = ["SimConfig", "load_config", "parse_config", "apply_overrides", "RobotCfg", "SimCfg",
            "EstimateCfg", "PerturbationCfg", "FrictionCfg", "NullSpaceCfg", "ControllerCfg",
-           "ObserverCfg", "CompensationCfg"]
+           "ObserverCfg", "CompensationCfg", "SensorsCfg"]
 
 _Strict = Strict  # the base of every section
 
@@ -57,6 +58,7 @@ class SimConfig(_Strict):
     trajectory: TrajectoryCfg = Field(default_factory=lambda: FigureEightCfg(type="figure_eight"))
     disturbances: list[DisturbanceCfg] = Field(default_factory=list)
     residual_model: str | None = None
+    sensors: SensorsCfg | None = None
 
     def observer_list(self) -> list[ObserverCfg]:
         """The observers, names promoted to ObserverCfg."""

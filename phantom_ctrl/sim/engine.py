@@ -3,10 +3,14 @@
 One control period, for B runs in lock step:
 1. dynamics terms of the true plant and of the estimate model at the measured state;
 2. the reference of this instant (precomputed for the horizon, task space);
-3. observers updated with the torque that acted over the last period (ZOH, causal);
+3. observers updated with the torque commanded over the last period (ZOH, causal);
 4. controller → minus compensation → optional saturation;
-5. disturbances on the true state; 6. the plant integrated in substeps;
+5. disturbances on the true state; 6. the plant integrated in substeps under the applied
+   torque (the command, delayed and noisy with a ``sensors:`` section);
 7. a log row every ``log_every`` periods, with the ground truth τ_ext, τ_int, τ_dist.
+
+With sensors (:mod:`phantom_ctrl.sensors`) the measured state is quantised and its velocity
+differenced and filtered; without, it is the true state.
 """
 
 from __future__ import annotations
@@ -25,11 +29,12 @@ from phantom_ctrl.controllers.compensation import (
 )
 from phantom_ctrl.disturbances.base import Disturbance
 from phantom_ctrl.errors import ConfigError
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.log import SENSED_JOINT_SIGNALS, SENSED_TASK_SIGNALS, RunLog
 from phantom_ctrl.model.estimate import EstimateModel
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms, State, as_batch
 from phantom_ctrl.observers.base import Observer
+from phantom_ctrl.sensors import Sensors, SensorsCfg, sensor_arrays
 from phantom_ctrl.sim.plant import Plant, PlantStep
 from phantom_ctrl.sim.recorder import Recorder
 from phantom_ctrl.sim.reference import task_reference
@@ -58,6 +63,7 @@ class Simulation:
         nominal: The payload-free robot when ``plant`` carries a rigid payload: the estimate is
             built from it and the payload's effect counts as external. None = ``plant``.
         settings: Timing and integration settings.
+        sensors: Encoders, velocity estimate, actuation delay and noise; None = exact.
         metadata: Extra metadata stored in the log (config, version).
     """
 
@@ -73,7 +79,13 @@ class Simulation:
     separation_observer: str | None = None
     nominal: RobotModel | None = None
     settings: SimSettings = field(default_factory=SimSettings)
+    sensors: SensorsCfg | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
+
+    def sensor_arrays(self) -> Any:
+        """The sensors' compiled form (:func:`~phantom_ctrl.sensors.sensor_arrays`)."""
+        s = self.settings
+        return sensor_arrays(self.sensors, self.plant.nv, s.dt, s.seed)
 
     def run(
         self,
@@ -112,8 +124,14 @@ class Simulation:
         K, (B, n) = s.n_periods, q.shape
         ref = task_reference(self.plant, self.trajectory, np.arange(K) * s.dt, B)
         plant = Plant(self.plant, self.friction, self.disturbances, self.nominal, s)
-        true, nominal, est = self._reset(plant, q, v, rng)
-        rec = Recorder(-(-K // s.log_every), B, n, self._estimate_names())
+        arrays = self.sensor_arrays()
+        sensors = Sensors(arrays, s.dt) if arrays.on else None
+        state, true, nominal, est = self._reset(plant, q, v, rng, sensors)
+        names = self._estimate_names()
+        if sensors is not None:
+            names += SENSED_JOINT_SIGNALS
+        rec = Recorder(-(-K // s.log_every), B, n, names,
+                       SENSED_TASK_SIGNALS if sensors is not None else ())
         hats = {name: np.zeros((B, n)) for name in self.observers}
         tau = np.zeros((B, n))
         bar = _progress(progress, K * s.dt)
@@ -121,21 +139,25 @@ class Simulation:
             if bar is not None and k % 1000 == 0 and k:
                 bar.update(1000 * s.dt)
             t = k * s.dt
-            state = State(t, q, v)
             if k > 0:
                 true = plant.terms(q, v)
                 nominal = plant.nominal_terms(q, v, true)
-                est = self.estimate.terms(q, v, nominal)
+                state, est = self._estimate_at(plant, sensors, k, q, v, true, nominal)
+            if k > 0:
                 hats = {nm: o.update(state, tau, est, s.dt) for nm, o in self.observers.items()}
             r = TaskReference(ref[0][k], ref[1][k], ref[2][k])
             tau = self.controller.compute(state, r, est) - self.compensation.torque(est, hats)
             if s.saturate:
                 lim = self.plant.effort_limit
                 tau = np.clip(tau, -lim, lim)
+            applied = tau if sensors is None else sensors.actuate(k, tau)
             log_row = k % s.log_every == 0
-            q, v, step = plant.advance(t, q, v, true, tau, want_truth=log_row, nominal=nominal)
+            q_k, v_k = q, v
+            q, v, step = plant.advance(t, q, v, true, applied, want_truth=log_row,
+                                       nominal=nominal)
             if step is not None:  # a log row
-                self._record(rec, t, state, true, est, r, tau, step, hats)
+                self._record(rec, t, State(t, q_k, v_k), true, est, r, tau, applied, step, hats,
+                             state if sensors is not None else None)
             plant.check(q, v, t + s.dt)
         if bar is not None:
             bar.close()
@@ -152,18 +174,36 @@ class Simulation:
         return q, v
 
     def _reset(
-        self, plant: Plant, q: np.ndarray, v: np.ndarray, rng: np.random.Generator
-    ) -> tuple[DynamicsTerms, DynamicsTerms, DynamicsTerms]:
-        """Reset every component at t = 0; return the true, nominal and estimate terms there."""
+        self, plant: Plant, q: np.ndarray, v: np.ndarray, rng: np.random.Generator,
+        sensors: Sensors | None,
+    ) -> tuple[State, DynamicsTerms, DynamicsTerms, DynamicsTerms]:
+        """Reset every component at t = 0; return the measured state and the true, nominal
+        and estimate terms there (the controller and the observers start from the measured
+        state)."""
         for d in self.disturbances:
             d.reset(rng)
+        if sensors is not None:
+            sensors.reset(q, v)
         true = plant.terms(q, v)
         nominal = plant.nominal_terms(q, v, true)
-        est = self.estimate.terms(q, v, nominal)
-        self.controller.reset(State(0.0, q, v))
+        state, est = self._estimate_at(plant, sensors, 0, q, v, true, nominal)
+        self.controller.reset(state)
         for obs in self.observers.values():
-            obs.reset(State(0.0, q, v), est)
-        return true, nominal, est
+            obs.reset(state, est)
+        return state, true, nominal, est
+
+    def _estimate_at(
+        self, plant: Plant, sensors: Sensors | None, k: int, q: np.ndarray, v: np.ndarray,
+        true: DynamicsTerms, nominal: DynamicsTerms,
+    ) -> tuple[State, DynamicsTerms]:
+        """The measured state of period k and the estimate's terms there (without sensors,
+        the true state)."""
+        t = k * self.settings.dt
+        if sensors is None:
+            return State(t, q, v), self.estimate.terms(q, v, nominal)
+        qm, vm = sensors.measure(k, q, v)
+        measured = plant.terms(qm, vm)
+        return State(t, qm, vm), self.estimate.terms(qm, vm, plant.nominal_terms(qm, vm, measured))
 
     def _estimate_names(self) -> tuple[str, ...]:
         names = tuple(f"tau_hat_{nm}" for nm in self.observers)
@@ -182,13 +222,20 @@ class Simulation:
         est: DynamicsTerms,
         ref: TaskReference,
         tau: np.ndarray,
+        applied: np.ndarray,
         step: PlantStep,
         hats: Mapping[str, np.ndarray],
+        measured: State | None,
     ) -> None:
+        """One log row: the true state, and with sensors what the controller saw (``est``)."""
         nom = true if step.nominal is None else step.nominal
         M_err = np.einsum("bij,bj->bi", nom.M - est.M, step.qdd)
-        tau_int = step.tau_internal - (step.tau_fric + M_err + (nom.Cv - est.Cv) + (nom.g - est.g))
+        tau_int = (step.tau_internal + (applied - tau)
+                   - (step.tau_fric + M_err + (nom.Cv - est.Cv) + (nom.g - est.g)))
         extra = {f"tau_hat_{nm}": h for nm, h in hats.items()}
+        if measured is not None:
+            extra.update(q_meas=measured.q, v_meas=measured.v, x_meas=est.x,
+                         xdot_meas=est.xdot)
         if self.residual_model is not None:
             nn = predict_internal(self.residual_model, est)
             extra["tau_nn"] = nn

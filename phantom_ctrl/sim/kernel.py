@@ -36,6 +36,7 @@ from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.model.friction import stribeck_torque
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
+from phantom_ctrl.sensors import actuate_step, measure_step
 from phantom_ctrl.sim.kernel_observers import observe
 
 __all__ = ["run_periods", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK", "NON_FINITE",
@@ -44,8 +45,8 @@ __all__ = ["run_periods", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK", 
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 PHANTOM, RIGID_BODY = 0, 1
 _HAT = len(JOINT_SIGNALS)
-# Scratch reused by every period (no allocation in the loop): joint vectors v[0..23] (the
-# plant owns rows 12–23), task vectors t[0..12], n × n matrices m, a 3 × n matrix x3, the LU
+# Scratch reused by every period (no allocation in the loop): joint vectors v[0..28] (the
+# plant owns rows 12–23, the sensors 24–28), task vectors t[0..12], n × n matrices m, a 3 × n matrix x3, the LU
 # scratch lu (n, 2n + 1) and lu3 (3, 7), a 3 × 3 matrix s3, the observers' rows o and
 # matrices om, the network's features xi, scaled inputs xs and hidden units h. The rigid-body
 # scratch of the plant, the payload-free robot and the estimate's own robot is RobotWork.
@@ -153,12 +154,14 @@ def _payload_force(J, payload, F, ws):  # pragma: no cover - compiled
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def _log(jb, tb, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, Mh, hat, nn,
-         nn_out, Nom, rigid, ws):
+def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, F_ext, F_con,
+         Mh, hat, nn, nn_out, Nom, rigid, sensed, ws):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg].
 
     Δ is nominal − estimate; with a rigid payload the nominal robot is the payload-free one
     and the payload's torque −[(M − M_n) q̈ + (C v − C_n v) + (g − g_n)] counts as external.
+    With sensors the estimate is that of the measured state, the actuation error
+    τ_applied − τ_cmd is internal too, and the measured (q, v, x, ẋ) close the row.
     """
     M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
     Mn, Cvn, gn, Sh, gh = Nom
@@ -185,7 +188,8 @@ def _log(jb, tb, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_co
         dMq = 0.0
         for j in range(n):
             dMq += (Mn[i, j] - Mh[i, j]) * qdd[j]
-        tau_int = internal[i] - (fric[i] + dMq + (Cvn[i] - Sh[i]) + (gn[i] - gh[i]))
+        tau_int = (internal[i] + (tau_plant[i] - tau[i])
+                   - (fric[i] + dMq + (Cvn[i] - Sh[i]) + (gn[i] - gh[i])))
         jb[0, row, b, i], jb[1, row, b, i], jb[2, row, b, i] = q[i], v[i], tau[i]
         jb[3, row, b, i], jb[4, row, b, i] = tau_ext[i], tau_int
         jb[5, row, b, i] = tau_ext[i] + tau_int
@@ -198,12 +202,19 @@ def _log(jb, tb, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_co
     for i in range(3):
         tb[0, row, b, i], tb[1, row, b, i], tb[2, row, b, i] = x[i], xd[i], xr[i]
         tb[3, row, b, i], tb[4, row, b, i] = F_e[i], F_con[i]
+    on, qm, vm, xm, xdm = sensed
+    if on:  # the last two joint and task signals: what the controller saw
+        kj, kt = jb.shape[0] - 2, tb.shape[0] - 2
+        for i in range(n):
+            jb[kj, row, b, i], jb[kj + 1, row, b, i] = qm[i], vm[i]
+        for i in range(3):
+            tb[kt, row, b, i], tb[kt + 1, row, b, i] = xm[i], xdm[i]
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, logging, jb, tb, row, xr, hat, ws,
-             rw):
-    """Integrate one control period (semi-implicit Euler substeps); log at substep 0."""
+def _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb, row, xr,
+             hat, sensed, ws, rw):
+    """Integrate one control period under τ_plant (semi-implicit Euler); log at substep 0."""
     M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
     w, substeps = ws.v, pl.substeps
     n = q.shape[0]
@@ -216,11 +227,11 @@ def _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, logging, jb, tb, row, 
         _forces(fo, k * substeps + s, b, x, xd, J, ext, internal, F_ext, F_con, ws)
         stribeck_torque(pl.friction, v, fric)
         for i in range(n):
-            rhs[i] = (tau[i] + ext[i] + internal[i]) - Cv[i] - g[i] - fric[i]
+            rhs[i] = (tau_plant[i] + ext[i] + internal[i]) - Cv[i] - g[i] - fric[i]
         solve(M, rhs, qdd, ws.lu)
         if s == 0 and logging:
-            _log(jb, tb, row, b, q, v, T, tau, xr, qdd, fric, ext, internal, F_ext, F_con, Mh,
-                 hat, nn, w[3], Nom, pl.rigid, ws)
+            _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, F_ext,
+                 F_con, Mh, hat, nn, w[3], Nom, pl.rigid, sensed, ws)
         for i in range(n):
             v[i] = v[i] + h * qdd[i]
             q[i] = q[i] + h * v[i]
@@ -270,26 +281,46 @@ def _estimate(pl, es, rn, re, q, v, T, ws, rw):  # pragma: no cover - compiled
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _period(pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, k, b, log_every, T, tau,
-            ws, rw):  # pragma: no cover
-    """One control period of run b; returns the divergence code and joint."""
-    q, v, hats, tau_applied = st.q[b], st.v[b], st.hat[:, b], st.tau[b]
+def _period(pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, k, b, log_every, T, Tm,
+            tau, ws, rw):  # pragma: no cover
+    """One control period of run b; returns the divergence code and joint.
+
+    The plant's terms T are those of the true state; with sensors, the controller, the
+    observers, the estimate and the network work on Tm, the terms of the measured state.
+    """
+    q, v, hats, tau_cmd = st.q[b], st.v[b], st.hat[:, b], st.tau[b]
     n = q.shape[0]
+    w = ws.v
     robot_terms(rp, q, v, T, rw.plant, True)
-    Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(pl, es, rn, re, q, v, T, ws, rw)
+    logging = k % log_every == 0
+    if se.on:
+        qm, vm, Tc = w[24], w[25], Tm
+        measure_step(se.res, se.alpha, se.difference, k, pl.dt, q, v, st.sn_q[b], st.sn_v[b],
+                     qm, vm)
+        robot_terms(rp, qm, vm, Tm, rw.plant, True)
+    else:
+        qm, vm, Tc = q, v, T
+    Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(pl, es, rn, re, qm, vm, Tc, ws, rw)
     Nom = (Mn, Cvn, gn, Sh, gh)
+    if se.on:  # the ground truth needs the nominal robot at the true state
+        if pl.rigid:
+            if logging:
+                robot_terms(rn, q, v, (ws.m[3], w[26], w[27], T[3], T[4], T[5], T[6]),
+                            rw.nominal, False)
+            Nom = (ws.m[3], w[26], w[27], Sh, gh)
+        else:
+            Nom = (T[0], T[1], T[2], Sh, gh)
     if k > 0 and hats.shape[0] > 0:
-        n_new = ws.v[11]
+        n_new = w[11]
         for i in range(n):
             n_new[i] = Sh[i] + gh[i]
-        observe(ob, st, b, q, v, n_new, Ah, Mh, es.const, pl.dt, ws.o, ws.om)
-    logging = k % log_every == 0
-    learned, nn_out = nn.compensate, ws.v[3]
-    x, xd = T[3], T[6]
+        observe(ob, st, b, qm, vm, n_new, Ah, Mh, es.const, pl.dt, ws.o, ws.om)
+    learned, nn_out = nn.compensate, w[3]
+    x, xd = Tc[3], Tc[6]
     if learned or (logging and nn.log):
         _network(nn, x, xd, ws.xi, ws.xs, ws.h, nn_out)
     xr = _row(ref.x, k, b)
-    _control(ct, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), T, q, v,
+    _control(ct, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), Tc, qm, vm,
              st.home[b], tau, ws)
     comp, saturate, limit = ob.comp, ct.saturate, ct.limit
     for i in range(n):
@@ -301,9 +332,13 @@ def _period(pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, k, b, log_every
             tau[i] -= nn_out[i]
         if saturate:
             tau[i] = min(max(tau[i], -limit[i]), limit[i])
-        tau_applied[i] = tau[i]
-    _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, logging, jb, tb, k // log_every, xr,
-             hats, ws, rw)
+        tau_cmd[i] = tau[i]  # what the observers are given next period
+    tau_plant = tau
+    if se.on:
+        tau_plant = w[28]
+        actuate_step(se.sigma, se.delay, se.seed, b, k, tau, st.sn_buf[b], tau_plant)
+    _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb,
+             k // log_every, xr, hats, (se.on, qm, vm, Tc[3], Tc[6]), ws, rw)
     return _check(pl.lower, pl.upper, q, v)
 
 
@@ -311,14 +346,14 @@ def _period(pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, k, b, log_every
 def _workspace(nn, n):  # pragma: no cover - compiled
     e = np.empty
     n_in = nn.W1.shape[1]
-    return Workspace(e((24, n)), e((13, 3)), e((6, n, n)), e((3, n)), e((n, 2 * n + 1)),
+    return Workspace(e((29, n)), e((13, 3)), e((6, n, n)), e((3, n)), e((n, 2 * n + 1)),
                      e((3, 7)), e((3, 3)), e((12, n)), e((10, 2 * n, 2 * n + 1)), e(n_in), e(n_in),
                      e(nn.W1.shape[0]))
 
 
 @njit(cache=True, _nrt=False, nogil=True, **INTERNAL)
-def _runs(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, log_every,
-          status, T, tau, ws, rw):  # pragma: no cover - compiled
+def _runs(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, log_every,
+          status, T, Tm, tau, ws, rw):  # pragma: no cover - compiled
     """The period loop of :func:`run_periods` on preallocated scratch, without reference counts.
 
     Compiled with Numba's runtime (reference counting of arrays) switched off: nothing here
@@ -328,16 +363,16 @@ def _runs(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, l
         if status[b, 0] != OK:
             continue
         for k in range(k0, k1):
-            code, joint = _period(pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, k, b,
-                                  log_every, T, tau, ws, rw)
+            code, joint = _period(pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, k, b,
+                                  log_every, T, Tm, tau, ws, rw)
             if code != OK:
                 status[b, 0], status[b, 1], status[b, 2] = code, k, joint
                 break
 
 
 @njit(cache=True, nogil=True)
-def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, log_every,
-                status):
+def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb,
+                log_every, status):
     """Advance runs [b0, b1) through the periods [k0, k1); divergence codes into ``status``.
 
     Runs only touch their own rows of the state, log and status arrays, and the GIL is
@@ -346,8 +381,10 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb,
     n = st.q.shape[1]
     T = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
          np.empty(3), np.empty(3))
+    Tm = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
+          np.empty(3), np.empty(3))
     tau = np.empty(n)
     ws = _workspace(nn, n)
     rw = RobotWork(workspace(rp.rb), workspace(rn.rb), workspace(re.rb))
-    _runs(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, ref, st, jb, tb, log_every, status,
-          T, tau, ws, rw)
+    _runs(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, log_every,
+          status, T, Tm, tau, ws, rw)

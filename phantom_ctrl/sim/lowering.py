@@ -34,6 +34,7 @@ from phantom_ctrl.learning.features import FEATURES, FeatureRegressor
 from phantom_ctrl.model import rbd_kernels
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.observers.base import COMPILED, compiled_classes, compiled_form
+from phantom_ctrl.sensors import initial_sensor_state, sensor_arrays
 
 __all__ = ["unsupported_reason", "robot_forms", "robot_arrays", "lower_observers",
            "lower_disturbances", "lower_network", "initial_state", "RobotForms", "RobotArrays",
@@ -44,12 +45,14 @@ RobotArrays = namedtuple("RobotArrays", "kind p rb")
 # slot[kind] = row of the observer's estimate in ``hat`` (−1: absent); comp = row compensated;
 # then the parameters each compiled observer class declares (``compiled_absent``), and the
 # run state: q, v, the torque and n = Ŝq̇ + ĝ of the last period, M̂⁻¹, the estimates, the
-# null-space posture target, then each observer class's ``compiled_state``
+# null-space posture target, the sensors' state (last measured angles, velocity filter,
+# command buffer; :mod:`phantom_ctrl.sensors`), then each observer class's ``compiled_state``
 _OBSERVER_CLASSES = compiled_classes()
 ObserverSet = namedtuple("ObserverSet", ("slot", "comp") + tuple(
     key for cls in _OBSERVER_CLASSES for key in cls.compiled_absent(1)))
 _STATE0 = (np.zeros((1, 1)), np.zeros((1, 1)), np.ones((1, 1, 1)))
-RunState = namedtuple("RunState", ("q", "v", "tau", "n", "A", "hat", "home") + tuple(
+RunState = namedtuple("RunState", ("q", "v", "tau", "n", "A", "hat", "home", "sn_q", "sn_v",
+                                   "sn_buf") + tuple(
     key for cls in _OBSERVER_CLASSES
     for key in cls.compiled_state(*_STATE0, cls.compiled_absent(1))))
 # a learned τ_int model on [x, ẋ]: used as compensation and/or logged (tau_nn, and
@@ -256,9 +259,11 @@ def lower_observers(
 
 def initial_state(
     q: np.ndarray, v: np.ndarray, n0: np.ndarray, M0: np.ndarray, home: np.ndarray, ob: Any,
-    n_obs: int
+    n_obs: int, sensors: Any = None
 ) -> Any:
     """Run state at t = 0 as each observer's ``reset`` sets it (every estimate zero).
+
+    The observers start from the measured state (q, v unchanged without sensors).
 
     Args:
         q: Initial positions (B, n) [rad].
@@ -268,13 +273,20 @@ def initial_state(
         home: The null-space posture target of every run (B, n) [rad].
         ob: The ObserverSet.
         n_obs: Number of observers.
+        sensors: The SensorArrays (None or ``on`` False: exact sensing).
     """
     B, n = q.shape
     params = ob._asdict()
+    if sensors is None:
+        sensors = sensor_arrays(None, n, 1.0, 0)
+    qm, vm, buffer = initial_sensor_state(sensors, q, v)
+    if not sensors.on:
+        qm, vm = q, v
     state = dict(q=q.copy(), v=v.copy(), tau=np.zeros_like(q), n=n0.copy(),
-                 A=np.linalg.inv(M0), hat=np.zeros((n_obs, B, n)), home=home.copy())
+                 A=np.linalg.inv(M0), hat=np.zeros((n_obs, B, n)), home=home.copy(),
+                 sn_q=qm.copy(), sn_v=vm.copy(), sn_buf=buffer)
     for cls in _OBSERVER_CLASSES:
-        state.update(cls.compiled_state(q, v, M0, params))
+        state.update(cls.compiled_state(qm, vm, M0, params))
     return RunState(**state)
 
 

@@ -19,12 +19,14 @@ class Recorder:
         B: Number of runs.
         n: Number of joints.
         estimates: Names of the extra per-joint estimate signals (``tau_hat_ndob``, ...).
+        task_extra: Names of extra task-space signals (``x_meas``, ...).
     """
 
     JOINT = JOINT_SIGNALS
     TASK = TASK_SIGNALS
 
-    def __init__(self, n_rows: int, B: int, n: int, estimates: tuple[str, ...] = ()):
+    def __init__(self, n_rows: int, B: int, n: int, estimates: tuple[str, ...] = (),
+                 task_extra: tuple[str, ...] = ()):
         self.t = np.zeros(n_rows)
         self.buf: dict[str, np.ndarray] = {}
         for name in self.JOINT:
@@ -33,6 +35,8 @@ class Recorder:
             self.buf[name] = np.zeros((n_rows, B, 3))
         for name in estimates:
             self.buf[name] = np.zeros((n_rows, B, n))
+        for name in task_extra:
+            self.buf[name] = np.zeros((n_rows, B, 3))
         self.row = 0
 
     def record(self, t: float, **signals: np.ndarray) -> None:

@@ -1,0 +1,208 @@
+"""Realistic sensing and actuation: what a controller on a real robot sees and commands.
+
+The ``sensors:`` config section. Without it the controller, the observers and the learned
+model see the exact joint state and the plant receives exactly the commanded torque. With it,
+every period (docs/design.md, "sensing"):
+
+* **encoders** quantise each joint angle to its resolution Δ [rad per count],
+  q_m = Δ · round(q / Δ);
+* **velocity** is the backward difference of the quantised angles, (q_m,k − q_m,k−1) / dt,
+  through a first-order low-pass filter of cutoff f_c [Hz] (discretised exactly,
+  α = 1 − exp(−2π f_c dt)); at t = 0 it is the initial velocity;
+* **actuation** applies the torque commanded ``delay`` periods earlier (zero before the
+  first command reaches the motor) plus white Gaussian noise of standard deviation σ [N·m]
+  per joint. The observers are given the commanded torque, as on a real robot, so delay and
+  noise are part of the internal disturbance they estimate (the simulator's ground truth
+  ``tau_int`` includes τ_applied − τ_cmd).
+
+The noise is a counter-based generator (splitmix64 of seed, run, period, joint, then
+Box–Muller): deterministic, identical on both engines and for any chunking or threading of a
+batch, and without memory for the horizon. The steps are compiled and shared by the NumPy
+engine's :class:`Sensors` and the compiled loop.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+from typing import Literal
+
+import numpy as np
+from numba import njit
+from pydantic import Field, field_validator
+
+from phantom_ctrl.components import Gain, Strict
+from phantom_ctrl.errors import ConfigError
+
+__all__ = ["SensorsCfg", "Sensors", "SensorArrays", "measure_step", "actuate_step",
+           "gaussian", "sensor_arrays", "initial_sensor_state"]
+
+# res: encoder resolution per joint [rad] (0: exact); alpha: the filter's coefficient (1: no
+# filter); difference: velocity from the angles (else the exact velocity); sigma: torque noise
+# per joint [N·m]; delay [periods]; seed
+SensorArrays = namedtuple("SensorArrays", "on res alpha difference sigma delay seed")
+
+
+class SensorsCfg(Strict):
+    """The ``sensors:`` section: encoder, velocity estimate, actuation delay and torque noise.
+
+    Attributes:
+        encoder_resolution: Joint angle quantum [rad per count], one value or one per joint;
+            0 = exact angles.
+        velocity: ``difference`` (from the quantised angles, then the filter) or ``exact``.
+        velocity_cutoff: Cutoff of the first-order velocity filter [Hz]; null = unfiltered.
+        torque_noise: Standard deviation of the applied torque's noise [N·m], one value or
+            one per joint.
+        delay: Periods between a torque command and its application (0 = same period).
+        seed: Seed of the torque noise; null = the run's ``sim.seed``.
+    """
+
+    encoder_resolution: Gain = 0.0
+    velocity: Literal["difference", "exact"] = "difference"
+    velocity_cutoff: float | None = Field(None, gt=0)
+    torque_noise: Gain = 0.0
+    delay: int = Field(0, ge=0, le=1000)
+    seed: int | None = Field(None, ge=0)
+
+    @field_validator("encoder_resolution", "torque_noise")
+    @classmethod
+    def _non_negative(cls, value: Gain) -> Gain:
+        values = value if isinstance(value, list) else [value]
+        if not values or any(not math.isfinite(x) or x < 0 for x in values):
+            raise ValueError("must be finite and ≥ 0 (one value or one per joint)")
+        return value
+
+
+def _per_joint(value: Gain, n: int, key: str) -> np.ndarray:
+    a = np.asarray(value, dtype=float)
+    if a.ndim == 0:
+        return np.full(n, float(a))
+    if a.shape != (n,):
+        raise ConfigError(f"sensors.{key}: expected one value or {n} (one per joint), "
+                          f"got {a.shape[0]}")
+    return a.copy()
+
+
+def sensor_arrays(cfg: SensorsCfg | None, n: int, dt: float, seed: int) -> SensorArrays:
+    """The compiled form of ``cfg`` for n joints at period dt [s] (``on`` False without it)."""
+    if cfg is None:
+        return SensorArrays(False, np.zeros(n), 1.0, False, np.zeros(n), 0, 0)
+    cutoff = cfg.velocity_cutoff
+    if cutoff is not None and cutoff >= 0.5 / dt:
+        raise ConfigError(f"sensors.velocity_cutoff: {cutoff:g} Hz is not below the Nyquist "
+                          f"frequency {0.5 / dt:g} Hz of the control period")
+    alpha = 1.0 if cutoff is None else 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
+    return SensorArrays(True, _per_joint(cfg.encoder_resolution, n, "encoder_resolution"),
+                        alpha, cfg.velocity == "difference",
+                        _per_joint(cfg.torque_noise, n, "torque_noise"), int(cfg.delay),
+                        int(seed if cfg.seed is None else cfg.seed))
+
+
+@njit(cache=True)
+def measure_step(res, alpha, difference, k, dt, q, v, q_prev, v_filt, qm, vm):  # pragma: no cover
+    """Measured angles qm and velocities vm [rad, rad/s] of one run at period k.
+
+    ``q_prev`` (the last measured angles) and ``v_filt`` (the filter's state) are the
+    sensor's state, updated in place; initialise them with the quantised q0 and with v0.
+    """
+    n = q.shape[0]
+    for i in range(n):
+        r = res[i]
+        qm[i] = q[i] if r <= 0.0 else r * math.floor(q[i] / r + 0.5)
+    for i in range(n):
+        if not difference:
+            vm[i] = v[i]
+            continue
+        if k > 0:
+            raw = (qm[i] - q_prev[i]) / dt
+            v_filt[i] = v_filt[i] + alpha * (raw - v_filt[i])
+        vm[i] = v_filt[i]
+        q_prev[i] = qm[i]
+
+
+@njit(cache=True, inline="always")
+def _mix(z):  # pragma: no cover - compiled
+    """The splitmix64 finaliser (a bijective 64-bit hash)."""
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@njit(cache=True)
+def gaussian(seed, run, k, i):  # pragma: no cover - compiled
+    """A standard normal sample, a pure function of (seed, run, period k, joint i)."""
+    golden = np.uint64(0x9E3779B97F4A7C15)
+    z = _mix(np.uint64(seed) * golden + np.uint64(run))
+    z = _mix(z + np.uint64(k) * golden)
+    z1 = _mix(z + np.uint64(2 * i + 1))
+    z2 = _mix(z + np.uint64(2 * i + 2))
+    u1 = (float(z1 >> np.uint64(11)) + 1.0) * 2.0 ** -53  # (0, 1]
+    u2 = float(z2 >> np.uint64(11)) * 2.0 ** -53
+    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+
+
+@njit(cache=True)
+def actuate_step(sigma, delay, seed, run, k, tau_cmd, buffer, out):  # pragma: no cover
+    """The torque the plant receives at period k [N·m]: delayed command plus noise.
+
+    ``buffer`` (delay + 1, n) holds the last commands (the actuator's state, zero at start).
+    """
+    slots = buffer.shape[0]
+    n = tau_cmd.shape[0]
+    slot = k % slots
+    for i in range(n):
+        buffer[slot, i] = tau_cmd[i]
+    src = (k - delay) % slots
+    for i in range(n):
+        applied = buffer[src, i] if k >= delay else 0.0
+        if sigma[i] > 0.0:
+            applied += sigma[i] * gaussian(seed, run, k, i)
+        out[i] = applied
+
+
+def initial_sensor_state(arrays: SensorArrays, q0: np.ndarray, v0: np.ndarray):
+    """(q_prev, v_filt, buffer) of B runs at t = 0: quantised q0, v0, no command yet."""
+    res = arrays.res
+    qm = np.where(res > 0, res * np.floor(q0 / np.where(res > 0, res, 1.0) + 0.5), q0)
+    buffer = np.zeros((q0.shape[0], arrays.delay + 1, q0.shape[1]))
+    return qm.astype(float), np.array(v0, dtype=float), buffer
+
+
+class Sensors:
+    """The sensing and actuation of B runs for the NumPy engine (the compiled steps above).
+
+    Args:
+        arrays: The compiled form (:func:`sensor_arrays`).
+        dt: Control period [s].
+    """
+
+    def __init__(self, arrays: SensorArrays, dt: float):
+        self.arrays = arrays
+        self.dt = float(dt)
+        self._state: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def reset(self, q0: np.ndarray, v0: np.ndarray) -> None:
+        """Start B runs at (q0, v0) (B, n)."""
+        self._state = initial_sensor_state(self.arrays, q0, v0)
+
+    def measure(self, k: int, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Measured (q, v) (B, n) at period k [rad, rad/s]."""
+        if self._state is None:
+            raise RuntimeError("Sensors.measure before reset")
+        a, (q_prev, v_filt, _) = self.arrays, self._state
+        qm, vm = np.empty_like(q), np.empty_like(v)
+        for b in range(q.shape[0]):
+            measure_step(a.res, a.alpha, a.difference, k, self.dt, q[b], v[b], q_prev[b],
+                         v_filt[b], qm[b], vm[b])
+        return qm, vm
+
+    def actuate(self, k: int, tau_cmd: np.ndarray) -> np.ndarray:
+        """The torque (B, n) [N·m] the plant receives at period k."""
+        if self._state is None:
+            raise RuntimeError("Sensors.actuate before reset")
+        a, buffer = self.arrays, self._state[2]
+        out = np.empty_like(tau_cmd)
+        for b in range(tau_cmd.shape[0]):
+            actuate_step(a.sigma, a.delay, a.seed, b, k, np.ascontiguousarray(tau_cmd[b]),
+                         buffer[b], out[b])
+        return out
