@@ -51,6 +51,7 @@ from phantom_ctrl.log import (
     RunLog,
 )
 from phantom_ctrl.model.friction import StribeckFriction
+from phantom_ctrl.sensors import initial_sensor_state
 from phantom_ctrl.sim.lowering import (
     RobotForms,
     RunState,
@@ -62,7 +63,6 @@ from phantom_ctrl.sim.lowering import (
     robot_forms,
     unsupported_reason,
 )
-from phantom_ctrl.sensors import initial_sensor_state
 from phantom_ctrl.sim.reference import task_reference
 
 __all__ = ["run_compiled", "unsupported_reason", "CHUNK_PERIODS"]

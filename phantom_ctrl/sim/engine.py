@@ -177,9 +177,10 @@ class Simulation:
         self, plant: Plant, q: np.ndarray, v: np.ndarray, rng: np.random.Generator,
         sensors: Sensors | None,
     ) -> tuple[State, DynamicsTerms, DynamicsTerms, DynamicsTerms]:
-        """Reset every component at t = 0; return the measured state and the true, nominal
-        and estimate terms there (the controller and the observers start from the measured
-        state)."""
+        """Reset every component at t = 0; the measured state, true, nominal, estimate terms.
+
+        The controller and the observers start from the measured state.
+        """
         for d in self.disturbances:
             d.reset(rng)
         if sensors is not None:
@@ -196,8 +197,10 @@ class Simulation:
         self, plant: Plant, sensors: Sensors | None, k: int, q: np.ndarray, v: np.ndarray,
         true: DynamicsTerms, nominal: DynamicsTerms,
     ) -> tuple[State, DynamicsTerms]:
-        """The measured state of period k and the estimate's terms there (without sensors,
-        the true state)."""
+        """The measured state of period k and the estimate's terms there.
+
+        Without sensors the measured state is the true state.
+        """
         t = k * self.settings.dt
         if sensors is None:
             return State(t, q, v), self.estimate.terms(q, v, nominal)
