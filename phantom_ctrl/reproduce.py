@@ -36,6 +36,9 @@ CLAIMS = {
              "acceptable.",
     "fig7": "With NDOB compensation the contact force is extremely large; with the fNN the robot "
             "stays compliant with a much smaller contact force.",
+    "sensing": "(not in the paper, whose future work is physical experiments) The separation "
+               "from quantised encoders, differenced and filtered velocity, a one-period "
+               "actuation delay and torque noise, as on the PHANToM.",
 }
 
 
@@ -148,6 +151,18 @@ def _hri(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
     return hri.report_section(r)
 
 
+def _sensing(tmp: Path, quick: bool, progress: bool) -> str:
+    from phantom_ctrl.experiments import sensing
+
+    # quick: ideal, realistic and all terms coarser only (3 framework runs instead of 7)
+    _, base, params = load_experiment("sensing", quick, {"single_terms": False} if quick
+                                      else None)
+    r = sensing.run(params, base, progress)
+    sensing.write(r, _sub(tmp, "sensing"))
+    return _section("Realistic sensing", CLAIMS["sensing"], sensing.metrics_table(r),
+                    ["sensing/sensing.png"], _cmd("sensing"))
+
+
 def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
     """Run every figure experiment into ``out`` and write ``out/REPORT.md``."""
     from phantom_ctrl.sim.output import atomic_output
@@ -160,6 +175,7 @@ def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
         sections.append(_fig56(tmp, quick, progress, shared))
         sections.append(_fig7(tmp, quick, shared))
         sections.append(_hri(tmp, quick, progress, shared))
+        sections.append(_sensing(tmp, quick, progress))
         head = (f"# phantom_ctrl: reproduction report\n\nMode: {'quick' if quick else 'full'}; "
                 f"wall time {time.perf_counter() - t0:.0f} s.\n\n")
         (tmp / "REPORT.md").write_text(head + "\n".join(sections))

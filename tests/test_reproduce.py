@@ -12,7 +12,7 @@ def test_quick_reproduction_writes_every_figure_and_table(tmp_path):
     assert main(["--quick", "--quiet", "--out", str(out)]) == 0
     report = (out / "REPORT.md").read_text()
     for heading in ("Fig. 3", "Framework", "Fig. 4", "Learning curve", "Figs. 5 and 6",
-                    "Fig. 7", "set-point"):
+                    "Fig. 7", "set-point", "Realistic sensing"):
         assert heading in report, heading
     for header in ("rise time 10–90 % [ms]", "NRMSE NN [%]", "NRMSE j1 [%]",
                    "mean NRMSE", "model error", "peak contact force [N]",
@@ -22,5 +22,6 @@ def test_quick_reproduction_writes_every_figure_and_table(tmp_path):
     for png in ("fig3/fig3_observers.png", "fig4/fig4_networks.png",
                 "fig5_fig6/fig5_model_error_figure_eight.png",
                 "fig5_fig6/fig6_model_error_exciting.png", "fig7/fig7_virtual_fixture.png",
-                "learning_curve/learning_curve.png", "framework/separation.png"):
+                "learning_curve/learning_curve.png", "framework/separation.png",
+                "sensing/sensing.png"):
         assert (out / png).stat().st_size > 10_000, png
