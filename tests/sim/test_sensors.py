@@ -34,7 +34,7 @@ def test_encoder_quantises_to_whole_counts_within_half_a_count():
 
 
 def test_velocity_filter_is_first_order_with_the_configured_cutoff():
-    """A velocity step (a ramp in q from k = 1) reaches 1 − e⁻¹ of its value after τ = 1/(2π f_c)."""
+    """A velocity step (a ramp in q from k = 1) reaches 1 − 1/e after τ = 1/(2π f_c)."""
     fc = 20.0
     a = sensor_arrays(SensorsCfg(velocity_cutoff=fc), 1, DT, 0)
     q_prev, v_filt = np.zeros(1), np.zeros(1)
