@@ -1,0 +1,274 @@
+"""The estimator online: observer + learned model + task-space mapping for your own 1 kHz loop.
+
+A real robot's control loop reads the joint angles, computes and sends a torque, every
+period. :class:`Estimator` turns that stream into the external torque and force the paper
+separates (docs/algorithms.md, "separation")::
+
+    est = Estimator.from_config("configs/framework.yaml", model="out/framework/model.joblib")
+    for each period k:
+        q = robot.read()                     # [rad]
+        tau = my_controller(q)               # [N·m]
+        robot.write(tau)
+        e = est.update(t, q, tau)            # e.tau_ext [N·m], e.F_ext [N]
+
+Per call: the velocity (given, or the backward difference of the angles through a
+first-order filter), the estimate model's terms at (q, v), the observer's update with the
+torque of the previous call (the same compiled step as the simulator's loop, so a log
+replayed through it reproduces the simulator's online estimate), the network NN(x, ẋ),
+τ̂_ext = τ̂_observer − NN and the end-effector force F̂_ext [N] with Jᵀ F̂ = τ̂_ext, damped
+least squares (J Jᵀ + λ² I) F̂ = J τ̂_ext. All of it is one compiled call on arrays prepared
+when the estimator is built.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numba import njit, typeof
+from numba.experimental import jitclass
+
+from phantom_ctrl.errors import ConfigError, ShapeError
+from phantom_ctrl.linalg import gram, matvec, solve
+from phantom_ctrl.sensors import SensorsCfg, measure_step, sensor_arrays
+from phantom_ctrl.sim.kernel import _estimate, _network, _workspace, observe, robot_terms
+
+__all__ = ["Estimator", "Estimate", "ESTIMATOR_KEYS"]
+
+#: The config sections the estimator reads (a sim or framework ``base`` config, or a learn
+#: config; other sections are ignored).
+ESTIMATOR_KEYS = ("robot", "estimate", "observers", "sim", "sensors")
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """One period's estimate.
+
+    Attributes:
+        t: Time of the sample [s].
+        tau_observer: The observer's lumped disturbance τ̂ (internal + external) [N·m].
+        tau_nn: The learned internal disturbance NN(x, ẋ) [N·m] (zeros without a model).
+        tau_ext: The separated external torque τ̂_observer − NN [N·m].
+        F_ext: The external end-effector force [N] (task frame) with Jᵀ F = τ_ext.
+        v: The joint velocity used [rad/s] (given, or estimated from the angles).
+    """
+
+    t: float
+    tau_observer: np.ndarray
+    tau_nn: np.ndarray
+    tau_ext: np.ndarray
+    F_ext: np.ndarray
+    v: np.ndarray
+
+
+@njit(cache=True)
+def _force(J, tau, lam2, F, A3, w3, lu3):  # pragma: no cover - compiled
+    """F [N] with (J Jᵀ + λ² I) F = J τ: the damped least-squares Jᵀ F = τ."""
+    gram(J, J, lam2, A3)
+    matvec(J, tau, w3)
+    solve(A3, w3, F, lu3)
+
+
+_CLASSES: dict[tuple, Any] = {}  # one jitclass (and one compilation of _step) per field types
+
+
+def _bundle_class(fields: dict[str, Any]) -> Any:
+    """A jitclass holding the estimator's arrays: one object to pass per call (cheap to unbox)."""
+    spec = [(name, typeof(value)) for name, value in fields.items()]
+    key = tuple(spec)
+    if key in _CLASSES:
+        return _CLASSES[key]
+    names = list(fields)
+    src = "def __init__(self, {0}):\n{1}".format(
+        ", ".join(names), "".join(f"    self.{n} = {n}\n" for n in names))
+    namespace: dict[str, Any] = {}
+    exec(src, namespace)  # noqa: S102 - a constructor for the fields above, no user input
+    cls = type("EstimatorArrays", (), {"__init__": namespace["__init__"]})
+    _CLASSES[key] = jitclass(spec)(cls)
+    return _CLASSES[key]
+
+
+@njit
+def _step(e, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compiled
+    """One period: velocity, terms, observer (with the previous torque), NN, separation, force.
+
+    ``out`` rows: τ̂_observer, NN, τ̂_ext, v, and F̂ (first three entries of row 4).
+    """
+    st, ws, T = e.st, e.ws, e.T
+    q, v = st.q[0], st.v[0]
+    n = q.shape[0]
+    for i in range(n):
+        q[i] = q_in[i]
+    if have_v:
+        for i in range(n):
+            v[i] = v_in[i]
+    else:
+        se = e.se
+        measure_step(se.res, se.alpha, True, k, e.dt, q, v, st.sn_q[0], st.sn_v[0], ws.v[24],
+                     v)
+    robot_terms(e.rp, q, v, T, e.rw.plant, True)
+    Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(e.pl, e.es, e.rn, e.re, q, v, T, ws, e.rw)
+    hat = st.hat[:, 0]
+    if k > 0 and hat.shape[0] > 0:
+        n_new = ws.v[11]
+        for i in range(n):
+            n_new[i] = Sh[i] + gh[i]
+        observe(e.ob, st, 0, q, v, n_new, Ah, Mh, e.es.const, e.dt, ws.o, ws.om)
+    elif k == 0:  # the observers' state starts here (their reset at the first sample)
+        for i in range(n):
+            st.n[0, i] = Sh[i] + gh[i]
+            for j in range(n):
+                st.A[0, i, j] = Ah[i, j]
+    nn = e.nn
+    tau_nn = out[1]
+    if nn.log:
+        _network(nn, T[3], T[6], ws.xi, ws.xs, ws.h, tau_nn)
+    else:
+        for i in range(n):
+            tau_nn[i] = 0.0
+    sep = e.sep
+    for i in range(n):
+        out[0, i] = hat[sep, i] if sep >= 0 else 0.0
+        out[2, i] = out[0, i] - tau_nn[i]
+        out[3, i] = v[i]
+        st.tau[0, i] = tau_cmd[i]  # what the observers are given next period
+    _force(T[4], out[2], e.lam2, ws.t[10], ws.s3, ws.t[11], ws.lu3)
+    for j in range(3):
+        out[4, j] = ws.t[10][j]
+
+
+class Estimator:
+    """External torque and force from joint angles and commanded torques, online.
+
+    Build it with :meth:`from_config`; call :meth:`update` once per control period.
+
+    Args:
+        simulation: A built :class:`~phantom_ctrl.sim.engine.Simulation` whose robot,
+            estimate model and observers the estimator uses (its first observer is
+            separated), and whose ``residual_model`` is the learned model (or None).
+        velocity_cutoff: Cutoff [Hz] of the filter on the differenced angles when
+            :meth:`update` is not given velocities; None = unfiltered.
+        singular_damping: λ of the damped least-squares force mapping [m].
+
+    Raises:
+        ConfigError: If a component has no compiled form, or the settings are invalid.
+    """
+
+    def __init__(self, simulation: Any, velocity_cutoff: float | None = 50.0,
+                 singular_damping: float = 1e-3):
+        from phantom_ctrl.sim import compiled, lowering
+
+        sim = simulation
+        if not sim.observers:
+            raise ConfigError("observers: the estimator needs an observer")
+        forms = lowering.robot_forms(sim, strict=True)
+        reason = lowering.unsupported_reason(sim, forms, strict=True)
+        if forms is None or reason is not None:
+            raise ConfigError(f"the estimator cannot compile this model: {reason}")
+        self.simulation, self.n, self.dt = sim, sim.plant.nv, float(sim.settings.dt)
+        self.names = tuple(sim.observers)
+        self._lowering, self._compiled, self._forms = lowering, compiled, forms
+        self._sensors = sensor_arrays(SensorsCfg(velocity_cutoff=velocity_cutoff), self.n,
+                                      self.dt, 0)
+        if singular_damping < 0:
+            raise ConfigError("singular_damping must be ≥ 0 [m]")
+        self._lam2 = float(singular_damping) ** 2
+        self._e: Any = None
+        self._k = 0
+        self._out = np.zeros((5, self.n))
+
+    @classmethod
+    def from_config(cls, config: str | Path | dict, model: Any = None,
+                    velocity_cutoff: float | None = 50.0,
+                    singular_damping: float = 1e-3) -> Estimator:
+        """An estimator from a config's robot, estimate, observers, sim (dt) sections.
+
+        Args:
+            config: A YAML path or mapping: a simulation config, an experiment config (its
+                ``base``), or a learn config; sections other than :data:`ESTIMATOR_KEYS`
+                are ignored.
+            model: The learned model, or a path to its ``model.joblib``; None = the
+                observer alone (τ̂_ext = τ̂_observer).
+            velocity_cutoff: See the class.
+            singular_damping: See the class.
+        """
+        from phantom_ctrl.sim.build import build, load_regressor
+        from phantom_ctrl.sim.config import parse_config, read_yaml
+
+        raw = read_yaml(config) if isinstance(config, (str, Path)) else dict(config)
+        if not isinstance(raw, dict):
+            raise ConfigError("config must be a mapping at the top level")
+        if "experiment" in raw:
+            raw = dict(raw.get("base") or {})
+        section = {k: raw[k] for k in ESTIMATOR_KEYS if k in raw}
+        if "dt" in raw and "sim" not in raw:
+            section["sim"] = {"dt": raw["dt"]}
+        section["compensation"] = {"source": "none"}
+        section["friction"] = {"enabled": False}  # the plant's; the estimator has none
+        section.pop("sensors", None)  # the estimator's own velocity filter replaces them
+        if isinstance(model, (str, Path)):
+            model = load_regressor(model)
+        built = build(parse_config(section), residual_model=model)
+        return cls(built.simulation, velocity_cutoff, singular_damping)
+
+    def reset(self, q0: np.ndarray, v0: np.ndarray | None = None) -> None:
+        """Start at the angles q0 [rad] (and velocities v0 [rad/s], default zero)."""
+        q = self._vector(q0, "q0")[None]
+        v = np.zeros_like(q) if v0 is None else self._vector(v0, "v0")[None]
+        lw, cp, sim, forms = self._lowering, self._compiled, self.simulation, self._forms
+        est, n0, M0 = cp._estimate(sim, forms, q, v)
+        ob, _ = lw.lower_observers(sim, M0, est.const)
+        nn = lw.lower_network(sim)
+        state = lw.initial_state(q, v, n0, M0, q, ob, len(sim.observers), self._sensors)
+        plant = cp._plant(sim, forms)
+        rw_fields = [forms.plant, forms.nominal, forms.estimate or forms.nominal]
+        from phantom_ctrl.model.rbd_kernels import workspace
+        from phantom_ctrl.sim.kernel import RobotWork
+
+        rw = RobotWork(*(workspace(r.rb) for r in rw_fields))
+        T = (np.empty((self.n, self.n)), np.empty(self.n), np.empty(self.n), np.empty(3),
+             np.empty((3, self.n)), np.empty(3), np.empty(3))
+        u = cp._uniform
+        nn = u(nn)
+        fields = dict(pl=u(plant), rp=u(forms.plant), rn=u(forms.nominal), re=u(rw_fields[2]),
+                      es=u(est), ob=u(ob), nn=nn, se=u(self._sensors), st=u(state),
+                      ws=_workspace(nn, self.n), rw=rw, T=T, dt=self.dt, lam2=self._lam2,
+                      sep=0)
+        self._e = _bundle_class(fields)(*fields.values())
+        self._k = 0
+
+    def _vector(self, a: Any, name: str) -> np.ndarray:
+        x = np.asarray(a, dtype=float)
+        if x.shape != (self.n,):
+            raise ShapeError(f"{name}: expected {self.n} joint values, got shape {x.shape}")
+        if not np.isfinite(x).all():
+            raise ShapeError(f"{name}: contains NaN or inf")
+        return np.ascontiguousarray(x)
+
+    def update(self, t: float, q: np.ndarray, tau_cmd: np.ndarray,
+               v: np.ndarray | None = None) -> Estimate:
+        """The estimate at time t [s] from the angles q [rad], the torque commanded now
+        [N·m] (it enters the observer at the next call) and optionally the velocity [rad/s].
+
+        The first call starts the estimator at q (as :meth:`reset`), unless it was reset.
+        """
+        out = self.update_into(q, tau_cmd, v)
+        return Estimate(float(t), out[0].copy(), out[1].copy(), out[2].copy(),
+                        out[4, :3].copy(), out[3].copy())
+
+    def update_into(self, q: np.ndarray, tau_cmd: np.ndarray,
+                    v: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`update` without the checks and the result object, for tight loops.
+
+        Returns the estimator's own (5, n) buffer, overwritten by the next call: rows
+        τ̂_observer, NN, τ̂_ext [N·m], v [rad/s], and F̂_ext [N] in row 4's first 3 entries.
+        Arguments must be float64 arrays of n values.
+        """
+        if self._e is None:
+            self.reset(q, v)
+        have_v = v is not None
+        _step(self._e, self._k, q, v if have_v else q, have_v, tau_cmd, self._out)
+        self._k += 1
+        return self._out

@@ -1,0 +1,70 @@
+"""The online estimator: the simulator's online estimate replayed sample for sample."""
+
+import numpy as np
+import pytest
+
+from phantom_ctrl.errors import ShapeError
+from phantom_ctrl.estimator import Estimator
+from phantom_ctrl.learning.factory import ModelCfg, make_regressor
+from phantom_ctrl.sim.build import build
+from phantom_ctrl.sim.config import parse_config
+
+RAW = dict(sim=dict(duration=1.0, log_every=1), observers=["ndob", "gmo"],
+           estimate=dict(model_error=0.1, mass_matrix=0.001),
+           disturbances=[dict(type="payload", mass=0.022)])
+
+
+@pytest.fixture(scope="module")
+def online():
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(300, 6)) * [0.02, 0.02, 0.02, 0.1, 0.1, 0.1]
+    model = make_regressor(ModelCfg(type="bayesian", hidden=4, max_epochs=20, random_state=0))
+    model.fit(X, np.tanh(X[:, :3] * 30) * 0.01)
+    b = build(parse_config(RAW), residual_model=model)
+    log = b.simulation.run(b.q0, b.v0)
+    return model, log, Estimator.from_config(RAW, model=model)
+
+
+def test_the_estimator_reproduces_the_simulators_online_estimate(online):
+    """Fed the logged (q, v, τ_cmd) of a 1 kHz run, the estimator returns the loop's own
+    τ̂_ndob, NN and τ̂_ext exactly (the same compiled steps, the same order), and a force
+    whose Jᵀ F reproduces τ̂_ext (square J, small damping)."""
+    model, log, est = online
+    est.reset(log["q"][0, 0], log["v"][0, 0])
+    q, v, tau = log["q"][:, 0], log["v"][:, 0], log["tau_cmd"][:, 0]
+    got = [est.update(log.t[k], q[k], tau[k], v[k]) for k in range(len(log.t))]
+    for field, key in (("tau_observer", "tau_hat_ndob"), ("tau_nn", "tau_nn"),
+                       ("tau_ext", "tau_ext_hat")):
+        a = np.array([getattr(e, field) for e in got])
+        np.testing.assert_allclose(a, log[key][:, 0], rtol=0,
+                                   atol=1e-12 * np.abs(log[key]).max(), err_msg=field)
+    sim = build(parse_config(RAW)).simulation
+    J = sim.plant.terms(q, v).J
+    F = np.array([e.F_ext for e in got])
+    tau_ext = np.array([e.tau_ext for e in got])
+    np.testing.assert_allclose(np.einsum("bji,bj->bi", J, F), tau_ext, rtol=0,
+                               atol=1e-4 * np.abs(tau_ext).max())
+
+
+def test_velocity_from_the_angles_when_none_is_given(online):
+    """Without v the estimator differences and filters the angles; on a smooth motion its
+    velocity follows the true one within the filter's lag, and the estimates stay close."""
+    _, log, est = online
+    est.reset(log["q"][0, 0])
+    q, tau = log["q"][:, 0], log["tau_cmd"][:, 0]
+    got = [est.update(log.t[k], q[k], tau[k]) for k in range(len(log.t))]
+    v_hat = np.array([e.v for e in got])
+    v = log["v"][:, 0]
+    late = slice(100, None)
+    assert np.sqrt(np.mean((v_hat[late] - v[late]) ** 2)) < 0.1 * np.sqrt(np.mean(v ** 2))
+    tau_hat = np.array([e.tau_observer for e in got])
+    err = np.sqrt(np.mean((tau_hat[late] - log["tau_hat_ndob"][late, 0]) ** 2))
+    assert err < 0.2 * np.sqrt(np.mean(log["tau_hat_ndob"][late, 0] ** 2))
+
+
+def test_bad_input_is_a_shape_error(online):
+    _, _, est = online
+    with pytest.raises(ShapeError, match="q0"):
+        est.reset(np.zeros(2))
+    with pytest.raises(ShapeError, match="NaN"):
+        est.reset(np.array([0.0, np.nan, 0.0]))
