@@ -249,8 +249,10 @@ class Estimator:
 
     def update(self, t: float, q: np.ndarray, tau_cmd: np.ndarray,
                v: np.ndarray | None = None) -> Estimate:
-        """The estimate at time t [s] from the angles q [rad], the torque commanded now
-        [N·m] (it enters the observer at the next call) and optionally the velocity [rad/s].
+        """The estimate at time t [s] from the angles q [rad] and the torque commanded now.
+
+        The torque [N·m] enters the observer at the next call; the velocity [rad/s] is
+        optional (else estimated from the angles).
 
         The first call starts the estimator at q (as :meth:`reset`), unless it was reset.
         """
