@@ -81,7 +81,7 @@ def _bundle_class(fields: dict[str, Any]) -> Any:
     if key in _CLASSES:
         return _CLASSES[key]
     names = list(fields)
-    src = "def __init__(self, {0}):\n{1}".format(
+    src = "def __init__(self, {}):\n{}".format(
         ", ".join(names), "".join(f"    self.{n} = {n}\n" for n in names))
     namespace: dict[str, Any] = {}
     exec(src, namespace)  # noqa: S102 - a constructor for the fields above, no user input
