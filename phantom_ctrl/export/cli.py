@@ -1,0 +1,43 @@
+"""``python -m phantom_ctrl.export --model model.joblib [--onnx F.onnx] [--c-header F.h]``.
+
+Exports the learned model the framework wrote to a float64 ONNX graph and/or a C99 header
+(docs/export.md). Bad input exits with status 2 and one ``error:`` line on stderr, and writes
+no file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from phantom_ctrl.errors import PhantomCtrlError
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m phantom_ctrl.export",
+                                description=__doc__.split("\n\n")[1].replace("\n", " "))
+    p.add_argument("--model", required=True, help="model.joblib written by the framework")
+    p.add_argument("--onnx", default=None, metavar="FILE", help="ONNX file to write")
+    p.add_argument("--c-header", default=None, metavar="FILE", help="C99 header to write")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the process exit status (0 on success, 2 on bad input)."""
+    args = _parser().parse_args(argv)
+    try:
+        from phantom_ctrl.export.files import load_model, write_exports
+
+        if args.onnx is None and args.c_header is None:
+            write_exports(None)  # raises the "nothing to export" error before loading
+        net = write_exports(load_model(args.model), onnx=args.onnx, c_header=args.c_header)
+    except PhantomCtrlError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    written = ", ".join(p for p in (args.onnx, args.c_header) if p is not None)
+    print(f"exported {net.kind} {net.sizes}: input {net.n_in} values [x [m], ẋ [m/s]], "
+          f"output {net.n_out} values τ [N·m]")
+    print(f"wrote {written}")
+    return 0

@@ -1,0 +1,139 @@
+"""The feed-forward network as a float64 ONNX graph (docs/export.md).
+
+The graph takes the raw input (batch dimension symbolic) and does everything ``predict`` does:
+the feature expansion of a FeatureRegressor, mapminmax normalisation, the tanh layers, the
+direct cNN weights and the de-normalisation to τ [N·m]. It is built with the ``onnx`` package
+(the ``export`` extra), imported only when a graph is asked for.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.export.network import FeedForwardNet
+
+__all__ = ["INPUT_NAME", "OUTPUT_NAME", "OPSET", "onnx_model", "onnx_bytes"]
+
+INPUT_NAME = "x_xdot"
+OUTPUT_NAME = "tau_int"
+OPSET = 17
+_IR_VERSION = 8
+
+
+def _onnx() -> Any:
+    try:
+        import onnx
+    except ImportError:
+        raise ConfigError("ONNX export needs the onnx package: "
+                          "pip install 'phantom_ctrl[export]'") from None
+    return onnx
+
+
+class _Graph:
+    """Nodes and float64 initialisers of one graph, with fresh intermediate names."""
+
+    def __init__(self, onnx: Any):
+        self.onnx, self.nodes, self.inits = onnx, [], []
+
+    def const(self, name: str, value: Any) -> str:
+        arr = np.asarray(value)
+        arr = arr if arr.dtype == np.bool_ else arr.astype(np.float64)
+        self.inits.append(self.onnx.numpy_helper.from_array(arr, name))
+        return name
+
+    def ints(self, name: str, values: list[int]) -> str:
+        self.inits.append(self.onnx.numpy_helper.from_array(np.array(values, np.int64), name))
+        return name
+
+    def op(self, op_type: str, inputs: list[str], out: str, **attrs: Any) -> str:
+        self.nodes.append(self.onnx.helper.make_node(op_type, inputs, [out], name=out, **attrs))
+        return out
+
+
+def _features(g: _Graph, net: FeedForwardNet) -> str:
+    """The features [x | ẋ | tanh(ẋ / v0) …] of the raw [x, ẋ] (FeatureRegressor)."""
+    if net.features is None:
+        return INPUT_NAME
+    axes = g.ints("axis_1", [1])
+    parts: dict[str, str] = {}
+    if "x" in net.features:
+        parts["x"] = g.op("Slice", [INPUT_NAME, g.ints("col_0", [0]), g.ints("col_3", [3]),
+                                    axes], "x")
+    if "xdot" in net.features or "tanh_xdot" in net.features:
+        parts["xdot"] = g.op("Slice", [INPUT_NAME, g.ints("col_3_", [3]), g.ints("col_6", [6]),
+                                       axes], "xdot")
+    if "tanh_xdot" in net.features:
+        v0 = g.const("velocity_scale", net.velocity_scale)
+        parts["tanh_xdot"] = g.op("Tanh", [g.op("Div", [parts["xdot"], v0], "xdot_by_v0")],
+                                  "tanh_xdot")
+    return g.op("Concat", [parts[f] for f in net.features], "features", axis=1)
+
+
+def _normalised(g: _Graph, net: FeedForwardNet, f: str) -> str:
+    """z0 = (f − c_x) / g_x, 0 on constant training columns (mapminmax)."""
+    constant = net.x_gain == 0.0
+    safe = np.where(constant, 1.0, net.x_gain)
+    diff = g.op("Sub", [f, g.const("x_offset", net.x_offset)], "x_centred")
+    z0 = g.op("Div", [diff, g.const("x_gain", safe)], "x_divided")
+    if not constant.any():
+        return z0
+    return g.op("Where", [g.const("x_constant", constant), g.const("zero", 0.0), z0],
+                "x_scaled")
+
+
+def _layers(g: _Graph, net: FeedForwardNet, z0: str) -> str:
+    """The tanh layers, the output layer, the direct cNN weights and the de-normalisation."""
+    z = z0
+    for k, layer in enumerate(net.hidden, start=1):
+        pre = g.op("Gemm", [z, g.const(f"W{k}", layer.W), g.const(f"b{k}", layer.b)],
+                   f"pre_{k}", transB=1)
+        z = g.op("Tanh", [pre], f"hidden_{k}")
+    y = g.op("Gemm", [z, g.const("W_out", net.W_out), g.const("b_out", net.b_out)],
+             "y_layer", transB=1)
+    if net.W_direct is not None:
+        direct = g.op("MatMul", [z0, g.const("W_direct_T", net.W_direct.T)], "y_direct")
+        y = g.op("Add", [y, direct], "y_scaled")
+    y = g.op("Mul", [y, g.const("y_gain", net.y_gain)], "y_gained")
+    return g.op("Add", [y, g.const("y_offset", net.y_offset)], OUTPUT_NAME)
+
+
+def onnx_model(net: FeedForwardNet) -> Any:
+    """The network as a checked ``onnx.ModelProto`` (opset :data:`OPSET`, float64).
+
+    Input :data:`INPUT_NAME` (batch, n_in), output :data:`OUTPUT_NAME` (batch, n_out) [N·m].
+
+    Raises:
+        ConfigError: When the ``onnx`` package is not installed.
+    """
+    onnx = _onnx()
+    from phantom_ctrl import __version__
+
+    helper, f64 = onnx.helper, onnx.TensorProto.DOUBLE
+    g = _Graph(onnx)
+    _layers(g, net, _normalised(g, net, _features(g, net)))
+    doc = (f"phantom_ctrl {net.kind} network exported by phantom_ctrl.export: normalisation, "
+           f"{len(net.hidden)} tanh hidden layer(s) and de-normalisation inside; "
+           f"input {net.input_doc()}; output {net.output_doc()}")
+    graph = helper.make_graph(
+        g.nodes, f"phantom_net_{net.kind}",
+        [helper.make_tensor_value_info(INPUT_NAME, f64, ["batch", net.n_in], net.input_doc())],
+        [helper.make_tensor_value_info(OUTPUT_NAME, f64, ["batch", net.n_out],
+                                       net.output_doc())],
+        initializer=g.inits, doc_string=doc,
+    )
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", OPSET)],
+                              producer_name="phantom_ctrl.export", producer_version=__version__,
+                              doc_string=doc)
+    model.ir_version = _IR_VERSION
+    helper.set_model_props(model, {"kind": net.kind, "input": net.input_doc(),
+                                   "output": net.output_doc()})
+    onnx.checker.check_model(model, full_check=True)
+    return model
+
+
+def onnx_bytes(net: FeedForwardNet) -> bytes:
+    """The serialised ONNX model (deterministic: the same network gives the same bytes)."""
+    return bytes(onnx_model(net).SerializeToString())
