@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     written = ", ".join(p for p in (args.onnx, args.c_header) if p is not None)
-    print(f"exported {net.kind} {net.sizes}: input {net.n_in} values [x [m], ẋ [m/s]], "
-          f"output {net.n_out} values τ [N·m]")
+    print(f"exported {net.kind} {net.sizes}; input: {net.input_doc()}; "
+          f"output: {net.output_doc()}")
     print(f"wrote {written}")
     return 0

@@ -18,7 +18,7 @@ and other estimators are refused with a :class:`~phantom_ctrl.errors.ModelError`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -115,19 +115,30 @@ class FeedForwardNet:
                 "value(s), one per actuated joint (what the model's predict returns)")
 
 
-def _bayesian(model: Any) -> dict[str, Any]:
-    if not model.is_fitted:
-        raise NotFittedError(f"{type(model).__name__} is not fitted; nothing to export")
-    net = model.tanh_network()
-    return dict(
-        kind="cNN" if net.W_direct is not None else "fNN", x_offset=net.x_offset,
-        x_gain=net.x_gain, hidden=(DenseLayer(_frozen(net.W1), _frozen(net.b1)),),
-        W_out=net.W2, b_out=net.b2, W_direct=net.W_direct, y_gain=net.y_gain,
-        y_offset=net.y_offset,
+def _network(kind: str, x_map: tuple[Any, Any], hidden: list[tuple[Any, Any]],
+             out: tuple[Any, Any], W_direct: Any, y_map: tuple[Any, Any]) -> FeedForwardNet:
+    """A FeedForwardNet on the raw network inputs (no features) with read-only arrays."""
+    x_offset = _frozen(x_map[0])
+    return FeedForwardNet(
+        kind=kind, n_in=int(x_offset.shape[0]), features=None, velocity_scale=0.0,
+        x_offset=x_offset, x_gain=_frozen(x_map[1]),
+        hidden=tuple(DenseLayer(_frozen(W), _frozen(b)) for W, b in hidden),
+        W_out=_frozen(out[0]), b_out=_frozen(out[1]),
+        W_direct=None if W_direct is None else _frozen(W_direct),
+        y_gain=_frozen(y_map[0]), y_offset=_frozen(y_map[1]),
     )
 
 
-def _mlp_pipeline(model: Any) -> dict[str, Any]:
+def _bayesian(model: Any) -> FeedForwardNet:
+    if not model.is_fitted:
+        raise NotFittedError(f"{type(model).__name__} is not fitted; nothing to export")
+    net = model.tanh_network()
+    return _network("cNN" if net.W_direct is not None else "fNN", (net.x_offset, net.x_gain),
+                    [(net.W1, net.b1)], (net.W2, net.b2), net.W_direct,
+                    (net.y_gain, net.y_offset))
+
+
+def _mlp_pipeline(model: Any) -> FeedForwardNet:
     """The make_fnn shape: MinMaxScaler → TransformedTargetRegressor(MLPRegressor, MinMaxScaler)."""
     from sklearn.compose import TransformedTargetRegressor
     from sklearn.neural_network import MLPRegressor
@@ -147,17 +158,14 @@ def _mlp_pipeline(model: Any) -> dict[str, Any]:
     if mlp.activation != "tanh" or mlp.out_activation_ != "identity":
         raise ModelError(f"cannot export an MLPRegressor with activation {mlp.activation!r}: "
                          "only tanh hidden layers and a linear output are supported")
-    layers = tuple(DenseLayer(_frozen(W.T), _frozen(b))
-                   for W, b in zip(mlp.coefs_[:-1], mlp.intercepts_[:-1], strict=True))
+    hidden = [(W.T, b) for W, b in zip(mlp.coefs_[:-1], mlp.intercepts_[:-1], strict=True)]
     # MinMaxScaler: z = x·s + m, so x = (z − m) / s: offset −m/s and gain 1/s both ways.
-    return dict(
-        kind="mlp", x_offset=-x_sc.min_ / x_sc.scale_, x_gain=1.0 / x_sc.scale_, hidden=layers,
-        W_out=mlp.coefs_[-1].T, b_out=mlp.intercepts_[-1], W_direct=None,
-        y_gain=1.0 / y_sc.scale_, y_offset=-y_sc.min_ / y_sc.scale_,
-    )
+    return _network("mlp", (-x_sc.min_ / x_sc.scale_, 1.0 / x_sc.scale_), hidden,
+                    (mlp.coefs_[-1].T, mlp.intercepts_[-1]), None,
+                    (1.0 / y_sc.scale_, -y_sc.min_ / y_sc.scale_))
 
 
-def _core(model: Any) -> dict[str, Any]:
+def _core(model: Any) -> FeedForwardNet:
     from sklearn.pipeline import Pipeline
 
     from phantom_ctrl.learning.bayesian import BayesianMLPRegressor
@@ -198,13 +206,10 @@ def feed_forward(model: Any) -> FeedForwardNet:
         model = model.estimator_
     if isinstance(model, FeatureRegressor):
         raise ModelError("cannot export a FeatureRegressor inside a FeatureRegressor")
-    parts = _core(model)
-    arrays = {k: (None if v is None else _frozen(v)) for k, v in parts.items()
-              if k not in ("kind", "hidden")}
-    n_feat = arrays["x_offset"].shape[0]
-    n_in = 6 if features is not None else n_feat
-    if features is not None and n_feat != 3 * len(features):
-        raise ModelError(f"the inner model takes {n_feat} inputs but the features "
+    net = _core(model)
+    if features is None:
+        return net
+    if net.n_features != 3 * len(features):
+        raise ModelError(f"the inner model takes {net.n_features} inputs but the features "
                          f"{list(features)} give {3 * len(features)}")
-    return FeedForwardNet(kind=parts["kind"], n_in=n_in, features=features,
-                          velocity_scale=velocity_scale, hidden=parts["hidden"], **arrays)
+    return replace(net, n_in=6, features=features, velocity_scale=velocity_scale)

@@ -36,7 +36,9 @@ class _Graph:
     """Nodes and float64 initialisers of one graph, with fresh intermediate names."""
 
     def __init__(self, onnx: Any):
-        self.onnx, self.nodes, self.inits = onnx, [], []
+        self.onnx = onnx
+        self.nodes: list[Any] = []
+        self.inits: list[Any] = []
 
     def const(self, name: str, value: Any) -> str:
         arr = np.asarray(value)
