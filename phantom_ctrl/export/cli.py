@@ -28,10 +28,9 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the process exit status (0 on success, 2 on bad input)."""
     args = _parser().parse_args(argv)
     try:
-        from phantom_ctrl.export.files import load_model, write_exports
+        from phantom_ctrl.export.files import check_outputs, load_model, write_exports
 
-        if args.onnx is None and args.c_header is None:
-            write_exports(None)  # raises the "nothing to export" error before loading
+        check_outputs(args.onnx, args.c_header)  # before the (slow) model load
         net = write_exports(load_model(args.model), onnx=args.onnx, c_header=args.c_header)
     except PhantomCtrlError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -10,7 +10,7 @@ from typing import Any
 from phantom_ctrl.errors import ConfigError, ModelError
 from phantom_ctrl.export.network import FeedForwardNet, feed_forward
 
-__all__ = ["load_model", "write_exports"]
+__all__ = ["check_outputs", "load_model", "write_exports"]
 
 
 def load_model(path: str | Path) -> Any:
@@ -52,6 +52,7 @@ def _write_all(contents: dict[Path, bytes]) -> None:
         for path, data in contents.items():
             fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
             temps.append((tmp, path))
+            os.fchmod(fd, 0o644)  # mkstemp's 0600 would make the exported files private
             with os.fdopen(fd, "wb") as fh:
                 fh.write(data)
         for tmp, path in temps:
@@ -61,6 +62,23 @@ def _write_all(contents: dict[Path, bytes]) -> None:
     finally:
         for tmp, _ in temps:
             Path(tmp).unlink(missing_ok=True)
+
+
+def check_outputs(onnx: str | Path | None, c_header: str | Path | None) -> None:
+    """Check the output paths before any work: at least one, distinct, in existing folders.
+
+    Raises:
+        ConfigError: Naming the option at fault.
+    """
+    paths = {"--onnx": onnx, "--c-header": c_header}
+    if all(p is None for p in paths.values()):
+        raise ConfigError("nothing to export: give --onnx FILE and/or --c-header FILE")
+    if onnx is not None and c_header is not None and Path(onnx).resolve() == \
+            Path(c_header).resolve():
+        raise ConfigError(f"--onnx and --c-header are the same file: {onnx}")
+    for flag, p in paths.items():
+        if p is not None and not Path(p).parent.is_dir():
+            raise ConfigError(f"{flag}: folder does not exist: {Path(p).parent}")
 
 
 def write_exports(
@@ -81,12 +99,7 @@ def write_exports(
             ``onnx`` package missing.
         ModelError: A model kind that cannot be exported.
     """
-    paths = {"--onnx": onnx, "--c-header": c_header}
-    if all(p is None for p in paths.values()):
-        raise ConfigError("nothing to export: give --onnx FILE and/or --c-header FILE")
-    for flag, p in paths.items():
-        if p is not None and not Path(p).parent.is_dir():
-            raise ConfigError(f"{flag}: folder does not exist: {Path(p).parent}")
+    check_outputs(onnx, c_header)
     net = feed_forward(model)
     _write_all(_contents(net, None if onnx is None else Path(onnx),
                          None if c_header is None else Path(c_header)))

@@ -34,6 +34,7 @@ def test_writes_both_files_and_nothing_else(models, tmp_path, capsys, probe):
                                rtol=1e-12, atol=1e-12)
     assert "void phantom_net_forward(const double *in, double *out)" in \
         (tmp_path / "net.h").read_text()
+    assert all((tmp_path / f).stat().st_mode & 0o444 == 0o444 for f in ("net.h", "net.onnx"))
 
 
 def test_one_output_is_enough(models, tmp_path):
@@ -66,6 +67,7 @@ BAD = {
     "not_joblib": ("not_joblib", ["--onnx", "net.onnx"], "cannot read"),
     "unfitted": ("unfitted", ["--c-header", "net.h"], "not fitted"),
     "no_output": ("narx", [], "--onnx FILE and/or --c-header FILE"),
+    "same_file_twice": ("narx", ["--onnx", "net.out", "--c-header", "net.out"], "same file"),
     "missing_header_folder": ("narx", ["--onnx", "net.onnx", "--c-header", "no/such/net.h"],
                               "--c-header: folder does not exist"),
 }
