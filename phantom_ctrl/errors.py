@@ -17,6 +17,7 @@ __all__ = [
     "GainError",
     "DivergenceError",
     "NotFittedError",
+    "LogError",
 ]
 
 
@@ -71,3 +72,7 @@ class DivergenceError(PhantomCtrlError):
 
 class NotFittedError(PhantomCtrlError, ValueError):
     """A learned model was used before it was fitted."""
+
+
+class LogError(PhantomCtrlError, ValueError):
+    """A recorded log cannot be used (missing columns or joints, NaN, time going backwards)."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,7 +26,8 @@ from phantom_ctrl.sim import config as C
 from phantom_ctrl.sim.build_sources import build_disturbances, build_friction, build_trajectory
 from phantom_ctrl.sim.engine import Simulation
 
-__all__ = ["Built", "build", "load_robot_cfg", "load_regressor"]
+__all__ = ["Built", "build", "load_robot_cfg", "load_regressor", "build_estimate",
+           "build_observers"]
 
 
 @dataclass(frozen=True)
@@ -83,7 +85,8 @@ def load_regressor(path: str | Path) -> Any:
         raise ConfigError(f"cannot load learned model {path}: {exc}") from None
 
 
-def _estimate(cfg: C.EstimateCfg, robot: RobotModel) -> EstimateModel:
+def build_estimate(cfg: C.EstimateCfg, robot: RobotModel) -> EstimateModel:
+    """The estimate model an ``estimate:`` section describes, for ``robot``."""
     if cfg.identified is not None:
         from phantom_ctrl.model.identified import load_identified
 
@@ -127,9 +130,10 @@ def _compensation(cfg: C.CompensationCfg, observers: dict[str, Any]) -> Any:
     return LearnedCompensation(load_regressor(cfg.model))
 
 
-def _observers(cfg: C.SimConfig, n: int) -> dict[str, Any]:
+def build_observers(cfgs: Sequence[C.ObserverCfg], n: int) -> dict[str, Any]:
+    """The observers of an ``observers:`` section by name, for n joints (fresh objects)."""
     out = {}
-    for i, o in enumerate(cfg.observer_list()):
+    for i, o in enumerate(cfgs):
         try:
             out[o.name] = make_observer(o.name, n, **o.params)
         except (ConfigError, GainError, ShapeError) as exc:
@@ -165,7 +169,7 @@ def build(
     """
     robot = load_robot_cfg(cfg.robot) if robot is None else robot
     settings = cfg.sim  # the engines' settings are the config's ``sim:`` section
-    observers = _observers(cfg, robot.nv)
+    observers = build_observers(cfg.observer_list(), robot.nv)
     if len(observers) != len(cfg.observer_list()):
         raise ConfigError("observers: each observer may appear only once")
     if residual_model is None and cfg.residual_model is not None:
@@ -183,7 +187,7 @@ def build(
         plant, nominal = robot.with_point_mass(rigid_mass), robot
     sim = Simulation(
         plant=plant,
-        estimate=_estimate(cfg.estimate, robot),
+        estimate=build_estimate(cfg.estimate, robot),
         controller=_controller(cfg.controller, q_start),
         trajectory=traj,
         observers=observers,
