@@ -28,6 +28,7 @@ from phantom_ctrl.viz.plots import save_figure
 __all__ = [
     "Params",
     "FrameworkResult",
+    "training_config",
     "collect_training",
     "test_configs",
     "simulate_tests",
@@ -79,9 +80,9 @@ def _exciting(base: SimConfig, n_runs: int, seed: int) -> dict:
     return tr
 
 
-def collect_training(params: Params, base: SimConfig, progress: bool = False) -> Dataset:
-    """Run the free-motion training batch and return its dataset (targets τ_NDOB)."""
-    cfg = _with(
+def training_config(params: Params, base: SimConfig) -> SimConfig:
+    """The free-motion training batch: ``n_train`` exciting runs, internal sources only."""
+    return _with(
         base,
         sim=dict(base.sim.model_dump(), duration=params.train_duration),
         estimate=dict(base.estimate.model_dump(), model_error=params.model_error),
@@ -89,9 +90,13 @@ def collect_training(params: Params, base: SimConfig, progress: bool = False) ->
         compensation={"source": "observer", "observer": params.observer},
         disturbances=[],
     )
+
+
+def collect_training(params: Params, base: SimConfig, progress: bool = False) -> Dataset:
+    """Run the free-motion training batch and return its dataset (targets τ_NDOB)."""
     from phantom_ctrl.sim.build import build
 
-    built = build(cfg)
+    built = build(training_config(params, base))
     log = built.simulation.run(built.q0, built.v0, progress=progress)
     return Dataset.from_log(log, params.observer, skip_s=params.skip_s)
 

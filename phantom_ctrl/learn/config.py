@@ -38,6 +38,8 @@ class LearnCfg(Strict):
         skip_s: Start-up transient of the replayed observer, dropped from the training rows
             at the start of every segment (kept in the dataset) [s].
         min_segment_s: Segments shorter than this are reported and not used [s].
+        train_every: Every this many samples of a segment is a training row (10 at 1 kHz
+            gives the framework's 100 Hz training rate); the dataset keeps every sample.
     """
 
     robot: RobotCfg = Field(default_factory=RobotCfg)
@@ -50,6 +52,7 @@ class LearnCfg(Strict):
     max_gap: float = Field(5.0, gt=1)
     skip_s: float = Field(0.2, ge=0)
     min_segment_s: float = Field(0.5, gt=0)
+    train_every: int = Field(10, ge=1)
 
     def observer_list(self) -> list[ObserverCfg]:
         """The observers, names promoted to ObserverCfg."""

@@ -2,9 +2,10 @@
 
 :func:`learn_from_logs` reads every log (:mod:`.logs`), cuts it at its gaps and resamples it
 onto the control period (:mod:`.segments`), replays the observers on each segment
-(:mod:`.replay`), and fits the framework's model NN(x, ẋ) ≈ τ̂_<first observer> on the samples
-at least ``skip_s`` after the start of their segment. :func:`write_outputs` writes
-``model.joblib``, ``dataset.parquet`` and ``metrics.json`` atomically.
+(:mod:`.replay`), and fits the framework's model NN(x, ẋ) ≈ τ̂_<first observer> on every
+``train_every``-th sample at least ``skip_s`` after the start of its segment.
+:func:`write_outputs` writes ``model.joblib``, ``dataset.parquet`` and ``metrics.json``
+atomically.
 """
 
 from __future__ import annotations
@@ -34,7 +35,8 @@ class ReplayedSegment:
         run: Name of the source log.
         segment: The samples on the control period.
         replay: x, ẋ and every observer's τ̂_dist along it.
-        train: Which samples are training rows (t ≥ segment start + skip_s), shape (K,).
+        train: Which samples are training rows (t ≥ segment start + skip_s, every
+            ``train_every``-th), shape (K,).
     """
 
     run: str
@@ -124,6 +126,7 @@ def learn_from_logs(
             observers = build_observers(cfg.observer_list(), robot.nv)
             rep = replay_segment(robot, estimate, observers, seg, cfg.dt)
             train = seg.t - seg.t[0] >= cfg.skip_s - 1e-9 * cfg.dt
+            train &= np.arange(seg.t.size) % cfg.train_every == 0
             replayed.append(ReplayedSegment(run, seg, rep, train))
     X, y = _training_rows(replayed, observer)
     if X.shape[0] == 0:
