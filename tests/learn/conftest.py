@@ -25,7 +25,7 @@ def write_bag(path: Path, t: np.ndarray, q: np.ndarray, v: np.ndarray | None, ta
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     order = list(range(len(names))) if order is None else order
     extra = extra or {}
-    ns = np.round((1_700_000_000.0 + t) * 1e9).astype(np.int64)  # wall-clock-like stamps
+    ns = 1_700_000_000 * 10**9 + np.round(t * 1e9).astype(np.int64)  # wall-clock-like stamps
     with Writer(path, version=9, storage_plugin=plugin) as w:
         conn = w.add_connection(topic, JointState.__msgtype__, typestore=ts)
         for k in range(t.size):

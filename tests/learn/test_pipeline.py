@@ -21,7 +21,7 @@ from phantom_ctrl.sim.run import simulate
 N_RUNS, DURATION = 12, 6.0  # [s]; small, but enough for the fNN to generalise
 GAP = (3.0, 3.02)  # [s] samples dropped from one bag: a 20 ms gap
 # run b is written as KINDS[b % 6]
-KINDS = ("sqlite3", "mcap", "csv", "sqlite3", "mcap", "csv_no_v")
+KINDS = ("sqlite3", "mcap", "csv", "csv", "csv_no_v", "csv")
 
 
 def _aggregate(m, attr):
