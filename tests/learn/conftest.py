@@ -28,17 +28,18 @@ def write_bag(path: Path, t: np.ndarray, q: np.ndarray, v: np.ndarray | None, ta
     ns = 1_700_000_000 * 10**9 + np.round(t * 1e9).astype(np.int64)  # wall-clock-like stamps
     with Writer(path, version=9, storage_plugin=plugin) as w:
         conn = w.add_connection(topic, JointState.__msgtype__, typestore=ts)
+        def row(a, k, fill):
+            return np.array([a[k, i] for i in order] + [fill] * len(extra))
+
         for k in range(t.size):
-            def row(a, fill):
-                return np.array([a[k, i] for i in order] + [fill] * len(extra))
 
             msg = JointState(
                 header=Header(stamp=Time(sec=int(ns[k] // 10**9), nanosec=int(ns[k] % 10**9)),
                               frame_id=""),
                 name=[names[i] for i in order] + list(extra),
-                position=row(q, 0.0),
-                velocity=np.array([]) if v is None else row(v, 0.0),
-                effort=row(tau, 0.0),
+                position=row(q, k, 0.0),
+                velocity=np.array([]) if v is None else row(v, k, 0.0),
+                effort=row(tau, k, 0.0),
             )
             w.write(conn, int(ns[k]), ts.serialize_cdr(msg, JointState.__msgtype__))
     return path

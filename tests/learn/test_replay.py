@@ -11,7 +11,6 @@ from phantom_ctrl.sim.config import load_config
 from phantom_ctrl.sim.run import simulate
 
 
-
 @pytest.mark.parametrize("engine", ["numpy", "compiled"])
 def test_replay_of_a_1khz_log_equals_the_online_estimate(engine):
     # exciting motion, friction and 10 % model error: the NDOB estimate is far from zero
