@@ -16,6 +16,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -161,7 +162,8 @@ def read_table(path: str | Path, n: int) -> JointLog:
 
 
 # --------------------------------------------------------------------------------- bags
-def _open_bag(path: Path):  # -> rosbags Reader
+def _open_bag(path: Path) -> Any:
+    """An open rosbags Reader of a bag directory, .db3 or .mcap file."""
     from rosbags.rosbag2 import Reader
 
     try:
@@ -172,7 +174,7 @@ def _open_bag(path: Path):  # -> rosbags Reader
     return reader
 
 
-def _connections(reader, path: Path, topic: str) -> list:
+def _connections(reader: Any, path: Path, topic: str) -> list:
     conns = [c for c in reader.connections if c.topic == topic]
     if not conns:
         have = ", ".join(f"{c.topic} ({c.msgtype})" for c in reader.connections) or "none"
@@ -211,7 +213,7 @@ def read_bag(path: str | Path, joint_names: Sequence[str], topic: str) -> JointL
     extra: set[str] = set()
     try:
         for k, (conn, t_ns, raw) in enumerate(reader.messages(_connections(reader, path, topic))):
-            msg = store.deserialize_cdr(raw, conn.msgtype)
+            msg: Any = store.deserialize_cdr(raw, conn.msgtype)
             names = tuple(msg.name)
             if names not in orders:
                 orders[names] = _order(names, joint_names, path, k)
@@ -226,7 +228,7 @@ def read_bag(path: str | Path, joint_names: Sequence[str], topic: str) -> JointL
     return _bag_log(path, stamps, recorded, rows, tuple(sorted(extra)))
 
 
-def _fields(msg, order: np.ndarray, m: int, path: Path, k: int) -> tuple:
+def _fields(msg: Any, order: np.ndarray, m: int, path: Path, k: int) -> tuple:
     pos, vel, eff = (np.asarray(a, dtype=float) for a in (msg.position, msg.velocity,
                                                             msg.effort))
     for key, a in (("position", pos), ("effort (commanded torque)", eff)):

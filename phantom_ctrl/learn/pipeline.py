@@ -164,12 +164,19 @@ def _split_report(split: Split, log: Any) -> dict[str, Any]:
     }
 
 
-def _metrics(cfg, logs, replayed, observer, model, X, y, seconds) -> dict[str, Any]:
+def _rmse(model: Any, X: np.ndarray, y: np.ndarray) -> np.ndarray:
     err = np.asarray(model.predict(X), dtype=float).reshape(y.shape) - y
-    rmse = np.sqrt(np.mean(err**2, axis=0))
-    rms = np.sqrt(np.mean(y**2, axis=0))
-    files = {run: dict(_split_report(split, log), path=str(path))
-             for run, path, log, split in logs}
+    return np.sqrt(np.mean(err**2, axis=0))
+
+
+def _metrics(cfg, logs, replayed, observer, model, X, y, seconds) -> dict[str, Any]:
+    rmse, rms = _rmse(model, X, y), np.sqrt(np.mean(y**2, axis=0))
+    files = {}
+    for run, path, log, split in logs:
+        Xf, yf = _training_rows([r for r in replayed if r.run == run], observer)
+        fit = _rmse(model, Xf, yf).tolist() if yf.shape[0] else None
+        files[run] = dict(_split_report(split, log), path=str(path), n_train_samples=len(yf),
+                          train_rmse_Nm=fit)
     return {
         "observer": observer,
         "dt_s": cfg.dt,

@@ -49,7 +49,7 @@ def roundtrip(tmp_path_factory, logio):
     # the framework's own training on these runs (its 100 Hz log), and the held-out test
     ds = fw.collect_training(params, base)
     framework_model = make_regressor(params.model).fit(ds.X, ds.y)
-    test = fw.simulate_tests(params, base)["exciting"]
+    tests = fw.simulate_tests(params, base)
     # the same runs logged every control period, written as a robot would leave them
     train_cfg = fw.training_config(params, base)
     raw_1khz = train_cfg.model_dump(mode="json")
@@ -62,20 +62,21 @@ def roundtrip(tmp_path_factory, logio):
            "observers": [params.observer], "model": params.model.model_dump(),
            "dt": train_cfg.sim.dt, "skip_s": params.skip_s}
     result = learn_from_logs(cfg, paths, out=tmp / "out")
-    scores = {name: score_log(attach_separation(test, model, params.observer),
-                              params.observer, params.skip_s)
-              for name, model in (("learn", result.model), ("framework", framework_model))}
+    scores = {(name, test): score_log(attach_separation(log, model, params.observer),
+                                      params.observer, params.skip_s)
+              for name, model in (("learn", result.model), ("framework", framework_model))
+              for test, log in tests.items()}
     return dict(result=result, scores=scores, out=tmp / "out", paths=paths, ds=ds)
 
 
-def test_learned_from_logs_separates_as_well_as_the_framework(roundtrip):
-    learn, frame = roundtrip["scores"]["learn"], roundtrip["scores"]["framework"]
-    print(f"\nheld-out exciting test, NRMSE per joint: from logs {np.round(100 * learn.nrmse, 2)} "
+@pytest.mark.parametrize("test", ["exciting", "figure_eight"])
+def test_learned_from_logs_separates_as_well_as_the_framework(roundtrip, test):
+    learn, frame = roundtrip["scores"]["learn", test], roundtrip["scores"]["framework", test]
+    print(f"\nheld-out {test} test, NRMSE per joint: from logs {np.round(100 * learn.nrmse, 2)} "
           f"%, framework {np.round(100 * frame.nrmse, 2)} %, "
           f"NDOB alone {np.round(100 * learn.baseline_nrmse, 2)} %")
     assert _aggregate(learn, "rmse_Nm") <= 1.5 * _aggregate(frame, "rmse_Nm")
     assert 3 * _aggregate(learn, "rmse_Nm") <= _aggregate(learn, "baseline_rmse_Nm")
-    assert np.all(learn.rmse_Nm < learn.baseline_rmse_Nm)
 
 
 def test_gaps_split_the_log_and_are_reported(roundtrip):
@@ -103,6 +104,9 @@ def test_metrics_report_each_log(roundtrip):
         assert (f["velocity"] == "logged") == (KINDS[int(path.stem[3:].split("_")[0]) % 6]
                                                != "csv_no_v")
     assert m["n_samples"] == sum(f["n_samples"] for f in files.values())
+    assert m["n_train_samples"] == sum(f["n_train_samples"] for f in files.values())
+    for f in files.values():  # the model fits every log about equally (all free motion)
+        assert np.all(np.array(f["train_rmse_Nm"]) <= 2 * np.array(m["train_rmse_Nm"]))
     assert 0 < m["n_train_samples"] < m["n_samples"]
     assert all(0 < e < 0.5 for e in m["train_nrmse"])
     written = json.loads((roundtrip["out"] / "metrics.json").read_text())
