@@ -16,8 +16,9 @@ def shipped_simulation_configs():
     paths = sorted(folder.glob("*.yaml"))
     assert paths
     # Other entry points' configs: experiments (`experiment:`), sweeps (`base:` + grid) and
-    # `python -m identification` (`regressor:`); everything else is one simulation.
-    others = {"experiment", "base", "regressor"}
+    # `python -m identification` (`regressor:`), `python -m phantom_ctrl.learn` (`topic:`);
+    # everything else is one simulation.
+    others = {"experiment", "base", "regressor", "topic"}
     sims = [p for p in paths if not others & set(yaml.safe_load(p.read_text()) or {})]
     assert len(sims) >= 4
     return sims
