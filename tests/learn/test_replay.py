@@ -5,21 +5,24 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from phantom_ctrl.learn import JointLog, replay_segment, split_log
+from phantom_ctrl.learn import JointLog, read_joint_log, replay_segment, split_log
 from phantom_ctrl.sim.build import build_estimate, build_observers, load_robot_cfg
 from phantom_ctrl.sim.config import load_config
 from phantom_ctrl.sim.run import simulate
 
 
 @pytest.mark.parametrize("engine", ["numpy", "compiled"])
-def test_replay_of_a_1khz_log_equals_the_online_estimate(engine):
+def test_replay_of_a_1khz_log_equals_the_online_estimate(tmp_path, engine):
     # exciting motion, friction and 10 % model error: the NDOB estimate is far from zero
     cfg = load_config("configs/exciting_quick.yaml", [
         "sim.log_every=1", "sim.duration=1.5", f"sim.engine={engine}", "friction.enabled=true",
         "observers=[ndob, gmo]"])
     log = simulate(cfg)
     assert log.metadata["engine"] == engine
-    jl = JointLog("sim", np.array(log.t), log["q"][:, 0], log["tau_cmd"][:, 0], log["v"][:, 0])
+    # through the simulator's own Parquet log file (t, q_i, v_i, tau_cmd_i and much more)
+    jl = read_joint_log(log.to_parquet(tmp_path / "log.parquet"), ("theta1", "theta2", "theta3"),
+                        "/joint_states")
+    np.testing.assert_array_equal(jl.tau_cmd, log["tau_cmd"][:, 0])
     split = split_log(jl, cfg.sim.dt, max_gap=5.0, min_duration_s=0.5)
     assert len(split.segments) == 1 and not split.segments[0].resampled
     robot = load_robot_cfg(cfg.robot)
