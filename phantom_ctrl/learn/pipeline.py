@@ -111,23 +111,19 @@ def learn_from_logs(
     """
     from phantom_ctrl.errors import ConfigError
     from phantom_ctrl.learning.factory import make_regressor
-    from phantom_ctrl.sim.build import build_estimate, build_observers, load_robot_cfg
+    from phantom_ctrl.sim.build import build_estimate, load_robot_cfg
 
     cfg = _resolve(cfg)
     if not paths:
         raise ConfigError("no logs given")
+    names = [o.name for o in cfg.observer_list()]
+    if len(set(names)) != len(names):
+        raise ConfigError("observers: each observer may appear only once")
     robot = load_robot_cfg(cfg.robot)
     estimate = build_estimate(cfg.estimate, robot)
     logs = _split_all(cfg, [Path(p) for p in paths], robot.actuated_names)
     observer = cfg.observer_list()[0].name
-    replayed = []
-    for run, _, _, split in logs:
-        for seg in split.segments:
-            observers = build_observers(cfg.observer_list(), robot.nv)
-            rep = replay_segment(robot, estimate, observers, seg, cfg.dt)
-            train = seg.t - seg.t[0] >= cfg.skip_s - 1e-9 * cfg.dt
-            train &= np.arange(seg.t.size) % cfg.train_every == 0
-            replayed.append(ReplayedSegment(run, seg, rep, train))
+    replayed = _replay_all(cfg, logs, robot, estimate)
     X, y = _training_rows(replayed, observer)
     if X.shape[0] == 0:
         raise ConfigError(f"skip_s: {cfg.skip_s} s leaves no training samples")
@@ -140,6 +136,21 @@ def learn_from_logs(
     if out is not None:
         write_outputs(result, out)
     return result
+
+
+def _replay_all(cfg: LearnCfg, logs: list, robot: Any, estimate: Any) -> list[ReplayedSegment]:
+    """Fresh observers replayed on every segment of every log; the training-row masks."""
+    from phantom_ctrl.sim.build import build_observers
+
+    replayed = []
+    for run, _, _, split in logs:
+        for seg in split.segments:
+            observers = build_observers(cfg.observer_list(), robot.nv)
+            rep = replay_segment(robot, estimate, observers, seg, cfg.dt)
+            train = seg.t - seg.t[0] >= cfg.skip_s - 1e-9 * cfg.dt
+            train &= np.arange(seg.t.size) % cfg.train_every == 0
+            replayed.append(ReplayedSegment(run, seg, rep, train))
+    return replayed
 
 
 def _training_rows(replayed: Sequence[ReplayedSegment], observer: str):

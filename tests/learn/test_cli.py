@@ -94,3 +94,8 @@ def test_module_entry_point(tmp_path):
 def test_config_is_strict(raw, message):
     with pytest.raises(ConfigError, match=message):
         parse_config(raw, LearnCfg)
+
+
+def test_duplicate_observer_is_a_config_error(tmp_path, csv_log, capsys):
+    _fails(tmp_path, capsys, ["--config", str(CONFIG), "--log", str(csv_log),
+                              "--set", "observers=[ndob, ndob]"], "appear only once")
