@@ -13,6 +13,8 @@ nav:
   - Design: design.md
   - Algorithms: algorithms.md
   - The PHANToM model: phantom-model.md
+  - Learning from recorded logs: learn_from_logs.md
+  - Exporting the learned model: export.md
   - Experiments:
       - experiments/index.md
       - Fig. 3 — observers: experiments/fig3-observers.md
