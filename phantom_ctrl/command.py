@@ -20,8 +20,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "sim": ("phantom_ctrl.cli:main", "run a config: one simulation, a batch or an experiment"),
     "reproduce": ("phantom_ctrl.reproduce:main", "regenerate every paper figure and REPORT.md"),
     "sweep": ("phantom_ctrl.sweep.core:main", "run a sweep of config overrides (joblib, Dask)"),
-    "learn": ("phantom_ctrl.learn.cli:main", "learn the internal disturbance from logs"),
-    "export": ("phantom_ctrl.export.cli:main", "export a trained model"),
+    "learn": ("phantom_ctrl.learn.cli:main", "learn the internal disturbance from recorded logs"),
+    "export": ("phantom_ctrl.export.cli:main", "export a trained network (ONNX, C99 header)"),
     "viz": ("phantom_ctrl.viz.cli:main", "animate a log in Meshcat (HTML or live)"),
     "identify": ("identification.__main__:main", "excitation design + base-parameter fit"),
 }

@@ -36,11 +36,19 @@ def test_each_subcommand_has_help(name, capsys):
 
 
 @pytest.mark.parametrize("name", sorted(OPTIONAL))
-def test_an_absent_subcommand_module_is_a_clean_error(name, capsys):
-    if _installed(name):
-        pytest.skip(f"phantom_ctrl.{name} is installed")
+def test_an_absent_subcommand_module_is_a_clean_error(name, monkeypatch, capsys):
+    monkeypatch.setitem(SUBCOMMANDS, name, ("phantom_ctrl.no_such_package.cli:main", "absent"))
     assert main([name]) == 2
-    assert "not available in this installation" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: subcommand {name!r}") and "not available" in err
+
+
+def test_a_missing_dependency_of_a_subcommand_is_not_hidden(tmp_path, monkeypatch):
+    (tmp_path / "needs_dep.py").write_text("import no_such_dependency_xyz\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setitem(SUBCOMMANDS, "export", ("needs_dep:main", "needs a dependency"))
+    with pytest.raises(ModuleNotFoundError, match="no_such_dependency_xyz"):
+        main(["export"])
 
 
 def test_sim_subcommand_is_the_module_form(capsys):
