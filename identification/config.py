@@ -110,8 +110,25 @@ class EstimationCfg(_Strict):
     consistency_configs: int = Field(200, ge=1)
 
 
+class ConsistentCfg(_Strict):
+    """Physically consistent standard parameters by SDP (pseudo-inertia LMIs).
+
+    ``margin`` ε: T J T ⪰ ε·1₄ per body, J scaled by the nominal body (dimensionless);
+    ``prior_weight`` λ of the prior towards the URDF values (dimensionless, 1 = one body scale
+    of standard deviation); ``solver``: an open-source conic solver.
+    """
+
+    margin: float = Field(1e-6, gt=0, lt=0.5)
+    prior_weight: float = Field(1.0, ge=0)
+    solver: Literal["CLARABEL", "SCS"] = "CLARABEL"
+
+
 class IdentificationConfig(_Strict):
-    """One identification run: robot, regressor, base, excitation, data, estimation, output."""
+    """One identification run: robot, regressor, base, excitation, data, estimation, output.
+
+    ``consistent: null`` skips the SDP (the model then takes the minimal-norm standard
+    parameters, which need not be physically consistent).
+    """
 
     robot: str = "phantom"
     regressor: RegressorCfg = Field(default_factory=RegressorCfg)
@@ -119,6 +136,7 @@ class IdentificationConfig(_Strict):
     excitation: ExcitationCfg | None = Field(default_factory=ExcitationCfg)
     data: DataCfg = Field(default_factory=lambda: SimulatedDataCfg(source="simulate"))
     estimation: EstimationCfg = Field(default_factory=EstimationCfg)
+    consistent: ConsistentCfg | None = Field(default_factory=ConsistentCfg)
     output: str = "identified_model.yaml"
 
 

@@ -18,7 +18,15 @@ from identification.regressor import Regressor
 from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.model.terms import readonly
 
-__all__ = ["Estimate", "Conditioning", "least_squares", "identify", "condition_number"]
+__all__ = [
+    "Estimate",
+    "Conditioning",
+    "least_squares",
+    "identify",
+    "condition_number",
+    "prepare",
+    "row_weights",
+]
 
 
 @dataclass(frozen=True)
@@ -87,16 +95,10 @@ def least_squares(
     K, n, b = W_b.shape
     if K * n < b:
         raise ConfigError(f"{K * n} rows for {b} base parameters")
-    beta = _solve(W_b.reshape(-1, b), tau.reshape(-1))
-    sigma = _sigma(W_b, tau, beta)
-    weights = np.ones(n)
-    if method == "wls":
-        scale = np.sqrt(np.mean(tau**2, axis=0)) + np.finfo(float).tiny
-        weights = 1.0 / np.maximum(sigma, 1e-9 * scale)
-        Ww = (W_b * weights[None, :, None]).reshape(-1, b)
-        beta = _solve(Ww, (tau * weights).reshape(-1))
-        sigma = _sigma(W_b, tau, beta)
+    weights = row_weights(W_b, tau, method) if method == "wls" else np.ones(n)
     Ww = (W_b * weights[None, :, None]).reshape(-1, b)
+    beta = _solve(Ww, (tau * weights).reshape(-1))
+    sigma = _sigma(W_b, tau, beta)
     res_w = ((tau - W_b @ beta) * weights).reshape(-1)
     s2 = float(res_w @ res_w) / max(K * n - b, 1)
     cov = s2 * np.linalg.pinv(Ww.T @ Ww)
@@ -108,6 +110,25 @@ def least_squares(
         n_samples=K,
         condition_number=condition_number(W_b),
     )
+
+
+def row_weights(W_b: np.ndarray, tau: np.ndarray, method: Literal["ols", "wls"]) -> np.ndarray:
+    """Per-joint row weights 1/σ̂_i [1/(N·m)] from the OLS residual (Gautier's WLS).
+
+    ``"wls"``: σ̂_i per joint; ``"ols"``: one pooled σ̂ for every joint (the same minimiser as
+    unweighted OLS, but the weighted residual is then in units of the noise).
+
+    Args:
+        W_b: Base regressor per sample, shape (K, n, b).
+        tau: Torques, shape (K, n) [N·m].
+        method: ``"ols"`` or ``"wls"``.
+    """
+    K, n, b = W_b.shape
+    sigma = _sigma(W_b, tau, _solve(W_b.reshape(-1, b), tau.reshape(-1)))
+    if method == "ols":
+        sigma = np.full(n, np.sqrt(np.mean(sigma**2)))
+    scale = np.sqrt(np.mean(tau**2, axis=0)) + np.finfo(float).tiny
+    return 1.0 / np.maximum(sigma, 1e-9 * scale)
 
 
 @dataclass(frozen=True)
@@ -149,6 +170,34 @@ def identify(
     Raises:
         ConfigError: If the data is incomplete or too few samples remain.
     """
+    W_b, tau = prepare(regressor, base, data, conditioning)
+    return least_squares(W_b, tau, method)
+
+
+def prepare(
+    regressor: Regressor,
+    base: BaseParameters,
+    data: JointData,
+    conditioning: Conditioning | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The base regressor and torques :func:`identify` fits, after conditioning.
+
+    The known armature torque is subtracted from τ; τ and every regressor column are filtered
+    with the same zero-phase low-pass; the edges are trimmed, slow samples dropped, the rest
+    decimated.
+
+    Args:
+        regressor: The regressor.
+        base: The base-parameter definition.
+        data: Complete data (see :func:`identification.data.condition`).
+        conditioning: Parallel filtering, trimming, decimation; default none.
+
+    Returns:
+        ``(W_b, tau)`` of shapes (K, n, b) and (K, n) [N·m].
+
+    Raises:
+        ConfigError: If the data is incomplete or too few samples remain.
+    """
     if not data.complete:
         raise ConfigError("identify needs complete data (q, v, a, tau); call condition() first")
     c = Conditioning() if conditioning is None else conditioning
@@ -163,4 +212,4 @@ def identify(
     idx = np.flatnonzero(keep)[:: max(1, int(c.decimate))]
     if idx.size * regressor.nv < base.count:
         raise ConfigError(f"only {idx.size} samples left after trimming and velocity threshold")
-    return least_squares(W_b[idx], tau[idx], method)
+    return W_b[idx], tau[idx]

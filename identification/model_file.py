@@ -12,6 +12,7 @@ import numpy as np
 import yaml
 
 from identification.base import BaseParameters
+from identification.consistent import ConsistentEstimate
 from identification.estimation import Estimate
 from identification.regressor import Regressor
 from identification.stribeck import StribeckFit
@@ -56,12 +57,20 @@ def identified_document(
     estimate: Estimate,
     stribeck: StribeckFit | None = None,
     extra: dict[str, Any] | None = None,
+    consistent: ConsistentEstimate | None = None,
 ) -> dict[str, Any]:
-    """The identified-model file as a plain mapping (see the format in phantom_ctrl)."""
+    """The identified-model file as a plain mapping (see the format in phantom_ctrl).
+
+    With ``consistent``, the file gains a ``standard`` section (the SDP's physically consistent
+    standard parameters, which the loader then uses instead of the minimal-norm correction) and
+    its friction coefficients are those of that solution.
+    """
     robot = regressor.robot
     ref = np.asarray(regressor.reference)
     pi_hat = ref + np.linalg.pinv(base.K_b) @ (estimate.beta - base.K_b @ ref)
-    return {
+    if consistent is not None:
+        pi_hat = np.asarray(consistent.parameters)
+    doc = {
         "format": FORMAT,
         "version": VERSION,
         "robot": {
@@ -92,6 +101,21 @@ def identified_document(
             "condition_convention": "cond of the stacked base regressor, unit-norm columns",
             **(extra or {}),
         },
+    }
+    if consistent is not None:
+        doc["standard"] = _standard(consistent)
+    return doc
+
+
+def _standard(c: ConsistentEstimate) -> dict[str, Any]:
+    return {
+        "method": "sdp_pseudo_inertia",
+        "values": _floats(c.parameters),
+        "beta": _floats(c.beta),
+        "margin": c.margin,
+        "prior_weight": c.prior_weight,
+        "solver": c.solver,
+        "physically_consistent": c.physically_consistent,
     }
 
 

@@ -9,9 +9,10 @@ import numpy as np
 
 from identification.base import BaseParameters, base_parameters
 from identification.config import IdentificationConfig
-from identification.consistency import ConsistencyReport, check_consistency
+from identification.consistency import ConsistencyReport, check_consistency, check_parameters
+from identification.consistent import ConsistentEstimate, consistent_least_squares
 from identification.data import JointData, condition, from_log, simulate_data
-from identification.estimation import Conditioning, Estimate, identify
+from identification.estimation import Conditioning, Estimate, least_squares, prepare, row_weights
 from identification.excitation import ExcitationDesign, ExcitationProblem, design_excitation
 from identification.model_file import identified_document, write_identified
 from identification.regressor import FrictionTerms, Regressor
@@ -33,12 +34,17 @@ class IdentificationResult:
         regressor: The regressor.
         base: The base-parameter definition.
         estimate: The least-squares estimate.
-        robot: The identified RobotModel (minimal-norm standard parameters).
-        consistency: Consistency checks of the identified model.
+        robot: The identified RobotModel: the physically consistent standard parameters of
+            the SDP, or the minimal-norm ones when the config skips it.
+        consistency: Consistency checks of the identified model (numpy, independent of the
+            SDP).
         document: The identified-model file contents.
         design: The excitation design, if one was made.
         true_beta: β of the data-generating model, when known (else None).
         stribeck: The Stribeck fit of the friction residual, if requested.
+        consistent: The SDP's physically consistent standard parameters, if configured.
+        minimal_norm_consistent: Whether the minimal-norm standard parameters
+            π_ref + K_b⁺(β̂ − K_b π_ref) pass the same check.
     """
 
     regressor: Regressor
@@ -50,6 +56,8 @@ class IdentificationResult:
     design: ExcitationDesign | None = None
     true_beta: np.ndarray | None = None
     stribeck: StribeckFit | None = None
+    consistent: ConsistentEstimate | None = None
+    minimal_norm_consistent: bool | None = None
 
 
 def _regressor(cfg: IdentificationConfig, robot: RobotModel) -> Regressor:
@@ -152,16 +160,22 @@ def run_identification(cfg: IdentificationConfig) -> IdentificationResult:
     e = cfg.estimation
     state_cutoff = e.cutoff if e.state_cutoff is None else e.state_cutoff
     data = condition(raw, state_cutoff, e.order, e.differentiation)
-    est = identify(
-        reg,
-        base,
-        data,
-        e.method,
-        Conditioning(e.cutoff, e.order, e.trim, e.decimate, e.velocity_threshold),
+    W_b, tau = prepare(
+        reg, base, data, Conditioning(e.cutoff, e.order, e.trim, e.decimate, e.velocity_threshold)
     )
+    est = least_squares(W_b, tau, e.method)
     fit = _stribeck(reg, base, est, data) if e.stribeck else None
     ref = np.asarray(reg.reference)
-    pi_hat = ref + np.linalg.pinv(base.K_b) @ (est.beta - base.K_b @ ref)
+    pi_min = ref + np.linalg.pinv(base.K_b) @ (est.beta - base.K_b @ ref)
+    min_ok = all(b.consistent for b in check_parameters(robot, reg.names, pi_min))
+    sdp, pi_hat = None, pi_min
+    if cfg.consistent is not None:
+        c = cfg.consistent
+        weights = row_weights(W_b, tau, e.method)
+        sdp = consistent_least_squares(
+            reg, base, W_b, tau, weights, c.margin, c.prior_weight, c.solver
+        )
+        pi_hat = np.asarray(sdp.parameters)
     ident = with_parameters(robot, reg.names, pi_hat, name=f"{robot.name} (identified)")
     cons = check_consistency(ident, e.consistency_configs)
     extra = {
@@ -169,13 +183,16 @@ def run_identification(cfg: IdentificationConfig) -> IdentificationResult:
         "n_base_inertial": base.n_inertial,
         "min_mass_eigenvalue": cons.min_mass_eigenvalue,
         "physically_consistent": cons.physically_consistent,
+        "minimal_norm_physically_consistent": min_ok,
     }
     if design is not None:
         extra["excitation_condition_number"] = design.condition_number
         extra["random_median_condition_number"] = design.random_median
-    doc = identified_document(reg, base, est, fit, extra)
+    doc = identified_document(reg, base, est, fit, extra, sdp)
     true_beta = _true_beta(reg, base, friction) if cfg.data.source == "simulate" else None
-    return IdentificationResult(reg, base, est, ident, cons, doc, design, true_beta, fit)
+    return IdentificationResult(
+        reg, base, est, ident, cons, doc, design, true_beta, fit, sdp, min_ok
+    )
 
 
 def format_table(result: IdentificationResult) -> str:
@@ -199,12 +216,37 @@ def format_table(result: IdentificationResult) -> str:
             f"excitation: optimised cond = {result.design.condition_number:.3g}, "
             f"median random = {result.design.random_median:.3g}"
         )
+    if result.consistent is not None:
+        lines.append(_consistent_line(result))
     c = result.consistency
     lines.append(
         f"min eig M(θ) = {c.min_mass_eigenvalue:.3e} kg·m²; "
         f"standard parameters physically consistent: {c.physically_consistent}"
     )
     return "\n".join(lines)
+
+
+def _max_rel(a: np.ndarray, b: np.ndarray) -> float:
+    nz = b != 0
+    return float(np.max(np.abs(a[nz] - b[nz]) / np.abs(b[nz]))) if np.any(nz) else 0.0
+
+
+def _consistent_line(result: IdentificationResult) -> str:
+    sdp = result.consistent
+    assert sdp is not None
+    vs_true = (
+        ""
+        if result.true_beta is None
+        else f", vs true {100 * _max_rel(np.asarray(sdp.beta), result.true_beta):.4f} %"
+    )
+    return (
+        f"consistent standard parameters: SDP ({sdp.solver}, ε = {sdp.margin:g}, "
+        f"λ = {sdp.prior_weight:g}), solve time {sdp.solve_time:.3f} s; "
+        f"minimal-norm π consistent: {result.minimal_norm_consistent}\n"
+        f"SDP base projection K_b π: max error vs identified "
+        f"{100 * _max_rel(np.asarray(sdp.beta), result.estimate.beta):.4f} %{vs_true}; "
+        f"weighted RMS residual {sdp.residual_ratio:.6f}× least squares"
+    )
 
 
 def write_result(result: IdentificationResult, out_dir: str | Path, filename: str) -> Path:
