@@ -1,7 +1,8 @@
 # Identification of the PHANToM (python -m identification --config ... --out DIR):
 # QR base parameters of the 5-joint tree projected on θ, an exciting trajectory optimised for
 # cond(W_b), open-loop simulated data with friction and measurement noise, WLS on the filtered
-# data, and the identified-model file for `estimate: {identified: DIR/identified_phantom.yaml}`.
+# data, physically consistent standard parameters by SDP (every body's pseudo-inertia positive
+# definite), and the identified-model file for `estimate: {identified: DIR/identified_phantom.yaml}`.
 robot: phantom
 regressor:
   inertial: nonzero        # structural zeros of the URDF (symmetric bodies) fixed at 0
@@ -40,4 +41,8 @@ estimation:
   trim: 0.5                # [s]
   decimate: 5
   stribeck: false
+consistent:                # SDP of the pseudo-inertia LMIs (needs the `identification` extra)
+  margin: 1.0e-6           # T J T ⪰ ε·1 per body, J scaled by the nominal body (dimensionless)
+  prior_weight: 1.0        # λ towards the URDF values (dimensionless; 1 = one body scale)
+  solver: CLARABEL
 output: identified_phantom.yaml

@@ -3,14 +3,27 @@
 Pipeline (algorithms.md §6–§7): a torque :class:`Regressor` in actuated coordinates,
 :func:`base_parameters` by QR with column pivoting, an optimised exciting trajectory
 (:func:`design_excitation`), data conditioning (:func:`condition`), OLS/WLS
-(:func:`identify`), consistency checks, and the identified-model file that
+(:func:`identify`), physically consistent standard parameters by SDP
+(:func:`identify_consistent`), consistency checks, and the identified-model file that
 :func:`phantom_ctrl.model.identified.load_identified` turns back into a RobotModel.
 ``phantom_ctrl`` never imports this package.
 """
 
 from identification.base import BaseParameters, base_parameters
 from identification.config import IdentificationConfig, load_identification_config
-from identification.consistency import ConsistencyReport, check_consistency
+from identification.consistency import (
+    BodyCheck,
+    ConsistencyReport,
+    body_check,
+    check_consistency,
+    check_parameters,
+    pseudo_inertia,
+)
+from identification.consistent import (
+    ConsistentEstimate,
+    consistent_least_squares,
+    identify_consistent,
+)
 from identification.data import JointData, condition, from_log, simulate_data
 from identification.estimation import (
     Conditioning,
@@ -18,6 +31,8 @@ from identification.estimation import (
     condition_number,
     identify,
     least_squares,
+    prepare,
+    row_weights,
 )
 from identification.excitation import ExcitationDesign, ExcitationProblem, design_excitation
 from identification.model_file import identified_document, write_identified
@@ -27,6 +42,8 @@ from identification.stribeck import StribeckFit, fit_stribeck
 
 __all__ = [
     "BaseParameters",
+    "BodyCheck",
+    "ConsistentEstimate",
     "Conditioning",
     "ConsistencyReport",
     "Estimate",
@@ -39,17 +56,24 @@ __all__ = [
     "Regressor",
     "StribeckFit",
     "base_parameters",
+    "body_check",
     "check_consistency",
+    "check_parameters",
     "condition",
     "condition_number",
+    "consistent_least_squares",
     "design_excitation",
     "fit_stribeck",
     "format_table",
     "from_log",
     "identified_document",
     "identify",
+    "identify_consistent",
     "least_squares",
     "load_identification_config",
+    "prepare",
+    "pseudo_inertia",
+    "row_weights",
     "run_identification",
     "simulate_data",
     "write_identified",

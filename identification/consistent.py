@@ -42,6 +42,7 @@ __all__ = ["ConsistentEstimate", "consistent_least_squares", "identify_consisten
 
 Solver = Literal["CLARABEL", "SCS"]
 _SOLVERS = ("CLARABEL", "SCS")
+_OPTIONS = {"CLARABEL": {}, "SCS": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000}}
 _FRICTION = ("viscous.", "coulomb.", "offset.")  # no prior (the URDF has no friction)
 _NONNEGATIVE = ("armature.", "viscous.", "coulomb.")
 
@@ -103,7 +104,7 @@ class _Body:
     length: float  # nominal L [m]
 
     def field_scale(self) -> np.ndarray:
-        """s of the 10 fields: m₀, m₀L (h), m₀L² (I)."""
+        """Scale of the 10 fields: m₀, m₀L (h), m₀L² (I)."""
         m, L = self.mass, self.length
         return np.array([m] + [m * L] * 3 + [m * L * L] * 6)
 
@@ -201,7 +202,7 @@ def _solve_sdp(A, r, bodies, ref, s, regressor, margin, prior_weight, solver):
         cons.append(x[sign] >= -ref[sign] / s[sign])
     problem = cp.Problem(cp.Minimize(cost), cons)
     try:
-        problem.solve(solver=solver)
+        problem.solve(solver=solver, **_OPTIONS[solver])
     except cp.error.SolverError as exc:
         raise ModelError(f"consistent identification: solver {solver} failed ({exc})") from None
     if x.value is None or problem.status not in ("optimal", "optimal_inaccurate"):

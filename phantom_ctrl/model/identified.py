@@ -22,6 +22,11 @@ version 1) holds::
       std_error: [...]          # standard errors of β̂ (b,)
     friction: {viscous: [...], coulomb: [...], offset: [...], smooth_velocity: null, stribeck: null}
     estimation: {...}           # method, per-joint σ, condition number, consistency (informational)
+    standard:                   # optional: physically consistent standard parameters (SDP)
+      method: sdp_pseudo_inertia
+      values: [...]             # π̂ (p,), every body's pseudo-inertia positive definite
+      beta: [...]               # K_b π̂, the base parameters the loaded model follows
+      margin: 1.0e-06           # informational: solver settings and the check's verdict
 
 Parameter names: ``<tree joint>.<field>`` for the inertia of the body moved by that joint, field
 in :data:`INERTIAL_FIELDS` (Pinocchio's ``toDynamicParameters`` order, inertia about the joint
@@ -29,8 +34,10 @@ frame origin); ``armature.<tree joint>``; ``viscous.<coord>``, ``coulomb.<coord>
 ``offset.<coord>`` for friction in actuated coordinates. Standard parameters not listed keep the
 robot's nominal values.
 
-The standard parameters written into the model are the minimal-norm correction of the nominal
-ones that reproduces β̂ exactly: π̂ = π_ref + K_b⁺ (β̂ − K_b π_ref).
+The standard parameters written into the model are those of the ``standard`` section when the
+file has one (physically consistent; K_b π̂ is within the noise of β̂), otherwise the
+minimal-norm correction of the nominal ones that reproduces β̂ exactly:
+π̂ = π_ref + K_b⁺ (β̂ − K_b π_ref). Files without the section (the first files) load as before.
 """
 
 from __future__ import annotations
@@ -77,6 +84,8 @@ class IdentifiedModel:
         base_names: Readable description of each base parameter.
         friction: The ``friction`` section (coefficients in actuated coordinates).
         estimation: The ``estimation`` section (informational).
+        standard: Physically consistent standard parameters π̂, shape (p,), or None when the
+            file has no ``standard`` section.
     """
 
     robot: dict[str, Any]
@@ -87,6 +96,7 @@ class IdentifiedModel:
     base_names: tuple[str, ...] = ()
     friction: dict[str, Any] = field(default_factory=dict)
     estimation: dict[str, Any] = field(default_factory=dict)
+    standard: np.ndarray | None = None
 
     def standard_estimate(self, reference: np.ndarray | None = None) -> np.ndarray:
         """Standard parameters consistent with β̂, nearest to ``reference`` (default π_ref).
@@ -141,6 +151,11 @@ def read_identified(path: str | Path) -> IdentifiedModel:
             f"{src}: inconsistent sizes: {len(names)} names, {ref.size} reference values, "
             f"K_b {K_b.shape}, {beta.size} base parameters"
         )
+    standard = None
+    if raw.get("standard") is not None:
+        standard = _array(_section(raw, "standard", src), "values", src, 1)
+        if standard.size != ref.size:
+            raise ModelError(f"{src}: standard.values has {standard.size} entries, not {ref.size}")
     return IdentifiedModel(
         robot=robot,
         parameter_names=names,
@@ -150,6 +165,7 @@ def read_identified(path: str | Path) -> IdentifiedModel:
         base_names=tuple(str(n) for n in base.get("names") or ()),
         friction=dict(raw.get("friction") or {}),
         estimation=dict(raw.get("estimation") or {}),
+        standard=standard,
     )
 
 
@@ -242,8 +258,9 @@ def with_parameters(
 def load_identified(path: str | Path, robot: RobotModel) -> RobotModel:
     """A copy of ``robot`` whose dynamics follow the identified base parameters of a file.
 
-    The inertias and armature take π̂ = π_ref + K_b⁺(β̂ − K_b π_ref) with π_ref the robot's
-    nominal parameters (minimal-norm correction), and the result is checked to reproduce β̂.
+    The inertias and armature take the file's physically consistent ``standard`` values when it
+    has them, else π̂ = π_ref + K_b⁺(β̂ − K_b π_ref) with π_ref the robot's nominal parameters
+    (minimal-norm correction); the result is checked to reproduce K_b π̂ (= β̂ for the latter).
     Kinematics, limits and frames are the robot's.
 
     Args:
@@ -261,13 +278,14 @@ def load_identified(path: str | Path, robot: RobotModel) -> RobotModel:
     _check_robot(ident, robot, str(path))
     names = ident.parameter_names
     pi_ref = standard_parameters(robot, names)
-    pi_hat = ident.standard_estimate(pi_ref)
+    pi_hat = ident.standard_estimate(pi_ref) if ident.standard is None else ident.standard
+    target = ident.beta if ident.standard is None else ident.K_b @ pi_hat
     out = with_parameters(robot, names, pi_hat, name=f"{robot.name} (identified)")
     written = standard_parameters(out, names)
     friction = np.array([_locate(n, robot)[0] == "friction" for n in names])
     written[friction] = pi_hat[friction]
-    err = np.abs(ident.K_b @ written - ident.beta)
-    scale = np.abs(ident.K_b) @ np.abs(written) + np.abs(ident.beta)
+    err = np.abs(ident.K_b @ written - target)
+    scale = np.abs(ident.K_b) @ np.abs(written) + np.abs(target)
     if np.any(err > 1e-9 * scale + 1e-15):
         raise ModelError(f"{path}: the rebuilt model does not reproduce the identified β̂")
     return out
