@@ -66,7 +66,8 @@ class ConsistentEstimate:
         prior_weight: λ [-].
         solver: Conic solver used.
         status: Solver status reported by cvxpy.
-        solve_time: Wall time of building and solving the SDP [s] (informational).
+        solve_time: Wall time of building and solving the SDP with cvxpy [s] (informational;
+            the import of cvxpy is not counted).
     """
 
     parameters: np.ndarray
@@ -185,9 +186,8 @@ def _cvxpy():
     return cp
 
 
-def _solve_sdp(A, r, bodies, ref, s, regressor, margin, prior_weight, solver):
-    """Solve for x (π = π_ref + s ⊙ x); returns (x, status)."""
-    cp = _cvxpy()
+def _solve_sdp(cp, A, r, bodies, ref, s, regressor, margin, prior_weight, solver):
+    """Solve for x (π = π_ref + s ⊙ x) with the cvxpy module ``cp``; returns (x, status)."""
     p = ref.size
     x = cp.Variable(p)
     prior = [k for k, n in enumerate(regressor.names) if not n.startswith(_FRICTION)]
@@ -254,9 +254,10 @@ def consistent_least_squares(
     rss_ls = float(np.sum((y - A_w @ beta_ls) ** 2))
     ref, bodies = np.asarray(regressor.reference, dtype=float), _bodies(regressor)
     s = _scales(regressor, bodies, R @ base.K_b)
+    cp = _cvxpy()  # imported outside the timed solve
     start = time.perf_counter()
     x, status = _solve_sdp(
-        (R @ base.K_b) * s, R @ (beta_ls - base.K_b @ ref), bodies, ref, s, regressor,
+        cp, (R @ base.K_b) * s, R @ (beta_ls - base.K_b @ ref), bodies, ref, s, regressor,
         margin, prior_weight, solver,
     )  # fmt: skip
     solve_time = time.perf_counter() - start
