@@ -42,6 +42,7 @@ __all__ = ["ConsistentEstimate", "consistent_least_squares", "identify_consisten
 
 Solver = Literal["CLARABEL", "SCS"]
 _SOLVERS = ("CLARABEL", "SCS")
+_MAX_CURVATURE = 1e12  # largest curvature of the data term relative to the prior's (see below)
 _OPTIONS = {"CLARABEL": {}, "SCS": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000}}
 _FRICTION = ("viscous.", "coulomb.", "offset.")  # no prior (the URDF has no friction)
 _NONNEGATIVE = ("armature.", "viscous.", "coulomb.")
@@ -135,16 +136,23 @@ def _bodies(regressor: Regressor) -> list[_Body]:
     return out
 
 
-def _scales(regressor: Regressor, bodies: list[_Body], A: np.ndarray) -> np.ndarray:
-    """Per-parameter scale s_k (the prior's standard deviation for the non-friction ones)."""
+def _scales(regressor: Regressor, bodies: list[_Body], RK: np.ndarray) -> np.ndarray:
+    """Per-parameter scale s_k (the prior's standard deviation for the non-friction ones).
+
+    Friction has no prior; its scale only balances the columns of the data term: each friction
+    column of R K_b S gets the median norm of the others, whatever the noise level.
+    """
     ref = np.asarray(regressor.reference)
     s = np.where(ref != 0.0, np.abs(ref), 1.0)
     for body in bodies:
         s[body.cols] = body.field_scale()[body.fields]
-    for k, name in enumerate(regressor.names):
-        if name.startswith(_FRICTION):  # numerical scaling only
-            norm = float(np.linalg.norm(A[:, k]))
-            s[k] = 1.0 / norm if norm > 0 else 1.0
+    friction = np.array([n.startswith(_FRICTION) for n in regressor.names])
+    norms = np.linalg.norm(RK * s, axis=0)
+    others = norms[~friction & (norms > 0)]
+    typical = float(np.median(others)) if others.size else 1.0
+    for k in np.flatnonzero(friction):
+        norm = float(np.linalg.norm(RK[:, k]))
+        s[k] = typical / norm if norm > 0 else 1.0
     return s
 
 
@@ -191,7 +199,14 @@ def _solve_sdp(cp, A, r, bodies, ref, s, regressor, margin, prior_weight, solver
     p = ref.size
     x = cp.Variable(p)
     prior = [k for k, n in enumerate(regressor.names) if not n.startswith(_FRICTION)]
-    cost = cp.sum_squares(A @ x - r) + prior_weight * cp.sum_squares(x[prior])
+    # Noise-free data give weights 1/σ̂ so large that the data term's curvature dwarfs the
+    # prior's and the LMIs' (an interior-point solver then reports a false infeasibility):
+    # scale it down to at most _MAX_CURVATURE (an effective noise floor; noisy data stay far
+    # below it: the shipped PHANToM run has 2e9).
+    curvature = float(np.linalg.norm(A, 2)) ** 2
+    root_c = np.sqrt(min(1.0, _MAX_CURVATURE / curvature)) if curvature > 0 else 1.0
+    data_term = cp.sum_squares((root_c * A) @ x - root_c * r)
+    cost = data_term + prior_weight * cp.sum_squares(x[prior])
     cons = []
     for body in bodies:
         C, M = _lmi(body, ref, s)

@@ -39,6 +39,8 @@ def test_cli_prints_the_table_and_writes_a_loadable_file(tmp_path, capsys, phant
     assert main(["--config", str(_write(tmp_path, QUICK)), "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "error %" in text and "kg·m²" in text and "base parameters: 14 (8 inertial)" in text
+    # noise-free data (weights 1/σ̂ ~ 1e10): the SDP still solves and is consistent
+    assert "standard parameters physically consistent: True" in text
     model = load_identified(out / "quick.yaml", phantom)
     assert model.nv == 3
     doc = yaml.safe_load((out / "quick.yaml").read_text())
