@@ -4,33 +4,41 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from identification.config import load_identification_config
 from identification.pipeline import format_table, run_identification, write_result
 from phantom_ctrl.errors import PhantomCtrlError
+from phantom_ctrl.sim.output import atomic_output
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run an identification config, print the table, write the identified-model file.
 
     Returns:
-        0 on success, 2 on a configuration or model error (one line on stderr, no output).
+        0 on success, 2 on a configuration, model or output-folder error (one line on
+        stderr, no output), 128 + the signal number on SIGINT/SIGTERM.
     """
     parser = argparse.ArgumentParser(prog="python -m identification", description=__doc__)
     parser.add_argument("--config", required=True, help="identification YAML config")
-    parser.add_argument("--out", default=".", help="output directory (default: .)")
+    parser.add_argument("--out", default=None,
+                        help="output folder (default: out/<config name>)")
     args = parser.parse_args(argv)
+    out = Path(args.out) if args.out else Path("out") / Path(args.config).stem
     try:
         cfg = load_identification_config(args.config)
-        result = run_identification(cfg)
+        with atomic_output(out, kind="identification") as tmp:  # checks --out first
+            result = run_identification(cfg)
+            path = write_result(result, tmp, cfg.output)
     except PhantomCtrlError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as exc:
+        print("error: interrupted", file=sys.stderr)
+        return 128 + getattr(exc, "signum", 2)
     print(format_table(result))
-    path = write_result(result, args.out, cfg.output)
-    print(f"wrote {path}")
+    print(f"wrote {out / path.name}")
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

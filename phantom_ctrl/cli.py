@@ -50,9 +50,9 @@ def main(argv: list[str] | None = None) -> int:
     except PhantomCtrlError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM while outputs are open
         print("error: interrupted", file=sys.stderr)
-        return 130
+        return 128 + getattr(exc, "signum", 2)
     print(summary)
     print(f"outputs written to {out}")
     return 0

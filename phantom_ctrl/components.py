@@ -31,9 +31,9 @@ Gain = float | list[float]
 
 
 class Strict(BaseModel):
-    """A config section: unknown keys are errors, values are frozen."""
+    """A config section: unknown keys, NaN and inf are errors; values are frozen."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class Registry:

@@ -14,9 +14,12 @@ __all__ = [
     "ModelError",
     "FrameNotFound",
     "ShapeError",
+    "NonFiniteError",
     "GainError",
     "DivergenceError",
     "NotFittedError",
+    "OutputError",
+    "LogFormatError",
 ]
 
 
@@ -53,6 +56,10 @@ class ShapeError(PhantomCtrlError, ValueError):
     """An array has the wrong shape or contains NaN/inf."""
 
 
+class NonFiniteError(ShapeError):
+    """An array that must be finite holds NaN or inf (or is complex where real is needed)."""
+
+
 class GainError(PhantomCtrlError, ValueError):
     """A gain or physical parameter is invalid (negative, wrong shape, unstable)."""
 
@@ -71,3 +78,14 @@ class DivergenceError(PhantomCtrlError):
 
 class NotFittedError(PhantomCtrlError, ValueError):
     """A learned model was used before it was fitted."""
+
+
+class OutputError(PhantomCtrlError):
+    """An output folder cannot be used: not writable, a file, or a foreign folder.
+
+    A non-empty folder the toolkit did not write is refused rather than emptied.
+    """
+
+
+class LogFormatError(PhantomCtrlError, ValueError):
+    """A file is not a phantom_ctrl log: not Parquet, or missing the columns a log has."""

@@ -12,9 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from phantom_ctrl.errors import PhantomCtrlError, ShapeError
+from phantom_ctrl.errors import LogFormatError, ShapeError
 
-__all__ = ["RunLog", "read_log", "JOINT_SIGNALS", "TASK_SIGNALS"]
+__all__ = ["RunLog", "read_log", "JOINT_SIGNALS", "TASK_SIGNALS", "REQUIRED_SIGNALS"]
 
 #: Per-joint (i) and per-task-axis (j) signals, in the order they appear in the Parquet columns
 #: (then the per-joint estimates ``tau_hat_<observer>``, ``tau_nn``, ``tau_ext_hat``): the one
@@ -93,24 +93,58 @@ class RunLog:
         return path
 
 
-def read_log(path: str | Path) -> RunLog:
-    """Read a RunLog (one run, B = 1) written by :meth:`RunLog.to_parquet`."""
+#: Signals every log has: what a reader (the viewer, identification) can rely on.
+REQUIRED_SIGNALS = ("q", "v")
+
+
+def _read_table(path: Path) -> Any:
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
-    path = Path(path)
     if not path.is_file():
-        raise PhantomCtrlError(f"log file not found: {path}")
-    table = pq.read_table(path)
-    raw = table.schema.metadata or {}
-    meta = json.loads(raw[_META_KEY]) if _META_KEY in raw else {}
-    data = {name: table.column(name).to_numpy() for name in table.column_names}
-    t = np.asarray(data.pop("t"), dtype=float)
+        raise LogFormatError(f"log file not found: {path}")
+    try:
+        return pq.read_table(path)
+    except (pa.ArrowException, OSError) as exc:
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise LogFormatError(f"{path} is not a Parquet log: {first}") from None
+
+
+def _group(path: Path, data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """``name_i`` columns (1-based) stacked into (K, 1, d) signals."""
     groups: dict[str, list[tuple[int, np.ndarray]]] = {}
     for col, values in data.items():
         base, _, idx = col.rpartition("_")
+        if not base or not idx.isdigit() or values.dtype.kind not in "biuf":
+            raise LogFormatError(f"{path} is not a phantom_ctrl log: column {col!r} is not a "
+                                 f"numeric <signal>_<index> column")
         groups.setdefault(base, []).append((int(idx), np.asarray(values, dtype=float)))
-    signals = {
+    missing = [s for s in REQUIRED_SIGNALS if s not in groups]
+    if missing:
+        raise LogFormatError(f"{path} is not a phantom_ctrl log: no {missing[0]}_* columns")
+    return {
         base: np.stack([v for _, v in sorted(items)], axis=1)[:, None, :]
         for base, items in groups.items()
     }
-    return RunLog(t, signals, meta)
+
+
+def read_log(path: str | Path) -> RunLog:
+    """Read a RunLog (one run, B = 1) written by :meth:`RunLog.to_parquet`.
+
+    Raises:
+        LogFormatError: The file is missing, is not Parquet, or lacks what a log has (the
+            ``t`` column, the ``q_i``/``v_i`` columns, numeric ``<signal>_<index>`` columns),
+            naming what is missing.
+    """
+    path = Path(path)
+    table = _read_table(path)
+    raw = table.schema.metadata or {}
+    try:
+        meta = json.loads(raw[_META_KEY]) if _META_KEY in raw else {}
+    except ValueError:
+        raise LogFormatError(f"{path}: the phantom_ctrl metadata is not JSON") from None
+    if "t" not in table.column_names:
+        raise LogFormatError(f"{path} is not a phantom_ctrl log: no 't' column")
+    data = {name: table.column(name).to_numpy() for name in table.column_names}
+    t = np.asarray(data.pop("t"), dtype=float)
+    return RunLog(t, _group(path, data), meta)

@@ -18,7 +18,7 @@ import numpy as np
 from pydantic import Field
 
 from phantom_ctrl.experiments import framework as fw
-from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row
+from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row, nrmse_table
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
 from phantom_ctrl.learning.separation import SeparationMetrics, attach_separation, score_log
 from phantom_ctrl.log import RunLog
@@ -113,7 +113,7 @@ def metrics_table(result: Fig4Result) -> str:
             rows.append(nrmse_row([model, ts], m.nrmse, [f"{result.train_seconds[model]:.1f}"]))
     for ts, m in first.items():
         rows.append(nrmse_row(["NDOB alone", ts], m.baseline_nrmse, ["–"]))
-    return "\n".join(rows)
+    return nrmse_table(rows)
 
 
 def plot(result: Fig4Result, joint: int = 1) -> Any:

@@ -14,7 +14,7 @@ from typing import Any
 from pydantic import Field
 
 from phantom_ctrl.experiments import framework as fw
-from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row
+from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row, nrmse_table
 from phantom_ctrl.learning.separation import SeparationMetrics
 from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.config import SimConfig
@@ -67,7 +67,7 @@ def metrics_table(result: ModelErrorResult) -> str:
     for e, per_set in result.metrics.items():
         for ts, m in per_set.items():
             rows.append(nrmse_row([f"{100 * e:.0f} %", ts], m.nrmse))
-    return "\n".join(rows)
+    return nrmse_table(rows)
 
 
 def plot(result: ModelErrorResult, test_set: str, joint: int = 1) -> Any:

@@ -19,7 +19,13 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
-from phantom_ctrl.learning.separation import SeparationMetrics, attach_separation, score_log
+from phantom_ctrl.learning.separation import (
+    SeparationMetrics,
+    attach_separation,
+    nrmse_cell,
+    score_log,
+    with_footnote,
+)
 from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.config import SimConfig, parse_config
 from phantom_ctrl.sim.run import simulate
@@ -155,9 +161,9 @@ def metrics_table(metrics: dict[str, SeparationMetrics]) -> str:
         for i in range(len(m.rmse_Nm)):
             rows.append(
                 f"| {name} | {i + 1} | {m.rms_true_Nm[i]:.2e} | {m.rmse_Nm[i]:.2e} | "
-                f"{100 * m.nrmse[i]:.1f} | {100 * m.baseline_nrmse[i]:.1f} |"
+                f"{nrmse_cell(m.nrmse[i])} | {nrmse_cell(m.baseline_nrmse[i])} |"
             )
-    return "\n".join(rows)
+    return with_footnote("\n".join(rows))
 
 
 def write(result: FrameworkResult, out: Path) -> str:

@@ -60,8 +60,8 @@ def run_experiment_cli(raw: dict, out: Path, progress: bool = True) -> str:
     from phantom_ctrl.sim.output import atomic_output, write_yaml
 
     mod, base, params = parse_experiment(raw)
-    result = mod.run(params, base, progress=progress)
-    with atomic_output(out) as tmp:
+    with atomic_output(out, kind="experiment") as tmp:  # checks --out before the work
+        result = mod.run(params, base, progress=progress)
         write_yaml(tmp / "config.yaml", {
             "experiment": raw["experiment"],
             "base": base.model_dump(mode="json"),

@@ -6,7 +6,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["nrmse_header", "nrmse_row"]
+from phantom_ctrl.learning.separation import nrmse_cell, with_footnote
+
+__all__ = ["nrmse_header", "nrmse_row", "nrmse_table"]
 
 
 def nrmse_header(keys: Sequence[str], n: int, extra: Sequence[str] = ()) -> str:
@@ -16,6 +18,11 @@ def nrmse_header(keys: Sequence[str], n: int, extra: Sequence[str] = ()) -> str:
 
 
 def nrmse_row(keys: Sequence[str], nrmse: np.ndarray, extra: Sequence[str] = ()) -> str:
-    """One row: key cells, NRMSE per joint in percent (one decimal), extra cells."""
-    vals = [f"{100 * x:.1f}" for x in nrmse]
+    """One row: key cells, NRMSE per joint [%] ("—" where no external torque acts), extras."""
+    vals = [nrmse_cell(x) for x in nrmse]
     return "| " + " | ".join([*keys, *vals, *extra]) + " |"
+
+
+def nrmse_table(rows: Sequence[str]) -> str:
+    """The rows as one Markdown table, with the footnote when a "—" cell needs it."""
+    return with_footnote("\n".join(rows))

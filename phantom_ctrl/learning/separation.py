@@ -58,6 +58,23 @@ class SeparationMetrics:
         }
 
 
+#: The table cell of an NRMSE that is undefined: no external torque reaches the joint.
+NO_TORQUE = "—"
+#: The footnote a table with :data:`NO_TORQUE` cells carries.
+NO_TORQUE_NOTE = (f"{NO_TORQUE}: no external torque reaches this joint (its true τ_ext is "
+                  f"zero), so its NRMSE is undefined.")
+
+
+def nrmse_cell(x: float) -> str:
+    """An NRMSE [-] as a table cell in percent (one decimal), :data:`NO_TORQUE` for NaN."""
+    return f"{100 * x:.1f}" if np.isfinite(x) else NO_TORQUE
+
+
+def with_footnote(table: str) -> str:
+    """A Markdown table, with :data:`NO_TORQUE_NOTE` below it if a cell is undefined."""
+    return f"{table}\n\n{NO_TORQUE_NOTE}" if f"| {NO_TORQUE} |" in table else table
+
+
 def _rms(a: np.ndarray) -> np.ndarray:
     return np.sqrt(np.mean(np.square(a), axis=0))
 

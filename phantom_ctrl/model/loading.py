@@ -17,6 +17,7 @@ import pinocchio as pin
 from phantom_ctrl.components import Strict
 from phantom_ctrl.errors import ModelError
 from phantom_ctrl.model.coupling import apply_armature, build_coupling, parse_coupling
+from phantom_ctrl.model.inertia import check_inertias
 from phantom_ctrl.model.robot import RobotModel
 
 __all__ = ["RobotCfg", "PHANTOM_URDF", "load_phantom", "load_robot", "default_ee_frame"]
@@ -77,6 +78,7 @@ def _load_urdf(path: Path, ee_frame: str | None, task_frame: str | None) -> Robo
         raise ModelError(f"URDF file not found: {path}")
     spec = parse_coupling(path)  # also rejects malformed XML, naming the file
     model = _build_from_urdf(path)
+    check_inertias(model, str(path))
     coupling = build_coupling(model, spec)
     apply_armature(model, coupling.armature)
     return RobotModel(
@@ -101,6 +103,7 @@ def _load_named(name: str, ee_frame: str | None, task_frame: str | None) -> Robo
             f"unknown robot {name!r}; give a URDF path or a known name, e.g. {known}"
         ) from None
     model = robot.model
+    check_inertias(model, name)
     locked = [model.getJointId(j) for j in _LOCKED_JOINTS.get(name, ()) if model.existJointName(j)]
     ee = ee_frame or default_ee_frame(model, tuple(locked))
     if locked:

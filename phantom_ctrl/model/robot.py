@@ -145,6 +145,8 @@ class RobotModel:
     # ------------------------------------------------------------------ batching helpers
     def _batch(self, a: np.ndarray, name: str) -> tuple[np.ndarray, bool]:
         """Validated (B, n) float view of ``a`` and whether it was a single (n,) input."""
+        if np.iscomplexobj(a):
+            as_batch(a, self.nv, name)  # raises: a complex state is refused, not truncated
         arr = np.asarray(a, dtype=float)
         single = arr.ndim == 1
         if single:

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from phantom_ctrl.errors import ShapeError
+from phantom_ctrl.errors import NonFiniteError, ShapeError
 
 __all__ = ["DynamicsTerms", "State", "readonly", "as_batch"]
 
@@ -29,15 +29,19 @@ def as_batch(a: np.ndarray | list[float], n: int, name: str) -> np.ndarray:
         A float64 array of shape (B, n).
 
     Raises:
-        ShapeError: On a wrong shape or non-finite entries.
+        ShapeError: On a wrong shape.
+        NonFiniteError: On NaN/inf entries or a complex array.
     """
+    if np.iscomplexobj(a):
+        raise NonFiniteError(f"{name} must be real, got a complex array")
     arr = np.asarray(a, dtype=float)
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != n:
         raise ShapeError(f"{name} must have shape ({n},) or (B, {n}), got {np.shape(a)}")
     if not np.all(np.isfinite(arr)):
-        raise ShapeError(f"{name} contains NaN or inf")
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        raise NonFiniteError(f"{name} contains NaN or inf (first at index {tuple(bad.tolist())})")
     return arr
 
 

@@ -144,7 +144,17 @@ def _start(cfg: C.SimConfig, robot: RobotModel) -> np.ndarray:
     q0 = np.asarray(cfg.robot.q0, dtype=float)
     if q0.shape != (robot.nv,):
         raise ConfigError(f"robot.q0: expected {robot.nv} joint values, got {q0.size}")
+    lo, hi = np.asarray(robot.q_lower), np.asarray(robot.q_upper)
+    for i in np.flatnonzero((lo < hi) & ((q0 < lo) | (q0 > hi))):
+        raise ConfigError(f"robot.q0: joint {i + 1} = {q0[i]:.4g} rad is outside its limits "
+                          f"[{lo[i]:.4g}, {hi[i]:.4g}] rad")
     return q0
+
+
+def _log_columns(sim: Simulation) -> int:
+    """Float64 columns of one run's log: joint and task signals, estimates (DESIGN §5)."""
+    n = sim.plant.nv
+    return 1 + 6 * n + 5 * 3 + (len(sim.observers) + 2) * n
 
 
 def build(
@@ -195,6 +205,7 @@ def build(
         settings=settings,
         metadata=dict(metadata or {}),
     )
+    settings.check_log_memory(q0.shape[0], _log_columns(sim))
     _check_discretisations(sim, q0, v0)
     return Built(sim, q0, v0)
 

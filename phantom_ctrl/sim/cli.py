@@ -20,15 +20,17 @@ def run_simulation_cli(raw: dict, out: Path, progress: bool) -> str:
     from phantom_ctrl.sim.config import parse_config
     from phantom_ctrl.sim.metrics import format_summary, summarize
     from phantom_ctrl.sim.output import atomic_output, write_json, write_yaml
+    from phantom_ctrl.sim.sanity import print_warnings, sanity_warnings
 
     cfg = parse_config(raw)
     resolved = cfg.model_dump(mode="json")
-    built = build(cfg, metadata={"config": resolved, "version": __version__})
-    log = built.simulation.run(
-        built.q0, built.v0, rng=np.random.default_rng(cfg.sim.seed), progress=progress
-    )
-    metrics = summarize(log)
-    with atomic_output(out) as tmp:
+    with atomic_output(out) as tmp:  # checks --out before the work
+        built = build(cfg, metadata={"config": resolved, "version": __version__})
+        log = built.simulation.run(
+            built.q0, built.v0, rng=np.random.default_rng(cfg.sim.seed), progress=progress
+        )
+        metrics = summarize(log)
+        metrics["warnings"] = sanity_warnings(built, log)
         write_yaml(tmp / "config.yaml", resolved)
         if log.n_runs == 1:
             log.to_parquet(tmp / "log.parquet")
@@ -36,4 +38,5 @@ def run_simulation_cli(raw: dict, out: Path, progress: bool) -> str:
             for b in range(log.n_runs):
                 log.to_parquet(tmp / f"run_{b:03d}.parquet", b)
         write_json(tmp / "metrics.json", metrics)
+    print_warnings(metrics["warnings"])
     return format_summary(metrics)

@@ -66,7 +66,7 @@ class SimConfig(_Strict):
 def _format(exc: ValidationError) -> str:
     err = exc.errors()[0]
     loc = ".".join(str(p) for p in err["loc"])
-    msg = err["msg"]
+    msg = err["msg"].removeprefix("Value error, ")
     if err["type"] == "extra_forbidden":
         msg = "unknown key"
     more = f" (and {len(exc.errors()) - 1} more)" if len(exc.errors()) > 1 else ""
@@ -85,17 +85,52 @@ def parse_config(raw: Any, model: type[BaseModel] = SimConfig) -> Any:
         raise ConfigError(f"invalid config: {_format(exc)}") from None
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A SafeLoader on which a key repeated in one mapping is an error, not "the later wins"."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)  # type: ignore[no-untyped-call]
+            if key in seen:
+                mark = key_node.start_mark
+                raise ConfigError(f"duplicate key {key!r} (line {mark.line + 1}, column "
+                                  f"{mark.column + 1})")
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
 def read_yaml(path: str | Path) -> Any:
-    """Read a YAML file; ConfigError on a missing file or malformed YAML."""
+    """Read a YAML config file.
+
+    The file must be UTF-8 text with no key repeated in a mapping, and must not be empty: an
+    empty file (or one holding only comments) is refused rather than run with every default;
+    a file holding ``{}`` asks for the defaults explicitly.
+
+    Raises:
+        ConfigError: A missing, unreadable, non-UTF-8, empty or malformed file, or a
+            duplicate key, naming the file (and the line).
+    """
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"config file not found: {path}")
     try:
-        return yaml.safe_load(path.read_text())
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"config {path} is not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read config {path}: {exc.strerror}") from None
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader
+    except ConfigError as exc:
+        raise ConfigError(f"{exc} in {path}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
         raise ConfigError(f"malformed YAML in {path}{where}") from None
+    if data is None:
+        raise ConfigError(f"config {path} is empty; write '{{}}' to run every default")
+    return data
 
 
 def apply_overrides(raw: Any, overrides: list[str]) -> Any:

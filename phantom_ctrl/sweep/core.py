@@ -6,7 +6,9 @@ into runs, executes the ones not already stored in ``DIR/runs/``, and writes one
 to ``DIR/sweep.parquet``: ``run_id, status, error, computed, wall_s``, the override values
 (e.g. ``estimate.model_error``) and the flattened metrics, units in the names (e.g.
 ``tracking_rms_mm``, ``tau_hat_ndob_rms_error_Nm_j2``). A failed run is an ``error`` row and
-does not stop the others. A bad sweep config exits with status 2 and one line on stderr.
+does not stop the others; when runs failed the command prints the summary and exits with
+status 1. A bad sweep config, or an ``--out`` that is a file or a non-empty folder phantom_ctrl
+did not write, exits with status 2 and one line on stderr before any run starts.
 """
 
 from __future__ import annotations
@@ -23,9 +25,16 @@ from typing import Any
 import pandas as pd
 
 from phantom_ctrl.errors import ConfigError, PhantomCtrlError
+from phantom_ctrl.sim.output import claim_output, handle_sigterm
 from phantom_ctrl.sweep.run import RunOutcome, execute_run
 from phantom_ctrl.sweep.spec import RunSpec, Sweep, load_sweep
-from phantom_ctrl.sweep.store import build_table, load_record, store_record, write_table
+from phantom_ctrl.sweep.store import (
+    build_table,
+    load_record,
+    prune_records,
+    store_record,
+    write_table,
+)
 
 __all__ = ["SweepResult", "run_sweep", "main", "TABLE_NAME"]
 
@@ -150,7 +159,7 @@ def run_sweep(
     _check_backend_args(n_jobs, scheduler, local_cluster)
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep)
-    out = Path(out)
+    out = claim_output(out, kind="sweep")  # before any run: refuses a foreign folder
     runs_dir = out / "runs"
     records: dict[str, dict[str, Any]] = {}
     for spec in sweep.runs:
@@ -165,6 +174,7 @@ def run_sweep(
     from phantom_ctrl import __version__
 
     path = write_table(table, out / TABLE_NAME, {"sweep": sweep.source, "version": __version__})
+    prune_records(runs_dir, {spec.run_id for spec in sweep.runs})
     return SweepResult(table, path, len(todo), len(sweep.runs) - len(todo))
 
 
@@ -202,18 +212,23 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     out = Path(args.out) if args.out else Path("out") / Path(args.config).stem
     try:
-        result = run_sweep(args.config, out, n_jobs=args.n_jobs, scheduler=args.scheduler,
-                           local_cluster=args.local_cluster, progress=not args.quiet,
-                           retry_failed=args.retry_failed)
+        with handle_sigterm():
+            result = run_sweep(args.config, out, n_jobs=args.n_jobs, scheduler=args.scheduler,
+                               local_cluster=args.local_cluster, progress=not args.quiet,
+                               retry_failed=args.retry_failed)
     except PhantomCtrlError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:  # e.g. an unreachable --scheduler
         print(f"error: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM (see handle_sigterm)
         print("error: interrupted (finished runs are stored; rerun to resume)", file=sys.stderr)
-        return 130
+        return 128 + getattr(exc, "signum", 2)
     print(summary(result))
+    if result.n_failed:
+        print(f"error: {result.n_failed} of {len(result.table)} runs failed (see above; "
+              f"rerun with --retry-failed to recompute them)", file=sys.stderr)
+        return 1
     return 0
 

@@ -19,7 +19,8 @@ import pandas as pd
 from phantom_ctrl.sweep.run import RunOutcome
 from phantom_ctrl.sweep.spec import RunSpec, Sweep, get_path
 
-__all__ = ["RUN_COLUMNS", "load_record", "store_record", "build_table", "write_table"]
+__all__ = ["RUN_COLUMNS", "load_record", "store_record", "prune_records", "build_table",
+           "write_table"]
 
 RUN_COLUMNS = ("run_id", "status", "error", "computed", "wall_s", "worker")
 
@@ -59,6 +60,15 @@ def load_record(runs_dir: Path, spec: RunSpec) -> dict[str, Any] | None:
     if not isinstance(record, dict) or record.get("config_hash") != spec.config_hash:
         return None
     return record
+
+
+def prune_records(runs_dir: Path, keep: set[str]) -> None:
+    """Delete the stored records of runs that are not in this sweep (an earlier sweep's)."""
+    if not runs_dir.is_dir():
+        return
+    for path in runs_dir.glob("*.json"):
+        if path.stem not in keep:
+            path.unlink(missing_ok=True)
 
 
 def _cell(value: Any) -> Any:

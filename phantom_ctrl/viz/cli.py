@@ -104,9 +104,12 @@ def run(args: argparse.Namespace) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the process exit status."""
+    from phantom_ctrl.sim.output import handle_sigterm
+
     args = _parser().parse_args(argv)
     try:
-        message = run(args)
+        with handle_sigterm():  # SIGTERM stops a live server as Ctrl-C does
+            message = run(args)
     except (PhantomCtrlError, OSError, ValueError) as exc:
         lines = str(exc).strip().splitlines() or [type(exc).__name__]
         print(f"error: {lines[0]}", file=sys.stderr)

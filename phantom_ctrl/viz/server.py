@@ -9,8 +9,10 @@ web application that listens on 127.0.0.1, in a subprocess
 from __future__ import annotations
 
 import atexit
+import os
 import subprocess
 import sys
+import threading
 import weakref
 from typing import Any
 
@@ -25,7 +27,8 @@ class MeshcatServer:
     """A Meshcat server subprocess on 127.0.0.1 and a Visualizer connected to it.
 
     The process is stopped by :meth:`close`, on leaving a ``with`` block, when the
-    interpreter exits, and (unless ``persistent``) when the object is garbage-collected.
+    interpreter exits, and (unless ``persistent``) when the object is garbage-collected; it
+    also exits by itself when this process dies by a signal (its stdin pipe closes).
 
     Args:
         persistent: Keep serving after this object is collected (until the interpreter
@@ -37,8 +40,10 @@ class MeshcatServer:
 
     def __init__(self, persistent: bool = False):
         args = [sys.executable, "-u", "-m", "phantom_ctrl.viz.server"]
+        # stdin is the lifeline: the server exits when this process dies (even by SIGKILL)
         self._proc = subprocess.Popen(
-            args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+            args, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+            start_new_session=True,
         )
         atexit.register(_stop, self._proc)
         if not persistent:
@@ -94,6 +99,15 @@ def _stop(proc: subprocess.Popen) -> None:
             proc.wait()
 
 
+def _exit_with_parent() -> None:
+    """Block until stdin closes (the parent exited, however it died), then exit at once."""
+    try:
+        while sys.stdin.buffer.read(4096):
+            pass
+    finally:
+        os._exit(0)
+
+
 def _serve() -> None:
     """Run the bridge in this process, web server and ZeroMQ on 127.0.0.1 (blocks)."""
     import tornado.web
@@ -113,6 +127,7 @@ def _serve() -> None:
                 ]
             )
 
+    threading.Thread(target=_exit_with_parent, daemon=True).start()
     bridge = LoopbackBridge(host=LOOPBACK)
     print(f"zmq_url={bridge.zmq_url}")
     print(f"web_url={bridge.web_url}")

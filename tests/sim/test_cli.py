@@ -11,6 +11,7 @@ import yaml
 
 from phantom_ctrl.cli import main
 from phantom_ctrl.log import read_log
+from phantom_ctrl.sim.output import MANIFEST
 
 GOOD = {"sim": {"duration": 0.2}}
 
@@ -83,7 +84,8 @@ def test_a_good_run_writes_config_log_and_metrics_with_units(tmp_path, capsys):
     assert status == 0
     stdout = capsys.readouterr().out
     assert "mm" in stdout and "N·m" in stdout
-    assert sorted(p.name for p in out.iterdir()) == ["config.yaml", "log.parquet", "metrics.json"]
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        [MANIFEST, "config.yaml", "log.parquet", "metrics.json"])
     resolved = yaml.safe_load((out / "config.yaml").read_text())
     assert resolved["sim"]["duration"] == 0.3  # --set overrides the file
     metrics = json.loads((out / "metrics.json").read_text())
