@@ -10,8 +10,9 @@ from phantom_ctrl.components import Strict
 
 __all__ = ["SimSettings", "MAX_PERIODS", "MAX_LOG_FRACTION"]
 
-#: Control periods a run may have: 1e8 is a day of wall time at 1 µs per period.
-MAX_PERIODS = 10**8
+#: Control periods a run may have: 10⁷ is 2.8 h simulated at 1 kHz; more is a typo (dt in
+#: ns, duration in ms) or a run that would not finish in a working day.
+MAX_PERIODS = 10**7
 #: Share of the machine's available memory the log of a batch may take.
 MAX_LOG_FRACTION = 0.5
 
