@@ -45,4 +45,6 @@ def home_posture(robot: RobotModel) -> np.ndarray:
         return np.array(known, dtype=float)
     zero = np.zeros(robot.nv)
     inside = (robot.q_lower <= zero) & (zero <= robot.q_upper)
-    return np.where(inside, zero, 0.5 * (robot.q_lower + robot.q_upper))
+    with np.errstate(invalid="ignore"):  # unbounded joints: inf − inf where zero is inside
+        middle = 0.5 * (robot.q_lower + robot.q_upper)
+    return np.where(inside, zero, middle)
