@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from phantom_ctrl.errors import GainError
+from phantom_ctrl.model.terms import numeric
 
 __all__ = ["task_gain"]
 
@@ -15,7 +16,7 @@ def task_gain(value: float | np.ndarray, name: str, dim: int = 3) -> np.ndarray:
     Raises:
         GainError: On a wrong shape, a non-finite, negative or non-symmetric gain.
     """
-    a = np.asarray(value, dtype=float)
+    a = numeric(value, name)
     if a.ndim == 0:
         a = a * np.eye(dim)
     elif a.ndim == 1 and a.shape == (dim,):

@@ -6,15 +6,29 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from phantom_ctrl.errors import NonFiniteError, ShapeError
+from phantom_ctrl.errors import GainError, NonFiniteError, ShapeError
 
-__all__ = ["DynamicsTerms", "State", "readonly", "as_batch"]
+__all__ = ["numeric", "DynamicsTerms", "State", "readonly", "as_batch"]
 
 
 def readonly(a: np.ndarray) -> np.ndarray:
     """Return ``a`` flagged read-only (no copy)."""
     a.setflags(write=False)
     return a
+
+
+def numeric(value: object, name: str) -> np.ndarray:
+    """``value`` as a float array, or a GainError naming ``name`` (text, ragged lists, None).
+
+    Raises:
+        GainError: The value is not a number or a (nested) list of numbers of one shape.
+    """
+    if np.iscomplexobj(value):
+        raise GainError(f"{name} must be real, got a complex value")
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise GainError(f"{name} must be a number or a list of numbers, got {value!r}") from None
 
 
 def as_batch(a: np.ndarray | list[float], n: int, name: str) -> np.ndarray:

@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 
 from phantom_ctrl.errors import GainError
+from phantom_ctrl.model.terms import numeric
 
 __all__ = ["positive_diagonal", "positive_definite", "nonnegative_diagonal"]
 
 
 def _as_diagonal(value: float | np.ndarray, n: int, name: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
+    arr = numeric(value, name)
     if arr.ndim == 0:
         diag = np.full(n, float(arr))
     elif arr.shape == (n,):
@@ -72,7 +73,7 @@ def positive_definite(
         GainError: On a wrong shape, non-finite entries, asymmetry (if required) or a symmetric
             part that is not positive definite.
     """
-    arr = np.asarray(value, dtype=float)
+    arr = numeric(value, name)
     if arr.ndim < 2:
         mat = np.diag(positive_diagonal(arr, n, name))
     elif arr.shape == (n, n):

@@ -134,6 +134,8 @@ def _observers(cfg: C.SimConfig, n: int) -> dict[str, Any]:
             out[o.name] = make_observer(o.name, n, **o.params)
         except (ConfigError, GainError, ShapeError) as exc:
             raise type(exc)(f"observers[{i}]: {exc}") from None
+        except (TypeError, ValueError) as exc:  # free-form params: a wrong name or type
+            raise ConfigError(f"observers[{i}].params: {exc}") from None
     return out
 
 
