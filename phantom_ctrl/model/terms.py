@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -17,7 +18,7 @@ def readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def numeric(value: object, name: str) -> np.ndarray:
+def numeric(value: Any, name: str) -> np.ndarray:
     """``value`` as a float array, or a GainError naming ``name`` (text, ragged lists, None).
 
     Raises:
