@@ -153,7 +153,7 @@ def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
     from phantom_ctrl.sim.output import atomic_output
 
     t0 = time.perf_counter()
-    with atomic_output(out) as tmp:
+    with atomic_output(out, kind="reproduce") as tmp:
         sections = [_fig3(tmp, quick)]
         group, shared = _framework_group(tmp, quick, progress)
         sections += group
@@ -205,6 +205,9 @@ def main(argv: list[str] | None = None) -> int:
     except PhantomCtrlError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM while the outputs are open
+        print("error: interrupted", file=sys.stderr)
+        return 128 + getattr(exc, "signum", 2)
     print(f"report written to {report}")
     return 0
 
