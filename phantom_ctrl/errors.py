@@ -14,10 +14,13 @@ __all__ = [
     "ModelError",
     "FrameNotFound",
     "ShapeError",
+    "NonFiniteError",
     "GainError",
     "DivergenceError",
     "NotFittedError",
     "LogError",
+    "OutputError",
+    "LogFormatError",
 ]
 
 
@@ -54,6 +57,10 @@ class ShapeError(PhantomCtrlError, ValueError):
     """An array has the wrong shape or contains NaN/inf."""
 
 
+class NonFiniteError(ShapeError):
+    """An array that must be finite holds NaN or inf (or is complex where real is needed)."""
+
+
 class GainError(PhantomCtrlError, ValueError):
     """A gain or physical parameter is invalid (negative, wrong shape, unstable)."""
 
@@ -76,3 +83,14 @@ class NotFittedError(PhantomCtrlError, ValueError):
 
 class LogError(PhantomCtrlError, ValueError):
     """A recorded log cannot be used (missing columns or joints, NaN, time going backwards)."""
+
+
+class OutputError(PhantomCtrlError):
+    """An output folder cannot be used: not writable, a file, or a foreign folder.
+
+    A non-empty folder the toolkit did not write is refused rather than emptied.
+    """
+
+
+class LogFormatError(PhantomCtrlError, ValueError):
+    """A file is not a phantom_ctrl log: not Parquet, or missing the columns a log has."""

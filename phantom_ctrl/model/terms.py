@@ -3,18 +3,33 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from phantom_ctrl.errors import ShapeError
+from phantom_ctrl.errors import GainError, NonFiniteError, ShapeError
 
-__all__ = ["DynamicsTerms", "State", "readonly", "as_batch"]
+__all__ = ["numeric", "DynamicsTerms", "State", "readonly", "as_batch"]
 
 
 def readonly(a: np.ndarray) -> np.ndarray:
     """Return ``a`` flagged read-only (no copy)."""
     a.setflags(write=False)
     return a
+
+
+def numeric(value: Any, name: str) -> np.ndarray:
+    """``value`` as a float array, or a GainError naming ``name`` (text, ragged lists, None).
+
+    Raises:
+        GainError: The value is not a number or a (nested) list of numbers of one shape.
+    """
+    if np.iscomplexobj(value):
+        raise GainError(f"{name} must be real, got a complex value")
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise GainError(f"{name} must be a number or a list of numbers, got {value!r}") from None
 
 
 def as_batch(a: np.ndarray | list[float], n: int, name: str) -> np.ndarray:
@@ -29,15 +44,19 @@ def as_batch(a: np.ndarray | list[float], n: int, name: str) -> np.ndarray:
         A float64 array of shape (B, n).
 
     Raises:
-        ShapeError: On a wrong shape or non-finite entries.
+        ShapeError: On a wrong shape.
+        NonFiniteError: On NaN/inf entries or a complex array.
     """
+    if np.iscomplexobj(a):
+        raise NonFiniteError(f"{name} must be real, got a complex array")
     arr = np.asarray(a, dtype=float)
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != n:
         raise ShapeError(f"{name} must have shape ({n},) or (B, {n}), got {np.shape(a)}")
     if not np.all(np.isfinite(arr)):
-        raise ShapeError(f"{name} contains NaN or inf")
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        raise NonFiniteError(f"{name} contains NaN or inf (first at index {tuple(bad.tolist())})")
     return arr
 
 

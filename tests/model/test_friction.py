@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from phantom_ctrl.errors import GainError, ShapeError
@@ -21,6 +21,7 @@ def test_table_one_defaults():
     assert PHANTOM.sigma == 2.0 and PHANTOM.smooth_velocity is None and PHANTOM.nv == 3
 
 
+@settings(deadline=None)  # no timing in tests: the first call may load the compiled cache
 @given(st.lists(st.floats(-50, 50), min_size=3, max_size=3))
 def test_odd_function(v):
     v = np.array(v)
