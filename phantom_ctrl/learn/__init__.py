@@ -4,6 +4,7 @@
 - :class:`LearnCfg`: the config (``robot``, ``estimate``, ``observers``, ``model``, ``topic``,
   ``dt``); :func:`load_learn_config` reads it from YAML.
 - :func:`read_joint_log`, :func:`split_log`, :func:`replay_segment`: the steps on their own.
+- :func:`write_bag`, :func:`write_csv`: joint logs in the formats it reads.
 
 The networks, datasets and separation live in :mod:`phantom_ctrl.learning`; this package only
 brings recorded data to them. See docs/learn_from_logs.md.
@@ -14,6 +15,7 @@ from phantom_ctrl.learn.logs import JointLog, read_joint_log
 from phantom_ctrl.learn.pipeline import LearnResult, learn_from_logs, write_outputs
 from phantom_ctrl.learn.replay import Replay, replay_segment
 from phantom_ctrl.learn.segments import Gap, Segment, split_log
+from phantom_ctrl.learn.writers import write_bag, write_csv
 
 __all__ = [
     "LearnCfg",
@@ -28,4 +30,6 @@ __all__ = [
     "split_log",
     "Replay",
     "replay_segment",
+    "write_bag",
+    "write_csv",
 ]

@@ -16,6 +16,7 @@ from phantom_ctrl.learn import learn_from_logs
 from phantom_ctrl.learning.factory import make_regressor
 from phantom_ctrl.learning.separation import attach_separation, score_log
 from phantom_ctrl.sim.config import parse_config, read_yaml
+from phantom_ctrl.sim.output import MANIFEST
 from phantom_ctrl.sim.run import simulate
 
 N_RUNS, DURATION = 12, 6.0  # [s]; small, but enough for the fNN to generalise
@@ -116,7 +117,7 @@ def test_metrics_report_each_log(roundtrip):
 def test_outputs_written(roundtrip):
     out, result = roundtrip["out"], roundtrip["result"]
     assert sorted(p.name for p in out.iterdir()) == [
-        "config.yaml", "dataset.parquet", "metrics.json", "model.joblib"]
+        MANIFEST, "config.yaml", "dataset.parquet", "metrics.json", "model.joblib"]
     model = joblib.load(out / "model.joblib")
     X = roundtrip["ds"].X[:50]
     np.testing.assert_array_equal(model.predict(X), result.model.predict(X))
