@@ -40,6 +40,9 @@ class LearnCfg(Strict):
         min_segment_s: Segments shorter than this are reported and not used [s].
         train_every: Every this many samples of a segment is a training row (10 at 1 kHz
             gives the framework's 100 Hz training rate); the dataset keeps every sample.
+        velocity_cutoff: For logs without velocities: the cutoff [Hz] of the filter on the
+            differenced angles, as the online estimator's (default the same 50 Hz); null =
+            central differences.
     """
 
     robot: RobotCfg = Field(default_factory=RobotCfg)
@@ -53,6 +56,7 @@ class LearnCfg(Strict):
     skip_s: float = Field(0.2, ge=0)
     min_segment_s: float = Field(0.5, gt=0)
     train_every: int = Field(10, ge=1)
+    velocity_cutoff: float | None = Field(50.0, gt=0)
 
     def observer_list(self) -> list[ObserverCfg]:
         """The observers, names promoted to ObserverCfg."""

@@ -21,7 +21,13 @@ import numpy as np
 from phantom_ctrl.learn.config import LearnCfg, load_learn_config
 from phantom_ctrl.learn.logs import read_joint_log
 from phantom_ctrl.learn.replay import Replay, replay_segment
-from phantom_ctrl.learn.segments import VELOCITY_METHOD, Segment, Split, split_log
+from phantom_ctrl.learn.segments import (
+    CENTRAL_METHOD,
+    VELOCITY_METHOD,
+    Segment,
+    Split,
+    split_log,
+)
 from phantom_ctrl.sim.config import parse_config
 
 __all__ = ["ReplayedSegment", "LearnResult", "learn_from_logs", "write_outputs", "dataset_columns"]
@@ -84,7 +90,7 @@ def _split_all(cfg: LearnCfg, paths: Sequence[Path], joint_names: Sequence[str])
     out = []
     for path, run in zip(paths, _names(paths), strict=True):
         log = read_joint_log(path, joint_names, cfg.topic)
-        split = split_log(log, cfg.dt, cfg.max_gap, cfg.min_segment_s)
+        split = split_log(log, cfg.dt, cfg.max_gap, cfg.min_segment_s, cfg.velocity_cutoff)
         if not split.segments:
             med = float(np.median(np.diff(log.t)))
             raise LogError(f"log {path}: no gap-free segment of at least {cfg.min_segment_s} s "
@@ -160,12 +166,13 @@ def _training_rows(replayed: Sequence[ReplayedSegment], observer: str):
     return X, y
 
 
-def _split_report(split: Split, log: Any) -> dict[str, Any]:
+def _split_report(split: Split, log: Any, cutoff: float | None) -> dict[str, Any]:
     return {
         "n_stamps": int(log.t.size),
         "duration_s": float(log.t[-1] - log.t[0]),
         "n_samples": int(sum(s.t.size for s in split.segments)),
-        "velocity": "logged" if log.v is not None else VELOCITY_METHOD,
+        "velocity": "logged" if log.v is not None else (
+            f"{VELOCITY_METHOD}, {cutoff:g} Hz" if cutoff is not None else CENTRAL_METHOD),
         "ignored_joints": list(log.ignored),
         "gaps": [{"t_s": g.t_s, "duration_s": g.duration_s} for g in split.gaps],
         "segments": [{"t_start_s": float(s.t[0]), "duration_s": s.duration_s,
@@ -186,8 +193,8 @@ def _metrics(cfg, logs, replayed, observer, model, X, y, seconds) -> dict[str, A
     for run, path, log, split in logs:
         Xf, yf = _training_rows([r for r in replayed if r.run == run], observer)
         fit = _rmse(model, Xf, yf).tolist() if yf.shape[0] else None
-        files[run] = dict(_split_report(split, log), path=str(path), n_train_samples=len(yf),
-                          train_rmse_Nm=fit)
+        files[run] = dict(_split_report(split, log, cfg.velocity_cutoff), path=str(path),
+                          n_train_samples=len(yf), train_rmse_Nm=fit)
     return {
         "observer": observer,
         "dt_s": cfg.dt,

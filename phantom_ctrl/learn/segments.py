@@ -4,8 +4,12 @@ A stamp interval longer than ``max_gap``·dt is a gap: the log is split there an
 interpolated across it. Within a segment, samples already on the control period (every
 interval within 1e-6·dt of dt) are kept as they are; otherwise every signal is linearly
 interpolated onto t₀ + m·dt (m = 0, 1, … up to the segment's last stamp). A log without
-velocities gets them from the resampled positions by second-order central differences
-(one-sided second-order differences at the segment's ends, ``numpy.gradient``).
+velocities gets them from the resampled positions as the online estimator does
+(:class:`~phantom_ctrl.estimator.Estimator` without ``v``): the backward difference through a
+first-order low-pass filter of cutoff ``velocity_cutoff`` [Hz], zero at the segment's start —
+the sensors' own step (:func:`phantom_ctrl.sensors.measure_step`), so the replay of such a log
+is the online estimate. With ``velocity_cutoff`` None: second-order central differences
+(``numpy.gradient``; not causal, smoother on unquantised angles).
 """
 
 from __future__ import annotations
@@ -16,10 +20,13 @@ import numpy as np
 
 from phantom_ctrl.learn.logs import JointLog
 
-__all__ = ["Gap", "Segment", "Split", "split_log", "VELOCITY_METHOD"]
+__all__ = ["Gap", "Segment", "Split", "split_log", "filtered_velocity", "VELOCITY_METHOD",
+           "CENTRAL_METHOD"]
 
 #: How velocities are obtained when a log has none (reported in metrics.json).
-VELOCITY_METHOD = "central differences of the resampled positions (numpy.gradient, 2nd order)"
+VELOCITY_METHOD = ("backward differences of the resampled positions through a first-order "
+                   "low-pass filter (the online estimator's)")
+CENTRAL_METHOD = "central differences of the resampled positions (numpy.gradient, 2nd order)"
 _REGULAR = 1e-6  # relative tolerance on dt under which stamps count as already regular
 
 
@@ -81,7 +88,8 @@ class Split:
     gaps: tuple[Gap, ...]
 
 
-def split_log(log: JointLog, dt: float, max_gap: float, min_duration_s: float) -> Split:
+def split_log(log: JointLog, dt: float, max_gap: float, min_duration_s: float,
+              velocity_cutoff: float | None = None) -> Split:
     """Cut ``log`` at gaps longer than ``max_gap``·dt and resample each piece onto dt.
 
     Args:
@@ -89,6 +97,8 @@ def split_log(log: JointLog, dt: float, max_gap: float, min_duration_s: float) -
         dt: Control period [s].
         max_gap: Longest stamp interval that is not a gap [control periods].
         min_duration_s: Shortest segment kept [s].
+        velocity_cutoff: For a log without velocities, the filter cutoff [Hz] of the
+            differenced angles (see the module docstring); None = central differences.
     """
     steps = np.diff(log.t)
     cut = np.flatnonzero(steps > max_gap * dt)
@@ -101,11 +111,13 @@ def split_log(log: JointLog, dt: float, max_gap: float, min_duration_s: float) -
         if hi - lo < 3 or span < min_duration_s:
             short.append((float(log.t[lo]), span))
             continue
-        segments.append(_segment(log, slice(lo, hi), dt, len(segments) + len(short)))
+        segments.append(_segment(log, slice(lo, hi), dt, len(segments) + len(short),
+                                 velocity_cutoff))
     return Split(tuple(segments), tuple(short), gaps)
 
 
-def _segment(log: JointLog, rows: slice, dt: float, index: int) -> Segment:
+def _segment(log: JointLog, rows: slice, dt: float, index: int,
+             velocity_cutoff: float | None) -> Segment:
     t = log.t[rows]
     signals = [log.q[rows], log.tau_cmd[rows]] + ([] if log.v is None else [log.v[rows]])
     regular = bool(np.all(np.abs(np.diff(t) - dt) <= _REGULAR * dt))
@@ -116,8 +128,27 @@ def _segment(log: JointLog, rows: slice, dt: float, index: int) -> Segment:
         grid = t[0] + dt * np.arange(m + 1)
         out = [_interp(grid, t, a) for a in signals]
     q, tau = out[0], out[1]
-    v = out[2] if log.v is not None else np.gradient(q, dt, axis=0, edge_order=2)
+    if log.v is not None:
+        v = out[2]
+    elif velocity_cutoff is None:
+        v = np.gradient(q, dt, axis=0, edge_order=2)
+    else:
+        v = filtered_velocity(q, dt, velocity_cutoff)
     return Segment(index, grid, q, v, tau, not regular)
+
+
+def filtered_velocity(q: np.ndarray, dt: float, cutoff: float) -> np.ndarray:
+    """Velocities (K, n) [rad/s] of angles (K, n) [rad] as the online estimator computes them."""
+    from phantom_ctrl.sensors import SensorsCfg, measure_step, sensor_arrays
+
+    K, n = q.shape
+    a = sensor_arrays(SensorsCfg(velocity_cutoff=cutoff), n, dt, 0)
+    q = np.ascontiguousarray(q, dtype=float)
+    q_prev, v_filt, qm = q[0].copy(), np.zeros(n), np.empty(n)
+    v = np.empty((K, n))
+    for k in range(K):
+        measure_step(a.res, a.alpha, True, k, dt, q[k], v_filt, q_prev, v_filt, qm, v[k])
+    return v
 
 
 def _interp(grid: np.ndarray, t: np.ndarray, a: np.ndarray) -> np.ndarray:
