@@ -261,7 +261,8 @@ class CoordinateMap:
 
         Coordinate i takes the limits of the tree joint whose G row is the unit row e_i
         (first one, in Pinocchio order); without such a joint, or for a continuous joint's
-        position, the limit is infinite.
+        position, the limit is infinite. A URDF that states no range (lower ≥ upper, e.g. the
+        0/0 of an omitted ``<limit>``) or a zero velocity/effort limit means "unlimited".
 
         Returns:
             Read-only (lower [rad], upper [rad], velocity [rad/s], effort [N·m]), each (n,).
@@ -274,9 +275,12 @@ class CoordinateMap:
             if unit.size == 0:
                 continue
             joint = by_v[int(unit[0])]
-            if joint.nq == 1:
-                lo[i] = model.lowerPositionLimit[joint.idx_q]
-                hi[i] = model.upperPositionLimit[joint.idx_q]
-            vel[i] = model.velocityLimit[joint.idx_v]
-            eff[i] = model.effortLimit[joint.idx_v]
+            lower, upper = (model.lowerPositionLimit[joint.idx_q],
+                            model.upperPositionLimit[joint.idx_q])
+            if joint.nq == 1 and lower < upper:
+                lo[i], hi[i] = lower, upper
+            if model.velocityLimit[joint.idx_v] > 0:
+                vel[i] = model.velocityLimit[joint.idx_v]
+            if model.effortLimit[joint.idx_v] > 0:
+                eff[i] = model.effortLimit[joint.idx_v]
         return readonly(lo), readonly(hi), readonly(vel), readonly(eff)

@@ -102,3 +102,24 @@ def test_limits_follow_the_coupling(urdf):
 def test_every_link_has_a_visual(urdf):
     for name, link in urdf.link_map.items():
         assert link.visuals, f"link {name} has no visual"
+
+
+def test_a_urdf_without_ranges_is_unlimited(tmp_path):
+    """lower = upper = 0 and zero effort/velocity (an omitted <limit>) mean "no limit", so a
+    robot that states no range neither "diverges" at 1 rad nor saturates to zero torque."""
+    from phantom_ctrl.model.loading import load_robot
+
+    link = ('<inertial><mass value="1"/><origin xyz="0 0 -0.5"/><inertia ixx="0.01" '
+            'iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>')
+    limit = '<limit lower="0" upper="0" effort="0" velocity="0"/>'
+    urdf = (f'<robot name="dp"><link name="base"/>'
+            f'<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>'
+            f'<axis xyz="0 1 0"/>{limit}</joint><link name="l1">{link}</link>'
+            f'<joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>'
+            f'<origin xyz="0 0 -1"/><axis xyz="0 1 0"/>{limit}</joint><link name="l2">{link}'
+            f'</link><joint name="tip" type="fixed"><parent link="l2"/><child link="ee"/>'
+            f'<origin xyz="0 0 -1"/></joint><link name="ee"/></robot>')
+    (tmp_path / "dp.urdf").write_text(urdf)
+    robot = load_robot(tmp_path / "dp.urdf", ee_frame="ee")
+    assert np.all(robot.q_lower == -np.inf) and np.all(robot.q_upper == np.inf)
+    assert np.all(robot.effort_limit == np.inf) and np.all(robot.v_max == np.inf)
