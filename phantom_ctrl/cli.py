@@ -59,6 +59,9 @@ def main(argv: list[str] | None = None) -> int:
     except PhantomCtrlError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except MemoryError as exc:  # a size no limit caught: one line, nothing written
+        print(f"error: not enough memory for this run ({exc})", file=sys.stderr)
+        return 2
     except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM while outputs are open
         print("error: interrupted", file=sys.stderr)
         return 128 + getattr(exc, "signum", 2)

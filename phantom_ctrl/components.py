@@ -13,7 +13,9 @@ registers the factory that builds the component from it::
 
 The config schema (:class:`~phantom_ctrl.sim.config.SimConfig`'s discriminated unions) and
 the builder (:mod:`phantom_ctrl.sim.build_sources`) are derived from the registries: adding a
-component is one module plus its tests. Observers have their own registry by name
+component is one module plus its tests. Controllers register the same way
+(:data:`CONTROLLERS`, a section without ``type`` being the impedance controller). Observers
+have their own registry by name
 (:mod:`phantom_ctrl.observers.base`), their gains being free ``params``.
 """
 
@@ -22,9 +24,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Annotated, Any, Union, get_args
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 
-__all__ = ["Strict", "Vec3", "Gain", "Registry", "TRAJECTORIES", "DISTURBANCES"]
+__all__ = ["Strict", "Vec3", "Gain", "Registry", "TRAJECTORIES", "DISTURBANCES", "CONTROLLERS"]
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 Gain = float | list[float]
@@ -72,12 +74,27 @@ class Registry:
         """Registered names, in registration order."""
         return tuple(self._entries)
 
-    def config_union(self) -> Any:
-        """The discriminated union of every registered config model (by ``type``)."""
+    def config_union(self, default: str | None = None) -> Any:
+        """The discriminated union of every registered config model (by ``type``).
+
+        With ``default``, a section without ``type`` is that component's (so a config that
+        never named its controller keeps loading).
+        """
         models = tuple(config for config, _ in self._entries.values())
         if len(models) == 1:
             return models[0]
-        return Annotated[Union[models], Field(discriminator="type")]  # noqa: UP007
+        if default is None:
+            return Annotated[Union[models], Field(discriminator="type")]  # noqa: UP007
+
+        def pick(value: Any) -> Any:
+            if isinstance(value, dict):
+                return value.get("type", default)
+            return getattr(value, "type", default)
+
+        tagged = tuple(Annotated[config, Tag(name)] for name, (config, _) in self._entries.items())
+        message = f"unknown {self.kind} type; available: {', '.join(self._entries)}"
+        return Annotated[Union[tagged], Discriminator(  # noqa: UP007
+            pick, custom_error_type="unknown_type", custom_error_message=message)]
 
     def build(self, cfg: Strict, *args: Any, **kwargs: Any) -> Any:
         """Call the factory registered for ``cfg``'s type."""
@@ -86,3 +103,4 @@ class Registry:
 
 TRAJECTORIES = Registry("trajectory")
 DISTURBANCES = Registry("disturbance")
+CONTROLLERS = Registry("controller")

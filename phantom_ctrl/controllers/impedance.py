@@ -2,18 +2,22 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 from numba import njit
+from pydantic import Field
 
+from phantom_ctrl.components import CONTROLLERS, Gain, Strict
 from phantom_ctrl.controllers.base import TaskReference
 from phantom_ctrl.controllers.gains import task_gain
-from phantom_ctrl.controllers.null_space import NullSpacePosture
+from phantom_ctrl.controllers.null_space import NullSpaceCfg, NullSpacePosture
 from phantom_ctrl.controllers.pd_gravity import task_force
-from phantom_ctrl.errors import DivergenceError, GainError
+from phantom_ctrl.errors import DivergenceError, GainError, ShapeError
 from phantom_ctrl.linalg import gram, matvec, solve, tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-__all__ = ["ImpedanceController", "DEFAULT_SINGULAR_DAMPING", "impedance_step"]
+__all__ = ["ImpedanceController", "ImpedanceCfg", "DEFAULT_SINGULAR_DAMPING", "impedance_step"]
 
 DEFAULT_SINGULAR_DAMPING = 1e-2  # [m], λ of the damped least-squares J⁻¹ for a non-square J
 
@@ -142,3 +146,37 @@ class ImpedanceController:
                 "impedance controller diverged: non-finite torque (singular task Jacobian? "
                 "set controller.singular_damping > 0)", float(state.t))
         return tau
+
+
+class ImpedanceCfg(Strict):
+    """The ``controller:`` section of the impedance law (Eq. 3), the default controller.
+
+    Attributes:
+        stiffness: K_m [N/m], scalar or per axis (Table I: 7.5).
+        damping: D_m [N·s/m]; null = 2·√K_m.
+        singular_damping: λ [m] of the damped least-squares J⁻¹ (null: exact for a square J,
+            1e-2 m otherwise).
+        null_space: Posture damping/stiffness for 6/7-DOF arms, or null.
+    """
+
+    type: Literal["impedance"] = "impedance"
+    stiffness: Gain = 7.5
+    damping: Gain | None = None
+    singular_damping: float | None = Field(None, ge=0)
+    null_space: NullSpaceCfg | None = None
+
+
+@CONTROLLERS.register(ImpedanceCfg)
+def _impedance(cfg: ImpedanceCfg, q_home: np.ndarray) -> ImpedanceController:
+    null = None
+    if cfg.null_space is not None:
+        ns = cfg.null_space
+        lam = DEFAULT_SINGULAR_DAMPING if cfg.singular_damping is None else cfg.singular_damping
+        try:
+            null = NullSpacePosture(np.asarray(ns.damping), np.asarray(ns.stiffness), q_home,
+                                    ns.projector, lam)
+        except (GainError, ShapeError) as exc:
+            raise type(exc)(f"controller.null_space: {exc}") from None
+    return ImpedanceController(np.asarray(cfg.stiffness),
+                               None if cfg.damping is None else np.asarray(cfg.damping),
+                               cfg.singular_damping, null)

@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 from numba import njit
 
+from phantom_ctrl.components import CONTROLLERS, Gain, Strict
 from phantom_ctrl.controllers.base import TaskReference
 from phantom_ctrl.controllers.gains import task_gain
 from phantom_ctrl.linalg import tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-__all__ = ["PDGravityController", "pd_gravity_step", "task_force"]
+__all__ = ["PDGravityController", "PDGravityCfg", "pd_gravity_step", "task_force"]
 
 
 @njit(cache=True, _nrt=False)
@@ -65,3 +68,22 @@ class PDGravityController:
         B = terms.x.shape[0]
         return _compute_batch(self.K, self.D, c(np.broadcast_to(reference.x, (B, 3))),
                               c(terms.x), c(terms.xdot), c(terms.J), c(terms.g))
+
+
+class PDGravityCfg(Strict):
+    """The ``controller:`` section of PD with gravity compensation (Eq. 4).
+
+    Attributes:
+        stiffness: K_m [N/m], scalar or per axis.
+        damping: D_m [N·s/m]; null = 2·√K_m.
+    """
+
+    type: Literal["pd_gravity"] = "pd_gravity"
+    stiffness: Gain = 7.5
+    damping: Gain | None = None
+
+
+@CONTROLLERS.register(PDGravityCfg)
+def _pd_gravity(cfg: PDGravityCfg, q_home: np.ndarray) -> PDGravityController:
+    return PDGravityController(np.asarray(cfg.stiffness),
+                               None if cfg.damping is None else np.asarray(cfg.damping))

@@ -9,14 +9,12 @@ from typing import Any
 
 import numpy as np
 
+from phantom_ctrl.components import CONTROLLERS
 from phantom_ctrl.controllers.compensation import (
     LearnedCompensation,
     NoCompensation,
     ObserverCompensation,
 )
-from phantom_ctrl.controllers.impedance import DEFAULT_SINGULAR_DAMPING, ImpedanceController
-from phantom_ctrl.controllers.null_space import NullSpacePosture
-from phantom_ctrl.controllers.pd_gravity import PDGravityController
 from phantom_ctrl.errors import ConfigError, FrameNotFound, GainError, ModelError, ShapeError
 from phantom_ctrl.model.estimate import EstimateModel
 from phantom_ctrl.model.home import home_posture
@@ -97,22 +95,9 @@ def build_estimate(cfg: C.EstimateCfg, robot: RobotModel) -> EstimateModel:
     return EstimateModel.scaled(robot.nv, cfg.model_error, cfg.mass_matrix)
 
 
-def _controller(cfg: C.ControllerCfg, q_home: np.ndarray) -> Any:
-    damping = None if cfg.damping is None else np.asarray(cfg.damping)
-    if cfg.type == "pd_gravity":
-        if cfg.null_space is not None or cfg.singular_damping is not None:
-            raise ConfigError("controller.null_space/singular_damping: impedance only")
-        return PDGravityController(np.asarray(cfg.stiffness), damping)
-    null = None
-    if cfg.null_space is not None:
-        ns = cfg.null_space
-        lam = DEFAULT_SINGULAR_DAMPING if cfg.singular_damping is None else cfg.singular_damping
-        try:
-            null = NullSpacePosture(np.asarray(ns.damping), np.asarray(ns.stiffness), q_home,
-                                    ns.projector, lam)
-        except (GainError, ShapeError) as exc:
-            raise type(exc)(f"controller.null_space: {exc}") from None
-    return ImpedanceController(np.asarray(cfg.stiffness), damping, cfg.singular_damping, null)
+def _controller(cfg: Any, q_home: np.ndarray) -> Any:
+    """The controller a ``controller:`` section names (its registered factory)."""
+    return CONTROLLERS.build(cfg, q_home)
 
 
 def _compensation(cfg: C.CompensationCfg, observers: dict[str, Any]) -> Any:

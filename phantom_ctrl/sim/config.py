@@ -13,11 +13,12 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, Field, ValidationError
 
+import phantom_ctrl.controllers  # noqa: F401 - registers the controller sections
 import phantom_ctrl.disturbances  # noqa: F401 - registers the disturbance sections
 import phantom_ctrl.trajectories  # noqa: F401 - registers the trajectory sections
-from phantom_ctrl.components import DISTURBANCES, TRAJECTORIES, Strict
-from phantom_ctrl.controllers.base import ControllerCfg
+from phantom_ctrl.components import CONTROLLERS, DISTURBANCES, TRAJECTORIES, Strict
 from phantom_ctrl.controllers.compensation import CompensationCfg
+from phantom_ctrl.controllers.impedance import ImpedanceCfg
 from phantom_ctrl.controllers.null_space import NullSpaceCfg
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.estimate import EstimateCfg, PerturbationCfg
@@ -45,6 +46,10 @@ TrajectoryCfg = TRAJECTORIES.config_union()
 DisturbanceCfg = DISTURBANCES.config_union()
 
 
+#: The ``controller:`` section, by ``type`` (none given: the impedance controller).
+ControllerCfg = CONTROLLERS.config_union(default="impedance")
+
+
 class SimConfig(_Strict):
     """One simulation (one run or a batch) as docs/design.md §5 describes it."""
 
@@ -52,7 +57,7 @@ class SimConfig(_Strict):
     sim: SimCfg = Field(default_factory=SimCfg)
     estimate: EstimateCfg = Field(default_factory=EstimateCfg)
     friction: FrictionCfg = Field(default_factory=FrictionCfg)
-    controller: ControllerCfg = Field(default_factory=ControllerCfg)
+    controller: ControllerCfg = Field(default_factory=ImpedanceCfg)  # type: ignore[valid-type]
     observers: list[ObserverCfg | str] = Field(default_factory=lambda: ["ndob"])  # type: ignore[arg-type]
     compensation: CompensationCfg = Field(default_factory=CompensationCfg)
     trajectory: TrajectoryCfg = Field(  # type: ignore[valid-type]  # a registry-built union

@@ -235,10 +235,10 @@ class ExcitingCfg(Strict):
     """
 
     type: Literal["exciting"]
-    n_runs: int = Field(1, ge=1)
+    n_runs: int = Field(1, ge=1, le=100_000)
     q_center: list[float] | None = None
     half_range: Gain = 0.4
-    n_harmonics: int = Field(5, ge=2)
+    n_harmonics: int = Field(5, ge=2, le=1000)
     base_frequency: float = Field(0.1, gt=0)
     v_max: Gain = 1.0
     a_max: Gain = 5.0

@@ -38,3 +38,24 @@ def test_without_gravity_compensation_it_sags():
 def test_bad_gains_raise(kwargs):
     with pytest.raises(GainError):
         PDGravityController(**kwargs)
+
+
+def test_controller_sections_come_from_the_registry():
+    """Each controller module registers its section; no type means the impedance law (old
+    configs keep loading); a key of the other controller or an unknown type is one error."""
+    from phantom_ctrl.components import CONTROLLERS
+    from phantom_ctrl.controllers.impedance import ImpedanceCfg
+    from phantom_ctrl.controllers.pd_gravity import PDGravityCfg
+    from phantom_ctrl.errors import ConfigError
+    from phantom_ctrl.sim.config import parse_config
+
+    assert set(CONTROLLERS.names()) == {"impedance", "pd_gravity"}
+    assert isinstance(parse_config({"controller": {"stiffness": 5.0}}).controller, ImpedanceCfg)
+    assert isinstance(parse_config({"controller": {"type": "pd_gravity"}}).controller,
+                      PDGravityCfg)
+    import pytest
+
+    with pytest.raises(ConfigError, match="null_space: unknown key"):
+        parse_config({"controller": {"type": "pd_gravity", "null_space": {}}})
+    with pytest.raises(ConfigError, match="unknown controller type; available: "):
+        parse_config({"controller": {"type": "admittance"}})
