@@ -143,9 +143,13 @@ def _start(cfg: C.SimConfig, robot: RobotModel) -> np.ndarray:
 
 
 def _log_columns(sim: Simulation) -> int:
-    """Float64 columns of one run's log: joint and task signals, estimates (DESIGN §5)."""
+    """Float64 columns of one run's log: joint and task signals, estimates, measured state.
+
+    See docs/design.md §5 (outputs) and §8 (what a run with sensors adds).
+    """
     n = sim.plant.nv
-    return 1 + 6 * n + 5 * 3 + (len(sim.observers) + 2) * n
+    sensed = (2 * n + 2 * 3) if sim.sensors is not None else 0
+    return 1 + 6 * n + 5 * 3 + (len(sim.observers) + 2) * n + sensed
 
 
 def build(
