@@ -217,7 +217,8 @@ def stiffness_matrix(base: SimConfig) -> np.ndarray:
     """K_m of the base controller as a (3, 3) matrix [N/m]."""
     from phantom_ctrl.controllers.gains import task_gain
 
-    return np.array(task_gain(np.asarray(base.controller.stiffness), "controller.stiffness"))
+    stiffness = base.controller.stiffness  # type: ignore[attr-defined]  # every controller has K_m
+    return np.array(task_gain(np.asarray(stiffness), "controller.stiffness"))
 
 
 def _human(params: Params) -> Any:
