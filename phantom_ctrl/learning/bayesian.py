@@ -11,13 +11,14 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import scipy.linalg
 from joblib import effective_n_jobs
 from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.metrics import r2_score
 from threadpoolctl import threadpool_limits
 
-from phantom_ctrl.errors import ConfigError, NotFittedError, ShapeError
+from phantom_ctrl.errors import ConfigError, ModelError, NotFittedError, ShapeError
 from phantom_ctrl.learning.mapminmax import MapMinMax
 from phantom_ctrl.learning.network import (
     NetLayout,
@@ -42,9 +43,11 @@ class _NetProblem:
     """
 
     def __init__(
-        self, layout: NetLayout, xs: FloatArray, t: FloatArray, y_map: MapMinMax, n_jobs: int
+        self, layout: NetLayout, x: FloatArray, xs: FloatArray, t: FloatArray, y_map: MapMinMax,
+        n_jobs: int,
     ):
-        self.layout, self.xs, self.t, self.y_map, self.n_jobs = layout, xs, t, y_map, n_jobs
+        self.layout, self.x, self.xs, self.t = layout, x, xs, t
+        self.y_map, self.n_jobs = y_map, n_jobs
         self._cache: tuple[FloatArray, FloatArray] | None = None
 
     def _hidden(self, w: FloatArray) -> FloatArray:
@@ -103,7 +106,10 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         scale_outputs: Train the network on outputs mapped to [-1, 1]; errors stay in target
             units.
         direct_connection: Add direct input-to-output weights (cascade-forward network).
-        validation_fraction: Fraction of samples held out for ``validation_score_``, in [0, 1).
+        validation_fraction: Fraction of samples held out for ``validation_score_``, in [0, 1)
+            (the paper: 0.2); the held-out rows also calibrate ``std_threshold_``.
+        std_quantile: Quantile of the predictive std on the held-out rows (the training rows
+            without a hold-out) that sets ``std_threshold_``, in (0, 1).
         regularization: False trains with plain LM (``trainlm``; ``alpha = 0``), for
             comparison.
         n_jobs: Threads that accumulate ``J^T J`` (joblib convention: None is 1, -1 is all
@@ -132,6 +138,17 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         validation_score_: R^2 on the held-out samples, or None.
         n_features_in_: Number of inputs.
         n_outputs_: Number of outputs.
+        hessian_cholesky_: Lower Cholesky factor L (n_params, n_params) of the Gauss-Newton
+            Hessian ``A = 2 (sum_o beta_o J_o^T J_o + alpha I)`` of the regularised objective
+            at the solution, ``beta_o = 1 / (2 output_noise_var_[o])`` (trainbr's
+            ``2 (beta J^T J + alpha I)`` when the outputs' noise is equal); the Laplace
+            posterior of the weights is N(w, A^-1). None with ``regularization=False``.
+        output_noise_var_: Noise variance per output [target-unit^2] at the solution,
+            ``E_D,o / (N - gamma / n_out)`` (trainbr's pooled ``1 / (2 beta)`` split by
+            output; 0 for a constant output); None without regularisation.
+        std_threshold_: Out-of-domain threshold per output [target units]: the
+            ``std_quantile`` quantile of the predictive std on the held-out rows; None
+            without regularisation.
     """
 
     def __init__(
@@ -139,7 +156,7 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         mu: float = 0.005, mu_dec: float = 0.1, mu_inc: float = 10.0, mu_max: float = 1e10,
         min_grad: float = 1e-7, scale_inputs: bool = True, scale_outputs: bool = True,
         direct_connection: bool = False, validation_fraction: float = 0.0,
-        regularization: bool = True, n_jobs: int | None = None,
+        std_quantile: float = 0.99, regularization: bool = True, n_jobs: int | None = None,
         random_state: int | np.random.Generator | None = None, verbose: bool = False,
     ):
         self.hidden_layer_sizes = hidden_layer_sizes
@@ -153,6 +170,7 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         self.scale_outputs = scale_outputs
         self.direct_connection = direct_connection
         self.validation_fraction = validation_fraction
+        self.std_quantile = std_quantile
         self.regularization = regularization
         self.n_jobs = n_jobs
         self.random_state = random_state
@@ -179,6 +197,8 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         if not 0.0 <= self.validation_fraction < 1.0:
             raise ConfigError(f"validation_fraction must be in [0, 1), got "
                               f"{self.validation_fraction!r}")
+        if not 0.0 < self.std_quantile < 1.0:
+            raise ConfigError(f"std_quantile must be in (0, 1), got {self.std_quantile!r}")
         if self.max_epochs < 0 or self.mu <= 0 or self.mu_max <= 0:
             raise ConfigError("max_epochs must be >= 0 and mu, mu_max > 0")
         if not (0 < self.mu_dec < 1 < self.mu_inc):
@@ -213,12 +233,13 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         self.y_map_ = MapMinMax.fit(t) if self.scale_outputs else MapMinMax.identity(t.shape[1])
         layout = NetLayout(x.shape[1], self._n_hidden(), t.shape[1], bool(self.direct_connection))
         n_jobs = int(effective_n_jobs(self.n_jobs))
-        problem = _NetProblem(layout, self.x_map_.transform(x), t, self.y_map_, n_jobs)
+        problem = _NetProblem(layout, x, self.x_map_.transform(x), t, self.y_map_, n_jobs)
         n_terms = x.shape[0] * int(np.count_nonzero(~self.y_map_.constant))
         w0 = initnw(layout, rng)
         with threadpool_limits(limits=1, user_api="blas"):
             result = train_br(problem, w0, n_terms, self._options())
         self._store(layout, result)
+        self._store_posterior(result, problem, x_all[val] if val.size > 1 else x)
         self.validation_score_ = (
             float(r2_score(t_all[val], self._predict_2d(x_all[val]))) if val.size > 1 else None
         )
@@ -247,6 +268,47 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         self.loss_curve_ = _read_only(result.loss_curve)
         self.stop_reason_ = result.stop_reason
         self.n_features_in_, self.n_outputs_ = layout.n_in, layout.n_out
+
+    def _store_posterior(
+        self, result: Any, problem: _NetProblem, x_cal: FloatArray
+    ) -> None:
+        """The Laplace approximation at the solution and the calibrated std threshold.
+
+        trainbr pools one beta over all outputs; the posterior here weights each output by its
+        own noise precision ``beta_o = 1 / (2 sigma_o^2)`` (one pass of the normal equations
+        with the output gains scaled by ``sqrt(2 beta_o)``), so outputs with different noise
+        levels each get a calibrated std. With equal noise it is trainbr's ``A``.
+        """
+        if not self.regularization:
+            self.hessian_cholesky_ = self.output_noise_var_ = self.std_threshold_ = None
+            return
+        layout, w, gain = self._layout, self._w, np.asarray(self.y_map_.gain)
+        e = problem.t - self._predict_2d(problem.x)
+        active = ~self.y_map_.constant
+        dof = max(problem.x.shape[0] - result.gamma / max(int(active.sum()), 1), 1.0)
+        noise_var = np.where(active, np.einsum("ij,ij->j", e, e) / dof, 0.0)
+        self.output_noise_var_ = _read_only(noise_var)
+        weight = np.sqrt(np.divide(1.0, noise_var, out=np.zeros_like(noise_var),
+                                   where=noise_var > 0))
+        jtj = normal_equations(layout, w, problem.xs, problem.t, gain * weight,
+                               np.asarray(self.y_map_.offset), n_jobs=problem.n_jobs)[0]
+        hessian = jtj + 2.0 * result.alpha * np.eye(layout.n_params)  # 2 (Σ β_o J_oᵀJ_o + α I)
+        try:
+            chol = scipy.linalg.cholesky(hessian, lower=True, check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            raise ModelError("the Hessian of the regularised objective is not positive "
+                             f"definite at the solution (alpha = {result.alpha:.3g})") from None
+        self.hessian_cholesky_ = _read_only(chol)
+        std = self._predict_std_2d(x_cal)[1]
+        self.std_threshold_ = _read_only(np.quantile(std, self.std_quantile, axis=0))
+
+    def _predict_std_2d(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Mean and predictive std in target units (compiled :func:`network_std_step`)."""
+        if getattr(self, "hessian_cholesky_", None) is None:
+            raise ModelError("return_std needs the Bayesian posterior; this network was "
+                             "trained with regularization=False")
+        return self.tanh_network().predict_std(x, self.hessian_cholesky_,
+                                               self.output_noise_var_)
 
     @property
     def is_fitted(self) -> bool:
@@ -279,23 +341,35 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
             net = self.__dict__["_net"] = (self._w, self.tanh_network())
         return net[1].predict(x)
 
-    def predict(self, X: ArrayLike) -> FloatArray:
-        """Predict targets.
+    def predict(
+        self, X: ArrayLike, return_std: bool = False
+    ) -> FloatArray | tuple[FloatArray, FloatArray]:
+        """Predict targets, optionally with the predictive std of the evidence framework.
+
+        The std per output is sqrt(σ²_o + g_oᵀ A⁻¹ g_o): noise plus the weight-posterior term
+        of the Laplace approximation, g_o = ∂y_o/∂w in target units (docs/algorithms.md §4).
 
         Args:
             X: Inputs, shape ``(n_samples, n_features_in_)``.
+            return_std: Also return the predictive std (scikit-learn's ``BayesianRidge``
+                convention).
 
         Returns:
-            Predictions in target units, 1-D if the network was fitted on 1-D ``y``.
+            Predictions in target units, 1-D if the network was fitted on 1-D ``y``; with
+            ``return_std`` the tuple ``(mean, std)`` of equal shapes [target units].
 
         Raises:
             NotFittedError: Before :meth:`fit`.
             ShapeError: On a wrong number of input columns or non-finite inputs.
+            ModelError: ``return_std`` on a network trained without regularisation.
         """
         if not hasattr(self, "_w"):
             raise NotFittedError(f"{type(self).__name__} is not fitted; call fit first")
         x = _as_matrix(X, "X")
         if x.shape[1] != self.n_features_in_:
             raise ShapeError(f"X has {x.shape[1]} columns, expected {self.n_features_in_}")
+        if return_std:
+            out, std = self._predict_std_2d(x)
+            return (out[:, 0], std[:, 0]) if self._y_1d else (out, std)
         out = self._predict_2d(x)
         return out[:, 0] if self._y_1d else out

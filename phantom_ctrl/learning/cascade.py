@@ -25,7 +25,8 @@ class CascadeForwardRegressor(BayesianMLPRegressor):
         self, hidden_layer_sizes: int | tuple[int] = 12, max_epochs: int = 1000,
         mu: float = 0.005, mu_dec: float = 0.1, mu_inc: float = 10.0, mu_max: float = 1e10,
         min_grad: float = 1e-7, scale_inputs: bool = True, scale_outputs: bool = True,
-        validation_fraction: float = 0.0, regularization: bool = True,
+        validation_fraction: float = 0.0, std_quantile: float = 0.99,
+        regularization: bool = True,
         n_jobs: int | None = None, random_state: int | np.random.Generator | None = None,
         verbose: bool = False,
     ):
@@ -33,6 +34,7 @@ class CascadeForwardRegressor(BayesianMLPRegressor):
             hidden_layer_sizes=hidden_layer_sizes, max_epochs=max_epochs, mu=mu,
             mu_dec=mu_dec, mu_inc=mu_inc, mu_max=mu_max, min_grad=min_grad,
             scale_inputs=scale_inputs, scale_outputs=scale_outputs, direct_connection=True,
-            validation_fraction=validation_fraction, regularization=regularization,
+            validation_fraction=validation_fraction, std_quantile=std_quantile,
+            regularization=regularization,
             n_jobs=n_jobs, random_state=random_state, verbose=verbose,
         )

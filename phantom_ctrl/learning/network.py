@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 __all__ = [
     "TanhNetwork",
     "network_step",
+    "network_std_step",
     "NetLayout",
     "initnw",
     "hidden",
@@ -149,6 +150,59 @@ def network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_o
         out[o] = s * y_gain[o] + y_offset[o]
 
 
+@njit(cache=True, _nrt=False)
+def network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
+                     L, noise_var, xin, xs, h, g, out, std):  # pragma: no cover - compiled
+    """One sample's prediction into ``out`` and its predictive std into ``std`` [target units].
+
+    The evidence framework's Laplace approximation (MacKay 1992; docs/algorithms.md §4):
+    var_o = σ²_o + g_oᵀ A⁻¹ g_o, with g_o = ∂y_o/∂w the output's row of the network Jacobian in
+    target units (the reverse-mapminmax gain g_y[o] times ∂y~_o/∂w, in the packed order of
+    :class:`NetLayout`) and A = L Lᵀ the Hessian of the regularised objective at the solution.
+    ``noise_var`` (n_out,) holds σ²_o; g (n_params,) is scratch. A constant output (g_y = 0)
+    has std 0.
+    """
+    network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, xin, xs,
+                 h, out)
+    n_h, n_in, n_out = W1.shape[0], W1.shape[1], W2.shape[0]
+    nz, n_cols = n_in + 1, n_h + 1 + (n_in if direct else 0)
+    nh = n_h * nz
+    for o in range(n_out):
+        for p in range(g.shape[0]):
+            g[p] = 0.0
+        for j in range(n_h):  # hidden block: W2[o, j] (1 - h_j^2) [x~, 1]
+            dj = y_gain[o] * W2[o, j] * (1.0 - h[j] * h[j])
+            for c in range(n_in):
+                g[j * nz + c] = dj * xs[c]
+            g[j * nz + n_in] = dj
+        start = nh + o * n_cols  # output o's own block: [h, 1, x~]
+        for j in range(n_h):
+            g[start + j] = y_gain[o] * h[j]
+        g[start + n_h] = y_gain[o]
+        if direct:
+            for c in range(n_in):
+                g[start + n_h + 1 + c] = y_gain[o] * xs[c]
+        var = noise_var[o] if y_gain[o] != 0.0 else 0.0
+        for p in range(g.shape[0]):  # forward substitution L v = g (in place), var += |v|^2
+            s = g[p]
+            for q in range(p):
+                s -= L[p, q] * g[q]
+            g[p] = s / L[p, p]
+            var += g[p] * g[p]
+        std[o] = math.sqrt(var)
+
+
+@njit(cache=True)
+def _predict_std_batch(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, L,
+                       noise_var, X):  # pragma: no cover - compiled
+    out, std = np.empty((X.shape[0], W2.shape[0])), np.empty((X.shape[0], W2.shape[0]))
+    xs, h, g = np.empty(W1.shape[1]), np.empty(W1.shape[0]), np.empty(L.shape[0])
+    for k in range(X.shape[0]):
+        network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
+                         L, noise_var, X[k], xs, h, g, out[k], std[k])
+    return out, std
+
+
 @njit(cache=True)
 def _predict_batch(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
                    X):  # pragma: no cover - compiled
@@ -206,6 +260,20 @@ class TanhNetwork:
     def predict(self, X: FloatArray) -> FloatArray:
         """Outputs (N, n_out) in target units for inputs X (N, n_in), compiled."""
         return _predict_batch(*self.step_arguments(), np.ascontiguousarray(X, dtype=float))
+
+    def predict_std(
+        self, X: FloatArray, L: FloatArray, noise_var: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """Outputs and predictive stds (N, n_out) [target units] (:func:`network_std_step`).
+
+        Args:
+            X: Inputs (N, n_in).
+            L: Lower Cholesky factor of the Hessian A of the regularised objective (n_params²).
+            noise_var: Noise variance per output (n_out,) [target units²].
+        """
+        c = np.ascontiguousarray
+        return _predict_std_batch(*self.step_arguments(), c(L, dtype=float),
+                                  c(noise_var, dtype=float), c(X, dtype=float))
 
 
 def forward(layout: NetLayout, w: FloatArray, xs: FloatArray) -> FloatArray:

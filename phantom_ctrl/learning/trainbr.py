@@ -78,6 +78,7 @@ class TrainbrResult:
         loss_curve: ``E_D`` at the start and after each epoch, length ``n_epochs + 1``.
         stop_reason: One of ``"max_epochs"``, ``"goal"``, ``"min_grad"``, ``"mu_max"``.
         mu: Final damping.
+        jtj: Gauss-Newton matrix ``J^T J`` at ``w`` (for the posterior at the solution).
     """
 
     w: FloatArray
@@ -88,6 +89,7 @@ class TrainbrResult:
     loss_curve: FloatArray
     stop_reason: str
     mu: float
+    jtj: FloatArray
 
 
 @dataclass
@@ -145,6 +147,7 @@ def train_br(
     return TrainbrResult(
         w=state.w, gamma=state.gamma, alpha=state.alpha, beta=state.beta, n_epochs=epoch,
         loss_curve=np.asarray(curve), stop_reason=reason, mu=state.mu,
+        jtj=state.jtj,
     )
 
 

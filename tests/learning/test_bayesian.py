@@ -178,3 +178,128 @@ def test_errors():
         BayesianMLPRegressor(hidden_layer_sizes=(4, 4))
     with pytest.raises(ConfigError):
         BayesianMLPRegressor(validation_fraction=1.0)
+
+
+# --- predictive uncertainty (the evidence framework's Laplace approximation) -------------------
+
+
+def _packed(net):
+    """The packed parameter vector of a TanhNetwork (the NetLayout order, see network.py)."""
+    w1b = np.column_stack([net.W1, net.b1])
+    cols = [net.W2, net.b2] + ([net.W_direct] if net.W_direct is not None else [])
+    return np.concatenate([w1b.ravel(), np.column_stack(cols).ravel()])
+
+
+def _fd_output_jacobian(model, X, h=1e-6):
+    """∂y/∂w (N, n_out, n_params) in target units by central differences of the forward pass."""
+    from phantom_ctrl.learning.network import TanhNetwork
+
+    net = model.tanh_network()
+    layout = NetLayout(net.W1.shape[1], net.W1.shape[0], net.W2.shape[0],
+                       net.W_direct is not None)
+    w = _packed(net)
+    cols = []
+    for p in range(w.size):
+        dw = np.zeros_like(w)
+        dw[p] = h
+        up = TanhNetwork.from_packed(layout, w + dw, model.x_map_, model.y_map_).predict(X)
+        dn = TanhNetwork.from_packed(layout, w - dw, model.x_map_, model.y_map_).predict(X)
+        cols.append((up - dn) / (2 * h))
+    return np.stack(cols, axis=2)
+
+
+def _two_outputs(n, seed, lo=-2.0, hi=2.0):
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(lo, hi, size=(n, 1))
+    clean = np.column_stack([np.sin(2 * x[:, 0]), 10.0 * np.cos(x[:, 0])])
+    sigma = np.array([0.05, 0.5])
+    return x, clean, clean + sigma * rng.standard_normal((n, 2)), sigma
+
+
+@pytest.mark.parametrize("direct", [False, True])
+def test_std_is_noise_plus_laplace_term_from_finite_differences(direct):
+    x, _, y, _ = _two_outputs(120, seed=3)
+    model = BayesianMLPRegressor(4, max_epochs=200, direct_connection=direct,
+                                 random_state=0).fit(x, y)
+    # A = ∇²F (Gauss-Newton) of F = Σ_o β_o Σe_o² + α Σw², derivatives by finite differences
+    G = _fd_output_jacobian(model, x)
+    beta_o = 0.5 / model.output_noise_var_
+    A = 2.0 * (np.einsum("o,kop,koq->pq", beta_o, G, G) + model.alpha_ * np.eye(model.n_params_))
+    L = model.hessian_cholesky_
+    np.testing.assert_allclose(L @ L.T, A, rtol=1e-5, atol=1e-6 * np.abs(A).max())
+    x_test = np.linspace(-3.0, 3.0, 7)[:, None]  # in and out of the training range
+    g = _fd_output_jacobian(model, x_test)
+    var = model.output_noise_var_ + np.einsum("kop,pq,koq->ko", g, np.linalg.inv(A), g)
+    mean, std = model.predict(x_test, return_std=True)
+    np.testing.assert_allclose(mean, model.predict(x_test))
+    np.testing.assert_allclose(std, np.sqrt(var), rtol=1e-5)
+
+
+def test_parameter_term_matches_sampling_the_weight_posterior():
+    # Monte Carlo of the Laplace posterior N(ŵ, A⁻¹) through the nonlinear network, shrunk by
+    # eps so the delta method holds: Var[y(ŵ + eps L⁻ᵀ z)] / eps² → gᵀ A⁻¹ g
+    from phantom_ctrl.learning.network import TanhNetwork
+
+    x, _, y, _ = _two_outputs(300, seed=4)
+    model = BayesianMLPRegressor(5, max_epochs=200, random_state=0).fit(x, y)
+    layout, w, L = NetLayout(1, 5, 2), _packed(model.tanh_network()), model.hessian_cholesky_
+    rng, eps = np.random.default_rng(0), 1e-6
+    x_test = np.linspace(-2.5, 2.5, 6)[:, None]
+    draws = np.stack([
+        TanhNetwork.from_packed(layout, w + eps * np.linalg.solve(L.T, rng.standard_normal(w.size)),
+                                model.x_map_, model.y_map_).predict(x_test)
+        for _ in range(16000)
+    ])
+    std = model.predict(x_test, return_std=True)[1]
+    np.testing.assert_allclose(draws.var(axis=0) / eps**2, std**2 - model.output_noise_var_,
+                               rtol=0.05)  # Monte Carlo: sqrt(2 / 16000) = 1.1 % per entry
+
+
+def test_std_is_calibrated_on_a_known_noisy_function():
+    x, _, y, sigma = _two_outputs(600, seed=5)
+    model = BayesianMLPRegressor(8, max_epochs=300, validation_fraction=0.2,
+                                 random_state=0).fit(x, y)
+    np.testing.assert_allclose(np.sqrt(model.output_noise_var_), sigma, rtol=0.15)
+    x_new, _, y_new, _ = _two_outputs(4000, seed=6)
+    mean, std = model.predict(x_new, return_std=True)
+    z = np.abs(y_new - mean) / std
+    for k in range(2):  # per output, although trainbr pools one beta over both
+        assert 0.63 <= np.mean(z[:, k] <= 1.0) <= 0.74, k
+        assert 0.92 <= np.mean(z[:, k] <= 2.0) <= 0.975, k
+
+
+def test_std_grows_out_of_domain_past_the_calibrated_threshold():
+    x, _, y, _ = _two_outputs(400, seed=7)
+    model = BayesianMLPRegressor(6, max_epochs=200, validation_fraction=0.2,
+                                 random_state=0).fit(x, y)
+    x_in, _, _, _ = _two_outputs(2000, seed=8)
+    x_out = np.linspace(3.5, 5.0, 50)[:, None]
+    std_in = model.predict(x_in, return_std=True)[1]
+    std_out = model.predict(x_out, return_std=True)[1]
+    assert np.mean(std_in > model.std_threshold_) <= 0.03
+    assert np.all(std_out > model.std_threshold_)
+    assert np.all(std_out.mean(axis=0) >= 2.0 * std_in.mean(axis=0))
+
+
+def test_std_of_1d_target_is_1d_and_constant_outputs_have_none():
+    x, y = noisy_sine(200, 0.1, seed=9)
+    one = BayesianMLPRegressor(4, max_epochs=50, random_state=0).fit(x, y)
+    mean, std = one.predict(x[:5], return_std=True)
+    assert mean.shape == std.shape == (5,) and np.all(std > 0)
+    two = BayesianMLPRegressor(4, max_epochs=50, random_state=0).fit(
+        x, np.column_stack([y, np.full_like(y, 3.0)]))
+    std2 = two.predict(x[:5], return_std=True)[1]
+    assert np.all(std2[:, 0] > 0) and np.all(std2[:, 1] == 0.0)
+    assert not two.hessian_cholesky_.flags.writeable
+
+
+def test_std_needs_the_bayesian_posterior():
+    from phantom_ctrl.errors import ModelError
+
+    x, y = noisy_sine(100, 0.1, seed=10)
+    model = BayesianMLPRegressor(3, max_epochs=20, regularization=False, random_state=0).fit(x, y)
+    assert model.hessian_cholesky_ is None
+    with pytest.raises(ModelError, match="regularization"):
+        model.predict(x, return_std=True)
+    with pytest.raises(ConfigError, match="std_quantile"):
+        BayesianMLPRegressor(std_quantile=1.0)
