@@ -14,12 +14,15 @@ import numpy as np
 
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
 
-__all__ = ["RunLog", "read_log", "JOINT_SIGNALS", "TASK_SIGNALS"]
+__all__ = ["RunLog", "read_log", "JOINT_SIGNALS", "TASK_SIGNALS", "NN_STD_SIGNALS"]
 
 #: Per-joint (i) and per-task-axis (j) signals, in the order they appear in the Parquet columns
 #: (then the per-joint estimates ``tau_hat_<observer>``, ``tau_nn``, ``tau_ext_hat``): the one
 #: list the engines, the recorder and the readers share.
 JOINT_SIGNALS = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist")
+#: Per-joint signals of a learned model with a predictive std: ``tau_nn_std`` [N·m] and
+#: ``nn_ood`` (1.0 where that joint's std exceeds the model's calibrated threshold, else 0.0).
+NN_STD_SIGNALS = ("tau_nn_std", "nn_ood")
 TASK_SIGNALS = ("x", "xdot", "x_des", "F_ext", "F_contact")
 _META_KEY = b"phantom_ctrl"
 
@@ -32,7 +35,8 @@ class RunLog:
         t: Sample times, shape (K,) [s].
         signals: Named arrays (K, B, d): q [rad], v [rad/s], x, x_des [m], xdot [m/s],
             tau_cmd, tau_ext, tau_int, tau_dist [N·m], F_ext, F_contact [N], and the estimates
-            ``tau_hat_<observer>``, ``tau_nn``, ``tau_ext_hat`` [N·m] when present.
+            ``tau_hat_<observer>``, ``tau_nn``, ``tau_ext_hat`` [N·m] when present, and with a
+            model that has a predictive std ``tau_nn_std`` [N·m] and ``nn_ood`` (0/1).
         metadata: JSON-serialisable metadata (resolved config, package version, ...).
     """
 

@@ -20,6 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
 from phantom_ctrl.learning.separation import SeparationMetrics, attach_separation, score_log
+from phantom_ctrl.learning.uncertainty import UncertaintyMetrics, ood_line, score_uncertainty
 from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.config import SimConfig, parse_config
 from phantom_ctrl.sim.run import simulate
@@ -35,6 +36,8 @@ __all__ = [
     "run",
     "write",
     "metrics_table",
+    "training_line",
+    "uncertainty_table",
 ]
 
 
@@ -65,6 +68,12 @@ class FrameworkResult:
     tests: dict[str, RunLog]
     metrics: dict[str, SeparationMetrics]
     train_seconds: float
+
+    @property
+    def uncertainty(self) -> dict[str, UncertaintyMetrics]:
+        """Std calibration and out-of-domain fraction per test (models with a std only)."""
+        scored = {k: score_uncertainty(log, self.params.skip_s) for k, log in self.tests.items()}
+        return {k: m for k, m in scored.items() if m is not None}
 
 
 def _with(base: SimConfig, **sections: Any) -> SimConfig:
@@ -147,6 +156,32 @@ def run(
     return FrameworkResult(params, train, model, logs, metrics, seconds)
 
 
+def training_line(result: FrameworkResult) -> str:
+    """What was trained: rows, split, epochs, stop rule, γ, hold-out error, time."""
+    m, n = result.model, result.train.n_rows
+    inner = getattr(m, "estimator_", m)
+    line = f"trained {result.params.model.type} on {getattr(inner, 'n_train_rows_', n)} of {n} rows"
+    if getattr(inner, "gamma_", None) is not None:
+        line += (f", {inner.n_epochs_} epochs (stop: {inner.stop_reason_}), effective number "
+                 f"of parameters γ = {inner.gamma_:.1f} of {inner.n_params_}")
+    if getattr(inner, "validation_rmse_", None) is not None:
+        rmse = " / ".join(f"{v:.2e}" for v in inner.validation_rmse_)
+        line += f", hold-out RMSE {rmse} N·m (R² {inner.validation_score_:.4f})"
+    return line + f", in {result.train_seconds:.1f} s"
+
+
+def uncertainty_table(uncertainty: dict[str, UncertaintyMetrics]) -> str:
+    """Markdown: per test and joint, ±1σ / ±2σ coverage of |τ̂_ext − τ_ext|, mean std, OOD."""
+    rows = ["| test set | joint | within ±1σ [%] | within ±2σ [%] | mean std [N·m] | "
+            "out of domain [% of samples] |", "|---|---|---|---|---|---|"]
+    for name, u in uncertainty.items():
+        for i in range(len(u.mean_std_Nm)):
+            rows.append(f"| {name} | {i + 1} | {100 * u.coverage_1sigma[i]:.1f} | "
+                        f"{100 * u.coverage_2sigma[i]:.1f} | {u.mean_std_Nm[i]:.2e} | "
+                        f"{100 * u.ood_fraction:.1f} |")
+    return "\n".join(rows)
+
+
 def metrics_table(metrics: dict[str, SeparationMetrics]) -> str:
     """Markdown table: per test set and joint, RMS τ_ext, RMSE and NRMSE vs the baseline."""
     rows = ["| test set | joint | RMS true τ_ext [N·m] | RMSE NN [N·m] | NRMSE NN [%] | "
@@ -172,12 +207,18 @@ def write(result: FrameworkResult, out: Path) -> str:
     joblib.dump(result.model, out / "model.joblib")
     result.train.to_parquet(out / "dataset_train.parquet")
     table = metrics_table(result.metrics)
-    write_metrics(out, table, {
+    unc = result.uncertainty
+    inner = getattr(result.model, "estimator_", result.model)
+    write_metrics(out, table + ("\n\n" + uncertainty_table(unc) if unc else ""), {
         "train_rows": result.train.n_rows, "train_seconds": result.train_seconds,
+        "gamma": getattr(inner, "gamma_", None),
         **{k: m.as_dict() for k, m in result.metrics.items()},
+        "uncertainty": {k: u.as_dict() for k, u in unc.items()},
     })
     fig = plot_separation(result.tests)
     save_figure(fig, out / "separation.png")
-    return (f"trained {result.params.model.type} on {result.train.n_rows} rows in "
-            f"{result.train_seconds:.1f} s\n{table}")
+    lines = [training_line(result), table]
+    if unc:
+        lines += [uncertainty_table(unc), *(ood_line(k, u) for k, u in unc.items())]
+    return "\n".join(lines)
 

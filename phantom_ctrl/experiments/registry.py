@@ -26,6 +26,7 @@ EXPERIMENTS = {
     "learning_curve": "phantom_ctrl.experiments.learning_curve",
     "fig7_virtual_fixture": "phantom_ctrl.experiments.fig7_virtual_fixture",
     "hri_setpoint": "phantom_ctrl.experiments.hri_setpoint",
+    "generalisation": "phantom_ctrl.experiments.generalisation",
 }
 
 

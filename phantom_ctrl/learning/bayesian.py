@@ -136,6 +136,8 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         x_map_: Fitted input :class:`MapMinMax`.
         y_map_: Fitted output :class:`MapMinMax`.
         validation_score_: R^2 on the held-out samples, or None.
+        validation_rmse_: RMSE per output on the held-out samples [target units], or None.
+        n_train_rows_: Number of samples the network was fitted on.
         n_features_in_: Number of inputs.
         n_outputs_: Number of outputs.
         hessian_cholesky_: Lower Cholesky factor L (n_params, n_params) of the Gauss-Newton
@@ -240,9 +242,13 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
             result = train_br(problem, w0, n_terms, self._options())
         self._store(layout, result)
         self._store_posterior(result, problem, x_all[val] if val.size > 1 else x)
-        self.validation_score_ = (
-            float(r2_score(t_all[val], self._predict_2d(x_all[val]))) if val.size > 1 else None
-        )
+        if val.size > 1:
+            e_val = t_all[val] - self._predict_2d(x_all[val])
+            self.validation_score_ = float(r2_score(t_all[val], t_all[val] - e_val))
+            self.validation_rmse_ = _read_only(np.sqrt(np.mean(e_val**2, axis=0)))
+        else:
+            self.validation_score_ = self.validation_rmse_ = None
+        self.n_train_rows_ = int(train.size)
         return self
 
     def _split(self, n: int, rng: np.random.Generator) -> tuple[NDArray[np.intp], ...]:

@@ -98,9 +98,14 @@ class FeatureRegressor(RegressorMixin, BaseEstimator):
         self.estimator_.fit(task_input_features(X, self.features, self.velocity_scale), y)
         return self
 
-    def predict(self, X: np.ndarray) -> np.ndarray:
-        """Predict τ_int (N, n) [N·m] from X = [x, ẋ] (N, 6)."""
+    def predict(self, X: np.ndarray, return_std: bool = False) -> Any:
+        """Predict τ_int (N, n) [N·m] from X = [x, ẋ] (N, 6), with ``return_std`` also its std.
+
+        ``return_std`` is passed to the inner estimator (which must support it).
+        """
         if not hasattr(self, "estimator_"):
             raise NotFittedError("FeatureRegressor is not fitted")
         F = task_input_features(X, self.features, self.velocity_scale)
+        if return_std:
+            return self.estimator_.predict(F, return_std=True)
         return np.asarray(self.estimator_.predict(F), dtype=float)

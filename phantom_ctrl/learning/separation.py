@@ -20,6 +20,7 @@ __all__ = [
     "separation_metrics",
     "attach_separation",
     "score_log",
+    "std_model",
 ]
 
 
@@ -81,6 +82,16 @@ def separation_metrics(
     return SeparationMetrics(rmse, rmse / denom, rms_true, base, base / denom)
 
 
+def std_model(model: Any) -> Any | None:
+    """The network in ``model`` that has a predictive std, or None.
+
+    ``model`` itself or a FeatureRegressor's inner estimator, if it has a calibrated
+    ``std_threshold_`` (a Bayesian network trained with regularisation).
+    """
+    inner = getattr(model, "estimator_", model)
+    return inner if getattr(inner, "std_threshold_", None) is not None else None
+
+
 def attach_separation(
     log: RunLog, model: Any = None, observer: str = "ndob", tau_nn: np.ndarray | None = None
 ) -> RunLog:
@@ -89,18 +100,28 @@ def attach_separation(
     ``tau_nn`` is NN(x, ẋ) of ``model`` on the logged task state, or given directly as an
     array (K, B, n) or (K, n) (e.g. a closed-loop NARX prediction). Valid offline whenever the
     model was not in the loop (it only separates), and then identical to logging it online.
+    A model with a predictive std (:func:`std_model`) also adds ``tau_nn_std`` [N·m] and
+    ``nn_ood`` (1.0 where a joint's std exceeds the model's calibrated ``std_threshold_``).
     """
     key = f"tau_hat_{observer}"
     if key not in log.signals:
         raise PhantomCtrlError(f"log has no estimate {key!r}")
     K, B, n = log[key].shape
+    extra: dict[str, np.ndarray] = {}
     if tau_nn is None:
         if model is None:
             raise PhantomCtrlError("attach_separation needs a model or tau_nn")
         X = np.concatenate([log["x"], log["xdot"]], axis=2).reshape(K * B, 6)
-        tau_nn = np.asarray(model.predict(X), dtype=float)
+        bayes = std_model(model)
+        if bayes is None:
+            tau_nn = np.asarray(model.predict(X), dtype=float)
+        else:
+            tau_nn, std = model.predict(X, return_std=True)
+            std = np.asarray(std, dtype=float).reshape(K, B, n)
+            ood = (std > np.asarray(bayes.std_threshold_)).astype(float)
+            extra = {"tau_nn_std": std, "nn_ood": ood}
     nn = np.asarray(tau_nn, dtype=float).reshape(K, B, n)
-    signals = dict(log.signals, tau_nn=nn, tau_ext_hat=log[key] - nn)
+    signals = dict(log.signals, tau_nn=nn, **extra, tau_ext_hat=log[key] - nn)
     return RunLog(np.array(log.t), {k: np.array(v) for k, v in signals.items()},
                   dict(log.metadata))
 

@@ -1,0 +1,132 @@
+"""Generalisation of the learned separation, with and without wider training coverage.
+
+The framework's network (trained on the paper's exciting trajectories, base frequency 0.1 Hz,
+v_max 1 rad/s, ±0.4 rad about the home posture) is tested on what a user runs next: the
+figure-eight of Eq. (9) at 1×, 2× and 4× its speed, an exciting trajectory at 0.3 Hz base
+frequency, and the figure-eight displaced to the edge of the training workspace. Each test has
+all four sources; the table gives the NRMSE of τ̂_ext, the mean predictive std and the
+fraction of samples flagged out of domain.
+
+Remedy (``remedy``): the failures are extrapolation in ẋ (and x at the edge), where the
+internal torque (friction, ΔM q̈, ΔS q̇) is simply unseen; no input transformation supplies
+data that were never collected, so the remedy is coverage: ``remedy_n_train`` more exciting
+trajectories at ``remedy_base_frequency`` with ``remedy_v_max`` / ``remedy_a_max`` and a
+wider ``remedy_half_range``, added to the paper's training set.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from pydantic import Field
+
+from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row
+from phantom_ctrl.learning.dataset import Dataset
+from phantom_ctrl.learning.factory import make_regressor
+from phantom_ctrl.learning.uncertainty import UncertaintyMetrics, ood_line, score_uncertainty
+from phantom_ctrl.sim.config import SimConfig
+from phantom_ctrl.sim.run import simulate
+
+__all__ = ["Params", "GeneralisationResult", "test_configs", "run", "write", "metrics_table"]
+
+
+class Params(fw.Params):
+    """Framework parameters plus the tests and the remedy (rad, rad/s, rad/s², Hz)."""
+
+    speeds: list[float] = Field(default_factory=lambda: [1.0, 2.0, 4.0], min_length=1)
+    exciting_base_frequency: float = Field(0.3, gt=0)
+    edge_q0_offset: list[float] = Field(default_factory=lambda: [0.3, 0.3, -0.3])
+    remedy_n_train: int = Field(12, ge=1)
+    remedy_base_frequency: float = Field(0.3, gt=0)
+    remedy_v_max: float = Field(3.0, gt=0)
+    remedy_a_max: float = Field(40.0, gt=0)
+    remedy_half_range: float = Field(0.5, gt=0)
+
+
+@dataclass(frozen=True)
+class GeneralisationResult:
+    """Per training set ("paper", "remedy") and test: separation and uncertainty metrics."""
+
+    metrics: dict[str, dict[str, Any]]
+    uncertainty: dict[str, dict[str, UncertaintyMetrics]]
+    train_rows: dict[str, int]
+
+
+def test_configs(params: Params, base: SimConfig) -> dict[str, SimConfig]:
+    """The generalisation tests, all four sources present (the framework's test setup)."""
+    eight = fw.test_configs(params, base)["figure_eight"]
+    excite = fw.test_configs(params, base)["exciting"]
+    out = {f"figure-eight {s:g}×": fw._with(eight, trajectory={"type": "figure_eight",
+                                                             "period": 5.0 / s})
+           for s in params.speeds}
+    tr = excite.trajectory.model_dump(mode="json")
+    out[f"exciting {params.exciting_base_frequency:g} Hz"] = fw._with(
+        excite, trajectory=dict(tr, base_frequency=params.exciting_base_frequency))
+    from phantom_ctrl.model.home import home_posture
+    from phantom_ctrl.sim.build import load_robot_cfg
+
+    q0 = home_posture(load_robot_cfg(base.robot)) + params.edge_q0_offset
+    robot = dict(eight.robot.model_dump(mode="json"), q0=[float(v) for v in q0])
+    out["figure-eight at the edge"] = fw._with(eight, robot=robot)
+    return out
+
+
+def _remedy_data(params: Params, base: SimConfig, progress: bool) -> Dataset:
+    tr = base.trajectory.model_dump(mode="json")
+    tr.update(base_frequency=params.remedy_base_frequency, v_max=params.remedy_v_max,
+              a_max=params.remedy_a_max, half_range=params.remedy_half_range)
+    wide = fw._with(base, trajectory=tr)
+    extra = params.model_copy(update={"n_train": params.remedy_n_train, "seed": params.seed + 1})
+    data = fw.collect_training(extra, wide, progress)
+    return replace(data, run=data.run + params.n_train)  # run indices after the paper's
+
+
+def run(params: Params, base: SimConfig, progress: bool = False,
+        train: Dataset | None = None) -> GeneralisationResult:
+    """Train on the paper's data and on it plus the remedy data; score every test."""
+    from phantom_ctrl.experiments.hri_setpoint import concat
+
+    paper = fw.collect_training(params, base, progress) if train is None else train
+    sets = {"paper": paper, "remedy": concat(paper, _remedy_data(params, base, progress))}
+    tests = {k: simulate(cfg) for k, cfg in test_configs(params, base).items()}
+    metrics: dict[str, dict[str, Any]] = {}
+    unc: dict[str, dict[str, UncertaintyMetrics]] = {}
+    for name, data in sets.items():
+        model = make_regressor(params.model).fit(data.X, data.y)
+        logs, metrics[name] = fw.evaluate(params, model, tests)
+        scored = {k: score_uncertainty(log, params.skip_s) for k, log in logs.items()}
+        unc[name] = {k: u for k, u in scored.items() if u is not None}
+    return GeneralisationResult(metrics, unc, {k: d.n_rows for k, d in sets.items()})
+
+
+def metrics_table(result: GeneralisationResult) -> str:
+    """Markdown: NRMSE [%] per joint, mean std and out-of-domain share per training set, test."""
+    n = len(next(iter(next(iter(result.metrics.values())).values())).nrmse)
+    rows = [nrmse_header(["training set", "test"], n,
+                         ["mean std per joint [N·m]", "out of domain [% of samples]"])]
+    for name, per_test in result.metrics.items():
+        for test, m in per_test.items():
+            u = result.uncertainty[name].get(test)
+            std = " / ".join(f"{v:.1e}" for v in u.mean_std_Nm) if u else "–"
+            ood = f"{100 * u.ood_fraction:.1f}" if u else "–"
+            rows.append(nrmse_row([name, test], m.nrmse, [std, ood]))
+    return "\n".join(rows)
+
+
+def write(result: GeneralisationResult, out: Path) -> str:
+    """The table (metrics.md) and metrics.json; returns the summary with the OOD lines."""
+    from phantom_ctrl.sim.output import write_metrics
+
+    table = metrics_table(result)
+    write_metrics(out, table, {
+        "train_rows": result.train_rows,
+        **{n: {k: v.as_dict() for k, v in d.items()} for n, d in result.metrics.items()},
+        "uncertainty": {n: {k: u.as_dict() for k, u in d.items()}
+                        for n, d in result.uncertainty.items()},
+    })
+    lines = [f"{name} model: " + ood_line(test, u) for name, d in result.uncertainty.items()
+             for test, u in d.items()]
+    return "Generalisation (τ̂_ext NRMSE, predictive std):\n" + table + "\n" + "\n".join(lines)
