@@ -4,7 +4,7 @@
 #   Bayesian regularisation) on [x, xdot] -> test on the figure-eight of Eq. (9) and a held-out
 #   exciting trajectory with all four sources (model error, friction, 22 g payload, Eq. (8)
 #   force) -> tau_ext_hat = tau_NDOB - NN(x, xdot), scored against the truth.
-# Run: python -m phantom_ctrl.sim --config configs/framework.yaml --out out/framework
+# Run: python -m phantom_ctrl.sim --config configs/fig5_fig6_model_error.yaml --out out/fig5_fig6
 experiment: fig5_fig6_model_error
 base:
   robot: {name: phantom}
@@ -25,5 +25,6 @@ params:
   test_duration: 20.0     # [s]
   seed: 0
   test_seed: 1000
-  model: {type: bayesian, hidden: 12, max_epochs: 300, random_state: 0}
+  model: {type: bayesian, hidden: 12, max_epochs: 1000, validation_fraction: 0.2, random_state: 0}
   levels: [0.0, 0.1, 0.5, 1.0]   # model error e (fractions)
+  fixed_level: 0.1               # also: trained once at 10 %, tested at every level

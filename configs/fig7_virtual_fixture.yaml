@@ -26,7 +26,7 @@ params:
   test_duration: 20.0     # [s]
   seed: 0
   test_seed: 1000
-  model: {type: bayesian, hidden: 12, max_epochs: 300, random_state: 0}
+  model: {type: bayesian, hidden: 12, max_epochs: 300, validation_fraction: 0.0, random_state: 0}
   duration: 10.0            # [s] two figure-eight periods
   point: [0.0, 0.01, 0.0]   # [m] obstacle boundary (device frame)
   normal: [0.0, -1.0, 0.0]  # exit normal: the obstacle is the region above y = 10 mm

@@ -28,7 +28,7 @@ params:
   n_train: 38
   train_duration: 20.0    # [s]
   seed: 0
-  model: {type: bayesian, hidden: 12, max_epochs: 300, random_state: 0}
+  model: {type: bayesian, hidden: 12, max_epochs: 300, validation_fraction: 0.0, random_state: 0}
   holds:
     n_runs: 12
     duration: 20.0        # [s] per run

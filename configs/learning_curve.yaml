@@ -26,5 +26,5 @@ params:
   test_duration: 20.0     # [s]
   seed: 0
   test_seed: 1000
-  model: {type: bayesian, hidden: 12, max_epochs: 300, random_state: 0}
+  model: {type: bayesian, hidden: 12, max_epochs: 300, validation_fraction: 0.0, random_state: 0}
   sizes: [1, 2, 4, 8, 16, 38]     # numbers of training trajectories

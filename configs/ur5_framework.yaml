@@ -58,4 +58,4 @@ params:
   skip_s: 1.5             # [s] the start-up posture transient is not a function of x
   payload_mass: 1.0       # [kg]
   fourier_scale: 20.0     # Eq. (8) x 20: amplitudes 2, 3, 1 N
-  model: {type: bayesian, hidden: 12, max_epochs: 200, random_state: 0}
+  model: {type: bayesian, hidden: 12, max_epochs: 200, validation_fraction: 0.0, random_state: 0}

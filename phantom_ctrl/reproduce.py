@@ -34,6 +34,8 @@ CLAIMS = {
              "improves slowly.",
     "fig56": "Model error 0, 10, 50 % give no significant difference; 100 % is worse but "
              "acceptable.",
+    "generalisation": "(not in the paper) The network is trained on exciting trajectories at "
+                      "0.1 Hz; faster or displaced motion is outside its training domain.",
     "fig7": "With NDOB compensation the contact force is extremely large; with the fNN the robot "
             "stays compliant with a much smaller contact force.",
 }
@@ -104,10 +106,15 @@ def _framework_group(tmp: Path, quick: bool, progress: bool) -> tuple[list[str],
     rc = lc.run(lc.Params(**dict(fparams.model_dump(), sizes=sizes)), base, data=data,
                 tests=tests)
     lc.write(rc, _sub(tmp, "learning_curve"))
+    unc = rf.uncertainty
+    calibration = ("\n\n" + fw.training_line(rf) + ".\n\nCalibration of the predictive std "
+                   "(|τ̂_ext − τ_ext| within ±1σ / ±2σ; a Gaussian gives 68.3 / 95.4 %):\n\n"
+                   + fw.uncertainty_table(unc)) if unc else ""
     sections = [
         _section("Framework (10 % model error)",
                  "τ̂_ext = τ_NDOB − fNN(x, ẋ) separates the external disturbance.",
-                 fw.metrics_table(rf.metrics), ["framework/separation.png"], _cmd("framework")),
+                 fw.metrics_table(rf.metrics) + calibration, ["framework/separation.png"],
+                 _cmd("framework")),
         _section("Fig. 4 — fNN vs cNN vs NARX", CLAIMS["fig4"], fig4.metrics_table(r4),
                  ["fig4/fig4_networks.png"], _cmd("fig4_networks")),
         _section("Learning curve", CLAIMS["curve"], lc.metrics_table(rc),
@@ -125,6 +132,19 @@ def _fig56(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
     return _section("Figs. 5 and 6 — model error", CLAIMS["fig56"], fig56.metrics_table(r),
                     ["fig5_fig6/fig5_model_error_figure_eight.png",
                      "fig5_fig6/fig6_model_error_exciting.png"], _cmd("fig5_fig6_model_error"))
+
+
+def _generalisation(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
+    from phantom_ctrl.experiments import generalisation as gen
+
+    _, base, params = load_experiment("generalisation", quick,
+                                      {"remedy_n_train": 3} if quick else None)
+    train = shared.data.subset(range(params.n_train)) if params.n_train <= shared.params.n_train \
+        and base == shared.base else None
+    r = gen.run(params, base, progress, train=train)
+    gen.write(r, _sub(tmp, "generalisation"))
+    return _section("Generalisation and out-of-domain warning", CLAIMS["generalisation"],
+                    gen.metrics_table(r), [], _cmd("generalisation"))
 
 
 def _fig7(tmp: Path, quick: bool, shared: _Shared) -> str:
@@ -158,6 +178,7 @@ def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
         group, shared = _framework_group(tmp, quick, progress)
         sections += group
         sections.append(_fig56(tmp, quick, progress, shared))
+        sections.append(_generalisation(tmp, quick, progress, shared))
         sections.append(_fig7(tmp, quick, shared))
         sections.append(_hri(tmp, quick, progress, shared))
         head = (f"# phantom_ctrl: reproduction report\n\nMode: {'quick' if quick else 'full'}; "

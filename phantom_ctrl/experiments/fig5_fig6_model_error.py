@@ -2,7 +2,9 @@
 
 For each e in ``levels`` (paper: 0, 10, 50, 100 %) the framework runs end to end: collect the
 free-motion data with Ŝ = (1 − e)S, ĝ = (1 − e)g, train the fNN, and estimate τ_ext on the
-figure-eight (Fig. 5) and on the held-out exciting trajectory (Fig. 6).
+figure-eight (Fig. 5) and on the held-out exciting trajectory (Fig. 6). The second way
+(``fixed_level``, default 10 %) trains once at that level and tests the same network at every
+level: what a user gets when the robot's model error changes after training.
 """
 
 from __future__ import annotations
@@ -24,17 +26,24 @@ __all__ = ["Params", "ModelErrorResult", "run", "plot", "write", "metrics_table"
 
 
 class Params(fw.Params):
-    """Framework parameters plus the model-error levels (fractions in [0, 1])."""
+    """Framework parameters plus the model-error levels (fractions in [0, 1]).
+
+    ``fixed_level``: also test the network trained at this level on every level (None: skip).
+    """
 
     levels: list[float] = Field(default_factory=lambda: [0.0, 0.1, 0.5, 1.0])
+    fixed_level: float | None = Field(0.1, ge=0, le=1)
 
 
 @dataclass(frozen=True)
 class ModelErrorResult:
-    """Per level e: the test logs (with τ̂_ext) and their metrics."""
+    """Per level e: the test logs (with τ̂_ext) and their metrics, trained at e and at the
+    fixed level (``fixed``, empty without one)."""
 
     logs: dict[float, dict[str, RunLog]]
     metrics: dict[float, dict[str, SeparationMetrics]]
+    fixed: dict[float, dict[str, SeparationMetrics]]
+    fixed_level: float | None = None
 
 
 def run(
@@ -44,29 +53,41 @@ def run(
     done: dict[float, Any] | None = None,
 ) -> ModelErrorResult:
     """Run the framework once per model-error level (``done``: reuse FrameworkResults by e)."""
-    logs, metrics = {}, {}
+    logs, metrics, models = {}, {}, {}
     for e in params.levels:
         if done and e in done:
-            logs[e], metrics[e] = done[e].tests, done[e].metrics
+            logs[e], metrics[e], models[e] = done[e].tests, done[e].metrics, done[e].model
             continue
         if not 0.0 <= e <= 1.0:
             from phantom_ctrl.errors import ConfigError
 
             raise ConfigError(f"params.levels: model error {e} is outside [0, 1]")
-        res = fw.run(fw.Params(**dict(params.model_dump(exclude={"levels"}), model_error=e)),
-                     base, progress)
-        logs[e], metrics[e] = res.tests, res.metrics
-    return ModelErrorResult(logs, metrics)
+        res = fw.run(_at(params, e), base, progress)
+        logs[e], metrics[e], models[e] = res.tests, res.metrics, res.model
+    fixed: dict[float, dict[str, SeparationMetrics]] = {}
+    f = params.fixed_level
+    if f is not None:
+        model = models[f] if f in models else fw.run(_at(params, f), base, progress).model
+        fixed = {e: fw.evaluate(_at(params, e), model, logs[e])[1] for e in params.levels}
+    return ModelErrorResult(logs, metrics, fixed, f)
+
+
+def _at(params: Params, e: float) -> fw.Params:
+    return fw.Params(**dict(params.model_dump(exclude={"levels", "fixed_level"}), model_error=e))
 
 
 def metrics_table(result: ModelErrorResult) -> str:
     """Markdown: NRMSE [%] per level, test set and joint."""
     first = next(iter(result.metrics.values()))
     n = len(next(iter(first.values())).nrmse)
-    rows = [nrmse_header(["model error", "test set"], n)]
-    for e, per_set in result.metrics.items():
-        for ts, m in per_set.items():
-            rows.append(nrmse_row([f"{100 * e:.0f} %", ts], m.nrmse))
+    rows = [nrmse_header(["model error", "trained at", "test set"], n)]
+    ways = [("same e", result.metrics)]
+    if result.fixed:
+        ways.append((f"{100 * (result.fixed_level or 0):.0f} %", result.fixed))
+    for trained, per_level in ways:
+        for e, per_set in per_level.items():
+            for ts, m in per_set.items():
+                rows.append(nrmse_row([f"{100 * e:.0f} %", trained, ts], m.nrmse))
     return "\n".join(rows)
 
 
@@ -105,6 +126,8 @@ def write(result: ModelErrorResult, out: Path) -> str:
     save_figure(plot(result, "exciting"), out / "fig6_model_error_exciting.png")
     table = metrics_table(result)
     write_metrics(out, table, {
-        f"{e:g}": {k: v.as_dict() for k, v in d.items()} for e, d in result.metrics.items()
+        **{f"{e:g}": {k: v.as_dict() for k, v in d.items()} for e, d in result.metrics.items()},
+        "trained_at_fixed_level": {f"{e:g}": {k: v.as_dict() for k, v in d.items()}
+                                   for e, d in result.fixed.items()},
     })
     return "Figs. 5/6 (fNN external-disturbance NRMSE vs model error):\n" + table
