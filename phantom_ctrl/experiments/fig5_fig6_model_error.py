@@ -37,8 +37,11 @@ class Params(fw.Params):
 
 @dataclass(frozen=True)
 class ModelErrorResult:
-    """Per level e: the test logs (with τ̂_ext) and their metrics, trained at e and at the
-    fixed level (``fixed``, empty without one)."""
+    """Per level e: the test logs (with τ̂_ext) and their metrics.
+
+    ``metrics`` for the network trained at e, ``fixed`` for the one trained at
+    ``fixed_level`` (empty without one).
+    """
 
     logs: dict[float, dict[str, RunLog]]
     metrics: dict[float, dict[str, SeparationMetrics]]

@@ -353,7 +353,8 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         """Predict targets, optionally with the predictive std of the evidence framework.
 
         The std per output is sqrt(σ²_o + g_oᵀ A⁻¹ g_o): noise plus the weight-posterior term
-        of the Laplace approximation, g_o = ∂y_o/∂w in target units (docs/algorithms.md §4).
+        of the Laplace approximation, g_o = ∂y_o/∂w in target units (docs/algorithms.md,
+        "Predictive std of the Bayesian network").
 
         Args:
             X: Inputs, shape ``(n_samples, n_features_in_)``.

@@ -155,7 +155,8 @@ def network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain,
                      L, noise_var, xin, xs, h, g, out, std):  # pragma: no cover - compiled
     """One sample's prediction into ``out`` and its predictive std into ``std`` [target units].
 
-    The evidence framework's Laplace approximation (MacKay 1992; docs/algorithms.md §4):
+    The evidence framework's Laplace approximation (MacKay 1992; docs/algorithms.md,
+    "Predictive std of the Bayesian network"):
     var_o = σ²_o + g_oᵀ A⁻¹ g_o, with g_o = ∂y_o/∂w the output's row of the network Jacobian in
     target units (the reverse-mapminmax gain g_y[o] times ∂y~_o/∂w, in the packed order of
     :class:`NetLayout`) and A = L Lᵀ the Hessian of the regularised objective at the solution.
