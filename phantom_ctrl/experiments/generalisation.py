@@ -26,11 +26,17 @@ from phantom_ctrl.experiments import framework as fw
 from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row
 from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.factory import make_regressor
-from phantom_ctrl.learning.uncertainty import UncertaintyMetrics, ood_line, score_uncertainty
+from phantom_ctrl.learning.uncertainty import (
+    OOD_WARN_FRACTION,
+    UncertaintyMetrics,
+    ood_line,
+    score_uncertainty,
+)
 from phantom_ctrl.sim.config import SimConfig
 from phantom_ctrl.sim.run import simulate
 
-__all__ = ["Params", "GeneralisationResult", "test_configs", "run", "write", "metrics_table"]
+__all__ = ["OOD_WARN_FRACTION", "Params", "GeneralisationResult", "test_configs", "run", "write",
+           "metrics_table"]
 
 
 class Params(fw.Params):

@@ -35,6 +35,7 @@ class ModelCfg(BaseModel):
     hidden: int = Field(12, ge=1)
     max_epochs: int = Field(1000, ge=1)
     validation_fraction: float = Field(0.2, ge=0, lt=1)
+    n_jobs: int = Field(1, ge=1)
     random_state: int = Field(0, ge=0)
     features: list[Feature] = Field(default_factory=lambda: _PAPER_FEATURES.copy(), min_length=1)
     velocity_scale: float = Field(0.005, gt=0)
@@ -52,7 +53,8 @@ def make_regressor(cfg: ModelCfg) -> Any:
     else:
         cls = BayesianMLPRegressor if cfg.type == "bayesian" else CascadeForwardRegressor
         model = cls(hidden_layer_sizes=cfg.hidden, max_epochs=cfg.max_epochs,
-                    validation_fraction=cfg.validation_fraction, random_state=cfg.random_state)
+                    validation_fraction=cfg.validation_fraction, n_jobs=cfg.n_jobs,
+                    random_state=cfg.random_state)
     if list(cfg.features) == ["x", "xdot"]:
         return model
     return FeatureRegressor(model, tuple(cfg.features), cfg.velocity_scale)
