@@ -12,11 +12,12 @@ def test_quick_reproduction_writes_every_figure_and_table(tmp_path):
     assert main(["--quick", "--quiet", "--out", str(out)]) == 0
     report = (out / "REPORT.md").read_text()
     for heading in ("Fig. 3", "Framework", "Fig. 4", "Learning curve", "Figs. 5 and 6",
-                    "Fig. 7", "set-point"):
+                    "Fig. 7", "set-point", "Generalisation"):
         assert heading in report, heading
     for header in ("rise time 10–90 % [ms]", "NRMSE NN [%]", "NRMSE j1 [%]",
                    "mean NRMSE", "model error", "peak contact force [N]",
-                   "displacement / (F/K_m) [%]"):
+                   "displacement / (F/K_m) [%]", "within ±2σ [%]", "trained at",
+                   "out of domain [% of samples]"):
         assert header in report, header
     assert report.count("**Paper:**") >= 6
     for png in ("fig3/fig3_observers.png", "fig4/fig4_networks.png",

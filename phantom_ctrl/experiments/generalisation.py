@@ -20,6 +20,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pydantic import Field
 
 from phantom_ctrl.experiments import framework as fw
@@ -54,11 +55,16 @@ class Params(fw.Params):
 
 @dataclass(frozen=True)
 class GeneralisationResult:
-    """Per training set ("paper", "remedy") and test: separation and uncertainty metrics."""
+    """Per training set ("paper", "remedy") and test: separation and uncertainty metrics.
+
+    ``inside``: fraction of a test's samples whose inputs [x, ẋ] all lie within the per-axis
+    range of the training inputs.
+    """
 
     metrics: dict[str, dict[str, Any]]
     uncertainty: dict[str, dict[str, UncertaintyMetrics]]
     train_rows: dict[str, int]
+    inside: dict[str, dict[str, float]]
 
 
 def test_configs(params: Params, base: SimConfig) -> dict[str, SimConfig]:
@@ -100,25 +106,35 @@ def run(params: Params, base: SimConfig, progress: bool = False,
     tests = {k: simulate(cfg) for k, cfg in test_configs(params, base).items()}
     metrics: dict[str, dict[str, Any]] = {}
     unc: dict[str, dict[str, UncertaintyMetrics]] = {}
+    inside = {name: {k: _inside(data, log, params.skip_s) for k, log in tests.items()}
+              for name, data in sets.items()}
     for name, data in sets.items():
         model = make_regressor(params.model).fit(data.X, data.y)
         logs, metrics[name] = fw.evaluate(params, model, tests)
         scored = {k: score_uncertainty(log, params.skip_s) for k, log in logs.items()}
         unc[name] = {k: u for k, u in scored.items() if u is not None}
-    return GeneralisationResult(metrics, unc, {k: d.n_rows for k, d in sets.items()})
+    return GeneralisationResult(metrics, unc, {k: d.n_rows for k, d in sets.items()}, inside)
+
+
+def _inside(data: Dataset, log: Any, skip_s: float) -> float:
+    X = np.concatenate([log["x"], log["xdot"]], axis=2)[log.t >= skip_s, 0]
+    lo, hi = data.X.min(axis=0), data.X.max(axis=0)
+    return float(np.mean(np.all((X >= lo) & (X <= hi), axis=1)))
 
 
 def metrics_table(result: GeneralisationResult) -> str:
     """Markdown: NRMSE [%] per joint, mean std and out-of-domain share per training set, test."""
     n = len(next(iter(next(iter(result.metrics.values())).values())).nrmse)
     rows = [nrmse_header(["training set", "test"], n,
-                         ["mean std per joint [N·m]", "out of domain [% of samples]"])]
+                         ["inputs in training range [%]", "mean std per joint [N·m]",
+                          "out of domain [% of samples]"])]
     for name, per_test in result.metrics.items():
         for test, m in per_test.items():
             u = result.uncertainty[name].get(test)
             std = " / ".join(f"{v:.1e}" for v in u.mean_std_Nm) if u else "–"
             ood = f"{100 * u.ood_fraction:.1f}" if u else "–"
-            rows.append(nrmse_row([name, test], m.nrmse, [std, ood]))
+            ins = f"{100 * result.inside[name][test]:.0f}"
+            rows.append(nrmse_row([name, test], m.nrmse, [ins, std, ood]))
     return "\n".join(rows)
 
 
