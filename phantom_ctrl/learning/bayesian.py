@@ -145,6 +145,8 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
             at the solution, ``beta_o = 1 / (2 output_noise_var_[o])`` (trainbr's
             ``2 (beta J^T J + alpha I)`` when the outputs' noise is equal); the Laplace
             posterior of the weights is N(w, A^-1). None with ``regularization=False``.
+        posterior_cov_: The weight-posterior covariance ``A^-1`` (n_params, n_params), what
+            :func:`network_std_step` takes; None with ``regularization=False``.
         output_noise_var_: Noise variance per output [target-unit^2] at the solution,
             ``E_D,o / (N - gamma / n_out)`` (trainbr's pooled ``1 / (2 beta)`` split by
             output; 0 for a constant output); None without regularisation.
@@ -286,7 +288,8 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         levels each get a calibrated std. With equal noise it is trainbr's ``A``.
         """
         if not self.regularization:
-            self.hessian_cholesky_ = self.output_noise_var_ = self.std_threshold_ = None
+            self.hessian_cholesky_ = self.posterior_cov_ = None
+            self.output_noise_var_ = self.std_threshold_ = None
             return
         layout, w, gain = self._layout, self._w, np.asarray(self.y_map_.gain)
         e = problem.t - self._predict_2d(problem.x)
@@ -305,6 +308,8 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
             raise ModelError("the Hessian of the regularised objective is not positive "
                              f"definite at the solution (alpha = {result.alpha:.3g})") from None
         self.hessian_cholesky_ = _read_only(chol)
+        r = scipy.linalg.solve_triangular(chol, np.eye(layout.n_params), lower=True)
+        self.posterior_cov_ = _read_only(r.T @ r)  # A⁻¹ = L⁻ᵀ L⁻¹, symmetric PSD
         std = self._predict_std_2d(x_cal)[1]
         self.std_threshold_ = _read_only(np.quantile(std, self.std_quantile, axis=0))
 
@@ -313,8 +318,7 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         if getattr(self, "hessian_cholesky_", None) is None:
             raise ModelError("return_std needs the Bayesian posterior; this network was "
                              "trained with regularization=False")
-        return self.tanh_network().predict_std(x, self.hessian_cholesky_,
-                                               self.output_noise_var_)
+        return self.tanh_network().predict_std(x, self.posterior_cov_, self.output_noise_var_)
 
     @property
     def is_fitted(self) -> bool:

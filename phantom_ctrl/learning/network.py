@@ -30,6 +30,7 @@ __all__ = [
     "TanhNetwork",
     "network_step",
     "network_std_step",
+    "std_work_size",
     "NetLayout",
     "initnw",
     "hidden",
@@ -150,57 +151,91 @@ def network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_o
         out[o] = s * y_gain[o] + y_offset[o]
 
 
+def std_work_size(n_hidden: int) -> int:
+    """Length of the scratch array ``work`` of :func:`network_std_step`: H (H + 1)."""
+    return n_hidden * (n_hidden + 1)
+
+
 @njit(cache=True, _nrt=False)
 def network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
-                     L, noise_var, xin, xs, h, g, out, std):  # pragma: no cover - compiled
+                     Sigma, noise_var, xin, xs, h, work, out, std):  # pragma: no cover - compiled
     """One sample's prediction into ``out`` and its predictive std into ``std`` [target units].
 
     The evidence framework's Laplace approximation (MacKay 1992; docs/algorithms.md,
-    "Predictive std of the Bayesian network"):
-    var_o = σ²_o + g_oᵀ A⁻¹ g_o, with g_o = ∂y_o/∂w the output's row of the network Jacobian in
-    target units (the reverse-mapminmax gain g_y[o] times ∂y~_o/∂w, in the packed order of
-    :class:`NetLayout`) and A = L Lᵀ the Hessian of the regularised objective at the solution.
-    ``noise_var`` (n_out,) holds σ²_o; g (n_params,) is scratch. A constant output (g_y = 0)
-    has std 0.
+    "Predictive std of the Bayesian network"): var_o = σ²_o + g_oᵀ Σ g_o, with Σ = A⁻¹ the
+    weight-posterior covariance (packed order of :class:`NetLayout`) and g_o = ∂y_o/∂w the
+    output's Jacobian row in target units: g_y[o] a_j z_c on the hidden weights
+    (a_j = W2[o, j] (1 − h_j²), z = [x~, 1]) and g_y[o] b on output o's own block
+    (b = [h, 1 (, x~)]), zero elsewhere. The hidden-hidden part is shared by the outputs
+    through K[j, k] = Σ_cc' z_c Σ[(j, c), (k, c')] z_c', so a sample costs about
+    H² (n_in + 1)² / 2 + n_out H (n_in + 1)(H + 1) multiply-adds instead of n_out n_params².
+    ``noise_var`` (n_out,) holds σ²_o; ``work`` (:func:`std_work_size`) is scratch. A
+    constant output (g_y = 0) has std 0.
     """
     network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, xin, xs,
                  h, out)
     n_h, n_in, n_out = W1.shape[0], W1.shape[1], W2.shape[0]
     nz, n_cols = n_in + 1, n_h + 1 + (n_in if direct else 0)
     nh = n_h * nz
+    for j in range(n_h):  # K (symmetric), in work[: n_h²]
+        for k in range(j, n_h):
+            s = 0.0
+            for c in range(nz):
+                zc = xs[c] if c < n_in else 1.0
+                r = 0.0
+                for c2 in range(nz):
+                    r += Sigma[j * nz + c, k * nz + c2] * (xs[c2] if c2 < n_in else 1.0)
+                s += zc * r
+            work[j * n_h + k] = s
+            work[k * n_h + j] = s
+    u = work[n_h * n_h:]
     for o in range(n_out):
-        for p in range(g.shape[0]):
-            g[p] = 0.0
-        for j in range(n_h):  # hidden block: W2[o, j] (1 - h_j^2) [x~, 1]
-            dj = y_gain[o] * W2[o, j] * (1.0 - h[j] * h[j])
-            for c in range(n_in):
-                g[j * nz + c] = dj * xs[c]
-            g[j * nz + n_in] = dj
-        start = nh + o * n_cols  # output o's own block: [h, 1, x~]
+        if y_gain[o] == 0.0:
+            std[o] = 0.0
+            continue
+        start = nh + o * n_cols
+        quad = 0.0  # a^T K a
         for j in range(n_h):
-            g[start + j] = y_gain[o] * h[j]
-        g[start + n_h] = y_gain[o]
-        if direct:
-            for c in range(n_in):
-                g[start + n_h + 1 + c] = y_gain[o] * xs[c]
-        var = noise_var[o] if y_gain[o] != 0.0 else 0.0
-        for p in range(g.shape[0]):  # forward substitution L v = g (in place), var += |v|^2
-            s = g[p]
-            for q in range(p):
-                s -= L[p, q] * g[q]
-            g[p] = s / L[p, p]
-            var += g[p] * g[p]
-        std[o] = math.sqrt(var)
+            aj = W2[o, j] * (1.0 - h[j] * h[j])
+            r = 0.0
+            for k in range(n_h):
+                r += work[j * n_h + k] * W2[o, k] * (1.0 - h[k] * h[k])
+            quad += aj * r
+        cross = 0.0  # a^T u, u_j = Σ_c z_c Σ[(j, c), start + m] b_m
+        for j in range(n_h):
+            uj = 0.0
+            for c in range(nz):
+                row = j * nz + c
+                r = Sigma[row, start + n_h]
+                for m in range(n_h):
+                    r += Sigma[row, start + m] * h[m]
+                if direct:
+                    for m in range(n_in):
+                        r += Sigma[row, start + n_h + 1 + m] * xs[m]
+                uj += (xs[c] if c < n_in else 1.0) * r
+            u[j] = uj
+            cross += W2[o, j] * (1.0 - h[j] * h[j]) * uj
+        own = 0.0  # b^T Σ_oo b
+        for m in range(n_cols):
+            bm = h[m] if m < n_h else (1.0 if m == n_h else xs[m - n_h - 1])
+            r = 0.0
+            for m2 in range(n_cols):
+                b2m = h[m2] if m2 < n_h else (1.0 if m2 == n_h else xs[m2 - n_h - 1])
+                r += Sigma[start + m, start + m2] * b2m
+            own += bm * r
+        var = quad + 2.0 * cross + own
+        std[o] = math.sqrt(noise_var[o] + y_gain[o] * y_gain[o] * max(var, 0.0))
 
 
 @njit(cache=True)
-def _predict_std_batch(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, L,
-                       noise_var, X):  # pragma: no cover - compiled
+def _predict_std_batch(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
+                       Sigma, noise_var, X):  # pragma: no cover - compiled
     out, std = np.empty((X.shape[0], W2.shape[0])), np.empty((X.shape[0], W2.shape[0]))
-    xs, h, g = np.empty(W1.shape[1]), np.empty(W1.shape[0]), np.empty(L.shape[0])
+    xs, h = np.empty(W1.shape[1]), np.empty(W1.shape[0])
+    work = np.empty(W1.shape[0] * (W1.shape[0] + 1))
     for k in range(X.shape[0]):
         network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
-                         L, noise_var, X[k], xs, h, g, out[k], std[k])
+                         Sigma, noise_var, X[k], xs, h, work, out[k], std[k])
     return out, std
 
 
@@ -263,17 +298,17 @@ class TanhNetwork:
         return _predict_batch(*self.step_arguments(), np.ascontiguousarray(X, dtype=float))
 
     def predict_std(
-        self, X: FloatArray, L: FloatArray, noise_var: FloatArray
+        self, X: FloatArray, Sigma: FloatArray, noise_var: FloatArray
     ) -> tuple[FloatArray, FloatArray]:
         """Outputs and predictive stds (N, n_out) [target units] (:func:`network_std_step`).
 
         Args:
             X: Inputs (N, n_in).
-            L: Lower Cholesky factor of the Hessian A of the regularised objective (n_params²).
+            Sigma: Weight-posterior covariance A⁻¹ (n_params, n_params), packed order.
             noise_var: Noise variance per output (n_out,) [target units²].
         """
         c = np.ascontiguousarray
-        return _predict_std_batch(*self.step_arguments(), c(L, dtype=float),
+        return _predict_std_batch(*self.step_arguments(), c(Sigma, dtype=float),
                                   c(noise_var, dtype=float), c(X, dtype=float))
 
 
