@@ -151,9 +151,9 @@ def network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_o
         out[o] = s * y_gain[o] + y_offset[o]
 
 
-def std_work_size(n_hidden: int) -> int:
-    """Length of the scratch array ``work`` of :func:`network_std_step`: H (H + 1)."""
-    return n_hidden * (n_hidden + 1)
+def std_work_size(layout: NetLayout) -> int:
+    """Length of the scratch array ``work`` of :func:`network_std_step`."""
+    return layout.n_hidden * (layout.n_hidden + 1) + layout.n_in + 1 + layout.n_out_cols
 
 
 @njit(cache=True, _nrt=False)
@@ -168,7 +168,7 @@ def network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain,
     (a_j = W2[o, j] (1 − h_j²), z = [x~, 1]) and g_y[o] b on output o's own block
     (b = [h, 1 (, x~)]), zero elsewhere. The hidden-hidden part is shared by the outputs
     through K[j, k] = Σ_cc' z_c Σ[(j, c), (k, c')] z_c', so a sample costs about
-    H² (n_in + 1)² / 2 + n_out H (n_in + 1)(H + 1) multiply-adds instead of n_out n_params².
+    (H (n_in + 1))² / 2 + n_out H (n_in + 1)(H + 1) multiply-adds instead of n_out n_params².
     ``noise_var`` (n_out,) holds σ²_o; ``work`` (:func:`std_work_size`) is scratch. A
     constant output (g_y = 0) has std 0.
     """
@@ -177,53 +177,53 @@ def network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain,
     n_h, n_in, n_out = W1.shape[0], W1.shape[1], W2.shape[0]
     nz, n_cols = n_in + 1, n_h + 1 + (n_in if direct else 0)
     nh = n_h * nz
-    for j in range(n_h):  # K (symmetric), in work[: n_h²]
+    K = work[: n_h * n_h]
+    d = work[n_h * n_h : n_h * (n_h + 1)]
+    z = work[n_h * (n_h + 1) : n_h * (n_h + 1) + nz]
+    b = work[n_h * (n_h + 1) + nz : n_h * (n_h + 1) + nz + n_cols]
+    for c in range(n_in):
+        z[c] = xs[c]
+    z[n_in] = 1.0
+    for j in range(n_h):
+        d[j] = 1.0 - h[j] * h[j]
+        b[j] = h[j]
+    b[n_h] = 1.0
+    if direct:
+        for c in range(n_in):
+            b[n_h + 1 + c] = xs[c]
+    for j in range(n_h):  # K (symmetric)
         for k in range(j, n_h):
             s = 0.0
             for c in range(nz):
-                zc = xs[c] if c < n_in else 1.0
                 r = 0.0
                 for c2 in range(nz):
-                    r += Sigma[j * nz + c, k * nz + c2] * (xs[c2] if c2 < n_in else 1.0)
-                s += zc * r
-            work[j * n_h + k] = s
-            work[k * n_h + j] = s
-    u = work[n_h * n_h:]
+                    r += Sigma[j * nz + c, k * nz + c2] * z[c2]
+                s += z[c] * r
+            K[j * n_h + k] = s
+            K[k * n_h + j] = s
     for o in range(n_out):
         if y_gain[o] == 0.0:
             std[o] = 0.0
             continue
         start = nh + o * n_cols
-        quad = 0.0  # a^T K a
+        var = 0.0
         for j in range(n_h):
-            aj = W2[o, j] * (1.0 - h[j] * h[j])
-            r = 0.0
+            r = 0.0  # (K a)_j
             for k in range(n_h):
-                r += work[j * n_h + k] * W2[o, k] * (1.0 - h[k] * h[k])
-            quad += aj * r
-        cross = 0.0  # a^T u, u_j = Σ_c z_c Σ[(j, c), start + m] b_m
-        for j in range(n_h):
-            uj = 0.0
+                r += K[j * n_h + k] * W2[o, k] * d[k]
+            uj = 0.0  # u_j = Σ_c z_c Σ[(j, c), start + m] b_m
             for c in range(nz):
                 row = j * nz + c
-                r = Sigma[row, start + n_h]
-                for m in range(n_h):
-                    r += Sigma[row, start + m] * h[m]
-                if direct:
-                    for m in range(n_in):
-                        r += Sigma[row, start + n_h + 1 + m] * xs[m]
-                uj += (xs[c] if c < n_in else 1.0) * r
-            u[j] = uj
-            cross += W2[o, j] * (1.0 - h[j] * h[j]) * uj
-        own = 0.0  # b^T Σ_oo b
-        for m in range(n_cols):
-            bm = h[m] if m < n_h else (1.0 if m == n_h else xs[m - n_h - 1])
+                q = 0.0
+                for m in range(n_cols):
+                    q += Sigma[row, start + m] * b[m]
+                uj += z[c] * q
+            var += W2[o, j] * d[j] * (r + 2.0 * uj)
+        for m in range(n_cols):  # b^T Σ_oo b
             r = 0.0
             for m2 in range(n_cols):
-                b2m = h[m2] if m2 < n_h else (1.0 if m2 == n_h else xs[m2 - n_h - 1])
-                r += Sigma[start + m, start + m2] * b2m
-            own += bm * r
-        var = quad + 2.0 * cross + own
+                r += Sigma[start + m, start + m2] * b[m2]
+            var += b[m] * r
         std[o] = math.sqrt(noise_var[o] + y_gain[o] * y_gain[o] * max(var, 0.0))
 
 
@@ -232,7 +232,8 @@ def _predict_std_batch(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gai
                        Sigma, noise_var, X):  # pragma: no cover - compiled
     out, std = np.empty((X.shape[0], W2.shape[0])), np.empty((X.shape[0], W2.shape[0]))
     xs, h = np.empty(W1.shape[1]), np.empty(W1.shape[0])
-    work = np.empty(W1.shape[0] * (W1.shape[0] + 1))
+    n_h, n_in = W1.shape[0], W1.shape[1]
+    work = np.empty(n_h * (n_h + 1) + n_in + 1 + n_h + 1 + (n_in if direct else 0))
     for k in range(X.shape[0]):
         network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
                          Sigma, noise_var, X[k], xs, h, work, out[k], std[k])
