@@ -30,6 +30,6 @@ params:
   # remedy: 12 more exciting trajectories covering higher speeds and a wider workspace
   remedy_n_train: 12
   remedy_base_frequency: 0.3       # [Hz]
-  remedy_v_max: 3.0                # [rad/s]
-  remedy_a_max: 40.0               # [rad/s^2]
-  remedy_half_range: 0.5           # [rad]
+  remedy_v_max: 2.0                # [rad/s]
+  remedy_a_max: 10.0               # [rad/s^2]
+  remedy_half_range: 0.7           # [rad]

@@ -7,11 +7,15 @@ frequency, and the figure-eight displaced to the edge of the training workspace.
 all four sources; the table gives the NRMSE of τ̂_ext, the mean predictive std and the
 fraction of samples flagged out of domain.
 
-Remedy (``remedy``): the failures are extrapolation in ẋ (and x at the edge), where the
-internal torque (friction, ΔM q̈, ΔS q̇) is simply unseen; no input transformation supplies
-data that were never collected, so the remedy is coverage: ``remedy_n_train`` more exciting
-trajectories at ``remedy_base_frequency`` with ``remedy_v_max`` / ``remedy_a_max`` and a
-wider ``remedy_half_range``, added to the paper's training set.
+Remedy (``remedy``): where a test leaves the training inputs (the edge: its z lies outside
+the collected range; the 0.3 Hz exciting run: a quarter of its [x, ẋ] outside), the internal
+torque there was never seen; no input transformation supplies data that were never
+collected, so the remedy is coverage: ``remedy_n_train`` more exciting trajectories at
+``remedy_base_frequency`` with ``remedy_v_max`` / ``remedy_a_max`` and a wider
+``remedy_half_range``, added to the paper's training set. It cannot help where the inputs stay
+inside the training range and the error comes from what [x, ẋ] does not carry (the 4×
+figure-eight: q̈ grows 16×, and with it the unlearnable ΔM q̈ and the observer's lag); the
+column "inputs in training range" tells the two cases apart.
 """
 
 from __future__ import annotations
@@ -48,9 +52,9 @@ class Params(fw.Params):
     edge_q0_offset: list[float] = Field(default_factory=lambda: [0.3, 0.3, -0.3])
     remedy_n_train: int = Field(12, ge=1)
     remedy_base_frequency: float = Field(0.3, gt=0)
-    remedy_v_max: float = Field(3.0, gt=0)
-    remedy_a_max: float = Field(40.0, gt=0)
-    remedy_half_range: float = Field(0.5, gt=0)
+    remedy_v_max: float = Field(2.0, gt=0)
+    remedy_a_max: float = Field(10.0, gt=0)
+    remedy_half_range: float = Field(0.7, gt=0)
 
 
 @dataclass(frozen=True)
