@@ -50,3 +50,18 @@ def test_narx_is_reported_in_closed_loop(result):
         assert np.all(np.isfinite(m.rmse_Nm)), test_set
     table = fig4.metrics_table(result)
     assert "| NARX |" in table and "| NDOB alone |" in table
+
+
+def test_fnn_std_covers_the_held_out_exciting_error(result):
+    from phantom_ctrl.learning.uncertainty import score_uncertainty
+
+    log = result.logs["fNN"]["exciting"]
+    u = score_uncertainty(log, skip_s=0.2)
+    m = result.metrics["fNN"]["exciting"]
+    print(f"\nexciting: within ±1σ {np.round(100 * u.coverage_1sigma, 1)} %, "
+          f"±2σ {np.round(100 * u.coverage_2sigma, 1)} %, out of domain "
+          f"{100 * u.ood_fraction:.1f} %")
+    reached = m.rms_true_Nm > 1e-3  # N·m: joints the external torque reaches
+    assert reached.sum() >= 2
+    assert np.all(u.coverage_2sigma[reached] >= 0.80)
+    assert np.all(u.coverage_1sigma < u.coverage_2sigma)
