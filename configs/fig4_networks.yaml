@@ -26,6 +26,6 @@ params:
   test_duration: 20.0     # [s]
   seed: 0
   test_seed: 1000
-  model: {type: bayesian, hidden: 12, max_epochs: 1000, validation_fraction: 0.2, random_state: 0}
+  model: {type: bayesian, hidden: 12, max_epochs: 300, validation_fraction: 0.0, random_state: 0}
   narx_respect_boundaries: false   # the paper concatenated the 38 runs
   narx_max_epochs: 100

@@ -94,6 +94,8 @@ def _framework_group(tmp: Path, quick: bool, progress: bool) -> tuple[list[str],
     _, base, p4 = load_experiment("fig4_networks", quick,
                                   {"narx_max_epochs": 100} if quick else None)
     fparams = fw.Params(**p4.model_dump(exclude={"narx_respect_boundaries", "narx_max_epochs"}))
+    if not quick:  # the framework section: the main job's model (the paper's protocol)
+        fparams = fparams.model_copy(update={"model": load_experiment("framework")[2].model})
     sizes = [1, 2, 4, 8] if quick else [1, 2, 4, 8, 16, 38]
     big = fparams.model_copy(update={"n_train": max(fparams.n_train, max(sizes))})
     data = fw.collect_training(big, base, progress)
