@@ -93,9 +93,10 @@ def _framework_group(tmp: Path, quick: bool, progress: bool) -> tuple[list[str],
 
     _, base, p4 = load_experiment("fig4_networks", quick,
                                   {"narx_max_epochs": 100} if quick else None)
-    fparams = fw.Params(**p4.model_dump(exclude={"narx_respect_boundaries", "narx_max_epochs"}))
-    if not quick:  # the framework section: the main job's model (the paper's protocol)
-        fparams = fparams.model_copy(update={"model": load_experiment("framework")[2].model})
+    p4_fw = fw.Params(**p4.model_dump(exclude={"narx_respect_boundaries", "narx_max_epochs"}))
+    fparams = p4_fw  # the framework section uses the main job's model (the paper's protocol)
+    if not quick:
+        fparams = p4_fw.model_copy(update={"model": load_experiment("framework")[2].model})
     sizes = [1, 2, 4, 8] if quick else [1, 2, 4, 8, 16, 38]
     big = fparams.model_copy(update={"n_train": max(fparams.n_train, max(sizes))})
     data = fw.collect_training(big, base, progress)
@@ -105,7 +106,7 @@ def _framework_group(tmp: Path, quick: bool, progress: bool) -> tuple[list[str],
     fw.write(rf, _sub(tmp, "framework"))
     r4 = fig4.run(p4, base, train=train, tests=tests)
     fig4.write(r4, _sub(tmp, "fig4"))
-    rc = lc.run(lc.Params(**dict(fparams.model_dump(), sizes=sizes)), base, data=data,
+    rc = lc.run(lc.Params(**dict(p4_fw.model_dump(), sizes=sizes)), base, data=data,
                 tests=tests)
     lc.write(rc, _sub(tmp, "learning_curve"))
     unc = rf.uncertainty
