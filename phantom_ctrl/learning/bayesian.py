@@ -79,6 +79,24 @@ def _as_matrix(data: ArrayLike, name: str) -> FloatArray:
     return arr
 
 
+def _cholesky(hessian: FloatArray, alpha: float) -> FloatArray:
+    """Lower Cholesky factor of a Hessian that is positive definite up to round-off.
+
+    An output fitted almost exactly has a huge noise precision, and the round-off of its
+    J_oᵀJ_o can then exceed 2 alpha; a jitter of up to 1e-10 of the largest diagonal entry is
+    added before giving up.
+    """
+    scale = float(np.max(np.diag(hessian)))
+    for jitter in (0.0, 1e-14, 1e-12, 1e-10):
+        try:
+            return scipy.linalg.cholesky(hessian + jitter * scale * np.eye(hessian.shape[0]),
+                                         lower=True, check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+    raise ModelError("the Hessian of the regularised objective is not positive definite at "
+                     f"the solution (alpha = {alpha:.3g})")
+
+
 def _read_only(arr: FloatArray) -> FloatArray:
     out = np.array(arr, dtype=float)
     out.setflags(write=False)
@@ -302,11 +320,7 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         jtj = normal_equations(layout, w, problem.xs, problem.t, gain * weight,
                                np.asarray(self.y_map_.offset), n_jobs=problem.n_jobs)[0]
         hessian = jtj + 2.0 * result.alpha * np.eye(layout.n_params)  # 2 (Σ β_o J_oᵀJ_o + α I)
-        try:
-            chol = scipy.linalg.cholesky(hessian, lower=True, check_finite=False)
-        except (np.linalg.LinAlgError, ValueError):
-            raise ModelError("the Hessian of the regularised objective is not positive "
-                             f"definite at the solution (alpha = {result.alpha:.3g})") from None
+        chol = _cholesky(0.5 * (hessian + hessian.T), result.alpha)
         self.hessian_cholesky_ = _read_only(chol)
         r = scipy.linalg.solve_triangular(chol, np.eye(layout.n_params), lower=True)
         self.posterior_cov_ = _read_only(r.T @ r)  # A⁻¹ = L⁻ᵀ L⁻¹, symmetric PSD
