@@ -78,7 +78,7 @@ def test_configs(params: Params, base: SimConfig) -> dict[str, SimConfig]:
     out = {f"figure-eight {s:g}×": fw._with(eight, trajectory={"type": "figure_eight",
                                                              "period": 5.0 / s})
            for s in params.speeds}
-    tr = excite.trajectory.model_dump(mode="json")
+    tr = excite.trajectory.model_dump(mode="json")  # type: ignore[attr-defined]
     out[f"exciting {params.exciting_base_frequency:g} Hz"] = fw._with(
         excite, trajectory=dict(tr, base_frequency=params.exciting_base_frequency))
     from phantom_ctrl.model.home import home_posture
@@ -91,7 +91,7 @@ def test_configs(params: Params, base: SimConfig) -> dict[str, SimConfig]:
 
 
 def _remedy_data(params: Params, base: SimConfig, progress: bool) -> Dataset:
-    tr = base.trajectory.model_dump(mode="json")
+    tr = base.trajectory.model_dump(mode="json")  # type: ignore[attr-defined]
     tr.update(base_frequency=params.remedy_base_frequency, v_max=params.remedy_v_max,
               a_max=params.remedy_a_max, half_range=params.remedy_half_range)
     wide = fw._with(base, trajectory=tr)

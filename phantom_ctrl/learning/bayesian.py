@@ -267,7 +267,7 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
             self.validation_score_ = float(r2_score(t_all[val], t_all[val] - e_val))
             self.validation_rmse_ = _read_only(np.sqrt(np.mean(e_val**2, axis=0)))
         else:
-            self.validation_score_ = self.validation_rmse_ = None
+            self.validation_score_ = self.validation_rmse_ = None  # type: ignore[assignment]
         self.n_train_rows_ = int(train.size)
         return self
 
@@ -332,7 +332,9 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         if getattr(self, "hessian_cholesky_", None) is None:
             raise ModelError("return_std needs the Bayesian posterior; this network was "
                              "trained with regularization=False")
-        return self.tanh_network().predict_std(x, self.posterior_cov_, self.output_noise_var_)
+        cov, noise = self.posterior_cov_, self.output_noise_var_
+        assert cov is not None and noise is not None  # fitted with the posterior (above)
+        return self.tanh_network().predict_std(x, cov, noise)
 
     @property
     def is_fitted(self) -> bool:

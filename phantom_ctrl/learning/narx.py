@@ -149,7 +149,8 @@ class NARXRegressor(BaseEstimator):
         in_d, fb_d = self._checked_delays()
         x, _ = lagged_features(u, y, in_d, fb_d)
         out = y.copy()
-        out[self.max_delay_ :] = self.estimator_.predict(x).reshape(-1, self.n_outputs_)
+        pred = np.asarray(self.estimator_.predict(x))
+        out[self.max_delay_ :] = pred.reshape(-1, self.n_outputs_)
         return self._shape_out(out)
 
     def predict_closed_loop(self, U: ArrayLike, y_init: ArrayLike) -> FloatArray:
