@@ -53,6 +53,8 @@ class Estimate:
         tau_ext: The separated external torque τ̂_observer − NN [N·m].
         F_ext: The external end-effector force [N] (task frame) with Jᵀ F = τ_ext.
         v: The joint velocity used [rad/s] (given, or estimated from the angles).
+        tau_nn_std: The network's predictive std [N·m] (zeros for a model without one).
+        out_of_domain: Per joint, whether the std exceeds the model's calibrated threshold.
     """
 
     t: float
@@ -61,6 +63,8 @@ class Estimate:
     tau_ext: np.ndarray
     F_ext: np.ndarray
     v: np.ndarray
+    tau_nn_std: np.ndarray
+    out_of_domain: np.ndarray
 
 
 @njit(cache=True)
@@ -94,7 +98,7 @@ def _bundle_class(fields: dict[str, Any]) -> Any:
 def _step(e, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compiled
     """One period: velocity, terms, observer (with the previous torque), NN, separation, force.
 
-    ``out`` rows: τ̂_observer, NN, τ̂_ext, v, and F̂ (first three entries of row 4).
+    ``out`` rows: τ̂_observer, NN, τ̂_ext, v, F̂ (first three entries of row 4), std of NN.
     """
     st, ws, T = e.st, e.ws, e.T
     q, v = st.q[0], st.v[0]
@@ -124,10 +128,11 @@ def _step(e, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compile
     nn = e.nn
     tau_nn = out[1]
     if nn.log:
-        _network(nn, T[3], T[6], ws.xi, ws.xs, ws.h, tau_nn)
+        _network(nn, T[3], T[6], ws.xi, ws.xs, ws.h, tau_nn, True, out[5])
     else:
         for i in range(n):
             tau_nn[i] = 0.0
+            out[5, i] = 0.0
     sep = e.sep
     for i in range(n):
         out[0, i] = hat[sep, i] if sep >= 0 else 0.0
@@ -177,7 +182,7 @@ class Estimator:
         self._lam2 = float(singular_damping) ** 2
         self._e: Any = None
         self._k = 0
-        self._out = np.zeros((5, self.n))
+        self._out = np.zeros((6, self.n))
 
     @classmethod
     def from_config(cls, config: str | Path | dict, model: Any = None,
@@ -221,6 +226,7 @@ class Estimator:
         est, n0, M0 = cp._estimate(sim, forms, q, v)
         ob, _ = lw.lower_observers(sim, M0, est.const)
         nn = lw.lower_network(sim)
+        self._threshold = np.asarray(nn.threshold) if nn.std else np.full(self.n, np.inf)
         state = lw.initial_state(q, v, n0, M0, q, ob, len(sim.observers), self._sensors)
         plant = cp._plant(sim, forms)
         rw_fields = [forms.plant, forms.nominal, forms.estimate or forms.nominal]
@@ -257,15 +263,17 @@ class Estimator:
         The first call starts the estimator at q (as :meth:`reset`), unless it was reset.
         """
         out = self.update_into(q, tau_cmd, v)
+        std = out[5].copy()
         return Estimate(float(t), out[0].copy(), out[1].copy(), out[2].copy(),
-                        out[4, :3].copy(), out[3].copy())
+                        out[4, :3].copy(), out[3].copy(), std, std > self._threshold)
 
     def update_into(self, q: np.ndarray, tau_cmd: np.ndarray,
                     v: np.ndarray | None = None) -> np.ndarray:
         """:meth:`update` without the checks and the result object, for tight loops.
 
-        Returns the estimator's own (5, n) buffer, overwritten by the next call: rows
-        τ̂_observer, NN, τ̂_ext [N·m], v [rad/s], and F̂_ext [N] in row 4's first 3 entries.
+        Returns the estimator's own (6, n) buffer, overwritten by the next call: rows
+        τ̂_observer, NN, τ̂_ext [N·m], v [rad/s], F̂_ext [N] in row 4's first 3 entries, and
+        the network's predictive std [N·m] (zeros for a model without one).
         Arguments must be float64 arrays of n values.
         """
         if self._e is None:

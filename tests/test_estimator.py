@@ -33,11 +33,13 @@ def test_the_estimator_reproduces_the_simulators_online_estimate(online):
     est.reset(log["q"][0, 0], log["v"][0, 0])
     q, v, tau = log["q"][:, 0], log["v"][:, 0], log["tau_cmd"][:, 0]
     got = [est.update(log.t[k], q[k], tau[k], v[k]) for k in range(len(log.t))]
+    assert "tau_nn_std" in log.signals  # the loop logs the network's predictive std
     for field, key in (("tau_observer", "tau_hat_ndob"), ("tau_nn", "tau_nn"),
-                       ("tau_ext", "tau_ext_hat")):
-        a = np.array([getattr(e, field) for e in got])
+                       ("tau_ext", "tau_ext_hat"), ("tau_nn_std", "tau_nn_std"),
+                       ("out_of_domain", "nn_ood")):
+        a = np.array([getattr(e, field) for e in got], dtype=float)
         np.testing.assert_allclose(a, log[key][:, 0], rtol=0,
-                                   atol=1e-12 * np.abs(log[key]).max(), err_msg=field)
+                                   atol=1e-12 * max(np.abs(log[key]).max(), 1.0), err_msg=field)
     sim = build(parse_config(RAW)).simulation
     J = sim.plant.terms(q, v).J
     F = np.array([e.F_ext for e in got])

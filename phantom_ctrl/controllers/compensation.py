@@ -91,7 +91,15 @@ class LearnedCompensation:
         return predict_internal(self.model, terms)
 
 
-def predict_internal(model: Any, terms: DynamicsTerms) -> np.ndarray:
-    """Predict τ_int (B, n) [N·m] from the task state with a fitted regressor."""
+def predict_internal(model: Any, terms: DynamicsTerms, return_std: bool = False) -> Any:
+    """Predict τ_int (B, n) [N·m] from the task state with a fitted regressor.
+
+    With ``return_std`` (a model with a predictive std): also its std (B, n) [N·m].
+    """
+    if return_std:
+        y, std = model.predict(task_features(terms), return_std=True)
+        shape = terms.g.shape
+        return (np.asarray(y, dtype=float).reshape(shape),
+                np.asarray(std, dtype=float).reshape(shape))
     y = np.asarray(model.predict(task_features(terms)), dtype=float)
     return y.reshape(terms.g.shape)

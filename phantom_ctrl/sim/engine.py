@@ -29,7 +29,8 @@ from phantom_ctrl.controllers.compensation import (
 )
 from phantom_ctrl.disturbances.base import Disturbance
 from phantom_ctrl.errors import ConfigError
-from phantom_ctrl.log import SENSED_JOINT_SIGNALS, SENSED_TASK_SIGNALS, RunLog
+from phantom_ctrl.learning.separation import std_model
+from phantom_ctrl.log import NN_STD_SIGNALS, SENSED_JOINT_SIGNALS, SENSED_TASK_SIGNALS, RunLog
 from phantom_ctrl.model.estimate import EstimateModel
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms, State, as_batch
@@ -214,6 +215,8 @@ class Simulation:
             names += ("tau_nn",)
             if self.observers:
                 names += ("tau_ext_hat",)
+            if std_model(self.residual_model) is not None:
+                names += NN_STD_SIGNALS
         return names
 
     def _record(
@@ -240,7 +243,13 @@ class Simulation:
             extra.update(q_meas=measured.q, v_meas=measured.v, x_meas=est.x,
                          xdot_meas=est.xdot)
         if self.residual_model is not None:
-            nn = predict_internal(self.residual_model, est)
+            bayes = std_model(self.residual_model)
+            if bayes is None:
+                nn = predict_internal(self.residual_model, est)
+            else:
+                nn, std = predict_internal(self.residual_model, est, return_std=True)
+                extra["tau_nn_std"] = std
+                extra["nn_ood"] = (std > np.asarray(bayes.std_threshold_)).astype(float)
             extra["tau_nn"] = nn
             if self.observers:
                 sep = self.separation_observer or next(iter(self.observers))

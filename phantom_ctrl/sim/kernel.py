@@ -30,7 +30,7 @@ from phantom_ctrl.controllers.null_space import null_space_step
 from phantom_ctrl.controllers.pd_gravity import pd_gravity_step
 from phantom_ctrl.disturbances.virtual_fixture import fixture_force
 from phantom_ctrl.learning.features import feature_step
-from phantom_ctrl.learning.network import network_step
+from phantom_ctrl.learning.network import network_std_step, network_step
 from phantom_ctrl.linalg import INTERNAL, gram, inverse, matvec, solve, tmatvec
 from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.model.friction import stribeck_torque
@@ -45,8 +45,8 @@ __all__ = ["run_periods", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK", 
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 PHANTOM, RIGID_BODY = 0, 1
 _HAT = len(JOINT_SIGNALS)
-# Scratch reused by every period (no allocation in the loop): joint vectors v[0..28] (the
-# plant owns rows 12–23, the sensors 24–28), task vectors t[0..12], n × n matrices m, a
+# Scratch reused by every period (no allocation in the loop): joint vectors v[0..29] (the
+# plant owns rows 12–23, the sensors 24–28, the network's std 29), task vectors t[0..12], n × n matrices m, a
 # 3 × n matrix x3, the LU scratch lu (n, 2n + 1) and lu3 (3, 7), a 3 × 3 matrix s3, the
 # observers' rows o and matrices om, the network's features xi, scaled inputs xs and hidden
 # units h. The rigid-body scratch of the plant, the payload-free robot and the estimate's own
@@ -130,9 +130,17 @@ def _control(ct, Sh, gh, Mh, Ah, xr, xdr, xddr, T, q, v, home, tau, ws):  # prag
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def _network(nn, x, xd, xi, xs, h, out):  # pragma: no cover - compiled
-    """τ_int ≈ NN(features of [x, ẋ]) [N·m]: the learned model's own compiled steps."""
+def _network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
+    """τ_int ≈ NN(features of [x, ẋ]) [N·m], and with ``with_std`` its predictive std [N·m].
+
+    The learned model's own compiled steps (``network_step``, ``network_std_step``).
+    """
     feature_step(nn.features, nn.v0, x, xd, xi)
+    if with_std and nn.std:
+        network_std_step(nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, nn.direct,
+                         nn.W_direct, nn.y_gain, nn.y_offset, nn.Sigma, nn.noise_var, xi, xs,
+                         h, nn.std_work, out, std)
+        return
     network_step(nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, nn.direct, nn.W_direct,
                  nn.y_gain, nn.y_offset, xi, xs, h, out)
 
@@ -156,7 +164,7 @@ def _payload_force(J, payload, F, ws):  # pragma: no cover - compiled
 
 @njit(cache=True, _nrt=False, **INTERNAL)
 def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, F_ext, F_con,
-         Mh, hat, nn, nn_out, Nom, rigid, sensed, ws):
+         Mh, hat, nn, nn_out, nn_std, Nom, rigid, sensed, ws):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg].
 
     Δ is nominal − estimate; with a rigid payload the nominal robot is the payload-free one
@@ -198,8 +206,13 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
             jb[_HAT + o, row, b, i] = hat[o, i]
         if nn.log:  # tau_nn, and tau_ext_hat = tau_hat[sep] − tau_nn
             jb[_HAT + n_obs, row, b, i] = nn_out[i]
+            col = _HAT + n_obs + 1
             if nn.sep >= 0:
-                jb[_HAT + n_obs + 1, row, b, i] = hat[nn.sep, i] - nn_out[i]
+                jb[col, row, b, i] = hat[nn.sep, i] - nn_out[i]
+                col += 1
+            if nn.std:  # tau_nn_std, and nn_ood: the std above the calibrated threshold
+                jb[col, row, b, i] = nn_std[i]
+                jb[col + 1, row, b, i] = 1.0 if nn_std[i] > nn.threshold[i] else 0.0
     for i in range(3):
         tb[0, row, b, i], tb[1, row, b, i], tb[2, row, b, i] = x[i], xd[i], xr[i]
         tb[3, row, b, i], tb[4, row, b, i] = F_e[i], F_con[i]
@@ -232,7 +245,7 @@ def _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb
         solve(M, rhs, qdd, ws.lu)
         if s == 0 and logging:
             _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, F_ext,
-                 F_con, Mh, hat, nn, w[3], Nom, pl.rigid, sensed, ws)
+                 F_con, Mh, hat, nn, w[3], w[29], Nom, pl.rigid, sensed, ws)
         for i in range(n):
             v[i] = v[i] + h * qdd[i]
             q[i] = q[i] + h * v[i]
@@ -319,7 +332,7 @@ def _period(pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, k, b, log_e
     learned, nn_out = nn.compensate, w[3]
     x, xd = Tc[3], Tc[6]
     if learned or (logging and nn.log):
-        _network(nn, x, xd, ws.xi, ws.xs, ws.h, nn_out)
+        _network(nn, x, xd, ws.xi, ws.xs, ws.h, nn_out, logging and nn.log, w[29])
     xr = _row(ref.x, k, b)
     _control(ct, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), Tc, qm, vm,
              st.home[b], tau, ws)
@@ -347,7 +360,7 @@ def _period(pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, k, b, log_e
 def _workspace(nn, n):  # pragma: no cover - compiled
     e = np.empty
     n_in = nn.W1.shape[1]
-    return Workspace(e((29, n)), e((13, 3)), e((6, n, n)), e((3, n)), e((n, 2 * n + 1)),
+    return Workspace(e((30, n)), e((13, 3)), e((6, n, n)), e((3, n)), e((n, 2 * n + 1)),
                      e((3, 7)), e((3, 3)), e((12, n)), e((10, 2 * n, 2 * n + 1)), e(n_in), e(n_in),
                      e(nn.W1.shape[0]))
 

@@ -31,6 +31,8 @@ from phantom_ctrl.disturbances.virtual_fixture import Box, HalfSpace
 from phantom_ctrl.errors import ModelError, ShapeError
 from phantom_ctrl.learning.bayesian import BayesianMLPRegressor
 from phantom_ctrl.learning.features import FEATURES, FeatureRegressor
+from phantom_ctrl.learning.network import NetLayout, std_work_size
+from phantom_ctrl.learning.separation import std_model
 from phantom_ctrl.model import rbd_kernels
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.observers.base import COMPILED, compiled_classes, compiled_form
@@ -59,8 +61,11 @@ RunState = _namedtuple("RunState", ("q", "v", "tau", "n", "A", "hat", "home", "s
 # a learned τ_int model on [x, ẋ]: used as compensation and/or logged (tau_nn, and
 # tau_ext_hat = tau_hat[sep] − tau_nn when there is an observer)
 # features: input blocks by FEATURES index (x, xdot, tanh(xdot / v0)), 3 columns each
+# std: the model has a weight posterior, so a logged row also carries its predictive std
+# (Sigma = A⁻¹, noise_var σ²_o, the out-of-domain threshold per output, std_work scratch)
 NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features v0 direct x_offset "
-                                            "x_gain W1 b1 W2 b2 W_direct y_gain y_offset")
+                                            "x_gain W1 b1 W2 b2 W_direct y_gain y_offset "
+                                            "std Sigma noise_var threshold std_work")
 # fixtures: kind 0 half-space (fx_a = unit normal, fx_off = p·n), kind 1 box (fx_a, fx_b = corners)
 ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fx_kind fx_a fx_b fx_off "
                                         "fx_k fx_d fx_external")
@@ -208,15 +213,24 @@ def lower_network(sim: Any) -> Any:
     if not models:
         z = np.zeros
         return NetworkArrays(False, False, -1, np.zeros(2, dtype=np.int64), 1.0, False, z(6),
-                             z(6), z((1, 6)), z(1), z((n, 1)), z(n), z((n, 6)), z(n), z(n))
+                             z(6), z((1, 6)), z(1), z((n, 1)), z(n), z((n, 6)), z(n), z(n),
+                             False, z((1, 1)), z(n), z(n), z(1))
     inner, features, v0 = _network_and_features(models[0])
     net = inner.tanh_network()
     codes = np.array([FEATURES.index(f) for f in features], dtype=np.int64)
     direct = net.W_direct is not None
+    std = log and std_model(inner) is not None
+    Sigma = inner.posterior_cov_ if std else None
+    n_h, n_in = net.W1.shape
+    layout = NetLayout(n_in, n_h, n, direct)
     return NetworkArrays(compensate, log, sep, codes, v0, direct, net.x_offset, net.x_gain,
                          net.W1, net.b1, net.W2, net.b2,
                          net.W_direct if direct else np.zeros((n, net.W1.shape[1])),
-                         net.y_gain, net.y_offset)
+                         net.y_gain, net.y_offset, bool(std),
+                         np.asarray(Sigma) if std else np.zeros((1, 1)),
+                         np.asarray(inner.output_noise_var_) if std else np.zeros(n),
+                         np.asarray(inner.std_threshold_) if std else np.full(n, np.inf),
+                         np.zeros(std_work_size(layout)))
 
 
 def _disturbance_reason(sim: Any) -> str | None:

@@ -228,6 +228,8 @@ def test_learned_models_run_compiled_and_match_numpy(fitted_nets, net, source):
     b = simulate(dict(cfg, sim={"duration": 0.5, "engine": "numpy"}), residual_model=model)
     assert a.metadata["engine"] == "compiled" and {"tau_nn", "tau_ext_hat"} <= set(a.signals)
     assert np.abs(a["tau_nn"]).max() > 1e-4  # the network does contribute
+    # both engines log the network's predictive std (positive: noise + parameter term)
+    assert {"tau_nn_std", "nn_ood"} <= set(a.signals) and (a["tau_nn_std"] > 0).all()
     assert_same(a, b)
 
 
