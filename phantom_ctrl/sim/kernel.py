@@ -47,10 +47,10 @@ PHANTOM, RIGID_BODY = 0, 1
 _HAT = len(JOINT_SIGNALS)
 # Scratch reused by every period (no allocation in the loop): joint vectors v[0..29] (the
 # plant owns rows 12–23, the sensors 24–28, the network's std 29), task vectors t[0..12],
-# n × n matrices m, a 3 × n matrix x3, the LU scratch lu (n, 2n + 1) and lu3 (3, 7), a 3 × 3 matrix s3, the
-# observers' rows o and matrices om, the network's features xi, scaled inputs xs and hidden
-# units h. The rigid-body scratch of the plant, the payload-free robot and the estimate's own
-# robot is RobotWork.
+# n × n matrices m, a 3 × n matrix x3, the LU scratch lu (n, 2n + 1) and lu3 (3, 7), a 3 × 3
+# matrix s3, the observers' rows o and matrices om, the network's features xi, scaled inputs
+# xs and hidden units h. The rigid-body scratch of the plant, the payload-free robot and the
+# estimate's own robot is RobotWork.
 Workspace = namedtuple("Workspace", "v t m x3 lu lu3 s3 o om xi xs h")
 # the rigid-body scratch of the plant, the payload-free robot and the estimate's own robot
 RobotWork = namedtuple("RobotWork", "plant nominal estimate")
