@@ -31,8 +31,8 @@
 
   <link name="device">
     <visual>
-      <geometry><sphere radius="0.002"/></geometry>
-      <material name="orange"/>
+      <geometry><sphere radius="0.0015"/></geometry>
+      <material name="dark"/>
     </visual>
   </link>
 
@@ -50,8 +50,9 @@
       <inertia ixx="5.935e-4" ixy="0" ixz="0" iyy="5.935e-4" iyz="0" izz="1.187e-3"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.09" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.03" length="0.18"/></geometry>
+      <!-- from the base box's top face (z = -0.04 in base_link) up to the shoulder axis -->
+      <origin xyz="0 0 -0.105" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.03" length="0.21"/></geometry>
       <material name="grey"/>
     </visual>
   </link>
@@ -109,7 +110,7 @@
 
   <link name="ee">
     <visual>
-      <geometry><sphere radius="0.008"/></geometry>
+      <geometry><sphere radius="0.005"/></geometry>
       <material name="orange"/>
     </visual>
   </link>

@@ -1,9 +1,11 @@
-"""``python -m phantom_ctrl.viz --log FILE.parquet (--html OUT.html | --live) [options]``.
+"""``python -m phantom_ctrl.viz --log FILE.parquet [--log B.parquet] (--html OUT | --live)``.
 
-Replays one logged run in Meshcat. The robot and the obstacles (``virtual_fixture``
+Replays a logged run in Meshcat. The robot and the obstacles (``virtual_fixture``
 disturbances) are rebuilt from the resolved config in the log's metadata unless
-``--robot`` / ``--no-obstacle-from-config`` say otherwise. Bad input exits with status 2 and
-one line on stderr, and leaves no partial HTML file.
+``--robot`` / ``--no-obstacle-from-config`` say otherwise. Two or more ``--log`` with
+``--html`` write one page with the runs side by side (same camera, same force scale, time in
+sync), e.g. the NDOB and fNN conditions of Fig. 7. Bad input exits with status 2 and one line
+on stderr, and leaves no partial HTML file.
 """
 
 from __future__ import annotations
@@ -28,7 +30,8 @@ class _Parser(argparse.ArgumentParser):
 
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="python -m phantom_ctrl.viz", description=__doc__.split("\n")[0])
-    p.add_argument("--log", required=True, help="Parquet log written by phantom_ctrl.sim")
+    p.add_argument("--log", required=True, action="append",
+                   help="Parquet log written by phantom_ctrl.sim (twice: side by side)")
     out = p.add_mutually_exclusive_group(required=True)
     out.add_argument("--html", help="write a self-contained HTML animation here")
     out.add_argument("--live", action="store_true", help="serve on 127.0.0.1 until Ctrl-C")
@@ -48,9 +51,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--force-scale",
         type=float,
-        default=0.02,
-        help="contact-force arrow length per newton [m/N]",
+        default=None,
+        help="fixed contact-force arrow length per newton [m/N], to compare pages "
+        "(default: the largest |F| draws an arrow half the path extent long)",
     )
+    p.add_argument("--at-time", type=float, default=None,
+                   help="open the page paused at this log time [s]")
     return p
 
 
@@ -83,20 +89,36 @@ def _obstacles(cfg: Any, robot: Any) -> list[Any]:
     return [s for s in sources if isinstance(s, VirtualFixture)]
 
 
-def run(args: argparse.Namespace) -> str:
-    """Load the log, rebuild robot and obstacles, write the HTML or serve; return a message."""
-    from phantom_ctrl.log import read_log
-    from phantom_ctrl.viz.meshcat import show, write_html
+def _label(log: Any, path: str) -> str:
+    """The pane's title: the file name and what the run compensated."""
+    from pathlib import Path
 
-    log = read_log(args.log)
-    cfg = _config(log.metadata)
-    robot = _robot(args.robot, cfg)
-    obstacles = _obstacles(cfg, robot) if args.obstacle_from_config else []
+    comp = log.metadata.get("config", {}).get("compensation") or {}
+    what = {"observer": f"{str(comp.get('observer', '')).upper()} compensation (lumped)",
+            "learned": "learned compensation (internal only)",
+            "none": "no compensation"}.get(comp.get("source"), "")
+    return f"{Path(path).stem}: {what}" if what else Path(path).stem
+
+
+def run(args: argparse.Namespace) -> str:
+    """Load the logs, rebuild robots and obstacles, write the HTML or serve; return a message."""
+    from phantom_ctrl.log import read_log
+    from phantom_ctrl.viz.meshcat import Panel, show, write_comparison
+
+    if args.live and len(args.log) > 1:
+        raise ConfigError("--live shows one log; use --html for logs side by side")
+    panels = []
+    for path in args.log:
+        log = read_log(path)
+        cfg = _config(log.metadata)
+        robot = _robot(args.robot, cfg)
+        obstacles = _obstacles(cfg, robot) if args.obstacle_from_config else []
+        panels.append(Panel(_label(log, path), log, robot, obstacles))
     options = {"downsample": args.downsample, "force_scale": args.force_scale}
     if args.html is not None:
-        path = write_html(log, robot, args.html, obstacles, **options)
+        path = write_comparison(panels, args.html, at_time=args.at_time, **options)
         return f"wrote {path}"
-    url = show(log, robot, obstacles, **options)
+    url = show(panels[0].log, panels[0].robot, panels[0].obstacle, **options)
     print(f"serving {url} (Ctrl-C to stop)", flush=True)
     while True:
         time.sleep(3600)

@@ -5,7 +5,9 @@ log row, at the log rate. Task-frame signals (x, x_des, F_contact) and the obsta
 mapped to the world with the robot's task pose, ``x_world = R x + p``. Two ways to view it:
 
 * :func:`show` draws into a live server on 127.0.0.1 and returns its URL;
-* :func:`write_html` writes a self-contained HTML page (no server, no network).
+* :func:`write_html` writes a self-contained HTML page (no server, no network), and
+  :func:`write_comparison` one with two or more runs side by side (same camera, same force
+  scale, time in sync), e.g. NDOB | fNN of Fig. 7.
 """
 
 from __future__ import annotations
@@ -18,15 +20,33 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from phantom_ctrl.disturbances.virtual_fixture import FixtureRegion, VirtualFixture
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
 from phantom_ctrl.log import RunLog
+from phantom_ctrl.model.coupling import CoordinateMap
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.viz.robot_visuals import RobotVisuals
+from phantom_ctrl.viz.scene import (
+    COLORS,
+    View,
+    arrow_frames,
+    arrow_head,
+    frame_view,
+    obstacle_box,
+    pose,
+    set_camera,
+    tube_mesh,
+)
 
 __all__ = [
+    "comparison_page",
+    "frame_panels",
     "html_page",
+    "Panel",
+    "write_comparison",
+    "DESIRED_POINT",
     "notebook_view",
     "Replay",
     "replay",
@@ -41,9 +61,10 @@ __all__ = [
 OBSTACLE_PATH = "obstacle"
 PATH_DESIRED = "path/desired"
 PATH_ACTUAL = "path/actual"
+DESIRED_POINT = "path/desired_point"
 FORCE_PATH = "contact_force"
 Obstacles = VirtualFixture | FixtureRegion | Sequence[VirtualFixture | FixtureRegion] | None
-_TINY = 1e-6  # scale of a zero-length force arrow (an exactly singular matrix upsets three.js)
+_TINY = 1e-6  # scale of a zero-length part (an exactly singular matrix upsets three.js)
 
 
 @dataclass(frozen=True)
@@ -56,6 +77,9 @@ class Replay:
         fps: Animation frame rate [1/s] (the log rate over ``downsample``).
         animation: The ``meshcat.animation.Animation`` sent to the viewer.
         visual_nodes: Meshcat path of each robot visual (carries its world placement).
+        view: The camera, drawn sizes and force scale used.
+        force_N: |F_contact| at each frame [N] (zeros if the log has no contact force).
+        arrow_length: Drawn force-arrow length at each frame [m].
     """
 
     t: np.ndarray
@@ -63,6 +87,31 @@ class Replay:
     fps: float
     animation: Any
     visual_nodes: tuple[str, ...]
+    view: View
+    force_N: np.ndarray
+    arrow_length: np.ndarray
+
+
+@dataclass(frozen=True)
+class Panel:
+    """One run of a side-by-side page: a label, the log, its robot and obstacles."""
+
+    label: str
+    log: RunLog
+    robot: RobotModel
+    obstacle: Obstacles = None
+
+
+@dataclass(frozen=True)
+class _Signals:
+    """World-frame signals of the kept rows of one run."""
+
+    rows: np.ndarray
+    theta: np.ndarray
+    x: np.ndarray  # (K', 3) [m]
+    x_des: np.ndarray | None  # (K', 3) [m]
+    F: np.ndarray  # (K', 3) [N], zeros without F_contact
+    base: np.ndarray  # first joint's position [m]
 
 
 def _regions(obstacle: Obstacles) -> list[FixtureRegion]:
@@ -80,82 +129,6 @@ def _regions(obstacle: Obstacles) -> list[FixtureRegion]:
     return out
 
 
-def _frame_with_z(n: np.ndarray) -> np.ndarray:
-    """Rotation (3, 3) whose third column is the unit vector n."""
-    helper = np.eye(3)[int(np.argmin(np.abs(n)))]
-    u = np.cross(n, helper)
-    u /= np.linalg.norm(u)
-    return np.column_stack([u, np.cross(n, u), n])
-
-
-def _frame_with_y(d: np.ndarray) -> np.ndarray:
-    """Rotation (3, 3) whose second column is the unit vector d (Meshcat cylinder axis)."""
-    R = _frame_with_z(d)
-    return R[:, [1, 2, 0]]
-
-
-def _pose(R: np.ndarray, p: np.ndarray) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3], T[:3, 3] = R, p
-    return T
-
-
-def _draw_obstacle(
-    vis: Any, path: str, region: FixtureRegion, task_pose: tuple, center: np.ndarray, size: float
-) -> None:
-    """Half-space: a size × size × size/50 slab inside the obstacle; box: the box [m]."""
-    import meshcat.geometry as mg
-
-    R, p = task_pose
-    material = mg.MeshLambertMaterial(color=0xD62728, opacity=0.35, transparent=True)
-    if region.kind == "halfspace":
-        n, point = np.asarray(region.normal), np.asarray(region.point)
-        thick = size / 50.0
-        on_plane = center - ((center - point) @ n) * n
-        T = _pose(R @ _frame_with_z(n), R @ (on_plane - 0.5 * thick * n) + p)
-        geometry = mg.Box([size, size, thick])
-    elif region.kind == "box":
-        lower, upper = np.asarray(region.lower), np.asarray(region.upper)
-        T = _pose(R, R @ (0.5 * (lower + upper)) + p)
-        geometry = mg.Box(list(upper - lower))
-    else:
-        raise PhantomCtrlError(f"unknown obstacle kind {region.kind!r}")
-    vis[path].set_object(geometry, material)
-    vis[path].set_transform(T)
-
-
-def _draw_line(vis: Any, path: str, points_world: np.ndarray, color: int) -> None:
-    import meshcat.geometry as mg
-
-    geometry = mg.PointsGeometry(np.ascontiguousarray(points_world.T, dtype=np.float32))
-    vis[path].set_object(mg.Line(geometry, mg.LineBasicMaterial(color=color, linewidth=2)))
-
-
-def _force_frames(
-    F_world: np.ndarray, x_world: np.ndarray, scale: float
-) -> list[tuple[np.ndarray, float]]:
-    """Arrow pose (4, 4) (y axis along F, centred on the shaft) and length [m] = scale · |F|."""
-    out = []
-    for F, x in zip(F_world, x_world, strict=True):
-        norm = float(np.linalg.norm(F))
-        if norm == 0.0:
-            out.append((_pose(np.eye(3), x), 0.0))
-            continue
-        length = scale * norm
-        out.append((_pose(_frame_with_y(F / norm), x + 0.5 * length * F / norm), length))
-    return out
-
-
-def _set_camera(vis: Any, target: np.ndarray, distance: float) -> None:
-    """Look at ``target`` [m] (world) from ``distance`` [m], obliquely from above."""
-    T = np.eye(4)
-    T[:3, 3] = target
-    vis["/Cameras/default"].set_transform(T)
-    # The camera's own position is in Meshcat's y-up "rotated" frame.
-    offset = distance * np.array([0.8, 0.5, 0.6]) / np.linalg.norm([0.8, 0.5, 0.6])
-    vis["/Cameras/default/rotated/<object>"].set_property("position", offset.tolist())
-
-
 def _rows(log: RunLog, b: int, downsample: int) -> np.ndarray:
     if not isinstance(downsample, int) or downsample < 1:
         raise ShapeError(f"downsample must be an integer >= 1, got {downsample!r}")
@@ -166,8 +139,79 @@ def _rows(log: RunLog, b: int, downsample: int) -> np.ndarray:
     return np.arange(0, log.t.shape[0], downsample)
 
 
-def _animate(vis: Any, visuals: RobotVisuals, q_tree: np.ndarray, arrows: list, fps: float) -> Any:
-    """One animation frame per configuration: visual placements and the force arrow."""
+def _signals(log: RunLog, robot: RobotModel, b: int, downsample: int) -> _Signals:
+    rows = _rows(log, b, downsample)
+    theta = np.asarray(log["q"][rows, b], dtype=float)
+    if theta.shape[1] != robot.nv:
+        raise ShapeError(f"log q has {theta.shape[1]} coordinates, robot {robot.name} {robot.nv}")
+    R, p = robot.task_pose
+    x_task = np.asarray(log["x"][rows, b]) if "x" in log.signals else robot.fk(theta)
+    x_des = np.asarray(log["x_des"][rows, b]) @ R.T + p if "x_des" in log.signals else None
+    F = np.asarray(log["F_contact"][rows, b]) @ R.T if "F_contact" in log.signals else None
+    model = robot.pin_model
+    data = model.createData()
+    pin.forwardKinematics(model, data, CoordinateMap(model, robot.G).config(theta[:1])[0])
+    base = np.array(data.oMi[1].translation) if model.njoints > 1 else np.zeros(3)
+    return _Signals(rows, theta, x_task @ R.T + p, x_des,
+                    np.zeros((rows.size, 3)) if F is None else F, base)
+
+
+def frame_panels(
+    panels: Sequence[Panel], b: int = 0, downsample: int = 1, force_scale: float | None = None
+) -> View:
+    """One view for every panel: framed on all their paths, one force scale for all."""
+    sig = [_signals(pn.log, pn.robot, b, downsample) for pn in panels]
+    paths = [s.x for s in sig] + [s.x_des for s in sig if s.x_des is not None]
+    F_max = max(float(np.linalg.norm(s.F, axis=1).max()) for s in sig)
+    return frame_view(paths, F_max, sig[0].base, force_scale)
+
+
+def _draw_paths(vis: Any, sig: _Signals, view: View) -> None:
+    import meshcat.geometry as mg
+
+    for points, path, key, r in ((sig.x_des, PATH_DESIRED, "desired", 0.8),
+                                 (sig.x, PATH_ACTUAL, "actual", 1.0)):
+        if points is None:
+            continue
+        step = max(1, points.shape[0] // 1500)  # a smooth tube needs no more rings
+        vertices, faces = tube_mesh(points[::step], r * view.tube_radius)
+        material = mg.MeshLambertMaterial(color=COLORS[key])
+        vis[path].set_object(mg.TriangularMeshGeometry(vertices, faces), material)
+    if sig.x_des is not None:
+        material = mg.MeshLambertMaterial(color=COLORS["desired"], opacity=0.8, transparent=True)
+        vis[DESIRED_POINT].set_object(mg.Sphere(3.5 * view.tube_radius), material)
+
+
+def _draw_obstacles(vis: Any, obstacle: Obstacles, robot: RobotModel, view: View) -> None:
+    import meshcat.geometry as mg
+
+    R, p = robot.task_pose
+    material = mg.MeshLambertMaterial(color=COLORS["obstacle"], opacity=0.25, transparent=True)
+    face = mg.MeshLambertMaterial(color=COLORS["obstacle"], opacity=0.5, transparent=True)
+    for i, region in enumerate(_regions(obstacle)):
+        size, T = obstacle_box(region, R, p, view)
+        vis[f"{OBSTACLE_PATH}/{i}"].set_object(mg.Box(size), material)
+        vis[f"{OBSTACLE_PATH}/{i}"].set_transform(T)
+        if region.kind == "halfspace":  # the boundary (the box's face on the free side)
+            thin = view.extent / 200.0
+            vis[f"{OBSTACLE_PATH}/{i}/boundary"].set_object(mg.Box([*size[:2], thin]), face)
+            vis[f"{OBSTACLE_PATH}/{i}/boundary"].set_transform(
+                pose(np.eye(3), [0.0, 0.0, 0.5 * (size[2] - thin)]))
+
+
+def _draw_arrow(vis: Any, view: View) -> None:
+    import meshcat.geometry as mg
+
+    sizes = arrow_head(view)
+    material = mg.MeshLambertMaterial(color=COLORS["force"])
+    vis[f"{FORCE_PATH}/shaft"].set_object(mg.Cylinder(1.0, sizes["shaft_radius"]), material)
+    cone = mg.Cylinder(sizes["length"], radiusTop=0.0, radiusBottom=sizes["head_radius"])
+    vis[f"{FORCE_PATH}/head"].set_object(cone, material)
+
+
+def _animate(vis: Any, visuals: RobotVisuals, q_tree: np.ndarray, sig: _Signals,
+             arrows: list, fps: float) -> Any:
+    """One animation frame per configuration: visuals, desired point and the force arrow."""
     from meshcat.animation import Animation
 
     anim = Animation(default_framerate=fps)
@@ -175,10 +219,14 @@ def _animate(vis: Any, visuals: RobotVisuals, q_tree: np.ndarray, arrows: list, 
         with anim.at_frame(vis, k) as frame:
             for i, M in enumerate(visuals.placements(qc)):
                 frame[visuals.node(i)].set_transform(M)
-            if arrows:
-                T, length = arrows[k]
-                frame[FORCE_PATH].set_transform(T)
-                frame[FORCE_PATH].set_property("scale", "vector3", [1.0, max(length, _TINY), 1.0])
+            if sig.x_des is not None:
+                frame[DESIRED_POINT].set_transform(pose(np.eye(3), sig.x_des[k]))
+            a = arrows[k]
+            frame[FORCE_PATH].set_transform(a["base"])
+            frame[f"{FORCE_PATH}/shaft"].set_transform(a["shaft_T"])
+            frame[f"{FORCE_PATH}/shaft"].set_property("scale", "vector3", a["shaft_scale"].tolist())
+            frame[f"{FORCE_PATH}/head"].set_transform(a["head_T"])
+            frame[f"{FORCE_PATH}/head"].set_property("scale", "vector3", a["head_scale"].tolist())
     return anim
 
 
@@ -189,11 +237,17 @@ def replay(
     obstacle: Obstacles = None,
     b: int = 0,
     downsample: int = 1,
-    force_scale: float = 0.02,
-    halfspace_size: float = 0.3,
+    force_scale: float | None = None,
+    view: View | None = None,
+    robot_opacity: float = 0.6,
     play: bool = True,
 ) -> Replay:
     """Draw run ``b`` of a log into a Meshcat visualizer and set its animation.
+
+    The camera is framed on the task-space motion (see :func:`~phantom_ctrl.viz.scene.frame_view`);
+    the paths are tubes, the obstacle a translucent volume on its side of the boundary, the
+    moving desired point a sphere and the contact force an arrow from the end effector's
+    sphere. Meshcat's grid and axes (at the world origin) are hidden.
 
     Args:
         vis: A ``meshcat.Visualizer`` (live, or a :class:`SceneRecorder`'s).
@@ -204,55 +258,95 @@ def replay(
             i-th is drawn at ``obstacle/<i>``.
         b: Which run of the log.
         downsample: Keep every ``downsample``-th log row; one animation frame per kept row.
-        force_scale: Contact-force arrow length per newton [m/N].
-        halfspace_size: Side of the square slab that stands for a half-space [m].
+        force_scale: Fixed arrow length per newton [m/N] to compare pages; None: the log's
+            largest |F| draws an arrow half the path extent long.
+        view: A view shared with other panes (camera, sizes, force scale); overrides
+            ``force_scale``.
+        robot_opacity: Opacity of the robot's links, so the paths show through them.
         play: Start playing the animation when the viewer opens.
 
     Returns:
-        The frame times, configurations and animation.
+        The frame times, configurations, animation, view and arrow lengths.
 
     Raises:
-        ShapeError: On a bad ``b`` or ``downsample`` or a log whose q does not fit the robot.
+        ShapeError: On a bad ``b``, ``downsample`` or ``force_scale``, or a log whose q does
+            not fit the robot.
         ModelError: If the robot's visuals cannot be built.
     """
-    rows = _rows(log, b, downsample)
-    theta = np.asarray(log["q"][rows, b], dtype=float)
-    if theta.shape[1] != robot.nv:
-        raise ShapeError(f"log q has {theta.shape[1]} coordinates, robot {robot.name} {robot.nv}")
+    sig = _signals(log, robot, b, downsample)
+    if view is None:
+        view = frame_panels([Panel("", log, robot)], b, downsample, force_scale)
     visuals = RobotVisuals(robot)
-    visuals.draw(vis)
-    q_tree = visuals.tree_configurations(theta)
-    R, p = robot.task_pose
-    to_world = lambda key: np.asarray(log[key][rows, b]) @ R.T + p  # noqa: E731
-    x_task = np.asarray(log["x"][rows, b]) if "x" in log.signals else robot.fk(theta)
-    x_world = x_task @ R.T + p
-    for key, path, color in (("x_des", PATH_DESIRED, 0x2CA02C), ("x", PATH_ACTUAL, 0x1F77B4)):
-        if key in log.signals:
-            _draw_line(vis, path, to_world(key), color)
-    for i, region in enumerate(_regions(obstacle)):
-        path = f"{OBSTACLE_PATH}/{i}"
-        _draw_obstacle(vis, path, region, (R, p), x_task.mean(axis=0), halfspace_size)
-    arrows: list[tuple[np.ndarray, float]] = []
-    if "F_contact" in log.signals:
-        import meshcat.geometry as mg
-
-        F_world = np.asarray(log["F_contact"][rows, b]) @ R.T
-        arrows = _force_frames(F_world, x_world, force_scale)
-        arrow = mg.MeshLambertMaterial(color=0xFF7F0E)
-        vis[FORCE_PATH].set_object(mg.Cylinder(1.0, 0.003), arrow)
-    t = np.asarray(log.t[rows], dtype=float)
+    visuals.draw(vis, opacity=robot_opacity)
+    q_tree = visuals.tree_configurations(sig.theta)
+    _draw_paths(vis, sig, view)
+    _draw_obstacles(vis, obstacle, robot, view)
+    _draw_arrow(vis, view)
+    arrows = arrow_frames(sig.F, sig.x, view, visuals.sphere_radius_at(q_tree[0], sig.x[0]))
+    t = np.asarray(log.t[sig.rows], dtype=float)
     fps = 1.0 / float(np.median(np.diff(t))) if t.size > 1 else 1.0
-    anim = _animate(vis, visuals, q_tree, arrows, fps)
-    extent = float(np.ptp(x_world, axis=0).max()) if x_world.size else 0.0
-    _set_camera(vis, x_world.mean(axis=0), max(4.0 * extent, 0.5, 1.5 * _reach(visuals, q_tree)))
+    anim = _animate(vis, visuals, q_tree, sig, arrows, fps)
+    set_camera(vis, view)
     vis.set_animation(anim, play=play, repetitions=1)
-    return Replay(t, q_tree, fps, anim, tuple(visuals.node(i) for i in range(len(visuals.names))))
+    nodes = tuple(visuals.node(i) for i in range(len(visuals.names)))
+    return Replay(t, q_tree, fps, anim, nodes, view, np.linalg.norm(sig.F, axis=1),
+                  np.array([float(a["length"]) for a in arrows]))
 
 
-def _reach(visuals: RobotVisuals, q_tree: np.ndarray) -> float:
-    """Largest distance of a visual's origin from the world origin at the first frame [m]."""
-    placements = visuals.placements(q_tree[0])
-    return float(np.linalg.norm(placements[:, :3, 3], axis=1).max()) if len(placements) else 0.0
+def _write_atomic(path: Path, text: str) -> Path:
+    """Write ``text`` via a temporary file in the same folder, then rename: never partial."""
+    if not path.parent.is_dir():
+        raise PhantomCtrlError(f"output folder does not exist: {path.parent}")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
+    try:
+        with open(tmp, "x", encoding="utf-8") as f:  # mode 0o666 & ~umask, like any file
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def comparison_page(
+    panels: Sequence[Panel],
+    b: int = 0,
+    downsample: int = 1,
+    force_scale: float | None = None,
+    at_time: float | None = None,
+    **kwargs: Any,
+) -> str:
+    """One page, the panels side by side: same camera, same force scale, time in sync.
+
+    Args:
+        panels: The runs to show (one or more).
+        b: Which run of each log.
+        downsample: Keep every ``downsample``-th log row.
+        force_scale: Fixed arrow length per newton [m/N]; None: the largest |F| of all
+            panels draws an arrow half the path extent long.
+        at_time: Open paused at this log time [s] (the URL's ``#t=`` does the same).
+        **kwargs: Passed to :func:`replay` (``robot_opacity``, ``play``).
+    """
+    from phantom_ctrl.viz.page import Pane, page_html
+    from phantom_ctrl.viz.recorder import SceneRecorder
+
+    if not panels:
+        raise PhantomCtrlError("no run to show")
+    view = frame_panels(panels, b, downsample, force_scale)
+    panes = []
+    for pn in panels:
+        recorder = SceneRecorder()
+        rep = replay(recorder.visualizer(), pn.log, pn.robot, pn.obstacle, b=b,
+                     downsample=downsample, view=view, **kwargs)
+        panes.append(Pane(recorder.encoded_commands(), pn.label, rep.t, rep.force_N,
+                          view.force_scale))
+    title = "phantom_ctrl: " + " | ".join(pn.label or pn.robot.name for pn in panels)
+    return page_html(panes, title, at_time)
+
+
+def write_comparison(panels: Sequence[Panel], path: str | Path, **kwargs: Any) -> Path:
+    """Write :func:`comparison_page` atomically to ``path``; returns the path."""
+    return _write_atomic(Path(path), comparison_page(panels, **kwargs))
 
 
 def write_html(
@@ -272,33 +366,23 @@ def write_html(
         robot: The robot that produced it.
         path: Output HTML file.
         obstacle: Virtual fixture(s) or region(s) to draw, or None.
-        **kwargs: Passed to :func:`replay` (``b``, ``downsample``, ``force_scale``, ...).
+        **kwargs: Passed to :func:`comparison_page` (``b``, ``downsample``, ``force_scale``,
+            ``at_time``, ``label``, ...).
 
     Returns:
         The path written.
     """
-    path = Path(path)
-    if not path.parent.is_dir():
-        raise PhantomCtrlError(f"output folder does not exist: {path.parent}")
-    page = html_page(log, robot, obstacle, **kwargs)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
-    try:
-        with open(tmp, "x", encoding="utf-8") as f:  # mode 0o666 & ~umask, like any file
-            f.write(page)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    return _write_atomic(Path(path), html_page(log, robot, obstacle, **kwargs))
 
 
 def html_page(log: RunLog, robot: RobotModel, obstacle: Obstacles = None, **kwargs: Any) -> str:
-    """The self-contained HTML animation of one run, as a string (see :func:`write_html`)."""
-    from phantom_ctrl.viz.recorder import SceneRecorder
+    """The self-contained HTML animation of one run, as a string (see :func:`write_html`).
 
-    recorder = SceneRecorder()
-    replay(recorder.visualizer(), log, robot, obstacle, **kwargs)
-    return recorder.html(title=f"phantom_ctrl: {robot.name}")
+    The page has the overlay of :mod:`phantom_ctrl.viz.page`: label (``label=``, default the
+    robot's name), time, |F_contact|, the force scale and the colour legend.
+    """
+    label = kwargs.pop("label", robot.name)
+    return comparison_page([Panel(label, log, robot, obstacle)], **kwargs)
 
 
 def notebook_view(

@@ -14,7 +14,7 @@ import html as _html
 from pathlib import Path
 from typing import Any
 
-__all__ = ["SceneRecorder"]
+__all__ = ["SceneRecorder", "meshcat_bundle"]
 
 _PAGE = """<!DOCTYPE html>
 <html>
@@ -134,15 +134,22 @@ class SceneRecorder:
         out.extend(self.animations)  # last: animated nodes exist by then
         return out
 
-    def html(self, title: str = "phantom_ctrl replay") -> str:
-        """The self-contained HTML page: three.js bundle plus the recorded commands."""
-        import meshcat
+    def encoded_commands(self) -> list[str]:
+        """The commands of :meth:`commands`, each msgpack-packed and base64-encoded."""
         import umsgpack
 
-        dist = Path(meshcat.__file__).parent / "viewer" / "dist"  # meshcat's VIEWER_ROOT
-        bundle = (dist / "main.min.js").read_text(encoding="utf-8")
-        encoded = (base64.b64encode(umsgpack.packb(c)).decode("ascii") for c in self.commands())
-        commands = ",\n".join(f'"{e}"' for e in encoded)
-        # The bundle is a <script> body: make sure nothing in it closes the tag early.
-        bundle = bundle.replace("</script", "<\\/script")
-        return _PAGE.format(title=_html.escape(title), bundle=bundle, commands=commands)
+        return [base64.b64encode(umsgpack.packb(c)).decode("ascii") for c in self.commands()]
+
+    def html(self, title: str = "phantom_ctrl replay") -> str:
+        """The self-contained HTML page: three.js bundle plus the recorded commands."""
+        commands = ",\n".join(f'"{e}"' for e in self.encoded_commands())
+        return _PAGE.format(title=_html.escape(title), bundle=meshcat_bundle(), commands=commands)
+
+
+def meshcat_bundle() -> str:
+    """The three.js viewer bundle shipped with meshcat, safe inside a ``<script>`` element."""
+    import meshcat
+
+    dist = Path(meshcat.__file__).parent / "viewer" / "dist"  # meshcat's VIEWER_ROOT
+    bundle = (dist / "main.min.js").read_text(encoding="utf-8")
+    return bundle.replace("</script", "<\\/script")  # nothing in it closes the tag early

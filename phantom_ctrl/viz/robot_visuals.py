@@ -97,15 +97,21 @@ class RobotVisuals:
         """Meshcat path of visual ``i`` (the node that carries its world placement)."""
         return f"{self.root}/{self.names[i]}"
 
-    def draw(self, vis: Any) -> None:
-        """Create every visual's Meshcat object under ``vis`` (placed at the identity)."""
+    def draw(self, vis: Any, opacity: float = 1.0) -> None:
+        """Create every visual's Meshcat object under ``vis`` (placed at the identity).
+
+        Args:
+            vis: The Meshcat visualizer.
+            opacity: At most this opacity in [0, 1] (below 1 the paths show through links).
+        """
         import meshcat.geometry as mg
 
         for i, obj in enumerate(self._geom.geometryObjects):
             shape, local = _shape(obj)
-            color, opacity = _color(np.asarray(obj.meshColor))
+            color, own = _color(np.asarray(obj.meshColor))
+            alpha = min(own, float(opacity))
             material = mg.MeshLambertMaterial(
-                color=color, opacity=opacity, transparent=opacity < 1.0
+                color=color, opacity=alpha, transparent=alpha < 1.0
             )
             vis[f"{self.node(i)}/shape"].set_object(shape, material)
             vis[f"{self.node(i)}/shape"].set_transform(local)
@@ -119,6 +125,17 @@ class RobotVisuals:
         pin.forwardKinematics(self._model, self._data, q_tree)
         pin.updateGeometryPlacements(self._model, self._data, self._geom, self._gdata)
         return np.array([M.homogeneous for M in self._gdata.oMg])
+
+    def sphere_radius_at(self, q_tree: np.ndarray, point_world: np.ndarray) -> float:
+        """Radius [m] of the largest sphere visual centred on ``point_world`` [m], else 0."""
+        placements = self.placements(q_tree)
+        radii = [
+            float(obj.geometry.radius)
+            for obj, M in zip(self._geom.geometryObjects, placements, strict=True)
+            if type(obj.geometry).__name__ == "Sphere"
+            and np.linalg.norm(M[:3, 3] - point_world) < 1e-6
+        ]
+        return max(radii, default=0.0)
 
     def parent_joints(self) -> tuple[int, ...]:
         """Pinocchio joint each visual is attached to."""
