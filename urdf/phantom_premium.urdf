@@ -94,7 +94,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.085" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.005" length="0.170"/></geometry>
+      <geometry><cylinder radius="0.004" length="0.170"/></geometry>
       <material name="blue"/>
     </visual>
   </link>
@@ -110,7 +110,7 @@
 
   <link name="ee">
     <visual>
-      <geometry><sphere radius="0.005"/></geometry>
+      <geometry><sphere radius="0.006"/></geometry>
       <material name="orange"/>
     </visual>
   </link>

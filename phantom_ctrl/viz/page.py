@@ -2,8 +2,9 @@
 
 Each pane is a Meshcat viewer fed with a :class:`~phantom_ctrl.viz.recorder.SceneRecorder`'s
 commands, and an overlay with the pane's label, the animation time, |F_contact| at that time,
-the force-arrow scale and the colour legend. The first pane's controls drive every pane
-(time and camera), so two runs are compared frame by frame from the same viewpoint. The page
+the force-arrow scale and the colour legend. The first pane's controls drive every pane (time
+and camera), so two runs are compared frame by frame from the same viewpoint; a pane narrower
+than tall moves its camera back so that the framing (made for the height) holds. The page
 URL may carry ``#t=<seconds>`` to open paused at that time (``at_time`` does the same).
 """
 
@@ -42,6 +43,8 @@ var viewers = panes.map(function (pane, i) {{
     for (var j = 0; j < raw.length; j++) {{ bytes[j] = raw.charCodeAt(j); }}
     v.handle_command_bytearray(bytes);
   }});
+  var el = document.getElementById("view" + i), aspect = el.clientWidth / el.clientHeight;
+  if (aspect < 1) {{ v.camera.position.multiplyScalar(1 / aspect); }}  // framed for width too
   if (i > 0 || atTime !== null) {{ v.animator.pause(); }}
   if (i > 0) {{ v.gui.domElement.style.display = "none"; }} else {{ v.gui.close(); }}
   return v;

@@ -116,6 +116,11 @@ class SceneRecorder:
         node = self._nodes.get(path)
         return None if node is None else node.transform
 
+    def properties(self, path: str) -> list[dict[str, Any]]:
+        """The lowered ``set_property`` commands at ``path`` (after its last object)."""
+        node = self._nodes.get(path)
+        return [] if node is None else list(node.properties)
+
     @property
     def animations(self) -> list[dict[str, Any]]:
         """The lowered ``set_animation`` commands, in insertion order."""

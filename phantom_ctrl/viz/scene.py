@@ -112,15 +112,21 @@ def frame_view(
 
 
 def set_camera(vis: Any, view: View) -> None:
-    """Point Meshcat's default camera at ``view.target`` from ``view.direction``."""
+    """Look at ``view.target`` from ``view.direction``; hide the grid and axes.
+
+    Meshcat's orbit controls turn about the world origin, so the scene (``/meshcat``) is
+    shifted by ``-view.target`` rather than the camera moved: the target appears at the
+    origin, and orbiting turns about it.
+    """
     T = np.eye(4)
-    T[:3, 3] = view.target
-    vis["/Cameras/default"].set_transform(T)
+    T[:3, 3] = -np.asarray(view.target)
+    vis["/meshcat"].set_transform(T)
     d = view.distance * view.direction
     # The camera's own position is in Meshcat's y-up "rotated" frame: (x, y, z) -> (x, z, -y).
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [d[0], d[2], -d[1]])
-    vis["/Cameras/default/rotated/<object>"].set_property("fov", FOV_DEG)
-    vis["/Cameras/default/rotated/<object>"].set_property("near", view.distance / 50.0)
+    camera = vis["/Cameras/default/rotated/<object>"]
+    camera.set_property("position", [float(d[0]), float(d[2]), float(-d[1])])
+    camera.set_property("fov", FOV_DEG)
+    camera.set_property("near", view.distance / 50.0)
     vis["/Grid"].set_property("visible", False)  # the grid and axes sit at the world origin,
     vis["/Axes"].set_property("visible", False)  # i.e. through the PHANToM's path
 

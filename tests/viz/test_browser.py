@@ -80,3 +80,34 @@ def test_a_javascript_error_is_detected(tmp_path):
     page.write_text("<html><body><script>notDefinedAnywhere();</script></body></html>")
     _, console = _screenshot(browser, page, tmp_path)
     assert any("Uncaught ReferenceError" in line for line in console), console
+
+
+def _arrow_pixels(rgb):
+    """Pixels of the purple contact-force arrow (0x9C27B0, shaded)."""
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    return (r > 110) & (b > 130) & (g < 80) & (np.abs(r - b) < 70)
+
+
+def test_side_by_side_page_shows_the_force_contrast_at_peak_contact(runs, tmp_path):
+    """Two panes, same camera and force scale, opened at the peak: the arrow shows in one."""
+    from PIL import Image
+
+    from phantom_ctrl.log import RunLog
+    from phantom_ctrl.viz.meshcat import Panel, write_comparison
+
+    browser = _browser()
+    log, robot, obstacle = runs["phantom"]
+    weak = RunLog(np.array(log.t), dict(log.signals, F_contact=np.asarray(log["F_contact"]) / 36),
+                  log.metadata)
+    k = int(np.linalg.norm(log["F_contact"][:, 0], axis=1).argmax())
+    panels = [Panel("strong", log, robot, obstacle), Panel("weak", weak, robot, obstacle)]
+    page = write_comparison(panels, tmp_path / "cmp.html", at_time=float(log.t[k]))
+    png, console = _screenshot(browser, page, tmp_path)
+    errors = [line for line in console if "Uncaught" in line or "Error:" in line]
+    assert not errors, errors
+    rgb = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    left, right = np.array_split(rgb, 2, axis=1)
+    for pane in (left, right):  # both panes rendered a shaded scene
+        assert len(np.unique(pane.reshape(-1, 3), axis=0)) > 256
+    strong, faint = _arrow_pixels(left).sum(), _arrow_pixels(right).sum()
+    assert strong > 0.002 * left[..., 0].size and strong > 5 * faint, (strong, faint)

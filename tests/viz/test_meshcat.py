@@ -1,4 +1,4 @@
-"""Replay of a RunLog in Meshcat: frames, kinematics, scene objects, atomic HTML."""
+"""Replay of a RunLog in Meshcat: frames, kinematics, what a viewer sees, atomic HTML."""
 
 from pathlib import Path
 
@@ -8,12 +8,17 @@ import pytest
 from meshcat import transformations as tf
 
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
+from phantom_ctrl.log import RunLog
 from phantom_ctrl.viz.meshcat import (
+    DESIRED_POINT,
     FORCE_PATH,
     OBSTACLE_PATH,
     PATH_ACTUAL,
     PATH_DESIRED,
+    Panel,
+    frame_panels,
     replay,
+    write_comparison,
     write_html,
 )
 from phantom_ctrl.viz.recorder import SceneRecorder
@@ -91,48 +96,128 @@ def test_animated_robot_reaches_logged_ee_position(runs, name):
     np.testing.assert_allclose(ee_world, _to_world(robot, log["x"][::2, 0]), atol=1e-6)
 
 
+def _scaled_force(log, peak_N):
+    """The log with F_contact rescaled so that its largest |F| is ``peak_N`` [N]."""
+    F = np.asarray(log["F_contact"])
+    F = F * (peak_N / np.linalg.norm(F, axis=2).max())
+    return RunLog(np.array(log.t), dict(log.signals, F_contact=F), dict(log.metadata))
+
+
+def _camera(recorder):
+    """(target, position) of the default camera in the scene's frame (the world) [m]."""
+    # the orbit controls look at the origin: the scene is shifted to put the target there
+    target = -np.asarray(recorder.transform("/meshcat")["matrix"]).reshape(4, 4).T[:3, 3]
+    props = {p["property"]: p["value"] for p in recorder.properties(
+        "/Cameras/default/rotated/<object>")}
+    a, b, c = props["position"]  # Meshcat's y-up frame: world = (a, -c, b)
+    return target, target + np.array([a, -c, b]), props
+
+
 @pytest.mark.parametrize("name", ["phantom", "ur5"])
-def test_scene_has_obstacle_paths_and_arrow(runs, name):
-    recorder, _, log, robot = _record(runs, name)
+def test_scene_has_obstacle_paths_marker_and_arrow(runs, name):
+    recorder, rep, log, robot = _record(runs, name)
     paths = recorder.object_paths
-    for node in (f"{OBSTACLE_PATH}/0", PATH_DESIRED, PATH_ACTUAL, FORCE_PATH):
-        assert f"/meshcat/{node}" in paths
+    for node in (f"{OBSTACLE_PATH}/0", PATH_DESIRED, PATH_ACTUAL, DESIRED_POINT,
+                 f"{FORCE_PATH}/shaft", f"{FORCE_PATH}/head"):
+        assert f"/meshcat/{node}" in paths, node
     desired = recorder.object(f"/meshcat/{PATH_DESIRED}")["object"]["geometries"][0]
     packed = desired["data"]["attributes"]["position"]["array"]  # msgpack Float32Array ext
-    points = np.frombuffer(packed.data, dtype=np.float32).reshape(-1, 3)
-    np.testing.assert_allclose(points, _to_world(robot, log["x_des"][:, 0]), atol=1e-6)  # float32
+    vertices = np.frombuffer(packed.data, dtype=np.float32).reshape(-1, 3)
+    path = _to_world(robot, log["x_des"][:, 0])
+    gap = np.linalg.norm(vertices[:, None, :] - path[None, ::5, :], axis=2).min(axis=1)
+    # a tube: every vertex about one radius from the path, thick enough to see (> 0.5 % view)
+    radius = 0.8 * rep.view.tube_radius
+    assert gap.max() < 1.5 * radius + np.linalg.norm(np.diff(path[::5], axis=0), axis=1).max()
+    assert 2 * radius > 0.005 * rep.view.view_height  # > 4 px of an 800 px view
+    for k in (0, len(rep.t) - 1):  # the desired-point marker rides on x_des
+        T = _pose(_clips(rep)[DESIRED_POINT][".position"][k]["value"], [0, 0, 0, 1])
+        np.testing.assert_allclose(T[:3, 3], path[k], atol=1e-9)
 
 
-def test_halfspace_slab_lies_on_the_obstacle_side_of_the_plane(runs):
-    recorder, _, _, robot = _record(runs, "phantom", halfspace_size=0.2)
-    _, _, halfspace = runs["phantom"]
-    T = np.asarray(recorder.transform(f"/meshcat/{OBSTACLE_PATH}/0")["matrix"]).reshape(4, 4).T
-    box = recorder.object(f"/meshcat/{OBSTACLE_PATH}/0")["object"]
-    size = [box["geometries"][0][k] for k in ("width", "height", "depth")]
-    assert size == pytest.approx([0.2, 0.2, 0.2 / 50])
-    R, _ = robot.task_pose
-    n_world = R @ halfspace.normal
-    np.testing.assert_allclose(T[:3, 2], n_world, atol=1e-12)  # slab's thin axis along n
-    face = T[:3, 3] + 0.5 * size[2] * n_world  # the face on the free side
-    assert (face - _to_world(robot, halfspace.point)) @ n_world == pytest.approx(0, abs=1e-12)
-    assert box["materials"][0]["transparent"] and box["materials"][0]["opacity"] < 1
+@pytest.mark.parametrize("name", ["phantom", "ur5"])
+def test_camera_frames_the_motion_and_hides_the_origin_grid(runs, name):
+    recorder, rep, log, robot = _record(runs, name)
+    points = np.vstack([_to_world(robot, log[k][:, 0]) for k in ("x", "x_des")])
+    extent = np.ptp(points, axis=0).max()
+    target, eye, props = _camera(recorder)
+    assert np.all(target >= points.min(axis=0) - 1e-9) and np.all(target <= points.max(axis=0))
+    distance = np.linalg.norm(eye - target)
+    assert 1.0 < distance / max(extent, 0.01) < 6.0  # close: the path fills the view
+    view_height = 2 * distance * np.tan(np.radians(props["fov"]) / 2)
+    assert 0.3 < max(extent, 0.01) / view_height < 0.9
+    model, data = robot.pin_model, robot.pin_model.createData()
+    pin.forwardKinematics(model, data, rep.q_tree[0])
+    base = data.oMi[1].translation  # the camera is on the far side of the base
+    assert (eye - target) @ (target - base) > 0
+    for node in ("/Grid", "/Axes"):
+        prop = recorder.properties(node)[0]
+        assert (prop["property"], prop["value"]) == ("visible", False)
+
+
+@pytest.mark.parametrize("peak_N", [0.2, 130.0])
+def test_arrow_length_is_a_fraction_of_the_view_for_any_force(runs, peak_N):
+    log, robot, obstacle = runs["phantom"]
+    recorder = SceneRecorder()
+    rep = replay(recorder.visualizer(), _scaled_force(log, peak_N), robot, obstacle)
+    longest = rep.arrow_length.max()
+    assert 0.15 < longest / rep.view.view_height < 0.6, longest
+    assert rep.force_N.max() == pytest.approx(peak_N)
+    assert longest > 20 * rep.view.tube_radius  # reads as an arrow beside the drawn paths
 
 
 def test_force_arrow_length_and_direction_follow_F_contact(runs):
     scale = 0.05
     _, rep, log, robot = _record(runs, "phantom", force_scale=scale)
     tracks = _clips(rep)[FORCE_PATH]
-    lengths = np.array([k["value"][1] for k in tracks[".scale"]])
     F_world = _to_world(robot, log["F_contact"][:, 0]) - _to_world(robot, np.zeros(3))
     norm = np.linalg.norm(F_world, axis=1)
     assert (norm > 0).any() and (norm == 0).any()
-    np.testing.assert_allclose(lengths, np.maximum(scale * norm, 1e-6), rtol=1e-12)
+    np.testing.assert_allclose(rep.arrow_length, scale * norm, rtol=1e-12)
+    np.testing.assert_allclose(rep.force_N, norm, rtol=1e-12)
+    shaft = np.array([k["value"][1] for k in _clips(rep)[f"{FORCE_PATH}/shaft"][".scale"]])
+    head = np.array([k["value"][1] for k in _clips(rep)[f"{FORCE_PATH}/head"][".scale"]])
+    assert np.all(shaft <= scale * norm + 1e-6) and np.all(head <= 1.0)
     x_world = _to_world(robot, log["x"][:, 0])
     for k in np.flatnonzero(norm > 0):
         T = _pose(tracks[".position"][k]["value"], tracks[".quaternion"][k]["value"])
-        np.testing.assert_allclose(T[:3, 1], F_world[k] / norm[k], atol=1e-9)  # y along F
-        tail = T[:3, 3] - 0.5 * lengths[k] * T[:3, 1]
-        np.testing.assert_allclose(tail, x_world[k], atol=1e-9)  # starts at the ee
+        u = F_world[k] / norm[k]
+        np.testing.assert_allclose(T[:3, 1], u, atol=1e-9)  # y along F
+        # starts on the surface of the 6 mm end-effector sphere
+        np.testing.assert_allclose(T[:3, 3], x_world[k] + 0.006 * u, atol=1e-9)
+
+
+def test_halfspace_volume_lies_on_the_obstacle_side_of_the_boundary(runs):
+    recorder, rep, log, robot = _record(runs, "phantom")
+    _, _, halfspace = runs["phantom"]
+    T = np.asarray(recorder.transform(f"/meshcat/{OBSTACLE_PATH}/0")["matrix"]).reshape(4, 4).T
+    box = recorder.object(f"/meshcat/{OBSTACLE_PATH}/0")["object"]
+    size = np.array([box["geometries"][0][k] for k in ("width", "height", "depth")])
+    R, _ = robot.task_pose
+    n_world = R @ halfspace.normal  # the free side's normal
+    np.testing.assert_allclose(T[:3, 2], n_world, atol=1e-12)  # depth along n
+    face = T[:3, 3] + 0.5 * size[2] * n_world  # the face on the free side
+    assert (face - _to_world(robot, halfspace.point)) @ n_world == pytest.approx(0, abs=1e-12)
+    assert (T[:3, 3] - face) @ n_world < 0  # the volume is inside the obstacle
+    assert size[:2] == pytest.approx([1.5 * rep.view.extent] * 2)  # sized to the motion
+    assert box["materials"][0]["transparent"] and box["materials"][0]["opacity"] < 1
+    assert f"/meshcat/{OBSTACLE_PATH}/0/boundary" in recorder.object_paths
+
+
+def test_comparison_page_shares_camera_and_force_scale(runs, tmp_path):
+    log, robot, obstacle = runs["phantom"]
+    weak = _scaled_force(log, 0.2)
+    panels = [Panel("NDOB", log, robot, obstacle), Panel("fNN", weak, robot, obstacle)]
+    view = frame_panels(panels)
+    strong = np.linalg.norm(log["F_contact"][:, 0], axis=1).max()
+    assert view.force_scale == pytest.approx(0.5 * view.extent / strong)  # the larger |F|
+    out = write_comparison(panels, tmp_path / "cmp.html", at_time=0.3)
+    text = out.read_text(encoding="utf-8")
+    assert text.count('class="pane"') == 2 and "NDOB" in text and "fNN" in text
+    assert f"{1e3 * view.force_scale:.3g} mm/N" in text  # the scale, printed, same in both
+    assert text.count(f"{1e3 * view.force_scale:.3g} mm/N") == 2
+    assert "atTime = hash ? parseFloat(hash[1]) : 0.3" in text
+    with pytest.raises(ShapeError, match="force_scale"):
+        frame_panels(panels, force_scale=-1.0)
 
 
 def test_bad_arguments_raise(runs):
