@@ -56,10 +56,33 @@ def load_experiment(
     return parse_experiment(raw)
 
 
-def _section(title: str, claim: str, table: str, figures: list[str], command: str) -> str:
+COMPARE = {
+    "fig3": "the paper's Fig. 3. Compare the rise after the step (right-hand zoom) and the "
+            "tracking error: every observer should settle within a few tens of ms; the extra "
+            "ESO (position) variant is ours, beside the paper's four.",
+    "framework": "the framework of the paper's §III (no figure of its own). Compare the red "
+                 "τ̂_ext with the black truth and the grey observer alone, per joint.",
+    "fig4": "the paper's Fig. 4. Compare the three models on every joint (legend: NRMSE per "
+            "joint) and the error rows (start-up transient clipped, shaded).",
+    "curve": "the learning curve stated in the paper's §III-C (no figure there). Compare the "
+             "NRMSE at 8 trajectories with the largest set.",
+    "fig56": "the paper's Figs. 5 (figure-eight) and 6 (exciting). Compare the error panels "
+             "across the model-error levels (start-up transient clipped, shaded).",
+    "fig7": "the paper's Fig. 7. Compare the paths (equal scale: how far the end effector "
+            "enters the obstacle) and the contact force on the shared log axis (peak ratio "
+            "written on it). The 3D view: `python -m phantom_ctrl.viz --log fig7/condition_ndob."
+            "parquet --log fig7/condition_fnn.parquet --html fig7.html`.",
+    "sensing": "no paper figure (future work there). Compare the separation quality with "
+               "ideal and realistic sensing.",
+}
+
+
+def _section(title: str, claim: str, table: str, figures: list[str], command: str,
+             compare: str = "") -> str:
     figs = "\n".join(f"![{f}]({f})" for f in figures)
+    beside = f"**Figure:** {compare}\n\n" if compare else ""
     return (f"## {title}\n\n**Paper:** {claim}\n\n**Ours:**\n\n{table}\n\n{figs}\n\n"
-            f"Reproduce alone: `{command}`\n")
+            f"{beside}Reproduce alone: `{command}`\n")
 
 
 @dataclass(frozen=True)
@@ -84,7 +107,7 @@ def _fig3(tmp: Path, quick: bool) -> str:
     r = fig3.run(params, base)
     fig3.write(r, _sub(tmp, "fig3"))
     return _section("Fig. 3 — observers", CLAIMS["fig3"], fig3.metrics_table(r),
-                    ["fig3/fig3_observers.png"], _cmd("fig3_observers"))
+                    ["fig3/fig3_observers.png"], _cmd("fig3_observers"), COMPARE["fig3"])
 
 
 def _framework_group(tmp: Path, quick: bool, progress: bool) -> tuple[list[str], _Shared]:
@@ -111,11 +134,12 @@ def _framework_group(tmp: Path, quick: bool, progress: bool) -> tuple[list[str],
     sections = [
         _section("Framework (10 % model error)",
                  "τ̂_ext = τ_NDOB − fNN(x, ẋ) separates the external disturbance.",
-                 fw.metrics_table(rf.metrics), ["framework/separation.png"], _cmd("framework")),
+                 fw.metrics_table(rf.metrics), ["framework/separation.png"], _cmd("framework"),
+                 COMPARE["framework"]),
         _section("Fig. 4 — fNN vs cNN vs NARX", CLAIMS["fig4"], fig4.metrics_table(r4),
-                 ["fig4/fig4_networks.png"], _cmd("fig4_networks")),
+                 ["fig4/fig4_networks.png"], _cmd("fig4_networks"), COMPARE["fig4"]),
         _section("Learning curve", CLAIMS["curve"], lc.metrics_table(rc),
-                 ["learning_curve/learning_curve.png"], _cmd("learning_curve")),
+                 ["learning_curve/learning_curve.png"], _cmd("learning_curve"), COMPARE["curve"]),
     ]
     return sections, _Shared(base, fparams, data, tests, rf)
 
@@ -128,7 +152,8 @@ def _fig56(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
     fig56.write(r, _sub(tmp, "fig5_fig6"))
     return _section("Figs. 5 and 6 — model error", CLAIMS["fig56"], fig56.metrics_table(r),
                     ["fig5_fig6/fig5_model_error_figure_eight.png",
-                     "fig5_fig6/fig6_model_error_exciting.png"], _cmd("fig5_fig6_model_error"))
+                     "fig5_fig6/fig6_model_error_exciting.png"], _cmd("fig5_fig6_model_error"),
+                    COMPARE["fig56"])
 
 
 def _fig7(tmp: Path, quick: bool, shared: _Shared) -> str:
@@ -140,7 +165,7 @@ def _fig7(tmp: Path, quick: bool, shared: _Shared) -> str:
     fig7.write(r, _sub(tmp, "fig7"))
     return _section("Fig. 7 — virtual fixture", CLAIMS["fig7"], fig7.metrics_table(r),
                     ["fig7/fig7_virtual_fixture.png", "fig7/fig7_virtual_fixture_saturated.png"],
-                    _cmd("fig7_virtual_fixture"))
+                    _cmd("fig7_virtual_fixture"), COMPARE["fig7"])
 
 
 def _hri(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
@@ -161,7 +186,7 @@ def _sensing(tmp: Path, quick: bool, progress: bool) -> str:
     r = sensing.run(params, base, progress)
     sensing.write(r, _sub(tmp, "sensing"))
     return _section("Realistic sensing", CLAIMS["sensing"], sensing.metrics_table(r),
-                    ["sensing/sensing.png"], _cmd("sensing"))
+                    ["sensing/sensing.png"], _cmd("sensing"), COMPARE["sensing"])
 
 
 def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:

@@ -72,26 +72,37 @@ def metrics_table(result: Fig3Result) -> str:
     return "\n".join([head, *rows])
 
 
-def plot(result: Fig3Result) -> Any:
-    """Tracking error τ̂ − τ_dist of each observer on the loaded joint, over time."""
-    from phantom_ctrl.viz.plots import pyplot
+def plot(result: Fig3Result, zoom_s: float = 0.1) -> Any:
+    """Estimates and tracking errors of every observer on the loaded joint, and the rise zoomed.
+
+    Left: the whole run; right: the ``zoom_s`` [s] after the step, where the observers differ
+    (over the whole run their curves lie on top of each other).
+    """
+    from phantom_ctrl.viz.plots import display_name, pyplot
 
     plt = pyplot()
     log, j = result.log, result.joint
-    fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    fig, axes = plt.subplots(2, 2, figsize=(11, 5.5), sharex="col",
+                             gridspec_kw={"width_ratios": [1.3, 1]})
     truth = log["tau_dist"][:, 0, j]
-    ax0.plot(log.t, truth, "k", lw=2, label="true τ_dist")
-    for name in result.metrics:
-        est = log[f"tau_hat_{name}"][:, 0, j]
-        ax0.plot(log.t, est, lw=1, label=name.upper())
-        ax1.plot(log.t, est - truth, lw=1, label=name.upper())
-    ax0.set_ylabel(f"joint {j + 1} disturbance [N·m]")
-    ax1.set_ylabel("tracking error [N·m]")
-    ax1.set_xlabel("time [s]")
-    ax0.legend(fontsize=8)
-    ax0.set_title(f"Fig. 3: observers tracking a {1000 * _mass(log):.0f} g payload step")
-    for ax in (ax0, ax1):
-        ax.grid(alpha=0.3)
+    zoom = (log.t >= result.t_step - 0.1 * zoom_s) & (log.t <= result.t_step + zoom_s)
+    for col, keep in enumerate((np.ones_like(zoom), zoom)):
+        t = 1e3 * (log.t[keep] - result.t_step) if col else log.t[keep]
+        axes[0, col].plot(t, truth[keep], "k", lw=2, label="true τ_dist")
+        for name in result.metrics:
+            est = log[f"tau_hat_{name}"][:, 0, j]
+            axes[0, col].plot(t, est[keep], lw=1, label=display_name(name))
+            axes[1, col].plot(t, (est - truth)[keep], lw=1, label=display_name(name))
+        for ax in axes[:, col]:
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel(f"joint {j + 1} disturbance [N·m]")
+    axes[1, 0].set_ylabel("tracking error [N·m]")
+    axes[1, 0].set_xlabel("time [s]")
+    axes[1, 1].set_xlabel(f"time after the step at {result.t_step:g} s [ms]")
+    axes[0, 1].set_title(f"zoom: the first {1e3 * zoom_s:.0f} ms after the step", fontsize=10)
+    axes[0, 1].legend(fontsize=8, loc="lower right")
+    axes[0, 0].set_title(f"Fig. 3: {len(result.metrics)} observers tracking a "
+                         f"{1000 * _mass(log):.0f} g payload step", fontsize=10)
     fig.tight_layout()
     return fig
 

@@ -116,29 +116,40 @@ def metrics_table(result: Fig4Result) -> str:
     return nrmse_table(rows)
 
 
-def plot(result: Fig4Result, joint: int = 1) -> Any:
-    """τ̂_ext of each model against the truth on one joint (default joint 2), both test sets."""
-    from phantom_ctrl.viz.plots import pyplot
+def plot(result: Fig4Result, skip_s: float = fw.Params.model_fields["skip_s"].default) -> Any:
+    """τ̂_ext of each model against the truth and its error, every joint, both test sets.
+
+    The paper's claim is about all joints, so every joint gets a row pair; each legend entry
+    carries the model's NRMSE on that joint, and the error panels' y-range ignores the
+    start-up transient before ``skip_s`` [s] (not scored either), saying so on the plot.
+    """
+    from phantom_ctrl.viz.plots import clip_startup, pyplot
 
     plt = pyplot()
     sets = list(next(iter(result.logs.values())))
-    fig, axes = plt.subplots(2, len(sets), figsize=(5.5 * len(sets), 5), squeeze=False,
-                             sharex="col")
+    n = next(iter(result.logs.values()))[sets[0]]["tau_ext"].shape[2]
+    fig, axes = plt.subplots(2 * n, len(sets), figsize=(5.5 * len(sets), 2.3 * 2 * n),
+                             squeeze=False, sharex="col")
     for c, ts in enumerate(sets):
         ref = next(iter(result.logs.values()))[ts]
-        axes[0, c].plot(ref.t, ref["tau_ext"][:, 0, joint], "k", lw=2, label="true τ_ext")
-        for model, per_set in result.logs.items():
-            log = per_set[ts]
-            est = log["tau_ext_hat"][:, 0, joint]
-            axes[0, c].plot(log.t, est, lw=1, label=model)
-            axes[1, c].plot(log.t, est - log["tau_ext"][:, 0, joint], lw=1, label=model)
-        axes[0, c].set_title(f"Fig. 4, {ts.replace('_', ' ')}: joint {joint + 1}")
-        axes[0, c].set_ylabel("τ_ext [N·m]")
-        axes[1, c].set_ylabel("error [N·m]")
-        axes[1, c].set_xlabel("time [s]")
-        for ax in axes[:, c]:
-            ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=8)
+        for j in range(n):
+            top, err = axes[2 * j, c], axes[2 * j + 1, c]
+            top.plot(ref.t, ref["tau_ext"][:, 0, j], "k", lw=2, label="true τ_ext")
+            for model, per_set in result.logs.items():
+                log = per_set[ts]
+                est = log["tau_ext_hat"][:, 0, j]
+                nrmse = 100 * result.metrics[model][ts].nrmse[j]
+                top.plot(log.t, est, lw=1, label=f"{model} ({nrmse:.1f} %)")
+                err.plot(log.t, est - log["tau_ext"][:, 0, j], lw=1, label=model)
+            top.set_ylabel(f"joint {j + 1} τ_ext [N·m]")
+            err.set_ylabel(f"joint {j + 1} error [N·m]")
+            top.legend(fontsize=7, title="model (NRMSE)", title_fontsize=7, loc="upper left",
+                       bbox_to_anchor=(1.0, 1.0))
+            clip_startup(err, skip_s)
+            for ax in (top, err):
+                ax.grid(alpha=0.3)
+        axes[0, c].set_title(f"Fig. 4, {ts.replace('_', ' ')} test: every joint")
+        axes[-1, c].set_xlabel("time [s]")
     fig.tight_layout()
     return fig
 

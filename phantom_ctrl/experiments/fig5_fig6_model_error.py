@@ -70,9 +70,13 @@ def metrics_table(result: ModelErrorResult) -> str:
     return nrmse_table(rows)
 
 
-def plot(result: ModelErrorResult, test_set: str, joint: int = 1) -> Any:
-    """(a) τ̂_ext per level against the truth, (b) the estimation errors, on one joint."""
-    from phantom_ctrl.viz.plots import pyplot
+def plot(result: ModelErrorResult, test_set: str, joint: int = 1,
+         skip_s: float = fw.Params.model_fields["skip_s"].default) -> Any:
+    """(a) τ̂_ext per level against the truth, (b) the estimation errors, on one joint.
+
+    The errors' y-range ignores the start-up transient before ``skip_s`` [s] (not scored).
+    """
+    from phantom_ctrl.viz.plots import clip_startup, pyplot
 
     plt = pyplot()
     fig, (a, b) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
@@ -93,6 +97,7 @@ def plot(result: ModelErrorResult, test_set: str, joint: int = 1) -> Any:
     for ax in (a, b):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
+    clip_startup(b, skip_s)
     fig.tight_layout()
     return fig
 

@@ -117,37 +117,82 @@ def metrics_table(result: Fig7Result) -> str:
     return "\n".join(rows)
 
 
+def _obstacle_label(p: Params) -> tuple[int, bool, str]:
+    """(axis, obstacle above the boundary?, label) of the half-space, from the parameters."""
+    n = np.asarray(p.normal, dtype=float)
+    i = int(np.argmax(np.abs(n)))
+    above = n[i] < 0  # the normal points to the free side
+    return i, above, f"obstacle: {'xyz'[i]} {'>' if above else '<'} {1e3 * p.point[i]:g} mm"
+
+
+def _path_panel(ax: Any, log: RunLog, p: Params) -> None:
+    """The y–x path, desired and actual, at equal scale, with the obstacle shaded."""
+    from phantom_ctrl.viz.plots import equal_aspect_paths
+
+    x, xd = 1e3 * log["x"][:, 0], 1e3 * log["x_des"][:, 0]
+    i, above, label = _obstacle_label(p)
+    lo = min(x[:, :2].min(), xd[:, :2].min()) - 5.0
+    hi = max(x[:, :2].max(), xd[:, :2].max()) + 5.0
+    span = (1e3 * p.point[i], hi) if above else (lo, 1e3 * p.point[i])
+    if i == 1:
+        ax.axhspan(*span, color="0.85", label=label)
+    elif i == 0:
+        ax.axvspan(*span, color="0.85", label=label)
+    ax.plot(xd[:, 0], xd[:, 1], "k--", lw=1, label="desired")
+    ax.plot(x[:, 0], x[:, 1], "C0", lw=1.4, label="end effector")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    equal_aspect_paths(ax)
+
+
+def _torque_panel(ax: Any, log: RunLog) -> None:
+    """Joint-2 external torque: the truth and the estimate τ̂_ext = τ̂_NDOB − NN."""
+    ax.plot(log.t, log["tau_ext"][:, 0, 1], "k", lw=1.6, label="true τ_ext")
+    if "tau_ext_hat" in log.signals:
+        ax.plot(log.t, log["tau_ext_hat"][:, 0, 1], "C3", lw=1, label="estimate τ̂_NDOB − NN")
+    ax.set_ylabel("joint-2 external torque [N·m]")
+    ax.set_xlabel("time [s]")
+    ax.legend(fontsize=7, loc="lower left")
+
+
 def plot(result: Fig7Result, saturate: bool = False) -> Any:
-    """Per condition: the y–x path with the obstacle, contact force and joint-2 torque."""
+    """Per condition: the y–x path (equal scale), |F_contact| (shared log axis), joint-2 τ_ext.
+
+    The force panels share one logarithmic axis and the peak ratio is written on them: the
+    NDOB condition's contact force is tens of times the fNN condition's.
+    """
     from phantom_ctrl.viz.plots import pyplot
 
     plt = pyplot()
-    fig, axes = plt.subplots(3, 2, figsize=(10, 8))
-    p = result.params
+    fig, axes = plt.subplots(3, 2, figsize=(10, 9.5), gridspec_kw={"height_ratios": [1.6, 1, 1]})
+    axes[1, 1].sharey(axes[1, 0])
+    p, peaks = result.params, {}
     for c, cond in enumerate(("ndob", "fnn")):
         log = result.logs.get((cond, saturate))
         if log is None:
             continue
-        x, xd = 1e3 * log["x"][:, 0], 1e3 * log["x_des"][:, 0]
-        ax = axes[0, c]
-        top = max(xd[:, 1].max(), x[:, 1].max()) + 5.0
-        ax.axhspan(1e3 * p.point[1], top, color="0.85", label="obstacle (VF)")
-        ax.plot(xd[:, 0], xd[:, 1], "k--", lw=1, label="desired")
-        ax.plot(x[:, 0], x[:, 1], "C0", lw=1.2, label="end effector")
-        ax.set_xlabel("x [mm]")
-        ax.set_ylabel("y [mm]")
-        ax.set_title(f"Condition {c + 1}: {'NDOB' if cond == 'ndob' else 'fNN'} compensation")
-        ax.legend(fontsize=7)
-        axes[1, c].plot(log.t, np.linalg.norm(log["F_contact"][:, 0], axis=1), "C3")
-        axes[1, c].set_ylabel("contact force [N]")
-        axes[2, c].plot(log.t, log["tau_ext"][:, 0, 1], "C2")
-        axes[2, c].set_ylabel("joint-2 disturbance torque [N·m]")
-        axes[2, c].set_xlabel("time [s]")
+        _path_panel(axes[0, c], log, p)
+        axes[0, c].set_title(f"Condition {c + 1}: {'NDOB' if cond == 'ndob' else 'fNN'} "
+                             "compensation")
+        f = np.linalg.norm(log["F_contact"][:, 0], axis=1)
+        peaks[cond] = float(f.max())
+        axes[1, c].semilogy(log.t, np.maximum(f, 1e-4), "C3")
+        axes[1, c].set_ylabel("|F_contact| [N] (log)")
+        _torque_panel(axes[2, c], log)
         for ax in axes[1:, c]:
-            ax.grid(alpha=0.3)
+            ax.grid(alpha=0.3, which="both")
+    axes[1, 0].set_ylim(1e-3, 2 * max(peaks.values(), default=1.0))
+    if peaks.get("fnn", 0) > 0 and "ndob" in peaks:
+        ratio = peaks["ndob"] / peaks["fnn"]
+        for ax in axes[1]:
+            ax.text(0.02, 0.95, f"peak: NDOB {peaks['ndob']:.3g} N, fNN {peaks['fnn']:.3g} N "
+                    f"(ratio {ratio:.0f}×)", transform=ax.transAxes, va="top", fontsize=8)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=3, fontsize=8,
+               bbox_to_anchor=(0.5, 0.955))
     fig.suptitle(f"Fig. 7: virtual fixture (k = {p.stiffness:.0f} N/m), saturation "
                  f"{'on' if saturate else 'off'}")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
     return fig
 
 

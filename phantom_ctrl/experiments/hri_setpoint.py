@@ -341,7 +341,8 @@ def plot(result: HriResult) -> Any:
             line, = axes[1, c].plot(log.t, log["F_ext"][:, b] @ d, lw=1)
             axes[1, c].plot(log.t, log["F_ext_hat"][:, b] @ d, "--", lw=1, color=line.get_color())
         axes[0, c].axhline(1.0, color="k", lw=0.8, ls=":")
-        axes[0, c].axvspan(log.t[steady][0], log.t[steady][-1], color="0.9")
+        axes[0, c].axvspan(log.t[steady][0], log.t[steady][-1], color="0.9",
+                           label="scoring window (steady part of the push)")
         axes[0, c].set_title(LABELS[cond], fontsize=10)
         axes[0, c].set_ylabel("displacement / (F/K_m) [-]")
         axes[1, c].set_ylabel("force along push [N] (— true, -- F̂)")

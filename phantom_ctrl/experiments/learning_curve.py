@@ -31,10 +31,11 @@ class Params(fw.Params):
 
 @dataclass(frozen=True)
 class LearningCurveResult:
-    """Per training-set size: metrics per test set, and training time [s]."""
+    """Per training-set size: metrics per test set, training time [s]; trajectory length [s]."""
 
     metrics: dict[int, dict[str, SeparationMetrics]]
     train_seconds: dict[int, float]
+    train_duration_s: float | None = None
 
 
 def run(
@@ -65,7 +66,7 @@ def run(
         model.fit(sub.X, sub.y)
         seconds[n] = time.perf_counter() - t0
         metrics[n] = fw.evaluate(params, model, tests)[1]
-    return LearningCurveResult(metrics, seconds)
+    return LearningCurveResult(metrics, seconds, float(params.train_duration))
 
 
 def metrics_table(result: LearningCurveResult) -> str:
@@ -80,8 +81,8 @@ def metrics_table(result: LearningCurveResult) -> str:
 
 
 def plot(result: LearningCurveResult) -> Any:
-    """Mean NRMSE vs number of training trajectories (log x)."""
-    from phantom_ctrl.viz.plots import pyplot
+    """Mean NRMSE vs number of training trajectories (log x, ticked at the sizes run)."""
+    from phantom_ctrl.viz.plots import log_ticks, pyplot
 
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 3.8))
@@ -89,8 +90,9 @@ def plot(result: LearningCurveResult) -> Any:
     for s in next(iter(result.metrics.values())):
         ax.plot(sizes, [100 * np.nanmean(result.metrics[n][s].nrmse) for n in sizes], "o-",
                 label=s.replace("_", " "))
-    ax.set_xscale("log")
-    ax.set_xlabel("number of training trajectories (20 s each)")
+    log_ticks(ax, sizes)
+    each = "" if result.train_duration_s is None else f" ({result.train_duration_s:g} s each)"
+    ax.set_xlabel(f"number of training trajectories{each}")
     ax.set_ylabel("mean NRMSE of τ̂_ext [%]")
     ax.set_title("fNN learning curve")
     ax.grid(alpha=0.3, which="both")

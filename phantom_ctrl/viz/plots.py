@@ -2,12 +2,25 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
+
+import numpy as np
 
 from phantom_ctrl.log import RunLog
 
-__all__ = ["plot_separation", "pyplot", "save_figure"]
+__all__ = [
+    "clip_startup",
+    "display_name",
+    "equal_aspect_paths",
+    "log_ticks",
+    "plot_separation",
+    "pyplot",
+    "save_figure",
+    "CLIPPED_NOTE",
+]
+
+CLIPPED_NOTE = "start-up transient (t < {skip:g} s) clipped"
 
 
 def pyplot() -> Any:
@@ -49,3 +62,55 @@ def plot_separation(tests: Mapping[str, RunLog], observer: str = "ndob") -> Any:
     axes[0, 0].legend(fontsize=8)
     fig.tight_layout()
     return fig
+
+
+def clip_startup(ax: Any, skip_s: float, pad: float = 0.08) -> tuple[float, float] | None:
+    """Y-range of ``ax`` from its lines' samples at t ≥ ``skip_s`` [s], the scored window.
+
+    The observers start from zero, so the first samples of an estimation error hold a
+    start-up spike (ten times the error that follows) that would set the y-range. When the
+    range clips it, the plot says so (:data:`CLIPPED_NOTE`) and shades t < ``skip_s``.
+
+    Returns:
+        The y-limits set, or None if the axes have no line with samples after ``skip_s``.
+    """
+    kept, full, t0 = [], [], skip_s
+    for line in ax.get_lines():
+        t, y = (np.asarray(a, dtype=float) for a in line.get_data())
+        if t.size and y.size == t.size:
+            kept.append(y[t >= skip_s])
+            full.append(y)
+            t0 = min(t0, float(t.min()))
+    kept = [k for k in kept if k.size]
+    if not kept:
+        return None
+    lo, hi = float(min(k.min() for k in kept)), float(max(k.max() for k in kept))
+    margin = pad * (hi - lo) if hi > lo else max(abs(hi), 1e-12)
+    limits = (lo - margin, hi + margin)
+    ax.set_ylim(*limits)
+    if min(f.min() for f in full) < limits[0] or max(f.max() for f in full) > limits[1]:
+        ax.axvspan(t0, skip_s, color="0.93", zorder=0)
+        ax.text(0.01, 0.97, CLIPPED_NOTE.format(skip=skip_s), transform=ax.transAxes,
+                ha="left", va="top", fontsize=7, color="0.3")
+    return limits
+
+
+def equal_aspect_paths(ax: Any) -> None:
+    """Equal scales on x and y (a path's shape is its shape: the "8" stays an 8)."""
+    ax.set_aspect("equal", adjustable="datalim")
+
+
+def log_ticks(ax: Any, values: Sequence[float]) -> None:
+    """A log x-axis ticked at exactly ``values`` (plain numbers, no 2×10⁰ minor labels)."""
+    from matplotlib.ticker import FixedLocator, NullLocator, ScalarFormatter
+
+    ax.set_xscale("log")
+    ax.xaxis.set_major_locator(FixedLocator(list(values)))
+    ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.xaxis.set_minor_locator(NullLocator())
+
+
+def display_name(name: str) -> str:
+    """An observer's display name: ``eso_position`` → ``ESO (position)``, ``ndob`` → ``NDOB``."""
+    head, _, rest = name.partition("_")
+    return f"{head.upper()} ({rest.replace('_', ' ')})" if rest else head.upper()
