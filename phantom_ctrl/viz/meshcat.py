@@ -33,6 +33,7 @@ from phantom_ctrl.viz.scene import (
     View,
     arrow_frames,
     arrow_head,
+    away_from_arm,
     frame_view,
     obstacle_box,
     pose,
@@ -111,7 +112,7 @@ class _Signals:
     x: np.ndarray  # (K', 3) [m]
     x_des: np.ndarray | None  # (K', 3) [m]
     F: np.ndarray  # (K', 3) [N], zeros without F_contact
-    base: np.ndarray  # first joint's position [m]
+    away: np.ndarray  # direction off the arm at the start (camera side) [-]
 
 
 def _regions(obstacle: Obstacles) -> list[FixtureRegion]:
@@ -151,9 +152,11 @@ def _signals(log: RunLog, robot: RobotModel, b: int, downsample: int) -> _Signal
     model = robot.pin_model
     data = model.createData()
     pin.forwardKinematics(model, data, CoordinateMap(model, robot.G).config(theta[:1])[0])
-    base = np.array(data.oMi[1].translation) if model.njoints > 1 else np.zeros(3)
-    return _Signals(rows, theta, x_task @ R.T + p, x_des,
-                    np.zeros((rows.size, 3)) if F is None else F, base)
+    x = x_task @ R.T + p
+    last = model.frames[model.getFrameId(robot.ee_frame)].parentJoint
+    away = away_from_arm(x[0], data.oMi[min(1, model.njoints - 1)].translation,
+                         data.oMi[last].translation)
+    return _Signals(rows, theta, x, x_des, np.zeros((rows.size, 3)) if F is None else F, away)
 
 
 def frame_panels(
@@ -163,7 +166,7 @@ def frame_panels(
     sig = [_signals(pn.log, pn.robot, b, downsample) for pn in panels]
     paths = [s.x for s in sig] + [s.x_des for s in sig if s.x_des is not None]
     F_max = max(float(np.linalg.norm(s.F, axis=1).max()) for s in sig)
-    return frame_view(paths, F_max, sig[0].base, force_scale)
+    return frame_view(paths, F_max, sig[0].away, force_scale)
 
 
 def _draw_paths(vis: Any, sig: _Signals, view: View) -> None:

@@ -60,10 +60,9 @@ class View:
         return self.extent / 100.0
 
 
-def _camera_direction(points: np.ndarray, base: np.ndarray) -> np.ndarray:
-    """Across the paths' plane, on the side away from the robot's base, tilted from above."""
+def _camera_direction(points: np.ndarray, away: np.ndarray) -> np.ndarray:
+    """Across the paths' plane, on the side of ``away`` (off the arm), tilted from above."""
     center = points.mean(axis=0)
-    away = center - base
     if points.shape[0] >= 3 and np.ptp(points, axis=0).max() > 0:
         _, s, vt = np.linalg.svd(points - center, full_matrices=False)
         normal = vt[-1] if s[1] > 1e-3 * s[0] else away
@@ -83,7 +82,7 @@ def _camera_direction(points: np.ndarray, base: np.ndarray) -> np.ndarray:
 def frame_view(
     paths_world: Sequence[np.ndarray],
     F_max_N: float,
-    base_world: np.ndarray,
+    away_world: np.ndarray,
     force_scale: float | None = None,
 ) -> View:
     """The view of one or more runs: camera on the motion, arrow scaled to the largest |F|.
@@ -91,7 +90,8 @@ def frame_view(
     Args:
         paths_world: Points of the actual and desired paths of every run, each (K, 3) [m].
         F_max_N: Largest contact-force magnitude over the runs [N].
-        base_world: Position of the robot's first joint [m]; the camera is on the far side.
+        away_world: Direction (world) off the arm: the camera goes on this side of the paths'
+            plane (see :func:`away_from_arm`).
         force_scale: Fixed arrow length per newton [m/N] (to compare pages), or None: the
             largest |F| draws an arrow ``ARROW_FRACTION`` of the path extent long.
 
@@ -107,8 +107,23 @@ def frame_view(
         raise ShapeError(f"force_scale must be a positive number [m/N], got {force_scale!r}")
     half_fov = np.radians(FOV_DEG) / 2.0
     distance = extent / (_FILL * 2.0 * np.tan(half_fov))
-    direction = _camera_direction(points, np.asarray(base_world, dtype=float))
+    direction = _camera_direction(points, np.asarray(away_world, dtype=float))
     return View(0.5 * (lo + hi), direction, float(distance), extent, float(force_scale))
+
+
+def away_from_arm(ee: np.ndarray, base: np.ndarray, last_joint: np.ndarray) -> np.ndarray:
+    """Direction off the arm at the end effector: away from the base, mostly beyond the tool.
+
+    Args:
+        ee: End-effector position [m].
+        base: Position of the first joint [m].
+        last_joint: Position of the joint that carries the end effector [m].
+    """
+    def unit(v: np.ndarray) -> np.ndarray:
+        n = float(np.linalg.norm(v))
+        return v / n if n > 1e-12 else np.zeros(3)
+
+    return unit(ee - base) + 2.0 * unit(ee - last_joint)
 
 
 def set_camera(vis: Any, view: View) -> None:

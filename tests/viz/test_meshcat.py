@@ -147,8 +147,11 @@ def test_camera_frames_the_motion_and_hides_the_origin_grid(runs, name):
     assert 0.3 < max(extent, 0.01) / view_height < 0.9
     model, data = robot.pin_model, robot.pin_model.createData()
     pin.forwardKinematics(model, data, rep.q_tree[0])
-    base = data.oMi[1].translation  # the camera is on the far side of the base
-    assert (eye - target) @ (target - base) > 0
+    last = model.frames[model.getFrameId(robot.ee_frame)].parentJoint
+    tool = points[0] - data.oMi[last].translation  # from the joint carrying the ee, outward
+    off_arm = points[0] - data.oMi[1].translation
+    side = (eye - target) @ (off_arm / np.linalg.norm(off_arm) + 2 * tool / np.linalg.norm(tool))
+    assert side > 0  # the camera is off the arm's side of the path, not behind the links
     for node in ("/Grid", "/Axes"):
         prop = recorder.properties(node)[0]
         assert (prop["property"], prop["value"]) == ("visible", False)
