@@ -15,6 +15,7 @@ nav:
   - The PHANToM model: phantom-model.md
   - Learning from recorded logs: learn_from_logs.md
   - Exporting the learned model: export.md
+  - The 3D replay: replay.md
   - Experiments:
       - experiments/index.md
       - Fig. 3 — observers: experiments/fig3-observers.md

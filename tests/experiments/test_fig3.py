@@ -43,3 +43,17 @@ def test_table_has_units_and_all_observers(result):
     assert "[ms]" in table and "[N·m]" in table
     for name in ("ndob", "gmo", "eso", "eso_position", "dkf"):
         assert f"| {name} |" in table
+
+
+def test_figure_names_every_observer_and_zooms_on_the_rise(result):
+    from phantom_ctrl.viz.plots import display_name, pyplot
+
+    fig = fig3.plot(result)
+    ax_full, ax_zoom = fig.axes[0], fig.axes[1]
+    labels = [t.get_text() for t in ax_zoom.get_legend().get_texts()]
+    assert labels[1:] == [display_name(n) for n in result.metrics]  # from the config
+    assert all("_" not in s for s in labels[1:])
+    assert f"{len(result.metrics)} observers" in ax_full.get_title()
+    lo, hi = ax_zoom.get_xlim()  # [ms] after the step: the rise fills the panel
+    assert -20 < lo < 0 < hi < 150
+    pyplot().close(fig)

@@ -55,3 +55,24 @@ def test_written_outputs(result, tmp_path):
     assert "F_contact" in log.signals
     table = (tmp_path / "metrics.md").read_text()
     assert "[N]" in table and "[mm]" in table
+
+
+def test_figure_shows_the_8_at_equal_scale_and_the_force_ratio(result):
+    from phantom_ctrl.viz.plots import pyplot
+
+    fig = fig7.plot(result)
+    axes = np.array(fig.axes).reshape(3, 2)
+    for ax in axes[0]:
+        assert ax.get_aspect() == 1.0  # equal aspect: the "8" stays an 8
+        assert any("obstacle: y > 10 mm" == t.get_text()  # from the params, not hard-coded
+                   for t in fig.legends[0].get_texts())
+    assert all(ax.get_yscale() == "log" for ax in axes[1])
+    assert axes[1, 0].get_ylim() == axes[1, 1].get_ylim()  # one force axis for both
+    k = result.stiffness_Npm
+    peaks = [fig7.contact_metrics(result.logs[(c, False)], k)["peak_contact_force_N"]
+             for c in ("ndob", "fnn")]
+    note = [t.get_text() for t in axes[1, 0].texts]
+    assert any(f"ratio {peaks[0] / peaks[1]:.0f}×" in s for s in note), note
+    for ax in axes[2]:  # the estimate, not only the truth
+        assert "estimate τ̂_NDOB − NN" in [t.get_text() for t in ax.get_legend().get_texts()]
+    pyplot().close(fig)

@@ -116,3 +116,12 @@ def test_notebook_executes_quick_and_shows_table_and_figure():
     text = "".join(str(o.get("data", {}).get("text/markdown", "")) for o in outputs)
     assert "displacement / (F/K_m)" in text and "ours" in text
     assert any("image/png" in o.get("data", {}) for o in outputs)
+
+
+def test_figure_explains_the_grey_scoring_window(result):
+    from phantom_ctrl.viz.plots import pyplot
+
+    fig = hri.plot(result)
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert any(s.startswith("scoring window") for s in labels), labels
+    pyplot().close(fig)

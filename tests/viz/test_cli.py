@@ -67,3 +67,22 @@ def test_module_entry_point_exit_status(tmp_path):
     assert not out.exists()
     usage = subprocess.run(cmd[:3], capture_output=True, text=True, timeout=60)
     assert usage.returncode == 2 and usage.stderr.count("\n") == 1
+
+
+def test_two_logs_make_one_side_by_side_page(phantom_parquet, tmp_path):
+    out = tmp_path / "cmp.html"
+    argv = ["--log", str(phantom_parquet), "--log", str(phantom_parquet), "--html", str(out),
+            "--downsample", "5", "--at-time", "0.3", "--force-scale", "0.004"]
+    assert main(argv) == 0
+    text = out.read_text(encoding="utf-8")
+    assert text.count('class="pane"') == 2
+    assert text.count("4 mm/N") == 2  # the fixed scale, printed in both panes
+    assert "NDOB compensation (lumped)" in text  # the label from the log's config
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cmp.html"]
+
+
+def test_live_with_two_logs_is_refused(phantom_parquet, tmp_path, capsys):
+    argv = ["--log", str(phantom_parquet), "--log", str(phantom_parquet), "--live"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--live shows one log" in err
