@@ -57,9 +57,9 @@ def load_experiment(
 
 
 COMPARE = {
-    "fig3": "the paper's Fig. 3. Compare the rise after the step (right-hand zoom) and the "
-            "tracking error: every observer should settle within a few tens of ms; the extra "
-            "ESO (position) variant is ours, beside the paper's four.",
+    "fig3": "the paper's Fig. 3. Compare the rise after the step (right-hand zoom, where the "
+            "curves separate) and the tracking error, back to zero within about 0.1 s for "
+            "every observer; the ESO (position) variant is ours, beside the paper's four.",
     "framework": "the framework of the paper's §III (no figure of its own). Compare the red "
                  "τ̂_ext with the black truth and the grey observer alone, per joint.",
     "fig4": "the paper's Fig. 4. Compare the three models on every joint (legend: NRMSE per "
@@ -72,6 +72,9 @@ COMPARE = {
             "enters the obstacle) and the contact force on the shared log axis (peak ratio "
             "written on it). The 3D view: `python -m phantom_ctrl.viz --log fig7/condition_ndob."
             "parquet --log fig7/condition_fnn.parquet --html fig7.html`.",
+    "hri": "no paper figure (beyond the paper). Compare each condition's displacement with "
+           "the dotted line F/K_m = 1 inside the grey scoring window (the steady part of each "
+           "push, where the displacement is scored), and F̂ (dashed) with F (solid).",
     "sensing": "no paper figure (future work there). Compare the separation quality with "
                "ideal and realistic sensing.",
 }
@@ -174,7 +177,8 @@ def _hri(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
     _, base, params = load_experiment("hri_setpoint", quick, hri.QUICK if quick else None)
     r = hri.run(params, base, progress, models=_hri_models(hri, params, base, shared))
     hri.write(r, _sub(tmp, "hri_setpoint"))
-    return hri.report_section(r)
+    return (hri.report_section(r) + "\n![hri_setpoint/hri_setpoint.png](hri_setpoint/"
+            f"hri_setpoint.png)\n\n**Figure:** {COMPARE['hri']}\n")
 
 
 def _sensing(tmp: Path, quick: bool, progress: bool) -> str:

@@ -19,6 +19,9 @@ def test_quick_reproduction_writes_every_figure_and_table(tmp_path):
                    "displacement / (F/K_m) [%]"):
         assert header in report, header
     assert report.count("**Paper:**") >= 6
+    for fig in ("Fig. 3", "Fig. 4", "Figs. 5", "Fig. 7"):  # beside each figure: which one
+        assert f"**Figure:** the paper's {fig}" in report, fig
+    assert "![hri_setpoint/hri_setpoint.png]" in report
     for png in ("fig3/fig3_observers.png", "fig4/fig4_networks.png",
                 "fig5_fig6/fig5_model_error_figure_eight.png",
                 "fig5_fig6/fig6_model_error_exciting.png", "fig7/fig7_virtual_fixture.png",

@@ -96,7 +96,7 @@ def _label(log: Any, path: str) -> str:
     comp = log.metadata.get("config", {}).get("compensation") or {}
     what = {"observer": f"{str(comp.get('observer', '')).upper()} compensation (lumped)",
             "learned": "learned compensation (internal only)",
-            "none": "no compensation"}.get(comp.get("source"), "")
+            "none": "no compensation"}.get(str(comp.get("source")), "")
     return f"{Path(path).stem}: {what}" if what else Path(path).stem
 
 

@@ -29,16 +29,20 @@ from phantom_ctrl.model.coupling import CoordinateMap
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.viz.robot_visuals import RobotVisuals
 from phantom_ctrl.viz.scene import (
-    COLORS,
+    DESIRED_POINT,
+    FORCE_PATH,
+    OBSTACLE_PATH,
+    PATH_ACTUAL,
+    PATH_DESIRED,
     View,
     arrow_frames,
-    arrow_head,
     away_from_arm,
+    draw_arrow,
+    draw_obstacles,
+    draw_paths,
     frame_view,
-    obstacle_box,
     pose,
     set_camera,
-    tube_mesh,
 )
 
 __all__ = [
@@ -59,11 +63,6 @@ __all__ = [
     "FORCE_PATH",
 ]
 
-OBSTACLE_PATH = "obstacle"
-PATH_DESIRED = "path/desired"
-PATH_ACTUAL = "path/actual"
-DESIRED_POINT = "path/desired_point"
-FORCE_PATH = "contact_force"
 Obstacles = VirtualFixture | FixtureRegion | Sequence[VirtualFixture | FixtureRegion] | None
 _TINY = 1e-6  # scale of a zero-length part (an exactly singular matrix upsets three.js)
 
@@ -169,49 +168,6 @@ def frame_panels(
     return frame_view(paths, F_max, sig[0].away, force_scale)
 
 
-def _draw_paths(vis: Any, sig: _Signals, view: View) -> None:
-    import meshcat.geometry as mg
-
-    for points, path, key, r in ((sig.x_des, PATH_DESIRED, "desired", 0.8),
-                                 (sig.x, PATH_ACTUAL, "actual", 1.0)):
-        if points is None:
-            continue
-        step = max(1, points.shape[0] // 1500)  # a smooth tube needs no more rings
-        vertices, faces = tube_mesh(points[::step], r * view.tube_radius)
-        material = mg.MeshLambertMaterial(color=COLORS[key])
-        vis[path].set_object(mg.TriangularMeshGeometry(vertices, faces), material)
-    if sig.x_des is not None:
-        material = mg.MeshLambertMaterial(color=COLORS["desired"], opacity=0.8, transparent=True)
-        vis[DESIRED_POINT].set_object(mg.Sphere(3.5 * view.tube_radius), material)
-
-
-def _draw_obstacles(vis: Any, obstacle: Obstacles, robot: RobotModel, view: View) -> None:
-    import meshcat.geometry as mg
-
-    R, p = robot.task_pose
-    material = mg.MeshLambertMaterial(color=COLORS["obstacle"], opacity=0.25, transparent=True)
-    face = mg.MeshLambertMaterial(color=COLORS["obstacle"], opacity=0.5, transparent=True)
-    for i, region in enumerate(_regions(obstacle)):
-        size, T = obstacle_box(region, R, p, view)
-        vis[f"{OBSTACLE_PATH}/{i}"].set_object(mg.Box(size), material)
-        vis[f"{OBSTACLE_PATH}/{i}"].set_transform(T)
-        if region.kind == "halfspace":  # the boundary (the box's face on the free side)
-            thin = view.extent / 200.0
-            vis[f"{OBSTACLE_PATH}/{i}/boundary"].set_object(mg.Box([*size[:2], thin]), face)
-            vis[f"{OBSTACLE_PATH}/{i}/boundary"].set_transform(
-                pose(np.eye(3), [0.0, 0.0, 0.5 * (size[2] - thin)]))
-
-
-def _draw_arrow(vis: Any, view: View) -> None:
-    import meshcat.geometry as mg
-
-    sizes = arrow_head(view)
-    material = mg.MeshLambertMaterial(color=COLORS["force"])
-    vis[f"{FORCE_PATH}/shaft"].set_object(mg.Cylinder(1.0, sizes["shaft_radius"]), material)
-    cone = mg.Cylinder(sizes["length"], radiusTop=0.0, radiusBottom=sizes["head_radius"])
-    vis[f"{FORCE_PATH}/head"].set_object(cone, material)
-
-
 def _animate(vis: Any, visuals: RobotVisuals, q_tree: np.ndarray, sig: _Signals,
              arrows: list, fps: float) -> Any:
     """One animation frame per configuration: visuals, desired point and the force arrow."""
@@ -282,9 +238,9 @@ def replay(
     visuals = RobotVisuals(robot)
     visuals.draw(vis, opacity=robot_opacity)
     q_tree = visuals.tree_configurations(sig.theta)
-    _draw_paths(vis, sig, view)
-    _draw_obstacles(vis, obstacle, robot, view)
-    _draw_arrow(vis, view)
+    draw_paths(vis, sig.x, sig.x_des, view)
+    draw_obstacles(vis, _regions(obstacle), robot.task_pose, view)
+    draw_arrow(vis, view)
     arrows = arrow_frames(sig.F, sig.x, view, visuals.sphere_radius_at(q_tree[0], sig.x[0]))
     t = np.asarray(log.t[sig.rows], dtype=float)
     fps = 1.0 / float(np.median(np.diff(t))) if t.size > 1 else 1.0

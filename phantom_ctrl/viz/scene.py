@@ -17,12 +17,34 @@ import numpy as np
 from phantom_ctrl.disturbances.virtual_fixture import FixtureRegion
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
 
-__all__ = ["View", "frame_view", "FOV_DEG", "ARROW_FRACTION", "COLORS"]
+__all__ = [
+    "View",
+    "frame_view",
+    "away_from_arm",
+    "set_camera",
+    "draw_paths",
+    "draw_obstacles",
+    "draw_arrow",
+    "arrow_frames",
+    "FOV_DEG",
+    "ARROW_FRACTION",
+    "COLORS",
+    "OBSTACLE_PATH",
+    "PATH_DESIRED",
+    "PATH_ACTUAL",
+    "DESIRED_POINT",
+    "FORCE_PATH",
+]
 
 FOV_DEG = 30.0  # vertical field of view [deg] (Meshcat's 75° distorts a close-up)
 ARROW_FRACTION = 0.5  # the largest |F| draws an arrow this fraction of the path extent long
 _FILL = 0.55  # the path extent takes about this fraction of the view height
 _MIN_EXTENT = 0.01  # [m]: a set point (no motion) is framed as a 10 mm scene
+OBSTACLE_PATH = "obstacle"
+PATH_DESIRED = "path/desired"
+PATH_ACTUAL = "path/actual"
+DESIRED_POINT = "path/desired_point"
+FORCE_PATH = "contact_force"
 COLORS = {  # Meshcat colours 0xRRGGBB, and the legend's CSS colours from them
     "actual": 0x1F77B4,  # end-effector path (blue)
     "desired": 0x2CA02C,  # desired path and point (green)
@@ -159,7 +181,7 @@ def frame_with_y(d: np.ndarray) -> np.ndarray:
     return frame_with_z(d)[:, [1, 2, 0]]
 
 
-def pose(R: np.ndarray, p: np.ndarray) -> np.ndarray:
+def pose(R: np.ndarray, p: Any) -> np.ndarray:
     """Homogeneous transform (4, 4) of a rotation and a translation."""
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = R, p
@@ -246,3 +268,51 @@ def arrow_head(view: View) -> dict[str, float]:
     """Shaft radius, head radius and head length of the force arrow [m]."""
     r = 1.6 * view.tube_radius
     return {"shaft_radius": r, "head_radius": 2.6 * r, "length": 7.0 * r}
+
+
+def draw_paths(vis: Any, x: np.ndarray, x_des: np.ndarray | None, view: View) -> None:
+    """The actual and desired paths (K, 3) [m] as tubes, and the desired-point marker."""
+    import meshcat.geometry as mg
+
+    for points, path, key, r in ((x_des, PATH_DESIRED, "desired", 0.8),
+                                 (x, PATH_ACTUAL, "actual", 1.0)):
+        if points is None:
+            continue
+        step = max(1, points.shape[0] // 1500)  # a smooth tube needs no more rings
+        vertices, faces = tube_mesh(points[::step], r * view.tube_radius)
+        material = mg.MeshLambertMaterial(color=COLORS[key])
+        vis[path].set_object(mg.TriangularMeshGeometry(vertices, faces), material)
+    if x_des is not None:
+        material = mg.MeshLambertMaterial(color=COLORS["desired"], opacity=0.8, transparent=True)
+        vis[DESIRED_POINT].set_object(mg.Sphere(3.5 * view.tube_radius), material)
+
+
+def draw_obstacles(
+    vis: Any, regions: Sequence[FixtureRegion], task_pose: tuple, view: View
+) -> None:
+    """Each region (task frame) as a translucent volume; a half-space's boundary face too."""
+    import meshcat.geometry as mg
+
+    R, p = task_pose
+    material = mg.MeshLambertMaterial(color=COLORS["obstacle"], opacity=0.25, transparent=True)
+    face = mg.MeshLambertMaterial(color=COLORS["obstacle"], opacity=0.5, transparent=True)
+    for i, region in enumerate(regions):
+        size, T = obstacle_box(region, R, p, view)
+        vis[f"{OBSTACLE_PATH}/{i}"].set_object(mg.Box(size), material)
+        vis[f"{OBSTACLE_PATH}/{i}"].set_transform(T)
+        if region.kind == "halfspace":  # the boundary (the box's face on the free side)
+            thin = view.extent / 200.0
+            vis[f"{OBSTACLE_PATH}/{i}/boundary"].set_object(mg.Box([*size[:2], thin]), face)
+            vis[f"{OBSTACLE_PATH}/{i}/boundary"].set_transform(
+                pose(np.eye(3), [0.0, 0.0, 0.5 * (size[2] - thin)]))
+
+
+def draw_arrow(vis: Any, view: View) -> None:
+    """The contact-force arrow's shaft (unit length, scaled per frame) and cone."""
+    import meshcat.geometry as mg
+
+    sizes = arrow_head(view)
+    material = mg.MeshLambertMaterial(color=COLORS["force"])
+    vis[f"{FORCE_PATH}/shaft"].set_object(mg.Cylinder(1.0, sizes["shaft_radius"]), material)
+    cone = mg.Cylinder(sizes["length"], radiusTop=0.0, radiusBottom=sizes["head_radius"])
+    vis[f"{FORCE_PATH}/head"].set_object(cone, material)
