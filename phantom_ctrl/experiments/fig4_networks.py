@@ -116,24 +116,27 @@ def metrics_table(result: Fig4Result) -> str:
     return nrmse_table(rows)
 
 
-def plot(result: Fig4Result, skip_s: float = fw.Params.model_fields["skip_s"].default) -> Any:
+def plot(result: Fig4Result, joint: int | None = None,
+         skip_s: float = fw.Params.model_fields["skip_s"].default) -> Any:
     """τ̂_ext of each model against the truth and its error, every joint, both test sets.
 
-    The paper's claim is about all joints, so every joint gets a row pair; each legend entry
-    carries the model's NRMSE on that joint, and the error panels' y-range ignores the
-    start-up transient before ``skip_s`` [s] (not scored either), saying so on the plot.
+    The paper's claim is about all joints, so every joint gets a row pair (``joint``: only
+    that one, 0-based); each legend entry carries the model's NRMSE on that joint, and the
+    error panels' y-range ignores the start-up transient before ``skip_s`` [s] (not scored
+    either), saying so on the plot.
     """
     from phantom_ctrl.viz.plots import clip_startup, pyplot
 
     plt = pyplot()
     sets = list(next(iter(result.logs.values())))
     n = next(iter(result.logs.values()))[sets[0]]["tau_ext"].shape[2]
-    fig, axes = plt.subplots(2 * n, len(sets), figsize=(5.5 * len(sets), 2.3 * 2 * n),
-                             squeeze=False, sharex="col")
+    joints = list(range(n)) if joint is None else [joint]
+    fig, axes = plt.subplots(2 * len(joints), len(sets), squeeze=False, sharex="col",
+                             figsize=(5.5 * len(sets), 2.3 * 2 * len(joints)))
     for c, ts in enumerate(sets):
         ref = next(iter(result.logs.values()))[ts]
-        for j in range(n):
-            top, err = axes[2 * j, c], axes[2 * j + 1, c]
+        for r, j in enumerate(joints):
+            top, err = axes[2 * r, c], axes[2 * r + 1, c]
             top.plot(ref.t, ref["tau_ext"][:, 0, j], "k", lw=2, label="true τ_ext")
             for model, per_set in result.logs.items():
                 log = per_set[ts]
@@ -148,7 +151,8 @@ def plot(result: Fig4Result, skip_s: float = fw.Params.model_fields["skip_s"].de
             clip_startup(err, skip_s)
             for ax in (top, err):
                 ax.grid(alpha=0.3)
-        axes[0, c].set_title(f"Fig. 4, {ts.replace('_', ' ')} test: every joint")
+        which = "every joint" if joint is None else f"joint {joint + 1}"
+        axes[0, c].set_title(f"Fig. 4, {ts.replace('_', ' ')} test: {which}")
         axes[-1, c].set_xlabel("time [s]")
     fig.tight_layout()
     return fig

@@ -65,6 +65,9 @@ def test_fig4_shows_every_joint_with_each_models_nrmse(rng):
             assert f"{model} ({100 * v[j]:.1f} %)" in labels
     _error_axes_are_clipped(axes[1::2].ravel())
     _close(fig)
+    one = fig4.plot(result, joint=1)  # one joint on request
+    assert len(one.axes) == 2 * len(sets) and one.axes[0].get_ylabel().startswith("joint 2 ")
+    _close(one)
 
 
 @pytest.mark.parametrize("test_set, number", [("figure_eight", 5), ("exciting", 6)])
