@@ -16,7 +16,6 @@ base:
     v_max: 1.0            # [rad/s]
     a_max: 5.0            # [rad/s^2]
 params:
-params:
   model_error: 0.1
   n_train: 38
   train_duration: 20.0    # [s]

@@ -23,7 +23,9 @@ def _log(K, seed, scale=1.0):
     tau_int = np.tanh(20 * x) * 0.01 + 0.02 * xd
     tau_ext = 0.01 * np.sin(np.arange(K) / 20.0)[:, None, None] * np.ones((1, 1, 3))
     obs = tau_ext + tau_int + 1e-3 * rng.standard_normal((K, 1, 3))
-    sig = {"x": x, "xdot": xd, "tau_ext": tau_ext, "tau_int": tau_int, "tau_hat_ndob": obs}
+    q = rng.uniform(-0.5, 0.5, size=(K, 1, 3))  # a log has joint states (read_log needs them)
+    sig = {"q": q, "v": np.zeros_like(q), "x": x, "xdot": xd, "tau_ext": tau_ext,
+           "tau_int": tau_int, "tau_hat_ndob": obs}
     return RunLog(np.arange(K) * 0.01, sig)
 
 
