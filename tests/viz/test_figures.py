@@ -76,7 +76,7 @@ def test_fig5_fig6_error_panel_is_not_set_by_the_startup_spike(rng, test_set, nu
     result = fig56.ModelErrorResult(
         logs={e: {s: _log(0.002 * (1 + e), rng) for s in ("figure_eight", "exciting")}
               for e in levels},
-        metrics={e: {} for e in levels},
+        metrics={e: {} for e in levels}, fixed={},
     )
     fig = fig56.plot(result, test_set)
     assert f"Fig. {number}" in fig.axes[0].get_title()
