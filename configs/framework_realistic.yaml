@@ -47,4 +47,5 @@ params:
   test_seed: 1000
   # the paper's fNN; type: mlp | cascade; features: [x, xdot] (paper) or add tanh_xdot
   # (with velocity_scale [m/s]) for a smooth velocity sign at the friction step
-  model: {type: bayesian, hidden: 12, max_epochs: 300, random_state: 0}
+  model: {type: bayesian, hidden: 12, max_epochs: 1000, validation_fraction: 0.2, n_jobs: 2,
+          random_state: 0}
