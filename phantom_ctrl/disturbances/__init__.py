@@ -1,6 +1,7 @@
-"""Disturbances on the true plant: payload, Eq. (8) force, virtual fixtures, human, torque."""
+"""Disturbances on the true plant: payload, Eq. (8) force, fixtures, human, torque, collisions."""
 
 from phantom_ctrl.disturbances.base import Disturbance, Effect
+from phantom_ctrl.disturbances.collisions import Collisions, ContactSite
 from phantom_ctrl.disturbances.fourier_force import FourierForce
 from phantom_ctrl.disturbances.human import HumanForce
 from phantom_ctrl.disturbances.joint_torque import JointTorque, TorqueFunction
@@ -19,4 +20,6 @@ __all__ = [
     "HumanForce",
     "JointTorque",
     "TorqueFunction",
+    "Collisions",
+    "ContactSite",
 ]

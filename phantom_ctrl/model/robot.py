@@ -277,6 +277,28 @@ class RobotModel:
         Jt = self._stack(fn, (rows, m.nv), self._map.config(Q))
         return self._out(self._task_jac(Jt), single)
 
+    def frame_jacobian(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """Position Jacobian of the origin of any frame, in task-frame axes [m/rad].
+
+        A force F at that frame's origin (task axes) acts on the joints as τ = Jᵀ F.
+
+        Args:
+            q: Joint positions, shape (n,) or (B, n) [rad].
+            frame: Frame name (any of :meth:`frame_names`).
+
+        Returns:
+            Shape (3, n), with a leading B axis for batched input.
+
+        Raises:
+            FrameNotFound: If the frame does not exist.
+        """
+        fid = self._frame_id(frame)
+        Q, single = self._batch(q, "q")
+        m, d = self._model, self._data
+        fn = lambda qc: pin.computeFrameJacobian(m, d, qc, fid, _LWA)[:3]  # noqa: E731
+        Jt = self._stack(fn, (3, m.nv), self._map.config(Q))
+        return self._out(self._task_jac(Jt), single)
+
     def jacobian_dot(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Time derivative J̇(q, v) of the position Jacobian in the task frame [m/(rad·s)]."""
         Q, V, single = self._pair(q, v)

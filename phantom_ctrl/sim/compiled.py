@@ -215,7 +215,7 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
         task_names += SENSED_TASK_SIGNALS
     ref = ReferenceArrays(*(_compact(a) for a in task_reference(
         sim.plant, sim.trajectory, np.arange(K) * s.dt, B)))
-    forces = lower_disturbances(sim.disturbances, K, B, n, s)
+    forces = lower_disturbances(sim.disturbances, K, B, n, s, sim.trajectory)
     state = _uniform(initial_state(q, v, n0, M0, _home(sim, q), obs, len(sim.observers),
                                    sensors))
     rows = -(-K // s.log_every)

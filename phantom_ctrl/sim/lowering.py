@@ -23,6 +23,7 @@ from phantom_ctrl.controllers.compensation import (
 )
 from phantom_ctrl.controllers.impedance import DEFAULT_SINGULAR_DAMPING, ImpedanceController
 from phantom_ctrl.controllers.pd_gravity import PDGravityController
+from phantom_ctrl.disturbances.collisions import Collisions
 from phantom_ctrl.disturbances.fourier_force import FourierForce
 from phantom_ctrl.disturbances.human import HumanForce
 from phantom_ctrl.disturbances.joint_torque import JointTorque
@@ -67,7 +68,7 @@ ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fx_kind fx_a fx
 # the compiled forms (RobotArrays) of the plant, the payload-free robot and the estimate's robot
 RobotForms = namedtuple("RobotForms", "plant nominal estimate")
 _TIME_FORCES = (PayloadWeight, FourierForce, HumanForce)
-_LOWERED = _TIME_FORCES + (JointTorque, HalfSpace, Box)
+_LOWERED = _TIME_FORCES + (JointTorque, HalfSpace, Box, Collisions)
 
 
 def _dummy_rigid_body() -> rbd_kernels.RigidBodyArrays:
@@ -225,7 +226,19 @@ def _disturbance_reason(sim: Any) -> str | None:
             return f"disturbance {type(d).__name__} is not compiled"
         if type(d) is JointTorque and d.constant is None:
             return "a joint torque given as a function is evaluated in Python"
+        if type(d) is Collisions and not _joint_space(sim.trajectory):
+            return ("collisions are lowered on the joint-space reference; a task-space "
+                    "trajectory runs them on the NumPy engine")
     return None
+
+
+def _joint_space(trajectory: Any) -> bool:
+    return trajectory.sample(np.zeros(1)).space == "joint"
+
+
+def _reference_path(trajectory: Any) -> Any:
+    """t → joint positions of the reference at the times t, (len(t), 1 | B, n) [rad]."""
+    return lambda t: np.asarray(trajectory.sample(t).pos, dtype=float)
 
 
 def lower_observers(
@@ -316,9 +329,15 @@ def _time_force(d: Any, ts: np.ndarray) -> np.ndarray:
 
 
 def lower_disturbances(
-    disturbances: Sequence[Any], K: int, B: int, n: int, settings: Any
+    disturbances: Sequence[Any], K: int, B: int, n: int, settings: Any,
+    trajectory: Any = None,
 ) -> Any:
-    """Time-only sources sampled at the substep times t_k + s·h; fixtures as parameters."""
+    """Time-only sources sampled at the substep times t_k + s·h; fixtures as parameters.
+
+    Link contacts (:class:`~phantom_ctrl.disturbances.collisions.Collisions`) become joint-torque
+    profiles computed on the ``trajectory``'s joint-space reference configuration (an
+    approximation: the true configuration differs by the tracking error).
+    """
     S, dt = settings.substeps, settings.dt
     ts = (np.arange(K)[:, None] * dt + np.arange(S)[None] * (dt / S)).reshape(-1)
     F: dict[bool, list[np.ndarray]] = {True: [], False: []}
@@ -331,6 +350,8 @@ def lower_disturbances(
             c = d.constant
             assert c is not None  # unsupported_reason rejected torque functions
             T[d.external].append(c.reshape(1, -1 if c.ndim == 2 else 1, c.shape[-1]))
+        elif type(d) is Collisions:
+            T[d.external].append(d.torque_profile(ts, _reference_path(trajectory)))
     nf = len(fixtures)
     fx_a, fx_b, fx_off = np.zeros((nf, 3)), np.zeros((nf, 3)), np.zeros(nf)
     kinds = np.zeros(nf, dtype=np.int64)

@@ -1,0 +1,216 @@
+"""Short collision-like contacts at any link: seeded half-sine / trapezoid force pulses.
+
+A contact acts at a *site*, a point fixed to a link (a frame's origin plus an offset in that
+frame's axes), with a force F(t) = P·s((t − t0)/T)·u along a unit direction u (task-frame axes),
+of peak P [N] and duration T [s]. It acts on the joints as τ = J_site(q)ᵀ F.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from phantom_ctrl.components import DISTURBANCES, Strict, Vec3
+from phantom_ctrl.disturbances.base import Effect
+from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.model.terms import DynamicsTerms
+
+__all__ = ["ContactSite", "Contact", "Collisions", "CollisionsCfg", "SiteCfg", "pulse",
+           "site_jacobian", "site_link"]
+
+Shape = Literal["half_sine", "trapezoid"]
+
+
+@dataclass(frozen=True)
+class ContactSite:
+    """A point fixed to a link: frame origin + ``offset`` [m] in the frame's axes."""
+
+    frame: str
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One contact: start t0 [s], duration [s], site index, direction (3,), peak [N], shape."""
+
+    t0: float
+    duration: float
+    site: int
+    direction: tuple[float, float, float]
+    peak_N: float
+    shape: Shape
+
+
+def pulse(s: np.ndarray, shape: Shape) -> np.ndarray:
+    """Unit pulse on s = (t − t0)/T ∈ [0, 1]: a half sine, or a trapezoid (¼ ramps); 0 outside."""
+    inside = (s >= 0.0) & (s <= 1.0)
+    if shape == "half_sine":
+        y = np.sin(np.pi * np.clip(s, 0.0, 1.0))
+    else:
+        y = np.clip(np.minimum(s, 1.0 - s) / 0.25, 0.0, 1.0)
+    return np.where(inside, y, 0.0)
+
+
+def site_jacobian(robot, q: np.ndarray, site: ContactSite) -> np.ndarray:
+    """Position Jacobian of a site, (B, 3, n) [m/rad]: J_frame + rotation of the lever arm.
+
+    With r = R·offset (task axes), a point fixed to the frame moves as J_v − [r]× J_ω.
+    """
+    import pinocchio as pin
+
+    Q = np.atleast_2d(np.asarray(q, dtype=float))
+    J = robot.frame_jacobian(Q, site.frame)
+    if not any(site.offset):
+        return J
+    m, d = robot.pin_model, pin.Data(robot.pin_model)
+    fid = m.getFrameId(site.frame)
+    R_task = robot.task_pose[0]
+    out = np.empty_like(J)
+    for b, qc in enumerate(robot._map.config(Q)):
+        Jf = pin.computeFrameJacobian(m, d, qc, fid, pin.LOCAL_WORLD_ALIGNED)
+        r = d.oMf[fid].rotation @ np.asarray(site.offset)
+        Jw = R_task.T @ (Jf[3:] @ robot.G)
+        r_task = R_task.T @ r
+        out[b] = J[b] - np.cross(r_task[:, None], Jw, axis=0)
+    return out
+
+
+def site_link(robot, site: ContactSite, rng: np.random.Generator | None = None) -> int:
+    """The link a site is on, as the 1-based index of the last joint that moves it."""
+    rng = np.random.default_rng(0) if rng is None else rng
+    q = rng.uniform(-0.5, 0.5, size=robot.nv)
+    cols = np.abs(site_jacobian(robot, q, site)[0]).max(axis=0)
+    moving = np.nonzero(cols > 1e-9)[0]
+    if moving.size == 0:
+        raise ConfigError(f"contact site on frame {site.frame!r} does not move with any joint")
+    return int(moving[-1]) + 1
+
+
+class Collisions:
+    """Seeded random contacts at link sites (external; τ = J_site(q)ᵀ F).
+
+    Args:
+        robot: The plant's robot model (frames and Jacobians).
+        sites: Where contacts can happen.
+        contacts: The contact schedule (see :meth:`random`).
+        external: Label of the source (True: counts in τ_ext).
+    """
+
+    def __init__(self, robot, sites: list[ContactSite], contacts: list[Contact],
+                 external: bool = True):
+        self.robot, self.sites, self.contacts = robot, tuple(sites), tuple(contacts)
+        self.external = bool(external)
+        self.links = tuple(site_link(robot, s) for s in self.sites)
+
+    @staticmethod
+    def schedule(n_sites: int, count: int, start: float, gap: tuple[float, float],
+                 duration: tuple[float, float], peaks: list[float], shape: str,
+                 rng: np.random.Generator) -> list[Contact]:
+        """``count`` contacts, one after another with a random gap [s] between them."""
+        out, t = [], start
+        for _ in range(count):
+            T = float(rng.uniform(*duration))
+            u = rng.normal(size=3)
+            u /= np.linalg.norm(u)
+            sh = shape if shape != "mixed" else ("half_sine", "trapezoid")[int(rng.integers(2))]
+            out.append(Contact(t, T, int(rng.integers(n_sites)), tuple(u.tolist()),
+                               float(rng.choice(peaks)), sh))  # type: ignore[arg-type]
+            t += T + float(rng.uniform(*gap))
+        return out
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """The schedule is fixed at construction (its own seed); nothing to do."""
+
+    def force(self, t: np.ndarray) -> np.ndarray:
+        """Force of every contact at the times t, (len(t), n_contacts, 3) [N] (task axes)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.zeros((t.size, len(self.contacts), 3))
+        for i, c in enumerate(self.contacts):
+            out[:, i] = (c.peak_N * pulse((t - c.t0) / c.duration, c.shape))[:, None] * np.asarray(
+                c.direction)
+        return out
+
+    def torque_at(self, t: float, q: np.ndarray) -> np.ndarray:
+        """τ = Σ J_site(q)ᵀ F at time t [s] for the states q (B, n) [N·m]."""
+        tau = np.zeros(np.atleast_2d(q).shape)
+        for c in self.contacts:
+            s = (t - c.t0) / c.duration
+            if 0.0 <= s <= 1.0:
+                F = c.peak_N * float(pulse(np.array([s]), c.shape)[0]) * np.asarray(c.direction)
+                tau += np.einsum("bjn,j->bn", site_jacobian(self.robot, q, self.sites[c.site]), F)
+        return tau
+
+    def apply(self, t: float, q: np.ndarray, v: np.ndarray, terms: DynamicsTerms) -> Effect:
+        """The contacts' joint torque at the true state (link forces are not end-effector F)."""
+        return Effect(tau=self.torque_at(t, q))
+
+    def torque_profile(self, ts: np.ndarray, q_at) -> np.ndarray:
+        """τ at the times ts on a given configuration path, (len(ts), B, n) [N·m].
+
+        Args:
+            ts: Times [s], shape (KS,).
+            q_at: ``q_at(t)`` → joint positions (len(t), B, n) [rad] at times t; evaluated
+                only while a contact acts. The compiled loop passes the reference path.
+        """
+        _, B, n = np.shape(q_at(ts[:1]))
+        out = np.zeros((ts.size, B, n))
+        for c in self.contacts:
+            idx = np.nonzero((ts >= c.t0) & (ts <= c.t0 + c.duration))[0]
+            if idx.size == 0:
+                continue
+            F = c.peak_N * pulse((ts[idx] - c.t0) / c.duration, c.shape)[:, None] * np.asarray(
+                c.direction)
+            q = np.asarray(q_at(ts[idx]), dtype=float)
+            J = site_jacobian(self.robot, q.reshape(-1, n), self.sites[c.site])
+            out[idx] += np.einsum("kbjn,kj->kbn", J.reshape(idx.size, B, 3, n), F)
+        return out
+
+
+class SiteCfg(Strict):
+    """A contact site: a frame and an offset [m] in its axes."""
+
+    frame: str
+    offset: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+class CollisionsCfg(Strict):
+    """Random collision pulses at link sites: peaks [N], durations [s], gaps [s]."""
+
+    type: Literal["collisions"]
+    sites: list[SiteCfg] = Field(min_length=1)
+    count: int = Field(10, ge=1, le=100_000)
+    start: float = Field(1.0, ge=0)
+    gap: tuple[float, float] = (1.0, 2.0)
+    duration: tuple[float, float] = (0.02, 0.2)
+    peak_force: list[float] = Field(default_factory=lambda: [5.0], min_length=1)
+    shape: Literal["half_sine", "trapezoid", "mixed"] = "mixed"
+    seed: int = Field(0, ge=0)
+    external: bool = True
+
+    @model_validator(mode="after")
+    def _ranges(self) -> CollisionsCfg:
+        for name in ("gap", "duration"):
+            lo, hi = getattr(self, name)
+            if not 0 < lo <= hi:
+                raise ValueError(f"{name}: need 0 < min <= max, got [{lo}, {hi}]")
+        if min(self.peak_force) <= 0:
+            raise ValueError("peak_force: every level must be > 0 [N]")
+        return self
+
+
+@DISTURBANCES.register(CollisionsCfg)
+def _from_config(dc: CollisionsCfg, robot, where: str):
+    """The contact schedule drawn from the section's own seed."""
+    names = set(robot.frame_names())
+    sites = []
+    for i, s in enumerate(dc.sites):
+        if s.frame not in names:
+            raise ConfigError(f"{where}.sites.{i}.frame: unknown frame {s.frame!r}; available: "
+                              f"{', '.join(robot.frame_names())}")
+        sites.append(ContactSite(s.frame, tuple(s.offset)))  # type: ignore[arg-type]
+    contacts = Collisions.schedule(len(sites), dc.count, dc.start, dc.gap, dc.duration,
+                                   dc.peak_force, dc.shape, np.random.default_rng(dc.seed))
+    return Collisions(robot, sites, contacts, external=dc.external), 0.0
