@@ -237,7 +237,7 @@ def _joint_space(trajectory: Any) -> bool:
 
 
 def _reference_path(trajectory: Any) -> Any:
-    """t → joint positions of the reference at the times t, (len(t), 1 | B, n) [rad]."""
+    """The map t → joint positions of the reference at the times t, (len(t), 1 | B, n) [rad]."""
     return lambda t: np.asarray(trajectory.sample(t).pos, dtype=float)
 
 
