@@ -51,13 +51,14 @@ class ReactiveController:
         damping: Joint damping D (n,) [N·m·s/rad] of the safe mode.
         model: Learned τ_int model (residual τ̂ − NN(x, ẋ)), or None (observer alone).
         enabled: False runs the inner controller throughout (still recording alarms).
+        arm_after: The detector is fed from this time on [s] (past the start-up transient).
     """
 
     def __init__(self, inner: Controller, tap: Tap, detector: Detector, damping: np.ndarray,
-                 model: Any = None, enabled: bool = True):
+                 model: Any = None, enabled: bool = True, arm_after: float = 0.0):
         self.inner, self.tap, self.detector, self.model = inner, tap, detector, model
         self.damping = np.asarray(damping, dtype=float)
-        self.enabled = bool(enabled)
+        self.enabled, self.arm_after = bool(enabled), float(arm_after)
         self.detection: Detection | None = None
 
     def reset(self, state0: State) -> None:
@@ -68,7 +69,7 @@ class ReactiveController:
 
     def compute(self, state: State, reference: TaskReference, terms: DynamicsTerms) -> np.ndarray:
         """The inner controller's torque until the first alarm, then ĝ − D q̇ [N·m]."""
-        if self.detection is None and self.tap.last is not None:
+        if self.detection is None and self.tap.last is not None and state.t >= self.arm_after:
             r = self.tap.last if self.model is None else self.tap.last - predict_internal(
                 self.model, terms)
             self.detection = self.detector.step(state.t, r[0])

@@ -27,6 +27,7 @@ EXPERIMENTS = {
     "fig7_virtual_fixture": "phantom_ctrl.experiments.fig7_virtual_fixture",
     "hri_setpoint": "phantom_ctrl.experiments.hri_setpoint",
     "sensing": "phantom_ctrl.experiments.sensing",
+    "collision_detection": "phantom_ctrl.experiments.collision_detection",
 }
 
 

@@ -1,0 +1,62 @@
+# Collision detection, isolation and reaction on the Panda: observer alone (NDOB) vs the separated
+#   tau_ext_hat = tau_NDOB - NN(x, xdot). Free exciting motion around home (10 % model error,
+#   Stribeck friction, no compensation): train, calibrate thresholds on a separate 2 min free run,
+#   count false alarms on 10 min of free motion, score 300 random contacts on links 4-7
+#   (half-sine/trapezoid, 20-200 ms) per peak force; reaction against a stiff wall.
+# Run: python -m phantom_ctrl.sim --config configs/collision_detection_panda.yaml --out out/collision_panda
+experiment: collision_detection
+base:
+  robot: {name: panda, ee_frame: panda_hand_tcp}
+  sim: {dt: 0.001, substeps: 1, log_every: 10, seed: 0}
+  estimate: {model_error: 0.1, mass_matrix: null}
+  friction:
+    enabled: true
+    Fc: [0.5, 0.5, 0.5, 0.5, 0.1, 0.1, 0.05]
+    Fs: [0.6, 0.6, 0.6, 0.6, 0.12, 0.12, 0.06]
+    Fv: [0.5, 0.5, 0.5, 0.5, 0.1, 0.1, 0.05]
+    vs: [0.02, 0.02, 0.02, 0.02, 0.02, 0.02, 0.02]
+    smooth_velocity: 0.05
+  controller:
+    type: impedance
+    stiffness: 300.0
+    damping: 50.0
+    null_space:
+      stiffness: [53.0, 155.0, 98.0, 96.0, 4.3, 5.4, 0.67]
+      damping: [10.6, 31.0, 19.7, 19.1, 0.87, 1.09, 0.134]
+  observers:
+  - name: ndob
+    params:
+      Y:
+      - [42.42, -1.8, 38.74, 0.13, 4.32, 0.13, -0.54]
+      - [-1.8, 124.31, -1.55, -55.73, -1.02, -3.34, 0.03]
+      - [38.74, -1.55, 78.77, -1.14, 3.88, 0.05, -0.4]
+      - [0.13, -55.73, -1.14, 76.49, 1.88, 10.33, -0.1]
+      - [4.32, -1.02, 3.88, 1.88, 3.47, 0.07, 0.02]
+      - [0.13, -3.34, 0.05, 10.33, 0.07, 4.34, -0.13]
+      - [-0.54, 0.03, -0.4, -0.1, 0.02, -0.13, 0.54]
+  trajectory: {type: exciting, half_range: 0.3, n_harmonics: 5, base_frequency: 0.1, v_max: 0.5, a_max: 2.0,
+    margin: 0.05}
+  compensation: {source: none}
+params:
+  model_error: 0.1
+  n_train: 16
+  train_duration: 20.0
+  calib_duration: 120.0
+  free_duration: 600.0
+  n_collisions: 300
+  peak_forces: [1.0, 2.0, 4.0, 8.0, 16.0]
+  skip_s: 1.5
+  seed: 0
+  sites:
+  - frame: panda_link4
+    offset: [0.05, 0.05, 0.05]
+  - frame: panda_link5
+    offset: [0.05, 0.05, 0.05]
+  - frame: panda_link6
+    offset: [0.05, 0.05, 0.05]
+  - frame: panda_link7
+    offset: [0.05, 0.05, 0.05]
+  model: {type: bayesian, hidden: 12, max_epochs: 200, random_state: 0}
+  wall_point: [0.0, 0.01, 0.0]
+  wall_normal: [0.0, -1.0, 0.0]
+  wall_stiffness: 20000.0

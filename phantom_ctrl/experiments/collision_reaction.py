@@ -1,0 +1,112 @@
+"""The collision experiment's reaction run, figures and table."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from phantom_ctrl.detection import ReactiveController, Tap, ThresholdDetector
+
+__all__ = ["reaction_peaks", "plot_roc", "plot_delay", "table"]
+
+
+def _wall_sim(params: Any, base: Any, model: Any, threshold: np.ndarray, react: bool) -> Any:
+    from phantom_ctrl.experiments.collision_detection import _with
+    from phantom_ctrl.sim.build import build
+
+    probe = build(base)
+    x0 = probe.simulation.plant.fk(probe.q0)[0]
+    ctrl = base.controller.model_dump(mode="json")
+    if params.reaction_stiffness is not None:
+        ctrl["stiffness"] = params.reaction_stiffness
+    wall = {"type": "virtual_fixture", "point": (x0 + np.asarray(params.wall_point)).tolist(),
+            "normal": params.wall_normal, "stiffness": params.wall_stiffness}
+    cfg = _with(base, sim=dict(base.sim.model_dump(), duration=params.reaction_duration,
+                               engine="numpy", log_every=1),
+                estimate=dict(base.estimate.model_dump(), model_error=params.model_error),
+                controller=ctrl, trajectory={"type": "figure_eight"},
+                compensation={"source": "none"}, disturbances=[wall])
+    built = build(cfg)
+    sim = built.simulation
+    name = params.observer
+    tap = Tap(sim.observers[name])
+    det = ThresholdDetector(threshold, cfg.sim.dt, params.hold, params.rearm)
+    damping = np.full(sim.plant.nv, params.reaction_damping)
+    wrapped = ReactiveController(sim.controller, tap, det, damping, model, enabled=react,
+                                 arm_after=params.skip_s)
+    sim = dataclasses.replace(sim, controller=wrapped, observers={name: tap})
+    return sim, built, wrapped
+
+
+def reaction_peaks(params: Any, base: Any, model: Any, threshold: np.ndarray) -> dict:
+    """Peak contact force [N] against the wall with and without the reaction."""
+    if params.wall_point is None:
+        return {}
+    out: dict[str, Any] = {}
+    for react in (False, True):
+        sim, built, wrapped = _wall_sim(params, base, model, threshold, react)
+        log = sim.run(built.q0, built.v0, rng=np.random.default_rng(base.sim.seed))
+        key = "with_reaction" if react else "without_reaction"
+        out[f"peak_contact_force_{key}_N"] = float(
+            np.linalg.norm(log["F_contact"][:, 0], axis=1).max())
+        if react:
+            out["detection_time_s"] = None if wrapped.detection is None else wrapped.detection.t
+    a, b = out["peak_contact_force_without_reaction_N"], out["peak_contact_force_with_reaction_N"]
+    out["peak_force_reduction_pct"] = 100.0 * (1.0 - b / a) if a > 0 else None
+    return out
+
+
+def plot_roc(result: Any) -> Any:
+    """Detection rate vs false alarms [1/min] over the threshold multipliers, per detector."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    for name, pts in result.roc.items():
+        fa, rate = np.array([p[1] for p in pts]), np.array([p[2] for p in pts])
+        ax.plot(fa, 100 * rate, "o-", label=name)
+    ax.set_xlabel("false alarms [1/min] (free motion)")
+    ax.set_ylabel("contacts detected [%]")
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def plot_delay(result: Any) -> Any:
+    """Median detection delay [ms] vs peak force [N] at zero false alarms, per detector."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    for name, m in result.metrics.items():
+        levels = m.get("levels", {})
+        P = [float(k.split()[0]) for k, v in levels.items() if v["median_delay_ms"] is not None]
+        d = [v["median_delay_ms"] for v in levels.values() if v["median_delay_ms"] is not None]
+        ax.plot(P, d, "o-", label=name)
+    ax.set_xscale("log")
+    ax.set_xlabel("peak contact force [N]")
+    ax.set_ylabel("median detection delay [ms]")
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def table(result: Any) -> str:
+    """Markdown: per detector and force level, rate [%] and median / p95 delay [ms]."""
+    rows = ["| detector | peak force | detected [%] | median delay [ms] | p95 delay [ms] |",
+            "|---|---|---|---|---|"]
+    for name, m in result.metrics.items():
+        for lv, v in m.get("levels", {}).items():
+            med = "-" if v["median_delay_ms"] is None else f"{v['median_delay_ms']:.0f}"
+            p95 = "-" if v["p95_delay_ms"] is None else f"{v['p95_delay_ms']:.0f}"
+            rows.append(f"| {name} | {lv} | {100 * v['detection_rate']:.0f} | {med} | {p95} |")
+    lines = ["\n".join(rows), ""]
+    for name, m in result.metrics.items():
+        s = m.get("smallest_force_95pct_N")
+        iso = m.get("isolation_accuracy")
+        lines.append(f"- {name}: smallest force detected >= 95 % at 0 false alarms/min: "
+                     f"{'none' if s is None else f'{s:g} N'}; isolation accuracy: "
+                     f"{'-' if iso is None else f'{100 * iso:.0f} %'}")
+    for k, v in result.reaction.items():
+        lines.append(f"- reaction {k}: {v if v is None else round(v, 3)}")
+    return "\n".join(lines)
