@@ -29,6 +29,8 @@ from numpy.typing import NDArray
 __all__ = [
     "TanhNetwork",
     "network_step",
+    "network_std_step",
+    "std_work_size",
     "NetLayout",
     "initnw",
     "hidden",
@@ -149,6 +151,95 @@ def network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_o
         out[o] = s * y_gain[o] + y_offset[o]
 
 
+def std_work_size(layout: NetLayout) -> int:
+    """Length of the scratch array ``work`` of :func:`network_std_step`."""
+    return layout.n_hidden * (layout.n_hidden + 1) + layout.n_in + 1 + layout.n_out_cols
+
+
+@njit(cache=True, _nrt=False)
+def network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
+                     Sigma, noise_var, xin, xs, h, work, out, std):  # pragma: no cover - compiled
+    """One sample's prediction into ``out`` and its predictive std into ``std`` [target units].
+
+    The evidence framework's Laplace approximation (MacKay 1992; docs/algorithms.md,
+    "Predictive std of the Bayesian network"): var_o = σ²_o + g_oᵀ Σ g_o, with Σ = A⁻¹ the
+    weight-posterior covariance (packed order of :class:`NetLayout`) and g_o = ∂y_o/∂w the
+    output's Jacobian row in target units: g_y[o] a_j z_c on the hidden weights
+    (a_j = W2[o, j] (1 − h_j²), z = [x~, 1]) and g_y[o] b on output o's own block
+    (b = [h, 1 (, x~)]), zero elsewhere. The hidden-hidden part is shared by the outputs
+    through K[j, k] = Σ_cc' z_c Σ[(j, c), (k, c')] z_c', so a sample costs about
+    (H (n_in + 1))² / 2 + n_out H (n_in + 1)(H + 1) multiply-adds instead of n_out n_params².
+    ``noise_var`` (n_out,) holds σ²_o; ``work`` (:func:`std_work_size`) is scratch. A
+    constant output (g_y = 0) has std 0.
+    """
+    network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, xin, xs,
+                 h, out)
+    n_h, n_in, n_out = W1.shape[0], W1.shape[1], W2.shape[0]
+    nz, n_cols = n_in + 1, n_h + 1 + (n_in if direct else 0)
+    nh = n_h * nz
+    K = work[: n_h * n_h]
+    d = work[n_h * n_h : n_h * (n_h + 1)]
+    z = work[n_h * (n_h + 1) : n_h * (n_h + 1) + nz]
+    b = work[n_h * (n_h + 1) + nz : n_h * (n_h + 1) + nz + n_cols]
+    for c in range(n_in):
+        z[c] = xs[c]
+    z[n_in] = 1.0
+    for j in range(n_h):
+        d[j] = 1.0 - h[j] * h[j]
+        b[j] = h[j]
+    b[n_h] = 1.0
+    if direct:
+        for c in range(n_in):
+            b[n_h + 1 + c] = xs[c]
+    for j in range(n_h):  # K (symmetric)
+        for k in range(j, n_h):
+            s = 0.0
+            for c in range(nz):
+                r = 0.0
+                for c2 in range(nz):
+                    r += Sigma[j * nz + c, k * nz + c2] * z[c2]
+                s += z[c] * r
+            K[j * n_h + k] = s
+            K[k * n_h + j] = s
+    for o in range(n_out):
+        if y_gain[o] == 0.0:
+            std[o] = 0.0
+            continue
+        start = nh + o * n_cols
+        var = 0.0
+        for j in range(n_h):
+            r = 0.0  # (K a)_j
+            for k in range(n_h):
+                r += K[j * n_h + k] * W2[o, k] * d[k]
+            uj = 0.0  # u_j = Σ_c z_c Σ[(j, c), start + m] b_m
+            for c in range(nz):
+                row = j * nz + c
+                q = 0.0
+                for m in range(n_cols):
+                    q += Sigma[row, start + m] * b[m]
+                uj += z[c] * q
+            var += W2[o, j] * d[j] * (r + 2.0 * uj)
+        for m in range(n_cols):  # b^T Σ_oo b
+            r = 0.0
+            for m2 in range(n_cols):
+                r += Sigma[start + m, start + m2] * b[m2]
+            var += b[m] * r
+        std[o] = math.sqrt(noise_var[o] + y_gain[o] * y_gain[o] * max(var, 0.0))
+
+
+@njit(cache=True)
+def _predict_std_batch(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
+                       Sigma, noise_var, X):  # pragma: no cover - compiled
+    out, std = np.empty((X.shape[0], W2.shape[0])), np.empty((X.shape[0], W2.shape[0]))
+    xs, h = np.empty(W1.shape[1]), np.empty(W1.shape[0])
+    n_h, n_in = W1.shape[0], W1.shape[1]
+    work = np.empty(n_h * (n_h + 1) + n_in + 1 + n_h + 1 + (n_in if direct else 0))
+    for k in range(X.shape[0]):
+        network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
+                         Sigma, noise_var, X[k], xs, h, work, out[k], std[k])
+    return out, std
+
+
 @njit(cache=True)
 def _predict_batch(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
                    X):  # pragma: no cover - compiled
@@ -206,6 +297,20 @@ class TanhNetwork:
     def predict(self, X: FloatArray) -> FloatArray:
         """Outputs (N, n_out) in target units for inputs X (N, n_in), compiled."""
         return _predict_batch(*self.step_arguments(), np.ascontiguousarray(X, dtype=float))
+
+    def predict_std(
+        self, X: FloatArray, Sigma: FloatArray, noise_var: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """Outputs and predictive stds (N, n_out) [target units] (:func:`network_std_step`).
+
+        Args:
+            X: Inputs (N, n_in).
+            Sigma: Weight-posterior covariance A⁻¹ (n_params, n_params), packed order.
+            noise_var: Noise variance per output (n_out,) [target units²].
+        """
+        c = np.ascontiguousarray
+        return _predict_std_batch(*self.step_arguments(), c(Sigma, dtype=float),
+                                  c(noise_var, dtype=float), c(X, dtype=float))
 
 
 def forward(layout: NetLayout, w: FloatArray, xs: FloatArray) -> FloatArray:
