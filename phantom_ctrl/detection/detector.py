@@ -103,21 +103,42 @@ class ThresholdDetector:
         if r.ndim != 2 or r.shape[0] != t.shape[0]:
             raise ShapeError(f"residual must be (T, n) with T = {t.shape[0]}, got {r.shape}")
         over = self._excess(r, scale)
-        anyo = over.any(axis=1)
-        runs_over = _run_lengths(anyo)
-        runs_below = _run_lengths(~anyo)
         out: list[Detection] = []
-        armed = True
+        for k, alarm in self._events(over):
+            if alarm:
+                out.append(Detection(float(t[k]), tuple(int(i) + 1 for i in np.nonzero(over[k])[0])))
+        return out
+
+    def armed(self, r: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
+        """Whether the detector is armed when each sample (T,) of a log arrives, from reset.
+
+        A disarmed detector (an alarm less than ``rearm`` s of all-below ago) raises no alarm,
+        so a contact that starts then is not detected on its own (it is *masked*).
+        """
+        over = self._excess(np.asarray(r, dtype=float), scale)
+        state = np.zeros(over.shape[0] + 1, dtype=np.int8)  # 0: no change, 1: arm, 2: disarm
+        for k, alarm in self._events(over):
+            state[k + 1] = 2 if alarm else 1
+        state[0] = 1
+        idx = np.maximum.accumulate(np.where(state > 0, np.arange(state.size), 0))
+        return (state[idx] == 1)[:-1]
+
+    def _events(self, over: np.ndarray) -> list[tuple[int, bool]]:
+        """The samples where an alarm is raised (True) or the detector re-arms (False)."""
+        anyo = over.any(axis=1)
+        runs_over, runs_below = _run_lengths(anyo), _run_lengths(~anyo)
         candidates = np.nonzero(anyo & (runs_over >= self._n_hold) | ~anyo & (
             runs_below == self._n_rearm))[0]
+        events, armed = [], True
         for k in candidates:
             if not anyo[k]:
+                if not armed:
+                    events.append((int(k), False))
                 armed = True
             elif armed:
                 armed = False
-                joints = tuple(int(i) + 1 for i in np.nonzero(over[k])[0])
-                out.append(Detection(float(t[k]), joints))
-        return out
+                events.append((int(k), True))
+        return events
 
 
 def _run_lengths(mask: np.ndarray) -> np.ndarray:

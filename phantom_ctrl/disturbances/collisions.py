@@ -3,6 +3,12 @@
 A contact acts at a *site*, a point fixed to a link (a frame's origin plus an offset in that
 frame's axes), with a force F(t) = P·s((t − t0)/T)·u along a unit direction u (task-frame axes),
 of peak P [N] and duration T [s]. It acts on the joints as τ = J_site(q)ᵀ F.
+
+``lowering`` says where J_site is evaluated: ``"exact"`` (default) at the true configuration,
+which only the NumPy engine can do; ``"reference"`` on the joint-space reference, which the
+compiled loop runs as a precomputed joint-torque profile. The reference form is an
+approximation (the true q differs by the tracking error); :func:`lowering_error` measures it
+on a log.
 """
 
 from __future__ import annotations
@@ -19,9 +25,10 @@ from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.terms import DynamicsTerms
 
 __all__ = ["ContactSite", "Contact", "Collisions", "CollisionsCfg", "SiteCfg", "pulse",
-           "site_jacobian", "site_link"]
+           "site_jacobian", "site_link", "lowering_error"]
 
 Shape = Literal["half_sine", "trapezoid"]
+Lowering = Literal["exact", "reference"]
 
 
 @dataclass(frozen=True)
@@ -97,12 +104,16 @@ class Collisions:
         sites: Where contacts can happen.
         contacts: The contact schedule (see :meth:`random`).
         external: Label of the source (True: counts in τ_ext).
+        lowering: ``"exact"`` (J_site at the true q, NumPy engine) or ``"reference"`` (J_site
+            on the reference q, compiled loop; an approximation).
     """
 
     def __init__(self, robot, sites: list[ContactSite], contacts: list[Contact],
-                 external: bool = True):
+                 external: bool = True, lowering: Lowering = "exact"):
+        if lowering not in ("exact", "reference"):
+            raise ConfigError(f"lowering must be 'exact' or 'reference', got {lowering!r}")
         self.robot, self.sites, self.contacts = robot, tuple(sites), tuple(contacts)
-        self.external = bool(external)
+        self.external, self.lowering = bool(external), lowering
         self.links = tuple(site_link(robot, s) for s in self.sites)
 
     @staticmethod
@@ -169,6 +180,33 @@ class Collisions:
         return out
 
 
+def lowering_error(collisions: Collisions, t: np.ndarray, q: np.ndarray,
+                   tau: np.ndarray) -> np.ndarray:
+    """Per contact, max_k ‖τ_k − τ_exact,k‖∞ / max_k ‖τ_exact,k‖∞ [-] over its samples.
+
+    Args:
+        collisions: The contacts.
+        t: Logged times (T,) [s].
+        q: Logged true joint positions (T, n) [rad].
+        tau: The contact torque that acted (T, n) [N·m] (the log's ``tau_ext`` when the
+            collisions are its only external source).
+
+    Returns:
+        Shape (n_contacts,); NaN for a contact with no logged sample or zero exact torque.
+    """
+    out = np.full(len(collisions.contacts), np.nan)
+    for i, c in enumerate(collisions.contacts):
+        idx = np.nonzero((t >= c.t0) & (t <= c.t0 + c.duration))[0]
+        if idx.size == 0:
+            continue
+        one = Collisions(collisions.robot, list(collisions.sites), [c])
+        exact = one.torque_profile(t[idx], lambda tt: q[np.searchsorted(t, tt)][:, None])
+        peak = np.abs(exact[:, 0]).max()
+        if peak > 0:
+            out[i] = np.abs(tau[idx] - exact[:, 0]).max() / peak
+    return out
+
+
 class SiteCfg(Strict):
     """A contact site: a frame and an offset [m] in its axes."""
 
@@ -189,6 +227,7 @@ class CollisionsCfg(Strict):
     shape: Literal["half_sine", "trapezoid", "mixed"] = "mixed"
     seed: int = Field(0, ge=0)
     external: bool = True
+    lowering: Lowering = "exact"
 
     @model_validator(mode="after")
     def _ranges(self) -> CollisionsCfg:
@@ -213,4 +252,4 @@ def _from_config(dc: CollisionsCfg, robot, where: str):
         sites.append(ContactSite(s.frame, tuple(s.offset)))  # type: ignore[arg-type]
     contacts = Collisions.schedule(len(sites), dc.count, dc.start, dc.gap, dc.duration,
                                    dc.peak_force, dc.shape, np.random.default_rng(dc.seed))
-    return Collisions(robot, sites, contacts, external=dc.external), 0.0
+    return Collisions(robot, sites, contacts, external=dc.external, lowering=dc.lowering), 0.0

@@ -9,8 +9,13 @@
 4. Reaction: the figure-eight against a stiff wall with and without the switch to
    gravity compensation + damping on detection (NumPy engine); peak contact force [N].
 
-Link contacts are lowered for the compiled loop on the reference configuration (see
-:func:`~phantom_ctrl.sim.lowering.lower_disturbances`).
+A third detector, ``std_scaled``, thresholds |τ̂_ext,i| at c_i·σ_i(t) with σ the network's
+predictive std [N·m] (the log's ``tau_nn_std``), c calibrated as max |τ̂_ext,i| / σ_i.
+
+The collision runs use ``lowering: reference`` (the compiled loop; J_site on the reference
+configuration, see :mod:`phantom_ctrl.disturbances.collisions`); ``metrics.json`` reports the
+measured error of that approximation against J_site at the logged true configuration
+(``contact_lowering_error``, median / max per contact [%] of the peak contact torque).
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from phantom_ctrl.detection import ThresholdDetector, detect
 from phantom_ctrl.detection.scoring import false_alarms_per_min, score_contacts, smallest_reliable
-from phantom_ctrl.disturbances.collisions import SiteCfg
+from phantom_ctrl.disturbances.collisions import SiteCfg, lowering_error
 from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
 from phantom_ctrl.sim.config import SimConfig, parse_config
@@ -71,6 +76,7 @@ class Result:
     metrics: dict[str, Any]
     roc: dict[str, list[tuple[float, float, float]]]
     reaction: dict[str, float] = field(default_factory=dict)
+    lowering: dict[str, Any] = field(default_factory=dict)
 
 
 def _with(base: SimConfig, **sections: Any) -> SimConfig:
@@ -99,17 +105,23 @@ def _train(params: Params, base: SimConfig) -> Any:
     return model
 
 
-def _residuals(log: Any, observer: str, skip_s: float) -> tuple[np.ndarray, dict]:
+def _residuals(log: Any, observer: str, skip_s: float) -> tuple[np.ndarray, dict, dict]:
+    """Per detector: the residual (T, n) [N·m] and the threshold scale (T, n) or None."""
     keep = log.t >= skip_s
-    return log.t[keep], {"observer": log[f"tau_hat_{observer}"][keep, 0],
-                         "separated": log["tau_ext_hat"][keep, 0]}
+    r = {"observer": log[f"tau_hat_{observer}"][keep, 0],
+         "separated": log["tau_ext_hat"][keep, 0]}
+    scale: dict[str, np.ndarray | None] = {"observer": None, "separated": None}
+    if "tau_nn_std" in log.signals:  # the network's predictive std [N·m]
+        r["std_scaled"], scale["std_scaled"] = r["separated"], log["tau_nn_std"][keep, 0]
+    return log.t[keep], r, scale
 
 
 def _collisions(params: Params) -> dict:
     return {"type": "collisions", "sites": [s.model_dump() for s in params.sites],
             "count": params.n_collisions, "start": params.skip_s + 0.5,
             "gap": list(params.gap), "duration": list(params.contact_duration),
-            "peak_force": params.peak_forces, "seed": params.seed + 3000}
+            "peak_force": params.peak_forces, "seed": params.seed + 3000,
+            "lowering": "reference"}
 
 
 def _levels(params: Params, contacts: Any, s: Any, links: tuple) -> dict:
@@ -118,11 +130,14 @@ def _levels(params: Params, contacts: Any, s: Any, links: tuple) -> dict:
     out = {}
     for P in sorted(set(params.peak_forces)):
         sel = peaks == P
+        if not sel.any():
+            continue
         d = s.delay_s[sel & s.detected] * 1e3
         out[f"{P:g} N"] = {
             "n": int(sel.sum()), "detection_rate": float(s.detected[sel].mean()),
             "median_delay_ms": float(np.median(d)) if d.size else None,
-            "p95_delay_ms": float(np.percentile(d, 95)) if d.size else None}
+            "p95_delay_ms": float(np.percentile(d, 95)) if d.size else None,
+            "missed_masked": int(s.masked[sel].sum()), "missed_weak": int(s.weak[sel].sum())}
     det = s.detected
     iso = float((s.isolated[det] == true_link[det]).mean()) if det.any() else None
     return {"levels": out, "isolation_accuracy": iso,
@@ -130,26 +145,33 @@ def _levels(params: Params, contacts: Any, s: Any, links: tuple) -> dict:
                                   for k in np.unique(true_link[det])}}
 
 
-def _score(params: Params, name: str, base_c: np.ndarray, free: tuple, hits: tuple,
-           dt: float, coll: Any) -> tuple[dict, list]:
+def _score(params: Params, c0: np.ndarray, free: tuple, hits: tuple, dt: float, coll: Any,
+           tau_true: np.ndarray) -> tuple[dict, list]:
+    """Sweep the multipliers of the base thresholds c0; score at the first with 0 alarms.
+
+    ``free`` and ``hits`` are (t, r, scale) of the free-motion and the collision run.
+    """
     roc, chosen = [], None
     for m in params.multipliers:
-        det = ThresholdDetector(m * base_c, dt, params.hold, params.rearm)
+        det = ThresholdDetector(m * c0, dt, params.hold, params.rearm)
         fa = false_alarms_per_min(detect(det, *free), free[0][-1] - free[0][0])
         alarms = detect(det, *hits)
-        s = score_contacts(coll.contacts, alarms, hits[0], hits[1], m * base_c)
+        c_t = m * c0 if hits[2] is None else m * c0 * hits[2]
+        s = score_contacts(coll.contacts, alarms, hits[0], hits[1], c_t,
+                           armed=det.armed(hits[1], hits[2]), tau_true=tau_true)
         roc.append((m, fa, float(s.detected.mean())))
         if fa == 0 and chosen is None:
-            chosen = (m, s, alarms)
+            chosen = (m, s)
     if chosen is None:
         return {"false_alarms_per_min_at_largest": roc[-1][1], "zero_false_alarm": False}, roc
-    m, s, _ = chosen
+    m, s = chosen
     lv = _levels(params, coll.contacts, s, coll.links)
+    levels = np.array([float(k.split()[0]) for k in lv["levels"]])
     rates = np.array([v["detection_rate"] for v in lv["levels"].values()])
-    return {"threshold_multiplier": m, "threshold_Nm": (m * base_c).tolist(),
+    return {"threshold_multiplier": m, "threshold_Nm": (m * c0).tolist(),
+            "threshold_scaled_by_std": hits[2] is not None,
             "false_alarms_per_min": 0.0, "zero_false_alarm": True,
-            "smallest_force_95pct_N": smallest_reliable(np.array(sorted(set(
-                params.peak_forces))), rates), **lv}, roc
+            "smallest_force_95pct_N": smallest_reliable(levels, rates), **lv}, roc
 
 
 def run(params: Params, base: SimConfig, progress: bool = False) -> Result:
@@ -164,21 +186,24 @@ def run(params: Params, base: SimConfig, progress: bool = False) -> Result:
                     [_collisions(params)])
     coll = build(hit_cfg).simulation.disturbances[0]
     hits = simulate(hit_cfg, model)
-    tc, rc = _residuals(calib, params.observer, params.skip_s)
-    tf, rf = _residuals(free, params.observer, params.skip_s)
-    th, rh = _residuals(hits, params.observer, params.skip_s)
-    dt = base.sim.dt
+    tc, rc, sc = _residuals(calib, params.observer, params.skip_s)
+    tf, rf, sf = _residuals(free, params.observer, params.skip_s)
+    th, rh, sh = _residuals(hits, params.observer, params.skip_s)
+    tau_true = hits["tau_ext"][hits.t >= params.skip_s, 0]
+    err = lowering_error(coll, hits.t, hits["q"][:, 0], hits["tau_ext"][:, 0])
     metrics, roc = {}, {}
-    for name in rc:
-        base_c = np.abs(rc[name]).max(axis=0)
-        metrics[name], roc[name] = _score(params, name, base_c, (tf, rf[name]),
-                                          (th, rh[name]), dt, coll)
+    for name in rc:  # base thresholds: the largest contact-free |r| (or |r| / std)
+        c0 = np.abs(rc[name] if sc[name] is None else rc[name] / sc[name]).max(axis=0)
+        metrics[name], roc[name] = _score(params, c0, (tf, rf[name], sf[name]),
+                                          (th, rh[name], sh[name]), base.sim.dt, coll, tau_true)
     from phantom_ctrl.experiments.collision_reaction import reaction_peaks
 
     sep = metrics["separated"]
     reaction = reaction_peaks(params, base, model, np.array(sep["threshold_Nm"])) if sep.get(
         "zero_false_alarm") else {}
-    return Result(params, metrics, roc, reaction)
+    lowering = {"lowering": "reference", "median_pct": float(100 * np.nanmedian(err)),
+                "max_pct": float(100 * np.nanmax(err))}
+    return Result(params, metrics, roc, reaction, lowering)
 
 
 def write(result: Result, out: Path) -> str:
@@ -189,6 +214,7 @@ def write(result: Result, out: Path) -> str:
 
     text = table(result)
     write_metrics(out, text, {"detectors": result.metrics, "reaction": result.reaction,
+                              "contact_lowering_error": result.lowering,
                               "roc": {k: [{"multiplier": m, "false_alarms_per_min": f,
                                            "detection_rate": d} for m, f, d in v]
                                       for k, v in result.roc.items()}})

@@ -16,18 +16,20 @@ def _wall_sim(params: Any, base: Any, model: Any, threshold: np.ndarray, react: 
     from phantom_ctrl.experiments.collision_detection import _with
     from phantom_ctrl.sim.build import build
 
-    probe = build(base)
-    x0 = probe.simulation.plant.fk(probe.q0)[0]
     ctrl = base.controller.model_dump(mode="json")
     if params.reaction_stiffness is not None:
         ctrl["stiffness"] = params.reaction_stiffness
+    free = _with(base, sim=dict(base.sim.model_dump(), duration=params.reaction_duration,
+                                engine="numpy", log_every=1),
+                 estimate=dict(base.estimate.model_dump(), model_error=params.model_error),
+                 controller=ctrl, trajectory={"type": "figure_eight"},
+                 compensation={"source": "none"}, disturbances=[])
+    # the wall is placed relative to the figure-eight's own start (not the base config's)
+    probe = build(free)
+    x0 = probe.simulation.plant.fk(probe.q0)[0]
     wall = {"type": "virtual_fixture", "point": (x0 + np.asarray(params.wall_point)).tolist(),
             "normal": params.wall_normal, "stiffness": params.wall_stiffness}
-    cfg = _with(base, sim=dict(base.sim.model_dump(), duration=params.reaction_duration,
-                               engine="numpy", log_every=1),
-                estimate=dict(base.estimate.model_dump(), model_error=params.model_error),
-                controller=ctrl, trajectory={"type": "figure_eight"},
-                compensation={"source": "none"}, disturbances=[wall])
+    cfg = _with(free, disturbances=[wall])
     built = build(cfg)
     sim = built.simulation
     name = params.observer
@@ -93,13 +95,14 @@ def plot_delay(result: Any) -> Any:
 
 def table(result: Any) -> str:
     """Markdown: per detector and force level, rate [%] and median / p95 delay [ms]."""
-    rows = ["| detector | peak force | detected [%] | median delay [ms] | p95 delay [ms] |",
-            "|---|---|---|---|---|"]
+    rows = ["| detector | peak force | detected [%] | median delay [ms] | p95 delay [ms] | "
+            "missed: masked / weak |", "|---|---|---|---|---|---|"]
     for name, m in result.metrics.items():
         for lv, v in m.get("levels", {}).items():
             med = "-" if v["median_delay_ms"] is None else f"{v['median_delay_ms']:.0f}"
             p95 = "-" if v["p95_delay_ms"] is None else f"{v['p95_delay_ms']:.0f}"
-            rows.append(f"| {name} | {lv} | {100 * v['detection_rate']:.0f} | {med} | {p95} |")
+            rows.append(f"| {name} | {lv} | {100 * v['detection_rate']:.0f} | {med} | {p95} | "
+                        f"{v['missed_masked']} / {v['missed_weak']} |")
     lines = ["\n".join(rows), ""]
     for name, m in result.metrics.items():
         s = m.get("smallest_force_95pct_N")
@@ -109,4 +112,9 @@ def table(result: Any) -> str:
                      f"{'-' if iso is None else f'{100 * iso:.0f} %'}")
     for k, v in result.reaction.items():
         lines.append(f"- reaction {k}: {v if v is None else round(v, 3)}")
+    low = result.lowering
+    if low:
+        lines.append(f"- contact torques lowered on the {low['lowering']} configuration: error vs "
+                     f"J_site(q_true) median {low['median_pct']:.1f} %, max {low['max_pct']:.1f} % "
+                     "of each contact's peak torque")
     return "\n".join(lines)

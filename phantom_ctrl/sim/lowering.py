@@ -240,6 +240,9 @@ def _disturbance_reason(sim: Any) -> str | None:
             return f"disturbance {type(d).__name__} is not compiled"
         if type(d) is JointTorque and d.constant is None:
             return "a joint torque given as a function is evaluated in Python"
+        if type(d) is Collisions and d.lowering == "exact":
+            return ("collisions with lowering: exact take J_site at the true configuration "
+                    "(lowering: reference runs them compiled, on the reference configuration)")
         if type(d) is Collisions and not _joint_space(sim.trajectory):
             return ("collisions are lowered on the joint-space reference; a task-space "
                     "trajectory runs them on the NumPy engine")
@@ -348,9 +351,10 @@ def lower_disturbances(
 ) -> Any:
     """Time-only sources sampled at the substep times t_k + s·h; fixtures as parameters.
 
-    Link contacts (:class:`~phantom_ctrl.disturbances.collisions.Collisions`) become joint-torque
-    profiles computed on the ``trajectory``'s joint-space reference configuration (an
-    approximation: the true configuration differs by the tracking error).
+    Link contacts (:class:`~phantom_ctrl.disturbances.collisions.Collisions`, only with
+    ``lowering: reference``) become joint-torque profiles computed on the ``trajectory``'s
+    joint-space reference configuration (an approximation: the true configuration differs by
+    the tracking error; ``lowering: exact``, the default, runs on the NumPy engine).
     """
     S, dt = settings.substeps, settings.dt
     ts = (np.arange(K)[:, None] * dt + np.arange(S)[None] * (dt / S)).reshape(-1)
