@@ -103,11 +103,8 @@ class ThresholdDetector:
         if r.ndim != 2 or r.shape[0] != t.shape[0]:
             raise ShapeError(f"residual must be (T, n) with T = {t.shape[0]}, got {r.shape}")
         over = self._excess(r, scale)
-        out: list[Detection] = []
-        for k, alarm in self._events(over):
-            if alarm:
-                out.append(Detection(float(t[k]), tuple(int(i) + 1 for i in np.nonzero(over[k])[0])))
-        return out
+        return [Detection(float(t[k]), tuple(int(i) + 1 for i in np.nonzero(over[k])[0]))
+                for k, alarm in self._events(over) if alarm]
 
     def armed(self, r: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
         """Whether the detector is armed when each sample (T,) of a log arrives, from reset.
