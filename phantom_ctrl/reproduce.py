@@ -42,6 +42,9 @@ CLAIMS = {
     "sensing": "(not in the paper, whose future work is physical experiments) The separation "
                "from quantised encoders, differenced and filtered velocity, a one-period "
                "actuation delay and torque noise, as on the PHANToM.",
+    "collisions": "(not in the paper) Collision detection on the separated τ̂_ext = τ̂ − NN "
+                  "vs the observer alone: at zero false alarms on free motion, the lightest "
+                  "contact detected ≥ 95 % of the time, delays, isolation and a reaction.",
 }
 
 
@@ -187,6 +190,19 @@ def _sensing(tmp: Path, quick: bool, progress: bool) -> str:
                     ["sensing/sensing.png"], _cmd("sensing"))
 
 
+def _collisions(tmp: Path, quick: bool) -> str:
+    from phantom_ctrl.experiments import collision_detection as cd
+
+    _, base, params = load_experiment("collision_detection")
+    if quick:
+        params = params.model_copy(update=cd.QUICK)
+    r = cd.run(params, base)
+    text = cd.write(r, _sub(tmp, "collisions"))
+    return _section("Collision detection (PHANToM)", CLAIMS["collisions"], text,
+                    ["collisions/roc.png", "collisions/delay_vs_force.png"],
+                    _cmd("collision_detection"))
+
+
 def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
     """Run every figure experiment into ``out`` and write ``out/REPORT.md``."""
     from phantom_ctrl.sim.output import atomic_output
@@ -201,6 +217,7 @@ def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
         sections.append(_fig7(tmp, quick, shared))
         sections.append(_hri(tmp, quick, progress, shared))
         sections.append(_sensing(tmp, quick, progress))
+        sections.append(_collisions(tmp, quick))
         head = (f"# phantom_ctrl: reproduction report\n\nMode: {'quick' if quick else 'full'}; "
                 f"wall time {time.perf_counter() - t0:.0f} s.\n\n")
         (tmp / "REPORT.md").write_text(head + "\n".join(sections))

@@ -12,7 +12,8 @@ def test_quick_reproduction_writes_every_figure_and_table(tmp_path):
     assert main(["--quick", "--quiet", "--out", str(out)]) == 0
     report = (out / "REPORT.md").read_text()
     for heading in ("Fig. 3", "Framework", "Fig. 4", "Learning curve", "Figs. 5 and 6",
-                    "Fig. 7", "set-point", "Realistic sensing", "Generalisation"):
+                    "Fig. 7", "set-point", "Realistic sensing", "Generalisation",
+                    "Collision detection"):
         assert heading in report, heading
     for header in ("rise time 10–90 % [ms]", "NRMSE NN [%]", "NRMSE j1 [%]",
                    "mean NRMSE", "model error", "peak contact force [N]",

@@ -35,7 +35,11 @@ from phantom_ctrl.learning.factory import ModelCfg, make_regressor
 from phantom_ctrl.sim.config import SimConfig, parse_config
 from phantom_ctrl.sim.run import simulate
 
-__all__ = ["Params", "Result", "run", "write"]
+__all__ = ["Params", "Result", "run", "write", "QUICK"]
+
+#: Small sizes for ``reproduce --quick``, the notebook and the tests (about 10 s).
+QUICK = {"n_train": 6, "train_duration": 8.0, "calib_duration": 20.0, "free_duration": 20.0,
+         "n_collisions": 30, "reaction_duration": 1.5}
 
 
 class Params(BaseModel):

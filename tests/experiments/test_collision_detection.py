@@ -14,15 +14,17 @@ def _small():
 
     raw = yaml.safe_load((Path(cd.__file__).parents[1] / "configs" /
                           "collision_detection.yaml").read_text())
-    raw["params"].update(n_train=6, train_duration=8.0, calib_duration=20.0,
-                         free_duration=20.0, n_collisions=30, wall_point=None)
+    raw["params"].update(cd.QUICK, wall_point=None)
     return parse_experiment(raw)
 
 
 def test_small_run_properties(tmp_path):
     _, base, params = _small()
     res = cd.run(params, base)
-    for name in ("observer", "separated"):
+    assert set(res.metrics) == {"observer", "separated", "std_scaled"}
+    assert res.metrics["std_scaled"].get("threshold_scaled_by_std", True)
+    assert 0 <= res.lowering["median_pct"] <= res.lowering["max_pct"]
+    for name in res.metrics:
         m = res.metrics[name]
         for v in m.get("levels", {}).values():
             if v["median_delay_ms"] is not None:
