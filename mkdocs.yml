@@ -24,6 +24,7 @@ nav:
       - Figs. 5 and 6 — model error: experiments/fig5-fig6-model-error.md
       - Fig. 7 — virtual fixture: experiments/fig7-virtual-fixture.md
       - Set point with a human push: experiments/hri-setpoint.md
+      - Collision detection: experiments/collision-detection.md
   - API reference:
       - api/index.md
       - Subpackages: api/subpackages.md
