@@ -28,6 +28,7 @@ EXPERIMENTS = {
     "hri_setpoint": "phantom_ctrl.experiments.hri_setpoint",
     "sensing": "phantom_ctrl.experiments.sensing",
     "generalisation": "phantom_ctrl.experiments.generalisation",
+    "collision_detection": "phantom_ctrl.experiments.collision_detection",
 }
 
 

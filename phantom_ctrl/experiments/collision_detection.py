@@ -1,0 +1,227 @@
+"""Collision detection, isolation and reaction: observer alone vs separated τ̂_ext.
+
+1. Train NN(x, ẋ) ≈ τ_int on free exciting motion (no compensation, internal sources only).
+2. Calibrate per-joint thresholds on a separate free run: c_i = max |r_i| (after ``skip_s``).
+3. Free-motion test run (false alarms) and a run with ``n_collisions`` random link contacts
+   (:mod:`phantom_ctrl.disturbances.collisions`), logged at 1 kHz; each detector (residual
+   τ̂_<observer> or τ̂_ext = τ̂ − NN) is swept over threshold multipliers (ROC); at the smallest
+   multiplier with zero false alarms it is scored per force level (rate, delay [ms]).
+4. Reaction: the figure-eight against a stiff wall with and without the switch to
+   gravity compensation + damping on detection (NumPy engine); peak contact force [N].
+
+A third detector, ``std_scaled``, thresholds |τ̂_ext,i| at c_i·σ_i(t) with σ the network's
+predictive std [N·m] (the log's ``tau_nn_std``), c calibrated as max |τ̂_ext,i| / σ_i.
+
+The collision runs use ``lowering: reference`` (the compiled loop; J_site on the reference
+configuration, see :mod:`phantom_ctrl.disturbances.collisions`); ``metrics.json`` reports the
+measured error of that approximation against J_site at the logged true configuration
+(``contact_lowering_error``, median / max per contact [%] of the peak contact torque).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from phantom_ctrl.detection import ThresholdDetector, detect
+from phantom_ctrl.detection.scoring import false_alarms_per_min, score_contacts, smallest_reliable
+from phantom_ctrl.disturbances.collisions import SiteCfg, lowering_error
+from phantom_ctrl.learning.dataset import Dataset
+from phantom_ctrl.learning.factory import ModelCfg, make_regressor
+from phantom_ctrl.sim.config import SimConfig, parse_config
+from phantom_ctrl.sim.run import simulate
+
+__all__ = ["Params", "Result", "run", "write", "QUICK"]
+
+#: Small sizes for ``reproduce --quick``, the notebook and the tests (about 10 s).
+QUICK = {"n_train": 6, "train_duration": 8.0, "calib_duration": 20.0, "free_duration": 20.0,
+         "n_collisions": 30, "reaction_duration": 1.5}
+
+
+class Params(BaseModel):
+    """Collision-detection parameters (durations [s], forces [N], stiffness [N/m])."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_error: float = Field(0.1, ge=0, le=1)
+    n_train: int = Field(16, ge=1)
+    train_duration: float = Field(20.0, gt=0)
+    calib_duration: float = Field(120.0, gt=0)
+    free_duration: float = Field(600.0, gt=0)
+    n_collisions: int = Field(300, ge=1)
+    peak_forces: list[float] = Field(default_factory=lambda: [0.5, 1.0, 2.0, 4.0], min_length=1)
+    contact_duration: tuple[float, float] = (0.02, 0.2)
+    gap: tuple[float, float] = (0.8, 1.2)
+    sites: list[SiteCfg] = Field(min_length=1)
+    hold: float = Field(0.002, ge=0)
+    rearm: float = Field(0.2, ge=0)
+    multipliers: list[float] = Field(default_factory=lambda: [
+        0.6, 0.8, 0.9, 1.0, 1.1, 1.25, 1.5, 2.0, 3.0], min_length=1)
+    skip_s: float = Field(1.5, ge=0)
+    seed: int = Field(0, ge=0)
+    observer: str = "ndob"
+    model: ModelCfg = Field(default_factory=ModelCfg)
+    wall_point: list[float] | None = None
+    wall_normal: list[float] = Field(default_factory=lambda: [0.0, -1.0, 0.0])
+    wall_stiffness: float = Field(20000.0, gt=0)
+    reaction_stiffness: float | None = None
+    reaction_duration: float = Field(3.0, gt=0)
+    reaction_damping: float = Field(0.05, ge=0)
+
+
+@dataclass(frozen=True)
+class Result:
+    """Per detector metrics, ROC points and the reaction peaks."""
+
+    params: Params
+    metrics: dict[str, Any]
+    roc: dict[str, list[tuple[float, float, float]]]
+    reaction: dict[str, float] = field(default_factory=dict)
+    lowering: dict[str, Any] = field(default_factory=dict)
+
+
+def _with(base: SimConfig, **sections: Any) -> SimConfig:
+    raw = base.model_dump(mode="json")
+    raw.update(sections)
+    return parse_config(raw)
+
+
+def _free(params: Params, base: SimConfig, n_runs: int, seed: int, duration: float,
+          disturbances: list | None = None, log_every: int = 1) -> SimConfig:
+    tr: Any = base.trajectory
+    traj = tr.model_dump(mode="json") if tr.type == "exciting" else {}
+    traj.update(type="exciting", n_runs=n_runs, seed=seed)
+    return _with(base, sim=dict(base.sim.model_dump(), duration=duration, log_every=log_every),
+                 estimate=dict(base.estimate.model_dump(), model_error=params.model_error),
+                 trajectory=traj, compensation={"source": "none"},
+                 disturbances=disturbances or [])
+
+
+def _train(params: Params, base: SimConfig) -> Any:
+    log = simulate(_free(params, base, params.n_train, params.seed, params.train_duration,
+                         log_every=10))
+    data = Dataset.from_log(log, params.observer, skip_s=params.skip_s)
+    model = make_regressor(params.model)
+    model.fit(data.X, data.y)
+    return model
+
+
+def _residuals(log: Any, observer: str, skip_s: float) -> tuple[np.ndarray, dict, dict]:
+    """Per detector: the residual (T, n) [N·m] and the threshold scale (T, n) or None."""
+    keep = log.t >= skip_s
+    r = {"observer": log[f"tau_hat_{observer}"][keep, 0],
+         "separated": log["tau_ext_hat"][keep, 0]}
+    scale: dict[str, np.ndarray | None] = {"observer": None, "separated": None}
+    if "tau_nn_std" in log.signals:  # the network's predictive std [N·m]
+        r["std_scaled"], scale["std_scaled"] = r["separated"], log["tau_nn_std"][keep, 0]
+    return log.t[keep], r, scale
+
+
+def _collisions(params: Params) -> dict:
+    return {"type": "collisions", "sites": [s.model_dump() for s in params.sites],
+            "count": params.n_collisions, "start": params.skip_s + 0.5,
+            "gap": list(params.gap), "duration": list(params.contact_duration),
+            "peak_force": params.peak_forces, "seed": params.seed + 3000,
+            "lowering": "reference"}
+
+
+def _levels(params: Params, contacts: Any, s: Any, links: tuple) -> dict:
+    peaks = np.array([c.peak_N for c in contacts])
+    true_link = np.array([links[c.site] for c in contacts])
+    out = {}
+    for P in sorted(set(params.peak_forces)):
+        sel = peaks == P
+        if not sel.any():
+            continue
+        d = s.delay_s[sel & s.detected] * 1e3
+        out[f"{P:g} N"] = {
+            "n": int(sel.sum()), "detection_rate": float(s.detected[sel].mean()),
+            "median_delay_ms": float(np.median(d)) if d.size else None,
+            "p95_delay_ms": float(np.percentile(d, 95)) if d.size else None,
+            "missed_masked": int(s.masked[sel].sum()), "missed_weak": int(s.weak[sel].sum())}
+    det = s.detected
+    iso = float((s.isolated[det] == true_link[det]).mean()) if det.any() else None
+    return {"levels": out, "isolation_accuracy": iso,
+            "isolation_by_link": {int(k): float((s.isolated[det & (true_link == k)] == k).mean())
+                                  for k in np.unique(true_link[det])}}
+
+
+def _score(params: Params, c0: np.ndarray, free: tuple, hits: tuple, dt: float, coll: Any,
+           tau_true: np.ndarray) -> tuple[dict, list]:
+    """Sweep the multipliers of the base thresholds c0; score at the first with 0 alarms.
+
+    ``free`` and ``hits`` are (t, r, scale) of the free-motion and the collision run.
+    """
+    roc, chosen = [], None
+    for m in params.multipliers:
+        det = ThresholdDetector(m * c0, dt, params.hold, params.rearm)
+        fa = false_alarms_per_min(detect(det, *free), free[0][-1] - free[0][0])
+        alarms = detect(det, *hits)
+        c_t = m * c0 if hits[2] is None else m * c0 * hits[2]
+        s = score_contacts(coll.contacts, alarms, hits[0], hits[1], c_t,
+                           armed=det.armed(hits[1], hits[2]), tau_true=tau_true)
+        roc.append((m, fa, float(s.detected.mean())))
+        if fa == 0 and chosen is None:
+            chosen = (m, s)
+    if chosen is None:
+        return {"false_alarms_per_min_at_largest": roc[-1][1], "zero_false_alarm": False}, roc
+    m, s = chosen
+    lv = _levels(params, coll.contacts, s, coll.links)
+    levels = np.array([float(k.split()[0]) for k in lv["levels"]])
+    rates = np.array([v["detection_rate"] for v in lv["levels"].values()])
+    return {"threshold_multiplier": m, "threshold_Nm": (m * c0).tolist(),
+            "threshold_scaled_by_std": hits[2] is not None,
+            "false_alarms_per_min": 0.0, "zero_false_alarm": True,
+            "smallest_force_95pct_N": smallest_reliable(levels, rates), **lv}, roc
+
+
+def run(params: Params, base: SimConfig, progress: bool = False) -> Result:
+    """Train, calibrate, score every detector, run the reaction."""
+    from phantom_ctrl.sim.build import build
+
+    model = _train(params, base)
+    calib = simulate(_free(params, base, 1, params.seed + 1000, params.calib_duration), model)
+    free = simulate(_free(params, base, 1, params.seed + 2000, params.free_duration), model)
+    hit_cfg = _free(params, base, 1, params.seed + 4000,
+                    params.skip_s + 1.0 + params.n_collisions * (params.gap[1] + 0.2),
+                    [_collisions(params)])
+    coll = build(hit_cfg).simulation.disturbances[0]
+    hits = simulate(hit_cfg, model)
+    tc, rc, sc = _residuals(calib, params.observer, params.skip_s)
+    tf, rf, sf = _residuals(free, params.observer, params.skip_s)
+    th, rh, sh = _residuals(hits, params.observer, params.skip_s)
+    tau_true = hits["tau_ext"][hits.t >= params.skip_s, 0]
+    err = lowering_error(coll, hits.t, hits["q"][:, 0], hits["tau_ext"][:, 0])
+    metrics, roc = {}, {}
+    for name in rc:  # base thresholds: the largest contact-free |r| (or |r| / std)
+        c0 = np.abs(rc[name] if sc[name] is None else rc[name] / sc[name]).max(axis=0)
+        metrics[name], roc[name] = _score(params, c0, (tf, rf[name], sf[name]),
+                                          (th, rh[name], sh[name]), base.sim.dt, coll, tau_true)
+    from phantom_ctrl.experiments.collision_reaction import reaction_peaks
+
+    sep = metrics["separated"]
+    reaction = reaction_peaks(params, base, model, np.array(sep["threshold_Nm"])) if sep.get(
+        "zero_false_alarm") else {}
+    lowering = {"lowering": "reference", "median_pct": float(100 * np.nanmedian(err)),
+                "max_pct": float(100 * np.nanmax(err))}
+    return Result(params, metrics, roc, reaction, lowering)
+
+
+def write(result: Result, out: Path) -> str:
+    """metrics.json / metrics.md, roc.png and delay_vs_force.png."""
+    from phantom_ctrl.experiments.collision_reaction import plot_delay, plot_roc, table
+    from phantom_ctrl.sim.output import write_metrics
+    from phantom_ctrl.viz.plots import save_figure
+
+    text = table(result)
+    write_metrics(out, text, {"detectors": result.metrics, "reaction": result.reaction,
+                              "contact_lowering_error": result.lowering,
+                              "roc": {k: [{"multiplier": m, "false_alarms_per_min": f,
+                                           "detection_rate": d} for m, f, d in v]
+                                      for k, v in result.roc.items()}})
+    save_figure(plot_roc(result), out / "roc.png")
+    save_figure(plot_delay(result), out / "delay_vs_force.png")
+    return text
