@@ -122,7 +122,7 @@ class ThresholdDetector:
 
     def _events(self, over: np.ndarray) -> list[tuple[int, bool]]:
         """The samples where an alarm is raised (True) or the detector re-arms (False)."""
-        anyo = over.any(axis=1)
+        anyo = np.asarray(over.any(axis=1), dtype=bool)
         runs_over, runs_below = _run_lengths(anyo), _run_lengths(~anyo)
         candidates = np.nonzero(anyo & (runs_over >= self._n_hold) | ~anyo & (
             runs_below == self._n_rearm))[0]

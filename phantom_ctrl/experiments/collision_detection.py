@@ -194,7 +194,8 @@ def run(params: Params, base: SimConfig, progress: bool = False) -> Result:
     tf, rf, sf = _residuals(free, params.observer, params.skip_s)
     th, rh, sh = _residuals(hits, params.observer, params.skip_s)
     tau_true = hits["tau_ext"][hits.t >= params.skip_s, 0]
-    err = lowering_error(coll, hits.t, hits["q"][:, 0], hits["tau_ext"][:, 0])
+    err = lowering_error(coll,  # type: ignore[arg-type]  # the Collisions source
+                         hits.t, hits["q"][:, 0], hits["tau_ext"][:, 0])
     metrics, roc = {}, {}
     for name in rc:  # base thresholds: the largest contact-free |r| (or |r| / std)
         c0 = np.abs(rc[name] if sc[name] is None else rc[name] / sc[name]).max(axis=0)
