@@ -13,8 +13,9 @@ on a log.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -61,7 +62,7 @@ def pulse(s: np.ndarray, shape: Shape) -> np.ndarray:
     return np.where(inside, y, 0.0)
 
 
-def site_jacobian(robot, q: np.ndarray, site: ContactSite) -> np.ndarray:
+def site_jacobian(robot: Any, q: np.ndarray, site: ContactSite) -> np.ndarray:
     """Position Jacobian of a site, (B, 3, n) [m/rad]: J_frame + rotation of the lever arm.
 
     With r = R·offset (task axes), a point fixed to the frame moves as J_v − [r]× J_ω.
@@ -85,7 +86,7 @@ def site_jacobian(robot, q: np.ndarray, site: ContactSite) -> np.ndarray:
     return out
 
 
-def site_link(robot, site: ContactSite, rng: np.random.Generator | None = None) -> int:
+def site_link(robot: Any, site: ContactSite, rng: np.random.Generator | None = None) -> int:
     """The link a site is on, as the 1-based index of the last joint that moves it."""
     rng = np.random.default_rng(0) if rng is None else rng
     q = rng.uniform(-0.5, 0.5, size=robot.nv)
@@ -108,7 +109,7 @@ class Collisions:
             on the reference q, compiled loop; an approximation).
     """
 
-    def __init__(self, robot, sites: list[ContactSite], contacts: list[Contact],
+    def __init__(self, robot: Any, sites: list[ContactSite], contacts: list[Contact],
                  external: bool = True, lowering: Lowering = "exact"):
         if lowering not in ("exact", "reference"):
             raise ConfigError(f"lowering must be 'exact' or 'reference', got {lowering!r}")
@@ -158,7 +159,8 @@ class Collisions:
         """The contacts' joint torque at the true state (link forces are not end-effector F)."""
         return Effect(tau=self.torque_at(t, q))
 
-    def torque_profile(self, ts: np.ndarray, q_at) -> np.ndarray:
+    def torque_profile(self, ts: np.ndarray, q_at: Callable[[np.ndarray], np.ndarray]
+                       ) -> np.ndarray:
         """τ at the times ts on a given configuration path, (len(ts), B, n) [N·m].
 
         Args:
@@ -241,7 +243,7 @@ class CollisionsCfg(Strict):
 
 
 @DISTURBANCES.register(CollisionsCfg)
-def _from_config(dc: CollisionsCfg, robot, where: str):
+def _from_config(dc: CollisionsCfg, robot: Any, where: str) -> Any:
     """The contact schedule drawn from the section's own seed."""
     names = set(robot.frame_names())
     sites = []
