@@ -60,7 +60,10 @@ def parse_experiment(raw: dict) -> tuple[Any, SimConfig, Any]:
 
 def run_experiment_cli(raw: dict, out: Path, progress: bool = True) -> str:
     """Run the experiment a config names, write its outputs atomically, return a summary."""
-    from phantom_ctrl.sim.output import atomic_output, write_yaml
+    import json
+
+    from phantom_ctrl.sim.output import atomic_output, write_json, write_yaml
+    from phantom_ctrl.sim.sanity import experiment_warnings, print_warnings
 
     mod, base, params = parse_experiment(raw)
     with atomic_output(out, kind="experiment") as tmp:  # checks --out before the work
@@ -71,4 +74,12 @@ def run_experiment_cli(raw: dict, out: Path, progress: bool = True) -> str:
             "params": params.model_dump(mode="json"),
         })
         summary = mod.write(result, tmp)
+        warnings = experiment_warnings(base, result)
+        metrics_file = tmp / "metrics.json"
+        if metrics_file.is_file():  # the warnings beside the experiment's own metrics
+            metrics = json.loads(metrics_file.read_text())
+            if isinstance(metrics, dict):
+                metrics["warnings"] = warnings
+                write_json(metrics_file, metrics)
+    print_warnings(warnings)
     return summary

@@ -24,7 +24,7 @@ import numpy as np
 from phantom_ctrl.log import RunLog
 
 __all__ = ["SINGULAR_SIGMA_M", "TRACKING_PEAK_MM", "NULL_SPACE_DRIFT_RAD", "sanity_warnings",
-           "print_warnings"]
+           "experiment_warnings", "print_warnings"]
 
 #: σ_min of the translational Jacobian below which a pose counts as near-singular [m].
 SINGULAR_SIGMA_M = 0.01
@@ -111,6 +111,30 @@ def sanity_warnings(built: Any, log: RunLog) -> list[str]:
              outside_domain(log, sim.residual_model)]
     if sim.trajectory.sample(np.zeros(1)).space == "task":
         found.append(null_space_drift(log))
+    return [w for w in found if w is not None]
+
+
+def experiment_warnings(base: Any, result: Any) -> list[str]:
+    """The warnings that apply to an experiment, after it ran.
+
+    Its base config's start pose, and for an experiment with test logs (``result.tests``)
+    each test's path and learned-model domain, prefixed by the test's name.
+    """
+    from phantom_ctrl.learning.separation import std_model
+    from phantom_ctrl.sim.build import build
+
+    built = build(base)
+    found = [singular_start(built.simulation.plant, built.q0)]
+    tests = getattr(result, "tests", None)
+    if isinstance(tests, dict):
+        model = getattr(result, "model", None)
+        if model is not None and std_model(model) is not None:
+            model = None  # its std's out-of-domain line is printed by the experiment itself
+        for name, log in tests.items():
+            if not isinstance(log, RunLog):
+                continue
+            for w in (unreachable_path(log), outside_domain(log, model)):
+                found.append(None if w is None else f"{name}: {w}")
     return [w for w in found if w is not None]
 
 

@@ -91,3 +91,24 @@ def test_nrmse_tables_print_a_dash_and_a_footnote_for_joints_without_external_to
     assert "nan" not in table
     undefined = 0.0 in rms_true
     assert ("| — |" in table) == undefined and table.endswith(NO_TORQUE_NOTE) == undefined
+
+
+def test_experiments_report_their_start_pose_and_each_test_path():
+    """An experiment's warnings: the base config's start pose and, per test log, the path
+    (prefixed by the test's name), as the simulation CLI reports them for one run."""
+    from types import SimpleNamespace
+
+    from phantom_ctrl.sim.config import parse_config
+
+    K = 50
+    x_des = np.zeros((K, 3))
+    x = x_des.copy()
+    x[:, 0] = 0.02  # 20 mm off the path with no external force acting
+    result = SimpleNamespace(tests={"figure_eight": log_of(np.zeros((K, 7)), x, x_des)},
+                             model=None)
+    base = parse_config({"robot": {"name": "kinova"}, "friction": {"enabled": False}})
+    warnings = sanity.experiment_warnings(base, result)
+    assert any("near-singular" in w for w in warnings)
+    assert any(w.startswith("figure_eight: ") and "mm" in w for w in warnings)
+    regular = parse_config({"robot": {"name": "phantom"}})
+    assert sanity.experiment_warnings(regular, SimpleNamespace()) == []
