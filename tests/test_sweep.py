@@ -25,7 +25,7 @@ from phantom_ctrl.sweep.spec import load_sweep, run_id
 
 ROOT = Path(__file__).resolve().parents[1]
 QUICK = str(config_dir() / "figure_eight_quick.yaml")
-RUN_COLS = ["run_id", "status", "error", "computed", "wall_s", "worker"]
+RUN_COLS = ["run_id", "status", "error", "computed", "wall_s", "worker", "warnings"]
 
 # 2 model errors x (NDOB, GMO, a diverging stiffness, a q0 of the wrong length) = 8 runs, 4 fail
 SMALL = {
@@ -146,7 +146,7 @@ def test_local_sweep_table(local):
     out, result = local
     df = pd.read_parquet(out / TABLE_NAME)
     assert len(df) == 8 and result.n_computed == 8 and result.n_cached == 0
-    assert list(df.columns[:6]) == RUN_COLS
+    assert list(df.columns[:7]) == RUN_COLS
     assert f":{os.getpid()}" not in "".join(df.worker)  # ran in loky worker processes
     for col in ["estimate.model_error", "observers", "compensation.observer",
                 "controller.stiffness", "robot.q0", "tracking_rms_mm",
@@ -294,3 +294,16 @@ def test_flatten_metrics_nests_dataclasses_and_maps_none_to_nan():
                             "fig8": {"rmse_Nm": np.array([0.1, 0.2])}})
     assert flat["ndob_rise_time_ms"] == 1.0 and math.isnan(flat["ndob_rms_error_Nm"])
     assert flat["fig8_rmse_Nm_j2"] == 0.2
+
+
+def test_sweep_runs_carry_their_sanity_warnings(tmp_path):
+    """A run whose start pose is near-singular has the warning in its row and the summary."""
+    from phantom_ctrl.sweep.core import run_sweep, summary
+
+    spec = tmp_path / "sweep.yaml"
+    spec.write_text(
+        "base:\n  robot: {name: kinova}\n  friction: {enabled: false}\n"
+        "  sim: {duration: 0.05, engine: numpy}\ngrid:\n  sim.seed: [0]\n")
+    result = run_sweep(spec, tmp_path / "out", n_jobs=1)
+    assert "near-singular" in result.table["warnings"].iloc[0]
+    assert "1 runs with sanity warnings" in summary(result)

@@ -187,6 +187,11 @@ def summary(result: SweepResult) -> str:
     failed = result.table[result.table["status"] != "ok"]
     for run, error in list(zip(failed["run_id"], failed["error"], strict=True))[:5]:
         lines.append(f"  run {run} failed: {error}")
+    warned = result.table[result.table["warnings"].astype(bool)]
+    if len(warned):
+        lines.append(f"{len(warned)} runs with sanity warnings (the table's warnings column)")
+        for run, text in list(zip(warned["run_id"], warned["warnings"], strict=True))[:5]:
+            lines.append(f"  run {run}: warning: {text.splitlines()[0]}")
     lines.append(f"table written to {result.path}")
     return "\n".join(lines)
 

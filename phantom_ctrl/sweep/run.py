@@ -31,6 +31,7 @@ class RunOutcome:
         metrics: Flat metrics, units in the names (empty for a failed run).
         wall_s: Wall time of the run [s].
         worker: ``host:pid`` of the process that ran it.
+        warnings: The run's sanity warnings (:mod:`phantom_ctrl.sim.sanity`), one line each.
     """
 
     run_id: str
@@ -39,6 +40,7 @@ class RunOutcome:
     metrics: dict[str, float]
     wall_s: float
     worker: str
+    warnings: tuple[str, ...] = ()
 
 
 def _float(x: Any) -> float:
@@ -100,22 +102,30 @@ def flatten_metrics(metrics: Any, prefix: str = "") -> dict[str, float]:
     return _suffixed(prefix or "value", metrics, "j")
 
 
-def _run_sim(resolved: dict[str, Any]) -> dict[str, float]:
+def _run_sim(resolved: dict[str, Any]) -> tuple[dict[str, float], list[str]]:
+    import numpy as np
+
+    from phantom_ctrl.sim.build import build
+    from phantom_ctrl.sim.config import parse_config
     from phantom_ctrl.sim.metrics import summarize
-    from phantom_ctrl.sim.run import simulate
+    from phantom_ctrl.sim.sanity import sanity_warnings
 
-    return flatten_sim_metrics(summarize(simulate(resolved)))
+    cfg = parse_config(resolved)
+    built = build(cfg)
+    log = built.simulation.run(built.q0, built.v0, rng=np.random.default_rng(cfg.sim.seed))
+    return flatten_sim_metrics(summarize(log)), sanity_warnings(built, log)
 
 
-def _run_experiment(resolved: dict[str, Any]) -> dict[str, float]:
+def _run_experiment(resolved: dict[str, Any]) -> tuple[dict[str, float], list[str]]:
     from phantom_ctrl.errors import ConfigError
     from phantom_ctrl.experiments.registry import parse_experiment
+    from phantom_ctrl.sim.sanity import experiment_warnings
 
     mod, base, params = parse_experiment(resolved)
     result = mod.run(params, base)
     if not hasattr(result, "metrics"):
         raise ConfigError(f"experiment {resolved['experiment']!r} has no metrics to sweep")
-    return flatten_metrics(result.metrics)
+    return flatten_metrics(result.metrics), experiment_warnings(base, result)
 
 
 def execute_run(run_id: str, resolved: dict[str, Any]) -> RunOutcome:
@@ -129,10 +139,11 @@ def execute_run(run_id: str, resolved: dict[str, Any]) -> RunOutcome:
     worker = f"{socket.gethostname()}:{os.getpid()}"
     try:
         if "experiment" in resolved:
-            metrics = _run_experiment(resolved)
+            metrics, warnings = _run_experiment(resolved)
         else:
-            metrics = _run_sim(resolved)
+            metrics, warnings = _run_sim(resolved)
     except Exception as exc:  # noqa: BLE001 - a sweep records every failure and carries on
         message = f"{type(exc).__name__}: {exc}"
         return RunOutcome(run_id, "error", message, {}, time.perf_counter() - t0, worker)
-    return RunOutcome(run_id, "ok", None, metrics, time.perf_counter() - t0, worker)
+    return RunOutcome(run_id, "ok", None, metrics, time.perf_counter() - t0, worker,
+                      tuple(warnings))

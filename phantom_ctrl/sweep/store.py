@@ -22,7 +22,7 @@ from phantom_ctrl.sweep.spec import RunSpec, Sweep, get_path
 __all__ = ["RUN_COLUMNS", "load_record", "store_record", "prune_records", "build_table",
            "write_table"]
 
-RUN_COLUMNS = ("run_id", "status", "error", "computed", "wall_s", "worker")
+RUN_COLUMNS = ("run_id", "status", "error", "computed", "wall_s", "worker", "warnings")
 
 
 def _atomic_write(path: Path, data: bytes) -> None:
@@ -42,7 +42,7 @@ def store_record(runs_dir: Path, spec: RunSpec, outcome: RunOutcome) -> dict[str
     record = {
         "run_id": spec.run_id, "config_hash": spec.config_hash, "overrides": spec.overrides,
         "status": outcome.status, "error": outcome.error, "wall_s": outcome.wall_s,
-        "worker": outcome.worker,
+        "worker": outcome.worker, "warnings": list(outcome.warnings),
         "metrics": outcome.metrics, "config": spec.resolved,
     }
     text = json.dumps(record, indent=1, sort_keys=True)  # floats round-trip exactly
@@ -110,6 +110,7 @@ def build_table(sweep: Sweep, records: dict[str, dict[str, Any]],
         "computed": [r["run_id"] in computed for r in rows],
         "wall_s": [float(r["wall_s"]) for r in rows],
         "worker": [str(r.get("worker", "")) for r in rows],
+        "warnings": ["\n".join(r.get("warnings", [])) for r in rows],  # one line each
     }
     for key in sweep.keys:
         values = [get_path(s.resolved, key, s.overrides.get(key)) for s in sweep.runs]
