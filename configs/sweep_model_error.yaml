@@ -5,7 +5,8 @@
 #   python -m phantom_ctrl.sweep --config configs/sweep_model_error.yaml --out out/sweep_model_error
 # or on Dask: add --local-cluster 4 (loopback-only LocalCluster) or --scheduler tcp://HOST:8786.
 # Output: out/sweep_model_error/sweep.parquet, one row per run: run_id, status, error, computed,
-# wall_s, the override values (estimate.model_error, observers, compensation.*) and the metrics
+# wall_s, worker, warnings (sanity warnings, one per line), the override values (estimate.model_error,
+# observers, compensation.*) and the metrics
 # (tracking_rms_mm, tau_hat_<observer>_rms_error_Nm_j1..j3, ...). Finished runs are stored in
 # out/sweep_model_error/runs/ and are not recomputed on a rerun; add a value to the grid and only
 # the new runs are computed.
