@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--model", default=None, help="a trained model.joblib (default: none)")
     p.add_argument("--seconds", type=float, default=3.0, help="loop duration [s]")
     args = p.parse_args(argv)
-    print("building the estimator (the first build compiles, ~1 min) ...", flush=True)
+    print("building the estimator (its first build in a process compiles, 15-35 s) ...", flush=True)
     est = Estimator.from_config({"robot": {"name": "phantom"}, "observers": ["ndob"],
                                  "estimate": {"model_error": 0.1, "mass_matrix": 0.001}},
                                 model=args.model)
