@@ -4,7 +4,7 @@
 
 Times ``Estimator.update`` (checked inputs, an ``Estimate`` result) and ``update_into`` (the
 raw buffer) with and without a given velocity, after a warm-up call (the first build of an
-estimator compiles its step, ~1 min; printed separately). Goals: ≤ 20 µs per call on the
+estimator compiles its step, 15–35 s; printed separately). Goals: ≤ 20 µs per call on the
 PHANToM, ≤ 40 µs on the Panda.
 """
 
