@@ -31,7 +31,7 @@ from numba import njit, typeof
 from numba.experimental import jitclass
 
 from phantom_ctrl.errors import ConfigError, ShapeError
-from phantom_ctrl.linalg import gram, matvec, solve
+from phantom_ctrl.linalg import damped_transpose_solve
 from phantom_ctrl.sensors import SensorsCfg, measure_step, sensor_arrays
 from phantom_ctrl.sim.kernel import _estimate, _network, _workspace, observe, robot_terms
 
@@ -65,14 +65,6 @@ class Estimate:
     v: np.ndarray
     tau_nn_std: np.ndarray
     out_of_domain: np.ndarray
-
-
-@njit(cache=True)
-def _force(J, tau, lam2, F, A3, w3, lu3):  # pragma: no cover - compiled
-    """F [N] with (J Jᵀ + λ² I) F = J τ: the damped least-squares Jᵀ F = τ."""
-    gram(J, J, lam2, A3)
-    matvec(J, tau, w3)
-    solve(A3, w3, F, lu3)
 
 
 _CLASSES: dict[tuple, Any] = {}  # one jitclass (and one compilation of _step) per field types
@@ -139,7 +131,7 @@ def _step(e, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compile
         out[2, i] = out[0, i] - tau_nn[i]
         out[3, i] = v[i]
         st.tau[0, i] = tau_cmd[i]  # what the observers are given next period
-    _force(T[4], out[2], e.lam2, ws.t[10], ws.s3, ws.t[11], ws.lu3)
+    damped_transpose_solve(T[4], out[2], e.lam2, ws.t[10], ws.s3, ws.t[11], ws.lu3)
     for j in range(3):
         out[4, j] = ws.t[10][j]
 

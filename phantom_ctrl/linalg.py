@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from numba import njit
 
-__all__ = ["solve", "inverse", "matvec", "tmatvec", "matmul", "gram", "INTERNAL"]
+__all__ = ["solve", "inverse", "matvec", "tmatvec", "matmul", "gram", "damped_transpose_solve",
+           "INTERNAL"]
 
 #: Options of compiled functions that only compiled code calls: no Python entry point is
 #: generated for them, which for the loop's large argument bundles saves seconds of compilation.
@@ -119,3 +120,15 @@ def gram(J, K, diag, out):  # pragma: no cover - compiled
             for k in range(n):
                 s += J[r, k] * K[c, k]
             out[r, c] = s + (diag if r == c else 0.0)
+
+
+@njit(cache=True, _nrt=False)
+def damped_transpose_solve(J, tau, lam2, F, A, w, lu):  # pragma: no cover - compiled
+    """F (m,) with (J Jᵀ + λ² I) F = J τ: the damped least-squares solution of Jᵀ F = τ.
+
+    J is (m, n); with λ² = 0 and full row rank it is the least-squares solution (exact for a
+    square J). Scratch: A (m, m), w (m,), lu as :func:`solve` takes it.
+    """
+    gram(J, J, lam2, A)
+    matvec(J, tau, w)
+    solve(A, w, F, lu)

@@ -31,7 +31,7 @@ from phantom_ctrl.controllers.pd_gravity import pd_gravity_step
 from phantom_ctrl.disturbances.virtual_fixture import fixture_force
 from phantom_ctrl.learning.features import feature_step
 from phantom_ctrl.learning.network import network_std_step, network_step
-from phantom_ctrl.linalg import INTERNAL, gram, inverse, matvec, solve, tmatvec
+from phantom_ctrl.linalg import INTERNAL, damped_transpose_solve, inverse, solve, tmatvec
 from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.model.friction import stribeck_torque
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
@@ -156,10 +156,7 @@ def _payload_force(J, payload, F, ws):  # pragma: no cover - compiled
                 Jt[i, j] = J[j, i]
         solve(Jt, payload, F, ws.lu3)
         return
-    A3, w3 = ws.s3, ws.t[7]
-    gram(J, J, 0.0, A3)
-    matvec(J, payload, w3)
-    solve(A3, w3, F, ws.lu3)
+    damped_transpose_solve(J, payload, 0.0, F, ws.s3, ws.t[7], ws.lu3)
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
