@@ -14,7 +14,7 @@ __all__ = ["solve", "inverse", "matvec", "tmatvec", "matmul", "gram", "damped_tr
 
 #: Options of compiled functions that only compiled code calls: no Python entry point is
 #: generated for them, which for the loop's large argument bundles saves seconds of compilation.
-INTERNAL = dict(no_cpython_wrapper=True, no_cfunc_wrapper=True)
+INTERNAL = dict(no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")

@@ -69,7 +69,7 @@ __all__ = ["run_compiled", "unsupported_reason", "CHUNK_PERIODS"]
 
 CHUNK_PERIODS = 1000  # periods per kernel call: the progress bar moves once per simulated s
 
-# the plant's settings; its robot and the payload-free robot's are separate RobotArrays
+# the plant's settings; its robot and the payload-free robot's are separate compiled forms
 PlantArrays = namedtuple("PlantArrays", "rigid dt substeps friction lower upper")
 # k = 1 − e; const: M̂ is the constant M_hat (A_hat = M̂⁻¹), else the M of the robot it scales;
 # rob: the estimate's own robot (perturbed, identified) if ``own``
@@ -229,14 +229,17 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     args = (*(_uniform(p) for p in parts), state, jb, tb, int(s.log_every), status)
     edges = np.linspace(0, B, min(s.threads or os.cpu_count() or 1, B) + 1).astype(int)
     blocks = list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
+    # one scratch per thread (T, Tm, tau, ws, rw), reused over the chunks
+    work = [kernel.scratch(args[8], n, *args[1:4]) for _ in blocks]
     with ThreadPoolExecutor(len(blocks)) if len(blocks) > 1 else nullcontext() as pool:
         for k0 in range(0, K, CHUNK_PERIODS):
             k1 = min(k0 + CHUNK_PERIODS, K)
             if pool is None:
-                kernel.run_periods(k0, k1, 0, B, *args)
+                kernel.run_periods(k0, k1, 0, B, *args, *work[0])
             else:  # disjoint run ranges, the GIL released: the threads run in parallel
-                list(pool.map(lambda r, k0=k0, k1=k1: kernel.run_periods(k0, k1, *r, *args),
-                              blocks))
+                list(pool.map(lambda r, w, k0=k0, k1=k1: kernel.run_periods(k0, k1, *r, *args,
+                                                                            *w),
+                              blocks, work))
             if status[:, 0].any():
                 raise _divergence(sim, state, status)
             if progress is not None:

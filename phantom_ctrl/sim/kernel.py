@@ -24,6 +24,7 @@ from collections import namedtuple
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from phantom_ctrl.controllers.impedance import impedance_step
 from phantom_ctrl.controllers.null_space import null_space_step
@@ -39,11 +40,10 @@ from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
 from phantom_ctrl.sensors import actuate_step, measure_step
 from phantom_ctrl.sim.kernel_observers import observe
 
-__all__ = ["run_periods", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK", "NON_FINITE",
-           "PAST_LIMIT", "TORQUE_NON_FINITE", "PHANTOM", "RIGID_BODY"]
+__all__ = ["run_periods", "scratch", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK", "NON_FINITE",
+           "PAST_LIMIT", "TORQUE_NON_FINITE", "ClosedForm", "RigidBodyForm"]
 
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
-PHANTOM, RIGID_BODY = 0, 1
 _HAT = len(JOINT_SIGNALS)
 # Scratch reused by every period (no allocation in the loop): joint vectors v[0..29] (the
 # plant owns rows 12–23, the sensors 24–28, the network's std 29), task vectors t[0..12],
@@ -56,18 +56,43 @@ Workspace = namedtuple("Workspace", "v t m x3 lu lu3 s3 o om xi xs h")
 RobotWork = namedtuple("RobotWork", "plant nominal estimate")
 
 
-@njit(cache=True, _nrt=False, inline="always")
-def robot_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
-    """M, C v, g (and with ``kin`` x, J, J̇ v, ẋ) of the robot ``rob`` into the tuple T."""
+# A robot's compiled form: the PHANToM closed form with parameters p, or the rigid-body arrays
+# rb of any tree; the unused field holds a placeholder. Two classes, so that the kind is a type:
+# a loop compiled for closed-form robots contains no rigid-body code and the reverse (the
+# first compilation of a PHANToM run skips the recursive algorithms, ≈ 6 s).
+ClosedForm = namedtuple("ClosedForm", "p rb")
+RigidBodyForm = namedtuple("RigidBodyForm", "p rb")
+
+
+def robot_terms(rob, q, v, T, w, kin):  # pragma: no cover - replaced in compiled code
+    """M, C v, g (and with ``kin`` x, J, J̇ v, ẋ) of the robot ``rob`` into the tuple T.
+
+    Compiled code only: the body is chosen by the type of ``rob`` (:data:`ClosedForm` or
+    :data:`RigidBodyForm`) when a caller is compiled.
+    """
+    raise TypeError("robot_terms runs in compiled code only")
+
+
+def _closed_form_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
     M, Cv, g, x, J, Jdv, xd = T
-    if rob.kind == PHANTOM:
-        dynamics(rob.p, q, v, M, Cv, g)
-        if kin:
-            kinematics(rob.p, q, v, x, J, Jdv, xd)
-    elif kin:
+    dynamics(rob.p, q, v, M, Cv, g)
+    if kin:
+        kinematics(rob.p, q, v, x, J, Jdv, xd)
+
+
+def _rigid_body_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
+    M, Cv, g, x, J, Jdv, xd = T
+    if kin:
         rbd_terms(rob.rb, q, v, M, Cv, g, x, J, Jdv, xd, w)
     else:
         rbd_dynamics(rob.rb, q, v, M, Cv, g, w)
+
+
+@overload(robot_terms, inline="always")
+def _robot_terms_impl(rob, q, v, T, w, kin):
+    if getattr(rob, "instance_class", None) is ClosedForm:
+        return _closed_form_terms
+    return _rigid_body_terms
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -362,13 +387,29 @@ def _workspace(nn, n):  # pragma: no cover - compiled
                      e(nn.W1.shape[0]))
 
 
-@njit(cache=True, _nrt=False, nogil=True, **INTERNAL)
-def _runs(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, log_every,
-          status, T, Tm, tau, ws, rw):  # pragma: no cover - compiled
-    """The period loop of :func:`run_periods` on preallocated scratch, without reference counts.
+@njit(cache=True)
+def scratch(nn, n, rp, rn, re):  # pragma: no cover - compiled
+    """The scratch of one thread of :func:`run_periods`: (T, Tm, tau, ws, rw), reusable."""
+    T = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
+         np.empty(3), np.empty(3))
+    Tm = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
+          np.empty(3), np.empty(3))
+    return T, Tm, np.empty(n), _workspace(nn, n), RobotWork(workspace(rp.rb), workspace(rn.rb),
+                                                            workspace(re.rb))
 
-    Compiled with Numba's runtime (reference counting of arrays) switched off: nothing here
-    allocates, and at 1 kHz the counting of every array passed or sliced dominated the period.
+
+@njit(cache=True, _nrt=False, nogil=True, error_model="numpy")
+def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb,
+                log_every, status, T, Tm, tau, ws, rw):  # pragma: no cover - compiled
+    """Advance runs [b0, b1) through the periods [k0, k1); divergence codes into ``status``.
+
+    Runs only touch their own rows of the state, log and status arrays, and the GIL is
+    released, so disjoint run ranges can advance in parallel threads, each with its own
+    :func:`scratch`. Compiled with Numba's runtime (reference counting of arrays) switched
+    off: nothing here allocates, and at 1 kHz the counting of every array passed or sliced
+    dominated the period. Called from Python directly, not through a wrapper that allocates
+    the scratch: every compiled level above the period loop would optimise the whole loop
+    again (≈ 9 s of the first compilation).
     """
     for b in range(b0, b1):
         if status[b, 0] != OK:
@@ -379,23 +420,3 @@ def _runs(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, t
             if code != OK:
                 status[b, 0], status[b, 1], status[b, 2] = code, k, joint
                 break
-
-
-@njit(cache=True, nogil=True)
-def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb,
-                log_every, status):
-    """Advance runs [b0, b1) through the periods [k0, k1); divergence codes into ``status``.
-
-    Runs only touch their own rows of the state, log and status arrays, and the GIL is
-    released, so disjoint run ranges can advance in parallel threads.
-    """
-    n = st.q.shape[1]
-    T = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
-         np.empty(3), np.empty(3))
-    Tm = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
-          np.empty(3), np.empty(3))
-    tau = np.empty(n)
-    ws = _workspace(nn, n)
-    rw = RobotWork(workspace(rp.rb), workspace(rn.rb), workspace(re.rb))
-    _runs(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, log_every,
-          status, T, Tm, tau, ws, rw)

@@ -38,13 +38,12 @@ from phantom_ctrl.model import rbd_kernels
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.observers.base import COMPILED, compiled_classes, compiled_form
 from phantom_ctrl.sensors import initial_sensor_state, sensor_arrays
+from phantom_ctrl.sim.kernel import ClosedForm, RigidBodyForm
 
 __all__ = ["unsupported_reason", "robot_forms", "robot_arrays", "lower_observers",
-           "lower_disturbances", "lower_network", "initial_state", "RobotForms", "RobotArrays",
+           "lower_disturbances", "lower_network", "initial_state", "RobotForms",
            "ObserverSet", "ForceArrays", "RunState", "NetworkArrays"]
 
-# kind PHANTOM: the closed form with parameters p; RIGID_BODY: the rigid-body arrays rb
-RobotArrays = namedtuple("RobotArrays", "kind p rb")
 # slot[kind] = row of the observer's estimate in ``hat`` (−1: absent); comp = row compensated;
 # then the parameters each compiled observer class declares (``compiled_absent``), and the
 # run state: q, v, the torque and n = Ŝq̇ + ĝ of the last period, M̂⁻¹, the estimates, the
@@ -70,7 +69,7 @@ NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features v0 dire
 # fixtures: kind 0 half-space (fx_a = unit normal, fx_off = p·n), kind 1 box (fx_a, fx_b = corners)
 ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fx_kind fx_a fx_b fx_off "
                                         "fx_k fx_d fx_external")
-# the compiled forms (RobotArrays) of the plant, the payload-free robot and the estimate's robot
+# the compiled forms (ClosedForm | RigidBodyForm) of the plant, payload-free and estimate robots
 RobotForms = namedtuple("RobotForms", "plant nominal estimate")
 _TIME_FORCES = (PayloadWeight, FourierForce, HumanForce)
 _LOWERED = _TIME_FORCES + (JointTorque, HalfSpace, Box, Collisions)
@@ -84,8 +83,8 @@ def _dummy_rigid_body() -> rbd_kernels.RigidBodyArrays:
     return rbd_kernels.RigidBodyArrays(np.array([[-1, 0]]), body, np.eye(1), frame, True, 0)
 
 
-def robot_arrays(robot: Any, closed_form: bool) -> RobotArrays | None:
-    """A robot's compiled form (RobotArrays), or None if it has none.
+def robot_arrays(robot: Any, closed_form: bool) -> ClosedForm | RigidBodyForm | None:
+    """A robot's compiled form (ClosedForm or RigidBodyForm), or None if it has none.
 
     The PHANToM closed form if the robot follows it (and ``closed_form``), else its
     rigid-body arrays (verified against Pinocchio).
@@ -94,18 +93,18 @@ def robot_arrays(robot: Any, closed_form: bool) -> RobotArrays | None:
     from phantom_ctrl.model.phantom_analytic import PhantomAnalyticModel
 
     if isinstance(robot, PhantomAnalyticModel):
-        return RobotArrays(0, robot.parameter_vector, _dummy_rigid_body())
+        return ClosedForm(robot.parameter_vector, _dummy_rigid_body())
     if closed_form and robot.nv == 3:
         try:
             p = PhantomAnalyticModel(robot).parameter_vector
-            return RobotArrays(0, p, _dummy_rigid_body())
+            return ClosedForm(p, _dummy_rigid_body())
         except ModelError:
             pass
     try:
         rb = robot.arrays if isinstance(robot, CompiledRobotModel) else rigid_body_arrays(robot)
     except ModelError:
         return None
-    return RobotArrays(1, np.zeros(10), rb)
+    return RigidBodyForm(np.zeros(10), rb)
 
 
 def robot_forms(sim: Any, strict: bool = False) -> RobotForms | None:
