@@ -40,8 +40,8 @@ from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
 from phantom_ctrl.sensors import actuate_step, measure_step
 from phantom_ctrl.sim.kernel_observers import observe
 
-__all__ = ["run_periods", "scratch", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK", "NON_FINITE",
-           "PAST_LIMIT", "TORQUE_NON_FINITE", "ClosedForm", "RigidBodyForm"]
+__all__ = ["run_periods", "scratch", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK",
+           "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE", "ClosedForm", "RigidBodyForm"]
 
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 _HAT = len(JOINT_SIGNALS)
