@@ -18,7 +18,7 @@ from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 __all__ = ["ObserverCfg", "Observer", "register", "make_observer", "available_observers",
-           "COMPILED", "compiled_classes", "compiled_form"]
+           "compiled_classes", "compiled_form"]
 
 
 class ObserverCfg(Strict):
@@ -52,27 +52,30 @@ class Observer(Protocol):
 
 _REGISTRY: dict[str, Callable[..., Observer]] = {}
 
-#: The observers the compiled loop has a step for, in the order of its dispatch
-#: (:func:`phantom_ctrl.sim.kernel_observers.observe`); each class names its own with
-#: ``compiled_name`` and gives its parameters and state (``compiled_*`` methods).
-COMPILED = ("ndob", "gmo", "eso", "eso_position", "dkf", "smo")
-
-
 def compiled_classes() -> tuple[Any, ...]:
-    """The registered classes with a compiled form, in :data:`COMPILED` order."""
+    """The registered classes with a compiled form, in registration order.
+
+    A class has one when it declares ``compiled_update`` (its update of one run inside the
+    compiled loop, :mod:`phantom_ctrl.sim.kernel_observers`) with ``compiled_parameters``,
+    ``compiled_absent`` and ``compiled_state``; the loop's bundles and its dispatch are
+    assembled from this tuple, so a new observer module needs no other edit.
+    """
     _load_builtin()
-    by_name: dict[Any, Any] = {getattr(c, "compiled_name", None): c for c in _REGISTRY.values()}
-    return tuple(by_name[name] for name in COMPILED)
+    classes: list[Any] = []
+    for c in _REGISTRY.values():
+        if isinstance(c, type) and "compiled_update" in c.__dict__ and c not in classes:
+            classes.append(c)
+    return tuple(classes)
 
 
 def compiled_form(observer: Any) -> Any:
-    """The class whose compiled step runs ``observer`` in the loop, or None.
+    """The class whose compiled update runs ``observer`` in the loop, or None.
 
     A subclass inherits its parent's compiled form unless it overrides ``update`` (then its
     own Python update is what runs, on the NumPy engine) or gives a ``not_compiled`` reason.
     """
     for cls in type(observer).__mro__:
-        if "compiled_name" in cls.__dict__:
+        if "compiled_update" in cls.__dict__:
             if type(observer).update is not getattr(cls, "update", None):
                 return None
             return None if getattr(observer, "not_compiled", None) else cls
@@ -116,12 +119,13 @@ def make_observer(name: str, n: int, **params: Any) -> Observer:
 
 
 def _load_builtin() -> None:
-    # Importing the modules runs their @register decorators; deferred to avoid import cycles.
+    # Importing the package's modules runs their @register decorators; deferred (not at
+    # import of this module) to avoid import cycles. Every module of the package is loaded,
+    # so a new observer module registers itself without being listed anywhere.
     import importlib
+    import pkgutil
 
-    for mod in ("ndob", "gmo", "eso", "dkf", "smo"):
-        try:
-            importlib.import_module(f"phantom_ctrl.observers.{mod}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"phantom_ctrl.observers.{mod}":
-                raise
+    import phantom_ctrl.observers as package
+
+    for info in pkgutil.iter_modules(package.__path__):
+        importlib.import_module(f"{package.__name__}.{info.name}")

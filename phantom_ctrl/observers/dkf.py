@@ -13,7 +13,7 @@ from .base import register
 from .conformance import check_reset, check_update, frozen
 from .gains import nonnegative_diagonal, positive_diagonal
 
-__all__ = ["DisturbanceKalmanFilter", "dkf_step"]
+__all__ = ["DisturbanceKalmanFilter", "dkf_step", "dkf_update"]
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
@@ -98,6 +98,17 @@ def _update_batch(F, Q, R, r, qp, wq, const, X, P, HAT, V, AB, ABAR, M, dt):  # 
                  ws, wm)
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def dkf_update(j, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
+               const, dt, ws, wm):  # pragma: no cover - compiled
+    """The compiled loop's update of run b (estimate row ``ob.slot[j]``; −1: absent)."""
+    row = ob.slot[j]
+    if row < 0:
+        return
+    dkf_step(ob.dk_F, ob.dk_Q, ob.dk_R, ob.dk_r, ob.dk_qp, ob.dk_w, const, st.dk_x[b], st.dk_P[b],
+             st.hat[row, b], v, abar, Abar, M_new, dt, ws, wm)
+
+
 @register("dkf")
 class DisturbanceKalmanFilter:
     """Kalman filter on the velocity state x = [q̇; τ_dist] with a random-walk disturbance.
@@ -154,7 +165,7 @@ class DisturbanceKalmanFilter:
         self._batch: int | None = None
 
     #: The compiled loop's form (:mod:`phantom_ctrl.sim.kernel_observers`).
-    compiled_name = "dkf"
+    compiled_update = staticmethod(dkf_update)
 
     @staticmethod
     def compiled_absent(n: int) -> dict:

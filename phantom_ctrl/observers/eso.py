@@ -13,7 +13,8 @@ from .base import register
 from .conformance import check_reset, check_update, frozen
 from .gains import positive_diagonal
 
-__all__ = ["ExtendedStateObserver", "PositionExtendedStateObserver", "eso_step"]
+__all__ = ["ExtendedStateObserver", "PositionExtendedStateObserver", "eso_step", "eso_update",
+           "eso_position_update"]
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
@@ -55,6 +56,28 @@ def _update_batch(Phi, Gamma, gain, M, Z, Y, AB, D, dt, HAT):  # pragma: no cove
     f = np.empty(Y.shape[1])
     for b in range(Y.shape[0]):
         eso_step(Phi, Gamma, gain, M[b], Z[b], Y[b], AB[b], D[b], dt, HAT[b], f)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def eso_update(j, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
+               const, dt, ws, wm):  # pragma: no cover - compiled
+    """The compiled loop's update of run b (estimate row ``ob.slot[j]``), measuring q̇."""
+    row = ob.slot[j]
+    if row < 0:
+        return
+    eso_step(ob.es_Phi, ob.es_Gamma, ob.es_gain, M_new, st.es_z[b], v, abar, delta, dt,
+             st.hat[row, b], ws[0])
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def eso_position_update(j, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new,
+                        M_new, const, dt, ws, wm):  # pragma: no cover - compiled
+    """The compiled loop's update of run b (estimate row ``ob.slot[j]``), measuring q."""
+    row = ob.slot[j]
+    if row < 0:
+        return
+    eso_step(ob.ep_Phi, ob.ep_Gamma, ob.ep_gain, M_new, st.ep_z[b], q, abar, delta, dt,
+             st.hat[row, b], ws[0])
 
 
 @register("eso")
@@ -100,8 +123,8 @@ class ExtendedStateObserver:
         self._acc = ModelAcceleration()
         self._batch: int | None = None
 
-    #: The compiled loop's form (``eso`` or ``eso_position`` by order).
-    compiled_name = "eso"
+    #: The compiled loop's form (:mod:`phantom_ctrl.sim.kernel_observers`).
+    compiled_update = staticmethod(eso_update)
 
     @classmethod
     def _prefix(cls) -> str:
@@ -212,4 +235,4 @@ class PositionExtendedStateObserver(ExtendedStateObserver):
 
     _ORDER = 3
     _DEFAULT_OMEGA = 188.0
-    compiled_name = "eso_position"
+    compiled_update = staticmethod(eso_position_update)

@@ -14,7 +14,7 @@ from .base import register
 from .conformance import check_reset, check_update, frozen, matvec
 from .gains import positive_diagonal
 
-__all__ = ["GeneralizedMomentumObserver", "gmo_step"]
+__all__ = ["GeneralizedMomentumObserver", "gmo_step", "gmo_update"]
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
@@ -35,6 +35,17 @@ def _update_batch(a, M, M_prev, V_prev, HAT, V, TAU, NP, NN, dt):  # pragma: no 
     x = np.empty(V.shape[1])
     for b in range(V.shape[0]):
         gmo_step(a, M[b], M_prev[b], V_prev[b], HAT[b], V[b], TAU[b], NP[b], NN[b], dt, x)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def gmo_update(j, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
+               const, dt, ws, wm):  # pragma: no cover - compiled
+    """The compiled loop's update of run b (estimate row ``ob.slot[j]``; −1: absent)."""
+    row = ob.slot[j]
+    if row < 0:
+        return
+    gmo_step(ob.gm_a, M_new, st.gm_M[b], st.gm_v[b], st.hat[row, b], v, tau, n_prev, n_new, dt,
+             ws[5])
 
 
 @register("gmo")
@@ -95,7 +106,7 @@ class GeneralizedMomentumObserver:
         self._batch: int | None = None
 
     #: The compiled loop's form (general form only; the Christoffel form runs on NumPy).
-    compiled_name = "gmo"
+    compiled_update = staticmethod(gmo_update)
 
     @property
     def not_compiled(self) -> str | None:

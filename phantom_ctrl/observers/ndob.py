@@ -9,13 +9,33 @@ from phantom_ctrl.errors import ConfigError, GainError
 from phantom_ctrl.linalg import INTERNAL, matmul, matvec, solve
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-from .acceleration import ModelAcceleration
+from .acceleration import ModelAcceleration, interval_averages
 from .base import register
 from .conformance import check_reset, check_update, frozen
 from .conformance import matvec as batch_matvec
 from .gains import positive_definite
 
-__all__ = ["NonlinearDisturbanceObserver", "check_explicit_stable", "ndob_step"]
+__all__ = ["NonlinearDisturbanceObserver", "check_explicit_stable", "ndob_step", "ndob_update"]
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def ndob_update(j, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
+                const, dt, ws, wm):  # pragma: no cover - compiled
+    """The compiled loop's update of run b (estimate row ``ob.slot[j]``; −1: absent).
+
+    With its own constant M̂ the NDOB forms its own interval averages.
+    """
+    row = ob.slot[j]
+    if row < 0:
+        return
+    n = q.shape[0]
+    Ab, ab = Abar, abar
+    if ob.nd_own:  # the observer's own constant M̂
+        Ab, ab = wm[9][:n, :n], ws[7]
+        interval_averages(True, ob.nd_A, ob.nd_A, tau, n_prev, n_new, Ab, ab, ws[6], ws[10],
+                          ws[11])
+    ndob_step(ob.nd_Y, ob.nd_L, ob.nd_W, ob.nd_fixed, ob.nd_explicit, st.nd_z[b], st.nd_p[b],
+              st.hat[row, b], v, Ab, ab, dt, ws, wm)
 
 
 @register("ndob")
@@ -77,9 +97,9 @@ class NonlinearDisturbanceObserver:
         self._acc = ModelAcceleration(self.M_hat)
         self._batch: int | None = None
 
-    #: The compiled loop's form (:mod:`phantom_ctrl.sim.kernel_observers`): the name of its
-    #: step in the loop's dispatch, its parameters and its per-run state as arrays.
-    compiled_name = "ndob"
+    #: The compiled loop's form (:mod:`phantom_ctrl.sim.kernel_observers`): its update, its
+    #: parameters and its per-run state as arrays.
+    compiled_update = staticmethod(ndob_update)
 
     @staticmethod
     def compiled_absent(n: int) -> dict:

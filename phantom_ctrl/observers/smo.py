@@ -16,7 +16,8 @@ from .base import register
 from .conformance import check_reset, check_update, frozen
 from .gains import nonnegative_diagonal, positive_diagonal
 
-__all__ = ["SlidingModeMomentumObserver", "linear_gains", "minus_3db_bandwidth", "smo_step"]
+__all__ = ["SlidingModeMomentumObserver", "linear_gains", "minus_3db_bandwidth", "smo_step",
+           "smo_update"]
 
 
 def minus_3db_bandwidth(K1: float | np.ndarray, K2: float | np.ndarray) -> np.ndarray:
@@ -82,6 +83,17 @@ def _update_batch(K1, K2, S1, S2, M, M_prev, V_prev, P, Ph, Z, HAT, V, TAU, NP, 
     for b in range(V.shape[0]):
         smo_step(K1, K2, S1, S2, M[b], M_prev[b], V_prev[b], P[b], Ph[b], Z[b], HAT[b], V[b],
                  TAU[b], NP[b], NN[b], dt, x)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def smo_update(j, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
+               const, dt, ws, wm):  # pragma: no cover - compiled
+    """The compiled loop's update of run b (estimate row ``ob.slot[j]``; −1: absent)."""
+    row = ob.slot[j]
+    if row < 0:
+        return
+    smo_step(ob.sm_K1, ob.sm_K2, ob.sm_S1, ob.sm_S2, M_new, st.sm_M[b], st.sm_v[b], st.sm_P[b],
+             st.sm_Ph[b], st.sm_z[b], st.hat[row, b], v, tau, n_prev, n_new, dt, ws[5])
 
 
 @register("smo")
@@ -162,7 +174,7 @@ class SlidingModeMomentumObserver:
         self._batch: int | None = None
 
     #: The compiled loop's form (:mod:`phantom_ctrl.sim.kernel_observers`).
-    compiled_name = "smo"
+    compiled_update = staticmethod(smo_update)
 
     @staticmethod
     def compiled_absent(n: int) -> dict:

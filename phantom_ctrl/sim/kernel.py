@@ -64,13 +64,17 @@ ClosedForm = namedtuple("ClosedForm", "p rb")
 RigidBodyForm = namedtuple("RigidBodyForm", "p rb")
 
 
-def robot_terms(rob, q, v, T, w, kin):  # pragma: no cover - replaced in compiled code
+def robot_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
     """M, C v, g (and with ``kin`` x, J, J̇ v, ẋ) of the robot ``rob`` into the tuple T.
 
-    Compiled code only: the body is chosen by the type of ``rob`` (:data:`ClosedForm` or
-    :data:`RigidBodyForm`) when a caller is compiled.
+    The body is chosen by the type of ``rob`` (:data:`ClosedForm` or :data:`RigidBodyForm`):
+    in compiled code when a caller is compiled, here when the JIT is disabled.
     """
-    raise TypeError("robot_terms runs in compiled code only")
+    _terms_for(type(rob))(rob, q, v, T, w, kin)
+
+
+def _terms_for(form: type):
+    return _closed_form_terms if form is ClosedForm else _rigid_body_terms
 
 
 def _closed_form_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
@@ -90,9 +94,7 @@ def _rigid_body_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
 
 @overload(robot_terms, inline="always")
 def _robot_terms_impl(rob, q, v, T, w, kin):
-    if getattr(rob, "instance_class", None) is ClosedForm:
-        return _closed_form_terms
-    return _rigid_body_terms
+    return _terms_for(getattr(rob, "instance_class", None))
 
 
 @njit(cache=True, _nrt=False, inline="always")

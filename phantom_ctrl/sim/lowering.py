@@ -36,7 +36,7 @@ from phantom_ctrl.learning.network import NetLayout, std_work_size
 from phantom_ctrl.learning.separation import std_model
 from phantom_ctrl.model import rbd_kernels
 from phantom_ctrl.model.friction import StribeckFriction
-from phantom_ctrl.observers.base import COMPILED, compiled_classes, compiled_form
+from phantom_ctrl.observers.base import compiled_classes, compiled_form
 from phantom_ctrl.sensors import initial_sensor_state, sensor_arrays
 from phantom_ctrl.sim.kernel import ClosedForm, RigidBodyForm
 
@@ -44,8 +44,9 @@ __all__ = ["unsupported_reason", "robot_forms", "robot_arrays", "lower_observers
            "lower_disturbances", "lower_network", "initial_state", "RobotForms",
            "ObserverSet", "ForceArrays", "RunState", "NetworkArrays"]
 
-# slot[kind] = row of the observer's estimate in ``hat`` (−1: absent); comp = row compensated;
-# then the parameters each compiled observer class declares (``compiled_absent``), and the
+# slot[j] = row in ``hat`` of the estimate of compiled_classes()[j] (−1: absent); comp = the
+# row compensated; then the parameters each compiled observer class declares
+# (``compiled_absent``), and the
 # run state: q, v, the torque and n = Ŝq̇ + ĝ of the last period, M̂⁻¹, the estimates, the
 # null-space posture target, the sensors' state (last measured angles, velocity filter,
 # command buffer; :mod:`phantom_ctrl.sensors`), then each observer class's ``compiled_state``
@@ -161,9 +162,13 @@ def _controller_reason(sim: Any) -> str | None:
 
 def _observer_reason(sim: Any) -> str | None:
     for name, o in sim.observers.items():
-        if compiled_form(o) is None:
+        cls = compiled_form(o)
+        if cls is None:
             why = getattr(o, "not_compiled", None) or "it has no compiled step"
             return f"observer {name!r} ({type(o).__name__}): {why}"
+        if cls not in _OBSERVER_CLASSES:
+            return (f"observer {name!r} ({type(o).__name__}): its compiled form was registered "
+                    "after phantom_ctrl.sim was imported; register it before")
     comp = sim.compensation
     if type(comp) in (NoCompensation, LearnedCompensation) or (
         type(comp) is ObserverCompensation and comp.observer in sim.observers
@@ -275,11 +280,11 @@ def lower_observers(
     fields: dict = {}
     for cls in _OBSERVER_CLASSES:
         fields.update(cls.compiled_absent(n))
-    slot = np.full(len(COMPILED), -1, dtype=np.int64)
+    slot = np.full(len(_OBSERVER_CLASSES), -1, dtype=np.int64)
     A0 = np.linalg.inv(M0)
     for i, o in enumerate(sim.observers.values()):
         cls = compiled_form(o)
-        slot[COMPILED.index(cls.compiled_name)] = i
+        slot[_OBSERVER_CLASSES.index(cls)] = i
         fields.update(o.compiled_parameters(A0, M0, const, dt))
     comp = sim.compensation
     index = list(sim.observers).index(comp.observer) if type(comp) is ObserverCompensation else -1

@@ -248,10 +248,14 @@ def test_other_learned_models_fall_back_to_numpy():
 def test_every_supported_config_shares_one_compiled_version():
     from phantom_ctrl.sim import kernel
 
+    counts = []
     for case in ("figure_eight_ndob", "all_observers_gmo_compensates", "box_saturated"):
         cfg = dict(CASES[case], sim=dict({"duration": 0.05}, **CASES[case].get("sim", {})))
         assert simulate(dict(cfg, robot=ANALYTIC)).metadata["engine"] == "compiled"
-    assert len(kernel.run_periods.signatures) == 1  # uniform argument types: one compilation
+        counts.append(len(kernel.run_periods.signatures))
+    # uniform argument types: one compilation for the closed-form robot, whatever the
+    # observers, fixtures and saturation (the other version is the rigid-body robot's)
+    assert counts[0] == counts[-1] <= 2
 
 
 def test_numpy_engine_is_kept_when_asked():
