@@ -31,8 +31,9 @@ from numba import njit, typeof
 from numba.experimental import jitclass
 
 from phantom_ctrl.errors import ConfigError, ShapeError
+from phantom_ctrl.learning.domain import acceleration_alpha, domain_check
 from phantom_ctrl.linalg import damped_transpose_solve
-from phantom_ctrl.sensors import SensorsCfg, measure_step, sensor_arrays
+from phantom_ctrl.sensors import SensorsCfg, filtered_difference, measure_step, sensor_arrays
 from phantom_ctrl.sim.kernel import _estimate, _network, _workspace, observe, robot_terms
 
 __all__ = ["Estimator", "Estimate", "ESTIMATOR_KEYS"]
@@ -54,7 +55,13 @@ class Estimate:
         F_ext: The external end-effector force [N] (task frame) with Jᵀ F = τ_ext.
         v: The joint velocity used [rad/s] (given, or estimated from the angles).
         tau_nn_std: The network's predictive std [N·m] (zeros for a model without one).
-        out_of_domain: Per joint, whether the std exceeds the model's calibrated threshold.
+        out_of_domain: Per joint, whether the sample is out of the model's domain: the std
+            above the model's calibrated threshold, or the acceleration above its training
+            range (:mod:`phantom_ctrl.learning.domain`).
+        qdd: The joint acceleration the check used [rad/s²]: the velocity differenced and
+            low-pass filtered (zeros when the model carries no training acceleration range).
+        out_of_domain_std: Per joint, whether the std is above its threshold.
+        out_of_domain_acc: Per joint, whether |q̈| is above the training range.
     """
 
     t: float
@@ -65,6 +72,9 @@ class Estimate:
     v: np.ndarray
     tau_nn_std: np.ndarray
     out_of_domain: np.ndarray
+    qdd: np.ndarray
+    out_of_domain_std: np.ndarray
+    out_of_domain_acc: np.ndarray
 
 
 _CLASSES: dict[tuple, Any] = {}  # one jitclass (and one compilation of _step) per field types
@@ -90,7 +100,8 @@ def _bundle_class(fields: dict[str, Any]) -> Any:
 def _step(e, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compiled
     """One period: velocity, terms, observer (with the previous torque), NN, separation, force.
 
-    ``out`` rows: τ̂_observer, NN, τ̂_ext, v, F̂ (first three entries of row 4), std of NN.
+    ``out`` rows: τ̂_observer, NN, τ̂_ext, v, F̂ (first three entries of row 4), std of NN,
+    q̈ of the domain check, its flags (std, acceleration, either).
     """
     st, ws, T = e.st, e.ws, e.T
     q, v = st.q[0], st.v[0]
@@ -125,6 +136,10 @@ def _step(e, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compile
         for i in range(n):
             tau_nn[i] = 0.0
             out[5, i] = 0.0
+    if nn.acc:  # the acceleration of the velocity used, every call
+        filtered_difference(nn.acc_alpha, k, nn.acc_dt, v, st.nn_v[0], st.nn_a[0], out[6])
+    if nn.log and nn.std:
+        domain_check(out[5], nn.threshold, out[6], nn.acc_bound, nn.acc, out[7:10])
     sep = e.sep
     for i in range(n):
         out[0, i] = hat[sep, i] if sep >= 0 else 0.0
@@ -174,7 +189,7 @@ class Estimator:
         self._lam2 = float(singular_damping) ** 2
         self._e: Any = None
         self._k = 0
-        self._out = np.zeros((6, self.n))
+        self._out = np.zeros((10, self.n))
 
     @classmethod
     def from_config(cls, config: str | Path | dict, model: Any = None,
@@ -217,8 +232,8 @@ class Estimator:
         lw, cp, sim, forms = self._lowering, self._compiled, self.simulation, self._forms
         est, n0, M0 = cp._estimate(sim, forms, q, v)
         ob, _ = lw.lower_observers(sim, M0, est.const)
-        nn = lw.lower_network(sim)
-        self._threshold = np.asarray(nn.threshold) if nn.std else np.full(self.n, np.inf)
+        # the acceleration check at the estimator's own rate (the loop's runs at its log rows)
+        nn = lw.lower_network(sim)._replace(acc_dt=self.dt, acc_alpha=acceleration_alpha(self.dt))
         state = lw.initial_state(q, v, n0, M0, q, ob, len(sim.observers), self._sensors)
         plant = cp._plant(sim, forms)
         rw_fields = [forms.plant, forms.nominal, forms.estimate or forms.nominal]
@@ -255,17 +270,18 @@ class Estimator:
         The first call starts the estimator at q (as :meth:`reset`), unless it was reset.
         """
         out = self.update_into(q, tau_cmd, v)
-        std = out[5].copy()
         return Estimate(float(t), out[0].copy(), out[1].copy(), out[2].copy(),
-                        out[4, :3].copy(), out[3].copy(), std, std > self._threshold)
+                        out[4, :3].copy(), out[3].copy(), out[5].copy(), out[9] > 0.5,
+                        out[6].copy(), out[7] > 0.5, out[8] > 0.5)
 
     def update_into(self, q: np.ndarray, tau_cmd: np.ndarray,
                     v: np.ndarray | None = None) -> np.ndarray:
         """:meth:`update` without the checks and the result object, for tight loops.
 
-        Returns the estimator's own (6, n) buffer, overwritten by the next call: rows
-        τ̂_observer, NN, τ̂_ext [N·m], v [rad/s], F̂_ext [N] in row 4's first 3 entries, and
-        the network's predictive std [N·m] (zeros for a model without one).
+        Returns the estimator's own (10, n) buffer, overwritten by the next call: rows
+        τ̂_observer, NN, τ̂_ext [N·m], v [rad/s], F̂_ext [N] in row 4's first 3 entries,
+        the network's predictive std [N·m] (zeros for a model without one), the domain
+        check's q̈ [rad/s²] and its flags std / acceleration / either (0/1).
         Arguments must be float64 arrays of n values.
         """
         if self._e is None:

@@ -15,15 +15,22 @@ import numpy as np
 from phantom_ctrl.errors import LogFormatError, ShapeError
 
 __all__ = ["RunLog", "read_log", "JOINT_SIGNALS", "TASK_SIGNALS", "SENSED_JOINT_SIGNALS",
-           "SENSED_TASK_SIGNALS", "REQUIRED_SIGNALS", "NN_STD_SIGNALS"]
+           "SENSED_TASK_SIGNALS", "REQUIRED_SIGNALS", "NN_STD_SIGNALS",
+           "NN_ACC_SIGNALS"]
 
 #: Per-joint (i) and per-task-axis (j) signals, in the order they appear in the Parquet columns
 #: (then the per-joint estimates ``tau_hat_<observer>``, ``tau_nn``, ``tau_ext_hat``): the one
 #: list the engines, the recorder and the readers share.
 JOINT_SIGNALS = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist")
 #: Per-joint signals of a learned model with a predictive std: ``tau_nn_std`` [N·m] and
-#: ``nn_ood`` (1.0 where that joint's std exceeds the model's calibrated threshold, else 0.0).
+#: ``nn_ood`` (1.0 where that joint is out of the model's domain: its std above the calibrated
+#: threshold, or its acceleration outside the training range; else 0.0).
 NN_STD_SIGNALS = ("tau_nn_std", "nn_ood")
+#: What a model that carries its training acceleration range adds (docs/algorithms.md,
+#: "out-of-domain warning"): the estimated joint acceleration ``qdd_nn`` [rad/s²] the check
+#: saw, and why a sample is flagged: ``nn_ood_std`` (the std) and ``nn_ood_acc`` (|q̈| above
+#: the training range), each 0/1; ``nn_ood`` is their "or".
+NN_ACC_SIGNALS = ("qdd_nn", "nn_ood_std", "nn_ood_acc")
 TASK_SIGNALS = ("x", "xdot", "x_des", "F_ext", "F_contact")
 #: What a run with a ``sensors:`` section adds: the measured joint state and the task state
 #: computed from it (what the controller, observers and networks saw).

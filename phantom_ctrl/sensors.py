@@ -34,8 +34,8 @@ from pydantic import Field, field_validator
 from phantom_ctrl.components import Gain, Strict
 from phantom_ctrl.errors import ConfigError
 
-__all__ = ["SensorsCfg", "Sensors", "SensorArrays", "measure_step", "actuate_step",
-           "gaussian", "sensor_arrays", "initial_sensor_state"]
+__all__ = ["SensorsCfg", "Sensors", "SensorArrays", "measure_step", "filtered_difference",
+           "low_pass_alpha", "actuate_step", "gaussian", "sensor_arrays", "initial_sensor_state"]
 
 # res: encoder resolution per joint [rad] (0: exact); alpha: the filter's coefficient (1: no
 # filter); difference: velocity from the angles (else the exact velocity); sigma: torque noise
@@ -83,6 +83,11 @@ def _per_joint(value: Gain, n: int, key: str) -> np.ndarray:
     return a.copy()
 
 
+def low_pass_alpha(cutoff: float | None, dt: float) -> float:
+    """α = 1 − exp(−2π f_c dt) of the first-order filter of cutoff f_c [Hz] (None: 1, no filter)."""
+    return 1.0 if cutoff is None else 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
+
+
 def sensor_arrays(cfg: SensorsCfg | None, n: int, dt: float, seed: int) -> SensorArrays:
     """The compiled form of ``cfg`` for n joints at period dt [s] (``on`` False without it)."""
     if cfg is None:
@@ -91,7 +96,7 @@ def sensor_arrays(cfg: SensorsCfg | None, n: int, dt: float, seed: int) -> Senso
     if cutoff is not None and cutoff >= 0.5 / dt:
         raise ConfigError(f"sensors.velocity_cutoff: {cutoff:g} Hz is not below the Nyquist "
                           f"frequency {0.5 / dt:g} Hz of the control period")
-    alpha = 1.0 if cutoff is None else 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
+    alpha = low_pass_alpha(cutoff, dt)
     return SensorArrays(True, _per_joint(cfg.encoder_resolution, n, "encoder_resolution"),
                         alpha, cfg.velocity == "difference",
                         _per_joint(cfg.torque_noise, n, "torque_noise"), int(cfg.delay),
@@ -109,15 +114,28 @@ def measure_step(res, alpha, difference, k, dt, q, v, q_prev, v_filt, qm, vm):  
     for i in range(n):
         r = res[i]
         qm[i] = q[i] if r <= 0.0 else r * math.floor(q[i] / r + 0.5)
-    for i in range(n):
-        if not difference:
+    if not difference:
+        for i in range(n):
             vm[i] = v[i]
-            continue
+        return
+    filtered_difference(alpha, k, dt, qm, q_prev, v_filt, vm)
+
+
+@njit(cache=True)
+def filtered_difference(alpha, k, dt, x, x_prev, x_filt, out):  # pragma: no cover - compiled
+    """The backward difference (x_k − x_{k−1}) / dt through the first-order filter α.
+
+    ``x_prev`` (the last sample) and ``x_filt`` (the filter's state) are updated in place;
+    at k = 0 there is no difference yet and ``out`` is the filter's initial state. The
+    sensors' velocity from the angles, and the learned model's acceleration check
+    (:mod:`phantom_ctrl.learning.domain`) from the velocity.
+    """
+    for i in range(x.shape[0]):
         if k > 0:
-            raw = (qm[i] - q_prev[i]) / dt
-            v_filt[i] = v_filt[i] + alpha * (raw - v_filt[i])
-        vm[i] = v_filt[i]
-        q_prev[i] = qm[i]
+            raw = (x[i] - x_prev[i]) / dt
+            x_filt[i] = x_filt[i] + alpha * (raw - x_filt[i])
+        out[i] = x_filt[i]
+        x_prev[i] = x[i]
 
 
 @njit(cache=True, inline="always")

@@ -18,6 +18,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field
 
 from phantom_ctrl.learning.dataset import Dataset
+from phantom_ctrl.learning.domain import fit_acceleration_range
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
 from phantom_ctrl.learning.separation import (
     SeparationMetrics,
@@ -161,7 +162,7 @@ def run(
     train = collect_training(params, base, progress) if train is None else train
     model = make_regressor(params.model)
     t0 = time.perf_counter()
-    model.fit(train.X, train.y)
+    fit_acceleration_range(model.fit(train.X, train.y), train.qdd)
     seconds = time.perf_counter() - t0
     tests = simulate_tests(params, base) if tests is None else tests
     logs, metrics = evaluate(params, model, tests)

@@ -30,6 +30,7 @@ from pydantic import Field
 from phantom_ctrl.experiments import framework as fw
 from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row
 from phantom_ctrl.learning.dataset import Dataset
+from phantom_ctrl.learning.domain import fit_acceleration_range
 from phantom_ctrl.learning.factory import make_regressor
 from phantom_ctrl.learning.uncertainty import (
     OOD_WARN_FRACTION,
@@ -113,7 +114,8 @@ def run(params: Params, base: SimConfig, progress: bool = False,
     inside = {name: {k: _inside(data, log, params.skip_s) for k, log in tests.items()}
               for name, data in sets.items()}
     for name, data in sets.items():
-        model = make_regressor(params.model).fit(data.X, data.y)
+        model = fit_acceleration_range(make_regressor(params.model).fit(data.X, data.y),
+                                       data.qdd)
         logs, metrics[name] = fw.evaluate(params, model, tests)
         scored = {k: score_uncertainty(log, params.skip_s) for k, log in logs.items()}
         unc[name] = {k: u for k, u in scored.items() if u is not None}

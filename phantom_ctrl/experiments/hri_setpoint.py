@@ -189,7 +189,8 @@ def concat(a: Dataset, b: Dataset) -> Dataset:
     """The rows of two datasets (run indices must already be disjoint)."""
     keys = ("X", "y", "tau_int", "tau_ext", "tau_dist", "run", "t")
     parts = {k: np.concatenate([getattr(a, k), getattr(b, k)]) for k in keys}
-    return Dataset(**parts, metadata={"parts": [a.metadata, b.metadata]})
+    qdd = None if a.qdd is None or b.qdd is None else np.concatenate([a.qdd, b.qdd])
+    return Dataset(**parts, metadata={"parts": [a.metadata, b.metadata]}, qdd=qdd)
 
 
 def train_models(

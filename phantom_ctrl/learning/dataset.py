@@ -36,6 +36,10 @@ class Dataset:
         run: Run index of every row, shape (N,).
         t: Time of every row within its run, shape (N,) [s].
         metadata: Provenance (observer, model error, config).
+        qdd: Estimated joint acceleration of every row (N, n) [rad/s²], from the measured
+            velocity as the learned model's domain check estimates it
+            (:func:`~phantom_ctrl.learning.domain.acceleration_rows`); None if unknown
+            (a dataset file written before it existed).
     """
 
     X: np.ndarray
@@ -46,11 +50,14 @@ class Dataset:
     run: np.ndarray
     t: np.ndarray
     metadata: dict[str, Any] = field(default_factory=dict)
+    qdd: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         N = self.X.shape[0]
-        for name in (*_ARRAYS, "run", "t"):
+        for name in (*_ARRAYS, "run", "t", "qdd"):
             a = getattr(self, name)
+            if a is None:
+                continue
             if a.shape[0] != N:
                 raise ShapeError(f"dataset field {name} has {a.shape[0]} rows, expected {N}")
             a.setflags(write=False)
@@ -77,9 +84,13 @@ class Dataset:
             skip_s: Drop the first ``skip_s`` seconds of every run (start-up transient) [s].
             run_offset: Added to the run indices (to merge datasets).
         """
+        from phantom_ctrl.learning.domain import acceleration_rows
+
         key = f"tau_hat_{observer}"
         if key not in log.signals:
             raise PhantomCtrlError(f"log has no estimate {key!r}; run the {observer} observer")
+        qdd = acceleration_rows(log.measured("v"), float(log.t[1] - log.t[0]) if
+                                len(log.t) > 1 else 1.0)
         keep = log.t >= skip_s
         K, B = int(keep.sum()), log.n_runs
 
@@ -92,16 +103,17 @@ class Dataset:
         t = np.tile(log.t[keep], B)
         meta = {"observer": observer, "source": log.metadata.get("config", {})}
         return cls(X, flat(log[key]), flat(log["tau_int"]), flat(log["tau_ext"]),
-                   flat(log["tau_dist"]), run, t, meta)
+                   flat(log["tau_dist"]), run, t, meta, flat(qdd))
 
     def subset(self, runs: np.ndarray | Sequence[int]) -> Dataset:
         """The rows of the given runs."""
         mask = np.isin(self.run, np.asarray(runs))
         arrays = [np.array(getattr(self, k)[mask]) for k in (*_ARRAYS, "run", "t")]
-        return Dataset(*arrays, metadata=dict(self.metadata))  # type: ignore[misc, arg-type]
+        qdd = None if self.qdd is None else np.array(self.qdd[mask])
+        return Dataset(*arrays, metadata=dict(self.metadata), qdd=qdd)  # type: ignore[misc]
 
     def to_parquet(self, path: str | Path) -> Path:
-        """Write the dataset to Parquet (columns run, t, x_j, xdot_j, y_i, tau_*_i)."""
+        """Write the dataset to Parquet (columns run, t, x_j, xdot_j, y_i, tau_*_i, qdd_i)."""
         import pyarrow as pa
         import pyarrow.parquet as pq
 
@@ -110,9 +122,9 @@ class Dataset:
         names += [f"x_{j + 1}" for j in range(6, self.X.shape[1])]
         for j, name in enumerate(names):
             cols[name] = self.X[:, j]
-        for key in _ARRAYS[1:]:
+        for key in (*_ARRAYS[1:], "qdd"):
             a = getattr(self, key)
-            for i in range(a.shape[1]):
+            for i in range(0 if a is None else a.shape[1]):
                 cols[f"{key}_{i + 1}"] = a[:, i]
         table = pa.table(cols).replace_schema_metadata(
             {b"phantom_ctrl_dataset": json.dumps(self.metadata, default=str)}
@@ -140,5 +152,6 @@ class Dataset:
                          c[len(prefix) + 1:].isdigit()), key=lambda c: int(c.rsplit("_", 1)[1]))
             return np.stack([d[c] for c in cs], axis=1)
 
+        qdd = group("qdd") if "qdd_1" in d else None  # files before the domain check: None
         return cls(X, group("y"), group("tau_int"), group("tau_ext"), group("tau_dist"),
-                   d["run"].astype(int), d["t"].astype(float), json.loads(meta_raw))
+                   d["run"].astype(int), d["t"].astype(float), json.loads(meta_raw), qdd)

@@ -118,7 +118,9 @@ def attach_separation(
     array (K, B, n) or (K, n) (e.g. a closed-loop NARX prediction). Valid offline whenever the
     model was not in the loop (it only separates), and then identical to logging it online.
     A model with a predictive std (:func:`std_model`) also adds ``tau_nn_std`` [N·m] and
-    ``nn_ood`` (1.0 where a joint's std exceeds the model's calibrated ``std_threshold_``).
+    ``nn_ood`` (1.0 where a joint is out of the model's domain: std above its calibrated
+    ``std_threshold_``, or the acceleration of the logged velocity above the training range;
+    :mod:`phantom_ctrl.learning.domain`, with its reason columns), row by row as online.
     """
     key = f"tau_hat_{observer}"
     if key not in log.signals:
@@ -129,18 +131,27 @@ def attach_separation(
         if model is None:
             raise PhantomCtrlError("attach_separation needs a model or tau_nn")
         X = np.concatenate([log.measured("x"), log.measured("xdot")], axis=2).reshape(K * B, 6)
-        bayes = std_model(model)
-        if bayes is None:
+        if std_model(model) is None:
             tau_nn = np.asarray(model.predict(X), dtype=float)
         else:
             tau_nn, std = model.predict(X, return_std=True)
             std = np.asarray(std, dtype=float).reshape(K, B, n)
-            ood = (std > np.asarray(bayes.std_threshold_)).astype(float)
-            extra = {"tau_nn_std": std, "nn_ood": ood}
+            extra = {"tau_nn_std": std, **_domain_signals(model, log, std)}
     nn = np.asarray(tau_nn, dtype=float).reshape(K, B, n)
     signals = dict(log.signals, tau_nn=nn, **extra, tau_ext_hat=log[key] - nn)
     return RunLog(np.array(log.t), {k: np.array(v) for k, v in signals.items()},
                   dict(log.metadata))
+
+
+def _domain_signals(model: Any, log: RunLog, std: np.ndarray) -> dict[str, np.ndarray]:
+    """``nn_ood`` (and the acceleration signals) of every row, checked in order as online."""
+    from phantom_ctrl.learning.domain import DomainCheck
+
+    v = log.measured("v")
+    K, B, n = v.shape
+    check = DomainCheck(model, B, n, float(log.t[1] - log.t[0]) if K > 1 else 1.0)
+    rows = [check.step(v[k], std[k]) for k in range(K)]
+    return {key: np.stack([r[key] for r in rows]) for key in rows[0]}
 
 
 def score_log(log: RunLog, observer: str = "ndob", skip_s: float = 0.0, run: int = 0):

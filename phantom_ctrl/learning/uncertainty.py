@@ -4,7 +4,9 @@ A log with ``tau_nn_std`` (:func:`~phantom_ctrl.learning.separation.attach_separ
 Bayesian network) is scored by the coverage of the external-torque error by the predictive std
 (±1σ / ±2σ, a Gaussian gives 68.3 / 95.4 %) and by the fraction of samples the network flags as
 out of its training domain (``nn_ood``: a joint's std above the threshold calibrated on the
-held-out in-domain rows). Above :data:`OOD_WARN_FRACTION` the report is a warning.
+held-out in-domain rows, or its acceleration above the training range,
+:mod:`phantom_ctrl.learning.domain`), with the fraction each check flags. Above
+:data:`OOD_WARN_FRACTION` the report is a warning.
 """
 
 from __future__ import annotations
@@ -32,18 +34,26 @@ class UncertaintyMetrics:
         coverage_2sigma: Fraction with |τ̂_ext − τ_ext| ≤ 2σ, shape (n,).
         mean_std_Nm: Mean predictive std [N·m], shape (n,).
         ood_fraction: Fraction of samples flagged out of domain on any joint.
+        ood_std_fraction: Fraction flagged by the std (any joint); None if the log does
+            not say which check fired (then it is ``ood_fraction``).
+        ood_acc_fraction: Fraction flagged by the acceleration (any joint); None when the
+            model carries no training acceleration range (the check is off).
     """
 
     coverage_1sigma: np.ndarray
     coverage_2sigma: np.ndarray
     mean_std_Nm: np.ndarray
     ood_fraction: float
+    ood_std_fraction: float | None = None
+    ood_acc_fraction: float | None = None
 
-    def as_dict(self) -> dict[str, list[float] | float]:
+    def as_dict(self) -> dict[str, list[float] | float | None]:
         """JSON-friendly form (units in the keys)."""
         return {"coverage_1sigma": self.coverage_1sigma.tolist(),
                 "coverage_2sigma": self.coverage_2sigma.tolist(),
-                "mean_std_Nm": self.mean_std_Nm.tolist(), "ood_fraction": self.ood_fraction}
+                "mean_std_Nm": self.mean_std_Nm.tolist(), "ood_fraction": self.ood_fraction,
+                "ood_std_fraction": self.ood_std_fraction,
+                "ood_acc_fraction": self.ood_acc_fraction}
 
 
 def score_uncertainty(log: RunLog, skip_s: float = 0.0, run: int = 0) -> UncertaintyMetrics | None:
@@ -53,15 +63,35 @@ def score_uncertainty(log: RunLog, skip_s: float = 0.0, run: int = 0) -> Uncerta
     keep = log.t >= skip_s
     err = np.abs(log["tau_ext_hat"][keep, run] - log["tau_ext"][keep, run])
     std = log["tau_nn_std"][keep, run]
-    ood = log["nn_ood"][keep, run].any(axis=1)
+    def share(name: str) -> float | None:
+        flags = log.signals.get(name)
+        return None if flags is None else float(np.mean(flags[keep, run].any(axis=1)))
+
+    ood = share("nn_ood")
+    acc = share("nn_ood_acc")
     return UncertaintyMetrics(np.mean(err <= std, axis=0), np.mean(err <= 2.0 * std, axis=0),
-                              std.mean(axis=0), float(np.mean(ood)))
+                              std.mean(axis=0), float(ood or 0.0),
+                              share("nn_ood_std") if acc is not None else ood, acc)
+
+
+def _pct(x: float | None) -> str:
+    return "–" if x is None else f"{100 * x:.1f} %"
 
 
 def ood_line(name: str, m: UncertaintyMetrics) -> str:
-    """One line: the out-of-domain fraction of test ``name``, a warning above the limit."""
-    pct = f"{100 * m.ood_fraction:.1f} % of samples"
+    """One line: test ``name``'s out-of-domain fraction and which check fired.
+
+    A warning above :data:`OOD_WARN_FRACTION`.
+    """
+    std = m.ood_fraction if m.ood_std_fraction is None else m.ood_std_fraction
+    why = f"predictive std above its calibrated threshold {_pct(std)}"
+    if m.ood_acc_fraction is None:
+        why += ("; acceleration check off: the model carries no training acceleration range "
+                "(saved before it existed)")
+    else:
+        why += f", joint acceleration above the training range {_pct(m.ood_acc_fraction)}"
+    pct = f"{_pct(m.ood_fraction)} of samples"
     if m.ood_fraction > OOD_WARN_FRACTION:
-        return (f"warning: {name}: {pct} out of the learned model's domain (predictive std above "
-                f"the calibrated threshold); its separation there is unreliable")
-    return f"{name}: {pct} above the learned model's std threshold (in domain)"
+        return (f"warning: {name}: {pct} out of the learned model's domain ({why}); its "
+                f"separation there is unreliable")
+    return f"{name}: in the learned model's domain, {pct} flagged ({why})"

@@ -45,6 +45,7 @@ from phantom_ctrl.controllers.pd_gravity import PDGravityController as PDGravity
 from phantom_ctrl.errors import ConfigError, DivergenceError
 from phantom_ctrl.log import (
     JOINT_SIGNALS,
+    NN_ACC_SIGNALS,
     NN_STD_SIGNALS,
     SENSED_JOINT_SIGNALS,
     SENSED_TASK_SIGNALS,
@@ -211,6 +212,7 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     if nn.log:
         names += ("tau_nn",) + (("tau_ext_hat",) if nn.sep >= 0 else ())
         names += NN_STD_SIGNALS if nn.std else ()
+        names += NN_ACC_SIGNALS if nn.acc else ()
     task_names: tuple[str, ...] = TASK_SIGNALS
     if sensors.on:  # the kernel writes them last
         names += SENSED_JOINT_SIGNALS

@@ -29,8 +29,15 @@ from phantom_ctrl.controllers.compensation import (
 )
 from phantom_ctrl.disturbances.base import Disturbance
 from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.learning.domain import DomainCheck, acceleration_bound_of
 from phantom_ctrl.learning.separation import std_model
-from phantom_ctrl.log import NN_STD_SIGNALS, SENSED_JOINT_SIGNALS, SENSED_TASK_SIGNALS, RunLog
+from phantom_ctrl.log import (
+    NN_ACC_SIGNALS,
+    NN_STD_SIGNALS,
+    SENSED_JOINT_SIGNALS,
+    SENSED_TASK_SIGNALS,
+    RunLog,
+)
 from phantom_ctrl.model.estimate import EstimateModel
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms, State, as_batch
@@ -135,6 +142,8 @@ class Simulation:
                        SENSED_TASK_SIGNALS if sensors is not None else ())
         hats = {name: np.zeros((B, n)) for name in self.observers}
         tau = np.zeros((B, n))
+        domain = (DomainCheck(self.residual_model, B, n, s.log_every * s.dt)
+                  if std_model(self.residual_model) is not None else None)
         bar = _progress(progress, K * s.dt)
         for k in range(K):
             if bar is not None and k % 1000 == 0 and k:
@@ -158,7 +167,7 @@ class Simulation:
                                        nominal=nominal)
             if step is not None:  # a log row
                 self._record(rec, t, State(t, q_k, v_k), true, est, r, tau, applied, step, hats,
-                             state if sensors is not None else None)
+                             state if sensors is not None else None, domain)
             plant.check(q, v, t + s.dt)
         if bar is not None:
             bar.close()
@@ -217,6 +226,8 @@ class Simulation:
                 names += ("tau_ext_hat",)
             if std_model(self.residual_model) is not None:
                 names += NN_STD_SIGNALS
+                if acceleration_bound_of(self.residual_model) is not None:
+                    names += NN_ACC_SIGNALS
         return names
 
     def _record(
@@ -232,8 +243,13 @@ class Simulation:
         step: PlantStep,
         hats: Mapping[str, np.ndarray],
         measured: State | None,
+        domain: DomainCheck | None = None,
     ) -> None:
-        """One log row: the true state, and with sensors what the controller saw (``est``)."""
+        """One log row: the true state, and with sensors what the controller saw (``est``).
+
+        ``domain`` checks the row against the learned model's domain (its std, and the
+        acceleration of the measured velocity over the log rows).
+        """
         nom = true if step.nominal is None else step.nominal
         M_err = np.einsum("bij,bj->bi", nom.M - est.M, step.qdd)
         tau_int = (step.tau_internal + (applied - tau)
@@ -243,13 +259,12 @@ class Simulation:
             extra.update(q_meas=measured.q, v_meas=measured.v, x_meas=est.x,
                          xdot_meas=est.xdot)
         if self.residual_model is not None:
-            bayes = std_model(self.residual_model)
-            if bayes is None:
+            if domain is None:
                 nn = predict_internal(self.residual_model, est)
             else:
                 nn, std = predict_internal(self.residual_model, est, return_std=True)
                 extra["tau_nn_std"] = std
-                extra["nn_ood"] = (std > np.asarray(bayes.std_threshold_)).astype(float)
+                extra.update(domain.step((state if measured is None else measured).v, std))
             extra["tau_nn"] = nn
             if self.observers:
                 sep = self.separation_observer or next(iter(self.observers))

@@ -29,6 +29,7 @@ from phantom_ctrl.controllers.impedance import impedance_step
 from phantom_ctrl.controllers.null_space import null_space_step
 from phantom_ctrl.controllers.pd_gravity import pd_gravity_step
 from phantom_ctrl.disturbances.virtual_fixture import fixture_force
+from phantom_ctrl.learning.domain import domain_check
 from phantom_ctrl.learning.features import feature_step
 from phantom_ctrl.learning.network import network_std_step, network_step
 from phantom_ctrl.linalg import INTERNAL, damped_transpose_solve, inverse, solve, tmatvec
@@ -36,7 +37,7 @@ from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.model.friction import stribeck_torque
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
-from phantom_ctrl.sensors import actuate_step, measure_step
+from phantom_ctrl.sensors import actuate_step, filtered_difference, measure_step
 from phantom_ctrl.sim.kernel_observers import observe
 
 __all__ = ["run_periods", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK", "NON_FINITE",
@@ -45,8 +46,9 @@ __all__ = ["run_periods", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK", 
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 PHANTOM, RIGID_BODY = 0, 1
 _HAT = len(JOINT_SIGNALS)
-# Scratch reused by every period (no allocation in the loop): joint vectors v[0..29] (the
-# plant owns rows 12–23, the sensors 24–28, the network's std 29), task vectors t[0..12],
+# Scratch reused by every period (no allocation in the loop): joint vectors v[0..33] (the
+# plant owns rows 12–23, the sensors 24–28, the network's std 29, its domain check 30–33: the
+# estimated q̈ and the std / acceleration / either flags), task vectors t[0..12],
 # n × n matrices m, a 3 × n matrix x3, the LU scratch lu (n, 2n + 1) and lu3 (3, 7), a 3 × 3
 # matrix s3, the observers' rows o and matrices om, the network's features xi, scaled inputs
 # xs and hidden units h. The rigid-body scratch of the plant, the payload-free robot and the
@@ -190,6 +192,8 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
         for i in range(3):
             F_e[i] = F_e[i] + F_pay[i]
     n_obs = hat.shape[0]
+    if nn.log and nn.std:  # the domain check (the estimated q̈ is in ws.v[30])
+        domain_check(nn_std, nn.threshold, ws.v[30], nn.acc_bound, nn.acc, ws.v[31:34])
     for i in range(n):
         dMq = 0.0
         for j in range(n):
@@ -207,9 +211,13 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
             if nn.sep >= 0:
                 jb[col, row, b, i] = hat[nn.sep, i] - nn_out[i]
                 col += 1
-            if nn.std:  # tau_nn_std, and nn_ood: the std above the calibrated threshold
+            if nn.std:  # tau_nn_std, nn_ood (std above threshold or |q̈| above the range)
                 jb[col, row, b, i] = nn_std[i]
-                jb[col + 1, row, b, i] = 1.0 if nn_std[i] > nn.threshold[i] else 0.0
+                jb[col + 1, row, b, i] = ws.v[33, i]
+                if nn.acc:  # qdd_nn, nn_ood_std, nn_ood_acc
+                    jb[col + 2, row, b, i] = ws.v[30, i]
+                    jb[col + 3, row, b, i] = ws.v[31, i]
+                    jb[col + 4, row, b, i] = ws.v[32, i]
     for i in range(3):
         tb[0, row, b, i], tb[1, row, b, i], tb[2, row, b, i] = x[i], xd[i], xr[i]
         tb[3, row, b, i], tb[4, row, b, i] = F_e[i], F_con[i]
@@ -330,6 +338,9 @@ def _period(pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, k, b, log_e
     x, xd = Tc[3], Tc[6]
     if learned or (logging and nn.log):
         _network(nn, x, xd, ws.xi, ws.xs, ws.h, nn_out, logging and nn.log, w[29])
+    if logging and nn.log and nn.acc:  # q̈ of the measured velocity, at the log rows
+        filtered_difference(nn.acc_alpha, k // log_every, nn.acc_dt, vm, st.nn_v[b],
+                            st.nn_a[b], w[30])
     xr = _row(ref.x, k, b)
     _control(ct, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), Tc, qm, vm,
              st.home[b], tau, ws)
@@ -357,7 +368,7 @@ def _period(pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, k, b, log_e
 def _workspace(nn, n):  # pragma: no cover - compiled
     e = np.empty
     n_in = nn.W1.shape[1]
-    return Workspace(e((30, n)), e((13, 3)), e((6, n, n)), e((3, n)), e((n, 2 * n + 1)),
+    return Workspace(e((34, n)), e((13, 3)), e((6, n, n)), e((3, n)), e((n, 2 * n + 1)),
                      e((3, 7)), e((3, 3)), e((12, n)), e((10, 2 * n, 2 * n + 1)), e(n_in), e(n_in),
                      e(nn.W1.shape[0]))
 

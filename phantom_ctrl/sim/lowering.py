@@ -31,6 +31,7 @@ from phantom_ctrl.disturbances.payload import PayloadWeight
 from phantom_ctrl.disturbances.virtual_fixture import Box, HalfSpace
 from phantom_ctrl.errors import ModelError, ShapeError
 from phantom_ctrl.learning.bayesian import BayesianMLPRegressor
+from phantom_ctrl.learning.domain import acceleration_alpha, acceleration_bound_of
 from phantom_ctrl.learning.features import FEATURES, FeatureRegressor
 from phantom_ctrl.learning.network import NetLayout, std_work_size
 from phantom_ctrl.learning.separation import std_model
@@ -49,24 +50,29 @@ RobotArrays = namedtuple("RobotArrays", "kind p rb")
 # then the parameters each compiled observer class declares (``compiled_absent``), and the
 # run state: q, v, the torque and n = Ŝq̇ + ĝ of the last period, M̂⁻¹, the estimates, the
 # null-space posture target, the sensors' state (last measured angles, velocity filter,
-# command buffer; :mod:`phantom_ctrl.sensors`), then each observer class's ``compiled_state``
+# command buffer; :mod:`phantom_ctrl.sensors`), the learned model's acceleration estimate
+# (last velocity, filter; :mod:`phantom_ctrl.learning.domain`), then each observer class's
+# ``compiled_state``
 _OBSERVER_CLASSES = compiled_classes()
 _namedtuple: Any = namedtuple  # the fields come from the observer classes, not literals
 ObserverSet = _namedtuple("ObserverSet", ("slot", "comp") + tuple(
     key for cls in _OBSERVER_CLASSES for key in cls.compiled_absent(1)))
 _STATE0 = (np.zeros((1, 1)), np.zeros((1, 1)), np.ones((1, 1, 1)))
 RunState = _namedtuple("RunState", ("q", "v", "tau", "n", "A", "hat", "home", "sn_q", "sn_v",
-                                    "sn_buf") + tuple(
+                                    "sn_buf", "nn_v", "nn_a") + tuple(
     key for cls in _OBSERVER_CLASSES
     for key in cls.compiled_state(*_STATE0, cls.compiled_absent(1))))
 # a learned τ_int model on [x, ẋ]: used as compensation and/or logged (tau_nn, and
 # tau_ext_hat = tau_hat[sep] − tau_nn when there is an observer)
 # features: input blocks by FEATURES index (x, xdot, tanh(xdot / v0)), 3 columns each
 # std: the model has a weight posterior, so a logged row also carries its predictive std
-# (Sigma = A⁻¹, noise_var σ²_o, the out-of-domain threshold per output, std_work scratch)
+# (Sigma = A⁻¹, noise_var σ²_o, the out-of-domain threshold per output, std_work scratch);
+# acc: the model carries its training acceleration range acc_bound [rad/s²], checked against
+# q̈ estimated at the log rows (period acc_dt [s], filter coefficient acc_alpha)
 NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features v0 direct x_offset "
                                             "x_gain W1 b1 W2 b2 W_direct y_gain y_offset "
-                                            "std Sigma noise_var threshold std_work")
+                                            "std Sigma noise_var threshold std_work "
+                                            "acc acc_bound acc_alpha acc_dt")
 # fixtures: kind 0 half-space (fx_a = unit normal, fx_off = p·n), kind 1 box (fx_a, fx_b = corners)
 ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fx_kind fx_a fx_b fx_off "
                                         "fx_k fx_d fx_external")
@@ -215,13 +221,15 @@ def lower_network(sim: Any) -> Any:
         z = np.zeros
         return NetworkArrays(False, False, -1, np.zeros(2, dtype=np.int64), 1.0, False, z(6),
                              z(6), z((1, 6)), z(1), z((n, 1)), z(n), z((n, 6)), z(n), z(n),
-                             False, z((1, 1)), z(n), z(n), z(1))
+                             False, z((1, 1)), z(n), z(n), z(1), False, z(n), 1.0, 1.0)
     inner, features, v0 = _network_and_features(models[0])
     net = inner.tanh_network()
     codes = np.array([FEATURES.index(f) for f in features], dtype=np.int64)
     direct = net.W_direct is not None
     std = log and std_model(inner) is not None
     Sigma = inner.posterior_cov_ if std else None
+    bound = acceleration_bound_of(inner) if std else None
+    acc_dt = sim.settings.log_every * sim.settings.dt  # the log rows' period [s]
     n_h, n_in = net.W1.shape
     layout = NetLayout(n_in, n_h, n, direct)
     return NetworkArrays(compensate, log, sep, codes, v0, direct, net.x_offset, net.x_gain,
@@ -231,7 +239,9 @@ def lower_network(sim: Any) -> Any:
                          np.asarray(Sigma) if std else np.zeros((1, 1)),
                          np.asarray(inner.output_noise_var_) if std else np.zeros(n),
                          np.asarray(inner.std_threshold_) if std else np.full(n, np.inf),
-                         np.zeros(std_work_size(layout)))
+                         np.zeros(std_work_size(layout)), bound is not None,
+                         bound if bound is not None else np.full(n, np.inf),
+                         acceleration_alpha(acc_dt), float(acc_dt))
 
 
 def _disturbance_reason(sim: Any) -> str | None:
@@ -315,7 +325,8 @@ def initial_state(
         qm, vm = q, v
     state = dict(q=q.copy(), v=v.copy(), tau=np.zeros_like(q), n=n0.copy(),
                  A=np.linalg.inv(M0), hat=np.zeros((n_obs, B, n)), home=home.copy(),
-                 sn_q=qm.copy(), sn_v=vm.copy(), sn_buf=buffer)
+                 sn_q=qm.copy(), sn_v=vm.copy(), sn_buf=buffer, nn_v=np.zeros_like(q),
+                 nn_a=np.zeros_like(q))
     for cls in _OBSERVER_CLASSES:
         state.update(cls.compiled_state(qm, vm, M0, params))
     return RunState(**state)
