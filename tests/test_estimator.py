@@ -5,7 +5,9 @@ import pytest
 
 from phantom_ctrl.errors import ShapeError
 from phantom_ctrl.estimator import Estimator
+from phantom_ctrl.learning.domain import acceleration_rows, fit_acceleration_range
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
+from phantom_ctrl.learning.separation import std_model
 from phantom_ctrl.sim.build import build
 from phantom_ctrl.sim.config import parse_config
 
@@ -21,6 +23,10 @@ def online():
     model = make_regressor(ModelCfg(type="bayesian", hidden=4, max_epochs=20, random_state=0))
     model.fit(X, np.tanh(X[:, :3] * 30) * 0.01)
     b = build(parse_config(RAW), residual_model=model)
+    # a training acceleration range that about half of this run's samples exceed
+    qdd = acceleration_rows(b.simulation.run(b.q0, b.v0)["v"], 1e-3)
+    fit_acceleration_range(model, None)  # nothing to fit: unchanged
+    std_model(model).qdd_bound_ = np.median(np.abs(qdd), axis=(0, 1))
     log = b.simulation.run(b.q0, b.v0)
     return model, log, Estimator.from_config(RAW, model=model)
 
@@ -28,7 +34,8 @@ def online():
 def test_the_estimator_reproduces_the_simulators_online_estimate(online):
     """Fed the logged (q, v, τ_cmd) of a 1 kHz run, the estimator returns the loop's own
     τ̂_ndob, NN and τ̂_ext exactly (the same compiled steps, the same order), and a force
-    whose Jᵀ F reproduces τ̂_ext (square J, small damping)."""
+    whose Jᵀ F reproduces τ̂_ext (square J, small damping); its out-of-domain flags (std and
+    acceleration, from the same estimated q̈) are the loop's."""
     model, log, est = online
     est.reset(log["q"][0, 0], log["v"][0, 0])
     q, v, tau = log["q"][:, 0], log["v"][:, 0], log["tau_cmd"][:, 0]
@@ -36,10 +43,12 @@ def test_the_estimator_reproduces_the_simulators_online_estimate(online):
     assert "tau_nn_std" in log.signals  # the loop logs the network's predictive std
     for field, key in (("tau_observer", "tau_hat_ndob"), ("tau_nn", "tau_nn"),
                        ("tau_ext", "tau_ext_hat"), ("tau_nn_std", "tau_nn_std"),
-                       ("out_of_domain", "nn_ood")):
+                       ("out_of_domain", "nn_ood"), ("qdd", "qdd_nn"),
+                       ("out_of_domain_std", "nn_ood_std"), ("out_of_domain_acc", "nn_ood_acc")):
         a = np.array([getattr(e, field) for e in got], dtype=float)
         np.testing.assert_allclose(a, log[key][:, 0], rtol=0,
                                    atol=1e-12 * max(np.abs(log[key]).max(), 1.0), err_msg=field)
+    assert set(np.unique(log["nn_ood_acc"])) == {0.0, 1.0}  # the check fires, not always
     sim = build(parse_config(RAW)).simulation
     J = sim.plant.terms(q, v).J
     F = np.array([e.F_ext for e in got])

@@ -32,3 +32,17 @@ def test_summary_warns_once_per_flagged_test(result, tmp_path):
                   for d in result.uncertainty.values() for u in d.values())
     assert len(warned) == flagged >= 1
     assert "out of domain [% of samples]" in (tmp_path / "metrics.md").read_text()
+
+
+def test_the_4x_figure_eight_is_flagged_by_its_acceleration_the_paper_s_is_not(result, tmp_path):
+    """The 4× figure-eight's inputs stay inside the training range; its q̈ (16×) does not:
+    the acceleration check flags it and the report warns, naming the check; the paper's
+    figure-eight (in domain) is flagged below the warning fraction, with no warning."""
+    unc = result.uncertainty["paper"]
+    slow, fast = unc["figure-eight 1×"], unc["figure-eight 4×"]
+    assert fast.ood_acc_fraction > gen.OOD_WARN_FRACTION >= slow.ood_fraction
+    assert slow.ood_acc_fraction == 0.0
+    lines = gen.write(result, tmp_path).splitlines()
+    warned = [line for line in lines if line.startswith("paper model: warning: figure-eight 4×")]
+    assert len(warned) == 1 and "joint acceleration above the training range" in warned[0]
+    assert not any("warning: figure-eight 1×" in line for line in lines)

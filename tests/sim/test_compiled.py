@@ -316,3 +316,29 @@ def test_an_unstable_explicit_ndob_is_a_build_time_error_on_either_engine(engine
                            "observers": [{"name": "ndob", "params": {"Y": 10.0,
                                                                      "method": "implicit"}}]})
     build(stable)  # the implicit form is stable for any gain
+
+
+def test_acceleration_domain_flags_agree_on_both_engines_and_offline(fitted_nets):
+    """With a training acceleration range on the network, the compiled loop, the NumPy
+    engine and attach_separation on the same log flag the same samples, for the same
+    reasons (std, acceleration), from the same estimated q̈."""
+    import copy
+
+    from phantom_ctrl.learning.separation import attach_separation
+
+    model = copy.deepcopy(fitted_nets["BayesianMLPRegressor"])
+    cfg = {"robot": ANALYTIC, "sim": {"duration": 0.5}, "friction": SMOOTH,
+           "disturbances": [{"type": "payload"}]}
+    plain = simulate(cfg)
+    model.qdd_bound_ = np.zeros(3)
+    probe = attach_separation(plain, model)["qdd_nn"]  # the q̈ the check estimates
+    model.qdd_bound_ = np.median(np.abs(probe), axis=(0, 1))  # about half the samples out
+    a = simulate(dict(cfg, sim={"duration": 0.5, "engine": "compiled"}), residual_model=model)
+    b = simulate(dict(cfg, sim={"duration": 0.5, "engine": "numpy"}), residual_model=model)
+    assert {"qdd_nn", "nn_ood_std", "nn_ood_acc"} <= set(a.signals)
+    assert set(np.unique(a["nn_ood_acc"])) == {0.0, 1.0}  # the check does fire, not always
+    np.testing.assert_array_equal(a["nn_ood"], np.maximum(a["nn_ood_std"], a["nn_ood_acc"]))
+    assert_same(a, b)
+    offline = attach_separation(plain, model)
+    for name in ("qdd_nn", "nn_ood", "nn_ood_std", "nn_ood_acc"):
+        np.testing.assert_allclose(offline[name], a[name], rtol=0, atol=1e-9, err_msg=name)
