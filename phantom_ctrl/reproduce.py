@@ -181,7 +181,7 @@ def _generalisation(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> 
     r = gen.run(params, base, progress, train=train)
     gen.write(r, _sub(tmp, "generalisation"))
     return _section("Generalisation and out-of-domain warning", CLAIMS["generalisation"],
-                    gen.metrics_table(r), [], _cmd("generalisation"))
+                    gen.metrics_table(r) + "\n\n" + gen.NOTE, [], _cmd("generalisation"))
 
 
 def _fig7(tmp: Path, quick: bool, shared: _Shared) -> str:

@@ -184,14 +184,24 @@ def training_line(result: FrameworkResult) -> str:
 
 
 def uncertainty_table(uncertainty: dict[str, UncertaintyMetrics]) -> str:
-    """Markdown: per test and joint, ±1σ / ±2σ coverage of |τ̂_ext − τ_ext|, mean std, OOD."""
+    """Markdown: per test and joint, ±1σ / ±2σ coverage of |τ̂_ext − τ_ext|, mean std, OOD.
+
+    The out-of-domain share is of samples flagged on any joint, with the share each check
+    (std, acceleration) flags.
+    """
     rows = ["| test set | joint | within ±1σ [%] | within ±2σ [%] | mean std [N·m] | "
-            "out of domain [% of samples] |", "|---|---|---|---|---|---|"]
+            "out of domain [% of samples] | flagged by std / by acceleration [%] |",
+            "|---|---|---|---|---|---|---|"]
+
+    def pct(x: float | None) -> str:
+        return "–" if x is None else f"{100 * x:.1f}"
+
     for name, u in uncertainty.items():
+        why = f"{pct(u.ood_std_fraction)} / {pct(u.ood_acc_fraction)}"
         for i in range(len(u.mean_std_Nm)):
             rows.append(f"| {name} | {i + 1} | {100 * u.coverage_1sigma[i]:.1f} | "
                         f"{100 * u.coverage_2sigma[i]:.1f} | {u.mean_std_Nm[i]:.2e} | "
-                        f"{100 * u.ood_fraction:.1f} |")
+                        f"{100 * u.ood_fraction:.1f} | {why} |")
     return "\n".join(rows)
 
 

@@ -128,19 +128,54 @@ def _inside(data: Dataset, log: Any, skip_s: float) -> float:
     return float(np.mean(np.all((X >= lo) & (X <= hi), axis=1)))
 
 
+#: Why the std cannot flag the fast figure-eight, and what the acceleration check adds (REPORT.md).
+NOTE = (
+    "Std ratio: the test's mean predictive std over that of the paper's figure-eight (1×), "
+    "mean over joints. The std is a function of the inputs [x, ẋ] alone (noise plus the "
+    "parameter term gᵀA⁻¹g at those inputs); the 4× figure-eight's inputs all lie inside the "
+    "training range (the column before), so its std cannot rise (ratio 1.0) although its "
+    "error does: the error comes from −ΔM q̈ and the observer's lag, and q̈, 16× larger, is "
+    "not an input. The acceleration check (docs/algorithms.md, §12) compares the joint "
+    "acceleration, estimated from the measured velocity (differenced, low-pass 5 Hz), with "
+    "the training range (99.9 % quantile of |q̈| over the training rows × 1.25); a sample is "
+    "out of domain when either check fires, and the report says which. It is a domain "
+    "check, not an error predictor: with the remedy's faster training data the 4× "
+    "accelerations are inside the range and not flagged, yet the error stays, because "
+    "coverage cannot teach a network on [x, ẋ] a term in q̈."
+)
+
+
+def _std_ratio(u: UncertaintyMetrics | None, ref: UncertaintyMetrics | None) -> str:
+    if u is None or ref is None:
+        return "–"
+    return f"{float(np.mean(u.mean_std_Nm / ref.mean_std_Nm)):.2f}"
+
+
+def _pct(x: float | None) -> str:
+    return "–" if x is None else f"{100 * x:.1f}"
+
+
 def metrics_table(result: GeneralisationResult) -> str:
-    """Markdown: NRMSE [%] per joint, mean std and out-of-domain share per training set, test."""
+    """Markdown per training set and test: NRMSE [%] per joint, std and out-of-domain share.
+
+    The mean std per joint and its ratio to the paper's figure-eight (1×), the share of
+    samples out of domain and the share each check (std, acceleration) flags.
+    """
     n = len(next(iter(next(iter(result.metrics.values())).values())).nrmse)
     rows = [nrmse_header(["training set", "test"], n,
                          ["inputs in training range [%]", "mean std per joint [N·m]",
-                          "out of domain [% of samples]"])]
+                          "std ratio to figure-eight 1×", "out of domain [% of samples]",
+                          "flagged by std / by acceleration [%]"])]
     for name, per_test in result.metrics.items():
+        ref = result.uncertainty[name].get("figure-eight 1×")
         for test, m in per_test.items():
             u = result.uncertainty[name].get(test)
             std = " / ".join(f"{v:.1e}" for v in u.mean_std_Nm) if u else "–"
-            ood = f"{100 * u.ood_fraction:.1f}" if u else "–"
+            ood = _pct(u.ood_fraction) if u else "–"
+            why = f"{_pct(u.ood_std_fraction)} / {_pct(u.ood_acc_fraction)}" if u else "–"
             ins = f"{100 * result.inside[name][test]:.0f}"
-            rows.append(nrmse_row([name, test], m.nrmse, [ins, std, ood]))
+            rows.append(nrmse_row([name, test], m.nrmse, [ins, std, _std_ratio(u, ref), ood,
+                                                          why]))
     return "\n".join(rows)
 
 

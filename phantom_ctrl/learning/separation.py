@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.log import NN_ACC_SIGNALS, NN_STD_SIGNALS, RunLog
 
 __all__ = [
     "separate",
@@ -138,7 +138,9 @@ def attach_separation(
             std = np.asarray(std, dtype=float).reshape(K, B, n)
             extra = {"tau_nn_std": std, **_domain_signals(model, log, std)}
     nn = np.asarray(tau_nn, dtype=float).reshape(K, B, n)
-    signals = dict(log.signals, tau_nn=nn, **extra, tau_ext_hat=log[key] - nn)
+    stale = (*NN_STD_SIGNALS, *NN_ACC_SIGNALS)  # a model's earlier columns, replaced
+    kept = {k: v for k, v in log.signals.items() if k not in stale}
+    signals = dict(kept, tau_nn=nn, **extra, tau_ext_hat=log[key] - nn)
     return RunLog(np.array(log.t), {k: np.array(v) for k, v in signals.items()},
                   dict(log.metadata))
 
