@@ -26,10 +26,10 @@ JOINT_SIGNALS = ("q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist")
 #: ``nn_ood`` (1.0 where that joint is out of the model's domain: its std above the calibrated
 #: threshold, or its acceleration outside the training range; else 0.0).
 NN_STD_SIGNALS = ("tau_nn_std", "nn_ood")
-#: What a model that carries its training acceleration range adds (docs/algorithms.md,
-#: "out-of-domain warning"): the estimated joint acceleration ``qdd_nn`` [rad/s²] the check
-#: saw, and why a sample is flagged: ``nn_ood_std`` (the std) and ``nn_ood_acc`` (|q̈| above
-#: the training range), each 0/1; ``nn_ood`` is their "or".
+#: What a model that carries its training acceleration range adds (docs/algorithms.md §12):
+#: the estimated joint acceleration ``qdd_nn`` [rad/s²] the check saw, and why a sample is
+#: flagged: ``nn_ood_std`` (the std) and ``nn_ood_acc`` (|q̈| above the training range), each
+#: 0/1; ``nn_ood`` is their "or".
 NN_ACC_SIGNALS = ("qdd_nn", "nn_ood_std", "nn_ood_acc")
 TASK_SIGNALS = ("x", "xdot", "x_des", "F_ext", "F_contact")
 #: What a run with a ``sensors:`` section adds: the measured joint state and the task state

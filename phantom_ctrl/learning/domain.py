@@ -1,6 +1,6 @@
 """The learned model's domain: its std threshold and the joint accelerations it was trained on.
 
-The network maps [x, ẋ] to τ_int, but τ_int also holds −ΔM q̈ (docs/design.md, "signs"): a
+The network maps [x, ẋ] to τ_int, but τ_int also holds −ΔM q̈ (docs/design.md §2): a
 motion whose inputs all stay inside the training range but accelerates faster than any
 training motion (the figure-eight at 4× speed: q̈ 16× larger) leaves the domain in a way no
 std on the inputs can see. So beside the std check there is an acceleration check:
