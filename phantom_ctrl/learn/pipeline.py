@@ -116,6 +116,7 @@ def learn_from_logs(
         ConfigError: On a bad config. LogError: On a bad log (nothing is written).
     """
     from phantom_ctrl.errors import ConfigError
+    from phantom_ctrl.learning.domain import fit_acceleration_range
     from phantom_ctrl.learning.factory import make_regressor
     from phantom_ctrl.sim.build import build_estimate, load_robot_cfg
 
@@ -136,6 +137,9 @@ def learn_from_logs(
     model = make_regressor(cfg.model)
     t0 = time.perf_counter()
     model.fit(X, y)
+    # the training rows' acceleration range, estimated at the control period as the online
+    # estimator does (docs/algorithms.md §12)
+    fit_acceleration_range(model, _training_accelerations(replayed, cfg.dt))
     seconds = time.perf_counter() - t0
     metrics = _metrics(cfg, logs, replayed, observer, model, X, y, seconds)
     result = LearnResult(cfg, model, tuple(replayed), observer, metrics)
@@ -164,6 +168,14 @@ def _training_rows(replayed: Sequence[ReplayedSegment], observer: str):
                         for r in replayed])
     y = np.concatenate([r.replay.tau_hat[observer][r.train] for r in replayed])
     return X, y
+
+
+def _training_accelerations(replayed: Sequence[ReplayedSegment], dt: float) -> np.ndarray:
+    """The joint acceleration of every training row (N, n) [rad/s²], filtered per segment."""
+    from phantom_ctrl.learning.domain import acceleration_rows
+
+    return np.concatenate([acceleration_rows(r.segment.v[:, None, :], dt)[:, 0][r.train]
+                           for r in replayed])
 
 
 def _split_report(split: Split, log: Any, cutoff: float | None) -> dict[str, Any]:

@@ -129,3 +129,13 @@ def test_outputs_written(roundtrip):
     assert table.num_rows == result.metrics["n_samples"]
     runs = set(table.column("run").to_pylist())
     assert runs == {p.name for p in roundtrip["paths"]}
+
+
+def test_the_learned_model_carries_the_training_acceleration_range(roundtrip):
+    """Learned from the 1 kHz logs, the model's acceleration range (estimated at the control
+    period) is the framework's from its 100 Hz log of the same runs: the 5 Hz estimate of q̈
+    does not depend on the sample rate."""
+    from phantom_ctrl.learning.domain import acceleration_bound, acceleration_bound_of
+
+    learned = acceleration_bound_of(roundtrip["result"].model)
+    np.testing.assert_allclose(learned, acceleration_bound(roundtrip["ds"].qdd), rtol=0.25)
