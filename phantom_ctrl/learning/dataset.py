@@ -110,7 +110,8 @@ class Dataset:
         mask = np.isin(self.run, np.asarray(runs))
         arrays = [np.array(getattr(self, k)[mask]) for k in (*_ARRAYS, "run", "t")]
         qdd = None if self.qdd is None else np.array(self.qdd[mask])
-        return Dataset(*arrays, metadata=dict(self.metadata), qdd=qdd)  # type: ignore[misc]
+        return Dataset(*arrays, metadata=dict(self.metadata),  # type: ignore[misc, arg-type]
+                       qdd=qdd)
 
     def to_parquet(self, path: str | Path) -> Path:
         """Write the dataset to Parquet (columns run, t, x_j, xdot_j, y_i, tau_*_i, qdd_i)."""

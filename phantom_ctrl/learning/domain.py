@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from phantom_ctrl.errors import ModelError
 from phantom_ctrl.learning.separation import std_model
 from phantom_ctrl.sensors import filtered_difference, low_pass_alpha
 
@@ -120,7 +121,9 @@ class DomainCheck:
 
     def __init__(self, model: Any, B: int, n: int, dt: float):
         net = std_model(model)
-        self.threshold = np.asarray(net.std_threshold_, dtype=float)
+        if net is None:
+            raise ModelError("the domain check needs a network with a predictive std")
+        self.threshold: np.ndarray = np.asarray(net.std_threshold_, dtype=np.float64)
         bound = acceleration_bound_of(model)
         self.acc = bound is not None
         self.bound = bound if bound is not None else np.full(n, np.inf)
