@@ -18,6 +18,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field
 
 from phantom_ctrl.learning.dataset import Dataset
+from phantom_ctrl.learning.domain import fit_acceleration_range
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
 from phantom_ctrl.learning.separation import (
     SeparationMetrics,
@@ -161,7 +162,7 @@ def run(
     train = collect_training(params, base, progress) if train is None else train
     model = make_regressor(params.model)
     t0 = time.perf_counter()
-    model.fit(train.X, train.y)
+    fit_acceleration_range(model.fit(train.X, train.y), train.qdd)
     seconds = time.perf_counter() - t0
     tests = simulate_tests(params, base) if tests is None else tests
     logs, metrics = evaluate(params, model, tests)
@@ -183,14 +184,24 @@ def training_line(result: FrameworkResult) -> str:
 
 
 def uncertainty_table(uncertainty: dict[str, UncertaintyMetrics]) -> str:
-    """Markdown: per test and joint, ±1σ / ±2σ coverage of |τ̂_ext − τ_ext|, mean std, OOD."""
+    """Markdown: per test and joint, ±1σ / ±2σ coverage of |τ̂_ext − τ_ext|, mean std, OOD.
+
+    The out-of-domain share is of samples flagged on any joint, with the share each check
+    (std, acceleration) flags.
+    """
     rows = ["| test set | joint | within ±1σ [%] | within ±2σ [%] | mean std [N·m] | "
-            "out of domain [% of samples] |", "|---|---|---|---|---|---|"]
+            "out of domain [% of samples] | flagged by std / by acceleration [%] |",
+            "|---|---|---|---|---|---|---|"]
+
+    def pct(x: float | None) -> str:
+        return "–" if x is None else f"{100 * x:.1f}"
+
     for name, u in uncertainty.items():
+        why = f"{pct(u.ood_std_fraction)} / {pct(u.ood_acc_fraction)}"
         for i in range(len(u.mean_std_Nm)):
             rows.append(f"| {name} | {i + 1} | {100 * u.coverage_1sigma[i]:.1f} | "
                         f"{100 * u.coverage_2sigma[i]:.1f} | {u.mean_std_Nm[i]:.2e} | "
-                        f"{100 * u.ood_fraction:.1f} |")
+                        f"{100 * u.ood_fraction:.1f} | {why} |")
     return "\n".join(rows)
 
 
