@@ -40,6 +40,12 @@ from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
 from phantom_ctrl.sensors import actuate_step, filtered_difference, measure_step
 from phantom_ctrl.sim.kernel_observers import observe
+from phantom_ctrl.sim.plant_step import (
+    acceleration,
+    internal_truth,
+    payload_torque,
+    semi_implicit_euler,
+)
 
 __all__ = ["run_periods", "scratch", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK",
            "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE", "ClosedForm", "RigidBodyForm"]
@@ -208,11 +214,7 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
         F_e[i] = F_ext[i]
     if rigid:
         payload, F_pay = ws.v[21], ws.t[11]
-        for i in range(n):
-            s = 0.0
-            for j in range(n):
-                s += (M[i, j] - Mn[i, j]) * qdd[j]
-            payload[i] = -(s + (Cv[i] - Cvn[i]) + (g[i] - gn[i]))
+        payload_torque(M, Mn, qdd, Cv, Cvn, g, gn, payload)
         _payload_force(J, payload, F_pay, ws)
         for i in range(n):
             tau_ext[i] = tau_ext[i] + payload[i]
@@ -221,15 +223,12 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
     n_obs = hat.shape[0]
     if nn.log and nn.std:  # the domain check (the estimated q̈ is in ws.v[30])
         domain_check(nn_std, nn.threshold, ws.v[30], nn.acc_bound, nn.acc, ws.v[31:34])
+    tau_int = ws.v[15]
+    internal_truth(internal, tau_plant, tau, fric, Mn, Mh, qdd, Cvn, Sh, gn, gh, tau_int)
     for i in range(n):
-        dMq = 0.0
-        for j in range(n):
-            dMq += (Mn[i, j] - Mh[i, j]) * qdd[j]
-        tau_int = (internal[i] + (tau_plant[i] - tau[i])
-                   - (fric[i] + dMq + (Cvn[i] - Sh[i]) + (gn[i] - gh[i])))
         jb[0, row, b, i], jb[1, row, b, i], jb[2, row, b, i] = q[i], v[i], tau[i]
-        jb[3, row, b, i], jb[4, row, b, i] = tau_ext[i], tau_int
-        jb[5, row, b, i] = tau_ext[i] + tau_int
+        jb[3, row, b, i], jb[4, row, b, i] = tau_ext[i], tau_int[i]
+        jb[5, row, b, i] = tau_ext[i] + tau_int[i]
         for o in range(n_obs):  # the observers' estimates (n_obs, n)
             jb[_HAT + o, row, b, i] = hat[o, i]
         if nn.log:  # tau_nn, and tau_ext_hat = tau_hat[sep] − tau_nn
@@ -263,7 +262,6 @@ def _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb
     """Integrate one control period under τ_plant (semi-implicit Euler); log at substep 0."""
     M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
     w, substeps = ws.v, pl.substeps
-    n = q.shape[0]
     ext, internal, fric, rhs, qdd = w[12], w[13], w[14], w[15], w[16]
     F_ext, F_con = ws.t[4], ws.t[12]
     h = pl.dt / substeps
@@ -272,15 +270,11 @@ def _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb
             robot_terms(rp, q, v, T, rw.plant, True)
         _forces(fo, k * substeps + s, b, x, xd, J, ext, internal, F_ext, F_con, ws)
         stribeck_torque(pl.friction, v, fric)
-        for i in range(n):
-            rhs[i] = (tau_plant[i] + ext[i] + internal[i]) - Cv[i] - g[i] - fric[i]
-        solve(M, rhs, qdd, ws.lu)
-        if s == 0 and logging:
+        acceleration(M, Cv, g, tau_plant, ext, internal, fric, rhs, qdd, ws.lu)
+        if s == 0 and logging:  # (rhs is free again: the log's τ_int goes there)
             _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, F_ext,
                  F_con, Mh, hat, nn, w[3], w[29], Nom, pl.rigid, sensed, ws)
-        for i in range(n):
-            v[i] = v[i] + h * qdd[i]
-            q[i] = q[i] + h * v[i]
+        semi_implicit_euler(q, v, qdd, h)
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)

@@ -8,11 +8,15 @@ from typing import Any
 
 import numpy as np
 
-from phantom_ctrl.controllers.jacobian import solve_batch
 from phantom_ctrl.disturbances.base import Disturbance
 from phantom_ctrl.errors import DivergenceError
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms
+from phantom_ctrl.sim.plant_step import (
+    acceleration_batch,
+    payload_torque_batch,
+    semi_implicit_euler_batch,
+)
 
 __all__ = ["Plant", "PlantStep"]
 
@@ -99,13 +103,12 @@ class Plant:
     def _accel(self, t: float, q: np.ndarray, v: np.ndarray, terms: DynamicsTerms, tau):
         """q̈ of the true plant and the parts (fric, forces or None) that produced it."""
         forces = self._forces(t, q, v, terms)
-        rhs = tau if forces is None else tau + forces[0] + forces[1]
-        rhs = rhs - terms.Cv - terms.g
-        fric = None
-        if self.friction is not None:
-            fric = self.friction.torque(v)
-            rhs -= fric
-        return solve_batch(terms.M, rhs), (fric, forces)
+        zero = np.zeros_like(tau)
+        ext, internal = (zero, zero) if forces is None else forces[:2]
+        fric = None if self.friction is None else self.friction.torque(v)
+        qdd = acceleration_batch(terms.M, terms.Cv, terms.g, tau, ext, internal,
+                                 zero if fric is None else fric)
+        return qdd, (fric, forces)
 
     def advance(
         self,
@@ -134,8 +137,7 @@ class Plant:
             if self.rk4:
                 q, v = self._rk4(ts, q, v, h, tau, qdd)
             else:
-                v = v + h * qdd
-                q = q + h * v
+                q, v = semi_implicit_euler_batch(q, v, qdd, h)
         return q, v, step
 
     def _rk4(self, t, q, v, h, tau, a1):
@@ -166,11 +168,8 @@ class Plant:
         else:
             if nominal is None or nominal is terms:
                 nominal = self.nominal.terms_unchecked(q, v)
-            payload = -(
-                np.einsum("bij,bj->bi", terms.M - nominal.M, qdd)
-                + (terms.Cv - nominal.Cv)
-                + (terms.g - nominal.g)
-            )
+            payload = payload_torque_batch(terms.M, nominal.M, qdd, terms.Cv, nominal.Cv,
+                                           terms.g, nominal.g)
             ext = ext + payload
             F_ext = F_ext + _force_from_torque(terms.J, payload)
         return PlantStep(qdd, fric, ext, internal, F_ext, F_contact, nominal)

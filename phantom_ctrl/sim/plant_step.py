@@ -1,0 +1,104 @@
+"""The plant's step and its ground truth, once, for the compiled loop and the NumPy engine.
+
+The true plant is M q̈ + C q̇ + g + τ_fric = τ + τ_ext + τ_int,src (docs/design.md, "one control
+period"); :func:`acceleration` solves it for q̈, :func:`semi_implicit_euler` advances one
+substep, :func:`internal_truth` forms the logged internal disturbance
+τ_int = τ_int,src + (τ_applied − τ_cmd) − [τ_fric + ΔM q̈ + ΔS q̇ + Δg] with Δ = nominal − estimate,
+and :func:`payload_torque` the external torque of a rigid payload,
+−[(M − M_n) q̈ + (C q̇ − C_n q̇) + (g − g_n)]. The compiled loop (:mod:`phantom_ctrl.sim.kernel`)
+calls them per run; the NumPy engine (:mod:`phantom_ctrl.sim.plant`,
+:mod:`phantom_ctrl.sim.engine`) through the ``*_batch`` wrappers, one run after another.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from phantom_ctrl.linalg import INTERNAL, solve
+
+__all__ = ["acceleration", "semi_implicit_euler", "internal_truth", "payload_torque",
+           "acceleration_batch", "semi_implicit_euler_batch", "internal_truth_batch",
+           "payload_torque_batch"]
+
+
+@njit(cache=True, _nrt=False, **INTERNAL)
+def acceleration(M, Cv, g, tau, ext, internal, fric, rhs, qdd, lu):  # pragma: no cover
+    """q̈ [rad/s²] of M q̈ = (τ + τ_ext + τ_int,src) − C q̇ − g − τ_fric, into ``qdd``.
+
+    ``rhs`` (n) and ``lu`` (n, 2n + 1) are scratch.
+    """
+    for i in range(tau.shape[0]):
+        rhs[i] = (tau[i] + ext[i] + internal[i]) - Cv[i] - g[i] - fric[i]
+    solve(M, rhs, qdd, lu)
+
+
+@njit(cache=True, _nrt=False, **INTERNAL)
+def semi_implicit_euler(q, v, qdd, h):  # pragma: no cover - compiled
+    """One substep of h [s] in place: v ← v + h q̈, then q ← q + h v (the new v)."""
+    for i in range(q.shape[0]):
+        v[i] = v[i] + h * qdd[i]
+        q[i] = q[i] + h * v[i]
+
+
+@njit(cache=True, _nrt=False, **INTERNAL)
+def internal_truth(internal, applied, tau, fric, Mn, Mh, qdd, Cvn, Sh, gn, gh,
+                   out):  # pragma: no cover - compiled
+    """The logged τ_int [N·m] of one run into ``out`` (see the module)."""
+    n = tau.shape[0]
+    for i in range(n):
+        dMq = 0.0
+        for j in range(n):
+            dMq += (Mn[i, j] - Mh[i, j]) * qdd[j]
+        out[i] = (internal[i] + (applied[i] - tau[i])
+                  - (fric[i] + dMq + (Cvn[i] - Sh[i]) + (gn[i] - gh[i])))
+
+
+@njit(cache=True, _nrt=False, **INTERNAL)
+def payload_torque(M, Mn, qdd, Cv, Cvn, g, gn, out):  # pragma: no cover - compiled
+    """The rigid payload's external torque [N·m] of one run into ``out`` (see the module)."""
+    n = qdd.shape[0]
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += (M[i, j] - Mn[i, j]) * qdd[j]
+        out[i] = -(s + (Cv[i] - Cvn[i]) + (g[i] - gn[i]))
+
+
+@njit(cache=True)
+def acceleration_batch(M, Cv, g, tau, ext, internal, fric):  # pragma: no cover - compiled
+    """q̈ (B, n) of every run (:func:`acceleration`)."""
+    B, n = tau.shape
+    qdd, rhs, lu = np.empty((B, n)), np.empty(n), np.empty((n, 2 * n + 1))
+    for b in range(B):
+        acceleration(M[b], Cv[b], g[b], tau[b], ext[b], internal[b], fric[b], rhs, qdd[b], lu)
+    return qdd
+
+
+@njit(cache=True)
+def semi_implicit_euler_batch(q, v, qdd, h):  # pragma: no cover - compiled
+    """New (q, v), each (B, n), after one substep of every run (inputs unchanged)."""
+    q, v = q.copy(), v.copy()
+    for b in range(q.shape[0]):
+        semi_implicit_euler(q[b], v[b], qdd[b], h)
+    return q, v
+
+
+@njit(cache=True)
+def internal_truth_batch(internal, applied, tau, fric, Mn, Mh, qdd, Cvn, Sh, gn,
+                         gh):  # pragma: no cover - compiled
+    """τ_int (B, n) [N·m] of every run (:func:`internal_truth`)."""
+    out = np.empty(tau.shape)
+    for b in range(tau.shape[0]):
+        internal_truth(internal[b], applied[b], tau[b], fric[b], Mn[b], Mh[b], qdd[b], Cvn[b],
+                       Sh[b], gn[b], gh[b], out[b])
+    return out
+
+
+@njit(cache=True)
+def payload_torque_batch(M, Mn, qdd, Cv, Cvn, g, gn):  # pragma: no cover - compiled
+    """The payload's external torque (B, n) [N·m] of every run (:func:`payload_torque`)."""
+    out = np.empty(qdd.shape)
+    for b in range(qdd.shape[0]):
+        payload_torque(M[b], Mn[b], qdd[b], Cv[b], Cvn[b], g[b], gn[b], out[b])
+    return out
