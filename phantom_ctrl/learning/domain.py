@@ -28,12 +28,21 @@ import numpy as np
 from numba import njit
 
 from phantom_ctrl.errors import ModelError
-from phantom_ctrl.learning.separation import std_model
 from phantom_ctrl.sensors import filtered_difference, low_pass_alpha
 
 __all__ = ["ACC_CUTOFF_HZ", "ACC_QUANTILE", "ACC_MARGIN", "acceleration_alpha",
            "acceleration_rows", "acceleration_bound", "fit_acceleration_range",
-           "acceleration_bound_of", "domain_check", "DomainCheck"]
+           "acceleration_bound_of", "domain_check", "DomainCheck", "std_model"]
+
+
+def std_model(model: Any) -> Any | None:
+    """The network in ``model`` that has a predictive std, or None.
+
+    ``model`` itself or a FeatureRegressor's inner estimator, if it has a calibrated
+    ``std_threshold_`` (a Bayesian network trained with regularisation).
+    """
+    inner = getattr(model, "estimator_", model)
+    return inner if getattr(inner, "std_threshold_", None) is not None else None
 
 #: Cutoff of the low-pass on the differenced velocity [Hz]: above the content of the paper's
 #: trajectories (exciting: 5 harmonics of 0.1 Hz; figure-eight 0.2 Hz, 0.8 Hz at 4×), well

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
+from phantom_ctrl.learning.domain import DomainCheck, std_model
 from phantom_ctrl.log import NN_ACC_SIGNALS, NN_STD_SIGNALS, RunLog
 
 __all__ = [
@@ -99,16 +100,6 @@ def separation_metrics(
     return SeparationMetrics(rmse, rmse / denom, rms_true, base, base / denom)
 
 
-def std_model(model: Any) -> Any | None:
-    """The network in ``model`` that has a predictive std, or None.
-
-    ``model`` itself or a FeatureRegressor's inner estimator, if it has a calibrated
-    ``std_threshold_`` (a Bayesian network trained with regularisation).
-    """
-    inner = getattr(model, "estimator_", model)
-    return inner if getattr(inner, "std_threshold_", None) is not None else None
-
-
 def attach_separation(
     log: RunLog, model: Any = None, observer: str = "ndob", tau_nn: np.ndarray | None = None
 ) -> RunLog:
@@ -147,8 +138,6 @@ def attach_separation(
 
 def _domain_signals(model: Any, log: RunLog, std: np.ndarray) -> dict[str, np.ndarray]:
     """``nn_ood`` (and the acceleration signals) of every row, checked in order as online."""
-    from phantom_ctrl.learning.domain import DomainCheck
-
     v = log.measured("v")
     K, B, n = v.shape
     check = DomainCheck(model, B, n, float(log.t[1] - log.t[0]) if K > 1 else 1.0)
