@@ -21,7 +21,6 @@ from __future__ import annotations
 from typing import Any
 
 from numba import njit
-from numba.extending import overload
 
 from phantom_ctrl.linalg import INTERNAL
 from phantom_ctrl.observers.acceleration import interval_averages
@@ -30,43 +29,30 @@ from phantom_ctrl.observers.base import compiled_classes
 __all__ = ["observe", "every_update"]
 
 
-def every_update(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const,
-                 dt, ws, wm):  # pragma: no cover - compiled
-    """Call each compiled observer class's update in turn (see the module).
+_ARGS = "ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const, dt, ws, wm"
 
-    In compiled code the sequence is assembled when the caller is compiled; this body runs
-    it when the JIT is disabled.
+
+def _sequence(updates: tuple[Any, ...]) -> Any:
+    """A function of :data:`_ARGS` that calls ``updates[j](j, *args)`` for each j in turn.
+
+    Its source is one call per update, written here from the registry: one flat function,
+    inlined with the updates it calls into :func:`observe`, so the sequence costs no
+    compilation of its own (each compiled level above a step compiles the step again).
     """
-    _sequence(_updates())(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
-                          const, dt, ws, wm)
+    names = [f"update_{j}" for j in range(len(updates))]
+    calls = "".join(f"    {name}({j}, {_ARGS})\n" for j, name in enumerate(names))
+    namespace: dict[str, Any] = dict(zip(names, updates, strict=True))
+    exec(f"def sequence({_ARGS}):\n{calls}    return None\n", namespace)  # noqa: S102
+    return namespace["sequence"]
 
 
 def _updates() -> tuple[Any, ...]:
     return tuple(cls.compiled_update for cls in compiled_classes())
 
 
-def _sequence(updates: tuple[Any, ...], j: int = 0) -> Any:
-    """A function calling ``updates[j:]`` in turn, update j with its slot index j."""
-    if j == len(updates):
-        def done(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const,
-                 dt, ws, wm):  # pragma: no cover - compiled
-            return None
-        return done
-    first, rest = updates[j], njit(inline="always")(_sequence(updates, j + 1))
-
-    def link(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const, dt,
-             ws, wm):  # pragma: no cover - compiled
-        first(j, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const,
-              dt, ws, wm)
-        rest(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const, dt,
-             ws, wm)
-    return link
-
-
-@overload(every_update, inline="always")
-def _every_update(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const,
-                  dt, ws, wm):
-    return _sequence(_updates())
+#: The sequence of every compiled observer class's update, assembled from the registry when
+#: this module is imported; inlined into :func:`observe` (the JIT off: called as Python).
+every_update = njit(inline="always")(_sequence(_updates()))
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)

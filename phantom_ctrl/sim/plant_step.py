@@ -15,14 +15,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from phantom_ctrl.linalg import INTERNAL, solve
+from phantom_ctrl.linalg import solve
 
 __all__ = ["acceleration", "semi_implicit_euler", "internal_truth", "payload_torque",
            "acceleration_batch", "semi_implicit_euler_batch", "internal_truth_batch",
            "payload_torque_batch"]
 
 
-@njit(cache=True, _nrt=False, **INTERNAL)
+@njit(cache=True, _nrt=False, inline="always")
 def acceleration(M, Cv, g, tau, ext, internal, fric, rhs, qdd, lu):  # pragma: no cover
     """q̈ [rad/s²] of M q̈ = (τ + τ_ext + τ_int,src) − C q̇ − g − τ_fric, into ``qdd``.
 
@@ -33,7 +33,7 @@ def acceleration(M, Cv, g, tau, ext, internal, fric, rhs, qdd, lu):  # pragma: n
     solve(M, rhs, qdd, lu)
 
 
-@njit(cache=True, _nrt=False, **INTERNAL)
+@njit(cache=True, _nrt=False, inline="always")
 def semi_implicit_euler(q, v, qdd, h):  # pragma: no cover - compiled
     """One substep of h [s] in place: v ← v + h q̈, then q ← q + h v (the new v)."""
     for i in range(q.shape[0]):
@@ -41,7 +41,7 @@ def semi_implicit_euler(q, v, qdd, h):  # pragma: no cover - compiled
         q[i] = q[i] + h * v[i]
 
 
-@njit(cache=True, _nrt=False, **INTERNAL)
+@njit(cache=True, _nrt=False, inline="always")
 def internal_truth(internal, applied, tau, fric, Mn, Mh, qdd, Cvn, Sh, gn, gh,
                    out):  # pragma: no cover - compiled
     """The logged τ_int [N·m] of one run into ``out`` (see the module)."""
@@ -54,7 +54,7 @@ def internal_truth(internal, applied, tau, fric, Mn, Mh, qdd, Cvn, Sh, gn, gh,
                   - (fric[i] + dMq + (Cvn[i] - Sh[i]) + (gn[i] - gh[i])))
 
 
-@njit(cache=True, _nrt=False, **INTERNAL)
+@njit(cache=True, _nrt=False, inline="always")
 def payload_torque(M, Mn, qdd, Cv, Cvn, g, gn, out):  # pragma: no cover - compiled
     """The rigid payload's external torque [N·m] of one run into ``out`` (see the module)."""
     n = qdd.shape[0]
