@@ -33,7 +33,7 @@ from phantom_ctrl.disturbances.virtual_fixture import fixture_force
 from phantom_ctrl.learning.domain import domain_check
 from phantom_ctrl.learning.features import feature_step
 from phantom_ctrl.learning.network import network_std_step, network_step
-from phantom_ctrl.linalg import INTERNAL, damped_transpose_solve, inverse, solve, tmatvec
+from phantom_ctrl.linalg import INTERNAL, inverse, tmatvec
 from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.model.friction import stribeck_torque
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
@@ -42,6 +42,7 @@ from phantom_ctrl.sensors import actuate_step, filtered_difference, measure_step
 from phantom_ctrl.sim.kernel_observers import observe
 from phantom_ctrl.sim.plant_step import (
     acceleration,
+    force_from_torque,
     internal_truth,
     payload_torque,
     semi_implicit_euler,
@@ -181,20 +182,6 @@ def _network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - co
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def _payload_force(J, payload, F, ws):  # pragma: no cover - compiled
-    """Task force F [N] with Jᵀ F = τ_payload (least squares, J Jᵀ F = J τ, for n ≠ 3)."""
-    n = J.shape[1]
-    if n == 3:
-        Jt = ws.s3
-        for i in range(3):
-            for j in range(3):
-                Jt[i, j] = J[j, i]
-        solve(Jt, payload, F, ws.lu3)
-        return
-    damped_transpose_solve(J, payload, 0.0, F, ws.s3, ws.t[7], ws.lu3)
-
-
-@njit(cache=True, _nrt=False, **INTERNAL)
 def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, F_ext, F_con,
          Mh, hat, nn, nn_out, nn_std, Nom, rigid, sensed, ws):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg].
@@ -215,7 +202,7 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
     if rigid:
         payload, F_pay = ws.v[21], ws.t[11]
         payload_torque(M, Mn, qdd, Cv, Cvn, g, gn, payload)
-        _payload_force(J, payload, F_pay, ws)
+        force_from_torque(J, payload, F_pay, ws.s3, ws.t[7], ws.lu3)
         for i in range(n):
             tau_ext[i] = tau_ext[i] + payload[i]
         for i in range(3):

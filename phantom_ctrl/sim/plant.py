@@ -14,6 +14,7 @@ from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms
 from phantom_ctrl.sim.plant_step import (
     acceleration_batch,
+    force_from_torque_batch,
     payload_torque_batch,
     semi_implicit_euler_batch,
 )
@@ -171,7 +172,7 @@ class Plant:
             payload = payload_torque_batch(terms.M, nominal.M, qdd, terms.Cv, nominal.Cv,
                                            terms.g, nominal.g)
             ext = ext + payload
-            F_ext = F_ext + _force_from_torque(terms.J, payload)
+            F_ext = F_ext + force_from_torque_batch(np.ascontiguousarray(terms.J), payload)
         return PlantStep(qdd, fric, ext, internal, F_ext, F_contact, nominal)
 
     def check(self, q: np.ndarray, v: np.ndarray, t: float) -> None:
@@ -188,9 +189,3 @@ class Plant:
                 f"its limits [{self.robot.q_lower[i]:.3f}, {self.robot.q_upper[i]:.3f}] rad",
                 t,
             )
-
-
-def _force_from_torque(J: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """Task force F (B, 3) [N] with Jᵀ F = τ (least squares for non-square J)."""
-    Jt = J.transpose(0, 2, 1)
-    return np.stack([np.linalg.lstsq(Jt[b], tau[b], rcond=None)[0] for b in range(len(tau))])

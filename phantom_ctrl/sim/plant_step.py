@@ -1,13 +1,14 @@
 """The plant's step and its ground truth, once, for the compiled loop and the NumPy engine.
 
 The true plant is M q̈ + C q̇ + g + τ_fric = τ + τ_ext + τ_int,src (docs/design.md, "one control
-period"); :func:`acceleration` solves it for q̈, :func:`semi_implicit_euler` advances one
-substep, :func:`internal_truth` forms the logged internal disturbance
-τ_int = τ_int,src + (τ_applied − τ_cmd) − [τ_fric + ΔM q̈ + ΔS q̇ + Δg] with Δ = nominal − estimate,
-and :func:`payload_torque` the external torque of a rigid payload,
-−[(M − M_n) q̈ + (C q̇ − C_n q̇) + (g − g_n)]. The compiled loop (:mod:`phantom_ctrl.sim.kernel`)
-calls them per run; the NumPy engine (:mod:`phantom_ctrl.sim.plant`,
-:mod:`phantom_ctrl.sim.engine`) through the ``*_batch`` wrappers, one run after another.
+period"). :func:`acceleration` solves it for q̈; :func:`semi_implicit_euler` advances one
+substep; :func:`internal_truth` forms the logged internal disturbance
+τ_int = τ_int,src + (τ_applied − τ_cmd) − [τ_fric + ΔM q̈ + ΔS q̇ + Δg] with
+Δ = nominal − estimate; :func:`payload_torque` is the external torque of a rigid payload,
+−[(M − M_n) q̈ + (C q̇ − C_n q̇) + (g − g_n)], and :func:`force_from_torque` its task force.
+The compiled loop (:mod:`phantom_ctrl.sim.kernel`) calls them per run; the NumPy engine
+(:mod:`phantom_ctrl.sim.plant`, :mod:`phantom_ctrl.sim.engine`) through the ``*_batch``
+wrappers, one run after another.
 """
 
 from __future__ import annotations
@@ -15,11 +16,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from phantom_ctrl.linalg import solve
+from phantom_ctrl.linalg import damped_transpose_solve, solve
 
 __all__ = ["acceleration", "semi_implicit_euler", "internal_truth", "payload_torque",
-           "acceleration_batch", "semi_implicit_euler_batch", "internal_truth_batch",
-           "payload_torque_batch"]
+           "force_from_torque", "acceleration_batch", "semi_implicit_euler_batch",
+           "internal_truth_batch", "payload_torque_batch", "force_from_torque_batch"]
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -65,6 +66,38 @@ def payload_torque(M, Mn, qdd, Cv, Cvn, g, gn, out):  # pragma: no cover - compi
         out[i] = -(s + (Cv[i] - Cvn[i]) + (g[i] - gn[i]))
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def force_from_torque(J, tau, F, A, w, lu):  # pragma: no cover - compiled
+    """Task force F (3,) [N] with Jᵀ F = τ for J (3, n).
+
+    Exact for n = 3, least squares (J Jᵀ F = J τ) for n > 3, the minimum-norm
+    F = J (JᵀJ)⁻¹ τ for n < 3. Scratch: A (3, 3), w (3,), lu (3, 7).
+    """
+    n = J.shape[1]
+    if n == 3:
+        for i in range(3):
+            for j in range(3):
+                A[i, j] = J[j, i]
+        solve(A, tau, F, lu)
+    elif n > 3:
+        damped_transpose_solve(J, tau, 0.0, F, A, w, lu)
+    else:  # JᵀJ is 1 × 1 or 2 × 2: y = (JᵀJ)⁻¹ τ into w, then F = J y
+        a = J[0, 0] ** 2 + J[1, 0] ** 2 + J[2, 0] ** 2
+        if n == 1:
+            w[0] = tau[0] / a
+        else:
+            b = J[0, 0] * J[0, 1] + J[1, 0] * J[1, 1] + J[2, 0] * J[2, 1]
+            c = J[0, 1] ** 2 + J[1, 1] ** 2 + J[2, 1] ** 2
+            det = a * c - b * b
+            w[0] = (c * tau[0] - b * tau[1]) / det
+            w[1] = (a * tau[1] - b * tau[0]) / det
+        for i in range(3):
+            s = 0.0
+            for j in range(n):
+                s += J[i, j] * w[j]
+            F[i] = s
+
+
 @njit(cache=True)
 def acceleration_batch(M, Cv, g, tau, ext, internal, fric):  # pragma: no cover - compiled
     """q̈ (B, n) of every run (:func:`acceleration`)."""
@@ -102,3 +135,12 @@ def payload_torque_batch(M, Mn, qdd, Cv, Cvn, g, gn):  # pragma: no cover - comp
     for b in range(qdd.shape[0]):
         payload_torque(M[b], Mn[b], qdd[b], Cv[b], Cvn[b], g[b], gn[b], out[b])
     return out
+
+
+@njit(cache=True)
+def force_from_torque_batch(J, tau):  # pragma: no cover - compiled
+    """Task forces (B, 3) [N] with Jᵀ F = τ for every run (:func:`force_from_torque`)."""
+    F, A, w, lu = np.empty((tau.shape[0], 3)), np.empty((3, 3)), np.empty(3), np.empty((3, 7))
+    for b in range(tau.shape[0]):
+        force_from_torque(J[b], tau[b], F[b], A, w, lu)
+    return F
