@@ -77,9 +77,8 @@ def pack_frame(gravity, ee_R, ee_p, task_R, task_p) -> np.ndarray:
         float)
 
 
-@njit(cache=True)
-def workspace(ra):  # pragma: no cover - compiled
-    """Scratch arrays (:class:`RbdWork`) for :func:`rbd_terms` on the model ``ra``."""
+def workspace(ra):
+    """Scratch arrays (:class:`RbdWork`) for :func:`rbd_terms` on the model ``ra`` (Python)."""
     nt = ra.topo.shape[0]
     return RbdWork(np.zeros((nt, _JW + 3)), np.zeros((nt, nt)), np.zeros(40))
 

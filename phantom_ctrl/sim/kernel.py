@@ -372,8 +372,8 @@ def _period(pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, k, b, log_e
     return _check(pl.lower, pl.upper, q, v)
 
 
-@njit(cache=True)
-def _workspace(nn, n):  # pragma: no cover - compiled
+def _workspace(nn, n):
+    """The loop's scratch (:data:`Workspace`), allocated in Python (nothing to compile)."""
     e = np.empty
     n_in = nn.W1.shape[1]
     return Workspace(e((34, n)), e((13, 3)), e((6, n, n)), e((3, n)), e((n, 2 * n + 1)),
@@ -381,9 +381,11 @@ def _workspace(nn, n):  # pragma: no cover - compiled
                      e(nn.W1.shape[0]))
 
 
-@njit(cache=True)
-def scratch(nn, n, rp, rn, re):  # pragma: no cover - compiled
-    """The scratch of one thread of :func:`run_periods`: (T, Tm, tau, ws, rw), reusable."""
+def scratch(nn, n, rp, rn, re):
+    """The scratch of one thread of :func:`run_periods`: (T, Tm, tau, ws, rw), reusable.
+
+    Allocated in Python: a compiled allocator costs ≈ 2 s of the first compilation.
+    """
     T = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
          np.empty(3), np.empty(3))
     Tm = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
