@@ -60,3 +60,5 @@ params:
   wall_point: [0.0, 0.01, 0.0]
   wall_normal: [0.0, -1.0, 0.0]
   wall_stiffness: 20000.0
+  reaction_duration: 2.0
+  reaction_damping: 5.0

@@ -68,7 +68,7 @@ class Params(BaseModel):
     wall_normal: list[float] = Field(default_factory=lambda: [0.0, -1.0, 0.0])
     wall_stiffness: float = Field(20000.0, gt=0)
     reaction_stiffness: float | None = None
-    reaction_duration: float = Field(3.0, gt=0)
+    reaction_duration: float = Field(3.0, gt=0)  # after the hold of skip_s [s]
     reaction_damping: float = Field(0.05, ge=0)
 
 

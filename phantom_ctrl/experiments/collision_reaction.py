@@ -1,4 +1,12 @@
-"""The collision experiment's reaction run, figures and table."""
+"""The collision experiment's reaction run, figures and table.
+
+The reaction run holds the start pose at rest until the detector is armed (``skip_s``, past
+the observer's start-up transient), then runs the figure-eight (blended in from rest) into the
+wall, so the wall is first touched while the detector is armed. Without the hold the
+figure-eight reaches a wall 10 mm above the start after about 0.4 s: on the Panda
+(``skip_s`` = 1.5 s) the arm was already pressed against the wall when the detector was armed,
+so it alarmed at that instant, after the force peak.
+"""
 
 from __future__ import annotations
 
@@ -8,8 +16,27 @@ from typing import Any
 import numpy as np
 
 from phantom_ctrl.detection import ReactiveController, Tap, ThresholdDetector
+from phantom_ctrl.trajectories.base import Reference, Trajectory
 
-__all__ = ["reaction_peaks", "plot_roc", "plot_delay", "table"]
+__all__ = ["Held", "reaction_peaks", "plot_roc", "plot_delay", "table"]
+
+#: Blend-in time [s] of the figure-eight after the hold (starts at rest, Eq. (9) after it).
+RAMP_S = 2.0
+
+
+class Held:
+    """A trajectory held at its t = 0 sample, at rest, for ``hold`` s, then played from 0."""
+
+    def __init__(self, inner: Trajectory, hold: float):
+        self.inner, self.hold = inner, float(hold)
+
+    def sample(self, t: np.ndarray) -> Reference:
+        """The inner reference at max(t − hold, 0); zero rate and acceleration during the hold."""
+        t = np.asarray(t, dtype=float)
+        ref = self.inner.sample(np.maximum(t - self.hold, 0.0))
+        moving = (t >= self.hold)[:, None, None]
+        return Reference(ref.space, ref.pos, np.where(moving, ref.vel, 0.0),
+                         np.where(moving, ref.acc, 0.0))
 
 
 def _wall_sim(params: Any, base: Any, model: Any, threshold: np.ndarray, react: bool) -> Any:
@@ -19,10 +46,11 @@ def _wall_sim(params: Any, base: Any, model: Any, threshold: np.ndarray, react: 
     ctrl = base.controller.model_dump(mode="json")
     if params.reaction_stiffness is not None:
         ctrl["stiffness"] = params.reaction_stiffness
-    free = _with(base, sim=dict(base.sim.model_dump(), duration=params.reaction_duration,
-                                engine="numpy", log_every=1),
+    duration = params.skip_s + params.reaction_duration  # the hold, then the motion
+    free = _with(base, sim=dict(base.sim.model_dump(), duration=duration, engine="numpy",
+                                log_every=1),
                  estimate=dict(base.estimate.model_dump(), model_error=params.model_error),
-                 controller=ctrl, trajectory={"type": "figure_eight"},
+                 controller=ctrl, trajectory={"type": "figure_eight", "ramp_time": RAMP_S},
                  compensation={"source": "none"}, disturbances=[])
     # the wall is placed relative to the figure-eight's own start (not the base config's)
     probe = build(free)
@@ -38,12 +66,17 @@ def _wall_sim(params: Any, base: Any, model: Any, threshold: np.ndarray, react: 
     damping = np.full(sim.plant.nv, params.reaction_damping)
     wrapped = ReactiveController(sim.controller, tap, det, damping, model, enabled=react,
                                  arm_after=params.skip_s)
-    sim = dataclasses.replace(sim, controller=wrapped, observers={name: tap})
+    sim = dataclasses.replace(sim, controller=wrapped, observers={name: tap},
+                              trajectory=Held(sim.trajectory, params.skip_s))
     return sim, built, wrapped
 
 
 def reaction_peaks(params: Any, base: Any, model: Any, threshold: np.ndarray) -> dict:
-    """Peak contact force [N] against the wall with and without the reaction."""
+    """Peak contact force [N] against the wall with and without the reaction.
+
+    Also the time [s] the wall is first touched (``first_contact_s``, after ``skip_s`` by the
+    hold) and the detection time [s] of the reaction run.
+    """
     if params.wall_point is None:
         return {}
     out: dict[str, Any] = {}
@@ -51,8 +84,11 @@ def reaction_peaks(params: Any, base: Any, model: Any, threshold: np.ndarray) ->
         sim, built, wrapped = _wall_sim(params, base, model, threshold, react)
         log = sim.run(built.q0, built.v0, rng=np.random.default_rng(base.sim.seed))
         key = "with_reaction" if react else "without_reaction"
-        out[f"peak_contact_force_{key}_N"] = float(
-            np.linalg.norm(log["F_contact"][:, 0], axis=1).max())
+        F = np.linalg.norm(log["F_contact"][:, 0], axis=1)
+        out[f"peak_contact_force_{key}_N"] = float(F.max())
+        if not react:
+            touch = np.nonzero(F > 0)[0]
+            out["first_contact_s"] = float(log.t[touch[0]]) if touch.size else None
         if react:
             out["detection_time_s"] = None if wrapped.detection is None else wrapped.detection.t
     a, b = out["peak_contact_force_without_reaction_N"], out["peak_contact_force_with_reaction_N"]
