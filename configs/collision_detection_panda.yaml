@@ -47,15 +47,19 @@ params:
   peak_forces: [1.0, 2.0, 4.0, 8.0, 16.0]
   skip_s: 1.5
   seed: 0
+  # contact points on each link's body, away from its joint axis (a link frame's origin lies on
+  # the joint axis, where a force gives that joint no torque): links 4 and 6 at their centre of
+  # mass (11.7 / 6.2 cm off the axis), link 5 on the forearm shell (6 cm off its roll axis,
+  # mid-length), link 7 on the side of the hand (7 cm off the flange axis)
   sites:
   - frame: panda_link4
-    offset: [0.05, 0.05, 0.05]
+    offset: [-0.053, 0.104, 0.027]
   - frame: panda_link5
-    offset: [0.05, 0.05, 0.05]
+    offset: [0.0, 0.06, -0.15]
   - frame: panda_link6
-    offset: [0.05, 0.05, 0.05]
+    offset: [0.06, -0.014, -0.011]
   - frame: panda_link7
-    offset: [0.05, 0.05, 0.05]
+    offset: [0.05, 0.05, 0.16]
   model: {type: bayesian, hidden: 12, max_epochs: 200, random_state: 0}
   wall_point: [0.0, 0.01, 0.0]
   wall_normal: [0.0, -1.0, 0.0]

@@ -20,7 +20,10 @@ class Scored:
 
     Of the missed contacts, ``masked`` ones started while the detector was disarmed (an earlier
     alarm not yet re-armed), ``weak`` ones never pushed the true τ_ext over the threshold on any
-    joint (a force nearly along the site Jacobian's null space: Jᵀ F ≈ 0).
+    joint (a force nearly along the site Jacobian's null space: Jᵀ F ≈ 0). ``isolable``
+    contacts pushed the true τ_ext over the threshold on the joint of the link they act on
+    (the last joint with a significant component is then the contact link, so isolation
+    by that rule is defined; a force nearly through that joint's axis is not isolable).
     """
 
     detected: np.ndarray
@@ -28,37 +31,44 @@ class Scored:
     isolated: np.ndarray
     masked: np.ndarray
     weak: np.ndarray
+    isolable: np.ndarray | None = None
 
 
 def score_contacts(contacts: Sequence[Contact], alarms: Sequence[Detection], t: np.ndarray,
                    r: np.ndarray, threshold: np.ndarray, late_s: float = 0.1,
                    window_s: float = 0.03, armed: np.ndarray | None = None,
-                   tau_true: np.ndarray | None = None) -> Scored:
+                   tau_true: np.ndarray | None = None,
+                   links: Sequence[int] | None = None) -> Scored:
     """Match alarms to contacts: the first alarm in [t0, t0 + T + late_s] detects a contact.
 
     The link is isolated (:func:`~phantom_ctrl.detection.isolation.isolate`) on the residual
     r (T, n) over ``window_s`` after the alarm. ``armed`` (T,) (the detector's
     :meth:`~phantom_ctrl.detection.detector.ThresholdDetector.armed`) and the true
     ``tau_true`` (T, n) [N·m] classify the missed contacts (``masked``, ``weak``); the
-    threshold (n,) or (T, n) [N·m] is the one in force.
+    threshold (n,) or (T, n) [N·m] is the one in force. With ``links`` (the 1-based link of
+    each contact) and ``tau_true``, the contacts are also classified ``isolable``.
     """
     times = np.array([a.t for a in alarms])
     n = len(contacts)
     det, delay, iso = np.zeros(n, bool), np.full(n, np.nan), np.zeros(n, int)
-    masked, weak = np.zeros(n, bool), np.zeros(n, bool)
+    masked, weak, isolable = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
     c_t = np.broadcast_to(np.asarray(threshold, dtype=float), r.shape)
     for i, c in enumerate(contacts):
         k0 = min(int(np.searchsorted(t, c.t0)), t.size - 1)
         during = (t >= c.t0) & (t <= c.t0 + c.duration)
         masked[i] = armed is not None and not armed[k0]
         weak[i] = tau_true is not None and not (np.abs(tau_true[during]) > c_t[during]).any()
+        if tau_true is not None and links is not None:
+            j = links[c.site] - 1
+            isolable[i] = bool((np.abs(tau_true[during, j]) > c_t[during, j]).any())
         hit = np.nonzero((times >= c.t0) & (times <= c.t0 + c.duration + late_s))[0]
         if hit.size:
             ta = times[hit[0]]
             det[i], delay[i] = True, ta - c.t0
             sel = (t >= ta) & (t <= ta + window_s)
             iso[i] = isolate(r[sel], c_t[sel].max(axis=0))
-    return Scored(det, delay, iso, masked & ~det, weak & ~det)
+    return Scored(det, delay, iso, masked & ~det, weak & ~det,
+                  isolable if tau_true is not None and links is not None else None)
 
 
 def false_alarms_per_min(alarms: Sequence[Detection], duration_s: float) -> float:

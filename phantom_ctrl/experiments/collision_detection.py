@@ -61,6 +61,7 @@ class Params(BaseModel):
     multipliers: list[float] = Field(default_factory=lambda: [
         0.6, 0.8, 0.9, 1.0, 1.1, 1.25, 1.5, 2.0, 3.0], min_length=1)
     skip_s: float = Field(1.5, ge=0)
+    segment_s: float = Field(20.0, gt=0)  # free motion: distinct trajectories of this length [s]
     seed: int = Field(0, ge=0)
     observer: str = "ndob"
     model: ModelCfg = Field(default_factory=ModelCfg)
@@ -110,14 +111,30 @@ def _train(params: Params, base: SimConfig) -> Any:
 
 
 def _residuals(log: Any, observer: str, skip_s: float) -> tuple[np.ndarray, dict, dict]:
-    """Per detector: the residual (T, n) [N·m] and the threshold scale (T, n) or None."""
+    """Per detector: the residual (T, B, n) [N·m] and the threshold scale (T, B, n) or None."""
     keep = log.t >= skip_s
-    r = {"observer": log[f"tau_hat_{observer}"][keep, 0],
-         "separated": log["tau_ext_hat"][keep, 0]}
+    r = {"observer": log[f"tau_hat_{observer}"][keep], "separated": log["tau_ext_hat"][keep]}
     scale: dict[str, np.ndarray | None] = {"observer": None, "separated": None}
     if "tau_nn_std" in log.signals:  # the network's predictive std [N·m]
-        r["std_scaled"], scale["std_scaled"] = r["separated"], log["tau_nn_std"][keep, 0]
+        r["std_scaled"], scale["std_scaled"] = r["separated"], log["tau_nn_std"][keep]
     return log.t[keep], r, scale
+
+
+def _runs(t: np.ndarray, r: np.ndarray, scale: np.ndarray | None) -> list[tuple]:
+    """The (t, r (T, n), scale) of each run b of a batch log."""
+    return [(t, r[:, b], None if scale is None else scale[:, b]) for b in range(r.shape[1])]
+
+
+def _motion(params: Params, base: SimConfig, seed: int, duration: float, model: Any) -> Any:
+    """Free motion of ``duration`` [s] as a batch of distinct trajectories of ``segment_s``.
+
+    One exciting trajectory repeats with its period (1 / base_frequency), so a long single
+    run counts the same few residual spikes over and over; distinct trajectories sample the
+    motion, and the zero-false-alarm threshold then holds on motions it was not set on.
+    """
+    n_runs = max(1, int(np.ceil(duration / params.segment_s - 1e-9)))
+    seg = min(params.segment_s, duration)
+    return simulate(_free(params, base, n_runs, seed, params.skip_s + seg), model)
 
 
 def _collisions(params: Params) -> dict:
@@ -143,38 +160,55 @@ def _levels(params: Params, contacts: Any, s: Any, links: tuple) -> dict:
             "p95_delay_ms": float(np.percentile(d, 95)) if d.size else None,
             "missed_masked": int(s.masked[sel].sum()), "missed_weak": int(s.weak[sel].sum())}
     det = s.detected
-    iso = float((s.isolated[det] == true_link[det]).mean()) if det.any() else None
+    ok = s.isolated == true_link
+    iso = float(ok[det].mean()) if det.any() else None
+    both = det & s.isolable if s.isolable is not None else det
+    for key, v in out.items():
+        sel = np.isclose(peaks, float(key.split()[0])) & det
+        v["isolation_accuracy"] = float(ok[sel].mean()) if sel.any() else None
     return {"levels": out, "isolation_accuracy": iso,
-            "isolation_by_link": {int(k): float((s.isolated[det & (true_link == k)] == k).mean())
+            "isolation_accuracy_isolable": float(ok[both].mean()) if both.any() else None,
+            "isolable_fraction": None if s.isolable is None else float(s.isolable[det].mean()),
+            "isolation_by_link": {int(k): float(ok[det & (true_link == k)].mean())
                                   for k in np.unique(true_link[det])}}
 
 
-def _score(params: Params, c0: np.ndarray, free: tuple, hits: tuple, dt: float, coll: Any,
+def _unmatched(alarms: list, contacts: Any, late_s: float = 0.1) -> int:
+    """Alarms of the contact run outside every contact (from t0 to its end + ``late_s``)."""
+    t0 = np.array([c.t0 for c in contacts])
+    t1 = t0 + np.array([c.duration for c in contacts]) + late_s
+    return sum(not np.any((a.t >= t0) & (a.t <= t1)) for a in alarms)
+
+
+def _score(params: Params, c0: np.ndarray, free: list, hits: tuple, dt: float, coll: Any,
            tau_true: np.ndarray) -> tuple[dict, list]:
     """Sweep the multipliers of the base thresholds c0; score at the first with 0 alarms.
 
-    ``free`` and ``hits`` are (t, r, scale) of the free-motion and the collision run.
+    ``free`` is the (t, r, scale) of each free-motion run, ``hits`` that of the collision run.
     """
     roc, chosen = [], None
+    span = sum(f[0][-1] - f[0][0] for f in free)
     for m in params.multipliers:
         det = ThresholdDetector(m * c0, dt, params.hold, params.rearm)
-        fa = false_alarms_per_min(detect(det, *free), free[0][-1] - free[0][0])
+        fa = false_alarms_per_min([a for f in free for a in detect(det, *f)], span)
         alarms = detect(det, *hits)
         c_t = m * c0 if hits[2] is None else m * c0 * hits[2]
         s = score_contacts(coll.contacts, alarms, hits[0], hits[1], c_t,
-                           armed=det.armed(hits[1], hits[2]), tau_true=tau_true)
+                           armed=det.armed(hits[1], hits[2]), tau_true=tau_true,
+                           links=coll.links)
         roc.append((m, fa, float(s.detected.mean())))
         if fa == 0 and chosen is None:
-            chosen = (m, s)
+            chosen = (m, s, _unmatched(alarms, coll.contacts) * 60.0 / (hits[0][-1] - hits[0][0]))
     if chosen is None:
         return {"false_alarms_per_min_at_largest": roc[-1][1], "zero_false_alarm": False}, roc
-    m, s = chosen
+    m, s, fa_hits = chosen
     lv = _levels(params, coll.contacts, s, coll.links)
     levels = np.array([float(k.split()[0]) for k in lv["levels"]])
     rates = np.array([v["detection_rate"] for v in lv["levels"].values()])
     return {"threshold_multiplier": m, "threshold_Nm": (m * c0).tolist(),
             "threshold_scaled_by_std": hits[2] is not None,
             "false_alarms_per_min": 0.0, "zero_false_alarm": True,
+            "false_alarms_per_min_contact_run": fa_hits,
             "smallest_force_95pct_N": smallest_reliable(levels, rates), **lv}, roc
 
 
@@ -183,8 +217,8 @@ def run(params: Params, base: SimConfig, progress: bool = False) -> Result:
     from phantom_ctrl.sim.build import build
 
     model = _train(params, base)
-    calib = simulate(_free(params, base, 1, params.seed + 1000, params.calib_duration), model)
-    free = simulate(_free(params, base, 1, params.seed + 2000, params.free_duration), model)
+    calib = _motion(params, base, params.seed + 1000, params.calib_duration, model)
+    free = _motion(params, base, params.seed + 2000, params.free_duration, model)
     hit_cfg = _free(params, base, 1, params.seed + 4000,
                     params.skip_s + 1.0 + params.n_collisions * (params.gap[1] + 0.2),
                     [_collisions(params)])
@@ -193,13 +227,15 @@ def run(params: Params, base: SimConfig, progress: bool = False) -> Result:
     tc, rc, sc = _residuals(calib, params.observer, params.skip_s)
     tf, rf, sf = _residuals(free, params.observer, params.skip_s)
     th, rh, sh = _residuals(hits, params.observer, params.skip_s)
+    rh = {k: v[:, 0] for k, v in rh.items()}
+    sh = {k: None if v is None else v[:, 0] for k, v in sh.items()}
     tau_true = hits["tau_ext"][hits.t >= params.skip_s, 0]
     err = lowering_error(coll,  # type: ignore[arg-type]  # the Collisions source
                          hits.t, hits["q"][:, 0], hits["tau_ext"][:, 0])
     metrics, roc = {}, {}
-    for name in rc:  # base thresholds: the largest contact-free |r| (or |r| / std)
-        c0 = np.abs(rc[name] if sc[name] is None else rc[name] / sc[name]).max(axis=0)
-        metrics[name], roc[name] = _score(params, c0, (tf, rf[name], sf[name]),
+    for name in rc:  # base thresholds: the largest contact-free |r| (or |r| / std), all runs
+        c0 = np.abs(rc[name] if sc[name] is None else rc[name] / sc[name]).max(axis=(0, 1))
+        metrics[name], roc[name] = _score(params, c0, _runs(tf, rf[name], sf[name]),
                                           (th, rh[name], sh[name]), base.sim.dt, coll, tau_true)
     from phantom_ctrl.experiments.collision_reaction import reaction_peaks
 

@@ -76,6 +76,39 @@ def test_isolation_is_the_contact_link_on_the_panda():
         assert isolate(tau[None], np.full(7, 1e-6)) == k
 
 
+def _panda_sites() -> list[ContactSite]:
+    from pathlib import Path
+
+    import yaml
+
+    raw = yaml.safe_load((Path(__file__).parents[2] / "configs" /
+                          "collision_detection_panda.yaml").read_text())
+    return [ContactSite(s["frame"], tuple(s["offset"])) for s in raw["params"]["sites"]]
+
+
+def test_panda_contact_sites_torque_their_own_joint_and_none_past_it():
+    """A force at a Panda link frame's origin gives its own joint no torque (the origin is on
+    that joint's axis); the experiment's sites, on the link bodies, torque it."""
+    from phantom_ctrl.model.loading import load_robot
+
+    robot = load_robot("panda", ee_frame="panda_hand_tcp")
+    rng = np.random.default_rng(2)
+    for site in _panda_sites():
+        k = site_link(robot, site)
+        assert site.frame == f"panda_link{k}"
+        origin = ContactSite(site.frame)
+        for _ in range(5):
+            q = rng.uniform(-0.5, 0.5, 7) + np.array([0.0, -0.7, 0.0, -2.2, 0.0, 1.5, 0.7])
+            F = rng.normal(size=3)
+            assert abs((site_jacobian(robot, q, origin)[0].T @ F)[k - 1]) < 1e-9
+            J = site_jacobian(robot, q, site)[0]
+            tau = J.T @ F
+            assert np.all(np.abs(tau[k:]) < 1e-9)
+            # the lever arm about joint k is the site's distance from the axis: > 4 cm
+            assert np.linalg.norm(J[:, k - 1]) > 0.04
+            assert isolate(tau[None], np.full(7, 1e-9)) == k  # noise-free isolation is exact
+
+
 def test_site_jacobian_matches_finite_differences():
     import pinocchio as pin
 

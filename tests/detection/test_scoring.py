@@ -61,3 +61,21 @@ def test_contact_whose_true_torque_stays_below_threshold_is_weak():
     s = score_contacts([_contact(0.3)], detect(det, t, tau_true), t, tau_true, det.threshold,
                        armed=det.armed(tau_true), tau_true=tau_true)
     assert not s.detected[0] and s.weak[0] and not s.masked[0]
+
+
+def test_contact_is_isolable_only_if_it_torques_its_own_link_joint():
+    """Isolation by the last significant joint is defined only when the contact link's joint
+    carries a significant true torque (a force through that joint's axis gives it none)."""
+    t = np.arange(1000) * DT
+    det = ThresholdDetector(np.ones(2), DT)
+    tau_true = np.zeros((t.size, 2))
+    during = (t >= 0.3) & (t <= 0.4)
+    tau_true[during, 0] = 3.0  # contact on link 2: joint 1 torqued, joint 2 (its own) barely
+    tau_true[during, 1] = 0.2
+    s = score_contacts([_contact(0.3)], detect(det, t, tau_true), t, tau_true, det.threshold,
+                       tau_true=tau_true, links=[2])
+    assert s.detected[0] and not s.isolable[0] and s.isolated[0] == 1
+    tau_true[during, 1] = 1.5
+    s = score_contacts([_contact(0.3)], detect(det, t, tau_true), t, tau_true, det.threshold,
+                       tau_true=tau_true, links=[2])
+    assert s.isolable[0] and s.isolated[0] == 2
