@@ -129,6 +129,10 @@ def plot_delay(result: Any) -> Any:
     return fig
 
 
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.0f} %"
+
+
 def table(result: Any) -> str:
     """Markdown: per detector and force level, rate [%] and median / p95 delay [ms]."""
     rows = ["| detector | peak force | detected [%] | median delay [ms] | p95 delay [ms] | "
@@ -142,10 +146,12 @@ def table(result: Any) -> str:
     lines = ["\n".join(rows), ""]
     for name, m in result.metrics.items():
         s = m.get("smallest_force_95pct_N")
-        iso = m.get("isolation_accuracy")
         lines.append(f"- {name}: smallest force detected >= 95 % at 0 false alarms/min: "
                      f"{'none' if s is None else f'{s:g} N'}; isolation accuracy: "
-                     f"{'-' if iso is None else f'{100 * iso:.0f} %'}")
+                     f"{_pct(m.get('isolation_accuracy'))} of the detected contacts, "
+                     f"{_pct(m.get('isolation_accuracy_isolable'))} of the isolable ones "
+                     f"({_pct(m.get('isolable_fraction'))} of those detected); false alarms "
+                     f"in the contact run: {m.get('false_alarms_per_min_contact_run', '-')} /min")
     for k, v in result.reaction.items():
         lines.append(f"- reaction {k}: {v if v is None else round(v, 3)}")
     low = result.lowering
