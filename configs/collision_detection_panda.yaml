@@ -2,7 +2,7 @@
 #   tau_ext_hat = tau_NDOB - NN(x, xdot). Free exciting motion around home (10 % model error,
 #   Stribeck friction, no compensation): train, calibrate thresholds on a separate 2 min free run,
 #   count false alarms on 10 min of free motion, score 300 random contacts on links 4-7
-#   (half-sine/trapezoid, 20-200 ms) per peak force; reaction against a stiff wall.
+#   (half-sine/trapezoid, 20-200 ms) per peak force; reaction: a clamping approach into a stiff wall.
 # Run: python -m phantom_ctrl.sim --config configs/collision_detection_panda.yaml --out out/collision_panda
 experiment: collision_detection
 base:
@@ -43,8 +43,13 @@ params:
   train_duration: 20.0
   calib_duration: 120.0
   free_duration: 600.0
-  n_collisions: 300
-  peak_forces: [1.0, 2.0, 4.0, 8.0, 16.0]
+  n_collisions: 400
+  # a ladder up to where the observer alone reaches 95 % (about x1.4 a step from 8 N)
+  peak_forces: [2.0, 4.0, 8.0, 11.0, 16.0, 23.0, 32.0, 45.0]
+  # 2-3 s between contacts: after a heavy contact joint 7's residual stays over its threshold
+  # for up to 3.9 s (the detector stays disarmed), so with 0.8-1.2 s gaps 15 % of the contacts
+  # started blind and the rate measured the previous contact's aftermath, not the detector
+  gap: [2.0, 3.0]
   skip_s: 1.5
   seed: 0
   # contact points on each link's body, away from its joint axis (a link frame's origin lies on
@@ -61,7 +66,16 @@ params:
   - frame: panda_link7
     offset: [0.05, 0.05, 0.16]
   model: {type: bayesian, hidden: 12, max_epochs: 200, random_state: 0}
-  wall_point: [0.0, 0.01, 0.0]
+  # reaction: a clamping collision. The reference runs straight into a stiff wall 3 cm from the
+  # start at 0.25 m/s (the ISO 10218-1 reduced speed for collaborative operation) and ends 3 cm
+  # past it, so without a reaction the arm keeps pressing (300 N/m x 3 cm = 9 N static); the
+  # 3 cm approach exceeds the 1.6 cm the reference needs to reach its speed at 2 m/s^2
+  reaction_motion: approach
+  approach_speed: 0.25
+  approach_accel: 2.0
+  approach_overshoot: 0.03
+  impact_window_s: 0.1
+  wall_point: [0.0, 0.03, 0.0]
   wall_normal: [0.0, -1.0, 0.0]
   wall_stiffness: 20000.0
   reaction_duration: 2.0

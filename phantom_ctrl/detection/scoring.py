@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from phantom_ctrl.detection.detector import Detection
-from phantom_ctrl.detection.isolation import isolate
+from phantom_ctrl.detection.isolation import alarm_episode, isolate
 from phantom_ctrl.disturbances.collisions import Contact
 
 __all__ = ["Scored", "score_contacts", "false_alarms_per_min", "smallest_reliable"]
@@ -36,13 +36,14 @@ class Scored:
 
 def score_contacts(contacts: Sequence[Contact], alarms: Sequence[Detection], t: np.ndarray,
                    r: np.ndarray, threshold: np.ndarray, late_s: float = 0.1,
-                   window_s: float = 0.03, armed: np.ndarray | None = None,
+                   window_s: float = 0.2, armed: np.ndarray | None = None,
                    tau_true: np.ndarray | None = None,
                    links: Sequence[int] | None = None) -> Scored:
     """Match alarms to contacts: the first alarm in [t0, t0 + T + late_s] detects a contact.
 
     The link is isolated (:func:`~phantom_ctrl.detection.isolation.isolate`) on the residual
-    r (T, n) over ``window_s`` after the alarm. ``armed`` (T,) (the detector's
+    r (T, n) over the alarm episode (:func:`~phantom_ctrl.detection.isolation.alarm_episode`,
+    at most ``window_s`` from the alarm). ``armed`` (T,) (the detector's
     :meth:`~phantom_ctrl.detection.detector.ThresholdDetector.armed`) and the true
     ``tau_true`` (T, n) [N·m] classify the missed contacts (``masked``, ``weak``); the
     threshold (n,) or (T, n) [N·m] is the one in force. With ``links`` (the 1-based link of
@@ -53,6 +54,7 @@ def score_contacts(contacts: Sequence[Contact], alarms: Sequence[Detection], t: 
     det, delay, iso = np.zeros(n, bool), np.full(n, np.nan), np.zeros(n, int)
     masked, weak, isolable = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
     c_t = np.broadcast_to(np.asarray(threshold, dtype=float), r.shape)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0
     for i, c in enumerate(contacts):
         k0 = min(int(np.searchsorted(t, c.t0)), t.size - 1)
         during = (t >= c.t0) & (t <= c.t0 + c.duration)
@@ -65,8 +67,9 @@ def score_contacts(contacts: Sequence[Contact], alarms: Sequence[Detection], t: 
         if hit.size:
             ta = times[hit[0]]
             det[i], delay[i] = True, ta - c.t0
-            sel = (t >= ta) & (t <= ta + window_s)
-            iso[i] = isolate(r[sel], c_t[sel].max(axis=0))
+            ka = min(int(np.searchsorted(t, ta)), t.size - 1)
+            ep = alarm_episode(r, c_t, ka, max(1, int(round(window_s / dt))))
+            iso[i] = isolate(r[ep], c_t[ep])
     return Scored(det, delay, iso, masked & ~det, weak & ~det,
                   isolable if tau_true is not None and links is not None else None)
 

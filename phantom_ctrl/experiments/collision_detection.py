@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -71,6 +71,12 @@ class Params(BaseModel):
     reaction_stiffness: float | None = None
     reaction_duration: float = Field(3.0, gt=0)  # after the hold of skip_s [s]
     reaction_damping: float = Field(0.05, ge=0)
+    # the reaction run's reference: the figure-eight, or a straight approach into the wall
+    reaction_motion: Literal["figure_eight", "approach"] = "figure_eight"
+    approach_speed: float = Field(0.25, gt=0)  # cruise speed of the approach [m/s]
+    approach_accel: float = Field(2.0, gt=0)  # its acceleration [m/s²]
+    approach_overshoot: float = Field(0.03, ge=0)  # the reference's end past the wall [m]
+    impact_window_s: float = Field(0.1, gt=0)  # after the first touch: the impact [s]
 
 
 @dataclass(frozen=True)
