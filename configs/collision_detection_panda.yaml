@@ -1,7 +1,7 @@
 # Collision detection, isolation and reaction on the Panda: observer alone (NDOB) vs the separated
 #   tau_ext_hat = tau_NDOB - NN(x, xdot). Free exciting motion around home (10 % model error,
 #   Stribeck friction, no compensation): train, calibrate thresholds on a separate 2 min free run,
-#   count false alarms on 10 min of free motion, score 300 random contacts on links 4-7
+#   count false alarms on 10 min of free motion, score 400 random contacts on links 4-7
 #   (half-sine/trapezoid, 20-200 ms) per peak force; reaction: a clamping approach into a stiff wall.
 # Run: python -m phantom_ctrl.sim --config configs/collision_detection_panda.yaml --out out/collision_panda
 experiment: collision_detection

@@ -215,6 +215,10 @@ def _pct(x: float | None) -> str:
     return "-" if x is None else f"{100 * x:.0f} %"
 
 
+def _by_link(by: dict | None) -> str:
+    return "-" if not by else ", ".join(f"{k}: {_pct(v)}" for k, v in by.items())
+
+
 def table(result: Any) -> str:
     """Markdown: per detector and force level, rate [%] and median / p95 delay [ms]."""
     rows = ["| detector | peak force | detected [%] | median delay [ms] | p95 delay [ms] | "
@@ -232,7 +236,8 @@ def table(result: Any) -> str:
                      f"{'none' if s is None else f'{s:g} N'}; isolation accuracy: "
                      f"{_pct(m.get('isolation_accuracy'))} of the detected contacts, "
                      f"{_pct(m.get('isolation_accuracy_isolable'))} of the isolable ones "
-                     f"({_pct(m.get('isolable_fraction'))} of those detected); false alarms "
+                     f"({_pct(m.get('isolable_fraction'))} of those detected; by link "
+                     f"{_by_link(m.get('isolation_by_link'))}); false alarms "
                      f"in the contact run: {m.get('false_alarms_per_min_contact_run', '-')} /min")
     for k, v in result.reaction.items():
         lines.append(f"- reaction {k}: {v if v is None else round(v, 3)}")
