@@ -38,7 +38,8 @@ def score_contacts(contacts: Sequence[Contact], alarms: Sequence[Detection], t: 
                    r: np.ndarray, threshold: np.ndarray, late_s: float = 0.1,
                    window_s: float = 0.2, armed: np.ndarray | None = None,
                    tau_true: np.ndarray | None = None,
-                   links: Sequence[int] | None = None) -> Scored:
+                   links: Sequence[int] | None = None,
+                   significance: np.ndarray | None = None) -> Scored:
     """Match alarms to contacts: the first alarm in [t0, t0 + T + late_s] detects a contact.
 
     The link is isolated (:func:`~phantom_ctrl.detection.isolation.isolate`) on the residual
@@ -46,14 +47,19 @@ def score_contacts(contacts: Sequence[Contact], alarms: Sequence[Detection], t: 
     at most ``window_s`` from the alarm). ``armed`` (T,) (the detector's
     :meth:`~phantom_ctrl.detection.detector.ThresholdDetector.armed`) and the true
     ``tau_true`` (T, n) [N·m] classify the missed contacts (``masked``, ``weak``); the
-    threshold (n,) or (T, n) [N·m] is the one in force. With ``links`` (the 1-based link of
-    each contact) and ``tau_true``, the contacts are also classified ``isolable``.
+    threshold (n,) or (T, n) [N·m] is the one in force. ``significance`` (n,) or (T, n)
+    [N·m] is the level a joint's residual must exceed to count for isolation (default: the
+    detection threshold). With ``links`` (the 1-based link of each contact) and ``tau_true``,
+    the contacts are also classified ``isolable`` (the true torque on the contact link's
+    joint exceeds that level).
     """
     times = np.array([a.t for a in alarms])
     n = len(contacts)
     det, delay, iso = np.zeros(n, bool), np.full(n, np.nan), np.zeros(n, int)
     masked, weak, isolable = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
     c_t = np.broadcast_to(np.asarray(threshold, dtype=float), r.shape)
+    c_s = c_t if significance is None else np.broadcast_to(
+        np.asarray(significance, dtype=float), r.shape)
     dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0
     for i, c in enumerate(contacts):
         k0 = min(int(np.searchsorted(t, c.t0)), t.size - 1)
@@ -62,14 +68,14 @@ def score_contacts(contacts: Sequence[Contact], alarms: Sequence[Detection], t: 
         weak[i] = tau_true is not None and not (np.abs(tau_true[during]) > c_t[during]).any()
         if tau_true is not None and links is not None:
             j = links[c.site] - 1
-            isolable[i] = bool((np.abs(tau_true[during, j]) > c_t[during, j]).any())
+            isolable[i] = bool((np.abs(tau_true[during, j]) > c_s[during, j]).any())
         hit = np.nonzero((times >= c.t0) & (times <= c.t0 + c.duration + late_s))[0]
         if hit.size:
             ta = times[hit[0]]
             det[i], delay[i] = True, ta - c.t0
             ka = min(int(np.searchsorted(t, ta)), t.size - 1)
             ep = alarm_episode(r, c_t, ka, max(1, int(round(window_s / dt))))
-            iso[i] = isolate(r[ep], c_t[ep])
+            iso[i] = isolate(r[ep], c_s[ep])
     return Scored(det, delay, iso, masked & ~det, weak & ~det,
                   isolable if tau_true is not None and links is not None else None)
 

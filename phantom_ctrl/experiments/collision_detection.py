@@ -5,7 +5,9 @@
 3. Free-motion test run (false alarms) and a run with ``n_collisions`` random link contacts
    (:mod:`phantom_ctrl.disturbances.collisions`), logged at 1 kHz; each detector (residual
    τ̂_<observer> or τ̂_ext = τ̂ − NN) is swept over threshold multipliers (ROC); at the smallest
-   multiplier with zero false alarms it is scored per force level (rate, delay [ms]).
+   multiplier with zero false alarms it is scored per force level (rate, delay [ms]) and the
+   contact link is isolated over the alarm episode, a joint counting as significant above its
+   largest contact-free residual (the calibrated c_i, whatever the detection multiplier).
 4. Reaction: the figure-eight against a stiff wall with and without the switch to
    gravity compensation + damping on detection (NumPy engine); peak contact force [N].
 
@@ -199,9 +201,10 @@ def _score(params: Params, c0: np.ndarray, free: list, hits: tuple, dt: float, c
         fa = false_alarms_per_min([a for f in free for a in detect(det, *f)], span)
         alarms = detect(det, *hits)
         c_t = m * c0 if hits[2] is None else m * c0 * hits[2]
+        # isolation: a joint is significant over its largest contact-free residual (c0)
         s = score_contacts(coll.contacts, alarms, hits[0], hits[1], c_t,
                            armed=det.armed(hits[1], hits[2]), tau_true=tau_true,
-                           links=coll.links)
+                           links=coll.links, significance=c_t / m)
         roc.append((m, fa, float(s.detected.mean())))
         if fa == 0 and chosen is None:
             chosen = (m, s, _unmatched(alarms, coll.contacts) * 60.0 / (hits[0][-1] - hits[0][0]))

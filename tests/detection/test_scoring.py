@@ -79,3 +79,19 @@ def test_contact_is_isolable_only_if_it_torques_its_own_link_joint():
     s = score_contacts([_contact(0.3)], detect(det, t, tau_true), t, tau_true, det.threshold,
                        tau_true=tau_true, links=[2])
     assert s.isolable[0] and s.isolated[0] == 2
+
+
+def test_isolation_significance_below_the_detection_threshold():
+    """A contact-link joint over its contact-free level but under the (multiplied) detection
+    threshold counts for isolation, and the isolability follows the same level."""
+    t = np.arange(1000) * DT
+    det = ThresholdDetector(np.full(2, 2.0), DT)
+    tau = np.zeros((t.size, 2))
+    during = (t >= 0.3) & (t <= 0.4)
+    tau[during] = [5.0, 1.5]  # contact on link 2; joint 2 between 1 (free max) and 2 (threshold)
+    alarms = detect(det, t, tau)
+    s = score_contacts([_contact(0.3)], alarms, t, tau, det.threshold, tau_true=tau, links=[2])
+    assert s.detected[0] and s.isolated[0] == 1 and not s.isolable[0]
+    s = score_contacts([_contact(0.3)], alarms, t, tau, det.threshold, tau_true=tau, links=[2],
+                       significance=np.ones(2))
+    assert s.isolated[0] == 2 and s.isolable[0]
