@@ -32,9 +32,10 @@ from pydantic import BaseModel, ConfigDict, Field
 from phantom_ctrl.detection import ThresholdDetector, detect
 from phantom_ctrl.detection.scoring import false_alarms_per_min, score_contacts, smallest_reliable
 from phantom_ctrl.disturbances.collisions import SiteCfg, lowering_error
+from phantom_ctrl.experiments.collision_reaction import with_sections
 from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
-from phantom_ctrl.sim.config import SimConfig, parse_config
+from phantom_ctrl.sim.config import SimConfig
 from phantom_ctrl.sim.run import simulate
 
 __all__ = ["Params", "Result", "run", "write", "QUICK"]
@@ -92,21 +93,16 @@ class Result:
     lowering: dict[str, Any] = field(default_factory=dict)
 
 
-def _with(base: SimConfig, **sections: Any) -> SimConfig:
-    raw = base.model_dump(mode="json")
-    raw.update(sections)
-    return parse_config(raw)
-
-
 def _free(params: Params, base: SimConfig, n_runs: int, seed: int, duration: float,
           disturbances: list | None = None, log_every: int = 1) -> SimConfig:
     tr: Any = base.trajectory
     traj = tr.model_dump(mode="json") if tr.type == "exciting" else {}
     traj.update(type="exciting", n_runs=n_runs, seed=seed)
-    return _with(base, sim=dict(base.sim.model_dump(), duration=duration, log_every=log_every),
-                 estimate=dict(base.estimate.model_dump(), model_error=params.model_error),
-                 trajectory=traj, compensation={"source": "none"},
-                 disturbances=disturbances or [])
+    sim = dict(base.sim.model_dump(), duration=duration, log_every=log_every)
+    return with_sections(base, sim=sim,
+                         estimate=dict(base.estimate.model_dump(), model_error=params.model_error),
+                         trajectory=traj, compensation={"source": "none"},
+                         disturbances=disturbances or [])
 
 
 def _train(params: Params, base: SimConfig) -> Any:

@@ -25,10 +25,20 @@ import numpy as np
 from phantom_ctrl.detection import ReactiveController, Tap, ThresholdDetector
 from phantom_ctrl.trajectories.base import Reference, Trajectory
 
-__all__ = ["Held", "Approach", "reaction_peaks", "plot_roc", "plot_delay", "table"]
+__all__ = ["Held", "Approach", "reaction_peaks", "plot_roc", "plot_delay", "table",
+           "with_sections"]
 
 #: Blend-in time [s] of the figure-eight after the hold (starts at rest, Eq. (9) after it).
 RAMP_S = 2.0
+
+
+def with_sections(base: Any, **sections: Any) -> Any:
+    """The SimConfig ``base`` with whole sections replaced (validated again)."""
+    from phantom_ctrl.sim.config import parse_config
+
+    raw = base.model_dump(mode="json")
+    raw.update(sections)
+    return parse_config(raw)
 
 
 class Held:
@@ -85,14 +95,13 @@ class Approach:
 
 
 def _wall_sim(params: Any, base: Any, model: Any, threshold: np.ndarray, react: bool) -> Any:
-    from phantom_ctrl.experiments.collision_detection import _with
     from phantom_ctrl.sim.build import build
 
     ctrl = base.controller.model_dump(mode="json")
     if params.reaction_stiffness is not None:
         ctrl["stiffness"] = params.reaction_stiffness
     duration = params.skip_s + params.reaction_duration  # the hold, then the motion
-    free = _with(base, sim=dict(base.sim.model_dump(), duration=duration, engine="numpy",
+    free = with_sections(base, sim=dict(base.sim.model_dump(), duration=duration, engine="numpy",
                                 log_every=1),
                  estimate=dict(base.estimate.model_dump(), model_error=params.model_error),
                  controller=ctrl, trajectory={"type": "figure_eight", "ramp_time": RAMP_S},
@@ -102,7 +111,7 @@ def _wall_sim(params: Any, base: Any, model: Any, threshold: np.ndarray, react: 
     x0 = probe.simulation.plant.fk(probe.q0)[0]
     wall = {"type": "virtual_fixture", "point": (x0 + np.asarray(params.wall_point)).tolist(),
             "normal": params.wall_normal, "stiffness": params.wall_stiffness}
-    cfg = _with(free, disturbances=[wall])
+    cfg = with_sections(free, disturbances=[wall])
     built = build(cfg)
     sim = built.simulation
     name = params.observer
