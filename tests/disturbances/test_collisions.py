@@ -11,6 +11,7 @@ import yaml
 from phantom_ctrl.disturbances.collisions import lowering_error
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.experiments import collision_detection as cd
+from phantom_ctrl.experiments.collision_reaction import with_sections
 from phantom_ctrl.experiments.registry import parse_experiment
 from phantom_ctrl.sim.build import build
 from phantom_ctrl.sim.run import simulate
@@ -23,7 +24,7 @@ def _cfg(lowering: str, engine: str):
     coll = dict(cd._collisions(params), count=4, gap=[0.05, 0.1], duration=[0.1, 0.2],
                 peak_force=[5.0], lowering=lowering)
     cfg = cd._free(params, base, 1, 7, 1.2, [coll])
-    return cd._with(cfg, sim=dict(cfg.sim.model_dump(), engine=engine))
+    return with_sections(cfg, sim=dict(cfg.sim.model_dump(), engine=engine))
 
 
 def test_exact_lowering_is_not_compiled():
