@@ -61,6 +61,8 @@ def main() -> None:
     p.add_argument("--batch-s", type=float, default=20.0, help="exciting batch horizon [s]")
     p.add_argument("--batch", type=int, default=38, help="number of exciting trajectories")
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--observer-s", type=float, default=2.0,
+                   help="horizon of the per-observer cost runs [s]")
     a = p.parse_args()
     print(f"first compiled run (compilation, or loading Numba's on-disk cache): "
           f"{warm_up():.2f} s, not counted below")
@@ -82,7 +84,7 @@ def main() -> None:
                           ["sim.threads=0"])):
         times, K, B, m = time_run("configs/exciting.yaml", batch + extra, a.repeats)
         report(f"{note}, {label} [{m['engine']}]", times, K, B, a.batch_s)
-    observer_costs(a.repeats)
+    observer_costs(a.repeats, a.observer_s)
 
 
 PINOCCHIO = ["robot.backend=pinocchio"]

@@ -11,7 +11,7 @@ ROOT = Path(__file__).resolve().parents[2]
 def test_bench_sim_reports_both_engines_with_units():
     out = subprocess.run(
         [sys.executable, "benchmarks/bench_sim.py", "--single-s", "0.2", "--batch-s", "0.1",
-         "--batch", "3", "--repeats", "1"],
+         "--batch", "3", "--repeats", "1", "--observer-s", "0.2"],
         cwd=ROOT, capture_output=True, text=True, timeout=600, check=True,
     ).stdout
     # every case prints its cost per period [µs] and its real-time factor
