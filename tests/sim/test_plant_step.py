@@ -1,4 +1,4 @@
-"""The plant's step and ground truth (phantom_ctrl.sim.plant_step) against NumPy on random states."""
+"""The plant's step and ground truth (phantom_ctrl.sim.plant_step) against NumPy, random states."""
 
 import numpy as np
 import pytest
