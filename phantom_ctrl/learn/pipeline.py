@@ -201,7 +201,7 @@ def _rmse(model: Any, X: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 def _metrics(cfg, logs, replayed, observer, model, X, y, seconds) -> dict[str, Any]:
     rmse, rms = _rmse(model, X, y), np.sqrt(np.mean(y**2, axis=0))
-    files = {}
+    files: dict[str, dict[str, Any]] = {}
     for run, path, log, split in logs:
         Xf, yf = _training_rows([r for r in replayed if r.run == run], observer)
         fit = _rmse(model, Xf, yf).tolist() if yf.shape[0] else None
