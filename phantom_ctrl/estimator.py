@@ -31,6 +31,7 @@ from numba import njit, typeof
 from numba.experimental import jitclass
 
 from phantom_ctrl.errors import ConfigError, ShapeError
+from phantom_ctrl.jit import compile_level
 from phantom_ctrl.learning.domain import acceleration_alpha, domain_check
 from phantom_ctrl.linalg import damped_transpose_solve
 from phantom_ctrl.sensors import SensorsCfg, filtered_difference, measure_step, sensor_arrays
@@ -103,6 +104,8 @@ def _step(e, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compile
     ``out`` rows: τ̂_observer, NN, τ̂_ext, v, F̂ (first three entries of row 4), std of NN,
     q̈ of the domain check, its flags (std, acceleration, either).
     """
+    if k < 0:  # a call that only compiles the step
+        return
     st, ws, T = e.st, e.ws, e.T
     q, v = st.q[0], st.v[0]
     n = q.shape[0]
@@ -249,7 +252,9 @@ class Estimator:
                       es=u(est), ob=u(ob), nn=nn, se=u(self._sensors), st=u(state),
                       ws=_workspace(nn, self.n), rw=rw, T=T, dt=self.dt, lam2=self._lam2,
                       sep=0)
-        self._e = _bundle_class(fields)(*fields.values())
+        with compile_level():  # compiles the bundle and the step (k = -1: nothing runs)
+            self._e = _bundle_class(fields)(*fields.values())
+            _step(self._e, -1, q[0], v[0], True, q[0], self._out)
         self._k = 0
 
     def _vector(self, a: Any, name: str) -> np.ndarray:

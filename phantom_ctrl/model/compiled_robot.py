@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from phantom_ctrl.errors import ModelError
+from phantom_ctrl.jit import compile_level
 from phantom_ctrl.model import rbd_kernels as kernels
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms
@@ -75,7 +76,8 @@ def rigid_body_arrays(robot: RobotModel, tol: float = 1e-9) -> kernels.RigidBody
 
 def _evaluate(arrays: kernels.RigidBodyArrays, Q: np.ndarray, V: np.ndarray) -> DynamicsTerms:
     Q, V = np.ascontiguousarray(Q, dtype=float), np.ascontiguousarray(V, dtype=float)
-    M, Cv, g, x, J, Jdv, xd = kernels.terms_batch(arrays, Q, V, kernels.workspace(arrays))
+    with compile_level():  # the first call compiles (or loads the cache)
+        M, Cv, g, x, J, Jdv, xd = kernels.terms_batch(arrays, Q, V, kernels.workspace(arrays))
     return DynamicsTerms(M=M, Cv=Cv, g=g, J=J, Jdot_v=Jdv, x=x, xdot=xd)
 
 
@@ -138,5 +140,6 @@ class CompiledRobotModel(RobotModel):
         """x, ẋ = J v, ẍ = J a + J̇ v in the task frame [m, m/s, m/s²], compiled."""
         n = self.nv
         Q, V, A = (np.ascontiguousarray(z, dtype=float).reshape(-1, n) for z in (q, v, a))
-        x, J, Jdot_v, xdot = kernels.kinematics_batch(self.arrays, Q, V, self._work)
+        with compile_level():
+            x, J, Jdot_v, xdot = kernels.kinematics_batch(self.arrays, Q, V, self._work)
         return x, xdot, np.einsum("bij,bj->bi", J, A) + Jdot_v

@@ -23,6 +23,7 @@ from dataclasses import astuple, dataclass
 import numpy as np
 
 from phantom_ctrl.errors import ModelError
+from phantom_ctrl.jit import compile_level
 from phantom_ctrl.model import phantom_kernels as kernels
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms
@@ -88,7 +89,9 @@ class PhantomAnalyticModel(RobotModel):
     def _verify(self, tol: float) -> None:
         rng = np.random.default_rng(1)
         Q, V = rng.uniform(-1.2, 1.2, (16, 3)), rng.uniform(-3.0, 3.0, (16, 3))
-        ref, ana = super().terms_unchecked(Q, V), self._closed_form(Q, V)
+        with compile_level():  # the first call compiles the closed form (or loads the cache)
+            ana = self._closed_form(Q, V)
+        ref = super().terms_unchecked(Q, V)
         for name in ("M", "Cv", "g", "J", "Jdot_v", "x", "xdot"):
             a, b = getattr(ana, name), getattr(ref, name)
             err = np.abs(a - b).max() / max(np.abs(b).max(), 1e-12)
@@ -107,7 +110,8 @@ class PhantomAnalyticModel(RobotModel):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """x, ẋ = J v, ẍ = J a + J̇ v in the device frame, vectorised [m, m/s, m/s²]."""
         Q, V, A = (np.ascontiguousarray(z, dtype=float).reshape(-1, 3) for z in (q, v, a))
-        x, J, Jdot_v, xdot = kernels.kinematics_batch(self._p, Q, V)
+        with compile_level():
+            x, J, Jdot_v, xdot = kernels.kinematics_batch(self._p, Q, V)
         return x, xdot, np.einsum("bij,bj->bi", J, A) + Jdot_v
 
     @property

@@ -43,6 +43,7 @@ import numpy as np
 
 from phantom_ctrl.controllers.pd_gravity import PDGravityController as PDGravity
 from phantom_ctrl.errors import ConfigError, DivergenceError
+from phantom_ctrl.jit import compile_level
 from phantom_ctrl.log import (
     JOINT_SIGNALS,
     NN_ACC_SIGNALS,
@@ -233,6 +234,8 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     blocks = list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
     # one scratch per thread (T, Tm, tau, ws, rw), reused over the chunks
     work = [kernel.scratch(args[8], n, *args[1:4]) for _ in blocks]
+    with compile_level():  # compiles the loop, or loads it from the cache: no period runs
+        kernel.run_periods(0, 0, 0, B, *args, *work[0])
     with ThreadPoolExecutor(len(blocks)) if len(blocks) > 1 else nullcontext() as pool:
         for k0 in range(0, K, CHUNK_PERIODS):
             k1 = min(k0 + CHUNK_PERIODS, K)

@@ -1,0 +1,44 @@
+"""The kernels' compile level: set inside the block only, restored; the user's NUMBA_OPT wins."""
+
+import numpy as np
+import pytest
+from numba import njit
+from numba.core import config
+
+from phantom_ctrl.jit import KERNEL_LEVEL, compile_level
+
+
+def test_level_applies_inside_the_block_and_is_restored(monkeypatch):
+    monkeypatch.delenv("NUMBA_OPT", raising=False)
+    before = int(config.OPT)
+    with compile_level():
+        assert int(config.OPT) == KERNEL_LEVEL
+    assert int(config.OPT) == before
+    with pytest.raises(RuntimeError), compile_level(0):
+        assert int(config.OPT) == 0
+        raise RuntimeError("a failing compilation")
+    assert int(config.OPT) == before
+
+
+def test_the_users_numba_opt_is_left_alone(monkeypatch):
+    monkeypatch.setenv("NUMBA_OPT", "3")
+    before = config.OPT
+    with compile_level(0):
+        assert config.OPT is before
+
+
+def test_a_kernel_compiled_inside_gives_the_same_result():
+    @njit
+    def damped_sum(x, a):  # a small loop with a carried dependency
+        s = 0.0
+        for v in x:
+            s = a * s + v
+        return s
+
+    x = np.random.default_rng(0).normal(size=257)
+    with compile_level():
+        got = damped_sum(x, 0.9)
+    want = 0.0
+    for v in x:
+        want = 0.9 * want + v
+    assert got == pytest.approx(want, rel=1e-12)
