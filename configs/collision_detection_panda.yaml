@@ -52,19 +52,19 @@ params:
   gap: [2.0, 3.0]
   skip_s: 1.5
   seed: 0
-  # contact points on each link's body, away from its joint axis (a link frame's origin lies on
-  # the joint axis, where a force gives that joint no torque): links 4 and 6 at their centre of
-  # mass (11.7 / 6.2 cm off the axis), link 5 on the forearm shell (6 cm off its roll axis,
-  # mid-length), link 7 on the side of the hand (7 cm off the flange axis)
-  sites:
-  - frame: panda_link4
-    offset: [-0.053, 0.104, 0.027]
-  - frame: panda_link5
-    offset: [0.0, 0.06, -0.15]
-  - frame: panda_link6
-    offset: [0.06, -0.014, -0.011]
-  - frame: panda_link7
-    offset: [0.05, 0.05, 0.16]
+  # contacts on the link surfaces: 5 points per link on links 4-7 drawn (seed 11) on the URDF's
+  # collision meshes (link 7: flange, hand and fingers), each at least 4 cm from its own joint's
+  # axis (a force there gives that joint a lever; the points near the axis are end caps over
+  # the joint housings); each contact pushes into the surface within 45 deg of the inward
+  # normal (a friction cone, mu = 1), in the link's axes
+  surface_sites: {links: [4, 5, 6, 7], per_link: 5, seed: 11, min_axis_distance: 0.04}
+  push_cone_deg: 45.0
+  # isolation: contact-point fit on 300 candidate points per link (seed 1: not the contact
+  # sites' draw), fitted force pushing into the surface; the last-significant-joint rule is
+  # scored alongside
+  isolation: contact_fit
+  fit_per_link: 300
+  fit_seed: 1
   model: {type: bayesian, hidden: 12, max_epochs: 200, random_state: 0}
   # reaction: a clamping collision. The reference runs straight into a stiff wall 3 cm from the
   # start at 0.25 m/s (the ISO 10218-1 reduced speed for collaborative operation) and ends 3 cm

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from phantom_ctrl.detection.detector import Detection
 from phantom_ctrl.detection.isolation import alarm_episode, isolate
 from phantom_ctrl.disturbances.collisions import Contact
+from phantom_ctrl.errors import ShapeError
 
 __all__ = ["Scored", "score_contacts", "false_alarms_per_min", "smallest_reliable"]
 
@@ -24,6 +26,7 @@ class Scored:
     contacts pushed the true τ_ext over the threshold on the joint of the link they act on
     (the last joint with a significant component is then the contact link, so isolation
     by that rule is defined; a force nearly through that joint's axis is not isolable).
+    ``isolated_fit``: the link isolated by the contact-point fit (0 if missed), if scored.
     """
 
     detected: np.ndarray
@@ -32,6 +35,7 @@ class Scored:
     masked: np.ndarray
     weak: np.ndarray
     isolable: np.ndarray | None = None
+    isolated_fit: np.ndarray | None = None
 
 
 def score_contacts(contacts: Sequence[Contact], alarms: Sequence[Detection], t: np.ndarray,
@@ -39,7 +43,8 @@ def score_contacts(contacts: Sequence[Contact], alarms: Sequence[Detection], t: 
                    window_s: float = 0.2, armed: np.ndarray | None = None,
                    tau_true: np.ndarray | None = None,
                    links: Sequence[int] | None = None,
-                   significance: np.ndarray | None = None) -> Scored:
+                   significance: np.ndarray | None = None, fit: Any = None,
+                   q: np.ndarray | None = None, fit_window: int = 0) -> Scored:
     """Match alarms to contacts: the first alarm in [t0, t0 + T + late_s] detects a contact.
 
     The link is isolated (:func:`~phantom_ctrl.detection.isolation.isolate`) on the residual
@@ -51,11 +56,18 @@ def score_contacts(contacts: Sequence[Contact], alarms: Sequence[Detection], t: 
     [N·m] is the level a joint's residual must exceed to count for isolation (default: the
     detection threshold). With ``links`` (the 1-based link of each contact) and ``tau_true``,
     the contacts are also classified ``isolable`` (the true torque on the contact link's
-    joint exceeds that level).
+    joint exceeds that level). With a contact-point fit ``fit``
+    (:class:`~phantom_ctrl.detection.isolation.ContactFit`) and the measured configurations
+    q (T, n) [rad], the link is also isolated by fitting the samples within ``fit_window`` of
+    the episode's peak normalised residual (``isolated_fit``).
     """
+    if fit is not None and (q is None or np.shape(q) != np.shape(r)):
+        raise ShapeError(f"score_contacts: the contact fit needs q of the residual's shape "
+                         f"{np.shape(r)}, got {None if q is None else np.shape(q)}")
     times = np.array([a.t for a in alarms])
     n = len(contacts)
     det, delay, iso = np.zeros(n, bool), np.full(n, np.nan), np.zeros(n, int)
+    iso_fit = np.zeros(n, int)
     masked, weak, isolable = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
     c_t = np.broadcast_to(np.asarray(threshold, dtype=float), r.shape)
     c_s = c_t if significance is None else np.broadcast_to(
@@ -76,8 +88,13 @@ def score_contacts(contacts: Sequence[Contact], alarms: Sequence[Detection], t: 
             ka = min(int(np.searchsorted(t, ta)), t.size - 1)
             ep = alarm_episode(r, c_t, ka, max(1, int(round(window_s / dt))))
             iso[i] = isolate(r[ep], c_s[ep])
+            if fit is not None and q is not None:
+                k = ep.start + int(np.argmax((np.abs(r[ep]) / c_s[ep]).max(axis=1)))
+                w = slice(max(ep.start, k - fit_window), min(ep.stop, k + fit_window + 1))
+                iso_fit[i] = fit.isolate(q[w], r[w], c_s[w])
     return Scored(det, delay, iso, masked & ~det, weak & ~det,
-                  isolable if tau_true is not None and links is not None else None)
+                  isolable if tau_true is not None and links is not None else None,
+                  iso_fit if fit is not None else None)
 
 
 def false_alarms_per_min(alarms: Sequence[Detection], duration_s: float) -> float:

@@ -1,8 +1,12 @@
 """Short collision-like contacts at any link: seeded half-sine / trapezoid force pulses.
 
 A contact acts at a *site*, a point fixed to a link (a frame's origin plus an offset in that
-frame's axes), with a force F(t) = P·s((t − t0)/T)·u along a unit direction u (task-frame axes),
-of peak P [N] and duration T [s]. It acts on the joints as τ = J_site(q)ᵀ F.
+frame's axes), with a force F(t) = P·s((t − t0)/T)·u along a unit direction u, of peak P [N]
+and duration T [s]. It acts on the joints as τ = J_site(q)ᵀ F. A site without a surface normal
+takes u in task-frame axes, uniform on the sphere; a site on a link surface (with its outward
+normal n, frame axes) takes u in its frame's axes, a push into the surface: uniform within a
+cone of half-angle ``push_cone_deg`` about −n (a friction cone; 90° is the half-space
+u·n ≤ 0), so the force turns with the link.
 
 ``lowering`` says where J_site is evaluated: ``"exact"`` (default) at the true configuration,
 which only the NumPy engine can do; ``"reference"`` on the joint-space reference, which the
@@ -26,7 +30,7 @@ from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.terms import DynamicsTerms
 
 __all__ = ["ContactSite", "Contact", "Collisions", "CollisionsCfg", "SiteCfg", "pulse",
-           "site_jacobian", "site_link", "lowering_error"]
+           "site_jacobian", "site_link", "lowering_error", "push_direction"]
 
 Shape = Literal["half_sine", "trapezoid"]
 Lowering = Literal["exact", "reference"]
@@ -34,10 +38,15 @@ Lowering = Literal["exact", "reference"]
 
 @dataclass(frozen=True)
 class ContactSite:
-    """A point fixed to a link: frame origin + ``offset`` [m] in the frame's axes."""
+    """A point fixed to a link: frame origin + ``offset`` [m] in the frame's axes.
+
+    ``normal``: the outward unit surface normal there (frame axes), if the site is on a
+    surface; the contact direction is then in the frame's axes.
+    """
 
     frame: str
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    normal: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -62,16 +71,18 @@ def pulse(s: np.ndarray, shape: Shape) -> np.ndarray:
     return np.where(inside, y, 0.0)
 
 
-def site_jacobian(robot: Any, q: np.ndarray, site: ContactSite) -> np.ndarray:
+def site_jacobian(robot: Any, q: np.ndarray, site: ContactSite,
+                  axes: Literal["task", "frame"] = "task") -> np.ndarray:
     """Position Jacobian of a site, (B, 3, n) [m/rad]: J_frame + rotation of the lever arm.
 
     With r = R·offset (task axes), a point fixed to the frame moves as J_v − [r]× J_ω.
+    ``axes="frame"`` gives its rows in the site frame's axes (τ = Jᵀ u for a force u in them).
     """
     import pinocchio as pin
 
     Q = np.atleast_2d(np.asarray(q, dtype=float))
     J = robot.frame_jacobian(Q, site.frame)
-    if not any(site.offset):
+    if not any(site.offset) and axes == "task":
         return J
     m, d = robot.pin_model, pin.Data(robot.pin_model)
     fid = m.getFrameId(site.frame)
@@ -83,7 +94,25 @@ def site_jacobian(robot: Any, q: np.ndarray, site: ContactSite) -> np.ndarray:
         Jw = R_task.T @ (Jf[3:] @ robot.G)
         r_task = R_task.T @ r
         out[b] = J[b] - np.cross(r_task[:, None], Jw, axis=0)
+        if axes == "frame":  # rows in the frame's axes: (R_taskᵀ R_frame)ᵀ J
+            out[b] = (R_task.T @ d.oMf[fid].rotation).T @ out[b]
     return out
+
+
+def _jac(robot: Any, q: np.ndarray, site: ContactSite) -> np.ndarray:
+    """The site's Jacobian in the axes its contact directions are given in."""
+    return site_jacobian(robot, q, site, "task" if site.normal is None else "frame")
+
+
+def push_direction(normal: np.ndarray, cone_deg: float, rng: np.random.Generator) -> np.ndarray:
+    """A unit direction uniform on the cone of half-angle ``cone_deg`` [°] about −normal."""
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    a = rng.normal(size=3)
+    a -= (a @ n) * n
+    t = a / np.linalg.norm(a)
+    cos_th = rng.uniform(np.cos(np.radians(cone_deg)), 1.0)
+    return -cos_th * n + np.sqrt(max(0.0, 1.0 - cos_th ** 2)) * t
 
 
 def site_link(robot: Any, site: ContactSite, rng: np.random.Generator | None = None) -> int:
@@ -120,15 +149,23 @@ class Collisions:
     @staticmethod
     def schedule(n_sites: int, count: int, start: float, gap: tuple[float, float],
                  duration: tuple[float, float], peaks: list[float], shape: str,
-                 rng: np.random.Generator) -> list[Contact]:
-        """``count`` contacts, one after another with a random gap [s] between them."""
+                 rng: np.random.Generator, normals: list | None = None,
+                 push_cone_deg: float = 90.0) -> list[Contact]:
+        """``count`` contacts, one after another with a random gap [s] between them.
+
+        ``normals``: per site its outward normal (frame axes) or None; a site with one gets
+        pushes within ``push_cone_deg`` [°] of −normal, in its frame's axes.
+        """
         out, t = [], start
         for _ in range(count):
             T = float(rng.uniform(*duration))
             u = rng.normal(size=3)
             u /= np.linalg.norm(u)
             sh = shape if shape != "mixed" else ("half_sine", "trapezoid")[int(rng.integers(2))]
-            out.append(Contact(t, T, int(rng.integers(n_sites)), tuple(u.tolist()),
+            site = int(rng.integers(n_sites))
+            if normals is not None and normals[site] is not None:
+                u = push_direction(np.asarray(normals[site]), push_cone_deg, rng)
+            out.append(Contact(t, T, site, tuple(u.tolist()),
                                float(rng.choice(peaks)), sh))  # type: ignore[arg-type]
             t += T + float(rng.uniform(*gap))
         return out
@@ -137,7 +174,10 @@ class Collisions:
         """The schedule is fixed at construction (its own seed); nothing to do."""
 
     def force(self, t: np.ndarray) -> np.ndarray:
-        """Force of every contact at the times t, (len(t), n_contacts, 3) [N] (task axes)."""
+        """Force of every contact at the times t, (len(t), n_contacts, 3) [N].
+
+        In task axes, or the site frame's axes for a site with a surface normal.
+        """
         t = np.atleast_1d(np.asarray(t, dtype=float))
         out = np.zeros((t.size, len(self.contacts), 3))
         for i, c in enumerate(self.contacts):
@@ -152,7 +192,7 @@ class Collisions:
             s = (t - c.t0) / c.duration
             if 0.0 <= s <= 1.0:
                 F = c.peak_N * float(pulse(np.array([s]), c.shape)[0]) * np.asarray(c.direction)
-                tau += np.einsum("bjn,j->bn", site_jacobian(self.robot, q, self.sites[c.site]), F)
+                tau += np.einsum("bjn,j->bn", _jac(self.robot, q, self.sites[c.site]), F)
         return tau
 
     def apply(self, t: float, q: np.ndarray, v: np.ndarray, terms: DynamicsTerms) -> Effect:
@@ -177,7 +217,7 @@ class Collisions:
             F = c.peak_N * pulse((ts[idx] - c.t0) / c.duration, c.shape)[:, None] * np.asarray(
                 c.direction)
             q = np.asarray(q_at(ts[idx]), dtype=float)
-            J = site_jacobian(self.robot, q.reshape(-1, n), self.sites[c.site])
+            J = _jac(self.robot, q.reshape(-1, n), self.sites[c.site])
             out[idx] += np.einsum("kbjn,kj->kbn", J.reshape(idx.size, B, 3, n), F)
         return out
 
@@ -210,10 +250,21 @@ def lowering_error(collisions: Collisions, t: np.ndarray, q: np.ndarray,
 
 
 class SiteCfg(Strict):
-    """A contact site: a frame and an offset [m] in its axes."""
+    """A contact site: a frame, an offset [m], optionally the outward surface normal there.
+
+    The normal is a unit vector in the frame's axes; the site's contacts then push into the
+    surface.
+    """
 
     frame: str
     offset: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    normal: Vec3 | None = None
+
+    @model_validator(mode="after")
+    def _unit(self) -> SiteCfg:
+        if self.normal is not None and abs(float(np.linalg.norm(self.normal)) - 1.0) > 1e-3:
+            raise ValueError(f"normal must be a unit vector, got {self.normal}")
+        return self
 
 
 class CollisionsCfg(Strict):
@@ -230,6 +281,8 @@ class CollisionsCfg(Strict):
     seed: int = Field(0, ge=0)
     external: bool = True
     lowering: Lowering = "exact"
+    # half-angle [°] of the cone about -normal the pushes at sites with a normal lie in
+    push_cone_deg: float = Field(90.0, gt=0, le=90)
 
     @model_validator(mode="after")
     def _ranges(self) -> CollisionsCfg:
@@ -251,7 +304,9 @@ def _from_config(dc: CollisionsCfg, robot: Any, where: str) -> Any:
         if s.frame not in names:
             raise ConfigError(f"{where}.sites.{i}.frame: unknown frame {s.frame!r}; available: "
                               f"{', '.join(robot.frame_names())}")
-        sites.append(ContactSite(s.frame, tuple(s.offset)))  # type: ignore[arg-type]
+        normal = None if s.normal is None else tuple(s.normal)
+        sites.append(ContactSite(s.frame, tuple(s.offset), normal))  # type: ignore[arg-type]
     contacts = Collisions.schedule(len(sites), dc.count, dc.start, dc.gap, dc.duration,
-                                   dc.peak_force, dc.shape, np.random.default_rng(dc.seed))
+                                   dc.peak_force, dc.shape, np.random.default_rng(dc.seed),
+                                   [s.normal for s in sites], dc.push_cone_deg)
     return Collisions(robot, sites, contacts, external=dc.external, lowering=dc.lowering), 0.0

@@ -7,7 +7,11 @@
    τ̂_<observer> or τ̂_ext = τ̂ − NN) is swept over threshold multipliers (ROC); at the smallest
    multiplier with zero false alarms it is scored per force level (rate, delay [ms]) and the
    contact link is isolated over the alarm episode, a joint counting as significant above its
-   largest contact-free residual (the calibrated c_i, whatever the detection multiplier).
+   largest contact-free residual (the calibrated c_i, whatever the detection multiplier):
+   by the last significant joint, and (robots with collision geometry) by fitting a point
+   force on candidate points of the link surfaces (``isolation: contact_fit``, see
+   :mod:`phantom_ctrl.detection.isolation`); both rules are scored, ``isolation_accuracy``
+   is the one in use.
 4. Reaction: the figure-eight against a stiff wall with and without the switch to
    gravity compensation + damping on detection (NumPy engine); peak contact force [N].
 
@@ -27,11 +31,13 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from phantom_ctrl.detection import ThresholdDetector, detect
+from phantom_ctrl.detection.isolation import ContactFit
 from phantom_ctrl.detection.scoring import false_alarms_per_min, score_contacts, smallest_reliable
 from phantom_ctrl.disturbances.collisions import SiteCfg, lowering_error
+from phantom_ctrl.errors import ConfigError, ModelError
 from phantom_ctrl.experiments.collision_reaction import with_sections
 from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
@@ -43,6 +49,16 @@ __all__ = ["Params", "Result", "run", "write", "QUICK"]
 #: Small sizes for ``reproduce --quick``, the notebook and the tests (about 10 s).
 QUICK = {"n_train": 6, "train_duration": 8.0, "calib_duration": 20.0, "free_duration": 20.0,
          "n_collisions": 30, "reaction_duration": 1.5}
+
+
+class SurfaceSites(BaseModel):
+    """Contact sites drawn on the links' collision surfaces (seeded), with their normals."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    links: list[int] = Field(min_length=1)  # 1-based links
+    per_link: int = Field(5, ge=1, le=1000)
+    seed: int = Field(0, ge=0)
+    min_axis_distance: float = Field(0.0, ge=0)  # from the link's own joint axis [m]
 
 
 class Params(BaseModel):
@@ -58,7 +74,17 @@ class Params(BaseModel):
     peak_forces: list[float] = Field(default_factory=lambda: [0.5, 1.0, 2.0, 4.0], min_length=1)
     contact_duration: tuple[float, float] = (0.02, 0.2)
     gap: tuple[float, float] = (0.8, 1.2)
-    sites: list[SiteCfg] = Field(min_length=1)
+    sites: list[SiteCfg] = Field(default_factory=list)
+    surface_sites: SurfaceSites | None = None
+    # half-angle [°] of the cone about the inward normal that surface-site pushes lie in
+    push_cone_deg: float = Field(90.0, gt=0, le=90)
+    # isolation rule scored as isolation_accuracy; auto: contact_fit if the robot has
+    # collision geometry, else last_joint (both are reported where both exist)
+    isolation: Literal["auto", "last_joint", "contact_fit"] = "auto"
+    fit_per_link: int = Field(300, ge=1, le=20_000)  # candidate points per link
+    fit_seed: int = Field(1, ge=0)  # seed of the candidates (not the contact sites')
+    fit_unilateral: bool = True  # fitted force pushes into the surface (F·n_out <= 0)
+    fit_window: int = Field(0, ge=0)  # samples either side of the episode's peak
     hold: float = Field(0.002, ge=0)
     rearm: float = Field(0.2, ge=0)
     multipliers: list[float] = Field(default_factory=lambda: [
@@ -80,6 +106,12 @@ class Params(BaseModel):
     approach_accel: float = Field(2.0, gt=0)  # its acceleration [m/s²]
     approach_overshoot: float = Field(0.03, ge=0)  # the reference's end past the wall [m]
     impact_window_s: float = Field(0.1, gt=0)  # after the first touch: the impact [s]
+
+    @model_validator(mode="after")
+    def _one_site_source(self) -> Params:
+        if bool(self.sites) == (self.surface_sites is not None):
+            raise ValueError("give either sites (a list) or surface_sites, not both or neither")
+        return self
 
 
 @dataclass(frozen=True)
@@ -141,15 +173,41 @@ def _motion(params: Params, base: SimConfig, seed: int, duration: float, model: 
     return simulate(_free(params, base, n_runs, seed, params.skip_s + seg), model)
 
 
-def _collisions(params: Params) -> dict:
-    return {"type": "collisions", "sites": [s.model_dump() for s in params.sites],
+def _sites(params: Params, robot: Any = None) -> list[dict]:
+    """The contact sites: the listed ones, or points drawn on the link surfaces."""
+    if params.surface_sites is None:
+        return [s.model_dump() for s in params.sites]
+    from phantom_ctrl.model.surface import sample_surface
+
+    ss = params.surface_sites
+    pts = sample_surface(robot, ss.per_link, ss.seed, ss.links, ss.min_axis_distance)
+    return [{"frame": f, "offset": o.tolist(), "normal": (n / np.linalg.norm(n)).tolist()}
+            for f, o, n in zip(pts.frames, pts.offsets, pts.normals, strict=True)]
+
+
+def _collisions(params: Params, robot: Any = None) -> dict:
+    return {"type": "collisions", "sites": _sites(params, robot),
             "count": params.n_collisions, "start": params.skip_s + 0.5,
             "gap": list(params.gap), "duration": list(params.contact_duration),
             "peak_force": params.peak_forces, "seed": params.seed + 3000,
-            "lowering": "reference"}
+            "lowering": "reference", "push_cone_deg": params.push_cone_deg}
 
 
-def _levels(params: Params, contacts: Any, s: Any, links: tuple) -> dict:
+def _contact_fit(params: Params, robot: Any) -> ContactFit | None:
+    """The contact-point isolation on the robot's surfaces (None: no collision geometry)."""
+    if params.isolation == "last_joint":
+        return None
+    try:
+        return ContactFit(robot, params.fit_per_link, params.fit_seed,
+                          unilateral=params.fit_unilateral)
+    except ModelError as exc:
+        if params.isolation == "contact_fit":
+            raise ConfigError(f"params.isolation: contact_fit needs collision geometry: {exc}"
+                              ) from None
+        return None
+
+
+def _levels(params: Params, contacts: Any, s: Any, links: tuple, rule: str) -> dict:
     peaks = np.array([c.peak_N for c in contacts])
     true_link = np.array([links[c.site] for c in contacts])
     out = {}
@@ -164,17 +222,27 @@ def _levels(params: Params, contacts: Any, s: Any, links: tuple) -> dict:
             "p95_delay_ms": float(np.percentile(d, 95)) if d.size else None,
             "missed_masked": int(s.masked[sel].sum()), "missed_weak": int(s.weak[sel].sum())}
     det = s.detected
-    ok = s.isolated == true_link
-    iso = float(ok[det].mean()) if det.any() else None
     both = det & s.isolable if s.isolable is not None else det
+    rules = {"last_joint": s.isolated}
+    if s.isolated_fit is not None:
+        rules["contact_fit"] = s.isolated_fit
+    by_rule = {}
+    for name, isolated in rules.items():
+        ok = isolated == true_link
+        by_rule[name] = {
+            "accuracy": float(ok[det].mean()) if det.any() else None,
+            "accuracy_isolable": float(ok[both].mean()) if both.any() else None,
+            "by_link": {int(k): float(ok[det & (true_link == k)].mean())
+                        for k in np.unique(true_link[det])}}
+    ok = rules[rule] == true_link
     for key, v in out.items():
         sel = np.isclose(peaks, float(key.split()[0])) & det
         v["isolation_accuracy"] = float(ok[sel].mean()) if sel.any() else None
-    return {"levels": out, "isolation_accuracy": iso,
-            "isolation_accuracy_isolable": float(ok[both].mean()) if both.any() else None,
+    use = by_rule[rule]
+    return {"levels": out, "isolation_rule": rule, "isolation_accuracy": use["accuracy"],
+            "isolation_accuracy_isolable": use["accuracy_isolable"],
             "isolable_fraction": None if s.isolable is None else float(s.isolable[det].mean()),
-            "isolation_by_link": {int(k): float(ok[det & (true_link == k)].mean())
-                                  for k in np.unique(true_link[det])}}
+            "isolation_by_link": use["by_link"], "isolation_by_rule": by_rule}
 
 
 def _unmatched(alarms: list, contacts: Any, late_s: float = 0.1) -> int:
@@ -185,10 +253,12 @@ def _unmatched(alarms: list, contacts: Any, late_s: float = 0.1) -> int:
 
 
 def _score(params: Params, c0: np.ndarray, free: list, hits: tuple, dt: float, coll: Any,
-           tau_true: np.ndarray) -> tuple[dict, list]:
+           tau_true: np.ndarray, q_hits: np.ndarray | None = None,
+           fit: ContactFit | None = None) -> tuple[dict, list]:
     """Sweep the multipliers of the base thresholds c0; score at the first with 0 alarms.
 
-    ``free`` is the (t, r, scale) of each free-motion run, ``hits`` that of the collision run.
+    ``free`` is the (t, r, scale) of each free-motion run, ``hits`` that of the collision run;
+    ``q_hits`` (T, n) [rad] its measured configurations, for the contact-point fit ``fit``.
     """
     roc, chosen = [], None
     span = sum(f[0][-1] - f[0][0] for f in free)
@@ -198,16 +268,20 @@ def _score(params: Params, c0: np.ndarray, free: list, hits: tuple, dt: float, c
         alarms = detect(det, *hits)
         c_t = m * c0 if hits[2] is None else m * c0 * hits[2]
         # isolation: a joint is significant over its largest contact-free residual (c0)
+        first = fa == 0 and chosen is None  # the contact fit only where it is scored
         s = score_contacts(coll.contacts, alarms, hits[0], hits[1], c_t,
                            armed=det.armed(hits[1], hits[2]), tau_true=tau_true,
-                           links=coll.links, significance=c_t / m)
+                           links=coll.links, significance=c_t / m,
+                           fit=fit if first else None, q=q_hits,
+                           fit_window=params.fit_window)
         roc.append((m, fa, float(s.detected.mean())))
-        if fa == 0 and chosen is None:
+        if first:
             chosen = (m, s, _unmatched(alarms, coll.contacts) * 60.0 / (hits[0][-1] - hits[0][0]))
     if chosen is None:
         return {"false_alarms_per_min_at_largest": roc[-1][1], "zero_false_alarm": False}, roc
     m, s, fa_hits = chosen
-    lv = _levels(params, coll.contacts, s, coll.links)
+    lv = _levels(params, coll.contacts, s, coll.links,
+                 "last_joint" if fit is None else "contact_fit")
     levels = np.array([float(k.split()[0]) for k in lv["levels"]])
     rates = np.array([v["detection_rate"] for v in lv["levels"].values()])
     return {"threshold_multiplier": m, "threshold_Nm": (m * c0).tolist(),
@@ -219,14 +293,16 @@ def _score(params: Params, c0: np.ndarray, free: list, hits: tuple, dt: float, c
 
 def run(params: Params, base: SimConfig, progress: bool = False) -> Result:
     """Train, calibrate, score every detector, run the reaction."""
-    from phantom_ctrl.sim.build import build
+    from phantom_ctrl.sim.build import build, load_robot_cfg
 
+    robot = load_robot_cfg(base.robot.model_copy(update={"backend": "pinocchio"}))
+    fit = _contact_fit(params, robot)
     model = _train(params, base)
     calib = _motion(params, base, params.seed + 1000, params.calib_duration, model)
     free = _motion(params, base, params.seed + 2000, params.free_duration, model)
     hit_cfg = _free(params, base, 1, params.seed + 4000,
                     params.skip_s + 1.0 + params.n_collisions * (params.gap[1] + 0.2),
-                    [_collisions(params)])
+                    [_collisions(params, robot)])
     coll = build(hit_cfg).simulation.disturbances[0]
     hits = simulate(hit_cfg, model)
     tc, rc, sc = _residuals(calib, params.observer, params.skip_s)
@@ -235,13 +311,15 @@ def run(params: Params, base: SimConfig, progress: bool = False) -> Result:
     rh = {k: v[:, 0] for k, v in rh.items()}
     sh = {k: None if v is None else v[:, 0] for k, v in sh.items()}
     tau_true = hits["tau_ext"][hits.t >= params.skip_s, 0]
+    q_hits = hits["q"][hits.t >= params.skip_s, 0]  # measured joint positions [rad]
     err = lowering_error(coll,  # type: ignore[arg-type]  # the Collisions source
                          hits.t, hits["q"][:, 0], hits["tau_ext"][:, 0])
     metrics, roc = {}, {}
     for name in rc:  # base thresholds: the largest contact-free |r| (or |r| / std), all runs
         c0 = np.abs(rc[name] if sc[name] is None else rc[name] / sc[name]).max(axis=(0, 1))
         metrics[name], roc[name] = _score(params, c0, _runs(tf, rf[name], sf[name]),
-                                          (th, rh[name], sh[name]), base.sim.dt, coll, tau_true)
+                                          (th, rh[name], sh[name]), base.sim.dt, coll, tau_true,
+                                          q_hits, fit)
     from phantom_ctrl.experiments.collision_reaction import reaction_peaks
 
     sep = metrics["separated"]

@@ -228,6 +228,14 @@ def _by_link(by: dict | None) -> str:
     return "-" if not by else ", ".join(f"{k}: {_pct(v)}" for k, v in by.items())
 
 
+def _other_rules(m: dict) -> str:
+    """The isolation accuracy of the rules not in use (scored on the same alarms)."""
+    rules = m.get("isolation_by_rule", {})
+    other = [f"{k} {_pct(v['accuracy'])} (by link {_by_link(v['by_link'])})"
+             for k, v in rules.items() if k != m.get("isolation_rule")]
+    return "" if not other else "; other rule: " + ", ".join(other)
+
+
 def table(result: Any) -> str:
     """Markdown: per detector and force level, rate [%] and median / p95 delay [ms]."""
     rows = ["| detector | peak force | detected [%] | median delay [ms] | p95 delay [ms] | "
@@ -246,7 +254,8 @@ def table(result: Any) -> str:
                      f"{_pct(m.get('isolation_accuracy'))} of the detected contacts, "
                      f"{_pct(m.get('isolation_accuracy_isolable'))} of the isolable ones "
                      f"({_pct(m.get('isolable_fraction'))} of those detected; by link "
-                     f"{_by_link(m.get('isolation_by_link'))}); false alarms "
+                     f"{_by_link(m.get('isolation_by_link'))}; rule "
+                     f"{m.get('isolation_rule', '-')}{_other_rules(m)}); false alarms "
                      f"in the contact run: {m.get('false_alarms_per_min_contact_run', '-')} /min")
     for k, v in result.reaction.items():
         lines.append(f"- reaction {k}: {v if v is None else round(v, 3)}")

@@ -77,13 +77,20 @@ def test_isolation_is_the_contact_link_on_the_panda():
 
 
 def _panda_sites() -> list[ContactSite]:
+    """The Panda experiment's contact sites (drawn on the link surfaces by its config)."""
     from pathlib import Path
 
     import yaml
 
+    from phantom_ctrl.experiments import collision_detection as cd
+    from phantom_ctrl.experiments.registry import parse_experiment
+    from phantom_ctrl.model.loading import load_robot
+
     raw = yaml.safe_load((Path(__file__).parents[2] / "configs" /
                           "collision_detection_panda.yaml").read_text())
-    return [ContactSite(s["frame"], tuple(s["offset"])) for s in raw["params"]["sites"]]
+    _, _, params = parse_experiment(raw)
+    sites = cd._sites(params, load_robot("panda", ee_frame="panda_hand_tcp"))
+    return [ContactSite(s["frame"], tuple(s["offset"]), tuple(s["normal"])) for s in sites]
 
 
 def test_panda_contact_sites_torque_their_own_joint_and_none_past_it():
@@ -93,14 +100,17 @@ def test_panda_contact_sites_torque_their_own_joint_and_none_past_it():
 
     robot = load_robot("panda", ee_frame="panda_hand_tcp")
     rng = np.random.default_rng(2)
+    from phantom_ctrl.model.surface import frame_link
+
     for site in _panda_sites():
         k = site_link(robot, site)
-        assert site.frame == f"panda_link{k}"
+        assert frame_link(robot, site.frame) == k  # the hand and fingers are on link 7
         origin = ContactSite(site.frame)
         for _ in range(5):
             q = rng.uniform(-0.5, 0.5, 7) + np.array([0.0, -0.7, 0.0, -2.2, 0.0, 1.5, 0.7])
             F = rng.normal(size=3)
-            assert abs((site_jacobian(robot, q, origin)[0].T @ F)[k - 1]) < 1e-9
+            if site.frame == f"panda_link{k}":  # the hand's origin is not on joint 7's axis
+                assert abs((site_jacobian(robot, q, origin)[0].T @ F)[k - 1]) < 1e-9
             J = site_jacobian(robot, q, site)[0]
             tau = J.T @ F
             assert np.all(np.abs(tau[k:]) < 1e-9)

@@ -43,3 +43,43 @@ def test_reference_lowering_error_is_measured_and_exact_has_none():
     assert np.nanmax(errors["exact"]) < 1e-9  # the NumPy engine used J_site(q_true)
     # the reference configuration differs from the true one by the tracking error
     assert 1e-6 < np.nanmax(errors["reference"]) < 1.0
+
+
+def test_surface_site_pushes_lie_in_the_cone_and_turn_with_the_link():
+    """A site with a normal: directions within the cone about −n, in the frame's axes."""
+    import pinocchio as pin
+
+    from phantom_ctrl.disturbances.collisions import Collisions, ContactSite, site_jacobian
+    from phantom_ctrl.model.loading import load_robot
+
+    robot = load_robot("panda", ee_frame="panda_hand_tcp")
+    n = np.array([0.0, 0.6, 0.8])
+    site = ContactSite("panda_link5", (0.0, 0.05, -0.1), tuple(n))
+    contacts = Collisions.schedule(1, 200, 0.0, (0.1, 0.2), (0.05, 0.1), [5.0], "half_sine",
+                                   np.random.default_rng(0), [n], push_cone_deg=30.0)
+    u = np.array([c.direction for c in contacts])
+    np.testing.assert_allclose(np.linalg.norm(u, axis=1), 1.0)
+    assert (u @ -n).min() >= np.cos(np.radians(30.0)) - 1e-12
+    assert (u @ -n).min() < np.cos(np.radians(20.0))  # the cone is filled, not just −n
+    # τ = J_frameᵀ u = J_taskᵀ (R u), R the frame's rotation at q
+    q = np.array([0.1, -0.7, 0.1, -2.2, 0.1, 1.5, 0.7])
+    m, d = robot.pin_model, robot.pin_model.createData()
+    pin.framesForwardKinematics(m, d, q)
+    R = d.oMf[m.getFrameId("panda_link5")].rotation
+    coll = Collisions(robot, [site], contacts[:1])
+    c = contacts[0]
+    t = c.t0 + 0.5 * c.duration
+    tau = coll.torque_at(t, q[None])[0]
+    J = site_jacobian(robot, q, site)[0]
+    np.testing.assert_allclose(tau, J.T @ (R @ (c.peak_N * np.asarray(c.direction))), atol=1e-9)
+
+
+def test_sites_without_normals_keep_their_draw():
+    """Adding the surface-site option leaves the sphere draw of plain sites unchanged."""
+    from phantom_ctrl.disturbances.collisions import Collisions
+
+    a = Collisions.schedule(3, 20, 0.0, (0.1, 0.2), (0.05, 0.1), [1.0, 2.0], "mixed",
+                            np.random.default_rng(4))
+    b = Collisions.schedule(3, 20, 0.0, (0.1, 0.2), (0.05, 0.1), [1.0, 2.0], "mixed",
+                            np.random.default_rng(4), [None, None, None], 45.0)
+    assert a == b
