@@ -59,12 +59,17 @@ params:
   # normal (a friction cone, mu = 1), in the link's axes
   surface_sites: {links: [4, 5, 6, 7], per_link: 5, seed: 11, min_axis_distance: 0.04}
   push_cone_deg: 45.0
-  # isolation: contact-point fit on 300 candidate points per link (seed 1: not the contact
-  # sites' draw), fitted force pushing into the surface; the last-significant-joint rule is
-  # scored alongside
+  # isolation: contact-point fit on 300 candidate points per link 1-7 (seed 1: not the contact
+  # sites' draw); the last-significant-joint rule is scored alongside. The fitted force is not
+  # constrained to push into the surface: over candidate seeds 1-5 that constraint changed the
+  # accuracy by < 0.2 points (82.5 vs 82.4 % observer, 89.4 vs 89.3 % separated)
   isolation: contact_fit
   fit_per_link: 300
   fit_seed: 1
+  fit_unilateral: false
+  # contact torques at the true configuration (NumPy engine, 3-4 min more): lowered on the
+  # reference, a 45 N push that moves the arm away acted up to 170 % off J_site(q)^T F
+  lowering: exact
   model: {type: bayesian, hidden: 12, max_epochs: 200, random_state: 0}
   # reaction: a clamping collision. The reference runs straight into a stiff wall 3 cm from the
   # start at 0.25 m/s (the ISO 10218-1 reduced speed for collaborative operation) and ends 3 cm

@@ -144,7 +144,7 @@ class ContactFit:
     """
 
     def __init__(self, robot: Any, per_link: int = 300, seed: int = 0,
-                 links: list[int] | None = None, unilateral: bool = True,
+                 links: list[int] | None = None, unilateral: bool = False,
                  points: Any = None):
         from phantom_ctrl.model.surface import sample_surface
 

@@ -18,10 +18,11 @@
 A third detector, ``std_scaled``, thresholds |τ̂_ext,i| at c_i·σ_i(t) with σ the network's
 predictive std [N·m] (the log's ``tau_nn_std``), c calibrated as max |τ̂_ext,i| / σ_i.
 
-The collision runs use ``lowering: reference`` (the compiled loop; J_site on the reference
-configuration, see :mod:`phantom_ctrl.disturbances.collisions`); ``metrics.json`` reports the
-measured error of that approximation against J_site at the logged true configuration
-(``contact_lowering_error``, median / max per contact [%] of the peak contact torque).
+The collision runs use ``lowering: reference`` by default (the compiled loop; J_site on the
+reference configuration, see :mod:`phantom_ctrl.disturbances.collisions`), or ``exact`` (the
+true configuration, NumPy engine); ``metrics.json`` reports the measured error of the lowering
+against J_site at the logged true configuration (``contact_lowering_error``, median / max per
+contact [%] of the peak contact torque; 0 for ``exact``).
 """
 
 from __future__ import annotations
@@ -83,8 +84,11 @@ class Params(BaseModel):
     isolation: Literal["auto", "last_joint", "contact_fit"] = "auto"
     fit_per_link: int = Field(300, ge=1, le=20_000)  # candidate points per link
     fit_seed: int = Field(1, ge=0)  # seed of the candidates (not the contact sites')
-    fit_unilateral: bool = True  # fitted force pushes into the surface (F·n_out <= 0)
+    fit_unilateral: bool = False  # fitted force pushes into the surface (F·n_out <= 0)
     fit_window: int = Field(0, ge=0)  # samples either side of the episode's peak
+    # contact torques of the contact run: on the reference configuration (compiled loop) or
+    # at the true one (exact: the NumPy engine, slower)
+    lowering: Literal["reference", "exact"] = "reference"
     hold: float = Field(0.002, ge=0)
     rearm: float = Field(0.2, ge=0)
     multipliers: list[float] = Field(default_factory=lambda: [
@@ -190,7 +194,7 @@ def _collisions(params: Params, robot: Any = None) -> dict:
             "count": params.n_collisions, "start": params.skip_s + 0.5,
             "gap": list(params.gap), "duration": list(params.contact_duration),
             "peak_force": params.peak_forces, "seed": params.seed + 3000,
-            "lowering": "reference", "push_cone_deg": params.push_cone_deg}
+            "lowering": params.lowering, "push_cone_deg": params.push_cone_deg}
 
 
 def _contact_fit(params: Params, robot: Any) -> ContactFit | None:
@@ -325,7 +329,7 @@ def run(params: Params, base: SimConfig, progress: bool = False) -> Result:
     sep = metrics["separated"]
     reaction = reaction_peaks(params, base, model, np.array(sep["threshold_Nm"])) if sep.get(
         "zero_false_alarm") else {}
-    lowering = {"lowering": "reference", "median_pct": float(100 * np.nanmedian(err)),
+    lowering = {"lowering": params.lowering, "median_pct": float(100 * np.nanmedian(err)),
                 "max_pct": float(100 * np.nanmax(err))}
     return Result(params, metrics, roc, reaction, lowering)
 
