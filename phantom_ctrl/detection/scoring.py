@@ -75,7 +75,10 @@ def score_contacts(contacts: Sequence[Contact], alarms: Sequence[Detection], t: 
     dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0
     for i, c in enumerate(contacts):
         k0 = min(int(np.searchsorted(t, c.t0)), t.size - 1)
-        during = (t >= c.t0) & (t <= c.t0 + c.duration)
+        # t is increasing: the samples with t0 <= t <= t0 + T, as a slice (not a mask over
+        # the whole log, which made the sweep over many multipliers slow)
+        during = slice(k0 if t[k0] >= c.t0 else t.size,
+                       int(np.searchsorted(t, c.t0 + c.duration, side="right")))
         masked[i] = armed is not None and not armed[k0]
         weak[i] = tau_true is not None and not (np.abs(tau_true[during]) > c_t[during]).any()
         if tau_true is not None and links is not None:

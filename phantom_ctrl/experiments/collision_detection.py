@@ -69,6 +69,9 @@ class Params(BaseModel):
     model_error: float = Field(0.1, ge=0, le=1)
     n_train: int = Field(16, ge=1)
     train_duration: float = Field(20.0, gt=0)
+    # the training runs' exciting half-range [rad] (None: the trajectory's): a wider one puts
+    # the calibration, free and contact motions inside the training domain
+    train_half_range: float | None = Field(None, gt=0)
     calib_duration: float = Field(120.0, gt=0)
     free_duration: float = Field(600.0, gt=0)
     n_collisions: int = Field(300, ge=1)
@@ -141,9 +144,17 @@ def _free(params: Params, base: SimConfig, n_runs: int, seed: int, duration: flo
                          disturbances=disturbances or [])
 
 
+def _train_config(params: Params, base: SimConfig) -> SimConfig:
+    """The training batch: ``n_train`` exciting runs (``train_half_range`` if given)."""
+    cfg = _free(params, base, params.n_train, params.seed, params.train_duration, log_every=10)
+    if params.train_half_range is None:
+        return cfg
+    traj = dict(cfg.trajectory.model_dump(mode="json"), half_range=params.train_half_range)
+    return with_sections(cfg, trajectory=traj)
+
+
 def _train(params: Params, base: SimConfig) -> Any:
-    log = simulate(_free(params, base, params.n_train, params.seed, params.train_duration,
-                         log_every=10))
+    log = simulate(_train_config(params, base))
     data = Dataset.from_log(log, params.observer, skip_s=params.skip_s)
     model = make_regressor(params.model)
     model.fit(data.X, data.y)

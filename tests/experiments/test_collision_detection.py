@@ -37,3 +37,16 @@ def test_small_run_properties(tmp_path):
     assert fa[-1] <= fa[0]
     cd.write(res, tmp_path)
     assert (tmp_path / "roc.png").is_file() and (tmp_path / "metrics.json").is_file()
+
+
+def test_train_half_range_widens_only_the_training_runs():
+    """``train_half_range`` sets the training batch's excitation; calibration, free and
+    contact runs keep the configured trajectory."""
+    _, base, params = _small()
+    wide = params.model_copy(update={"train_half_range": 2.0 * base.trajectory.half_range})
+    assert cd._train_config(params, base).trajectory.half_range == base.trajectory.half_range
+    train = cd._train_config(wide, base)
+    assert train.trajectory.half_range == wide.train_half_range
+    assert train.trajectory.n_runs == params.n_train
+    free = cd._free(wide, base, 2, params.seed + 2000, 1.0)
+    assert free.trajectory.half_range == base.trajectory.half_range
