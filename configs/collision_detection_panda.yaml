@@ -39,8 +39,16 @@ base:
   compensation: {source: none}
 params:
   model_error: 0.1
-  n_train: 16
+  # 48 distinct training trajectories at a wider excitation (0.4 rad) than the others' 0.3 rad,
+  # 24 hidden units: on 200 s of held-out free motion (seed 5000) the separated residual's
+  # RMS fell on every joint (joints 1-4: 0.091/0.074/0.117/0.101 -> 0.073/0.050/0.097/0.075
+  # N·m) and its max on 5 of 7 (16 runs at 0.3 rad, 12 units before)
+  n_train: 48
+  train_half_range: 0.4
   train_duration: 20.0
+  # 2 min of calibration: with 4 min the zero-false-alarm multiple fell (2.25 -> 1.55) but its
+  # thresholds sat at the free motion's maxima and alarmed 0.6 /min on 200 s of other free
+  # motion (seed 5000; the 2 min ones: 0 /min)
   calib_duration: 120.0
   free_duration: 600.0
   n_collisions: 400
@@ -70,7 +78,10 @@ params:
   # contact torques at the true configuration (NumPy engine, 3-4 min more): lowered on the
   # reference, a 45 N push that moves the arm away acted up to 170 % off J_site(q)^T F
   lowering: exact
-  model: {type: bayesian, hidden: 12, max_epochs: 200, random_state: 0}
+  model: {type: bayesian, hidden: 24, max_epochs: 200, random_state: 0}
+  # each detector at its own smallest zero-false-alarm multiple: steps of 0.05 up to 2
+  multipliers: [0.6, 0.8, 0.9, 1.0, 1.05, 1.1, 1.15, 1.2, 1.25, 1.3, 1.35, 1.4, 1.45, 1.5, 1.55,
+    1.6, 1.65, 1.7, 1.75, 1.8, 1.85, 1.9, 1.95, 2.0, 2.25, 2.5, 2.75, 3.0]
   # reaction: a clamping collision. The reference runs straight into a stiff wall 3 cm from the
   # start at 0.25 m/s (the ISO 10218-1 reduced speed for collaborative operation) and ends 3 cm
   # past it, so without a reaction the arm keeps pressing (300 N/m x 3 cm = 9 N static); the
