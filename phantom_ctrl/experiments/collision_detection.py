@@ -149,7 +149,8 @@ def _train_config(params: Params, base: SimConfig) -> SimConfig:
     cfg = _free(params, base, params.n_train, params.seed, params.train_duration, log_every=10)
     if params.train_half_range is None:
         return cfg
-    traj = dict(cfg.trajectory.model_dump(mode="json"), half_range=params.train_half_range)
+    tr: Any = cfg.trajectory
+    traj = dict(tr.model_dump(mode="json"), half_range=params.train_half_range)
     return with_sections(cfg, trajectory=traj)
 
 
