@@ -38,12 +38,9 @@ def _update_batch(a, M, M_prev, V_prev, HAT, V, TAU, NP, NN, dt):  # pragma: no 
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def gmo_update(j, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
+def gmo_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
                const, dt, ws, wm):  # pragma: no cover - compiled
-    """The compiled loop's update of run b (estimate row ``ob.slot[j]``; −1: absent)."""
-    row = ob.slot[j]
-    if row < 0:
-        return
+    """The compiled loop's update of run b (estimate row ``row``)."""
     gmo_step(ob.gm_a, M_new, st.gm_M[b], st.gm_v[b], st.hat[row, b], v, tau, n_prev, n_new, dt,
              ws[5])
 

@@ -19,15 +19,12 @@ __all__ = ["NonlinearDisturbanceObserver", "check_explicit_stable", "ndob_step",
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def ndob_update(j, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
+def ndob_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
                 const, dt, ws, wm):  # pragma: no cover - compiled
-    """The compiled loop's update of run b (estimate row ``ob.slot[j]``; −1: absent).
+    """The compiled loop's update of run b (estimate row ``row``).
 
     With its own constant M̂ the NDOB forms its own interval averages.
     """
-    row = ob.slot[j]
-    if row < 0:
-        return
     n = q.shape[0]
     Ab, ab = Abar, abar
     if ob.nd_own:  # the observer's own constant M̂

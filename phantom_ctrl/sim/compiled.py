@@ -122,6 +122,8 @@ def _fix(value: Any) -> Any:
         return bool(value)
     if isinstance(value, (int, np.integer)):
         return int(value)
+    if value is None or isinstance(value, tuple):  # a type-level choice, e.g. ob.slot
+        return None if value is None else tuple(_fix(v) for v in value)
     return float(value)
 
 

@@ -49,7 +49,8 @@ from phantom_ctrl.sim.plant_step import (
 )
 
 __all__ = ["run_periods", "scratch", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK",
-           "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE", "ClosedForm", "RigidBodyForm"]
+           "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE", "ClosedForm", "RigidBodyForm",
+           "NetworkArrays", "NoNetwork"]
 
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 _HAT = len(JOINT_SIGNALS)
@@ -166,7 +167,7 @@ def _control(ct, Sh, gh, Mh, Ah, xr, xdr, xddr, T, q, v, home, tau, ws):  # prag
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def _network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
+def _learned_network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
     """τ_int ≈ NN(features of [x, ẋ]) [N·m], and with ``with_std`` its predictive std [N·m].
 
     The learned model's own compiled steps (``network_step``, ``network_std_step``).
@@ -179,6 +180,39 @@ def _network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - co
         return
     network_step(nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, nn.direct, nn.W_direct,
                  nn.y_gain, nn.y_offset, xi, xs, h, out)
+
+
+# a learned τ_int model on [x, ẋ]: used as compensation and/or logged (tau_nn, and
+# tau_ext_hat = tau_hat[sep] − tau_nn when there is an observer)
+# features: input blocks by FEATURES index (x, xdot, tanh(xdot / v0)), 3 columns each
+# std: the model has a weight posterior, so a logged row also carries its predictive std
+# (Sigma = A⁻¹, noise_var σ²_o, the out-of-domain threshold per output, std_work scratch);
+# acc: the model carries its training acceleration range acc_bound [rad/s²], checked against
+# q̈ estimated at the log rows (period acc_dt [s], filter coefficient acc_alpha)
+NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features v0 direct x_offset "
+                                            "x_gain W1 b1 W2 b2 W_direct y_gain y_offset "
+                                            "std Sigma noise_var threshold std_work "
+                                            "acc acc_bound acc_alpha acc_dt")
+# A run without a learned model gets its network bundle as NoNetwork (the same fields, zeros):
+# a distinct type, for which the loop contains no network code.
+NoNetwork = namedtuple("NoNetwork", NetworkArrays._fields)
+
+
+def _network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
+    """τ_int ≈ NN(features of [x, ẋ]) [N·m] into ``out`` (nothing for a NoNetwork bundle)."""
+    if type(nn) is not NoNetwork:
+        _learned_network(nn, x, xd, xi, xs, h, out, with_std, std)
+
+
+def _no_network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
+    return None
+
+
+@overload(_network, inline="always")
+def _network_impl(nn, x, xd, xi, xs, h, out, with_std, std):
+    if getattr(nn, "instance_class", None) is NoNetwork:
+        return _no_network
+    return _learned_network
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)

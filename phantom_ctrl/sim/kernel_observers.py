@@ -5,10 +5,15 @@ Every observer module of :mod:`phantom_ctrl.observers` holds its per-run step (`
 which calls the same step on the loop's bundles: the equations exist once. :func:`observe`
 forms the interval averages Ā, ā, δ of :func:`~phantom_ctrl.observers.acceleration
 .interval_averages` once per period for all of them, for a constant or configuration-dependent
-M̂, and calls the update of every class of :func:`~phantom_ctrl.observers.base
-.compiled_classes` in turn; each reads its parameters (``ob``) and state (``st``) from the
-namedtuples of :mod:`phantom_ctrl.sim.lowering` and does nothing when its observer is absent.
-The sequence of calls is assembled from the registry when the loop is compiled, so adding an
+M̂, and calls the update of every observer the run has; each reads its parameters (``ob``) and
+state (``st``) from the namedtuples of :mod:`phantom_ctrl.sim.lowering`.
+
+Which observers a run has is part of the loop's type: ``ob.slot`` holds, per class of
+:func:`~phantom_ctrl.observers.base.compiled_classes`, the row of its estimate, or None when
+the run has no such observer. :func:`every_update` calls the updates of the classes present,
+so a loop compiled for one set of observers contains only their code (compiling all six
+updates into every loop cost seconds of the first run); another set is another compilation,
+cached like the first. The sequence of calls is assembled from the registry, so adding an
 observer is one module.
 
 Scratch rows: the updates share ``ws`` / ``wm`` as scratch and read the averages from
@@ -20,7 +25,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from phantom_ctrl.linalg import INTERNAL
 from phantom_ctrl.observers.acceleration import interval_averages
@@ -29,30 +35,41 @@ from phantom_ctrl.observers.base import compiled_classes
 __all__ = ["observe", "every_update"]
 
 
+#: The compiled observer classes, in the order of ``ob.slot`` (as :mod:`.lowering` has them).
+_CLASSES = compiled_classes()
 _ARGS = "ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const, dt, ws, wm"
 
 
-def _sequence(updates: tuple[Any, ...]) -> Any:
-    """A function of :data:`_ARGS` that calls ``updates[j](j, *args)`` for each j in turn.
+def _sequence(present: tuple[int, ...]) -> Any:
+    """A function of :data:`_ARGS` that calls the update of each class j in ``present``.
 
-    Its source is one call per update, written here from the registry: one flat function,
-    inlined with the updates it calls into :func:`observe`, so the sequence costs no
-    compilation of its own (each compiled level above a step compiles the step again).
+    Its source is one call per update, ``update_j(ob.slot[j], *args)``, written here from the
+    registry: one flat function, inlined with the updates it calls into :func:`observe`, so
+    the sequence costs no compilation of its own.
     """
-    names = [f"update_{j}" for j in range(len(updates))]
-    calls = "".join(f"    {name}({j}, {_ARGS})\n" for j, name in enumerate(names))
-    namespace: dict[str, Any] = dict(zip(names, updates, strict=True))
+    namespace: dict[str, Any] = {f"update_{j}": _CLASSES[j].compiled_update for j in present}
+    calls = "".join(f"    update_{j}(ob.slot[{j}], {_ARGS})\n" for j in present)
     exec(f"def sequence({_ARGS}):\n{calls}    return None\n", namespace)  # noqa: S102
     return namespace["sequence"]
 
 
-def _updates() -> tuple[Any, ...]:
-    return tuple(cls.compiled_update for cls in compiled_classes())
+def every_update(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const,
+                 dt, ws, wm):  # pragma: no cover - compiled when a caller is
+    """Update each observer of ``ob.slot`` that is present (its row not None).
+
+    In compiled code the set is read from the type of ``ob.slot`` (below); with the JIT
+    disabled it is read from its values.
+    """
+    present = tuple(j for j, row in enumerate(ob.slot) if row is not None)
+    _sequence(present)(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
+                       const, dt, ws, wm)
 
 
-#: The sequence of every compiled observer class's update, assembled from the registry when
-#: this module is imported; inlined into :func:`observe` (the JIT off: called as Python).
-every_update = njit(inline="always")(_sequence(_updates()))
+@overload(every_update, inline="always")
+def _every_update_impl(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
+                       const, dt, ws, wm):
+    slot = ob.types[ob.fields.index("slot")]
+    return _sequence(tuple(j for j, t in enumerate(slot) if not isinstance(t, types.NoneType)))
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)

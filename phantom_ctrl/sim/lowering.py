@@ -39,20 +39,20 @@ from phantom_ctrl.model import rbd_kernels
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.observers.base import compiled_classes, compiled_form
 from phantom_ctrl.sensors import initial_sensor_state, sensor_arrays
-from phantom_ctrl.sim.kernel import ClosedForm, RigidBodyForm
+from phantom_ctrl.sim.kernel import ClosedForm, NetworkArrays, NoNetwork, RigidBodyForm
 
 __all__ = ["unsupported_reason", "robot_forms", "robot_arrays", "lower_observers",
            "lower_disturbances", "lower_network", "initial_state", "RobotForms",
            "ObserverSet", "ForceArrays", "RunState", "NetworkArrays"]
 
-# slot[j] = row in ``hat`` of the estimate of compiled_classes()[j] (−1: absent); comp = the
-# row compensated; then the parameters each compiled observer class declares
-# (``compiled_absent``), and the
-# run state: q, v, the torque and n = Ŝq̇ + ĝ of the last period, M̂⁻¹, the estimates, the
-# null-space posture target, the sensors' state (last measured angles, velocity filter,
-# command buffer; :mod:`phantom_ctrl.sensors`), the learned model's acceleration estimate
-# (last velocity, filter; :mod:`phantom_ctrl.learning.domain`), then each observer class's
-# ``compiled_state``
+# slot[j] = row in ``hat`` of the estimate of compiled_classes()[j], None when the run has no
+# such observer (a tuple: which observers run is part of the loop's type, so a loop contains
+# the code of its own observers only); comp = the row compensated; then the parameters each
+# compiled observer class declares (``compiled_absent``), and the run state: q, v, the torque
+# and n = Ŝq̇ + ĝ of the last period, M̂⁻¹, the estimates, the null-space posture target, the
+# sensors' state (last measured angles, velocity filter, command buffer;
+# :mod:`phantom_ctrl.sensors`), the learned model's acceleration estimate (last velocity,
+# filter; :mod:`phantom_ctrl.learning.domain`), then each observer class's ``compiled_state``
 _OBSERVER_CLASSES = compiled_classes()
 _namedtuple: Any = namedtuple  # the fields come from the observer classes, not literals
 ObserverSet = _namedtuple("ObserverSet", ("slot", "comp") + tuple(
@@ -62,17 +62,6 @@ RunState = _namedtuple("RunState", ("q", "v", "tau", "n", "A", "hat", "home", "s
                                     "sn_buf", "nn_v", "nn_a") + tuple(
     key for cls in _OBSERVER_CLASSES
     for key in cls.compiled_state(*_STATE0, cls.compiled_absent(1))))
-# a learned τ_int model on [x, ẋ]: used as compensation and/or logged (tau_nn, and
-# tau_ext_hat = tau_hat[sep] − tau_nn when there is an observer)
-# features: input blocks by FEATURES index (x, xdot, tanh(xdot / v0)), 3 columns each
-# std: the model has a weight posterior, so a logged row also carries its predictive std
-# (Sigma = A⁻¹, noise_var σ²_o, the out-of-domain threshold per output, std_work scratch);
-# acc: the model carries its training acceleration range acc_bound [rad/s²], checked against
-# q̈ estimated at the log rows (period acc_dt [s], filter coefficient acc_alpha)
-NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features v0 direct x_offset "
-                                            "x_gain W1 b1 W2 b2 W_direct y_gain y_offset "
-                                            "std Sigma noise_var threshold std_work "
-                                            "acc acc_bound acc_alpha acc_dt")
 # fixtures: kind 0 half-space (fx_a = unit normal, fx_off = p·n), kind 1 box (fx_a, fx_b = corners)
 ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fx_kind fx_a fx_b fx_off "
                                         "fx_k fx_d fx_external")
@@ -214,7 +203,7 @@ def _network_reason(sim: Any) -> str | None:
 
 
 def lower_network(sim: Any) -> Any:
-    """The learned model as NetworkArrays (zeros when there is none)."""
+    """The learned model as NetworkArrays (NoNetwork, zeros, when there is none)."""
     models = _learned_models(sim)
     n = sim.plant.nv
     compensate = type(sim.compensation) is LearnedCompensation
@@ -223,9 +212,9 @@ def lower_network(sim: Any) -> Any:
     sep = (names.index(sim.separation_observer or names[0]) if log and names else -1)
     if not models:
         z = np.zeros
-        return NetworkArrays(False, False, -1, np.zeros(2, dtype=np.int64), 1.0, False, z(6),
-                             z(6), z((1, 6)), z(1), z((n, 1)), z(n), z((n, 6)), z(n), z(n),
-                             False, z((1, 1)), z(n), z(n), z(1), False, z(n), 1.0, 1.0)
+        return NoNetwork(False, False, -1, np.zeros(2, dtype=np.int64), 1.0, False, z(6),
+                         z(6), z((1, 6)), z(1), z((n, 1)), z(n), z((n, 6)), z(n), z(n),
+                         False, z((1, 1)), z(n), z(n), z(1), False, z(n), 1.0, 1.0)
     inner, features, v0 = _network_and_features(models[0])
     net = inner.tanh_network()
     codes = np.array([FEATURES.index(f) for f in features], dtype=np.int64)
@@ -290,7 +279,7 @@ def lower_observers(
     fields: dict = {}
     for cls in _OBSERVER_CLASSES:
         fields.update(cls.compiled_absent(n))
-    slot = np.full(len(_OBSERVER_CLASSES), -1, dtype=np.int64)
+    slot: list[int | None] = [None] * len(_OBSERVER_CLASSES)
     A0 = np.linalg.inv(M0)
     for i, o in enumerate(sim.observers.values()):
         cls = compiled_form(o)
@@ -299,7 +288,7 @@ def lower_observers(
     comp = sim.compensation
     index = list(sim.observers).index(comp.observer) if type(comp) is ObserverCompensation else -1
     names = tuple(f"tau_hat_{name}" for name in sim.observers)
-    return ObserverSet(slot=slot, comp=index, **fields), names
+    return ObserverSet(slot=tuple(slot), comp=index, **fields), names
 
 
 def initial_state(

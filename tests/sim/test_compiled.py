@@ -245,17 +245,36 @@ def test_other_learned_models_fall_back_to_numpy():
         simulate(dict(cfg, sim={"duration": 0.05, "engine": "compiled"}), residual_model=model)
 
 
-def test_every_supported_config_shares_one_compiled_version():
+def test_one_compiled_version_per_observer_set(monkeypatch):
+    import numba
+
     from phantom_ctrl.sim import kernel
 
-    counts = []
-    for case in ("figure_eight_ndob", "all_observers_gmo_compensates", "box_saturated"):
-        cfg = dict(CASES[case], sim=dict({"duration": 0.05}, **CASES[case].get("sim", {})))
-        assert simulate(dict(cfg, robot=ANALYTIC)).metadata["engine"] == "compiled"
-        counts.append(len(kernel.run_periods.signatures))
-    # uniform argument types: one compilation for the closed-form robot, whatever the
-    # observers, fixtures and saturation (the other version is the rigid-body robot's)
-    assert counts[0] == counts[-1] <= 2
+    loop, seen = kernel.run_periods, []
+
+    def spy(*args):
+        seen.append(tuple(numba.typeof(a) for a in args))
+        return loop(*args)
+
+    monkeypatch.setattr(kernel, "run_periods", spy)
+
+    def loop_type(case, **sim):
+        cfg = dict(CASES[case], robot=ANALYTIC,
+                   sim=dict({"duration": 0.05}, **CASES[case].get("sim", {}), **sim))
+        del seen[:]
+        assert simulate(cfg).metadata["engine"] == "compiled"
+        assert len(set(seen)) == 1
+        return seen[0]
+
+    ndob = loop_type("figure_eight_ndob")
+    # uniform argument types: the same observers with other gains, fixtures, saturation or
+    # horizon share one compiled loop
+    assert loop_type("box_saturated") == ndob
+    assert loop_type("figure_eight_ndob", duration=0.08) == ndob
+    # which observers run is part of the loop's type (only the observer bundle differs)
+    every = loop_type("all_observers_gmo_compensates")
+    assert [i for i, (a, b) in enumerate(zip(ndob, every, strict=True)) if a != b] == [10]
+    assert {ndob, every} <= set(loop.signatures)
 
 
 def test_numpy_engine_is_kept_when_asked():
