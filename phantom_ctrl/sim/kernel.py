@@ -208,11 +208,15 @@ def _no_network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover -
     return None
 
 
+def _with_network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
+    _learned_network(nn, x, xd, xi, xs, h, out, with_std, std)
+
+
 @overload(_network, inline="always")
 def _network_impl(nn, x, xd, xi, xs, h, out, with_std, std):
     if getattr(nn, "instance_class", None) is NoNetwork:
         return _no_network
-    return _learned_network
+    return _with_network
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
@@ -341,71 +345,6 @@ def _estimate(pl, es, rn, re, q, v, T, ws, rw):  # pragma: no cover - compiled
     return Mn, Cvn, gn, Sh, gh, Ms, Ah
 
 
-@njit(cache=True, _nrt=False, inline="always")
-def _period(pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, k, b, log_every, T, Tm,
-            tau, ws, rw):  # pragma: no cover
-    """One control period of run b; returns the divergence code and joint.
-
-    The plant's terms T are those of the true state; with sensors, the controller, the
-    observers, the estimate and the network work on Tm, the terms of the measured state.
-    """
-    q, v, hats, tau_cmd = st.q[b], st.v[b], st.hat[:, b], st.tau[b]
-    n = q.shape[0]
-    w = ws.v
-    robot_terms(rp, q, v, T, rw.plant, True)
-    logging = k % log_every == 0
-    if se.on:
-        qm, vm, Tc = w[24], w[25], Tm
-        measure_step(se.res, se.alpha, se.difference, k, pl.dt, q, v, st.sn_q[b], st.sn_v[b],
-                     qm, vm)
-        robot_terms(rp, qm, vm, Tm, rw.plant, True)
-    else:
-        qm, vm, Tc = q, v, T
-    Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(pl, es, rn, re, qm, vm, Tc, ws, rw)
-    Nom = (Mn, Cvn, gn, Sh, gh)
-    if se.on:  # the ground truth needs the nominal robot at the true state
-        if pl.rigid:
-            if logging:
-                robot_terms(rn, q, v, (ws.m[3], w[26], w[27], T[3], T[4], T[5], T[6]),
-                            rw.nominal, False)
-            Nom = (ws.m[3], w[26], w[27], Sh, gh)
-        else:
-            Nom = (T[0], T[1], T[2], Sh, gh)
-    if k > 0 and hats.shape[0] > 0:
-        n_new = w[11]
-        for i in range(n):
-            n_new[i] = Sh[i] + gh[i]
-        observe(ob, st, b, qm, vm, n_new, Ah, Mh, es.const, pl.dt, ws.o, ws.om)
-    learned, nn_out = nn.compensate, w[3]
-    x, xd = Tc[3], Tc[6]
-    if learned or (logging and nn.log):
-        _network(nn, x, xd, ws.xi, ws.xs, ws.h, nn_out, logging and nn.log, w[29])
-    if logging and nn.log and nn.acc:  # q̈ of the measured velocity, at the log rows
-        filtered_difference(nn.acc_alpha, k // log_every, nn.acc_dt, vm, st.nn_v[b],
-                            st.nn_a[b], w[30])
-    xr = _row(ref.x, k, b)
-    _control(ct, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), Tc, qm, vm,
-             st.home[b], tau, ws)
-    comp, saturate, limit = ob.comp, ct.saturate, ct.limit
-    for i in range(n):
-        if not math.isfinite(tau[i]):
-            return TORQUE_NON_FINITE, i
-        if comp >= 0:
-            tau[i] -= hats[comp, i]
-        elif learned:
-            tau[i] -= nn_out[i]
-        if saturate:
-            tau[i] = min(max(tau[i], -limit[i]), limit[i])
-        tau_cmd[i] = tau[i]  # what the observers are given next period
-    tau_plant = tau
-    if se.on:
-        tau_plant = w[28]
-        actuate_step(se.sigma, se.delay, se.seed, b, k, tau, st.sn_buf[b], tau_plant)
-    _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb,
-             k // log_every, xr, hats, (se.on, qm, vm, Tc[3], Tc[6]), ws, rw)
-    return _check(pl.lower, pl.upper, q, v)
-
-
 def _workspace(nn, n):
     """The loop's scratch (:data:`Workspace`), allocated in Python (nothing to compile)."""
     e = np.empty
@@ -433,6 +372,12 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st,
                 log_every, status, T, Tm, tau, ws, rw):  # pragma: no cover - compiled
     """Advance runs [b0, b1) through the periods [k0, k1); divergence codes into ``status``.
 
+    The inner loop's body is one control period of run b. The plant's terms T are those of
+    the true state; with sensors, the controller, the observers, the estimate and the network
+    work on Tm, the terms of the measured state. The period is written here rather than as a
+    function inlined into the loop: Numba inlines by copying the callee's whole code, which
+    for the period (with everything it inlines) cost ≈ 2 s of the first compilation.
+
     Runs only touch their own rows of the state, log and status arrays, and the GIL is
     released, so disjoint run ranges can advance in parallel threads, each with its own
     :func:`scratch`. Compiled with Numba's runtime (reference counting of arrays) switched
@@ -441,12 +386,69 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st,
     the scratch: every compiled level above the period loop would optimise the whole loop
     again (≈ 9 s of the first compilation).
     """
+    n, w = tau.shape[0], ws.v
     for b in range(b0, b1):
         if status[b, 0] != OK:
             continue
+        q, v, hats, tau_cmd = st.q[b], st.v[b], st.hat[:, b], st.tau[b]
         for k in range(k0, k1):
-            code, joint = _period(pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, k, b,
-                                  log_every, T, Tm, tau, ws, rw)
+            robot_terms(rp, q, v, T, rw.plant, True)
+            logging = k % log_every == 0
+            if se.on:
+                qm, vm, Tc = w[24], w[25], Tm
+                measure_step(se.res, se.alpha, se.difference, k, pl.dt, q, v, st.sn_q[b],
+                             st.sn_v[b], qm, vm)
+                robot_terms(rp, qm, vm, Tm, rw.plant, True)
+            else:
+                qm, vm, Tc = q, v, T
+            Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(pl, es, rn, re, qm, vm, Tc, ws, rw)
+            Nom = (Mn, Cvn, gn, Sh, gh)
+            if se.on:  # the ground truth needs the nominal robot at the true state
+                if pl.rigid:
+                    if logging:
+                        robot_terms(rn, q, v, (ws.m[3], w[26], w[27], T[3], T[4], T[5], T[6]),
+                                    rw.nominal, False)
+                    Nom = (ws.m[3], w[26], w[27], Sh, gh)
+                else:
+                    Nom = (T[0], T[1], T[2], Sh, gh)
+            if k > 0 and hats.shape[0] > 0:
+                n_new = w[11]
+                for i in range(n):
+                    n_new[i] = Sh[i] + gh[i]
+                observe(ob, st, b, qm, vm, n_new, Ah, Mh, es.const, pl.dt, ws.o, ws.om)
+            learned, nn_out = nn.compensate, w[3]
+            x, xd = Tc[3], Tc[6]
+            if learned or (logging and nn.log):
+                _network(nn, x, xd, ws.xi, ws.xs, ws.h, nn_out, logging and nn.log, w[29])
+            if logging and nn.log and nn.acc:  # q̈ of the measured velocity, at the log rows
+                filtered_difference(nn.acc_alpha, k // log_every, nn.acc_dt, vm, st.nn_v[b],
+                                    st.nn_a[b], w[30])
+            xr = _row(ref.x, k, b)
+            _control(ct, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), Tc, qm,
+                     vm, st.home[b], tau, ws)
+            comp, saturate, limit = ob.comp, ct.saturate, ct.limit
+            bad = -1
+            for i in range(n):
+                if not math.isfinite(tau[i]):
+                    bad = i
+                    break
+                if comp >= 0:
+                    tau[i] -= hats[comp, i]
+                elif learned:
+                    tau[i] -= nn_out[i]
+                if saturate:
+                    tau[i] = min(max(tau[i], -limit[i]), limit[i])
+                tau_cmd[i] = tau[i]  # what the observers are given next period
+            if bad >= 0:
+                status[b, 0], status[b, 1], status[b, 2] = TORQUE_NON_FINITE, k, bad
+                break
+            tau_plant = tau
+            if se.on:
+                tau_plant = w[28]
+                actuate_step(se.sigma, se.delay, se.seed, b, k, tau, st.sn_buf[b], tau_plant)
+            _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb,
+                     k // log_every, xr, hats, (se.on, qm, vm, Tc[3], Tc[6]), ws, rw)
+            code, joint = _check(pl.lower, pl.upper, q, v)
             if code != OK:
                 status[b, 0], status[b, 1], status[b, 2] = code, k, joint
                 break
