@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numba import njit
@@ -34,13 +34,18 @@ from pydantic import Field, field_validator
 from phantom_ctrl.components import Gain, Strict
 from phantom_ctrl.errors import ConfigError
 
-__all__ = ["SensorsCfg", "Sensors", "SensorArrays", "measure_step", "filtered_difference",
-           "low_pass_alpha", "actuate_step", "gaussian", "sensor_arrays", "initial_sensor_state"]
+__all__ = ["SensorsCfg", "Sensors", "SensorArrays", "NoSensors", "measure_step",
+           "filtered_difference", "low_pass_alpha", "actuate_step", "gaussian", "sensor_arrays",
+           "initial_sensor_state"]
 
 # res: encoder resolution per joint [rad] (0: exact); alpha: the filter's coefficient (1: no
 # filter); difference: velocity from the angles (else the exact velocity); sigma: torque noise
 # per joint [N·m]; delay [periods]; seed
 SensorArrays = namedtuple("SensorArrays", "on res alpha difference sigma delay seed")
+#: Exact sensing (the same fields, ``on`` False): a distinct type, for which the compiled
+#: loop contains no sensor code.
+_namedtuple: Any = namedtuple  # the same fields as its twin, not literals
+NoSensors = _namedtuple("NoSensors", SensorArrays._fields)
 
 
 class SensorsCfg(Strict):
@@ -88,10 +93,10 @@ def low_pass_alpha(cutoff: float | None, dt: float) -> float:
     return 1.0 if cutoff is None else 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
 
 
-def sensor_arrays(cfg: SensorsCfg | None, n: int, dt: float, seed: int) -> SensorArrays:
-    """The compiled form of ``cfg`` for n joints at period dt [s] (``on`` False without it)."""
+def sensor_arrays(cfg: SensorsCfg | None, n: int, dt: float, seed: int) -> Any:
+    """The compiled form of ``cfg`` for n joints at period dt [s] (NoSensors without it)."""
     if cfg is None:
-        return SensorArrays(False, np.zeros(n), 1.0, False, np.zeros(n), 0, 0)
+        return NoSensors(False, np.zeros(n), 1.0, False, np.zeros(n), 0, 0)
     cutoff = cfg.velocity_cutoff
     if cutoff is not None and cutoff >= 0.5 / dt:
         raise ConfigError(f"sensors.velocity_cutoff: {cutoff:g} Hz is not below the Nyquist "

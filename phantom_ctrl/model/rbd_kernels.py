@@ -88,108 +88,115 @@ def _placements(topo, body, jw):  # pragma: no cover - compiled
     """World pose (R_i, p_i) and motion subspace S_i = (p × a, a) | (a, 0) of every joint."""
     for i in range(topo.shape[0]):
         par = topo[i, 0]
+        ji, jp, bi = jw[i], jw[par], body[i]  # rows (jp is not read at the root)
         for r in range(3):  # R_i = R_λ R0, p_i = p_λ + R_λ p0
             if par < 0:
-                jw[i, _P + r] = body[i, _P0 + r]
+                ji[_P + r] = bi[_P0 + r]
                 for c in range(3):
-                    jw[i, _R + 3 * r + c] = body[i, _R0 + 3 * r + c]
+                    ji[_R + 3 * r + c] = bi[_R0 + 3 * r + c]
             else:
-                s = jw[par, _P + r]
+                s = jp[_P + r]
                 for m in range(3):
-                    s += jw[par, _R + 3 * r + m] * body[i, _P0 + m]
-                jw[i, _P + r] = s
+                    s += jp[_R + 3 * r + m] * bi[_P0 + m]
+                ji[_P + r] = s
                 for c in range(3):
                     s = 0.0
                     for m in range(3):
-                        s += jw[par, _R + 3 * r + m] * body[i, _R0 + 3 * m + c]
-                    jw[i, _R + 3 * r + c] = s
-        ax0, ax1, ax2 = body[i, _AX], body[i, _AX + 1], body[i, _AX + 2]
-        a0 = jw[i, _R] * ax0 + jw[i, _R + 1] * ax1 + jw[i, _R + 2] * ax2  # world axis
-        a1 = jw[i, _R + 3] * ax0 + jw[i, _R + 4] * ax1 + jw[i, _R + 5] * ax2
-        a2 = jw[i, _R + 6] * ax0 + jw[i, _R + 7] * ax1 + jw[i, _R + 8] * ax2
-        qi = jw[i, _Q]
+                        s += jp[_R + 3 * r + m] * bi[_R0 + 3 * m + c]
+                    ji[_R + 3 * r + c] = s
+        ax0, ax1, ax2 = bi[_AX], bi[_AX + 1], bi[_AX + 2]
+        a0 = ji[_R] * ax0 + ji[_R + 1] * ax1 + ji[_R + 2] * ax2  # world axis
+        a1 = ji[_R + 3] * ax0 + ji[_R + 4] * ax1 + ji[_R + 5] * ax2
+        a2 = ji[_R + 6] * ax0 + ji[_R + 7] * ax1 + ji[_R + 8] * ax2
+        qi = ji[_Q]
         if topo[i, 1] == REVOLUTE:
             # R_i ← R_i Rot(axis, q) = cos q R_i + sin q [a_w]× R_i + (1 − cos q) a_w a_wᵀ R_i
             cq, sq = math.cos(qi), math.sin(qi)
             for c in range(3):
-                x0, x1, x2 = jw[i, _R + c], jw[i, _R + 3 + c], jw[i, _R + 6 + c]
+                x0, x1, x2 = ji[_R + c], ji[_R + 3 + c], ji[_R + 6 + c]
                 d = (1.0 - cq) * (a0 * x0 + a1 * x1 + a2 * x2)
-                jw[i, _R + c] = cq * x0 + sq * (a1 * x2 - a2 * x1) + d * a0
-                jw[i, _R + 3 + c] = cq * x1 + sq * (a2 * x0 - a0 * x2) + d * a1
-                jw[i, _R + 6 + c] = cq * x2 + sq * (a0 * x1 - a1 * x0) + d * a2
-            p0, p1, p2 = jw[i, _P], jw[i, _P + 1], jw[i, _P + 2]
-            jw[i, _S], jw[i, _S + 1], jw[i, _S + 2] = p1 * a2 - p2 * a1, p2 * a0 - p0 * a2, \
+                ji[_R + c] = cq * x0 + sq * (a1 * x2 - a2 * x1) + d * a0
+                ji[_R + 3 + c] = cq * x1 + sq * (a2 * x0 - a0 * x2) + d * a1
+                ji[_R + 6 + c] = cq * x2 + sq * (a0 * x1 - a1 * x0) + d * a2
+            p0, p1, p2 = ji[_P], ji[_P + 1], ji[_P + 2]
+            ji[_S], ji[_S + 1], ji[_S + 2] = p1 * a2 - p2 * a1, p2 * a0 - p0 * a2, \
                 p0 * a1 - p1 * a0
-            jw[i, _S + 3], jw[i, _S + 4], jw[i, _S + 5] = a0, a1, a2
+            ji[_S + 3], ji[_S + 4], ji[_S + 5] = a0, a1, a2
         else:
-            jw[i, _P] += a0 * qi
-            jw[i, _P + 1] += a1 * qi
-            jw[i, _P + 2] += a2 * qi
-            jw[i, _S], jw[i, _S + 1], jw[i, _S + 2] = a0, a1, a2
-            jw[i, _S + 3], jw[i, _S + 4], jw[i, _S + 5] = 0.0, 0.0, 0.0
+            ji[_P] += a0 * qi
+            ji[_P + 1] += a1 * qi
+            ji[_P + 2] += a2 * qi
+            ji[_S], ji[_S + 1], ji[_S + 2] = a0, a1, a2
+            ji[_S + 3], ji[_S + 4], ji[_S + 5] = 0.0, 0.0, 0.0
 
 
 @njit(cache=True, _nrt=False, inline="always")
 def _bodies(body, jw, sc):  # pragma: no cover - compiled
     """Each body's mass, first moment h = m c and I_O = I_c + m(|c|² I − c cᵀ), world frame."""
     for i in range(body.shape[0]):
-        m = body[i, _MASS]
+        ji, bi = jw[i], body[i]
+        m = bi[_MASS]
         for r in range(3):  # c = p + R com
-            s = jw[i, _P + r]
+            s = ji[_P + r]
             for k in range(3):
-                s += jw[i, _R + 3 * r + k] * body[i, _COM + k]
+                s += ji[_R + 3 * r + k] * bi[_COM + k]
             sc[r] = s
-        jw[i, _CM] = m
+        ji[_CM] = m
         for r in range(3):
-            jw[i, _CH + r] = m * sc[r]
+            ji[_CH + r] = m * sc[r]
         for r in range(3):  # T = R I_c into sc[3:12]
             for k in range(3):
                 s = 0.0
                 for j in range(3):
-                    s += jw[i, _R + 3 * r + j] * body[i, _IN + 3 * j + k]
+                    s += ji[_R + 3 * r + j] * bi[_IN + 3 * j + k]
                 sc[3 + 3 * r + k] = s
         cc = sc[0] * sc[0] + sc[1] * sc[1] + sc[2] * sc[2]
         for r in range(3):
             for k in range(3):
                 s = 0.0
                 for j in range(3):
-                    s += sc[3 + 3 * r + j] * jw[i, _R + 3 * k + j]
-                jw[i, _CI + 3 * r + k] = s - m * sc[r] * sc[k] + (m * cc if r == k else 0.0)
+                    s += sc[3 + 3 * r + j] * ji[_R + 3 * k + j]
+                ji[_CI + 3 * r + k] = s - m * sc[r] * sc[k] + (m * cc if r == k else 0.0)
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _inertia_times(jw, i, v0, v1, v2, w0, w1, w2, out, o):  # pragma: no cover - compiled
-    """out[o:o+6] = I V for body i's (m, h, I_O) and V = (v, ω): (m v − h × ω, h × v + I_O ω)."""
-    m = jw[i, _CM]
-    h0, h1, h2 = jw[i, _CH], jw[i, _CH + 1], jw[i, _CH + 2]
+def _inertia_times(ji, v0, v1, v2, w0, w1, w2, out, o):  # pragma: no cover - compiled
+    """out[o:o+6] = I V for a body's (m, h, I_O) in its row ji of the work array, V = (v, ω).
+
+    I V = (m v − h × ω, h × v + I_O ω).
+    """
+    m = ji[_CM]
+    h0, h1, h2 = ji[_CH], ji[_CH + 1], ji[_CH + 2]
     out[o] = m * v0 - (h1 * w2 - h2 * w1)
     out[o + 1] = m * v1 - (h2 * w0 - h0 * w2)
     out[o + 2] = m * v2 - (h0 * w1 - h1 * w0)
     c = _CI
-    out[o + 3] = (h1 * v2 - h2 * v1) + jw[i, c] * w0 + jw[i, c + 1] * w1 + jw[i, c + 2] * w2
-    out[o + 4] = (h2 * v0 - h0 * v2) + jw[i, c + 3] * w0 + jw[i, c + 4] * w1 + jw[i, c + 5] * w2
-    out[o + 5] = (h0 * v1 - h1 * v0) + jw[i, c + 6] * w0 + jw[i, c + 7] * w1 + jw[i, c + 8] * w2
+    out[o + 3] = (h1 * v2 - h2 * v1) + ji[c] * w0 + ji[c + 1] * w1 + ji[c + 2] * w2
+    out[o + 4] = (h2 * v0 - h0 * v2) + ji[c + 3] * w0 + ji[c + 4] * w1 + ji[c + 5] * w2
+    out[o + 5] = (h0 * v1 - h1 * v0) + ji[c + 6] * w0 + ji[c + 7] * w1 + ji[c + 8] * w2
 
 
 @njit(cache=True, _nrt=False, inline="always")
 def _motion(topo, jw):  # pragma: no cover - compiled
     """Velocities V_i and bias accelerations A_i (q̈ = 0, no gravity) of every body."""
     for i in range(topo.shape[0]):
-        par, qd = topo[i, 0], jw[i, _V]
+        par = topo[i, 0]
+        ji, jp = jw[i], jw[par]  # (jp is not read at the root)
+        qd = ji[_V]
         for r in range(6):
-            jw[i, _VEL + r] = (jw[par, _VEL + r] if par >= 0 else 0.0) + jw[i, _S + r] * qd
-            jw[i, _ACC + r] = jw[par, _ACC + r] if par >= 0 else 0.0
-        v0, v1, v2 = jw[i, _VEL], jw[i, _VEL + 1], jw[i, _VEL + 2]
-        w0, w1, w2 = jw[i, _VEL + 3], jw[i, _VEL + 4], jw[i, _VEL + 5]
-        s0, s1, s2 = jw[i, _S], jw[i, _S + 1], jw[i, _S + 2]
-        s3, s4, s5 = jw[i, _S + 3], jw[i, _S + 4], jw[i, _S + 5]
+            ji[_VEL + r] = (jp[_VEL + r] if par >= 0 else 0.0) + ji[_S + r] * qd
+            ji[_ACC + r] = jp[_ACC + r] if par >= 0 else 0.0
+        v0, v1, v2 = ji[_VEL], ji[_VEL + 1], ji[_VEL + 2]
+        w0, w1, w2 = ji[_VEL + 3], ji[_VEL + 4], ji[_VEL + 5]
+        s0, s1, s2 = ji[_S], ji[_S + 1], ji[_S + 2]
+        s3, s4, s5 = ji[_S + 3], ji[_S + 4], ji[_S + 5]
         # A_i += V_i ×m S_i q̇_i with V ×m W = (ω × w_v + v × w_ω, ω × w_ω)
-        jw[i, _ACC] += qd * ((w1 * s2 - w2 * s1) + (v1 * s5 - v2 * s4))
-        jw[i, _ACC + 1] += qd * ((w2 * s0 - w0 * s2) + (v2 * s3 - v0 * s5))
-        jw[i, _ACC + 2] += qd * ((w0 * s1 - w1 * s0) + (v0 * s4 - v1 * s3))
-        jw[i, _ACC + 3] += qd * (w1 * s5 - w2 * s4)
-        jw[i, _ACC + 4] += qd * (w2 * s3 - w0 * s5)
-        jw[i, _ACC + 5] += qd * (w0 * s4 - w1 * s3)
+        ji[_ACC] += qd * ((w1 * s2 - w2 * s1) + (v1 * s5 - v2 * s4))
+        ji[_ACC + 1] += qd * ((w2 * s0 - w0 * s2) + (v2 * s3 - v0 * s5))
+        ji[_ACC + 2] += qd * ((w0 * s1 - w1 * s0) + (v0 * s4 - v1 * s3))
+        ji[_ACC + 3] += qd * (w1 * s5 - w2 * s4)
+        ji[_ACC + 4] += qd * (w2 * s3 - w0 * s5)
+        ji[_ACC + 5] += qd * (w0 * s4 - w1 * s3)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -197,28 +204,31 @@ def _bias(topo, jw, sc):  # pragma: no cover - compiled
     """C v of the tree (ct) from the velocities and bias accelerations of :func:`_motion`."""
     nt = topo.shape[0]
     for i in range(nt):
-        v0, v1, v2 = jw[i, _VEL], jw[i, _VEL + 1], jw[i, _VEL + 2]
-        w0, w1, w2 = jw[i, _VEL + 3], jw[i, _VEL + 4], jw[i, _VEL + 5]
+        ji = jw[i]
+        v0, v1, v2 = ji[_VEL], ji[_VEL + 1], ji[_VEL + 2]
+        w0, w1, w2 = ji[_VEL + 3], ji[_VEL + 4], ji[_VEL + 5]
         # f_i = I A_i + V_i ×f (I V_i), V ×f F = (ω × F_v, v × F_v + ω × F_ω); h = I V in sc
-        _inertia_times(jw, i, jw[i, _ACC], jw[i, _ACC + 1], jw[i, _ACC + 2], jw[i, _ACC + 3],
-                       jw[i, _ACC + 4], jw[i, _ACC + 5], sc, 12)
-        _inertia_times(jw, i, v0, v1, v2, w0, w1, w2, sc, 18)
+        _inertia_times(ji, ji[_ACC], ji[_ACC + 1], ji[_ACC + 2], ji[_ACC + 3],
+                       ji[_ACC + 4], ji[_ACC + 5], sc, 12)
+        _inertia_times(ji, v0, v1, v2, w0, w1, w2, sc, 18)
         g0, g1, g2, g3, g4, g5 = sc[18], sc[19], sc[20], sc[21], sc[22], sc[23]
-        jw[i, _F] = sc[12] + (w1 * g2 - w2 * g1)
-        jw[i, _F + 1] = sc[13] + (w2 * g0 - w0 * g2)
-        jw[i, _F + 2] = sc[14] + (w0 * g1 - w1 * g0)
-        jw[i, _F + 3] = sc[15] + (v1 * g2 - v2 * g1) + (w1 * g5 - w2 * g4)
-        jw[i, _F + 4] = sc[16] + (v2 * g0 - v0 * g2) + (w2 * g3 - w0 * g5)
-        jw[i, _F + 5] = sc[17] + (v0 * g1 - v1 * g0) + (w0 * g4 - w1 * g3)
+        ji[_F] = sc[12] + (w1 * g2 - w2 * g1)
+        ji[_F + 1] = sc[13] + (w2 * g0 - w0 * g2)
+        ji[_F + 2] = sc[14] + (w0 * g1 - w1 * g0)
+        ji[_F + 3] = sc[15] + (v1 * g2 - v2 * g1) + (w1 * g5 - w2 * g4)
+        ji[_F + 4] = sc[16] + (v2 * g0 - v0 * g2) + (w2 * g3 - w0 * g5)
+        ji[_F + 5] = sc[17] + (v0 * g1 - v1 * g0) + (w0 * g4 - w1 * g3)
     for i in range(nt - 1, -1, -1):
+        ji = jw[i]
         s = 0.0
         for r in range(6):
-            s += jw[i, _S + r] * jw[i, _F + r]
-        jw[i, _CT] = s
+            s += ji[_S + r] * ji[_F + r]
+        ji[_CT] = s
         par = topo[i, 0]
         if par >= 0:
+            jp = jw[par]
             for r in range(6):
-                jw[par, _F + r] += jw[i, _F + r]
+                jp[_F + r] += ji[_F + r]
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -232,24 +242,27 @@ def _composite(topo, body, frame, jw, Mt, sc):  # pragma: no cover - compiled
     for i in range(nt - 1, -1, -1):  # the subtree sums (children come after parents)
         par = topo[i, 0]
         if par >= 0:
+            ji, jp = jw[i], jw[par]
             for r in range(_CM, _CT):
-                jw[par, r] += jw[i, r]
+                jp[r] += ji[r]
     for i in range(nt):
-        m, h0, h1, h2 = jw[i, _CM], jw[i, _CH], jw[i, _CH + 1], jw[i, _CH + 2]
-        s0, s1, s2 = jw[i, _S], jw[i, _S + 1], jw[i, _S + 2]
-        s3, s4, s5 = jw[i, _S + 3], jw[i, _S + 4], jw[i, _S + 5]
+        ji = jw[i]
+        m, h0, h1, h2 = ji[_CM], ji[_CH], ji[_CH + 1], ji[_CH + 2]
+        s0, s1, s2 = ji[_S], ji[_S + 1], ji[_S + 2]
+        s3, s4, s5 = ji[_S + 3], ji[_S + 4], ji[_S + 5]
         # gravity: τ_i = S_iᵀ (−m g, −h × g), with g the gravity acceleration (0, 0, −9.81)
-        jw[i, _GT] = -(s0 * m * gv0 + s1 * m * gv1 + s2 * m * gv2
-                       + s3 * (h1 * gv2 - h2 * gv1) + s4 * (h2 * gv0 - h0 * gv2)
-                       + s5 * (h0 * gv1 - h1 * gv0))
-        _inertia_times(jw, i, s0, s1, s2, s3, s4, s5, sc, 12)
+        ji[_GT] = -(s0 * m * gv0 + s1 * m * gv1 + s2 * m * gv2
+                    + s3 * (h1 * gv2 - h2 * gv1) + s4 * (h2 * gv0 - h0 * gv2)
+                    + s5 * (h0 * gv1 - h1 * gv0))
+        _inertia_times(ji, s0, s1, s2, s3, s4, s5, sc, 12)
         Mt[i, i] = (s0 * sc[12] + s1 * sc[13] + s2 * sc[14] + s3 * sc[15] + s4 * sc[16]
                     + s5 * sc[17]) + body[i, _ARM]
         j = topo[i, 0]
         while j >= 0:
+            jj = jw[j]
             v = 0.0
             for r in range(6):
-                v += jw[j, _S + r] * sc[12 + r]
+                v += jj[_S + r] * sc[12 + r]
             Mt[i, j] = Mt[j, i] = v
             j = topo[j, 0]
 
@@ -334,30 +347,32 @@ def _end_effector(ra, x, J, Jdv, xd, w):  # pragma: no cover - compiled
         for r in range(3):
             pe[r], ve[r], ae[r] = f[_EEP + r], 0.0, 0.0
     else:
+        jr = jw[je]
         for r in range(3):
-            s = jw[je, _P + r]
+            s = jr[_P + r]
             for k in range(3):
-                s += jw[je, _R + 3 * r + k] * f[_EEP + k]
+                s += jr[_R + 3 * r + k] * f[_EEP + k]
             pe[r] = s
-        om0, om1, om2 = jw[je, _VEL + 3], jw[je, _VEL + 4], jw[je, _VEL + 5]
-        al0, al1, al2 = jw[je, _ACC + 3], jw[je, _ACC + 4], jw[je, _ACC + 5]
-        ve[0] = jw[je, _VEL] + om1 * pe[2] - om2 * pe[1]
-        ve[1] = jw[je, _VEL + 1] + om2 * pe[0] - om0 * pe[2]
-        ve[2] = jw[je, _VEL + 2] + om0 * pe[1] - om1 * pe[0]
-        ae[0] = jw[je, _ACC] + (al1 * pe[2] - al2 * pe[1]) + (om1 * ve[2] - om2 * ve[1])
-        ae[1] = jw[je, _ACC + 1] + (al2 * pe[0] - al0 * pe[2]) + (om2 * ve[0] - om0 * ve[2])
-        ae[2] = jw[je, _ACC + 2] + (al0 * pe[1] - al1 * pe[0]) + (om0 * ve[1] - om1 * ve[0])
+        om0, om1, om2 = jr[_VEL + 3], jr[_VEL + 4], jr[_VEL + 5]
+        al0, al1, al2 = jr[_ACC + 3], jr[_ACC + 4], jr[_ACC + 5]
+        ve[0] = jr[_VEL] + om1 * pe[2] - om2 * pe[1]
+        ve[1] = jr[_VEL + 1] + om2 * pe[0] - om0 * pe[2]
+        ve[2] = jr[_VEL + 2] + om0 * pe[1] - om1 * pe[0]
+        ae[0] = jr[_ACC] + (al1 * pe[2] - al2 * pe[1]) + (om1 * ve[2] - om2 * ve[1])
+        ae[1] = jr[_ACC + 1] + (al2 * pe[0] - al0 * pe[2]) + (om2 * ve[0] - om0 * ve[2])
+        ae[2] = jr[_ACC + 2] + (al0 * pe[1] - al1 * pe[0]) + (om0 * ve[1] - om1 * ve[0])
     for i in range(nt):  # world-axis columns S_lin + S_ang × p_e on the path to the root
         jw[i, _JW], jw[i, _JW + 1], jw[i, _JW + 2] = 0.0, 0.0, 0.0
     k = je
     while k >= 0:
-        s0, s1, s2 = jw[k, _S], jw[k, _S + 1], jw[k, _S + 2]
-        s3, s4, s5 = jw[k, _S + 3], jw[k, _S + 4], jw[k, _S + 5]
+        jk = jw[k]
+        s0, s1, s2 = jk[_S], jk[_S + 1], jk[_S + 2]
+        s3, s4, s5 = jk[_S + 3], jk[_S + 4], jk[_S + 5]
         j0 = s0 + s4 * pe[2] - s5 * pe[1]
         j1 = s1 + s5 * pe[0] - s3 * pe[2]
         j2 = s2 + s3 * pe[1] - s4 * pe[0]
         for r in range(3):  # task axes: R_taskᵀ (·)
-            jw[k, _JW + r] = f[_TR + r] * j0 + f[_TR + 3 + r] * j1 + f[_TR + 6 + r] * j2
+            jk[_JW + r] = f[_TR + r] * j0 + f[_TR + 3 + r] * j1 + f[_TR + 6 + r] * j2
         k = topo[k, 0]
     for r in range(3):
         x[r] = (f[_TR + r] * (pe[0] - f[_TP]) + f[_TR + 3 + r] * (pe[1] - f[_TP + 1])

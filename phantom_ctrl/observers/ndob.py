@@ -29,7 +29,7 @@ def ndob_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_n
     Ab, ab = Abar, abar
     if ob.nd_own:  # the observer's own constant M̂
         Ab, ab = wm[9][:n, :n], ws[7]
-        interval_averages(True, ob.nd_A, ob.nd_A, tau, n_prev, n_new, Ab, ab, ws[6], ws[10],
+        interval_averages(ob.nd_own, ob.nd_A, ob.nd_A, tau, n_prev, n_new, Ab, ab, ws[6], ws[10],
                           ws[11])
     ndob_step(ob.nd_Y, ob.nd_L, ob.nd_W, ob.nd_fixed, ob.nd_explicit, st.nd_z[b], st.nd_p[b],
               st.hat[row, b], v, Ab, ab, dt, ws, wm)

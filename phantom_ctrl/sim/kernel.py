@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -38,7 +39,7 @@ from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.model.friction import stribeck_torque
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
-from phantom_ctrl.sensors import actuate_step, filtered_difference, measure_step
+from phantom_ctrl.sensors import NoSensors, actuate_step, filtered_difference, measure_step
 from phantom_ctrl.sim.kernel_observers import observe
 from phantom_ctrl.sim.plant_step import (
     acceleration,
@@ -105,6 +106,34 @@ def _rigid_body_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
 @overload(robot_terms, inline="always")
 def _robot_terms_impl(rob, q, v, T, w, kin):
     return _terms_for(getattr(rob, "instance_class", None))
+
+
+def _measure(se, k, dt, q, v, last_q, last_v, qm, vm):  # pragma: no cover - compiled
+    """The measured (q, v) of the sensors ``se`` (:func:`~phantom_ctrl.sensors.measure_step`).
+
+    For a NoSensors bundle the loop never calls it (``se.on`` is False) and compiles no
+    sensor code: the body is chosen by the type of ``se``.
+    """
+    measure_step(se.res, se.alpha, se.difference, k, dt, q, v, last_q, last_v, qm, vm)
+
+
+def _actuate(se, run, k, tau_cmd, buffer, out):  # pragma: no cover - compiled
+    """The torque the plant receives (:func:`~phantom_ctrl.sensors.actuate_step`)."""
+    actuate_step(se.sigma, se.delay, se.seed, run, k, tau_cmd, buffer, out)
+
+
+@overload(_measure, inline="always")
+def _measure_impl(se, k, dt, q, v, last_q, last_v, qm, vm):
+    if getattr(se, "instance_class", None) is NoSensors:
+        return lambda se, k, dt, q, v, last_q, last_v, qm, vm: None
+    return _measure
+
+
+@overload(_actuate, inline="always")
+def _actuate_impl(se, run, k, tau_cmd, buffer, out):
+    if getattr(se, "instance_class", None) is NoSensors:
+        return lambda se, run, k, tau_cmd, buffer, out: None
+    return _actuate
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -195,7 +224,8 @@ NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features v0 dire
                                             "acc acc_bound acc_alpha acc_dt")
 # A run without a learned model gets its network bundle as NoNetwork (the same fields, zeros):
 # a distinct type, for which the loop contains no network code.
-NoNetwork = namedtuple("NoNetwork", NetworkArrays._fields)
+_namedtuple: Any = namedtuple  # the same fields as its twin, not literals
+NoNetwork = _namedtuple("NoNetwork", NetworkArrays._fields)
 
 
 def _network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
@@ -396,8 +426,7 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st,
             logging = k % log_every == 0
             if se.on:
                 qm, vm, Tc = w[24], w[25], Tm
-                measure_step(se.res, se.alpha, se.difference, k, pl.dt, q, v, st.sn_q[b],
-                             st.sn_v[b], qm, vm)
+                _measure(se, k, pl.dt, q, v, st.sn_q[b], st.sn_v[b], qm, vm)
                 robot_terms(rp, qm, vm, Tm, rw.plant, True)
             else:
                 qm, vm, Tc = q, v, T
@@ -445,7 +474,7 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st,
             tau_plant = tau
             if se.on:
                 tau_plant = w[28]
-                actuate_step(se.sigma, se.delay, se.seed, b, k, tau, st.sn_buf[b], tau_plant)
+                _actuate(se, b, k, tau, st.sn_buf[b], tau_plant)
             _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb,
                      k // log_every, xr, hats, (se.on, qm, vm, Tc[3], Tc[6]), ws, rw)
             code, joint = _check(pl.lower, pl.upper, q, v)
