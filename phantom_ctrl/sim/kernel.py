@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -38,7 +39,7 @@ from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.model.friction import stribeck_torque
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
-from phantom_ctrl.sensors import actuate_step, filtered_difference, measure_step
+from phantom_ctrl.sensors import NoSensors, actuate_step, filtered_difference, measure_step
 from phantom_ctrl.sim.kernel_observers import observe
 from phantom_ctrl.sim.plant_step import (
     acceleration,
@@ -49,7 +50,8 @@ from phantom_ctrl.sim.plant_step import (
 )
 
 __all__ = ["run_periods", "scratch", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK",
-           "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE", "ClosedForm", "RigidBodyForm"]
+           "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE", "ClosedForm", "RigidBodyForm",
+           "NetworkArrays", "NoNetwork"]
 
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 _HAT = len(JOINT_SIGNALS)
@@ -104,6 +106,34 @@ def _rigid_body_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
 @overload(robot_terms, inline="always")
 def _robot_terms_impl(rob, q, v, T, w, kin):
     return _terms_for(getattr(rob, "instance_class", None))
+
+
+def _measure(se, k, dt, q, v, last_q, last_v, qm, vm):  # pragma: no cover - compiled
+    """The measured (q, v) of the sensors ``se`` (:func:`~phantom_ctrl.sensors.measure_step`).
+
+    For a NoSensors bundle the loop never calls it (``se.on`` is False) and compiles no
+    sensor code: the body is chosen by the type of ``se``.
+    """
+    measure_step(se.res, se.alpha, se.difference, k, dt, q, v, last_q, last_v, qm, vm)
+
+
+def _actuate(se, run, k, tau_cmd, buffer, out):  # pragma: no cover - compiled
+    """The torque the plant receives (:func:`~phantom_ctrl.sensors.actuate_step`)."""
+    actuate_step(se.sigma, se.delay, se.seed, run, k, tau_cmd, buffer, out)
+
+
+@overload(_measure, inline="always")
+def _measure_impl(se, k, dt, q, v, last_q, last_v, qm, vm):
+    if getattr(se, "instance_class", None) is NoSensors:
+        return lambda se, k, dt, q, v, last_q, last_v, qm, vm: None
+    return _measure
+
+
+@overload(_actuate, inline="always")
+def _actuate_impl(se, run, k, tau_cmd, buffer, out):
+    if getattr(se, "instance_class", None) is NoSensors:
+        return lambda se, run, k, tau_cmd, buffer, out: None
+    return _actuate
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -166,7 +196,7 @@ def _control(ct, Sh, gh, Mh, Ah, xr, xdr, xddr, T, q, v, home, tau, ws):  # prag
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def _network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
+def _learned_network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
     """τ_int ≈ NN(features of [x, ẋ]) [N·m], and with ``with_std`` its predictive std [N·m].
 
     The learned model's own compiled steps (``network_step``, ``network_std_step``).
@@ -179,6 +209,44 @@ def _network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - co
         return
     network_step(nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, nn.direct, nn.W_direct,
                  nn.y_gain, nn.y_offset, xi, xs, h, out)
+
+
+# a learned τ_int model on [x, ẋ]: used as compensation and/or logged (tau_nn, and
+# tau_ext_hat = tau_hat[sep] − tau_nn when there is an observer)
+# features: input blocks by FEATURES index (x, xdot, tanh(xdot / v0)), 3 columns each
+# std: the model has a weight posterior, so a logged row also carries its predictive std
+# (Sigma = A⁻¹, noise_var σ²_o, the out-of-domain threshold per output, std_work scratch);
+# acc: the model carries its training acceleration range acc_bound [rad/s²], checked against
+# q̈ estimated at the log rows (period acc_dt [s], filter coefficient acc_alpha)
+NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features v0 direct x_offset "
+                                            "x_gain W1 b1 W2 b2 W_direct y_gain y_offset "
+                                            "std Sigma noise_var threshold std_work "
+                                            "acc acc_bound acc_alpha acc_dt")
+# A run without a learned model gets its network bundle as NoNetwork (the same fields, zeros):
+# a distinct type, for which the loop contains no network code.
+_namedtuple: Any = namedtuple  # the same fields as its twin, not literals
+NoNetwork = _namedtuple("NoNetwork", NetworkArrays._fields)
+
+
+def _network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
+    """τ_int ≈ NN(features of [x, ẋ]) [N·m] into ``out`` (nothing for a NoNetwork bundle)."""
+    if type(nn) is not NoNetwork:
+        _learned_network(nn, x, xd, xi, xs, h, out, with_std, std)
+
+
+def _no_network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
+    return None
+
+
+def _with_network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
+    _learned_network(nn, x, xd, xi, xs, h, out, with_std, std)
+
+
+@overload(_network, inline="always")
+def _network_impl(nn, x, xd, xi, xs, h, out, with_std, std):
+    if getattr(nn, "instance_class", None) is NoNetwork:
+        return _no_network
+    return _with_network
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
@@ -307,71 +375,6 @@ def _estimate(pl, es, rn, re, q, v, T, ws, rw):  # pragma: no cover - compiled
     return Mn, Cvn, gn, Sh, gh, Ms, Ah
 
 
-@njit(cache=True, _nrt=False, inline="always")
-def _period(pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, k, b, log_every, T, Tm,
-            tau, ws, rw):  # pragma: no cover
-    """One control period of run b; returns the divergence code and joint.
-
-    The plant's terms T are those of the true state; with sensors, the controller, the
-    observers, the estimate and the network work on Tm, the terms of the measured state.
-    """
-    q, v, hats, tau_cmd = st.q[b], st.v[b], st.hat[:, b], st.tau[b]
-    n = q.shape[0]
-    w = ws.v
-    robot_terms(rp, q, v, T, rw.plant, True)
-    logging = k % log_every == 0
-    if se.on:
-        qm, vm, Tc = w[24], w[25], Tm
-        measure_step(se.res, se.alpha, se.difference, k, pl.dt, q, v, st.sn_q[b], st.sn_v[b],
-                     qm, vm)
-        robot_terms(rp, qm, vm, Tm, rw.plant, True)
-    else:
-        qm, vm, Tc = q, v, T
-    Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(pl, es, rn, re, qm, vm, Tc, ws, rw)
-    Nom = (Mn, Cvn, gn, Sh, gh)
-    if se.on:  # the ground truth needs the nominal robot at the true state
-        if pl.rigid:
-            if logging:
-                robot_terms(rn, q, v, (ws.m[3], w[26], w[27], T[3], T[4], T[5], T[6]),
-                            rw.nominal, False)
-            Nom = (ws.m[3], w[26], w[27], Sh, gh)
-        else:
-            Nom = (T[0], T[1], T[2], Sh, gh)
-    if k > 0 and hats.shape[0] > 0:
-        n_new = w[11]
-        for i in range(n):
-            n_new[i] = Sh[i] + gh[i]
-        observe(ob, st, b, qm, vm, n_new, Ah, Mh, es.const, pl.dt, ws.o, ws.om)
-    learned, nn_out = nn.compensate, w[3]
-    x, xd = Tc[3], Tc[6]
-    if learned or (logging and nn.log):
-        _network(nn, x, xd, ws.xi, ws.xs, ws.h, nn_out, logging and nn.log, w[29])
-    if logging and nn.log and nn.acc:  # q̈ of the measured velocity, at the log rows
-        filtered_difference(nn.acc_alpha, k // log_every, nn.acc_dt, vm, st.nn_v[b],
-                            st.nn_a[b], w[30])
-    xr = _row(ref.x, k, b)
-    _control(ct, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), Tc, qm, vm,
-             st.home[b], tau, ws)
-    comp, saturate, limit = ob.comp, ct.saturate, ct.limit
-    for i in range(n):
-        if not math.isfinite(tau[i]):
-            return TORQUE_NON_FINITE, i
-        if comp >= 0:
-            tau[i] -= hats[comp, i]
-        elif learned:
-            tau[i] -= nn_out[i]
-        if saturate:
-            tau[i] = min(max(tau[i], -limit[i]), limit[i])
-        tau_cmd[i] = tau[i]  # what the observers are given next period
-    tau_plant = tau
-    if se.on:
-        tau_plant = w[28]
-        actuate_step(se.sigma, se.delay, se.seed, b, k, tau, st.sn_buf[b], tau_plant)
-    _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb,
-             k // log_every, xr, hats, (se.on, qm, vm, Tc[3], Tc[6]), ws, rw)
-    return _check(pl.lower, pl.upper, q, v)
-
-
 def _workspace(nn, n):
     """The loop's scratch (:data:`Workspace`), allocated in Python (nothing to compile)."""
     e = np.empty
@@ -399,6 +402,12 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st,
                 log_every, status, T, Tm, tau, ws, rw):  # pragma: no cover - compiled
     """Advance runs [b0, b1) through the periods [k0, k1); divergence codes into ``status``.
 
+    The inner loop's body is one control period of run b. The plant's terms T are those of
+    the true state; with sensors, the controller, the observers, the estimate and the network
+    work on Tm, the terms of the measured state. The period is written here rather than as a
+    function inlined into the loop: Numba inlines by copying the callee's whole code, which
+    for the period (with everything it inlines) cost ≈ 2 s of the first compilation.
+
     Runs only touch their own rows of the state, log and status arrays, and the GIL is
     released, so disjoint run ranges can advance in parallel threads, each with its own
     :func:`scratch`. Compiled with Numba's runtime (reference counting of arrays) switched
@@ -407,12 +416,68 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st,
     the scratch: every compiled level above the period loop would optimise the whole loop
     again (≈ 9 s of the first compilation).
     """
+    n, w = tau.shape[0], ws.v
     for b in range(b0, b1):
         if status[b, 0] != OK:
             continue
+        q, v, hats, tau_cmd = st.q[b], st.v[b], st.hat[:, b], st.tau[b]
         for k in range(k0, k1):
-            code, joint = _period(pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb, k, b,
-                                  log_every, T, Tm, tau, ws, rw)
+            robot_terms(rp, q, v, T, rw.plant, True)
+            logging = k % log_every == 0
+            if se.on:
+                qm, vm, Tc = w[24], w[25], Tm
+                _measure(se, k, pl.dt, q, v, st.sn_q[b], st.sn_v[b], qm, vm)
+                robot_terms(rp, qm, vm, Tm, rw.plant, True)
+            else:
+                qm, vm, Tc = q, v, T
+            Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(pl, es, rn, re, qm, vm, Tc, ws, rw)
+            Nom = (Mn, Cvn, gn, Sh, gh)
+            if se.on:  # the ground truth needs the nominal robot at the true state
+                if pl.rigid:
+                    if logging:
+                        robot_terms(rn, q, v, (ws.m[3], w[26], w[27], T[3], T[4], T[5], T[6]),
+                                    rw.nominal, False)
+                    Nom = (ws.m[3], w[26], w[27], Sh, gh)
+                else:
+                    Nom = (T[0], T[1], T[2], Sh, gh)
+            if k > 0 and hats.shape[0] > 0:
+                n_new = w[11]
+                for i in range(n):
+                    n_new[i] = Sh[i] + gh[i]
+                observe(ob, st, b, qm, vm, n_new, Ah, Mh, es.const, pl.dt, ws.o, ws.om)
+            learned, nn_out = nn.compensate, w[3]
+            x, xd = Tc[3], Tc[6]
+            if learned or (logging and nn.log):
+                _network(nn, x, xd, ws.xi, ws.xs, ws.h, nn_out, logging and nn.log, w[29])
+            if logging and nn.log and nn.acc:  # q̈ of the measured velocity, at the log rows
+                filtered_difference(nn.acc_alpha, k // log_every, nn.acc_dt, vm, st.nn_v[b],
+                                    st.nn_a[b], w[30])
+            xr = _row(ref.x, k, b)
+            _control(ct, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), Tc, qm,
+                     vm, st.home[b], tau, ws)
+            comp, saturate, limit = ob.comp, ct.saturate, ct.limit
+            bad = -1
+            for i in range(n):
+                if not math.isfinite(tau[i]):
+                    bad = i
+                    break
+                if comp >= 0:
+                    tau[i] -= hats[comp, i]
+                elif learned:
+                    tau[i] -= nn_out[i]
+                if saturate:
+                    tau[i] = min(max(tau[i], -limit[i]), limit[i])
+                tau_cmd[i] = tau[i]  # what the observers are given next period
+            if bad >= 0:
+                status[b, 0], status[b, 1], status[b, 2] = TORQUE_NON_FINITE, k, bad
+                break
+            tau_plant = tau
+            if se.on:
+                tau_plant = w[28]
+                _actuate(se, b, k, tau, st.sn_buf[b], tau_plant)
+            _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb,
+                     k // log_every, xr, hats, (se.on, qm, vm, Tc[3], Tc[6]), ws, rw)
+            code, joint = _check(pl.lower, pl.upper, q, v)
             if code != OK:
                 status[b, 0], status[b, 1], status[b, 2] = code, k, joint
                 break
