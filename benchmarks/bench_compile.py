@@ -36,8 +36,8 @@ def one_process(robot: str, cache: str) -> float:
     env = dict(os.environ, NUMBA_CACHE_DIR=cache)
     env.pop("NUMBA_DISABLE_JIT", None)
     code = _RUN.format(here=str(HERE), robot=robot)
-    t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-c", code], env=env, check=True)
+    t0 = time.perf_counter()  # run from the cache folder: no package in the current folder
+    subprocess.run([sys.executable, "-c", code], env=env, cwd=cache, check=True)
     return time.perf_counter() - t0
 
 
