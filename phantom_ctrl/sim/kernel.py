@@ -19,6 +19,7 @@ horizon can be run in chunks (for the progress bar).
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections import namedtuple
 from typing import Any
@@ -108,32 +109,44 @@ def _robot_terms_impl(rob, q, v, T, w, kin):
     return _terms_for(getattr(rob, "instance_class", None))
 
 
-def _measure(se, k, dt, q, v, last_q, last_v, qm, vm):  # pragma: no cover - compiled
-    """The measured (q, v) of the sensors ``se`` (:func:`~phantom_ctrl.sensors.measure_step`).
+def _unless(absent: type) -> Any:
+    """Decorator: a compiled ``step(bundle, ...)`` that does nothing when ``bundle`` is ``absent``.
 
-    For a NoSensors bundle the loop never calls it (``se.on`` is False) and compiles no
-    sensor code: the body is chosen by the type of ``se``.
+    In compiled code the body is chosen by the bundle's type, so a loop compiled for ``absent``
+    bundles (NoNetwork, NoSensors) contains none of the step's code; with the JIT disabled, by
+    the bundle's class. The dispatching functions are written with the step's own argument
+    names (Numba's inliner takes no ``*args``).
     """
+    def deco(step: Any) -> Any:
+        names = list(inspect.signature(getattr(step, "py_func", step)).parameters)
+        args, bundle = ", ".join(names), names[0]
+        namespace: dict[str, Any] = {"step": step, "absent": absent}
+        exec(f"def chosen({args}):\n"  # noqa: S102
+             f"    if type({bundle}) is not absent:\n        step({args})\n"
+             f"def present({args}):\n    step({args})\n"
+             f"def nothing({args}):\n    return None\n"
+             f"def typing({args}):\n"
+             f"    kind = getattr({bundle}, 'instance_class', None)\n"
+             f"    return nothing if kind is absent else present\n", namespace)
+        chosen = namespace["chosen"]
+        overload(chosen, inline="always")(namespace["typing"])
+        chosen.__doc__ = step.__doc__
+        return chosen
+    return deco
+
+
+@_unless(NoSensors)
+@njit(cache=True, _nrt=False, inline="always")
+def _measure(se, k, dt, q, v, last_q, last_v, qm, vm):  # pragma: no cover - compiled
+    """The measured (q, v) of the sensors ``se`` (:func:`~phantom_ctrl.sensors.measure_step`)."""
     measure_step(se.res, se.alpha, se.difference, k, dt, q, v, last_q, last_v, qm, vm)
 
 
+@_unless(NoSensors)
+@njit(cache=True, _nrt=False, inline="always")
 def _actuate(se, run, k, tau_cmd, buffer, out):  # pragma: no cover - compiled
     """The torque the plant receives (:func:`~phantom_ctrl.sensors.actuate_step`)."""
     actuate_step(se.sigma, se.delay, se.seed, run, k, tau_cmd, buffer, out)
-
-
-@overload(_measure, inline="always")
-def _measure_impl(se, k, dt, q, v, last_q, last_v, qm, vm):
-    if getattr(se, "instance_class", None) is NoSensors:
-        return lambda se, k, dt, q, v, last_q, last_v, qm, vm: None
-    return _measure
-
-
-@overload(_actuate, inline="always")
-def _actuate_impl(se, run, k, tau_cmd, buffer, out):
-    if getattr(se, "instance_class", None) is NoSensors:
-        return lambda se, run, k, tau_cmd, buffer, out: None
-    return _actuate
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -228,25 +241,8 @@ _namedtuple: Any = namedtuple  # the same fields as its twin, not literals
 NoNetwork = _namedtuple("NoNetwork", NetworkArrays._fields)
 
 
-def _network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
-    """τ_int ≈ NN(features of [x, ẋ]) [N·m] into ``out`` (nothing for a NoNetwork bundle)."""
-    if type(nn) is not NoNetwork:
-        _learned_network(nn, x, xd, xi, xs, h, out, with_std, std)
-
-
-def _no_network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
-    return None
-
-
-def _with_network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
-    _learned_network(nn, x, xd, xi, xs, h, out, with_std, std)
-
-
-@overload(_network, inline="always")
-def _network_impl(nn, x, xd, xi, xs, h, out, with_std, std):
-    if getattr(nn, "instance_class", None) is NoNetwork:
-        return _no_network
-    return _with_network
+#: τ_int ≈ NN(features of [x, ẋ]) [N·m] into ``out`` (nothing for a NoNetwork bundle).
+_network = _unless(NoNetwork)(_learned_network)
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
