@@ -23,6 +23,7 @@ does not matter.
 
 from __future__ import annotations
 
+from functools import cache
 from typing import Any
 
 from numba import njit, types
@@ -40,12 +41,14 @@ _CLASSES = compiled_classes()
 _ARGS = "ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const, dt, ws, wm"
 
 
+@cache
 def _sequence(present: tuple[int, ...]) -> Any:
     """A function of :data:`_ARGS` that calls the update of each class j in ``present``.
 
     Its source is one call per update, ``update_j(ob.slot[j], *args)``, written here from the
     registry: one flat function, inlined with the updates it calls into :func:`observe`, so
-    the sequence costs no compilation of its own.
+    the sequence costs no compilation of its own. Written once per set of observers (with the
+    JIT disabled it is called every period).
     """
     namespace: dict[str, Any] = {f"update_{j}": _CLASSES[j].compiled_update for j in present}
     calls = "".join(f"    update_{j}(ob.slot[{j}], {_ARGS})\n" for j in present)
