@@ -83,7 +83,7 @@ def workspace(ra):
     return RbdWork(np.zeros((nt, _JW + 3)), np.zeros((nt, nt)), np.zeros(40))
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False, **INTERNAL)
 def _placements(topo, body, jw):  # pragma: no cover - compiled
     """World pose (R_i, p_i) and motion subspace S_i = (p × a, a) | (a, 0) of every joint."""
     for i in range(topo.shape[0]):
@@ -130,7 +130,7 @@ def _placements(topo, body, jw):  # pragma: no cover - compiled
             ji[_S + 3], ji[_S + 4], ji[_S + 5] = 0.0, 0.0, 0.0
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False, **INTERNAL)
 def _bodies(body, jw, sc):  # pragma: no cover - compiled
     """Each body's mass, first moment h = m c and I_O = I_c + m(|c|² I − c cᵀ), world frame."""
     for i in range(body.shape[0]):
@@ -159,24 +159,24 @@ def _bodies(body, jw, sc):  # pragma: no cover - compiled
                 ji[_CI + 3 * r + k] = s - m * sc[r] * sc[k] + (m * cc if r == k else 0.0)
 
 
-@njit(cache=True, _nrt=False, inline="always")
-def _inertia_times(ji, v0, v1, v2, w0, w1, w2, out, o):  # pragma: no cover - compiled
-    """out[o:o+6] = I V for a body's (m, h, I_O) in its row ji of the work array, V = (v, ω).
+@njit(cache=True, _nrt=False, **INTERNAL)
+def _inertia_times(ji, v0, v1, v2, w0, w1, w2, out):  # pragma: no cover - compiled
+    """out[0:6] = I V for a body's (m, h, I_O) in its row ji of the work array, V = (v, ω).
 
     I V = (m v − h × ω, h × v + I_O ω).
     """
     m = ji[_CM]
     h0, h1, h2 = ji[_CH], ji[_CH + 1], ji[_CH + 2]
-    out[o] = m * v0 - (h1 * w2 - h2 * w1)
-    out[o + 1] = m * v1 - (h2 * w0 - h0 * w2)
-    out[o + 2] = m * v2 - (h0 * w1 - h1 * w0)
+    out[0] = m * v0 - (h1 * w2 - h2 * w1)
+    out[1] = m * v1 - (h2 * w0 - h0 * w2)
+    out[2] = m * v2 - (h0 * w1 - h1 * w0)
     c = _CI
-    out[o + 3] = (h1 * v2 - h2 * v1) + ji[c] * w0 + ji[c + 1] * w1 + ji[c + 2] * w2
-    out[o + 4] = (h2 * v0 - h0 * v2) + ji[c + 3] * w0 + ji[c + 4] * w1 + ji[c + 5] * w2
-    out[o + 5] = (h0 * v1 - h1 * v0) + ji[c + 6] * w0 + ji[c + 7] * w1 + ji[c + 8] * w2
+    out[3] = (h1 * v2 - h2 * v1) + ji[c] * w0 + ji[c + 1] * w1 + ji[c + 2] * w2
+    out[4] = (h2 * v0 - h0 * v2) + ji[c + 3] * w0 + ji[c + 4] * w1 + ji[c + 5] * w2
+    out[5] = (h0 * v1 - h1 * v0) + ji[c + 6] * w0 + ji[c + 7] * w1 + ji[c + 8] * w2
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False, **INTERNAL)
 def _motion(topo, jw):  # pragma: no cover - compiled
     """Velocities V_i and bias accelerations A_i (q̈ = 0, no gravity) of every body."""
     for i in range(topo.shape[0]):
@@ -199,7 +199,7 @@ def _motion(topo, jw):  # pragma: no cover - compiled
         ji[_ACC + 5] += qd * (w0 * s4 - w1 * s3)
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False, **INTERNAL)
 def _bias(topo, jw, sc):  # pragma: no cover - compiled
     """C v of the tree (ct) from the velocities and bias accelerations of :func:`_motion`."""
     nt = topo.shape[0]
@@ -209,8 +209,8 @@ def _bias(topo, jw, sc):  # pragma: no cover - compiled
         w0, w1, w2 = ji[_VEL + 3], ji[_VEL + 4], ji[_VEL + 5]
         # f_i = I A_i + V_i ×f (I V_i), V ×f F = (ω × F_v, v × F_v + ω × F_ω); h = I V in sc
         _inertia_times(ji, ji[_ACC], ji[_ACC + 1], ji[_ACC + 2], ji[_ACC + 3],
-                       ji[_ACC + 4], ji[_ACC + 5], sc, 12)
-        _inertia_times(ji, v0, v1, v2, w0, w1, w2, sc, 18)
+                       ji[_ACC + 4], ji[_ACC + 5], sc[12:18])
+        _inertia_times(ji, v0, v1, v2, w0, w1, w2, sc[18:24])
         g0, g1, g2, g3, g4, g5 = sc[18], sc[19], sc[20], sc[21], sc[22], sc[23]
         ji[_F] = sc[12] + (w1 * g2 - w2 * g1)
         ji[_F + 1] = sc[13] + (w2 * g0 - w0 * g2)
@@ -231,7 +231,7 @@ def _bias(topo, jw, sc):  # pragma: no cover - compiled
                 jp[_F + r] += ji[_F + r]
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False, **INTERNAL)
 def _composite(topo, body, frame, jw, Mt, sc):  # pragma: no cover - compiled
     """M of the tree (CRBA) and its gravity torque g from the subtree inertias (in place)."""
     nt = topo.shape[0]
@@ -254,7 +254,7 @@ def _composite(topo, body, frame, jw, Mt, sc):  # pragma: no cover - compiled
         ji[_GT] = -(s0 * m * gv0 + s1 * m * gv1 + s2 * m * gv2
                     + s3 * (h1 * gv2 - h2 * gv1) + s4 * (h2 * gv0 - h0 * gv2)
                     + s5 * (h0 * gv1 - h1 * gv0))
-        _inertia_times(ji, s0, s1, s2, s3, s4, s5, sc, 12)
+        _inertia_times(ji, s0, s1, s2, s3, s4, s5, sc[12:18])
         Mt[i, i] = (s0 * sc[12] + s1 * sc[13] + s2 * sc[14] + s3 * sc[15] + s4 * sc[16]
                     + s5 * sc[17]) + body[i, _ARM]
         j = topo[i, 0]
@@ -267,7 +267,7 @@ def _composite(topo, body, frame, jw, Mt, sc):  # pragma: no cover - compiled
             j = topo[j, 0]
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False, **INTERNAL)
 def _to_tree(G, identity, q, v, jw):  # pragma: no cover - compiled
     """q_tree = G θ and v_tree = G θ̇ into the work array."""
     nt, n = G.shape
@@ -316,7 +316,7 @@ def rbd_dynamics(ra, q, v, M, Cv, g, w):  # pragma: no cover - compiled
             M[a, b] = s
 
 
-@njit(cache=True, _nrt=False, **INTERNAL)
+@njit(cache=True, _nrt=False, inline="always")
 def rbd_terms(ra, q, v, M, Cv, g, x, J, Jdv, xd, w):  # pragma: no cover - compiled
     """Every term at (θ, θ̇): :func:`rbd_dynamics` and the end-effector kinematics.
 
@@ -336,7 +336,7 @@ def rbd_kinematics(ra, q, v, x, J, Jdv, xd, w):  # pragma: no cover - compiled
     _end_effector(ra, x, J, Jdv, xd, w)
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False, **INTERNAL)
 def _end_effector(ra, x, J, Jdv, xd, w):  # pragma: no cover - compiled
     """x, J, J̇ v and ẋ of the end-effector point from the placements and motion of the tree."""
     topo, G, f, identity, je = ra.topo, ra.G, ra.frame, ra.identity, ra.ee_joint

@@ -393,7 +393,7 @@ def scratch(nn, n, rp, rn, re):
                                                             workspace(re.rb))
 
 
-@njit(cache=True, _nrt=False, nogil=True, error_model="numpy")
+@njit(cache=True, _nrt=False, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
 def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb,
                 log_every, status, T, Tm, tau, ws, rw):  # pragma: no cover - compiled
     """Advance runs [b0, b1) through the periods [k0, k1); divergence codes into ``status``.

@@ -46,9 +46,10 @@ def _sequence(present: tuple[int, ...]) -> Any:
     """A function of :data:`_ARGS` that calls the update of each class j in ``present``.
 
     Its source is one call per update, ``update_j(ob.slot[j], *args)``, written here from the
-    registry: one flat function, inlined with the updates it calls into :func:`observe`, so
-    the sequence costs no compilation of its own. Written once per set of observers (with the
-    JIT disabled it is called every period).
+    registry: one flat function (the updates are inlined into it), compiled once per set of
+    observers and called by :func:`observe`. Not inlined into :func:`observe`: Numba compiles
+    an inlined overload in full to type it and then compiles its code again in the caller.
+    Written once per set of observers (with the JIT disabled it is called every period).
     """
     namespace: dict[str, Any] = {f"update_{j}": _CLASSES[j].compiled_update for j in present}
     calls = "".join(f"    update_{j}(ob.slot[{j}], {_ARGS})\n" for j in present)
@@ -68,14 +69,14 @@ def every_update(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, 
                        const, dt, ws, wm)
 
 
-@overload(every_update, inline="always")
+@overload(every_update, jit_options=dict(INTERNAL, _nrt=False))
 def _every_update_impl(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
                        const, dt, ws, wm):
     slot = ob.types[ob.fields.index("slot")]
     return _sequence(tuple(j for j, t in enumerate(slot) if not isinstance(t, types.NoneType)))
 
 
-@njit(cache=True, _nrt=False, **INTERNAL)
+@njit(cache=True, _nrt=False, inline="always")
 def observe(ob, st, b, q, v, n_new, A_new, M_new, const, dt, ws, wm):  # pragma: no cover
     """Update every enabled observer of run b with the torque of the last period.
 
