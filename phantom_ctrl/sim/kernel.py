@@ -104,7 +104,7 @@ def _rigid_body_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
         rbd_dynamics(rob.rb, q, v, M, Cv, g, w)
 
 
-@overload(robot_terms, inline="always")
+@overload(robot_terms, jit_options=dict(INTERNAL, _nrt=False))
 def _robot_terms_impl(rob, q, v, T, w, kin):
     return _terms_for(getattr(rob, "instance_class", None))
 
@@ -155,7 +155,7 @@ def _row(arr, k, b):  # pragma: no cover - compiled
     return arr[k if arr.shape[0] > 1 else 0, b if arr.shape[1] > 1 else 0]
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False, **INTERNAL)
 def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no cover
     """External and internal torques [N·m] and task forces [N] at substep index ks."""
     Fe, Fi = _row(fo.F_ext, ks, b), _row(fo.F_int, ks, b)
