@@ -10,11 +10,21 @@ from __future__ import annotations
 from numba import njit
 
 __all__ = ["solve", "inverse", "matvec", "tmatvec", "matmul", "gram", "damped_transpose_solve",
-           "INTERNAL"]
+           "square", "INTERNAL"]
 
 #: Options of compiled functions that only compiled code calls: no Python entry point is
 #: generated for them, which for the loop's large argument bundles saves seconds of compilation.
 INTERNAL = dict(no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def square(a, n):  # pragma: no cover - compiled
+    """The first n² entries of the C-contiguous scratch ``a`` as a C-contiguous (n, n) matrix.
+
+    A block ``a[:n, :n]`` is strided, which Numba types as another array: every step it is
+    passed to would be compiled a second time. This view is contiguous.
+    """
+    return a.reshape(a.size)[:n * n].reshape((n, n))
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")

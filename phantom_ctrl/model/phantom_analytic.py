@@ -84,6 +84,9 @@ class PhantomAnalyticModel(RobotModel):
         self.parameters = _fit(self, np.random.default_rng(0))
         self._p = np.array(astuple(self.parameters), dtype=float)
         self._p.flags.writeable = False
+        # the kernels' writable copy: the compiled loop takes writable arrays, and Numba
+        # compiles a read-only array as another type (the closed form twice)
+        self._kp = self._p.copy()
         self._verify(tol)
 
     def _verify(self, tol: float) -> None:
@@ -111,7 +114,7 @@ class PhantomAnalyticModel(RobotModel):
         """x, ẋ = J v, ẍ = J a + J̇ v in the device frame, vectorised [m, m/s, m/s²]."""
         Q, V, A = (np.ascontiguousarray(z, dtype=float).reshape(-1, 3) for z in (q, v, a))
         with compile_level():
-            x, J, Jdot_v, xdot = kernels.kinematics_batch(self._p, Q, V)
+            x, J, Jdot_v, xdot = kernels.kinematics_batch(self._kp, Q, V)
         return x, xdot, np.einsum("bij,bj->bi", J, A) + Jdot_v
 
     @property
@@ -121,7 +124,7 @@ class PhantomAnalyticModel(RobotModel):
 
     def _closed_form(self, Q: np.ndarray, V: np.ndarray) -> DynamicsTerms:
         Q, V = np.ascontiguousarray(Q, dtype=float), np.ascontiguousarray(V, dtype=float)
-        M, Cv, g, x, J, Jdot_v, xdot = kernels.terms_batch(self._p, Q, V)
+        M, Cv, g, x, J, Jdot_v, xdot = kernels.terms_batch(self._kp, Q, V)
         for arr in (M, Cv, g, J, Jdot_v, x, xdot):
             arr.flags.writeable = False
         return DynamicsTerms(M=M, Cv=Cv, g=g, J=J, Jdot_v=Jdot_v, x=x, xdot=xdot)
