@@ -68,23 +68,33 @@ def dynamics(p, q, v, M, Cv, g):  # pragma: no cover - compiled
     g[0], g[1], g[2] = 0.0, kg2 * math.cos(t2), kg3 * math.sin(t3)
 
 
-@njit(cache=True)
-def kinematics_batch(p, Q, V):  # pragma: no cover - compiled
-    """X (B, 3), J (B, 3, 3), J̇ v (B, 3), ẋ (B, 3) for the states (B, 3)."""
+def kinematics_batch(p, Q, V):
+    """X (B, 3), J (B, 3, 3), J̇ v (B, 3), ẋ (B, 3) for the states (B, 3).
+
+    The outputs are allocated here, in Python: a compiled allocation costs the first
+    compilation its allocator's own compilation.
+    """
     B = Q.shape[0]
-    x, J = np.empty((B, 3)), np.empty((B, 3, 3))
-    Jdv, xd = np.empty((B, 3)), np.empty((B, 3))
-    for b in range(B):
+    out = (np.empty((B, 3)), np.empty((B, 3, 3)), np.empty((B, 3)), np.empty((B, 3)))
+    _kinematics_into(p, Q, V, *out)
+    return out
+
+
+@njit(cache=True, _nrt=False)
+def _kinematics_into(p, Q, V, x, J, Jdv, xd):  # pragma: no cover - compiled
+    for b in range(Q.shape[0]):
         kinematics(p, Q[b], V[b], x[b], J[b], Jdv[b], xd[b])
-    return x, J, Jdv, xd
 
 
-@njit(cache=True)
-def terms_batch(p, Q, V):  # pragma: no cover - compiled
+def terms_batch(p, Q, V):
     """M, C v, g and the kinematics of :func:`kinematics_batch` for the states (B, 3)."""
     B = Q.shape[0]
-    M, Cv, g = np.empty((B, 3, 3)), np.empty((B, 3)), np.empty((B, 3))
-    x, J, Jdv, xd = kinematics_batch(p, Q, V)
-    for b in range(B):
+    dyn = (np.empty((B, 3, 3)), np.empty((B, 3)), np.empty((B, 3)))
+    _dynamics_into(p, Q, V, *dyn)
+    return dyn + kinematics_batch(p, Q, V)
+
+
+@njit(cache=True, _nrt=False)
+def _dynamics_into(p, Q, V, M, Cv, g):  # pragma: no cover - compiled
+    for b in range(Q.shape[0]):
         dynamics(p, Q[b], V[b], M[b], Cv[b], g[b])
-    return M, Cv, g, x, J, Jdv, xd

@@ -389,22 +389,34 @@ def _end_effector(ra, x, J, Jdv, xd, w):  # pragma: no cover - compiled
             J[r, c] = s
 
 
-@njit(cache=True, nogil=True)
-def kinematics_batch(ra, Q, V, w):  # pragma: no cover - compiled
-    """:func:`rbd_kinematics` for a batch (B, n) of states: fresh (x, J, Jdot_v, xdot)."""
+def kinematics_batch(ra, Q, V, w):
+    """:func:`rbd_kinematics` for a batch (B, n) of states: fresh (x, J, Jdot_v, xdot).
+
+    The outputs are allocated here, in Python: a compiled allocation costs the first
+    compilation its allocator's own compilation.
+    """
     B, n = Q.shape
-    x, J, Jdv, xd = np.empty((B, 3)), np.empty((B, 3, n)), np.empty((B, 3)), np.empty((B, 3))
-    for b in range(B):
+    out = (np.empty((B, 3)), np.empty((B, 3, n)), np.empty((B, 3)), np.empty((B, 3)))
+    _kinematics_into(ra, Q, V, w, *out)
+    return out
+
+
+@njit(cache=True, _nrt=False, nogil=True)
+def _kinematics_into(ra, Q, V, w, x, J, Jdv, xd):  # pragma: no cover - compiled
+    for b in range(Q.shape[0]):
         rbd_kinematics(ra, Q[b], V[b], x[b], J[b], Jdv[b], xd[b], w)
-    return x, J, Jdv, xd
 
 
-@njit(cache=True)
-def terms_batch(ra, Q, V, w):  # pragma: no cover - compiled
+def terms_batch(ra, Q, V, w):
     """:func:`rbd_terms` for a batch (B, n) of states: fresh (M, Cv, g, x, J, Jdot_v, xdot)."""
     B, n = Q.shape
-    M, Cv, g = np.empty((B, n, n)), np.empty((B, n)), np.empty((B, n))
-    x, J, Jdv, xd = np.empty((B, 3)), np.empty((B, 3, n)), np.empty((B, 3)), np.empty((B, 3))
-    for b in range(B):
+    out = (np.empty((B, n, n)), np.empty((B, n)), np.empty((B, n)), np.empty((B, 3)),
+           np.empty((B, 3, n)), np.empty((B, 3)), np.empty((B, 3)))
+    _terms_into(ra, Q, V, w, *out)
+    return out
+
+
+@njit(cache=True, _nrt=False)
+def _terms_into(ra, Q, V, w, M, Cv, g, x, J, Jdv, xd):  # pragma: no cover - compiled
+    for b in range(Q.shape[0]):
         rbd_terms(ra, Q[b], V[b], M[b], Cv[b], g[b], x[b], J[b], Jdv[b], xd[b], w)
-    return M, Cv, g, x, J, Jdv, xd
