@@ -10,7 +10,7 @@ from __future__ import annotations
 from numba import njit
 
 __all__ = ["solve", "inverse", "matvec", "tmatvec", "matmul", "gram", "damped_transpose_solve",
-           "square", "INTERNAL"]
+           "block", "INTERNAL"]
 
 #: Options of compiled functions that only compiled code calls: no Python entry point is
 #: generated for them, which for the loop's large argument bundles saves seconds of compilation.
@@ -18,13 +18,13 @@ INTERNAL = dict(no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="num
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def square(a, n):  # pragma: no cover - compiled
-    """The first n² entries of the C-contiguous scratch ``a`` as a C-contiguous (n, n) matrix.
+def block(a, rows, cols):  # pragma: no cover - compiled
+    """The first rows·cols entries of the C-contiguous scratch ``a`` as a (rows, cols) matrix.
 
-    A block ``a[:n, :n]`` is strided, which Numba types as another array: every step it is
-    passed to would be compiled a second time. This view is contiguous.
+    A block ``a[:rows, :cols]`` is strided, which Numba types as another array: every step it
+    is passed to would be compiled a second time. This view is C-contiguous.
     """
-    return a.reshape(a.size)[:n * n].reshape((n, n))
+    return a.reshape(a.size)[:rows * cols].reshape((rows, cols))
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from phantom_ctrl.linalg import INTERNAL, inverse, matmul, matvec
+from phantom_ctrl.linalg import INTERNAL, block, inverse, matmul, matvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 from .acceleration import ModelAcceleration
@@ -28,11 +28,12 @@ def dkf_step(F_c, Q_c, R, r, qp, wq, const, x, P, hat, v, abar, Abar, M_new, dt,
     n = v.shape[0]
     m2 = 2 * n
     xp, e = wm[9][0, :m2], ws[1]
-    Pp, T, K, IKC = wm[0][:m2, :m2], wm[1][:m2, :m2], wm[2][:m2, :n], wm[3][:m2, :m2]
-    Sinv, scratch = wm[4][:n, :n], wm[5]
+    Pp, T, K = block(wm[0], m2, m2), block(wm[1], m2, m2), block(wm[2], m2, n)
+    IKC = block(wm[3], m2, m2)
+    Sinv, scratch = block(wm[4], n, n), wm[5]
     F, Q = F_c, Q_c
     if not const:
-        F, Q = wm[6][:m2, :m2], wm[7][:m2, :m2]
+        F, Q = block(wm[6], m2, m2), block(wm[7], m2, m2)
         for i in range(m2):
             for j in range(m2):
                 F[i, j] = 1.0 if i == j else 0.0
@@ -53,7 +54,7 @@ def dkf_step(F_c, Q_c, R, r, qp, wq, const, x, P, hat, v, abar, Abar, M_new, dt,
     for i in range(m2):
         for j in range(m2):
             Pp[i, j] += Q[i, j]
-    S = T[:n, :n]
+    S = block(wm[1], n, n)  # T's memory (T is free until the Joseph update)
     for i in range(n):
         for j in range(n):
             S[i, j] = Pp[i, j] + R[i, j]

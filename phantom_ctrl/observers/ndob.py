@@ -6,7 +6,7 @@ import numpy as np
 from numba import njit
 
 from phantom_ctrl.errors import ConfigError, GainError
-from phantom_ctrl.linalg import INTERNAL, matmul, matvec, solve, square
+from phantom_ctrl.linalg import INTERNAL, block, matmul, matvec, solve
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 from .acceleration import ModelAcceleration, interval_averages
@@ -28,7 +28,7 @@ def ndob_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_n
     n = q.shape[0]
     Ab, ab = Abar, abar
     if ob.nd_own:  # the observer's own constant M̂
-        Ab, ab = square(wm[9], n), ws[7]
+        Ab, ab = block(wm[9], n, n), ws[7]
         interval_averages(ob.nd_own, ob.nd_A, ob.nd_A, tau, n_prev, n_new, Ab, ab, ws[6], ws[10],
                           ws[11])
     ndob_step(ob.nd_Y, ob.nd_L, ob.nd_W, ob.nd_fixed, ob.nd_explicit, st.nd_z[b], st.nd_p[b],
@@ -169,7 +169,7 @@ def ndob_step(Y, L, W, fixed, explicit, z, p_prev, hat, v, Abar, abar, dt, ws,
     n = v.shape[0]
     w, f, p, La = ws[0], ws[1], ws[2], ws[3]
     if not fixed:
-        L = square(wm[0], n)
+        L = block(wm[0], n, n)
         matmul(Y, Abar, L, False)
     matvec(Y, abar, f)
     matvec(Y, v, p)
@@ -184,7 +184,7 @@ def ndob_step(Y, L, W, fixed, explicit, z, p_prev, hat, v, Abar, abar, dt, ws,
     elif fixed:
         matvec(W, w, z)
     else:  # (I + h L̄) z = w
-        IL = square(wm[1], n)
+        IL = block(wm[1], n, n)
         for i in range(n):
             for j in range(n):
                 IL[i, j] = (1.0 if i == j else 0.0) + dt * L[i, j]

@@ -29,7 +29,7 @@ from typing import Any
 from numba import njit, types
 from numba.extending import overload
 
-from phantom_ctrl.linalg import INTERNAL, square
+from phantom_ctrl.linalg import INTERNAL, block
 from phantom_ctrl.observers.acceleration import interval_averages
 from phantom_ctrl.observers.base import compiled_classes
 
@@ -85,7 +85,7 @@ def observe(ob, st, b, q, v, n_new, A_new, M_new, const, dt, ws, wm):  # pragma:
     n = q.shape[0]
     tau, n_prev, A_prev = st.tau[b], st.n[b], st.A[b]
     abar, delta, w, a_prev = ws[8], ws[9], ws[10], ws[11]
-    Abar = square(wm[8], n)
+    Abar = block(wm[8], n, n)
     interval_averages(const, A_prev, A_new, tau, n_prev, n_new, Abar, abar, delta, w, a_prev)
     every_update(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const,
                  dt, ws, wm)
