@@ -82,6 +82,7 @@ def kinematics_batch(p, Q, V):
 
 @njit(cache=True, _nrt=False)
 def _kinematics_into(p, Q, V, x, J, Jdv, xd):  # pragma: no cover - compiled
+    """:func:`kinematics` of each state into the given outputs."""
     for b in range(Q.shape[0]):
         kinematics(p, Q[b], V[b], x[b], J[b], Jdv[b], xd[b])
 
@@ -96,5 +97,6 @@ def terms_batch(p, Q, V):
 
 @njit(cache=True, _nrt=False)
 def _dynamics_into(p, Q, V, M, Cv, g):  # pragma: no cover - compiled
+    """:func:`dynamics` of each state into the given outputs."""
     for b in range(Q.shape[0]):
         dynamics(p, Q[b], V[b], M[b], Cv[b], g[b])

@@ -403,6 +403,7 @@ def kinematics_batch(ra, Q, V, w):
 
 @njit(cache=True, _nrt=False, nogil=True)
 def _kinematics_into(ra, Q, V, w, x, J, Jdv, xd):  # pragma: no cover - compiled
+    """:func:`rbd_kinematics` of each state into the given outputs."""
     for b in range(Q.shape[0]):
         rbd_kinematics(ra, Q[b], V[b], x[b], J[b], Jdv[b], xd[b], w)
 
@@ -418,5 +419,6 @@ def terms_batch(ra, Q, V, w):
 
 @njit(cache=True, _nrt=False)
 def _terms_into(ra, Q, V, w, M, Cv, g, x, J, Jdv, xd):  # pragma: no cover - compiled
+    """:func:`rbd_terms` of each state into the given outputs."""
     for b in range(Q.shape[0]):
         rbd_terms(ra, Q[b], V[b], M[b], Cv[b], g[b], x[b], J[b], Jdv[b], xd[b], w)
