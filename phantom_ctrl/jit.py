@@ -1,20 +1,26 @@
-"""How the package's compiled kernels are optimised: LLVM level 1 while they compile.
+"""How the package's compiled kernels are optimised: LLVM level 1 and no vectorisers.
 
-Numba optimises every compiled function at LLVM level 3 by default (``NUMBA_OPT``). The
-package's kernels — the 1 kHz loop, the rigid-body algorithms, the estimator's step — are
-scalar loops over arrays of a few joints; level 3's extra work (more inlining, loop
-unrolling, vectorisers, repeated simplification passes over one very large inlined loop)
-does not make them faster, but it is most of their first compilation. Measured on the Panda's
-loop (``benchmarks/bench_robots.py``): the first compilation on an empty Numba cache
-takes about a quarter less at level 1, and a period runs as fast (within the run-to-run
-spread of the benchmark).
+Numba optimises every compiled function at LLVM level 3 by default (``NUMBA_OPT``), with
+LLVM's loop and SLP vectorisers on at every level. The package's kernels — the 1 kHz loop,
+the rigid-body algorithms, the estimator's step — are scalar loops over arrays of a few
+joints; level 3's extra work (more inlining, loop unrolling, repeated simplification passes
+over one very large inlined loop) does not make them faster, but it is most of their first
+compilation. Measured on the Panda's loop (``benchmarks/bench_robots.py``): the first
+compilation on an empty Numba cache takes about a quarter less at level 1, and a period
+runs as fast (within the run-to-run spread of the benchmark). The vectorisers turn each loop
+over n ≤ 7 joints into 8-wide vector code with run-time overlap checks that never runs for
+such n (12 % more machine instructions over the UR5's compiled functions); without them the
+first compilation measured ≈ 8 % shorter (median of four alternated pairs, UR5) and a Panda
+period as fast (3.78–4.08 µs vs 3.95–4.19 µs).
 
-:func:`compile_level` sets the level for the compilations done inside it and restores it
-afterwards, holding Numba's compiler lock so that no other thread compiles at the changed
-level meanwhile. It is used only around the first call of a kernel (a call that compiles,
-or loads the compiled code from Numba's on-disk cache): a cached kernel keeps the level it
-was compiled with. When the user sets ``NUMBA_OPT`` in the environment, that level is
-used everywhere and this does nothing.
+:func:`compile_level` sets the level and switches the vectorisers off for the compilations
+done inside it and restores both afterwards, holding Numba's compiler lock so that no other
+thread compiles with the changed settings meanwhile. It is used only around the first call
+of a kernel (a call that compiles, or loads the compiled code from Numba's on-disk cache): a
+cached kernel keeps the settings it was compiled with. When the user sets ``NUMBA_OPT`` in
+the environment, that level and Numba's vectorisers are used everywhere and this does
+nothing; ``NUMBA_LOOP_VECTORIZE`` / ``NUMBA_SLP_VECTORIZE`` in the environment keep their
+vectoriser as set.
 """
 
 from __future__ import annotations
@@ -31,7 +37,7 @@ KERNEL_LEVEL = 1
 
 @contextmanager
 def compile_level(level: int = KERNEL_LEVEL) -> Iterator[None]:
-    """Numba compiles at LLVM optimisation ``level`` (0–3) inside the block."""
+    """Numba compiles at LLVM optimisation ``level`` (0–3), vectorisers off, inside the block."""
     if "NUMBA_OPT" in os.environ:
         yield
         return
@@ -39,9 +45,13 @@ def compile_level(level: int = KERNEL_LEVEL) -> Iterator[None]:
     from numba.core.compiler_lock import global_compiler_lock
 
     with global_compiler_lock:
-        before = config.OPT
+        before = config.OPT, config.LOOP_VECTORIZE, config.SLP_VECTORIZE
         config.OPT = config._OptLevel(level)
+        if "NUMBA_LOOP_VECTORIZE" not in os.environ:
+            config.LOOP_VECTORIZE = False
+        if "NUMBA_SLP_VECTORIZE" not in os.environ:
+            config.SLP_VECTORIZE = False
         try:
             yield
         finally:
-            config.OPT = before
+            config.OPT, config.LOOP_VECTORIZE, config.SLP_VECTORIZE = before

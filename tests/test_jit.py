@@ -1,4 +1,4 @@
-"""The kernels' compile level: set inside the block only, restored; the user's NUMBA_OPT wins."""
+"""The kernels' compile settings: set inside the block only, restored; the user's choice wins."""
 
 import numpy as np
 import pytest
@@ -18,6 +18,18 @@ def test_level_applies_inside_the_block_and_is_restored(monkeypatch):
         assert int(config.OPT) == 0
         raise RuntimeError("a failing compilation")
     assert int(config.OPT) == before
+
+
+def test_vectorisers_are_off_inside_the_block_unless_the_user_set_them(monkeypatch):
+    for name in ("NUMBA_OPT", "NUMBA_LOOP_VECTORIZE", "NUMBA_SLP_VECTORIZE"):
+        monkeypatch.delenv(name, raising=False)
+    before = config.LOOP_VECTORIZE, config.SLP_VECTORIZE
+    with compile_level():
+        assert not config.LOOP_VECTORIZE and not config.SLP_VECTORIZE
+    assert (config.LOOP_VECTORIZE, config.SLP_VECTORIZE) == before
+    monkeypatch.setenv("NUMBA_SLP_VECTORIZE", "1")
+    with compile_level():
+        assert not config.LOOP_VECTORIZE and config.SLP_VECTORIZE == before[1]
 
 
 def test_the_users_numba_opt_is_left_alone(monkeypatch):
