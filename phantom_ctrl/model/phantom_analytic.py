@@ -82,11 +82,9 @@ class PhantomAnalyticModel(RobotModel):
             raise ModelError(f"the analytic Phantom backend needs 3 joints, got {self.nv}")
         self.min_batch = int(min_batch)
         self.parameters = _fit(self, np.random.default_rng(0))
+        # writable, as the compiled loop's copy is: Numba compiles a read-only array as
+        # another type (the closed form twice); users get a read-only view
         self._p = np.array(astuple(self.parameters), dtype=float)
-        self._p.flags.writeable = False
-        # the kernels' writable copy: the compiled loop takes writable arrays, and Numba
-        # compiles a read-only array as another type (the closed form twice)
-        self._kp = self._p.copy()
         self._verify(tol)
 
     def _verify(self, tol: float) -> None:
@@ -114,17 +112,19 @@ class PhantomAnalyticModel(RobotModel):
         """x, ẋ = J v, ẍ = J a + J̇ v in the device frame, vectorised [m, m/s, m/s²]."""
         Q, V, A = (np.ascontiguousarray(z, dtype=float).reshape(-1, 3) for z in (q, v, a))
         with compile_level():
-            x, J, Jdot_v, xdot = kernels.kinematics_batch(self._kp, Q, V)
+            x, J, Jdot_v, xdot = kernels.kinematics_batch(self._p, Q, V)
         return x, xdot, np.einsum("bij,bj->bi", J, A) + Jdot_v
 
     @property
     def parameter_vector(self) -> np.ndarray:
         """The parameters as the (10,) array the compiled kernels take (read-only)."""
-        return self._p
+        view = self._p.view()
+        view.flags.writeable = False
+        return view
 
     def _closed_form(self, Q: np.ndarray, V: np.ndarray) -> DynamicsTerms:
         Q, V = np.ascontiguousarray(Q, dtype=float), np.ascontiguousarray(V, dtype=float)
-        M, Cv, g, x, J, Jdot_v, xdot = kernels.terms_batch(self._kp, Q, V)
+        M, Cv, g, x, J, Jdot_v, xdot = kernels.terms_batch(self._p, Q, V)
         for arr in (M, Cv, g, J, Jdot_v, x, xdot):
             arr.flags.writeable = False
         return DynamicsTerms(M=M, Cv=Cv, g=g, J=J, Jdot_v=Jdot_v, x=x, xdot=xdot)
