@@ -167,7 +167,7 @@ class DisturbanceKalmanFilter:
 
     @staticmethod
     def compiled_absent(n: int) -> dict:
-        """The loop's parameters when no DKF runs."""
+        """The loop's parameter names, with placeholder values of their shapes and types."""
         z, Z, Z2 = np.zeros(n), np.zeros((n, n)), np.zeros((2 * n, 2 * n))
         return dict(dk_F=Z2, dk_Q=Z2, dk_R=Z, dk_r=z, dk_qp=z, dk_w=z)
 

@@ -126,7 +126,7 @@ class ExtendedStateObserver:
 
     @classmethod
     def compiled_absent(cls, n: int) -> dict:
-        """The loop's parameters when this ESO does not run."""
+        """The loop's parameter names, with placeholder values of their shapes and types."""
         o, pre = cls._ORDER, cls._prefix()
         return {f"{pre}_Phi": np.zeros((o, o)), f"{pre}_Gamma": np.zeros(o),
                 f"{pre}_gain": np.zeros((n, o))}

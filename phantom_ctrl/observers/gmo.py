@@ -112,7 +112,7 @@ class GeneralizedMomentumObserver:
 
     @staticmethod
     def compiled_absent(n: int) -> dict:
-        """The loop's parameters when no GMO runs."""
+        """The loop's parameter names, with placeholder values of their shapes and types."""
         return dict(gm_a=np.zeros(n))
 
     def compiled_parameters(self, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:

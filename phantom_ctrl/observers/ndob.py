@@ -100,7 +100,7 @@ class NonlinearDisturbanceObserver:
 
     @staticmethod
     def compiled_absent(n: int) -> dict:
-        """The loop's parameters when no NDOB runs (zeros of the right shapes)."""
+        """The loop's parameter names, with placeholder values of their shapes and types."""
         Z = np.zeros((n, n))
         return dict(nd_explicit=True, nd_own=False, nd_fixed=True, nd_Y=Z, nd_A=Z, nd_L=Z,
                     nd_W=Z)

@@ -175,7 +175,7 @@ class SlidingModeMomentumObserver:
 
     @staticmethod
     def compiled_absent(n: int) -> dict:
-        """The loop's parameters when no SMO runs."""
+        """The loop's parameter names, with placeholder values of their shapes and types."""
         z = np.zeros(n)
         return dict(sm_K1=z, sm_K2=z, sm_S1=z, sm_S2=z)
 

@@ -48,20 +48,24 @@ __all__ = ["unsupported_reason", "robot_forms", "robot_arrays", "lower_observers
 # slot[j] = row in ``hat`` of the estimate of compiled_classes()[j], None when the run has no
 # such observer (a tuple: which observers run is part of the loop's type, so a loop contains
 # the code of its own observers only); comp = the row compensated; then the parameters each
-# compiled observer class declares (``compiled_absent``), and the run state: q, v, the torque
-# and n = Ŝq̇ + ĝ of the last period, M̂⁻¹, the estimates, the null-space posture target, the
+# compiled observer class declares (the keys of ``compiled_absent``), and the run state: q, v,
+# the torque and n = Ŝq̇ + ĝ of the last period, M̂⁻¹, the estimates, the null-space posture target, the
 # sensors' state (last measured angles, velocity filter, command buffer;
 # :mod:`phantom_ctrl.sensors`), the learned model's acceleration estimate (last velocity,
-# filter; :mod:`phantom_ctrl.learning.domain`), then each observer class's ``compiled_state``
+# filter; :mod:`phantom_ctrl.learning.domain`), then each observer class's ``compiled_state``.
+# The parameters and state of an observer the run does not have are None: the loop never reads
+# them, and its arguments then carry no placeholder arrays (unboxing each array argument is
+# code in the loop's compiled entry point: ≈ 3 % of the loop's own first compilation, Panda)
 _OBSERVER_CLASSES = compiled_classes()
 _namedtuple: Any = namedtuple  # the fields come from the observer classes, not literals
 ObserverSet = _namedtuple("ObserverSet", ("slot", "comp") + tuple(
     key for cls in _OBSERVER_CLASSES for key in cls.compiled_absent(1)))
 _STATE0 = (np.zeros((1, 1)), np.zeros((1, 1)), np.ones((1, 1, 1)))
+_STATE_KEYS = {cls: tuple(cls.compiled_state(*_STATE0, cls.compiled_absent(1)))
+               for cls in _OBSERVER_CLASSES}
 RunState = _namedtuple("RunState", ("q", "v", "tau", "n", "A", "hat", "home", "sn_q", "sn_v",
                                     "sn_buf", "nn_v", "nn_a") + tuple(
-    key for cls in _OBSERVER_CLASSES
-    for key in cls.compiled_state(*_STATE0, cls.compiled_absent(1))))
+    key for cls in _OBSERVER_CLASSES for key in _STATE_KEYS[cls]))
 # fixtures: kind 0 half-space (fx_a = unit normal, fx_off = p·n), kind 1 box (fx_a, fx_b = corners)
 ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fx_kind fx_a fx_b fx_off "
                                         "fx_k fx_d fx_external")
@@ -264,7 +268,7 @@ def _reference_path(trajectory: Any) -> Any:
 def lower_observers(
     sim: Any, M0: np.ndarray, const: bool
 ) -> tuple[Any, tuple[str, ...]]:
-    """The observers as an ObserverSet (absent ones as zeros), with their logged names.
+    """The observers as an ObserverSet (absent ones' parameters None), with their logged names.
 
     Args:
         sim: The simulation.
@@ -278,7 +282,7 @@ def lower_observers(
     n, dt = sim.plant.nv, sim.settings.dt
     fields: dict = {}
     for cls in _OBSERVER_CLASSES:
-        fields.update(cls.compiled_absent(n))
+        fields.update(dict.fromkeys(cls.compiled_absent(n)))
     slot: list[int | None] = [None] * len(_OBSERVER_CLASSES)
     A0 = np.linalg.inv(M0)
     for i, o in enumerate(sim.observers.values()):
@@ -296,6 +300,8 @@ def initial_state(
     n_obs: int, sensors: Any = None
 ) -> Any:
     """Run state at t = 0 as each observer's ``reset`` sets it (every estimate zero).
+
+    The state of an observer the run does not have is None.
 
     The observers start from the measured state (q, v unchanged without sensors).
 
@@ -320,8 +326,9 @@ def initial_state(
                  A=np.linalg.inv(M0), hat=np.zeros((n_obs, B, n)), home=home.copy(),
                  sn_q=qm.copy(), sn_v=vm.copy(), sn_buf=buffer, nn_v=np.zeros_like(q),
                  nn_a=np.zeros_like(q))
-    for cls in _OBSERVER_CLASSES:
-        state.update(cls.compiled_state(qm, vm, M0, params))
+    for cls, row in zip(_OBSERVER_CLASSES, ob.slot, strict=True):
+        state.update(cls.compiled_state(qm, vm, M0, params) if row is not None
+                     else dict.fromkeys(_STATE_KEYS[cls]))
     return RunState(**state)
 
 

@@ -271,9 +271,15 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
     # horizon share one compiled loop
     assert loop_type("box_saturated") == ndob
     assert loop_type("figure_eight_ndob", duration=0.08) == ndob
-    # which observers run is part of the loop's type (only the observer bundle differs)
+    # which observers run is part of the loop's type: only the observers' parameters (ob)
+    # and state (st) differ, where an absent observer's fields are None
     every = loop_type("all_observers_gmo_compensates")
-    assert [i for i, (a, b) in enumerate(zip(ndob, every, strict=True)) if a != b] == [10]
+    assert [i for i, (a, b) in enumerate(zip(ndob, every, strict=True)) if a != b] == [10, 15]
+    ob, st = ndob[10], ndob[15]
+    assert ob.types[ob.fields.index("gm_a")] == numba.types.none
+    assert ob.types[ob.fields.index("nd_Y")] != numba.types.none
+    assert st.types[st.fields.index("gm_v")] == numba.types.none
+    assert every[15].types[st.fields.index("gm_v")] != numba.types.none
     assert {ndob, every} <= set(loop.signatures)
 
 
