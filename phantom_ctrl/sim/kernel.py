@@ -235,14 +235,24 @@ NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features v0 dire
                                             "x_gain W1 b1 W2 b2 W_direct y_gain y_offset "
                                             "std Sigma noise_var threshold std_work "
                                             "acc acc_bound acc_alpha acc_dt")
-# A run without a learned model gets its network bundle as NoNetwork (the same fields, zeros):
-# a distinct type, for which the loop contains no network code.
+# A run without a learned model gets its network bundle as NoNetwork (the same fields: the
+# flags False, the arrays None): a distinct type, for which the loop contains no network code.
 _namedtuple: Any = namedtuple  # the same fields as its twin, not literals
 NoNetwork = _namedtuple("NoNetwork", NetworkArrays._fields)
 
 
 #: τ_int ≈ NN(features of [x, ẋ]) [N·m] into ``out`` (nothing for a NoNetwork bundle).
 _network = _unless(NoNetwork)(_learned_network)
+
+
+@_unless(NoNetwork)
+@njit(cache=True, _nrt=False, inline="always")
+def _domain(nn, std, qdd, flags):  # pragma: no cover - compiled
+    """The out-of-domain flags of the learned model.
+
+    Its own compiled step, :func:`~phantom_ctrl.learning.domain.domain_check`.
+    """
+    domain_check(std, nn.threshold, qdd, nn.acc_bound, nn.acc, flags)
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
@@ -273,7 +283,7 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
             F_e[i] = F_e[i] + F_pay[i]
     n_obs = hat.shape[0]
     if nn.log and nn.std:  # the domain check (the estimated q̈ is in ws.v[30])
-        domain_check(nn_std, nn.threshold, ws.v[30], nn.acc_bound, nn.acc, ws.v[31:34])
+        _domain(nn, nn_std, ws.v[30], ws.v[31:34])
     tau_int = ws.v[15]
     internal_truth(internal, tau_plant, tau, fric, Mn, Mh, qdd, Cvn, Sh, gn, gh, tau_int)
     for i in range(n):
@@ -374,10 +384,10 @@ def _estimate(pl, es, rn, re, q, v, T, ws, rw):  # pragma: no cover - compiled
 def _workspace(nn, n):
     """The loop's scratch (:data:`Workspace`), allocated in Python (nothing to compile)."""
     e = np.empty
-    n_in = nn.W1.shape[1]
+    n_h, n_in = (1, 1) if nn.W1 is None else nn.W1.shape  # (NoNetwork: no weights)
     return Workspace(e((34, n)), e((13, 3)), e((6, n, n)), e((3, n)), e((n, 2 * n + 1)),
                      e((3, 7)), e((3, 3)), e((12, n)), e((10, 2 * n, 2 * n + 1)), e(n_in), e(n_in),
-                     e(nn.W1.shape[0]))
+                     e(n_h))
 
 
 def scratch(nn, n, rp, rn, re):

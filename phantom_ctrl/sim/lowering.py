@@ -49,8 +49,8 @@ __all__ = ["unsupported_reason", "robot_forms", "robot_arrays", "lower_observers
 # such observer (a tuple: which observers run is part of the loop's type, so a loop contains
 # the code of its own observers only); comp = the row compensated; then the parameters each
 # compiled observer class declares (the keys of ``compiled_absent``), and the run state: q, v,
-# the torque and n = Ŝq̇ + ĝ of the last period, M̂⁻¹, the estimates, the null-space posture target, the
-# sensors' state (last measured angles, velocity filter, command buffer;
+# the torque and n = Ŝq̇ + ĝ of the last period, M̂⁻¹, the estimates, the null-space posture
+# target, the sensors' state (last measured angles, velocity filter, command buffer;
 # :mod:`phantom_ctrl.sensors`), the learned model's acceleration estimate (last velocity,
 # filter; :mod:`phantom_ctrl.learning.domain`), then each observer class's ``compiled_state``.
 # The parameters and state of an observer the run does not have are None: the loop never reads
@@ -207,7 +207,7 @@ def _network_reason(sim: Any) -> str | None:
 
 
 def lower_network(sim: Any) -> Any:
-    """The learned model as NetworkArrays (NoNetwork, zeros, when there is none)."""
+    """The learned model as NetworkArrays (NoNetwork, flags off and no arrays, when none)."""
     models = _learned_models(sim)
     n = sim.plant.nv
     compensate = type(sim.compensation) is LearnedCompensation
@@ -215,10 +215,9 @@ def lower_network(sim: Any) -> Any:
     names = list(sim.observers)
     sep = (names.index(sim.separation_observer or names[0]) if log and names else -1)
     if not models:
-        z = np.zeros
-        return NoNetwork(False, False, -1, np.zeros(2, dtype=np.int64), 1.0, False, z(6),
-                         z(6), z((1, 6)), z(1), z((n, 1)), z(n), z((n, 6)), z(n), z(n),
-                         False, z((1, 1)), z(n), z(n), z(1), False, z(n), 1.0, 1.0)
+        flags = dict(compensate=False, log=False, sep=-1, v0=1.0, direct=False, std=False,
+                     acc=False, acc_alpha=1.0, acc_dt=1.0)
+        return NoNetwork(**{name: flags.get(name) for name in NoNetwork._fields})
     inner, features, v0 = _network_and_features(models[0])
     net = inner.tanh_network()
     codes = np.array([FEATURES.index(f) for f in features], dtype=np.int64)
