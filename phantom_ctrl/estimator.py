@@ -34,8 +34,16 @@ from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.jit import compile_level
 from phantom_ctrl.learning.domain import acceleration_alpha
 from phantom_ctrl.linalg import damped_transpose_solve
-from phantom_ctrl.sensors import SensorsCfg, filtered_difference, measure_step, sensor_arrays
-from phantom_ctrl.sim.kernel import _domain, _estimate, _network, _workspace, observe, robot_terms
+from phantom_ctrl.sensors import SensorsCfg, measure_step, sensor_arrays
+from phantom_ctrl.sim.kernel import (
+    _acceleration,
+    _domain,
+    _estimate,
+    _network,
+    _workspace,
+    observe,
+    robot_terms,
+)
 
 __all__ = ["Estimator", "Estimate", "ESTIMATOR_KEYS"]
 
@@ -140,7 +148,7 @@ def _step(e, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compile
             tau_nn[i] = 0.0
             out[5, i] = 0.0
     if nn.acc:  # the acceleration of the velocity used, every call
-        filtered_difference(nn.acc_alpha, k, nn.acc_dt, v, st.nn_v[0], st.nn_a[0], out[6])
+        _acceleration(nn, k, v, st.nn_v[0], st.nn_a[0], out[6])
     if nn.log and nn.std:
         _domain(nn, out[5], out[6], out[7:10])
     sep = e.sep

@@ -255,6 +255,17 @@ def _domain(nn, std, qdd, flags):  # pragma: no cover - compiled
     domain_check(std, nn.threshold, qdd, nn.acc_bound, nn.acc, flags)
 
 
+@_unless(NoNetwork)
+@njit(cache=True, _nrt=False, inline="always")
+def _acceleration(nn, k, v, v_prev, a_filt, out):  # pragma: no cover - compiled
+    """q̈ [rad/s²] of the velocities v at sample k for the learned model's domain check.
+
+    The sensors' step :func:`~phantom_ctrl.sensors.filtered_difference` at the period
+    ``nn.acc_dt`` [s].
+    """
+    filtered_difference(nn.acc_alpha, k, nn.acc_dt, v, v_prev, a_filt, out)
+
+
 @njit(cache=True, _nrt=False, **INTERNAL)
 def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, F_ext, F_con,
          Mh, hat, nn, nn_out, nn_std, Nom, rigid, sensed, ws):
@@ -456,8 +467,7 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st,
             if learned or (logging and nn.log):
                 _network(nn, x, xd, ws.xi, ws.xs, ws.h, nn_out, logging and nn.log, w[29])
             if logging and nn.log and nn.acc:  # q̈ of the measured velocity, at the log rows
-                filtered_difference(nn.acc_alpha, k // log_every, nn.acc_dt, vm, st.nn_v[b],
-                                    st.nn_a[b], w[30])
+                _acceleration(nn, k // log_every, vm, st.nn_v[b], st.nn_a[b], w[30])
             xr = _row(ref.x, k, b)
             _control(ct, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), Tc, qm,
                      vm, st.home[b], tau, ws)
