@@ -156,23 +156,27 @@ def _row(arr, k, b):  # pragma: no cover - compiled
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def _forces(fo, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no cover
-    """External and internal torques [N·m] and task forces [N] at substep index ks."""
+def _forces(fo, fx, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no cover
+    """External and internal torques [N·m] and task forces [N] at substep index ks.
+
+    ``fx`` = ``fo.fixtures``, an argument so that Numba drops the fixture code when it is None.
+    """
     Fe, Fi = _row(fo.F_ext, ks, b), _row(fo.F_int, ks, b)
     Te, Ti = _row(fo.T_ext, ks, b), _row(fo.T_int, ks, b)
     Fint, F, tmp = ws.t[8], ws.t[9], ws.v[23]
     for i in range(3):
         F_ext[i], F_con[i], Fint[i] = Fe[i], 0.0, Fi[i]
-    for j in range(fo.fx_kind.shape[0]):
-        if fixture_force(fo.fx_kind[j], fo.fx_a[j], fo.fx_b[j], fo.fx_off[j], fo.fx_k[j],
-                         fo.fx_d[j], x, xd, F):
-            external = fo.fx_external[j]
-            for i in range(3):
-                if external:
-                    F_ext[i] += F[i]
-                    F_con[i] += F[i]
-                else:
-                    Fint[i] += F[i]
+    if fx is not None:
+        for j in range(fx.kind.shape[0]):
+            if fixture_force(fx.kind[j], fx.a[j], fx.b[j], fx.off[j], fx.k[j], fx.d[j], x, xd,
+                             F):
+                external = fx.external[j]
+                for i in range(3):
+                    if external:
+                        F_ext[i] += F[i]
+                        F_con[i] += F[i]
+                    else:
+                        Fint[i] += F[i]
     tmatvec(J, F_ext, ext)
     tmatvec(J, Fint, tmp)
     for i in range(ext.shape[0]):
@@ -340,7 +344,8 @@ def _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb
     for s in range(substeps):
         if s > 0:
             robot_terms(rp, q, v, T, rw.plant, True)
-        _forces(fo, k * substeps + s, b, x, xd, J, ext, internal, F_ext, F_con, ws)
+        _forces(fo, fo.fixtures, k * substeps + s, b, x, xd, J, ext, internal, F_ext, F_con,
+                ws)
         stribeck_torque(pl.friction, v, fric)
         acceleration(M, Cv, g, tau_plant, ext, internal, fric, rhs, qdd, ws.lu)
         if s == 0 and logging:  # (rhs is free again: the log's τ_int goes there)

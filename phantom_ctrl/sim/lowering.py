@@ -43,7 +43,7 @@ from phantom_ctrl.sim.kernel import ClosedForm, NetworkArrays, NoNetwork, RigidB
 
 __all__ = ["unsupported_reason", "robot_forms", "robot_arrays", "lower_observers",
            "lower_disturbances", "lower_network", "initial_state", "RobotForms",
-           "ObserverSet", "ForceArrays", "RunState", "NetworkArrays"]
+           "ObserverSet", "ForceArrays", "FixtureArrays", "RunState", "NetworkArrays"]
 
 # slot[j] = row in ``hat`` of the estimate of compiled_classes()[j], None when the run has no
 # such observer (a tuple: which observers run is part of the loop's type, so a loop contains
@@ -66,9 +66,12 @@ _STATE_KEYS = {cls: tuple(cls.compiled_state(*_STATE0, cls.compiled_absent(1)))
 RunState = _namedtuple("RunState", ("q", "v", "tau", "n", "A", "hat", "home", "sn_q", "sn_v",
                                     "sn_buf", "nn_v", "nn_a") + tuple(
     key for cls in _OBSERVER_CLASSES for key in _STATE_KEYS[cls]))
-# fixtures: kind 0 half-space (fx_a = unit normal, fx_off = p·n), kind 1 box (fx_a, fx_b = corners)
-ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fx_kind fx_a fx_b fx_off "
-                                        "fx_k fx_d fx_external")
+# the task forces [N] and joint torques [N·m] per substep (external, internal), and the fixtures
+# (None when the run has none: then the loop holds no fixture code; another compilation)
+ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fixtures")
+# fixture j: kind 0 half-space (a = unit normal, off = p·n), kind 1 box (a, b = corners);
+# stiffness k [N/m], damping d [N·s/m], whether its force is external
+FixtureArrays = namedtuple("FixtureArrays", "kind a b off k d external")
 # the compiled forms (ClosedForm | RigidBodyForm) of the plant, payload-free and estimate robots
 RobotForms = namedtuple("RobotForms", "plant nominal estimate")
 _TIME_FORCES = (PayloadWeight, FourierForce, HumanForce)
@@ -380,19 +383,20 @@ def lower_disturbances(
             T[d.external].append(c.reshape(1, -1 if c.ndim == 2 else 1, c.shape[-1]))
         elif type(d) is Collisions:
             T[d.external].append(d.torque_profile(ts, _reference_path(trajectory)))
-    nf = len(fixtures)
-    fx_a, fx_b, fx_off = np.zeros((nf, 3)), np.zeros((nf, 3)), np.zeros(nf)
-    kinds = np.zeros(nf, dtype=np.int64)
-    for j, f in enumerate(fixtures):
-        kinds[j], fx_a[j], fx_b[j], fx_off[j] = f.geometry()
     return ForceArrays(
         _profile(F[True], B, 3), _profile(F[False], B, 3), _profile(T[True], B, n),
-        _profile(T[False], B, n),
-        kinds, fx_a, fx_b, fx_off,
-        np.array([f.stiffness for f in fixtures], dtype=float),
-        np.array([f.damping for f in fixtures], dtype=float),
-        np.array([f.external for f in fixtures], dtype=np.bool_),
-    )
+        _profile(T[False], B, n), _fixture_arrays(fixtures) if fixtures else None)
+
+
+def _fixture_arrays(fixtures: list[Any]) -> Any:
+    nf = len(fixtures)
+    a, b, off = np.zeros((nf, 3)), np.zeros((nf, 3)), np.zeros(nf)
+    kinds = np.zeros(nf, dtype=np.int64)
+    for j, f in enumerate(fixtures):
+        kinds[j], a[j], b[j], off[j] = f.geometry()
+    return FixtureArrays(kinds, a, b, off, np.array([f.stiffness for f in fixtures], dtype=float),
+                         np.array([f.damping for f in fixtures], dtype=float),
+                         np.array([f.external for f in fixtures], dtype=np.bool_))
 
 
 def control_lambda(controller: Any, n: int) -> float:

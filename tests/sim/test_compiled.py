@@ -267,10 +267,15 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
         return seen[0]
 
     ndob = loop_type("figure_eight_ndob")
-    # uniform argument types: the same observers with other gains, fixtures, saturation or
-    # horizon share one compiled loop
-    assert loop_type("box_saturated") == ndob
-    assert loop_type("figure_eight_ndob", duration=0.08) == ndob
+    # uniform argument types: the same observers with other gains, saturation or horizon
+    # share one compiled loop
+    assert loop_type("figure_eight_ndob", duration=0.08, saturate=True) == ndob
+    # whether a run has fixtures is part of its type (only the forces bundle differs); which
+    # fixtures, how many and the substeps are not
+    box = loop_type("box_saturated")
+    assert [i for i, (a, b) in enumerate(zip(ndob, box, strict=True)) if a != b] == [11]
+    assert ndob[11].types[-1] == numba.types.none
+    assert loop_type("halfspace_substeps") == box
     # which observers run is part of the loop's type: only the observers' parameters (ob)
     # and state (st) differ, where an absent observer's fields are None
     every = loop_type("all_observers_gmo_compensates")
