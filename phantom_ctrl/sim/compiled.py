@@ -229,9 +229,12 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     jb = np.zeros((len(JOINT_SIGNALS) + len(names), rows, B, n))
     tb = np.zeros((len(task_names), rows, B, 3))
     status = np.zeros((B, 3), dtype=np.int64)
-    parts = (_plant(sim, forms), forms.plant, forms.nominal, forms.estimate or forms.nominal, est,
-             _control(sim), obs, forces, nn, sensors, ref)
-    args = (*(_uniform(p) for p in parts), state, jb, tb, int(s.log_every), status)
+    # the payload-free robot only under a rigid payload, the estimate's robot only if it has its
+    # own; else None (no arrays to pass, and no payload code in the loop)
+    rn = forms.nominal if sim.nominal is not None else None
+    parts = (_plant(sim, forms), forms.plant, rn, forms.estimate, est, _control(sim), obs,
+             forces, nn, sensors, ref)
+    args = (*(_fix(p) for p in parts), state, jb, tb, int(s.log_every), status)
     edges = np.linspace(0, B, min(s.threads or os.cpu_count() or 1, B) + 1).astype(int)
     blocks = list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
     # one scratch per thread (T, Tm, tau, ws, rw), reused over the chunks

@@ -25,7 +25,7 @@ from collections import namedtuple
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 from numba.extending import overload
 
 from phantom_ctrl.controllers.impedance import impedance_step
@@ -79,14 +79,21 @@ RigidBodyForm = namedtuple("RigidBodyForm", "p rb")
 def robot_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
     """M, C v, g (and with ``kin`` x, J, J̇ v, ẋ) of the robot ``rob`` into the tuple T.
 
-    The body is chosen by the type of ``rob`` (:data:`ClosedForm` or :data:`RigidBodyForm`):
-    in compiled code when a caller is compiled, here when the JIT is disabled.
+    The body is chosen by the type of ``rob`` (:data:`ClosedForm` or :data:`RigidBodyForm`;
+    None, a robot the run does not have, e.g. no payload-free robot without a rigid payload:
+    nothing): in compiled code when a caller is compiled, here when the JIT is disabled.
     """
     _terms_for(type(rob))(rob, q, v, T, w, kin)
 
 
-def _terms_for(form: type):
-    return _closed_form_terms if form is ClosedForm else _rigid_body_terms
+def _terms_for(form: Any):
+    if form is ClosedForm:
+        return _closed_form_terms
+    return _no_terms if form in (type(None), types.none) else _rigid_body_terms
+
+
+def _no_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
+    return None
 
 
 def _closed_form_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
@@ -106,7 +113,8 @@ def _rigid_body_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
 
 @overload(robot_terms, jit_options=dict(INTERNAL, _nrt=False))
 def _robot_terms_impl(rob, q, v, T, w, kin):
-    return _terms_for(getattr(rob, "instance_class", None))
+    return _terms_for(types.none if isinstance(rob, types.NoneType)
+                      else getattr(rob, "instance_class", None))
 
 
 def _unless(absent: type) -> Any:
@@ -272,11 +280,12 @@ def _acceleration(nn, k, v, v_prev, a_filt, out):  # pragma: no cover - compiled
 
 @njit(cache=True, _nrt=False, **INTERNAL)
 def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, F_ext, F_con,
-         Mh, hat, nn, nn_out, nn_std, Nom, rigid, sensed, ws):
+         Mh, hat, nn, nn_out, nn_std, Nom, rn, sensed, ws):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg].
 
-    Δ is nominal − estimate; with a rigid payload the nominal robot is the payload-free one
-    and the payload's torque −[(M − M_n) q̈ + (C v − C_n v) + (g − g_n)] counts as external.
+    Δ is nominal − estimate; with a rigid payload (``rn``, the payload-free robot, is not
+    None) the nominal robot is the payload-free one and the payload's torque
+    −[(M − M_n) q̈ + (C v − C_n v) + (g − g_n)] counts as external.
     With sensors the estimate is that of the measured state, the actuation error
     τ_applied − τ_cmd is internal too, and the measured (q, v, x, ẋ) close the row.
     """
@@ -288,7 +297,7 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
         tau_ext[i] = ext[i]
     for i in range(3):
         F_e[i] = F_ext[i]
-    if rigid:
+    if rn is not None:  # a rigid payload (Numba drops this code when rn is None)
         payload, F_pay = ws.v[21], ws.t[11]
         payload_torque(M, Mn, qdd, Cv, Cvn, g, gn, payload)
         force_from_torque(J, payload, F_pay, ws.s3, ws.t[7], ws.lu3)
@@ -333,8 +342,8 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb, row, xr,
-             hat, sensed, ws, rw):
+def _advance(pl, rp, rn, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb, row,
+             xr, hat, sensed, ws, rw):
     """Integrate one control period under τ_plant (semi-implicit Euler); log at substep 0."""
     M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
     w, substeps = ws.v, pl.substeps
@@ -350,7 +359,7 @@ def _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb
         acceleration(M, Cv, g, tau_plant, ext, internal, fric, rhs, qdd, ws.lu)
         if s == 0 and logging:  # (rhs is free again: the log's τ_int goes there)
             _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, F_ext,
-                 F_con, Mh, hat, nn, w[3], w[29], Nom, pl.rigid, sensed, ws)
+                 F_con, Mh, hat, nn, w[3], w[29], Nom, rn, sensed, ws)
         semi_implicit_euler(q, v, qdd, h)
 
 
@@ -415,8 +424,8 @@ def scratch(nn, n, rp, rn, re):
          np.empty(3), np.empty(3))
     Tm = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
           np.empty(3), np.empty(3))
-    return T, Tm, np.empty(n), _workspace(nn, n), RobotWork(workspace(rp.rb), workspace(rn.rb),
-                                                            workspace(re.rb))
+    robots = (workspace(r.rb) if r is not None else None for r in (rp, rn, re))
+    return T, Tm, np.empty(n), _workspace(nn, n), RobotWork(*robots)
 
 
 @njit(cache=True, _nrt=False, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
@@ -424,11 +433,14 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st,
                 log_every, status, T, Tm, tau, ws, rw):  # pragma: no cover - compiled
     """Advance runs [b0, b1) through the periods [k0, k1); divergence codes into ``status``.
 
-    The inner loop's body is one control period of run b. The plant's terms T are those of
-    the true state; with sensors, the controller, the observers, the estimate and the network
-    work on Tm, the terms of the measured state. The period is written here rather than as a
-    function inlined into the loop: Numba inlines by copying the callee's whole code, which
-    for the period (with everything it inlines) cost ≈ 2 s of the first compilation.
+    The inner loop's body is one control period of run b. ``rp`` is the plant's compiled
+    form, ``rn`` the payload-free robot's (None without a rigid payload) and ``re`` the
+    estimate's own robot's (None when the estimate scales the nominal terms). The plant's
+    terms T are those of the true state; with sensors, the controller, the observers, the
+    estimate and the network work on Tm, the terms of the measured state. The period is
+    written here rather than as a function inlined into the loop: Numba inlines by copying
+    the callee's whole code, which for the period (with everything it inlines) cost ≈ 2 s
+    of the first compilation.
 
     Runs only touch their own rows of the state, log and status arrays, and the GIL is
     released, so disjoint run ranges can advance in parallel threads, each with its own
@@ -496,7 +508,7 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st,
             if se.on:
                 tau_plant = w[28]
                 _actuate(se, b, k, tau, st.sn_buf[b], tau_plant)
-            _advance(pl, rp, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb,
+            _advance(pl, rp, rn, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb,
                      k // log_every, xr, hats, (se.on, qm, vm, Tc[3], Tc[6]), ws, rw)
             code, joint = _check(pl.lower, pl.upper, q, v)
             if code != OK:

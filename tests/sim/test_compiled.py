@@ -267,6 +267,9 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
         return seen[0]
 
     ndob = loop_type("figure_eight_ndob")
+    # no rigid payload, no own estimate robot: neither robot is passed
+    assert ndob[6] == ndob[7] == numba.types.none
+    assert loop_type("rigid_payload_fixture_two_observers")[6] == ndob[5]
     # uniform argument types: the same observers with other gains, saturation or horizon
     # share one compiled loop
     assert loop_type("figure_eight_ndob", duration=0.08, saturate=True) == ndob
