@@ -76,9 +76,15 @@ PlantArrays = namedtuple("PlantArrays", "rigid dt substeps friction lower upper"
 # k = 1 − e; const: M̂ is the constant M_hat (A_hat = M̂⁻¹), else the M of the robot it scales;
 # rob: the estimate's own robot (perturbed, identified) if ``own``
 EstimateArrays = namedtuple("EstimateArrays", "k const need_inverse M_hat A_hat own")
-# ns*: the null-space posture term (gains per joint, dynamic or simple projector, its λ)
-ControlArrays = namedtuple("ControlArrays", "kind K D lam saturate limit ns ns_K ns_D "
-                                            "ns_dynamic ns_lam")
+# the controller, as four bundles of the loop, of which the absent ones are None (Numba then
+# drops their code; which law runs and whether it has a null-space term are part of the
+# loop's type): the torque limits [N·m] and whether they saturate; the impedance law's task
+# gains K [N/m], D [N·s/m] and the damping λ [m] of its J⁻¹, or the PD + gravity law's K, D;
+# the null-space posture term (gains per joint, dynamic or simple projector, its λ)
+ControlArrays = namedtuple("ControlArrays", "saturate limit")
+ImpedanceArrays = namedtuple("ImpedanceArrays", "K D lam")
+PDGravityArrays = namedtuple("PDGravityArrays", "K D")
+NullSpaceArrays = namedtuple("NullSpaceArrays", "K D dynamic lam")
 ReferenceArrays = namedtuple("ReferenceArrays", "x xd xdd")
 
 
@@ -89,20 +95,22 @@ def _plant(sim: Any, forms: RobotForms) -> PlantArrays:
                        robot.q_lower - s.divergence_margin, robot.q_upper + s.divergence_margin)
 
 
-def _control(sim: Any) -> ControlArrays:
+def _control(sim: Any) -> tuple[Any, Any, Any, Any]:
+    """The controller as (ControlArrays, ImpedanceArrays, PDGravityArrays, NullSpaceArrays).
+
+    The absent ones are None.
+    """
     from phantom_ctrl.controllers.pd_gravity import PDGravityController
 
     c, n = sim.controller, sim.plant.nv
-    pd = isinstance(c, PDGravityController)
-    lam = 0.0 if pd else control_lambda(c, n)
-    limit = np.asarray(sim.plant.effort_limit, dtype=float)
-    ns = None if pd else c.null_space
-    ones = np.ones(n)
-    return ControlArrays(
-        int(pd), c.K, c.D, float(lam), bool(sim.settings.saturate), limit, ns is not None,
-        ns.K * ones if ns is not None else 0.0 * ones,
-        ns.D * ones if ns is not None else 0.0 * ones,
-        ns is None or ns.projector == "dynamic", ns.singular_damping if ns is not None else 0.0)
+    ct = ControlArrays(bool(sim.settings.saturate),
+                       np.asarray(sim.plant.effort_limit, dtype=float))
+    if isinstance(c, PDGravityController):
+        return ct, None, PDGravityArrays(c.K, c.D), None
+    ns, ones = c.null_space, np.ones(n)
+    return ct, ImpedanceArrays(c.K, c.D, float(control_lambda(c, n))), None, (
+        None if ns is None else NullSpaceArrays(ns.K * ones, ns.D * ones,
+                                                ns.projector == "dynamic", ns.singular_damping))
 
 
 def _compact(a: np.ndarray) -> np.ndarray:
@@ -232,13 +240,13 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     # the payload-free robot only under a rigid payload, the estimate's robot only if it has its
     # own; else None (no arrays to pass, and no payload code in the loop)
     rn = forms.nominal if sim.nominal is not None else None
-    parts = (_plant(sim, forms), forms.plant, rn, forms.estimate, est, _control(sim), obs,
+    parts = (_plant(sim, forms), forms.plant, rn, forms.estimate, est, *_control(sim), obs,
              forces, nn, sensors, ref)
     args = (*(_fix(p) for p in parts), state, jb, tb, int(s.log_every), status)
     edges = np.linspace(0, B, min(s.threads or os.cpu_count() or 1, B) + 1).astype(int)
     blocks = list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
     # one scratch per thread (T, Tm, tau, ws, rw), reused over the chunks
-    work = [kernel.scratch(args[8], n, *args[1:4]) for _ in blocks]
+    work = [kernel.scratch(nn, n, *args[1:4]) for _ in blocks]
     with compile_level():  # compiles the loop, or loads it from the cache: no period runs
         kernel.run_periods(0, 0, 0, B, *args, *work[0])
     with ThreadPoolExecutor(len(blocks)) if len(blocks) > 1 else nullcontext() as pool:

@@ -193,31 +193,34 @@ def _forces(fo, fx, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _null_space(ct, J, Mh, Ah, q, v, home, out, ws):  # pragma: no cover - compiled
+def _null_space(ns, J, Mh, Ah, q, v, home, out, ws):  # pragma: no cover - compiled
     """τ_null of :class:`~phantom_ctrl.controllers.null_space.NullSpacePosture` (its step)."""
-    null_space_step(ct.ns_K, ct.ns_D, ct.ns_dynamic, ct.ns_lam, J, Ah, q, v, home, out, ws.v[7],
-                    ws.v[8], ws.x3, ws.s3, ws.t[5], ws.t[6], ws.lu3)
+    null_space_step(ns.K, ns.D, ns.dynamic, ns.lam, J, Ah, q, v, home, out, ws.v[7], ws.v[8],
+                    ws.x3, ws.s3, ws.t[5], ws.t[6], ws.lu3)
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _control(ct, Sh, gh, Mh, Ah, xr, xdr, xddr, T, q, v, home, tau, ws):  # pragma: no cover
+def _control(imp, pd, ns, Sh, gh, Mh, Ah, xr, xdr, xddr, T, q, v, home, tau,
+             ws):  # pragma: no cover - compiled
     """Impedance (Eq. 3, + τ_null) or PD-gravity (Eq. 4) torque on the estimate model [N·m].
 
     The controllers' own steps (:mod:`phantom_ctrl.controllers.impedance`, ``pd_gravity``).
+    Of ``imp`` (impedance) and ``pd`` (PD + gravity) one is None, and ``ns`` (the null-space
+    term) is None without one: arguments of the loop, whose None branches Numba drops.
     """
     M, Cv, g, x, J, Jdv, xd = T
     n = q.shape[0]
     t = ws.t
-    if ct.kind == 1:
-        pd_gravity_step(ct.K, ct.D, xr, x, xd, J, gh, tau, t[0], t[1], t[2])
-        return
-    impedance_step(ct.K, ct.D, ct.lam, xr, xdr, xddr, x, xd, J, Jdv, Mh, Sh, gh, tau, t[0],
-                   t[1], t[2], t[3], ws.s3, ws.lu3, ws.v[4], ws.v[5], ws.lu)
-    if ct.ns:
-        tn = ws.v[6]
-        _null_space(ct, J, Mh, Ah, q, v, home, tn, ws)
-        for i in range(n):
-            tau[i] += tn[i]
+    if pd is not None:
+        pd_gravity_step(pd.K, pd.D, xr, x, xd, J, gh, tau, t[0], t[1], t[2])
+    if imp is not None:
+        impedance_step(imp.K, imp.D, imp.lam, xr, xdr, xddr, x, xd, J, Jdv, Mh, Sh, gh, tau,
+                       t[0], t[1], t[2], t[3], ws.s3, ws.lu3, ws.v[4], ws.v[5], ws.lu)
+        if ns is not None:
+            tn = ws.v[6]
+            _null_space(ns, J, Mh, Ah, q, v, home, tn, ws)
+            for i in range(n):
+                tau[i] += tn[i]
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
@@ -429,8 +432,8 @@ def scratch(nn, n, rp, rn, re):
 
 
 @njit(cache=True, _nrt=False, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
-def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st, jb, tb,
-                log_every, status, T, Tm, tau, ws, rw):  # pragma: no cover - compiled
+def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, imp, pd, ns, ob, fo, nn, se, ref, st,
+                jb, tb, log_every, status, T, Tm, tau, ws, rw):  # pragma: no cover - compiled
     """Advance runs [b0, b1) through the periods [k0, k1); divergence codes into ``status``.
 
     The inner loop's body is one control period of run b. ``rp`` is the plant's compiled
@@ -486,8 +489,8 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, ob, fo, nn, se, ref, st,
             if logging and nn.log and nn.acc:  # q̈ of the measured velocity, at the log rows
                 _acceleration(nn, k // log_every, vm, st.nn_v[b], st.nn_a[b], w[30])
             xr = _row(ref.x, k, b)
-            _control(ct, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b), Tc, qm,
-                     vm, st.home[b], tau, ws)
+            _control(imp, pd, ns, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b),
+                     Tc, qm, vm, st.home[b], tau, ws)
             comp, saturate, limit = ob.comp, ct.saturate, ct.limit
             bad = -1
             for i in range(n):

@@ -270,24 +270,28 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
     # no rigid payload, no own estimate robot: neither robot is passed
     assert ndob[6] == ndob[7] == numba.types.none
     assert loop_type("rigid_payload_fixture_two_observers")[6] == ndob[5]
+    # which control law runs is part of the type: the other law's bundle is None
+    pd = loop_type("pd_gravity_setpoint")
+    assert ndob[11] == pd[10] == numba.types.none != ndob[10]
+    assert pd[11] != numba.types.none
     # uniform argument types: the same observers with other gains, saturation or horizon
     # share one compiled loop
     assert loop_type("figure_eight_ndob", duration=0.08, saturate=True) == ndob
     # whether a run has fixtures is part of its type (only the forces bundle differs); which
     # fixtures, how many and the substeps are not
     box = loop_type("box_saturated")
-    assert [i for i, (a, b) in enumerate(zip(ndob, box, strict=True)) if a != b] == [11]
-    assert ndob[11].types[-1] == numba.types.none
+    assert [i for i, (a, b) in enumerate(zip(ndob, box, strict=True)) if a != b] == [14]
+    assert ndob[14].types[-1] == numba.types.none
     assert loop_type("halfspace_substeps") == box
     # which observers run is part of the loop's type: only the observers' parameters (ob)
     # and state (st) differ, where an absent observer's fields are None
     every = loop_type("all_observers_gmo_compensates")
-    assert [i for i, (a, b) in enumerate(zip(ndob, every, strict=True)) if a != b] == [10, 15]
-    ob, st = ndob[10], ndob[15]
+    assert [i for i, (a, b) in enumerate(zip(ndob, every, strict=True)) if a != b] == [13, 18]
+    ob, st = ndob[13], ndob[18]
     assert ob.types[ob.fields.index("gm_a")] == numba.types.none
     assert ob.types[ob.fields.index("nd_Y")] != numba.types.none
     assert st.types[st.fields.index("gm_v")] == numba.types.none
-    assert every[15].types[st.fields.index("gm_v")] != numba.types.none
+    assert every[18].types[st.fields.index("gm_v")] != numba.types.none
     assert {ndob, every} <= set(loop.signatures)
 
 

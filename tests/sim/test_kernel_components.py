@@ -19,7 +19,7 @@ from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.model.terms import DynamicsTerms, State
 from phantom_ctrl.observers import make_observer
 from phantom_ctrl.sim import kernel, kernel_observers
-from phantom_ctrl.sim.compiled import ControlArrays, _uniform
+from phantom_ctrl.sim.compiled import NullSpaceArrays, _uniform
 from phantom_ctrl.sim.lowering import initial_state, lower_observers
 
 N, B, DT = 7, 3, 1e-3
@@ -126,14 +126,13 @@ def test_null_space_step_matches_null_space_torque_and_is_task_free(projector):
     M = _spd(rng, N)
     q, v, home = rng.normal(size=N), rng.normal(size=N), rng.normal(size=N)
     K, D = rng.uniform(0, 5, N), rng.uniform(0, 2, N)
-    ct = ControlArrays(0, np.eye(3), np.eye(3), 0.0, False, np.ones(N), True, K, D,
-                       projector == "dynamic", 0.0)
+    ns = NullSpaceArrays(K, D, projector == "dynamic", 0.0)
     z = np.zeros
     ws = kernel.Workspace(z((24, N)), z((13, 3)), z((6, N, N)), z((3, N)), z((N, 2 * N + 1)),
                           z((3, 7)), z((3, 3)), z((12, N)), z((10, 2 * N, 2 * N + 1)), z(6),
                           z(6), z(1))
     out = np.empty(N)
-    kernel._null_space(ct, J, M, np.linalg.inv(M), q, v, home, out, ws)
+    kernel._null_space(ns, J, M, np.linalg.inv(M), q, v, home, out, ws)
     tau0 = K * (home - q) - D * v
     # NumPy oracle: f = (J M⁻¹ Jᵀ)⁻¹ J M⁻¹ τ₀ (dynamic) or (J Jᵀ)⁻¹ J τ₀ (simple)
     W = np.linalg.inv(M) if projector == "dynamic" else np.eye(N)
