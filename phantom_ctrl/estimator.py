@@ -106,7 +106,7 @@ def _bundle_class(fields: dict[str, Any]) -> Any:
 
 
 @njit
-def _step(e, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compiled
+def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compiled
     """One period: velocity, terms, observer (with the previous torque), NN, separation, force.
 
     ``out`` rows: τ̂_observer, NN, τ̂_ext, v, F̂ (first three entries of row 4), std of NN,
@@ -127,7 +127,7 @@ def _step(e, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compile
         measure_step(se.res, se.alpha, True, k, e.dt, q, v, st.sn_q[0], st.sn_v[0], ws.v[24],
                      v)
     robot_terms(e.rp, q, v, T, e.rw.plant, True)
-    Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(e.pl, e.es, e.rn, e.re, q, v, T, ws, e.rw)
+    Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(e.pl, e.es, inv, e.rn, e.re, q, v, T, ws, e.rw)
     hat = st.hat[:, 0]
     if k > 0 and hat.shape[0] > 0:
         n_new = ws.v[11]
@@ -199,6 +199,7 @@ class Estimator:
             raise ConfigError("singular_damping must be ≥ 0 [m]")
         self._lam2 = float(singular_damping) ** 2
         self._e: Any = None
+        self._inv: bool | None = None
         self._k = 0
         self._out = np.zeros((10, self.n))
 
@@ -241,7 +242,7 @@ class Estimator:
         q = self._vector(q0, "q0")[None]
         v = np.zeros_like(q) if v0 is None else self._vector(v0, "v0")[None]
         lw, cp, sim, forms = self._lowering, self._compiled, self.simulation, self._forms
-        est, n0, M0 = cp._estimate(sim, forms, q, v)
+        est, self._inv, n0, M0 = cp._estimate(sim, forms, q, v)  # (inv: an argument of the step)
         ob, _ = lw.lower_observers(sim, M0, est.const)
         # the acceleration check at the estimator's own rate (the loop's runs at its log rows)
         nn = lw.lower_network(sim)._replace(acc_dt=self.dt, acc_alpha=acceleration_alpha(self.dt))
@@ -262,7 +263,7 @@ class Estimator:
                       sep=0)
         with compile_level():  # compiles the bundle and the step (k = -1: nothing runs)
             self._e = _bundle_class(fields)(*fields.values())
-            _step(self._e, -1, q[0], v[0], True, q[0], self._out)
+            _step(self._e, self._inv, -1, q[0], v[0], True, q[0], self._out)
         self._k = 0
 
     def _vector(self, a: Any, name: str) -> np.ndarray:
@@ -300,6 +301,6 @@ class Estimator:
         if self._e is None:
             self.reset(q, v)
         have_v = v is not None
-        _step(self._e, self._k, q, v if have_v else q, have_v, tau_cmd, self._out)
+        _step(self._e, self._inv, self._k, q, v if have_v else q, have_v, tau_cmd, self._out)
         self._k += 1
         return self._out

@@ -74,8 +74,10 @@ CHUNK_PERIODS = 1000  # periods per kernel call: the progress bar moves once per
 # the plant's settings; its robot and the payload-free robot's are separate compiled forms
 PlantArrays = namedtuple("PlantArrays", "rigid dt substeps friction lower upper")
 # k = 1 − e; const: M̂ is the constant M_hat (A_hat = M̂⁻¹), else the M of the robot it scales;
-# rob: the estimate's own robot (perturbed, identified) if ``own``
-EstimateArrays = namedtuple("EstimateArrays", "k const need_inverse M_hat A_hat own")
+# rob: the estimate's own robot (perturbed, identified) if ``own``. Whether the loop inverts a
+# varying M̂ every period (the observers or the null-space term use M̂⁻¹) is an argument of
+# its own, True or None: None makes Numba drop the inverse's code.
+EstimateArrays = namedtuple("EstimateArrays", "k const M_hat A_hat own")
 # the controller, as four bundles of the loop, of which the absent ones are None (Numba then
 # drops their code; which law runs and whether it has a null-space term are part of the
 # loop's type): the torque limits [N·m] and whether they saturate; the impedance law's task
@@ -182,7 +184,11 @@ def run_compiled(
 
 
 def _estimate(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray):
-    """EstimateArrays and the estimate's n = Ŝ q̇ + ĝ and M̂ at the initial (measured) states."""
+    """EstimateArrays, the inverse flag, and n = Ŝ q̇ + ĝ and M̂ at the initial states.
+
+    The flag is True when a varying M̂ is inverted every period, else None; the terms are the
+    estimate's at the initial (measured) states.
+    """
     est = sim.estimate
     true = sim.plant.terms(q, v)
     nominal = true if sim.nominal is None else sim.nominal.terms(q, v)
@@ -193,10 +199,9 @@ def _estimate(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray):
     own = forms.estimate is not None
     need_inverse = bool(sim.observers) or (
         not isinstance(sim.controller, PDGravity) and sim.controller.null_space is not None)
-    arrays = EstimateArrays(1.0 - est.model_error, const, need_inverse, M_hat,
-                            np.linalg.inv(M_hat), own)
+    arrays = EstimateArrays(1.0 - est.model_error, const, M_hat, np.linalg.inv(M_hat), own)
     M0 = np.array(np.broadcast_to(terms0.M, (q.shape[0], n, n)))
-    return arrays, terms0.Cv + terms0.g, M0
+    return arrays, (True if need_inverse and not const else None), terms0.Cv + terms0.g, M0
 
 
 def _home(sim: Any, q: np.ndarray) -> np.ndarray:
@@ -217,7 +222,7 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
         d.reset(rng)
     sensors = sim.sensor_arrays()
     qm, vm = initial_sensor_state(sensors, q, v)[:2] if sensors.on else (q, v)
-    est, n0, M0 = _estimate(sim, forms, qm, vm)
+    est, inv, n0, M0 = _estimate(sim, forms, qm, vm)
     obs, names = lower_observers(sim, M0, est.const)
     nn = lower_network(sim)
     if nn.log:
@@ -240,8 +245,8 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     # the payload-free robot only under a rigid payload, the estimate's robot only if it has its
     # own; else None (no arrays to pass, and no payload code in the loop)
     rn = forms.nominal if sim.nominal is not None else None
-    parts = (_plant(sim, forms), forms.plant, rn, forms.estimate, est, *_control(sim), obs,
-             forces, nn, sensors, ref)
+    parts = (_plant(sim, forms), forms.plant, rn, forms.estimate, est, inv, *_control(sim),
+             obs, forces, nn, sensors, ref)
     args = (*(_fix(p) for p in parts), state, jb, tb, int(s.log_every), status)
     edges = np.linspace(0, B, min(s.threads or os.cpu_count() or 1, B) + 1).astype(int)
     blocks = list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))

@@ -380,12 +380,13 @@ def _check(lower, upper, q, v):  # pragma: no cover - compiled
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _estimate(pl, es, rn, re, q, v, T, ws, rw):  # pragma: no cover - compiled
+def _estimate(pl, es, inv, rn, re, q, v, T, ws, rw):  # pragma: no cover - compiled
     """Nominal terms (M_n, C_n v, g_n), the estimate's Ŝ q̇ = (1 − e) S q̇, ĝ = (1 − e) g, M̂, M̂⁻¹.
 
     The nominal robot is the plant, or the payload-free robot under a rigid payload; the
     estimate scales the nominal terms, or those of its own (perturbed, identified) robot; M̂
-    is constant or the unscaled M of the robot it scales.
+    is constant or the unscaled M of the robot it scales, inverted when ``inv`` is not None
+    (an argument of the caller: with None its code is dropped at compilation).
     """
     M, Cv, g = T[0], T[1], T[2]
     w = ws.v
@@ -404,7 +405,7 @@ def _estimate(pl, es, rn, re, q, v, T, ws, rw):  # pragma: no cover - compiled
     if es.const:
         return Mn, Cvn, gn, Sh, gh, es.M_hat, es.A_hat
     Ah = ws.m[2]
-    if es.need_inverse:
+    if inv is not None:
         inverse(Ms, Ah, ws.lu)
     return Mn, Cvn, gn, Sh, gh, Ms, Ah
 
@@ -432,13 +433,14 @@ def scratch(nn, n, rp, rn, re):
 
 
 @njit(cache=True, _nrt=False, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
-def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, imp, pd, ns, ob, fo, nn, se, ref, st,
-                jb, tb, log_every, status, T, Tm, tau, ws, rw):  # pragma: no cover - compiled
+def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, imp, pd, ns, ob, fo, nn, se, ref,
+                st, jb, tb, log_every, status, T, Tm, tau, ws, rw):  # pragma: no cover - compiled
     """Advance runs [b0, b1) through the periods [k0, k1); divergence codes into ``status``.
 
     The inner loop's body is one control period of run b. ``rp`` is the plant's compiled
     form, ``rn`` the payload-free robot's (None without a rigid payload) and ``re`` the
-    estimate's own robot's (None when the estimate scales the nominal terms). The plant's
+    estimate's own robot's (None when the estimate scales the nominal terms); ``inv`` is
+    True when a varying M̂ is inverted every period, else None. The plant's
     terms T are those of the true state; with sensors, the controller, the observers, the
     estimate and the network work on Tm, the terms of the measured state. The period is
     written here rather than as a function inlined into the loop: Numba inlines by copying
@@ -467,7 +469,7 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, ct, imp, pd, ns, ob, fo, nn,
                 robot_terms(rp, qm, vm, Tm, rw.plant, True)
             else:
                 qm, vm, Tc = q, v, T
-            Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(pl, es, rn, re, qm, vm, Tc, ws, rw)
+            Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(pl, es, inv, rn, re, qm, vm, Tc, ws, rw)
             Nom = (Mn, Cvn, gn, Sh, gh)
             if se.on:  # the ground truth needs the nominal robot at the true state
                 if pl.rigid:

@@ -246,14 +246,18 @@ def test_other_learned_models_fall_back_to_numpy():
 
 
 def test_one_compiled_version_per_observer_set(monkeypatch):
+    import inspect
+
     import numba
 
     from phantom_ctrl.sim import kernel
 
     loop, seen = kernel.run_periods, []
+    names = list(inspect.signature(loop.py_func).parameters)
+    none = numba.types.none
 
     def spy(*args):
-        seen.append(tuple(numba.typeof(a) for a in args))
+        seen.append(dict(zip(names, (numba.typeof(a) for a in args), strict=True)))
         return loop(*args)
 
     monkeypatch.setattr(kernel, "run_periods", spy)
@@ -263,36 +267,39 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
                    sim=dict({"duration": 0.05}, **CASES[case].get("sim", {}), **sim))
         del seen[:]
         assert simulate(cfg).metadata["engine"] == "compiled"
-        assert len(set(seen)) == 1
+        assert all(s == seen[0] for s in seen)
         return seen[0]
 
+    def differ(a, b):
+        return [name for name in names if a[name] != b[name]]
+
     ndob = loop_type("figure_eight_ndob")
-    # no rigid payload, no own estimate robot: neither robot is passed
-    assert ndob[6] == ndob[7] == numba.types.none
-    assert loop_type("rigid_payload_fixture_two_observers")[6] == ndob[5]
+    # no rigid payload, no own estimate robot, a constant M̂ (not inverted): those are None
+    assert ndob["rn"] == ndob["re"] == ndob["inv"] == none
+    assert loop_type("rigid_payload_fixture_two_observers")["rn"] == ndob["rp"]
     # which control law runs is part of the type: the other law's bundle is None
     pd = loop_type("pd_gravity_setpoint")
-    assert ndob[11] == pd[10] == numba.types.none != ndob[10]
-    assert pd[11] != numba.types.none
+    assert ndob["pd"] == pd["imp"] == none != ndob["imp"]
+    assert pd["pd"] != none
     # uniform argument types: the same observers with other gains, saturation or horizon
     # share one compiled loop
     assert loop_type("figure_eight_ndob", duration=0.08, saturate=True) == ndob
     # whether a run has fixtures is part of its type (only the forces bundle differs); which
     # fixtures, how many and the substeps are not
     box = loop_type("box_saturated")
-    assert [i for i, (a, b) in enumerate(zip(ndob, box, strict=True)) if a != b] == [14]
-    assert ndob[14].types[-1] == numba.types.none
+    assert differ(ndob, box) == ["fo"]
+    assert ndob["fo"].types[-1] == none
     assert loop_type("halfspace_substeps") == box
     # which observers run is part of the loop's type: only the observers' parameters (ob)
     # and state (st) differ, where an absent observer's fields are None
     every = loop_type("all_observers_gmo_compensates")
-    assert [i for i, (a, b) in enumerate(zip(ndob, every, strict=True)) if a != b] == [13, 18]
-    ob, st = ndob[13], ndob[18]
-    assert ob.types[ob.fields.index("gm_a")] == numba.types.none
-    assert ob.types[ob.fields.index("nd_Y")] != numba.types.none
-    assert st.types[st.fields.index("gm_v")] == numba.types.none
-    assert every[18].types[st.fields.index("gm_v")] != numba.types.none
-    assert {ndob, every} <= set(loop.signatures)
+    assert differ(ndob, every) == ["ob", "st"]
+    ob, st = ndob["ob"], ndob["st"]
+    assert ob.types[ob.fields.index("gm_a")] == none
+    assert ob.types[ob.fields.index("nd_Y")] != none
+    assert st.types[st.fields.index("gm_v")] == none
+    assert every["st"].types[st.fields.index("gm_v")] != none
+    assert {tuple(ndob.values()), tuple(every.values())} <= set(loop.signatures)
 
 
 def test_numpy_engine_is_kept_when_asked():
