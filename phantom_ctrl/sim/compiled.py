@@ -246,12 +246,12 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     # own; else None (no arrays to pass, and no payload code in the loop)
     rn = forms.nominal if sim.nominal is not None else None
     parts = (_plant(sim, forms), forms.plant, rn, forms.estimate, est, inv, *_control(sim),
-             obs, forces, nn, sensors, ref)
+             obs, forces, nn, sensors if sensors.on else None, ref)
     args = (*(_fix(p) for p in parts), state, jb, tb, int(s.log_every), status)
     edges = np.linspace(0, B, min(s.threads or os.cpu_count() or 1, B) + 1).astype(int)
     blocks = list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
     # one scratch per thread (T, Tm, tau, ws, rw), reused over the chunks
-    work = [kernel.scratch(nn, n, *args[1:4]) for _ in blocks]
+    work = [kernel.scratch(nn, n, args[1], args[2], args[3], sensors.on) for _ in blocks]
     with compile_level():  # compiles the loop, or loads it from the cache: no period runs
         kernel.run_periods(0, 0, 0, B, *args, *work[0])
     with ThreadPoolExecutor(len(blocks)) if len(blocks) > 1 else nullcontext() as pool:

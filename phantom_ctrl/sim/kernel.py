@@ -40,7 +40,7 @@ from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.model.friction import stribeck_torque
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
-from phantom_ctrl.sensors import NoSensors, actuate_step, filtered_difference, measure_step
+from phantom_ctrl.sensors import actuate_step, filtered_difference, measure_step
 from phantom_ctrl.sim.kernel_observers import observe
 from phantom_ctrl.sim.plant_step import (
     acceleration,
@@ -121,7 +121,7 @@ def _unless(absent: type) -> Any:
     """Decorator: a compiled ``step(bundle, ...)`` that does nothing when ``bundle`` is ``absent``.
 
     In compiled code the body is chosen by the bundle's type, so a loop compiled for ``absent``
-    bundles (NoNetwork, NoSensors) contains none of the step's code; with the JIT disabled, by
+    bundles (NoNetwork) contains none of the step's code; with the JIT disabled, by
     the bundle's class. The dispatching functions are written with the step's own argument
     names (Numba's inliner takes no ``*args``).
     """
@@ -141,20 +141,6 @@ def _unless(absent: type) -> Any:
         chosen.__doc__ = step.__doc__
         return chosen
     return deco
-
-
-@_unless(NoSensors)
-@njit(cache=True, _nrt=False, inline="always")
-def _measure(se, k, dt, q, v, last_q, last_v, qm, vm):  # pragma: no cover - compiled
-    """The measured (q, v) of the sensors ``se`` (:func:`~phantom_ctrl.sensors.measure_step`)."""
-    measure_step(se.res, se.alpha, se.difference, k, dt, q, v, last_q, last_v, qm, vm)
-
-
-@_unless(NoSensors)
-@njit(cache=True, _nrt=False, inline="always")
-def _actuate(se, run, k, tau_cmd, buffer, out):  # pragma: no cover - compiled
-    """The torque the plant receives (:func:`~phantom_ctrl.sensors.actuate_step`)."""
-    actuate_step(se.sigma, se.delay, se.seed, run, k, tau_cmd, buffer, out)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -283,7 +269,7 @@ def _acceleration(nn, k, v, v_prev, a_filt, out):  # pragma: no cover - compiled
 
 @njit(cache=True, _nrt=False, **INTERNAL)
 def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, F_ext, F_con,
-         Mh, hat, nn, nn_out, nn_std, Nom, rn, sensed, ws):
+         Mh, hat, nn, nn_out, nn_std, Nom, rn, se, sensed, ws):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg].
 
     Δ is nominal − estimate; with a rigid payload (``rn``, the payload-free robot, is not
@@ -335,8 +321,8 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
     for i in range(3):
         tb[0, row, b, i], tb[1, row, b, i], tb[2, row, b, i] = x[i], xd[i], xr[i]
         tb[3, row, b, i], tb[4, row, b, i] = F_e[i], F_con[i]
-    on, qm, vm, xm, xdm = sensed
-    if on:  # the last two joint and task signals: what the controller saw
+    if se is not None:  # the last two joint and task signals: what the controller saw
+        qm, vm, xm, xdm = sensed
         kj, kt = jb.shape[0] - 2, tb.shape[0] - 2
         for i in range(n):
             jb[kj, row, b, i], jb[kj + 1, row, b, i] = qm[i], vm[i]
@@ -346,7 +332,7 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
 
 @njit(cache=True, _nrt=False, inline="always")
 def _advance(pl, rp, rn, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb, row,
-             xr, hat, sensed, ws, rw):
+             xr, hat, se, sensed, ws, rw):
     """Integrate one control period under τ_plant (semi-implicit Euler); log at substep 0."""
     M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
     w, substeps = ws.v, pl.substeps
@@ -362,7 +348,7 @@ def _advance(pl, rp, rn, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging
         acceleration(M, Cv, g, tau_plant, ext, internal, fric, rhs, qdd, ws.lu)
         if s == 0 and logging:  # (rhs is free again: the log's τ_int goes there)
             _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, F_ext,
-                 F_con, Mh, hat, nn, w[3], w[29], Nom, rn, sensed, ws)
+                 F_con, Mh, hat, nn, w[3], w[29], Nom, rn, se, sensed, ws)
         semi_implicit_euler(q, v, qdd, h)
 
 
@@ -419,15 +405,17 @@ def _workspace(nn, n):
                      e(n_h))
 
 
-def scratch(nn, n, rp, rn, re):
+def scratch(nn, n, rp, rn, re, sensed=True):
     """The scratch of one thread of :func:`run_periods`: (T, Tm, tau, ws, rw), reusable.
+
+    Tm (the terms of the measured state) is None unless ``sensed``.
 
     Allocated in Python: a compiled allocator costs ≈ 2 s of the first compilation.
     """
     T = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
          np.empty(3), np.empty(3))
     Tm = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
-          np.empty(3), np.empty(3))
+          np.empty(3), np.empty(3)) if sensed else None
     robots = (workspace(r.rb) if r is not None else None for r in (rp, rn, re))
     return T, Tm, np.empty(n), _workspace(nn, n), RobotWork(*robots)
 
@@ -463,15 +451,16 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, imp, pd, ns, ob, fo
         for k in range(k0, k1):
             robot_terms(rp, q, v, T, rw.plant, True)
             logging = k % log_every == 0
-            if se.on:
+            if se is not None:  # (Numba drops the sensors' code when se is None)
                 qm, vm, Tc = w[24], w[25], Tm
-                _measure(se, k, pl.dt, q, v, st.sn_q[b], st.sn_v[b], qm, vm)
+                measure_step(se.res, se.alpha, se.difference, k, pl.dt, q, v, st.sn_q[b],
+                             st.sn_v[b], qm, vm)
                 robot_terms(rp, qm, vm, Tm, rw.plant, True)
             else:
                 qm, vm, Tc = q, v, T
             Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(pl, es, inv, rn, re, qm, vm, Tc, ws, rw)
             Nom = (Mn, Cvn, gn, Sh, gh)
-            if se.on:  # the ground truth needs the nominal robot at the true state
+            if se is not None:  # the ground truth needs the nominal robot at the true state
                 if pl.rigid:
                     if logging:
                         robot_terms(rn, q, v, (ws.m[3], w[26], w[27], T[3], T[4], T[5], T[6]),
@@ -510,11 +499,11 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, imp, pd, ns, ob, fo
                 status[b, 0], status[b, 1], status[b, 2] = TORQUE_NON_FINITE, k, bad
                 break
             tau_plant = tau
-            if se.on:
+            if se is not None:
                 tau_plant = w[28]
-                _actuate(se, b, k, tau, st.sn_buf[b], tau_plant)
+                actuate_step(se.sigma, se.delay, se.seed, b, k, tau, st.sn_buf[b], tau_plant)
             _advance(pl, rp, rn, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb,
-                     k // log_every, xr, hats, (se.on, qm, vm, Tc[3], Tc[6]), ws, rw)
+                     k // log_every, xr, hats, se, (qm, vm, Tc[3], Tc[6]), ws, rw)
             code, joint = _check(pl.lower, pl.upper, q, v)
             if code != OK:
                 status[b, 0], status[b, 1], status[b, 2] = code, k, joint

@@ -274,8 +274,9 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
         return [name for name in names if a[name] != b[name]]
 
     ndob = loop_type("figure_eight_ndob")
-    # no rigid payload, no own estimate robot, a constant M̂ (not inverted): those are None
-    assert ndob["rn"] == ndob["re"] == ndob["inv"] == none
+    # no rigid payload, no own estimate robot, a constant M̂ (not inverted), exact sensing (no
+    # sensors, no terms of a measured state): those are None
+    assert ndob["rn"] == ndob["re"] == ndob["inv"] == ndob["se"] == ndob["Tm"] == none
     assert loop_type("rigid_payload_fixture_two_observers")["rn"] == ndob["rp"]
     # which control law runs is part of the type: the other law's bundle is None
     pd = loop_type("pd_gravity_setpoint")
