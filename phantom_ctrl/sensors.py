@@ -42,8 +42,8 @@ __all__ = ["SensorsCfg", "Sensors", "SensorArrays", "NoSensors", "measure_step",
 # filter); difference: velocity from the angles (else the exact velocity); sigma: torque noise
 # per joint [N·m]; delay [periods]; seed
 SensorArrays = namedtuple("SensorArrays", "on res alpha difference sigma delay seed")
-#: Exact sensing (the same fields, ``on`` False): a distinct type, for which the compiled
-#: loop contains no sensor code.
+#: Exact sensing (the same fields, ``on`` False); the compiled loop is then given no sensors
+#: (None) and contains no sensor code.
 _namedtuple: Any = namedtuple  # the same fields as its twin, not literals
 NoSensors = _namedtuple("NoSensors", SensorArrays._fields)
 
