@@ -31,8 +31,8 @@ def ndob_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_n
         Ab, ab = block(wm[9], n, n), ws[7]
         interval_averages(ob.nd_own, ob.nd_A, ob.nd_A, tau, n_prev, n_new, Ab, ab, ws[6], ws[10],
                           ws[11])
-    ndob_step(ob.nd_Y, ob.nd_L, ob.nd_W, ob.nd_fixed, ob.nd_explicit, st.nd_z[b], st.nd_p[b],
-              st.hat[row, b], v, Ab, ab, dt, ws, wm)
+    ndob_step(ob.nd_Y, ob.nd_L, ob.nd_W, ob.nd_varying, ob.nd_implicit, st.nd_z[b],
+              st.nd_p[b], st.hat[row, b], v, Ab, ab, dt, ws, wm)
 
 
 @register("ndob")
@@ -102,7 +102,7 @@ class NonlinearDisturbanceObserver:
     def compiled_absent(n: int) -> dict:
         """The loop's parameter names, with placeholder values of their shapes and types."""
         Z = np.zeros((n, n))
-        return dict(nd_explicit=True, nd_own=False, nd_fixed=True, nd_Y=Z, nd_A=Z, nd_L=Z,
+        return dict(nd_implicit=None, nd_own=False, nd_varying=None, nd_Y=Z, nd_A=Z, nd_L=Z,
                     nd_W=Z)
 
     def compiled_parameters(self, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
@@ -117,8 +117,9 @@ class NonlinearDisturbanceObserver:
         L = self.Y @ A
         if self.method == "explicit":  # a build-time error, before any period runs
             check_explicit_stable(L if fixed else self.Y @ A0, dt)
-        return dict(nd_explicit=self.method == "explicit", nd_own=own, nd_fixed=fixed,
-                    nd_Y=self.Y, nd_A=A, nd_L=L, nd_W=np.linalg.inv(np.eye(self.n) + dt * L))
+        return dict(nd_implicit=_flag(self.method == "implicit"), nd_own=own,
+                    nd_varying=_flag(not fixed), nd_Y=self.Y, nd_A=A, nd_L=L,
+                    nd_W=np.linalg.inv(np.eye(self.n) + dt * L))
 
     @staticmethod
     def compiled_state(q: np.ndarray, v: np.ndarray, M0: np.ndarray, params: dict) -> dict:
@@ -152,36 +153,39 @@ class NonlinearDisturbanceObserver:
             check_explicit_stable(self.Y @ A_bar, dt)
         self._dt = dt
         hat = np.empty_like(self._z)
-        _update_batch(self.Y, self._L, self._W, fixed, self.method == "explicit", self._z,
-                      self._p, hat, np.ascontiguousarray(state.v, dtype=float), A_bar, a_bar, dt)
+        _update_batch(self.Y, self._L, self._W, _flag(not fixed), _flag(self.method == "implicit"),
+                      self._z, self._p, hat, np.ascontiguousarray(state.v, dtype=float), A_bar,
+                      a_bar, dt)
         return frozen(hat)
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def ndob_step(Y, L, W, fixed, explicit, z, p_prev, hat, v, Abar, abar, dt, ws,
+def ndob_step(Y, L, W, varying, implicit, z, p_prev, hat, v, Abar, abar, dt, ws,
               wm):  # pragma: no cover - compiled
     """One NDOB period of one run: z_k from z_{k-1}, τ̂ = z + Y q̇ (the class docstring).
 
-    ``fixed``: L = Y Ā and W = (I + hL)⁻¹ are the constant ``L``, ``W``; otherwise L̄ = Y Ā is
-    formed here (configuration-dependent M̂). ``z``, ``p_prev`` (= Y q̇_{k-1}) and ``hat`` are
-    updated in place; ws: (4, n) and wm: (3, n, n + 1) scratch.
+    ``varying`` None: L = Y Ā and W = (I + hL)⁻¹ are the constant ``L``, ``W``; True: L̄ = Y Ā
+    is formed here (configuration-dependent M̂). ``implicit``: True for implicit Euler, None
+    for explicit. Both are True or None, so that Numba drops the code of the other case (it
+    drops the code under ``x is not None`` when the argument x is None). ``z``, ``p_prev``
+    (= Y q̇_{k-1}) and ``hat`` are updated in place; ws: (4, n) and wm: (3, n, n + 1) scratch.
     """
     n = v.shape[0]
     w, f, p, La = ws[0], ws[1], ws[2], ws[3]
-    if not fixed:
+    if varying is not None:
         L = block(wm[0], n, n)
         matmul(Y, Abar, L, False)
     matvec(Y, abar, f)
     matvec(Y, v, p)
     for i in range(n):
-        w[i] = z[i] + p_prev[i] if explicit else p[i]
+        w[i] = p[i] if implicit is not None else z[i] + p_prev[i]
     matvec(L, w, La)
     for i in range(n):
         w[i] = z[i] - dt * f[i] - dt * La[i]
-    if explicit:
+    if implicit is None:
         for i in range(n):
             z[i] = w[i]
-    elif fixed:
+    elif varying is None:
         matvec(W, w, z)
     else:  # (I + h L̄) z = w
         IL = block(wm[1], n, n)
@@ -195,11 +199,17 @@ def ndob_step(Y, L, W, fixed, explicit, z, p_prev, hat, v, Abar, abar, dt, ws,
 
 
 @njit(cache=True)
-def _update_batch(Y, L, W, fixed, explicit, Z, P, HAT, V, ABAR, AB, dt):  # pragma: no cover
+def _update_batch(Y, L, W, varying, implicit, Z, P, HAT, V, ABAR, AB, dt):  # pragma: no cover
     n = Y.shape[0]
     ws, wm = np.empty((4, n)), np.empty((3, n, n + 1))
     for b in range(V.shape[0]):
-        ndob_step(Y, L, W, fixed, explicit, Z[b], P[b], HAT[b], V[b], ABAR[b], AB[b], dt, ws, wm)
+        ndob_step(Y, L, W, varying, implicit, Z[b], P[b], HAT[b], V[b], ABAR[b], AB[b], dt, ws,
+                  wm)
+
+
+def _flag(on: bool) -> bool | None:
+    """True, or None for False: a flag whose off case Numba compiles away (:func:`ndob_step`)."""
+    return True if on else None
 
 
 def check_explicit_stable(L: np.ndarray, dt: float) -> None:
