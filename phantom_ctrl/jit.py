@@ -29,7 +29,7 @@ import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["KERNEL_LEVEL", "compile_level"]
+__all__ = ["KERNEL_LEVEL", "compile_level", "flag"]
 
 #: The LLVM optimisation level of the package's kernels.
 KERNEL_LEVEL = 1
@@ -55,3 +55,13 @@ def compile_level(level: int = KERNEL_LEVEL) -> Iterator[None]:
             yield
         finally:
             config.OPT, config.LOOP_VECTORIZE, config.SLP_VECTORIZE = before
+
+
+def flag(on: bool) -> bool | None:
+    """A switch for compiled code: True, or None when off.
+
+    Numba drops the code under ``if x is not None`` when the argument x of the function being
+    compiled is None, but keeps both branches of a plain bool: a kernel argument given as
+    ``flag(...)`` compiles only the case it has (docs/design.md, component anatomy).
+    """
+    return True if on else None

@@ -54,3 +54,19 @@ def test_a_kernel_compiled_inside_gives_the_same_result():
     for v in x:
         want = 0.9 * want + v
     assert got == pytest.approx(want, rel=1e-12)
+
+
+def test_flag_is_true_or_none_so_that_numba_can_drop_the_off_case():
+    import numba
+
+    from phantom_ctrl.jit import flag
+
+    assert flag(True) is True and flag(False) is None
+
+    @numba.njit
+    def pick(x):
+        if x is not None:
+            return x + 1  # would not type for a None x unless the branch were dropped
+        return 0
+
+    assert pick(flag(False)) == 0 and pick(flag(True)) == 2

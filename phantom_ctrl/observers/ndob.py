@@ -6,6 +6,7 @@ import numpy as np
 from numba import njit
 
 from phantom_ctrl.errors import ConfigError, GainError
+from phantom_ctrl.jit import flag
 from phantom_ctrl.linalg import INTERNAL, block, matmul, matvec, solve
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
@@ -117,8 +118,8 @@ class NonlinearDisturbanceObserver:
         L = self.Y @ A
         if self.method == "explicit":  # a build-time error, before any period runs
             check_explicit_stable(L if fixed else self.Y @ A0, dt)
-        return dict(nd_implicit=_flag(self.method == "implicit"), nd_own=own,
-                    nd_varying=_flag(not fixed), nd_Y=self.Y, nd_A=A, nd_L=L,
+        return dict(nd_implicit=flag(self.method == "implicit"), nd_own=own,
+                    nd_varying=flag(not fixed), nd_Y=self.Y, nd_A=A, nd_L=L,
                     nd_W=np.linalg.inv(np.eye(self.n) + dt * L))
 
     @staticmethod
@@ -153,7 +154,7 @@ class NonlinearDisturbanceObserver:
             check_explicit_stable(self.Y @ A_bar, dt)
         self._dt = dt
         hat = np.empty_like(self._z)
-        _update_batch(self.Y, self._L, self._W, _flag(not fixed), _flag(self.method == "implicit"),
+        _update_batch(self.Y, self._L, self._W, flag(not fixed), flag(self.method == "implicit"),
                       self._z, self._p, hat, np.ascontiguousarray(state.v, dtype=float), A_bar,
                       a_bar, dt)
         return frozen(hat)
@@ -206,10 +207,6 @@ def _update_batch(Y, L, W, varying, implicit, Z, P, HAT, V, ABAR, AB, dt):  # pr
         ndob_step(Y, L, W, varying, implicit, Z[b], P[b], HAT[b], V[b], ABAR[b], AB[b], dt, ws,
                   wm)
 
-
-def _flag(on: bool) -> bool | None:
-    """True, or None for False: a flag whose off case Numba compiles away (:func:`ndob_step`)."""
-    return True if on else None
 
 
 def check_explicit_stable(L: np.ndarray, dt: float) -> None:

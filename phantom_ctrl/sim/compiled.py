@@ -43,7 +43,7 @@ import numpy as np
 
 from phantom_ctrl.controllers.pd_gravity import PDGravityController as PDGravity
 from phantom_ctrl.errors import ConfigError, DivergenceError
-from phantom_ctrl.jit import compile_level
+from phantom_ctrl.jit import compile_level, flag
 from phantom_ctrl.log import (
     JOINT_SIGNALS,
     NN_ACC_SIGNALS,
@@ -201,7 +201,7 @@ def _estimate(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray):
         not isinstance(sim.controller, PDGravity) and sim.controller.null_space is not None)
     arrays = EstimateArrays(1.0 - est.model_error, const, M_hat, np.linalg.inv(M_hat), own)
     M0 = np.array(np.broadcast_to(terms0.M, (q.shape[0], n, n)))
-    return arrays, (True if need_inverse and not const else None), terms0.Cv + terms0.g, M0
+    return arrays, flag(need_inverse and not const), terms0.Cv + terms0.g, M0
 
 
 def _home(sim: Any, q: np.ndarray) -> np.ndarray:
