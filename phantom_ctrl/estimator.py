@@ -71,6 +71,8 @@ class Estimate:
             low-pass filtered (zeros when the model carries no training acceleration range).
         out_of_domain_std: Per joint, whether the std is above its threshold.
         out_of_domain_acc: Per joint, whether |q̈| is above the training range.
+        missed: Control periods missed just before this sample (its stamp more than 1.5
+            periods after the previous one's).
     """
 
     t: float
@@ -84,6 +86,7 @@ class Estimate:
     qdd: np.ndarray
     out_of_domain_std: np.ndarray
     out_of_domain_acc: np.ndarray
+    missed: int = 0
 
 
 _CLASSES: dict[tuple, Any] = {}  # one jitclass (and one compilation of _step) per field types
@@ -127,6 +130,12 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
         measure_step(se.res, se.alpha, True, k, e.dt, q, v, st.sn_q[0], st.sn_v[0], ws.v[24],
                      v)
     robot_terms(e.rp, q, v, T, e.rw.plant, True)
+    tau_in = ws.v[25]  # the torque as the observers take it
+    for i in range(n):
+        tau_in[i] = tau_cmd[i] + (T[2][i] if e.add_g else 0.0)
+    if e.meas:  # a measured torque is simultaneous with the state: it enters this update
+        for i in range(n):
+            st.tau[0, i] = tau_in[i]
     Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(e.pl, e.es, inv, e.rn, e.re, q, v, T, ws, e.rw)
     hat = st.hat[:, 0]
     if k > 0 and hat.shape[0] > 0:
@@ -142,7 +151,7 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
     nn = e.nn
     tau_nn = out[1]
     if nn.log:
-        _network(nn, T[3], T[6], ws.xi, ws.xs, ws.h, tau_nn, True, out[5])
+        _network(nn, T[3], T[6], q, v, ws.xi, ws.xs, ws.h, tau_nn, True, out[5])
     else:
         for i in range(n):
             tau_nn[i] = 0.0
@@ -156,7 +165,7 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
         out[0, i] = hat[sep, i] if sep >= 0 else 0.0
         out[2, i] = out[0, i] - tau_nn[i]
         out[3, i] = v[i]
-        st.tau[0, i] = tau_cmd[i]  # what the observers are given next period
+        st.tau[0, i] = tau_in[i]  # what the observers are given next period
     damped_transpose_solve(T[4], out[2], e.lam2, ws.t[10], ws.s3, ws.t[11], ws.lu3)
     for j in range(3):
         out[4, j] = ws.t[10][j]
@@ -174,13 +183,25 @@ class Estimator:
         velocity_cutoff: Cutoff [Hz] of the filter on the differenced angles when
             :meth:`update` is not given velocities; None = unfiltered.
         singular_damping: λ of the damped least-squares force mapping [m].
+        torque: What :meth:`update` is given: ``commanded`` (the torque sent now, acting over
+            the next period: it enters the observer at the next call) or ``measured`` (joint
+            torque sensors, simultaneous with q: it enters this call's update).
+        add_gravity: The torque excludes gravity (Franka's commanded τ_d): ĝ(q) of the
+            robot's URDF model is added to it.
+
+    Attributes:
+        missed_periods: Control periods missed so far: stamps given to :meth:`update` more
+            than 1.5 periods apart count the periods between them (the observer still
+            advances one period per call).
+        repeated_stamps: Calls whose stamp was not after the previous call's.
 
     Raises:
         ConfigError: If a component has no compiled form, or the settings are invalid.
     """
 
     def __init__(self, simulation: Any, velocity_cutoff: float | None = 50.0,
-                 singular_damping: float = 1e-3):
+                 singular_damping: float = 1e-3, torque: str = "commanded",
+                 add_gravity: bool = False):
         from phantom_ctrl.sim import compiled, lowering
 
         sim = simulation
@@ -197,6 +218,11 @@ class Estimator:
                                       self.dt, 0)
         if singular_damping < 0:
             raise ConfigError("singular_damping must be ≥ 0 [m]")
+        if torque not in ("commanded", "measured"):
+            raise ConfigError(f"torque must be 'commanded' or 'measured', got {torque!r}")
+        self._measured, self._add_gravity = torque == "measured", bool(add_gravity)
+        self.missed_periods, self.repeated_stamps = 0, 0
+        self._t_prev: float | None = None
         self._lam2 = float(singular_damping) ** 2
         self._e: Any = None
         self._inv: bool | None = None
@@ -204,19 +230,62 @@ class Estimator:
         self._out = np.zeros((10, self.n))
 
     @classmethod
+    def load(cls, folder: str | Path, singular_damping: float = 1e-3) -> Estimator:
+        """The estimator a ``python -m phantom_ctrl.learn`` folder describes.
+
+        Reads ``estimator.yaml`` (robot, estimate, observers, period, torque convention), the
+        identified model ``identified.yaml`` and the network's ``network.npz`` /
+        ``network.yaml`` — data only (YAML and arrays, no pickle): loading a folder runs no
+        code from it.
+
+        Raises:
+            ConfigError: If the folder or its description is missing or malformed.
+            ModelError: On a malformed identified model or network.
+        """
+        from phantom_ctrl.sim.config import read_yaml
+
+        folder = Path(folder)
+        path = folder / "estimator.yaml"
+        if not path.is_file():
+            raise ConfigError(f"{folder}: not a learn folder (no estimator.yaml; written by "
+                              "python -m phantom_ctrl.learn)")
+        desc = read_yaml(path)
+        if not isinstance(desc, dict) or desc.get("format") != "phantom_ctrl.estimator":
+            raise ConfigError(f"{path}: not a phantom_ctrl.estimator description")
+        if desc.get("version") != 1:
+            raise ConfigError(f"{path}: unsupported version {desc.get('version')!r}")
+        section = {k: desc[k] for k in ("robot", "estimate", "observers", "sim") if k in desc}
+        estimate = dict(section.get("estimate") or {})
+        if estimate.get("identified"):
+            estimate["identified"] = str(folder / estimate["identified"])
+        section["estimate"] = estimate
+        model = None
+        if desc.get("network"):
+            from phantom_ctrl.learning.store import load_network
+
+            model = load_network(folder, str(desc["network"]))
+        return cls.from_config(section, model, desc.get("velocity_cutoff", 50.0),
+                               singular_damping, str(desc.get("torque", "commanded")),
+                               bool(desc.get("add_gravity", False)))
+
+    @classmethod
     def from_config(cls, config: str | Path | dict, model: Any = None,
                     velocity_cutoff: float | None = 50.0,
-                    singular_damping: float = 1e-3) -> Estimator:
+                    singular_damping: float = 1e-3, torque: str | None = None,
+                    add_gravity: bool | None = None) -> Estimator:
         """An estimator from a config's robot, estimate, observers, sim (dt) sections.
 
         Args:
             config: A YAML path or mapping: a simulation config, an experiment config (its
                 ``base``), or a learn config; sections other than :data:`ESTIMATOR_KEYS`
                 are ignored.
-            model: The learned model, or a path to its ``model.joblib``; None = the
-                observer alone (τ̂_ext = τ̂_observer).
+            model: The learned model, a path to its ``model.joblib``, or a learn folder
+                (its network, stored as data); None = the observer alone (τ̂_ext =
+                τ̂_observer).
             velocity_cutoff: See the class.
             singular_damping: See the class.
+            torque: See the class; None = a learn config's ``torque`` (else commanded).
+            add_gravity: See the class; None = a learn config's ``add_gravity`` (else false).
         """
         from phantom_ctrl.sim.build import build, load_regressor
         from phantom_ctrl.sim.config import parse_config, read_yaml
@@ -229,13 +298,15 @@ class Estimator:
         section = {k: raw[k] for k in ESTIMATOR_KEYS if k in raw}
         if "dt" in raw and "sim" not in raw:
             section["sim"] = {"dt": raw["dt"]}
+        torque = raw.get("torque", "commanded") if torque is None else torque
+        add_gravity = bool(raw.get("add_gravity", False)) if add_gravity is None else add_gravity
         section["compensation"] = {"source": "none"}
         section["friction"] = {"enabled": False}  # the plant's; the estimator has none
         section.pop("sensors", None)  # the estimator's own velocity filter replaces them
         if isinstance(model, (str, Path)):
             model = load_regressor(model)
         built = build(parse_config(section), residual_model=model)
-        return cls(built.simulation, velocity_cutoff, singular_damping)
+        return cls(built.simulation, velocity_cutoff, singular_damping, str(torque), add_gravity)
 
     def reset(self, q0: np.ndarray, v0: np.ndarray | None = None) -> None:
         """Start at the angles q0 [rad] (and velocities v0 [rad/s], default zero)."""
@@ -260,11 +331,12 @@ class Estimator:
         fields = dict(pl=u(plant), rp=u(forms.plant), rn=u(forms.nominal), re=u(rw_fields[2]),
                       es=u(est), ob=u(ob), nn=nn, se=u(self._sensors), st=u(state),
                       ws=_workspace(nn, self.n), rw=rw, T=T, dt=self.dt, lam2=self._lam2,
-                      sep=0)
+                      sep=0, meas=self._measured, add_g=self._add_gravity)
         with compile_level():  # compiles the bundle and the step (k = -1: nothing runs)
             self._e = _bundle_class(fields)(*fields.values())
             _step(self._e, self._inv, -1, q[0], v[0], True, q[0], self._out)
         self._k = 0
+        self._t_prev = None
 
     def _vector(self, a: Any, name: str) -> np.ndarray:
         x = np.asarray(a, dtype=float)
@@ -282,11 +354,30 @@ class Estimator:
         optional (else estimated from the angles).
 
         The first call starts the estimator at q (as :meth:`reset`), unless it was reset.
+        Stamps more than 1.5 periods apart are counted in :attr:`missed_periods` (the
+        observer advances one period per call: resample a log with dropouts first), stamps
+        not after the previous one in :attr:`repeated_stamps`; :attr:`Estimate.missed` says
+        how many periods were missed just before this call.
         """
-        out = self.update_into(q, tau_cmd, v)
+        t = float(t)
+        missed = 0
+        if self._t_prev is not None:
+            gap = (t - self._t_prev) / self.dt
+            if gap <= 0.0:
+                self.repeated_stamps += 1
+            elif gap > 1.5:
+                missed = int(round(gap)) - 1
+                self.missed_periods += missed
+        self._t_prev = t
+        if tau_cmd is None or np.shape(tau_cmd) != (self.n,):
+            raise ShapeError(f"tau_cmd: expected {self.n} joint values, got shape "
+                             f"{np.shape(tau_cmd)}")
+        out = self.update_into(np.ascontiguousarray(q, dtype=float),
+                               np.ascontiguousarray(tau_cmd, dtype=float),
+                               None if v is None else np.ascontiguousarray(v, dtype=float))
         return Estimate(float(t), out[0].copy(), out[1].copy(), out[2].copy(),
                         out[4, :3].copy(), out[3].copy(), out[5].copy(), out[9] > 0.5,
-                        out[6].copy(), out[7] > 0.5, out[8] > 0.5)
+                        out[6].copy(), out[7] > 0.5, out[8] > 0.5, missed)
 
     def update_into(self, q: np.ndarray, tau_cmd: np.ndarray,
                     v: np.ndarray | None = None) -> np.ndarray:

@@ -79,3 +79,20 @@ def test_bad_input_is_a_shape_error(online):
         est.reset(np.zeros(2))
     with pytest.raises(ShapeError, match="NaN"):
         est.reset(np.array([0.0, np.nan, 0.0]))
+
+
+def test_a_joint_feature_network_gets_the_estimators_q_and_v():
+    """A network on [x, ẋ, q, q̇] returns in the estimator what it returns in the loop."""
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(200, 12)) * np.repeat([0.02, 0.1, 0.3, 0.1], 3)  # [x, ẋ, q, q̇]
+    model = make_regressor(ModelCfg(hidden=3, max_epochs=10, features=["x", "q", "tanh_qdot"]))
+    model.fit(X, np.sin(X[:, 6:9]) * 0.01 + np.tanh(X[:, 9:] / 0.02) * 0.002)
+    raw = dict(RAW, sim=dict(duration=0.2, log_every=1))
+    b = build(parse_config(raw), residual_model=model)
+    log = b.simulation.run(b.q0, b.v0)
+    est = Estimator.from_config(raw, model=model)
+    q, v, tau = log["q"][:, 0], log["v"][:, 0], log["tau_cmd"][:, 0]
+    est.reset(q[0], v[0])
+    got = np.array([est.update(log.t[k], q[k], tau[k], v[k]).tau_nn for k in range(len(q))])
+    assert np.abs(got).max() > 1e-4
+    np.testing.assert_allclose(got, log["tau_nn"][:, 0], rtol=0, atol=1e-12)

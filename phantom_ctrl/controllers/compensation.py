@@ -1,7 +1,8 @@
 """The compensation stage: what the controller subtracts, τ = τ_ctrl − τ̂.
 
 Three choices (docs/design.md §3 step 4): nothing, an observer's lumped estimate τ̂_dist (the paper's
-Condition 1), or a learned internal model NN(x, ẋ) ≈ τ_int (the paper's Condition 2).
+Condition 1), or a learned internal model NN(x, ẋ) ≈ τ_int (the paper's Condition 2; a model
+with joint features takes [x, ẋ, q, q̇], :func:`~phantom_ctrl.learning.features.model_inputs`).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import numpy as np
 
 from phantom_ctrl.components import Strict
 from phantom_ctrl.errors import ConfigError
-from phantom_ctrl.model.terms import DynamicsTerms
+from phantom_ctrl.model.terms import DynamicsTerms, State
 
 __all__ = ["CompensationCfg",
     "Compensator",
@@ -41,15 +42,19 @@ def task_features(terms: DynamicsTerms) -> np.ndarray:
 class Compensator(Protocol):
     """Returns the torque estimate (B, n) [N·m] that is subtracted from the control torque."""
 
-    def torque(self, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]) -> np.ndarray:
-        """Compensation torque for the current period."""
+    def torque(
+        self, state: State, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]
+    ) -> np.ndarray:
+        """Compensation torque for the current period (``state`` and ``terms`` as measured)."""
         ...
 
 
 class NoCompensation:
     """No compensation: τ = τ_ctrl."""
 
-    def torque(self, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]) -> np.ndarray:
+    def torque(
+        self, state: State, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]
+    ) -> np.ndarray:
         """Zero torque."""
         return np.zeros_like(terms.g)
 
@@ -64,7 +69,9 @@ class ObserverCompensation:
     def __init__(self, observer: str = "ndob"):
         self.observer = observer
 
-    def torque(self, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]) -> np.ndarray:
+    def torque(
+        self, state: State, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]
+    ) -> np.ndarray:
         """The named observer's estimate of this period."""
         if self.observer not in estimates:
             raise ConfigError(
@@ -78,7 +85,8 @@ class LearnedCompensation:
     """Subtract a learned internal-disturbance model NN(x, ẋ) ≈ τ_int.
 
     Args:
-        model: A fitted regressor with ``predict(X)``, X = [x, ẋ] (B, 6) → (B, n) [N·m].
+        model: A fitted regressor with ``predict(X)``, X = [x, ẋ] (B, 6) → (B, n) [N·m]
+            (X = [x, ẋ, q, q̇] (B, 6 + 2n) for a model with joint features).
     """
 
     def __init__(self, model: Any):
@@ -86,20 +94,29 @@ class LearnedCompensation:
             raise ConfigError("learned compensation needs a fitted regressor with predict()")
         self.model = model
 
-    def torque(self, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]) -> np.ndarray:
-        """The model's prediction of τ_int at the current task state."""
-        return predict_internal(self.model, terms)
+    def torque(
+        self, state: State, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]
+    ) -> np.ndarray:
+        """The model's prediction of τ_int at the current (measured) state."""
+        return predict_internal(self.model, state, terms)
 
 
-def predict_internal(model: Any, terms: DynamicsTerms, return_std: bool = False) -> Any:
-    """Predict τ_int (B, n) [N·m] from the task state with a fitted regressor.
+def predict_internal(
+    model: Any, state: State, terms: DynamicsTerms, return_std: bool = False
+) -> Any:
+    """Predict τ_int (B, n) [N·m] at a state with a fitted regressor.
 
-    With ``return_std`` (a model with a predictive std): also its std (B, n) [N·m].
+    The model is given :func:`~phantom_ctrl.learning.features.model_inputs`: [x, ẋ] of
+    ``terms``, and with joint features also q, q̇ of ``state`` (the two of one state, as the
+    controller sees it). With ``return_std`` (a model with a predictive std): also its std
+    (B, n) [N·m].
     """
+    from phantom_ctrl.learning.features import model_inputs
+
+    X = model_inputs(model, terms.x, terms.xdot, state.q, state.v)
+    shape = terms.g.shape
     if return_std:
-        y, std = model.predict(task_features(terms), return_std=True)
-        shape = terms.g.shape
+        y, std = model.predict(X, return_std=True)
         return (np.asarray(y, dtype=float).reshape(shape),
                 np.asarray(std, dtype=float).reshape(shape))
-    y = np.asarray(model.predict(task_features(terms)), dtype=float)
-    return y.reshape(terms.g.shape)
+    return np.asarray(model.predict(X), dtype=float).reshape(shape)

@@ -71,7 +71,7 @@ class ReactiveController:
         """The inner controller's torque until the first alarm, then ĝ − D q̇ [N·m]."""
         if self.detection is None and self.tap.last is not None and state.t >= self.arm_after:
             r = self.tap.last if self.model is None else self.tap.last - predict_internal(
-                self.model, terms)
+                self.model, state, terms)
             self.detection = self.detector.step(state.t, r[0])
         if self.detection is not None and self.enabled:
             return terms.g - self.damping * state.v

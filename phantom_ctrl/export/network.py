@@ -12,8 +12,9 @@
 Exported kinds: the fNN and cNN (:class:`~phantom_ctrl.learning.BayesianMLPRegressor`,
 :class:`~phantom_ctrl.learning.CascadeForwardRegressor`), the stock scikit-learn fNN of
 :func:`~phantom_ctrl.learning.make_fnn` (``mlp``, any number of tanh hidden layers), and any of
-these inside :class:`~phantom_ctrl.learning.features.FeatureRegressor`. NARX (lagged feedback)
-and other estimators are refused with a :class:`~phantom_ctrl.errors.ModelError`.
+these inside :class:`~phantom_ctrl.learning.features.FeatureRegressor` (whose raw input is
+[x, ẋ], or [x, ẋ, q, q̇] with a joint feature). NARX (lagged feedback) and other estimators
+are refused with a :class:`~phantom_ctrl.errors.ModelError`.
 """
 
 from __future__ import annotations
@@ -60,10 +61,13 @@ class FeedForwardNet:
 
     Attributes:
         kind: ``"fNN"``, ``"cNN"`` or ``"mlp"``.
-        n_in: Number of raw inputs (columns of ``predict``'s X).
-        features: Feature names built from [x, ẋ] (:mod:`phantom_ctrl.learning.features`),
-            or None when the raw inputs feed the network directly.
+        n_in: Number of raw inputs (columns of ``predict``'s X): 6 for [x, ẋ], 6 + 2n for
+            [x, ẋ, q, q̇] (a model with joint features).
+        features: Feature names built from the raw inputs
+            (:mod:`phantom_ctrl.learning.features`), or None when the raw inputs feed the
+            network directly.
         velocity_scale: v0 of the ``tanh_xdot`` feature [m/s] (unused without it).
+        joint_velocity_scale: v0 of the ``tanh_qdot`` feature [rad/s] (unused without it).
         x_offset, x_gain: Input map, shape (n_features,), in input units.
         hidden: The tanh layers, first to last.
         W_out, b_out: Linear output layer, shape (n_out, n_last), (n_out,).
@@ -75,6 +79,7 @@ class FeedForwardNet:
     n_in: int
     features: tuple[str, ...] | None
     velocity_scale: float
+    joint_velocity_scale: float
     x_offset: FloatArray
     x_gain: FloatArray
     hidden: tuple[DenseLayer, ...]
@@ -90,6 +95,18 @@ class FeedForwardNet:
         return int(self.x_offset.shape[0])
 
     @property
+    def n_joints(self) -> int:
+        """The n of a raw input [x, ẋ, q, q̇] (6 + 2n values); 0 without joint features."""
+        return (self.n_in - 6) // 2 if self.uses_joints else 0
+
+    @property
+    def uses_joints(self) -> bool:
+        """Whether the raw input is [x, ẋ, q, q̇] (a joint feature is used)."""
+        from phantom_ctrl.learning.features import JOINT_FEATURES
+
+        return any(f in JOINT_FEATURES for f in self.features or ())
+
+    @property
     def n_out(self) -> int:
         """Number of outputs."""
         return int(self.b_out.shape[0])
@@ -102,6 +119,11 @@ class FeedForwardNet:
 
     def input_doc(self) -> str:
         """What the raw input vector holds, in which order and unit."""
+        if self.uses_joints:
+            n = self.n_joints
+            return ("[x, ẋ, q, q̇], raw (not normalised): task-frame end-effector position x [m] "
+                    f"(3 values), velocity ẋ [m/s] (3 values), then joint positions q [rad] "
+                    f"({n} values) and joint velocities q̇ [rad/s] ({n} values)")
         if self.n_in == 6:
             return ("[x, ẋ], raw (not normalised): task-frame end-effector position x [m] "
                     "(3 values), then velocity ẋ [m/s] (3 values)")
@@ -121,6 +143,7 @@ def _network(kind: str, x_map: tuple[Any, Any], hidden: list[tuple[Any, Any]],
     x_offset = _frozen(x_map[0])
     return FeedForwardNet(
         kind=kind, n_in=int(x_offset.shape[0]), features=None, velocity_scale=0.0,
+        joint_velocity_scale=0.0,
         x_offset=x_offset, x_gain=_frozen(x_map[1]),
         hidden=tuple(DenseLayer(_frozen(W), _frozen(b)) for W, b in hidden),
         W_out=_frozen(out[0]), b_out=_frozen(out[1]),
@@ -195,21 +218,20 @@ def feed_forward(model: Any) -> FeedForwardNet:
         ModelError: For a model kind that cannot be exported (NARX, other estimators).
         NotFittedError: For an unfitted model.
     """
-    from phantom_ctrl.learning.features import FeatureRegressor
+    from phantom_ctrl.learning.features import JOINT_FEATURES, FeatureRegressor
 
-    features: tuple[str, ...] | None = None
-    velocity_scale = 0.0
-    if isinstance(model, FeatureRegressor):
-        if not hasattr(model, "estimator_"):
-            raise NotFittedError("FeatureRegressor is not fitted; nothing to export")
-        features, velocity_scale = tuple(model.features), float(model.velocity_scale)
-        model = model.estimator_
-    if isinstance(model, FeatureRegressor):
+    if not isinstance(model, FeatureRegressor):
+        return _core(model)
+    if not hasattr(model, "estimator_"):
+        raise NotFittedError("FeatureRegressor is not fitted; nothing to export")
+    if isinstance(model.estimator_, FeatureRegressor):
         raise ModelError("cannot export a FeatureRegressor inside a FeatureRegressor")
-    net = _core(model)
-    if features is None:
-        return net
-    if net.n_features != 3 * len(features):
+    net = _core(model.estimator_)
+    features, n = tuple(model.features), int(model.n_joints_)
+    width = sum(n if f in JOINT_FEATURES else 3 for f in features)
+    if net.n_features != width:
         raise ModelError(f"the inner model takes {net.n_features} inputs but the features "
-                         f"{list(features)} give {3 * len(features)}")
-    return replace(net, n_in=6, features=features, velocity_scale=velocity_scale)
+                         f"{list(features)} give {width}")
+    return replace(net, n_in=6 + 2 * n, features=features,
+                   velocity_scale=float(model.velocity_scale),
+                   joint_velocity_scale=float(model.joint_velocity_scale))

@@ -15,9 +15,12 @@ import numpy as np
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.export.network import FeedForwardNet
 
-__all__ = ["INPUT_NAME", "OUTPUT_NAME", "OPSET", "onnx_model", "onnx_bytes"]
+__all__ = ["INPUT_NAME", "JOINT_INPUT_NAME", "OUTPUT_NAME", "OPSET", "input_name", "onnx_model",
+           "onnx_bytes"]
 
+#: The input of a network on [x, ẋ]; :data:`JOINT_INPUT_NAME` that of one on [x, ẋ, q, q̇].
 INPUT_NAME = "x_xdot"
+JOINT_INPUT_NAME = "x_xdot_q_qdot"
 OUTPUT_NAME = "tau_int"
 OPSET = 17
 _IR_VERSION = 8
@@ -55,23 +58,46 @@ class _Graph:
         return out
 
 
+def input_name(net: FeedForwardNet) -> str:
+    """The graph's input name: :data:`JOINT_INPUT_NAME` with joint features, else INPUT_NAME."""
+    return JOINT_INPUT_NAME if net.uses_joints else INPUT_NAME
+
+
 def _features(g: _Graph, net: FeedForwardNet) -> str:
-    """The features [x | ẋ | tanh(ẋ / v0) …] of the raw [x, ẋ] (FeatureRegressor)."""
+    """The features [x | ẋ | tanh(ẋ / v0) | q | q̇ | tanh(q̇ / v0q) …] of the raw input."""
+    inp = input_name(net)
     if net.features is None:
-        return INPUT_NAME
+        return inp
     axes = g.ints("axis_1", [1])
     parts: dict[str, str] = {}
     if "x" in net.features:
-        parts["x"] = g.op("Slice", [INPUT_NAME, g.ints("col_0", [0]), g.ints("col_3", [3]),
-                                    axes], "x")
+        parts["x"] = g.op("Slice", [inp, g.ints("col_0", [0]), g.ints("col_3", [3]), axes], "x")
     if "xdot" in net.features or "tanh_xdot" in net.features:
-        parts["xdot"] = g.op("Slice", [INPUT_NAME, g.ints("col_3_", [3]), g.ints("col_6", [6]),
-                                       axes], "xdot")
+        parts["xdot"] = g.op("Slice", [inp, g.ints("col_3_", [3]), g.ints("col_6", [6]), axes],
+                             "xdot")
     if "tanh_xdot" in net.features:
         v0 = g.const("velocity_scale", net.velocity_scale)
         parts["tanh_xdot"] = g.op("Tanh", [g.op("Div", [parts["xdot"], v0], "xdot_by_v0")],
                                   "tanh_xdot")
+    parts.update(_joint_parts(g, net, inp, axes))
     return g.op("Concat", [parts[f] for f in net.features], "features", axis=1)
+
+
+def _joint_parts(g: _Graph, net: FeedForwardNet, inp: str, axes: str) -> dict[str, str]:
+    """The joint blocks q = in[6 : 6+n], q̇ = in[6+n : 6+2n] and tanh(q̇ / v0q) that are used."""
+    n, used = net.n_joints, set(net.features or ())
+    parts: dict[str, str] = {}
+    if "q" in used:
+        parts["q"] = g.op("Slice", [inp, g.ints("col_6_", [6]), g.ints("col_6n", [6 + n]),
+                                    axes], "q")
+    if used & {"qdot", "tanh_qdot"}:
+        parts["qdot"] = g.op("Slice", [inp, g.ints("col_6n_", [6 + n]),
+                                       g.ints("col_6_2n", [6 + 2 * n]), axes], "qdot")
+    if "tanh_qdot" in used:
+        v0q = g.const("joint_velocity_scale", net.joint_velocity_scale)
+        parts["tanh_qdot"] = g.op("Tanh", [g.op("Div", [parts["qdot"], v0q], "qdot_by_v0q")],
+                                  "tanh_qdot")
+    return parts
 
 
 def _normalised(g: _Graph, net: FeedForwardNet, f: str) -> str:
@@ -105,7 +131,7 @@ def _layers(g: _Graph, net: FeedForwardNet, z0: str) -> str:
 def onnx_model(net: FeedForwardNet) -> Any:
     """The network as a checked ``onnx.ModelProto`` (opset :data:`OPSET`, float64).
 
-    Input :data:`INPUT_NAME` (batch, n_in), output :data:`OUTPUT_NAME` (batch, n_out) [N·m].
+    Input :func:`input_name` (batch, n_in), output :data:`OUTPUT_NAME` (batch, n_out) [N·m].
 
     Raises:
         ConfigError: When the ``onnx`` package is not installed.
@@ -121,7 +147,8 @@ def onnx_model(net: FeedForwardNet) -> Any:
            f"input {net.input_doc()}; output {net.output_doc()}")
     graph = helper.make_graph(
         g.nodes, f"phantom_net_{net.kind}",
-        [helper.make_tensor_value_info(INPUT_NAME, f64, ["batch", net.n_in], net.input_doc())],
+        [helper.make_tensor_value_info(input_name(net), f64, ["batch", net.n_in],
+                                       net.input_doc())],
         [helper.make_tensor_value_info(OUTPUT_NAME, f64, ["batch", net.n_out],
                                        net.output_doc())],
         initializer=g.inits, doc_string=doc,

@@ -25,15 +25,39 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a config value, e.g. --set dt=0.002 (repeatable)")
+    p.add_argument("--holdout", type=float, default=None, metavar="FRACTION",
+                   help="hold out the last FRACTION of each log in time (never trained on; "
+                   "evaluated); overrides the config's holdout")
+    p.add_argument("--test-log", dest="test_logs", action="append", default=[], metavar="PATH",
+                   help="a log used for evaluation only (repeatable)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
     return p
 
 
 def _summary(metrics: dict) -> str:
-    rmse = ", ".join(f"{x:.3g}" for x in metrics["train_rmse_Nm"])
-    return (f"{len(metrics['files'])} log(s), {metrics['n_segments']} segment(s), "
-            f"{metrics['n_gaps']} gap(s); trained on {metrics['n_train_samples']} of "
-            f"{metrics['n_samples']} samples (target tau_hat_{metrics['observer']}); "
-            f"training RMSE per joint [{rmse}] N·m")
+    from phantom_ctrl.learn.pipeline import evaluation_table
+
+    files = metrics["files"].values()
+    dup = sum(f["duplicate_stamps"] for f in files)
+    rep = sum(f["repeated_samples"] for f in files)
+    lines = [f"{len(metrics['files'])} log(s), {metrics['n_segments']} segment(s), "
+             f"{metrics['n_gaps']} gap(s), {dup} duplicate stamp(s) and {rep} repeated "
+             f"sample(s) dropped; {metrics['n_heldout_samples']} held-out samples"]
+    ident = metrics.get("identification")
+    if ident is not None:
+        res = ", ".join(f"{x:.3g}" for x in ident["residual_rms_Nm"])
+        lines.append(f"identified {ident['n_base_parameters']} base parameters on "
+                     f"{ident['n_rows']} rows (condition number {ident['condition_number']:.3g}, "
+                     f"physically consistent: {ident['physically_consistent']}); filtered "
+                     f"residual per joint [{res}] N·m")
+        lines += [f"warning: {w.removeprefix('identify: ')}" for w in ident["warnings"]]
+    if "train_rmse_Nm" in metrics:
+        rmse = ", ".join(f"{x:.3g}" for x in metrics["train_rmse_Nm"])
+        lines.append(f"network trained on {metrics['n_train_samples']} of "
+                     f"{metrics['n_samples']} samples (target tau_hat_{metrics['observer']}) "
+                     f"in {metrics['train_seconds']:.1f} s; training RMSE per joint [{rmse}] N·m")
+    lines.append(evaluation_table(metrics))
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,8 +68,12 @@ def main(argv: list[str] | None = None) -> int:
         from phantom_ctrl.learn.pipeline import learn_from_logs
         from phantom_ctrl.resources import resolve_config
 
-        cfg = load_learn_config(resolve_config(args.config), args.overrides)
-        result = learn_from_logs(cfg, args.logs, out=Path(args.out))
+        overrides = list(args.overrides)
+        if args.holdout is not None:
+            overrides.append(f"holdout={args.holdout}")
+        cfg = load_learn_config(resolve_config(args.config), overrides)
+        result = learn_from_logs(cfg, args.logs, out=Path(args.out), test_paths=args.test_logs,
+                                 quiet=args.quiet)
     except PhantomCtrlError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -9,6 +9,7 @@ builds; ``model`` is the framework's learned-model section
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field
 
@@ -19,7 +20,51 @@ from phantom_ctrl.model.loading import RobotCfg
 from phantom_ctrl.observers.base import ObserverCfg
 from phantom_ctrl.sim.config import apply_overrides, parse_config, read_yaml
 
-__all__ = ["LearnCfg", "load_learn_config"]
+__all__ = ["LearnCfg", "IdentifyCfg", "load_learn_config"]
+
+
+class IdentifyCfg(Strict):
+    """Identification of the estimate model from the training part of the logs.
+
+    Base parameters of the robot's joint-torque regressor plus per-joint friction, fitted
+    by least squares on zero-phase filtered data and made physically consistent (an SDP on
+    the bodies' pseudo-inertias); see docs/learn_from_logs.md.
+
+    Attributes:
+        cutoff: Zero-phase Butterworth cutoff [Hz] of the velocities before they are
+            differentiated into accelerations, and of τ and the regressor columns (parallel
+            filtering).
+        order: Butterworth order.
+        method: ``wls`` (per-joint weights 1/σ̂_i) or ``ols``.
+        trim_s: Samples this close to a segment's ends are not used (filter edges) [s].
+        decimate: Every this many samples is a regression row.
+        viscous: A viscous column per joint [N·m·s/rad].
+        coulomb: A Coulomb column per joint, tanh(q̇/smooth_velocity) [N·m].
+        offset: A constant torque column per joint [N·m] (with the Coulomb one it also fits
+            an asymmetric Coulomb level).
+        smooth_velocity: ε of the smooth sign tanh(q̇/ε) [rad/s]; null = sign(q̇).
+        consistent: Physically consistent standard parameters (the SDP); false = the
+            minimal-norm correction of the URDF's values (can be non-physical).
+        margin: ε of the pseudo-inertia LMIs (dimensionless).
+        prior_weight: λ of the prior towards the URDF's parameters (directions the data
+            does not see).
+        warn_condition: A warning when the regressor's condition number (unit-norm columns)
+            is above this: the log excites the parameters poorly.
+    """
+
+    cutoff: float = Field(10.0, gt=0)
+    order: int = Field(4, ge=1, le=10)
+    method: Literal["ols", "wls"] = "wls"
+    trim_s: float = Field(0.1, ge=0)
+    decimate: int = Field(5, ge=1)
+    viscous: bool = True
+    coulomb: bool = True
+    offset: bool = True
+    smooth_velocity: float | None = Field(0.02, gt=0)
+    consistent: bool = True
+    margin: float = Field(1e-6, ge=0)
+    prior_weight: float = Field(1.0, ge=0)
+    warn_condition: float = Field(1000.0, gt=1)
 
 
 class LearnCfg(Strict):
@@ -43,13 +88,26 @@ class LearnCfg(Strict):
         velocity_cutoff: For logs without velocities: the cutoff [Hz] of the filter on the
             differenced angles, as the online estimator's (default the same 50 Hz); null =
             central differences.
+        torque: What the logs' ``tau_cmd_i`` hold: ``commanded`` (applied over the period
+            after its stamp: the observers get the previous sample's) or ``measured`` (joint
+            torque sensors, simultaneous with the state: the observers get the same sample's).
+        add_gravity: The logged torque excludes gravity (Franka's commanded τ_d): ĝ(q) of the
+            robot's URDF model is added to it.
+        identify: Identify the estimate model from the training data first (null: use
+            ``estimate`` as given, the paper's setting); the observers are then replayed on the
+            identified model, friction included.
+        holdout: The last fraction of each log in time is held out: never trained on, used to
+            evaluate (``--holdout``).
+        calibration: The last fraction of each training segment in time is kept from the
+            network's fit and calibrates its predictive std and out-of-domain threshold (0:
+            calibrated in-sample).
     """
 
     robot: RobotCfg = Field(default_factory=RobotCfg)
     estimate: EstimateCfg = Field(default_factory=EstimateCfg)
     observers: list[ObserverCfg | str] = Field(default_factory=lambda: ["ndob"],  # type: ignore[arg-type]
                                                min_length=1)
-    model: ModelCfg = Field(default_factory=ModelCfg)
+    model: ModelCfg | None = Field(default_factory=ModelCfg)
     topic: str = Field("/joint_states", min_length=1)
     dt: float = Field(1e-3, gt=0, le=0.1)
     max_gap: float = Field(5.0, gt=1)
@@ -57,6 +115,11 @@ class LearnCfg(Strict):
     min_segment_s: float = Field(0.5, gt=0)
     train_every: int = Field(10, ge=1)
     velocity_cutoff: float | None = Field(50.0, gt=0)
+    torque: Literal["commanded", "measured"] = "commanded"
+    add_gravity: bool = False
+    identify: IdentifyCfg | None = None
+    holdout: float = Field(0.0, ge=0, lt=1)
+    calibration: float = Field(0.0, ge=0, lt=1)
 
     def observer_list(self) -> list[ObserverCfg]:
         """The observers, names promoted to ObserverCfg."""

@@ -8,6 +8,13 @@ matched to the robot's actuated joints by name (other names are ignored), ``posi
 stamp, or the bag's record time when every header stamp is zero. Bags are read with
 ``rosbags`` (no ROS install). Every defect is one :class:`~phantom_ctrl.errors.LogError`
 naming the file and the problem.
+
+Two driver artefacts are removed and counted (:func:`clean_samples`): a **duplicate stamp**
+(a sample with the same stamp as the one before it: the later sample is kept) and a
+**repeated sample** (every signal equal to the previous sample's under a new stamp while the
+robot moves — a logged velocity is nonzero, or a single repeat between differing samples:
+the driver sent the old state again; the repeat is dropped, so the interval is bridged by the
+resampling). A robot at rest logging the same values is left as it is.
 """
 
 from __future__ import annotations
@@ -22,7 +29,8 @@ import numpy as np
 
 from phantom_ctrl.errors import LogError
 
-__all__ = ["JointLog", "read_joint_log", "read_table", "read_bag", "JOINT_STATE"]
+__all__ = ["JointLog", "clean_samples", "read_joint_log", "read_table", "read_bag",
+           "JOINT_STATE"]
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 _TABLES = (".csv", ".parquet", ".pq")
@@ -40,6 +48,9 @@ class JointLog:
         tau_cmd: Commanded joint torques (K, n) [N·m].
         v: Joint velocities (K, n) [rad/s], or None when the log has none.
         ignored: Joint names in the log that the robot does not have (bags), ignored.
+        duplicate_stamps: Samples dropped because their stamp equalled the next one's.
+        repeated_samples: Samples dropped as repeats of the previous one (new stamp, same
+            values).
     """
 
     source: str
@@ -48,6 +59,8 @@ class JointLog:
     tau_cmd: np.ndarray
     v: np.ndarray | None = None
     ignored: tuple[str, ...] = ()
+    duplicate_stamps: int = 0
+    repeated_samples: int = 0
 
     def __post_init__(self) -> None:
         _check_samples(self)
@@ -74,6 +87,39 @@ def _check_samples(log: JointLog) -> None:
         k = int(np.argmax(steps <= 0))
         raise LogError(f"log {name}: time is not strictly increasing at sample {k + 1} "
                        f"(t = {log.t[k + 1]:.9g} s after {log.t[k]:.9g} s)")
+
+
+def clean_samples(source: str, t: np.ndarray, q: np.ndarray, tau: np.ndarray,
+                  v: np.ndarray | None, ignored: tuple[str, ...] = ()) -> JointLog:
+    """A JointLog without duplicate stamps and repeated samples, both counted (module doc).
+
+    Raises:
+        LogError: On NaN, time running backwards, or fewer than 2 samples left.
+    """
+    t = np.asarray(t, dtype=float)
+    n_raw = t.size
+    if n_raw >= 2 and np.all(np.isfinite(t)):
+        keep = np.ones(n_raw, dtype=bool)
+        keep[:-1] = np.diff(t) != 0  # of equal stamps, the last sample stays
+        dup = int(n_raw - keep.sum())
+        t, q, tau = t[keep], q[keep], tau[keep]
+        v = None if v is None else v[keep]
+        signals = np.concatenate([q, tau] + ([] if v is None else [v]), axis=1)
+        same = np.zeros(t.size, dtype=bool)
+        same[1:] = np.all(signals[1:] == signals[:-1], axis=1)
+        moving = np.zeros(t.size, dtype=bool)
+        if v is not None:
+            moving = np.any(v != 0, axis=1)
+        nxt = np.ones(t.size, dtype=bool)
+        nxt[:-1] = np.any(signals[1:] != signals[:-1], axis=1)
+        run = np.zeros(t.size, dtype=bool)  # the sample before is itself a repeat: at rest
+        run[1:] = same[:-1]
+        rep = same & (moving | (nxt & ~run))
+        rep[-1] = rep[-1] and moving[-1]
+        t, q, tau = t[~rep], q[~rep], tau[~rep]
+        v = None if v is None else v[~rep]
+        return JointLog(source, t, q, tau, v, ignored, dup, int(rep.sum()))
+    return JointLog(source, t, q, tau, v, ignored)
 
 
 def read_joint_log(path: str | Path, joint_names: Sequence[str], topic: str) -> JointLog:
@@ -157,8 +203,8 @@ def read_table(path: str | Path, n: int) -> JointLog:
             raise LogError(f"log {path}: columns {signal}_{found[0]}..{signal}_{found[-1]} "
                            f"({len(found)} joints), but the robot has {n} joints")
     v = _stack(cols, path, "v", n) if _indices(cols, "v") else None
-    return JointLog(path.name, _column(cols, path, "t"), _stack(cols, path, "q", n),
-                    _stack(cols, path, "tau_cmd", n), v)
+    return clean_samples(path.name, _column(cols, path, "t"), _stack(cols, path, "q", n),
+                         _stack(cols, path, "tau_cmd", n), v)
 
 
 # --------------------------------------------------------------------------------- bags
@@ -248,4 +294,4 @@ def _bag_log(path: Path, stamps: list, recorded: list, rows: list, extra: tuple)
     q = np.stack([r[0] for r in rows])
     tau = np.stack([r[2] for r in rows])
     v = np.stack([r[1] for r in rows]) if all(has_v) else None
-    return JointLog(path.name, (ns - ns[0]) * 1e-9, q, tau, v, extra)
+    return clean_samples(path.name, (ns - ns[0]) * 1e-9, q, tau, v, extra)

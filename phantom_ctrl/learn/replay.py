@@ -53,6 +53,7 @@ def replay_segment(
     observers: Mapping[str, Observer],
     segment: Segment,
     dt: float,
+    torque: str = "commanded",
 ) -> Replay:
     """Run ``observers`` (fresh or reset here) over ``segment`` at the control period dt.
 
@@ -63,18 +64,22 @@ def replay_segment(
         observers: The observers by name; each is reset at the segment's first sample.
         segment: Samples on the control period.
         dt: Control period [s].
+        torque: ``commanded`` (τ_k acts over the period after sample k: the update at k gets
+            τ_{k−1}) or ``measured`` (τ_k is simultaneous with the state: the update at k gets
+            τ_k).
     """
     q, v, tau = segment.q, segment.v, segment.tau_cmd
     true = robot.terms(q, v)
     est = estimate.terms(q, v, true)
     K = q.shape[0]
+    lag = 0 if torque == "measured" else 1
     hats = {name: np.zeros_like(q) for name in observers}
     state0 = State(float(segment.t[0]), q[:1], v[:1])
     for obs in observers.values():
         obs.reset(state0, _row(est, 0))
     for k in range(1, K):
         state, terms_k, tau_prev = State(float(segment.t[k]), q[k:k + 1], v[k:k + 1]), \
-            _row(est, k), tau[k - 1:k]
+            _row(est, k), tau[k - lag:k - lag + 1]
         for name, obs in observers.items():
             hats[name][k] = obs.update(state, tau_prev, terms_k, dt)[0]
     for a in hats.values():

@@ -8,7 +8,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 __all__ = ["ModelCfg", "make_regressor"]
 
-Feature = Literal["x", "xdot", "tanh_xdot"]
+Feature = Literal["x", "xdot", "tanh_xdot", "q", "qdot", "tanh_qdot"]
 _PAPER_FEATURES: list[Feature] = ["x", "xdot"]
 
 
@@ -25,9 +25,12 @@ class ModelCfg(BaseModel):
     mu_max = 1e10 and min_grad = 1e-7 as stopping rules). ``validation_fraction`` is used by
     ``bayesian`` and ``cascade``; ``mlp`` keeps scikit-learn's early-stopping split.
 
-    ``features``: the network inputs built from [x, ẋ] (:mod:`phantom_ctrl.learning.features`);
-    the default ``[x, xdot]`` is the paper's, ``tanh_xdot`` adds tanh(ẋ / velocity_scale)
-    (velocity_scale [m/s]), a smooth velocity sign for the friction step at ẋ = 0.
+    ``features``: the network inputs (:mod:`phantom_ctrl.learning.features`); the default
+    ``[x, xdot]`` is the paper's, ``tanh_xdot`` adds tanh(ẋ / velocity_scale)
+    (velocity_scale [m/s]), a smooth velocity sign for the friction step at ẋ = 0. The joint
+    features ``q`` [rad], ``qdot`` [rad/s] and ``tanh_qdot`` = tanh(q̇ / joint_velocity_scale)
+    (``joint_velocity_scale`` [rad/s], default 0.02) make the model take
+    X = [x, ẋ, q, q̇] (N, 6 + 2n) instead of [x, ẋ] (N, 6).
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -38,11 +41,16 @@ class ModelCfg(BaseModel):
     n_jobs: int = Field(1, ge=1)
     random_state: int = Field(0, ge=0)
     features: list[Feature] = Field(default_factory=lambda: _PAPER_FEATURES.copy(), min_length=1)
-    velocity_scale: float = Field(0.005, gt=0)
+    velocity_scale: float = Field(0.005, gt=0, description="v0 of tanh_xdot [m/s]")
+    joint_velocity_scale: float = Field(
+        0.02, gt=0, description="v0 of tanh_qdot = tanh(q̇ / v0) [rad/s]")
 
 
 def make_regressor(cfg: ModelCfg) -> Any:
-    """An unfitted scikit-learn compatible regressor for X = [x, ẋ] → τ_int (features inside)."""
+    """An unfitted scikit-learn compatible regressor X → τ_int (features inside).
+
+    X is [x, ẋ] (N, 6), or [x, ẋ, q, q̇] (N, 6 + 2n) when ``cfg.features`` has a joint feature.
+    """
     from phantom_ctrl.learning import BayesianMLPRegressor, CascadeForwardRegressor, make_fnn
     from phantom_ctrl.learning.features import FeatureRegressor
 
@@ -57,4 +65,5 @@ def make_regressor(cfg: ModelCfg) -> Any:
                     random_state=cfg.random_state)
     if list(cfg.features) == ["x", "xdot"]:
         return model
-    return FeatureRegressor(model, tuple(cfg.features), cfg.velocity_scale)
+    return FeatureRegressor(model, tuple(cfg.features), cfg.velocity_scale,
+                            cfg.joint_velocity_scale)

@@ -13,6 +13,7 @@ import numpy as np
 
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
 from phantom_ctrl.learning.domain import DomainCheck, std_model
+from phantom_ctrl.learning.features import model_inputs
 from phantom_ctrl.log import NN_ACC_SIGNALS, NN_STD_SIGNALS, RunLog
 
 __all__ = [
@@ -105,9 +106,11 @@ def attach_separation(
 ) -> RunLog:
     """Add ``tau_nn`` and ``tau_ext_hat`` = τ̂_<observer> − τ_nn to a RunLog.
 
-    ``tau_nn`` is NN(x, ẋ) of ``model`` on the logged task state, or given directly as an
-    array (K, B, n) or (K, n) (e.g. a closed-loop NARX prediction). Valid offline whenever the
-    model was not in the loop (it only separates), and then identical to logging it online.
+    ``tau_nn`` is NN(x, ẋ) of ``model`` on the logged state as the controller saw it ([x, ẋ],
+    or [x, ẋ, q, q̇] for a model with joint features:
+    :func:`~phantom_ctrl.learning.features.model_inputs`), or given as an array (K, B, n) or
+    (K, n) (e.g. a closed-loop NARX prediction). Valid offline whenever the model was not in
+    the loop (it only separates), and then identical to logging it online.
     A model with a predictive std (:func:`std_model`) also adds ``tau_nn_std`` [N·m] and
     ``nn_ood`` (1.0 where a joint is out of the model's domain: std above its calibrated
     ``std_threshold_``, or the acceleration of the logged velocity above the training range;
@@ -121,7 +124,8 @@ def attach_separation(
     if tau_nn is None:
         if model is None:
             raise PhantomCtrlError("attach_separation needs a model or tau_nn")
-        X = np.concatenate([log.measured("x"), log.measured("xdot")], axis=2).reshape(K * B, 6)
+        X = model_inputs(model, *(log.measured(name).reshape(K * B, -1)
+                                  for name in ("x", "xdot", "q", "v")))
         if std_model(model) is None:
             tau_nn = np.asarray(model.predict(X), dtype=float)
         else:

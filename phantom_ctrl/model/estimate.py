@@ -7,7 +7,9 @@ Three kinds, all behind :meth:`EstimateModel.terms`:
 * a parameter perturbation: per-body mass and inertia scaled by seeded random factors, so the
   estimate is a physically consistent robot of its own — :meth:`EstimateModel.perturbed`;
 * an identified model (a RobotModel built from an identification result) —
-  :meth:`EstimateModel.from_robot`.
+  :meth:`EstimateModel.from_robot`, optionally with the identified joint friction
+  (:class:`JointFriction`: viscous, Coulomb with a smooth sign, offset), which then is part of
+  the model: Ŝq̇ gains F_v q̇ + F_c tanh(q̇/ε) and ĝ the offset.
 
 Kinematics (J, J̇·v, x, ẋ) are always those of the true robot: the model error is dynamic only.
 """
@@ -24,7 +26,7 @@ from phantom_ctrl.errors import GainError
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms, readonly
 
-__all__ = ["PerturbationCfg", "EstimateCfg", "EstimateModel"]
+__all__ = ["PerturbationCfg", "EstimateCfg", "EstimateModel", "JointFriction"]
 
 
 class PerturbationCfg(Strict):
@@ -41,6 +43,47 @@ class EstimateCfg(Strict):
     mass_matrix: float | None = Field(1e-3, gt=0)
     perturbation: PerturbationCfg | None = None
     identified: str | None = None
+    # identified: an identified-model file, or a learn folder (its identified.yaml);
+    # friction: the identified friction is part of the model (None: yes for a learn folder)
+    friction: bool | None = None
+
+
+@dataclass(frozen=True)
+class JointFriction:
+    """Identified joint friction in the estimate model, per actuated joint.
+
+    τ_f = F_v q̇ + F_c s(q̇) + offset, s = tanh(q̇/ε) (sign(q̇) when ε is None).
+
+    Attributes:
+        viscous: F_v (n,) [N·m·s/rad].
+        coulomb: F_c (n,) [N·m].
+        offset: Constant torque (n,) [N·m] (also what an asymmetric Coulomb level leaves).
+        smooth_velocity: ε [rad/s], or None for the sign.
+    """
+
+    viscous: np.ndarray
+    coulomb: np.ndarray
+    offset: np.ndarray
+    smooth_velocity: float | None = None
+
+    @classmethod
+    def from_section(cls, section: dict, n: int, source: str) -> JointFriction:
+        """From an identified-model file's ``friction`` section (absent kinds: zeros)."""
+        values = []
+        for kind in ("viscous", "coulomb", "offset"):
+            raw = section.get(kind)
+            a = np.zeros(n) if raw is None else np.array(raw, dtype=float).reshape(-1)
+            if a.shape != (n,) or not np.all(np.isfinite(a)):
+                raise GainError(f"{source}: friction.{kind} needs {n} finite values")
+            values.append(readonly(a))
+        eps = section.get("smooth_velocity")
+        return cls(values[0], values[1], values[2], None if eps is None else float(eps))
+
+    def torque(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(velocity-dependent part, offset) [N·m] at the velocities v (B, n)."""
+        eps = self.smooth_velocity
+        s = np.sign(v) if eps is None else np.tanh(v / eps)
+        return self.viscous * v + self.coulomb * s, np.broadcast_to(self.offset, v.shape)
 
 
 @dataclass(frozen=True)
@@ -52,11 +95,14 @@ class EstimateModel:
         M_hat: Constant estimated inertia (n, n) [kg·m²], or None to use the model's own M.
         robot: A separate robot model for the estimate (perturbed or identified), or None to
             scale the true plant's terms.
+        friction: Identified joint friction added to Ŝq̇ (velocity part) and ĝ (offset), or
+            None.
     """
 
     model_error: float = 0.0
     M_hat: np.ndarray | None = None
     robot: RobotModel | None = None
+    friction: JointFriction | None = None
     _M_batch: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -105,10 +151,11 @@ class EstimateModel:
         return cls(M_hat=M_hat, robot=robot.with_scaled_inertias(factors))
 
     @classmethod
-    def from_robot(cls, robot: RobotModel, mass_matrix: float | None = None) -> EstimateModel:
-        """Use another robot model (e.g. an identified one) as the estimate."""
+    def from_robot(cls, robot: RobotModel, mass_matrix: float | None = None,
+                   friction: JointFriction | None = None) -> EstimateModel:
+        """Use another robot model (e.g. an identified one, with its friction) as the estimate."""
         M_hat = None if mass_matrix is None else float(mass_matrix) * np.eye(robot.nv)
-        return cls(M_hat=M_hat, robot=robot)
+        return cls(M_hat=M_hat, robot=robot, friction=friction)
 
     def terms(self, q: np.ndarray, v: np.ndarray, true: DynamicsTerms) -> DynamicsTerms:
         """Estimate-model terms at the states (B, n), given the true plant's terms there."""
@@ -126,6 +173,9 @@ class EstimateModel:
         else:
             Cv, g = readonly(k * src.Cv), readonly(k * src.g)
             C = None if src.C is None else readonly(k * src.C)
+        if self.friction is not None:  # (C stays the rigid body's Coriolis matrix)
+            f_v, f_0 = self.friction.torque(np.asarray(v, dtype=float))
+            Cv, g = readonly(Cv + f_v), readonly(g + f_0)
         return DynamicsTerms(
             M=M, Cv=Cv, g=g, J=true.J, Jdot_v=true.Jdot_v, x=true.x, xdot=true.xdot, C=C
         )

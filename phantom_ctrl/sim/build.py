@@ -71,10 +71,17 @@ def load_robot_cfg(cfg: C.RobotCfg) -> RobotModel:
 
 
 def load_regressor(path: str | Path) -> Any:
-    """Load a fitted regressor saved with joblib."""
+    """Load a fitted regressor: a learn folder's network (stored as data), or a joblib file."""
     import joblib
 
     path = Path(path)
+    if path.is_dir():
+        from phantom_ctrl.learning.store import load_network
+
+        if not (path / "network.npz").is_file():
+            raise ConfigError(f"learned model folder {path} has no network.npz (a learn "
+                              "folder written by python -m phantom_ctrl.learn)")
+        return load_network(path, "network")
     if not path.is_file():
         raise ConfigError(f"learned model file not found: {path}")
     try:
@@ -86,9 +93,23 @@ def load_regressor(path: str | Path) -> Any:
 def build_estimate(cfg: C.EstimateCfg, robot: RobotModel) -> EstimateModel:
     """The estimate model an ``estimate:`` section describes, for ``robot``."""
     if cfg.identified is not None:
-        from phantom_ctrl.model.identified import load_identified
+        from phantom_ctrl.model.estimate import JointFriction
+        from phantom_ctrl.model.identified import load_identified, read_identified
 
-        return EstimateModel.from_robot(load_identified(cfg.identified, robot), cfg.mass_matrix)
+        path, folder = Path(cfg.identified), Path(cfg.identified).is_dir()
+        if folder:
+            path = path / "identified.yaml"
+            if not path.is_file():
+                raise ConfigError(f"estimate.identified: learn folder {cfg.identified} has no "
+                                  "identified.yaml (its config did not identify)")
+        friction = None
+        if cfg.friction or (cfg.friction is None and folder):
+            section = read_identified(path).friction
+            friction = JointFriction.from_section(section, robot.nv, str(path))
+        return EstimateModel.from_robot(load_identified(path, robot), cfg.mass_matrix, friction)
+    if cfg.friction:
+        raise ConfigError("estimate.friction: only an identified model carries friction "
+                          "(set estimate.identified)")
     if cfg.perturbation is not None:
         p = cfg.perturbation
         return EstimateModel.perturbed(robot, p.spread, p.seed, cfg.mass_matrix)

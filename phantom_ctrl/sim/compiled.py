@@ -17,8 +17,9 @@ engine otherwise; ``compiled`` insists (a ConfigError names the component that h
   DKF side by side;
 * compensation: none, one observer's estimate, or the learned fNN / cNN of
   :mod:`phantom_ctrl.learning` (``BayesianMLPRegressor``, ``CascadeForwardRegressor``) on
-  [x, ẋ] or on the features of a ``FeatureRegressor`` (x, ẋ, tanh(ẋ / v0)), which can also be
-  logged as ``tau_nn`` / ``tau_ext_hat``;
+  [x, ẋ] or on the features of a ``FeatureRegressor`` (x, ẋ, tanh(ẋ / v0), q, q̇,
+  tanh(q̇ / v0_joint) of the state the controller sees), which can also be logged as
+  ``tau_nn`` / ``tau_ext_hat``;
 * disturbances: payload weight, Fourier force (Eq. 8), human force profile, constant joint
   torque (all sampled over the horizon at the substep times beforehand), half-space and box
   virtual fixtures (evaluated in the loop on the true state).
@@ -77,7 +78,9 @@ PlantArrays = namedtuple("PlantArrays", "rigid dt substeps friction lower upper"
 # rob: the estimate's own robot (perturbed, identified) if ``own``. Whether the loop inverts a
 # varying M̂ every period (the observers or the null-space term use M̂⁻¹) is an argument of
 # its own, True or None: None makes Numba drop the inverse's code.
-EstimateArrays = namedtuple("EstimateArrays", "k const M_hat A_hat own")
+# fric: the estimate's identified joint friction (viscous f_v, Coulomb f_c with the smooth
+# sign's ε f_eps, 0 = sign; offset f_o), added to Ŝq̇ and ĝ; False: the arrays are zeros
+EstimateArrays = namedtuple("EstimateArrays", "k const M_hat A_hat own fric f_v f_c f_o f_eps")
 # the controller, as four bundles of the loop, of which the absent ones are None (Numba then
 # drops their code; which law runs and whether it has a null-space term are part of the
 # loop's type): the torque limits [N·m] and whether they saturate; the impedance law's task
@@ -199,7 +202,12 @@ def _estimate(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray):
     own = forms.estimate is not None
     need_inverse = bool(sim.observers) or (
         not isinstance(sim.controller, PDGravity) and sim.controller.null_space is not None)
-    arrays = EstimateArrays(1.0 - est.model_error, const, M_hat, np.linalg.inv(M_hat), own)
+    fr = est.friction
+    zero = np.zeros(n)
+    fric = () if fr is None else (np.asarray(fr.viscous), np.asarray(fr.coulomb),
+                                  np.asarray(fr.offset), float(fr.smooth_velocity or 0.0))
+    arrays = EstimateArrays(1.0 - est.model_error, const, M_hat, np.linalg.inv(M_hat), own,
+                            fr is not None, *(fric or (zero, zero, zero, 0.0)))
     M0 = np.array(np.broadcast_to(terms0.M, (q.shape[0], n, n)))
     return arrays, flag(need_inverse and not const), terms0.Cv + terms0.g, M0
 

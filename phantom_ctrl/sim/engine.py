@@ -157,7 +157,8 @@ class Simulation:
             if k > 0:
                 hats = {nm: o.update(state, tau, est, s.dt) for nm, o in self.observers.items()}
             r = TaskReference(ref[0][k], ref[1][k], ref[2][k])
-            tau = self.controller.compute(state, r, est) - self.compensation.torque(est, hats)
+            tau = (self.controller.compute(state, r, est)
+                   - self.compensation.torque(state, est, hats))
             if s.saturate:
                 lim = self.plant.effort_limit
                 tau = np.clip(tau, -lim, lim)
@@ -259,12 +260,13 @@ class Simulation:
             extra.update(q_meas=measured.q, v_meas=measured.v, x_meas=est.x,
                          xdot_meas=est.xdot)
         if self.residual_model is not None:
+            seen = state if measured is None else measured  # the state ``est`` is taken at
             if domain is None:
-                nn = predict_internal(self.residual_model, est)
+                nn = predict_internal(self.residual_model, seen, est)
             else:
-                nn, std = predict_internal(self.residual_model, est, return_std=True)
+                nn, std = predict_internal(self.residual_model, seen, est, return_std=True)
                 extra["tau_nn_std"] = std
-                extra.update(domain.step((state if measured is None else measured).v, std))
+                extra.update(domain.step(seen.v, std))
             extra["tau_nn"] = nn
             if self.observers:
                 sep = self.separation_observer or next(iter(self.observers))

@@ -210,12 +210,15 @@ def _control(imp, pd, ns, Sh, gh, Mh, Ah, xr, xdr, xddr, T, q, v, home, tau,
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def _learned_network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no cover - compiled
-    """τ_int ≈ NN(features of [x, ẋ]) [N·m], and with ``with_std`` its predictive std [N·m].
+def _learned_network(nn, x, xd, q, v, xi, xs, h, out, with_std,
+                     std):  # pragma: no cover - compiled
+    """τ_int ≈ NN(features of [x, ẋ, q, q̇]) [N·m], with ``with_std`` its predictive std [N·m].
 
-    The learned model's own compiled steps (``network_step``, ``network_std_step``).
+    The learned model's own compiled steps (``feature_step``, ``network_step``,
+    ``network_std_step``); x, ẋ, q, q̇ are the state the controller sees. The features xi
+    (3 per task block, n per joint block) fill the n_in inputs of the network.
     """
-    feature_step(nn.features, nn.v0, x, xd, xi)
+    feature_step(nn.features, nn.v0, nn.v0q, x, xd, q, v, xi)
     if with_std and nn.std:
         network_std_step(nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, nn.direct,
                          nn.W_direct, nn.y_gain, nn.y_offset, nn.Sigma, nn.noise_var, xi, xs,
@@ -225,15 +228,16 @@ def _learned_network(nn, x, xd, xi, xs, h, out, with_std, std):  # pragma: no co
                  nn.y_gain, nn.y_offset, xi, xs, h, out)
 
 
-# a learned τ_int model on [x, ẋ]: used as compensation and/or logged (tau_nn, and
-# tau_ext_hat = tau_hat[sep] − tau_nn when there is an observer)
-# features: input blocks by FEATURES index (x, xdot, tanh(xdot / v0)), 3 columns each
+# a learned τ_int model on [x, ẋ] (or [x, ẋ, q, q̇]): used as compensation and/or logged
+# (tau_nn, and tau_ext_hat = tau_hat[sep] − tau_nn when there is an observer)
+# features: input blocks by FEATURES index (x, xdot, tanh(xdot / v0): 3 columns each; q, qdot,
+# tanh(qdot / v0q): n columns each), v0 [m/s], v0q [rad/s]
 # std: the model has a weight posterior, so a logged row also carries its predictive std
 # (Sigma = A⁻¹, noise_var σ²_o, the out-of-domain threshold per output, std_work scratch);
 # acc: the model carries its training acceleration range acc_bound [rad/s²], checked against
 # q̈ estimated at the log rows (period acc_dt [s], filter coefficient acc_alpha)
-NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features v0 direct x_offset "
-                                            "x_gain W1 b1 W2 b2 W_direct y_gain y_offset "
+NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features v0 v0q direct "
+                                            "x_offset x_gain W1 b1 W2 b2 W_direct y_gain y_offset "
                                             "std Sigma noise_var threshold std_work "
                                             "acc acc_bound acc_alpha acc_dt")
 # A run without a learned model gets its network bundle as NoNetwork (the same fields: the
@@ -242,7 +246,7 @@ _namedtuple: Any = namedtuple  # the same fields as its twin, not literals
 NoNetwork = _namedtuple("NoNetwork", NetworkArrays._fields)
 
 
-#: τ_int ≈ NN(features of [x, ẋ]) [N·m] into ``out`` (nothing for a NoNetwork bundle).
+#: τ_int ≈ NN(features of [x, ẋ, q, q̇]) [N·m] into ``out`` (nothing for a NoNetwork bundle).
 _network = _unless(NoNetwork)(_learned_network)
 
 
@@ -388,6 +392,12 @@ def _estimate(pl, es, inv, rn, re, q, v, T, ws, rw):  # pragma: no cover - compi
     k = es.k
     for i in range(q.shape[0]):
         Sh[i], gh[i] = k * Cs[i], k * gs[i]
+    if es.fric:  # the identified joint friction is part of the estimate model
+        for i in range(q.shape[0]):
+            s = math.tanh(v[i] / es.f_eps) if es.f_eps > 0.0 else (
+                1.0 if v[i] > 0.0 else (-1.0 if v[i] < 0.0 else 0.0))
+            Sh[i] += es.f_v[i] * v[i] + es.f_c[i] * s
+            gh[i] += es.f_o[i]
     if es.const:
         return Mn, Cvn, gn, Sh, gh, es.M_hat, es.A_hat
     Ah = ws.m[2]
@@ -399,6 +409,8 @@ def _estimate(pl, es, inv, rn, re, q, v, T, ws, rw):  # pragma: no cover - compi
 def _workspace(nn, n):
     """The loop's scratch (:data:`Workspace`), allocated in Python (nothing to compile)."""
     e = np.empty
+    # xi holds the network's n_in features (3 per task block, n per joint block; lowering
+    # checks that they add up to n_in)
     n_h, n_in = (1, 1) if nn.W1 is None else nn.W1.shape  # (NoNetwork: no weights)
     return Workspace(e((34, n)), e((13, 3)), e((6, n, n)), e((3, n)), e((n, 2 * n + 1)),
                      e((3, 7)), e((3, 3)), e((12, n)), e((10, 2 * n, 2 * n + 1)), e(n_in), e(n_in),
@@ -476,7 +488,8 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, imp, pd, ns, ob, fo
             learned, nn_out = nn.compensate, w[3]
             x, xd = Tc[3], Tc[6]
             if learned or (logging and nn.log):
-                _network(nn, x, xd, ws.xi, ws.xs, ws.h, nn_out, logging and nn.log, w[29])
+                _network(nn, x, xd, qm, vm, ws.xi, ws.xs, ws.h, nn_out, logging and nn.log,
+                         w[29])
             if logging and nn.log and nn.acc:  # q̈ of the measured velocity, at the log rows
                 _acceleration(nn, k // log_every, vm, st.nn_v[b], st.nn_a[b], w[30])
             xr = _row(ref.x, k, b)

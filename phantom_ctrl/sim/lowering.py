@@ -32,7 +32,7 @@ from phantom_ctrl.disturbances.virtual_fixture import Box, HalfSpace
 from phantom_ctrl.errors import ModelError, ShapeError
 from phantom_ctrl.learning.bayesian import BayesianMLPRegressor
 from phantom_ctrl.learning.domain import acceleration_alpha, acceleration_bound_of
-from phantom_ctrl.learning.features import FEATURES, FeatureRegressor
+from phantom_ctrl.learning.features import JOINT_FEATURES, FeatureRegressor, feature_codes
 from phantom_ctrl.learning.network import NetLayout, std_work_size
 from phantom_ctrl.learning.separation import std_model
 from phantom_ctrl.model import rbd_kernels
@@ -187,11 +187,17 @@ def _learned_models(sim: Any) -> list[Any]:
     return models
 
 
-def _network_and_features(model: Any) -> tuple[Any, tuple[str, ...], float]:
-    """The inner network of a (feature-wrapped) model, its input features and v0 [m/s]."""
+def _network_and_features(model: Any) -> tuple[Any, tuple[str, ...], float, float]:
+    """The inner network of a (feature-wrapped) model, its features, v0 [m/s] and v0q [rad/s]."""
     if type(model) is FeatureRegressor and hasattr(model, "estimator_"):
-        return model.estimator_, tuple(model.features), float(model.velocity_scale)
-    return model, ("x", "xdot"), 1.0
+        return (model.estimator_, tuple(model.features), float(model.velocity_scale),
+                float(model.joint_velocity_scale))
+    return model, ("x", "xdot"), 1.0, 1.0
+
+
+def _feature_width(features: tuple[str, ...], n: int) -> int:
+    """Number of network inputs of ``features``: 3 per task block, n per joint block."""
+    return sum(n if f in JOINT_FEATURES else 3 for f in features)
 
 
 def _network_reason(sim: Any) -> str | None:
@@ -200,12 +206,14 @@ def _network_reason(sim: Any) -> str | None:
         return "two different learned models are evaluated in Python"
     n = sim.plant.nv
     for model in models[:1]:
-        m, features, _ = _network_and_features(model)
+        m, features, _, _ = _network_and_features(model)
         if not isinstance(m, BayesianMLPRegressor) or not m.is_fitted:
             return (f"the learned model {type(m).__name__} is evaluated in Python (only the "
                     "fitted fNN/cNN of phantom_ctrl.learning are compiled)")
-        if m.n_features_in_ != 3 * len(features) or m.n_outputs_ != n or m.single_output:
-            return f"the learned model does not map its [x, ẋ] features to τ_int ({n})"
+        width = _feature_width(features, n)
+        if m.n_features_in_ != width or m.n_outputs_ != n or m.single_output:
+            return (f"the learned model does not map its {width} features "
+                    f"({', '.join(features)}, of {n} joints) to τ_int ({n})")
     return None
 
 
@@ -218,12 +226,12 @@ def lower_network(sim: Any) -> Any:
     names = list(sim.observers)
     sep = (names.index(sim.separation_observer or names[0]) if log and names else -1)
     if not models:
-        flags = dict(compensate=False, log=False, sep=-1, v0=1.0, direct=False, std=False,
-                     acc=False, acc_alpha=1.0, acc_dt=1.0)
+        flags = dict(compensate=False, log=False, sep=-1, v0=1.0, v0q=1.0, direct=False,
+                     std=False, acc=False, acc_alpha=1.0, acc_dt=1.0)
         return NoNetwork(**{name: flags.get(name) for name in NoNetwork._fields})
-    inner, features, v0 = _network_and_features(models[0])
+    inner, features, v0, v0q = _network_and_features(models[0])
     net = inner.tanh_network()
-    codes = np.array([FEATURES.index(f) for f in features], dtype=np.int64)
+    codes = feature_codes(features)
     direct = net.W_direct is not None
     std = log and std_model(inner) is not None
     Sigma = inner.posterior_cov_ if std else None
@@ -231,7 +239,7 @@ def lower_network(sim: Any) -> Any:
     acc_dt = sim.settings.log_every * sim.settings.dt  # the log rows' period [s]
     n_h, n_in = net.W1.shape
     layout = NetLayout(n_in, n_h, n, direct)
-    return NetworkArrays(compensate, log, sep, codes, v0, direct, net.x_offset, net.x_gain,
+    return NetworkArrays(compensate, log, sep, codes, v0, v0q, direct, net.x_offset, net.x_gain,
                          net.W1, net.b1, net.W2, net.b2,
                          net.W_direct if direct else np.zeros((n, net.W1.shape[1])),
                          net.y_gain, net.y_offset, bool(std),

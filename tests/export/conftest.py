@@ -27,9 +27,21 @@ def training_inputs(n: int = 300, seed: int = 1) -> np.ndarray:
     return np.random.default_rng(seed).uniform(-1.0, 1.0, (n, 6)) * BOX
 
 
+# Joint-space box of the joint models' training data (3 joints): q [rad], q̇ [rad/s].
+JOINT_BOX = np.array([0.5, 0.5, 0.5, 0.1, 0.1, 0.1])
+
+
+def joint_training_data(n: int = 300, seed: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """[x, ẋ, q, q̇] (n, 12) and a τ with joint-angle and joint-friction terms (n, 3)."""
+    X = training_inputs(n, seed)
+    Q = np.random.default_rng(seed + 10).uniform(-1.0, 1.0, (n, 6)) * JOINT_BOX
+    y = smooth_torque(X) + 0.2 * np.sin(4 * Q[:, :3]) + 0.1 * np.tanh(Q[:, 3:] / 0.02)
+    return np.hstack([X, Q]), y
+
+
 def probe_inputs(n_in: int, seed: int = 2) -> np.ndarray:
     """Random inputs up to 3x outside the training box, plus its corners' extremes."""
-    scale = BOX if n_in == 6 else np.full(n_in, 0.05)
+    scale = {6: BOX, 12: np.concatenate([BOX, JOINT_BOX])}.get(n_in, np.full(n_in, 0.05))
     rng = np.random.default_rng(seed)
     return np.vstack([rng.uniform(-3.0, 3.0, (40, n_in)) * scale, scale, -scale, 0 * scale])
 
@@ -62,12 +74,20 @@ def build(kind: str):
         "fnn_tanh_xdot": ModelCfg(hidden=5, max_epochs=30, features=["x", "xdot", "tanh_xdot"]),
         "cnn_x_tanh_xdot": ModelCfg(type="cascade", hidden=4, max_epochs=30,
                                     features=["x", "tanh_xdot"]),
+        "fnn_joint": ModelCfg(hidden=5, max_epochs=30,
+                              features=["x", "xdot", "q", "qdot", "tanh_qdot"]),
+        "cnn_xdot_tanh_qdot_q": ModelCfg(type="cascade", hidden=4, max_epochs=30,
+                                         features=["xdot", "tanh_qdot", "q"],
+                                         joint_velocity_scale=0.05),
     }[kind]
+    if kind in JOINT_KINDS:
+        X, y = joint_training_data()
     return _fit(make_regressor(cfg), X, y)
 
 
+JOINT_KINDS = ["fnn_joint", "cnn_xdot_tanh_qdot_q"]
 KINDS = ["fnn", "cnn", "mlp", "mlp_two_layers", "fnn_tanh_xdot", "cnn_x_tanh_xdot",
-         "narrow_single_output"]
+         "narrow_single_output", *JOINT_KINDS]
 
 
 def pytest_generate_tests(metafunc):

@@ -17,6 +17,7 @@ from sklearn.preprocessing import StandardScaler
 from phantom_ctrl.errors import ConfigError, ModelError, NotFittedError
 from phantom_ctrl.export import c_header_text, feed_forward, onnx_bytes, onnx_model
 from phantom_ctrl.learning import BayesianMLPRegressor, make_fnn
+from phantom_ctrl.learning.features import uses_joint_inputs
 
 ort = pytest.importorskip("onnxruntime")
 CC = shutil.which("cc") or shutil.which("gcc")
@@ -99,9 +100,14 @@ def test_c_header_reproduces_predict(models, kind, probe, reproduces, tmp_path):
 
 def test_onnx_names_units_and_float64(models, kind):
     onnx = pytest.importorskip("onnx")
-    model = onnx_model(feed_forward(models(kind)))
+    net = feed_forward(models(kind))
+    model = onnx_model(net)
     (inp,), (out,) = model.graph.input, model.graph.output
-    assert (inp.name, out.name) == ("x_xdot", "tau_int")
+    joint = uses_joint_inputs(models(kind))
+    assert net.uses_joints == joint and (net.n_in, net.n_joints) == ((12, 3) if joint else
+                                                                     (net.n_in, 0))
+    assert (inp.name, out.name) == ("x_xdot_q_qdot" if joint else "x_xdot", "tau_int")
+    assert ("[rad]" in inp.doc_string and "[rad/s]" in inp.doc_string) == joint
     assert inp.type.tensor_type.elem_type == out.type.tensor_type.elem_type == \
         onnx.TensorProto.DOUBLE
     assert inp.type.tensor_type.shape.dim[0].dim_param == "batch"

@@ -83,7 +83,7 @@ def _table(tmp_path, logio, edit):
 
 
 @pytest.mark.parametrize("edit, message", [
-    (lambda df: df.loc.__setitem__((10, "t"), df.t[9]), r"not strictly increasing at sample 10"),
+    (lambda df: df.loc.__setitem__((10, "t"), df.t[8]), r"not strictly increasing at sample 10"),
     (lambda df: df.loc.__setitem__((30, "t"), 0.0), r"not strictly increasing at sample 30"),
     (lambda df: df.loc.__setitem__((7, "q_2"), np.nan), r"q is NaN .* at sample 7"),
     (lambda df: df.loc.__setitem__((3, "tau_cmd_1"), np.inf), r"tau_cmd is NaN .* sample 3"),
@@ -106,3 +106,27 @@ def test_missing_file_and_unknown_format(tmp_path):
     (tmp_path / "broken.mcap").write_bytes(b"not a bag")
     with pytest.raises(LogError, match="cannot read as a ROS 2 bag"):
         read_joint_log(tmp_path / "broken.mcap", NAMES, "/joint_states")
+
+
+def test_duplicate_stamps_and_repeated_samples_are_dropped_and_counted(tmp_path, logio):
+    t, q, v, tau = _signals()
+    df = pd.read_csv(logio.write_csv(tmp_path / "a.csv", t, q, v, tau))
+    df.loc[10, "t"] = df.t[9]  # a duplicate stamp: the later sample stays
+    cols = [c for c in df.columns if c != "t"]
+    df.loc[20, cols] = df.loc[19, cols].to_numpy()  # the driver sent sample 19 again
+    df.loc[1, cols] = df.loc[0, cols].to_numpy()  # the first sample repeated, new stamp
+    df.to_csv(tmp_path / "b.csv", index=False)
+    log = read_joint_log(tmp_path / "b.csv", NAMES, "/joint_states")
+    assert (log.duplicate_stamps, log.repeated_samples) == (1, 2)
+    assert log.t.size == t.size - 3
+    stamps = np.round(log.t * 1e3).astype(int).tolist()  # [ms]
+    assert 10 not in stamps and 20 not in stamps and 1 not in stamps
+    np.testing.assert_array_equal(log.q[stamps.index(9)], q[10])
+
+
+def test_a_robot_at_rest_is_not_a_repeat(tmp_path, logio):
+    t, q, v, tau = _signals()
+    q[10:20], v[10:20], tau[10:20] = q[10], 0.0, tau[10]  # at rest, exactly the same samples
+    log = read_joint_log(logio.write_csv(tmp_path / "a.csv", t, q, v, tau), NAMES,
+                         "/joint_states")
+    assert (log.duplicate_stamps, log.repeated_samples, log.t.size) == (0, 0, t.size)

@@ -117,7 +117,8 @@ def test_metrics_report_each_log(roundtrip):
 def test_outputs_written(roundtrip):
     out, result = roundtrip["out"], roundtrip["result"]
     assert sorted(p.name for p in out.iterdir()) == [
-        MANIFEST, "config.yaml", "dataset.parquet", "metrics.json", "model.joblib"]
+        MANIFEST, "config.yaml", "dataset.parquet", "estimator.yaml", "metrics.json",
+        "model.joblib", "network.npz", "network.yaml"]
     model = joblib.load(out / "model.joblib")
     X = roundtrip["ds"].X[:50]
     np.testing.assert_array_equal(model.predict(X), result.model.predict(X))

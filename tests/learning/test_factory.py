@@ -37,4 +37,16 @@ def test_tanh_xdot_wraps_the_network_and_fits_a_friction_step():
 
 def test_unknown_feature_is_rejected():
     with pytest.raises(ValidationError, match="features"):
-        ModelCfg(features=["q"])
+        ModelCfg(features=["qddot"])
+    with pytest.raises(ValidationError, match="joint_velocity_scale"):
+        ModelCfg(joint_velocity_scale=0.0)
+
+
+def test_joint_features_wrap_the_network_with_their_velocity_scale():
+    cfg = ModelCfg(hidden=2, max_epochs=3, features=["x", "xdot", "q", "tanh_qdot"],
+                   joint_velocity_scale=0.05)
+    model = make_regressor(cfg)
+    assert isinstance(model, FeatureRegressor) and model.joint_velocity_scale == 0.05
+    assert ModelCfg().joint_velocity_scale == 0.02
+    X = np.random.default_rng(0).uniform(-0.05, 0.05, (40, 6 + 2 * 2))  # [x, ẋ, q, q̇], n = 2
+    assert model.fit(X, X[:, 6:8]).predict(X).shape == (40, 2) and model.n_joints_ == 2

@@ -215,10 +215,16 @@ def fitted_nets():
             for cls in (BayesianMLPRegressor, CascadeForwardRegressor)}
     inner = BayesianMLPRegressor(hidden_layer_sizes=5, max_epochs=20, random_state=0)
     nets["tanh_xdot"] = FeatureRegressor(inner, ("x", "xdot", "tanh_xdot"), 0.01).fit(X, y)
+    # [x, ẋ, q, q̇] → τ with joint-angle and joint-friction terms (the PHANToM's 3 joints)
+    Q = np.concatenate([rng.normal(size=(300, 3)) * 0.3, rng.normal(size=(300, 3)) * 0.05], 1)
+    yq = y + 0.003 * np.sin(Q[:, :3]) + 0.002 * np.tanh(Q[:, 3:] / 0.02)
+    joint = ("xdot", "q", "x", "tanh_qdot", "qdot")
+    nets["joint"] = FeatureRegressor(inner, joint, 0.01, 0.02).fit(np.hstack([X, Q]), yq)
     return nets
 
 
-@pytest.mark.parametrize("net", ["BayesianMLPRegressor", "CascadeForwardRegressor", "tanh_xdot"])
+@pytest.mark.parametrize("net", ["BayesianMLPRegressor", "CascadeForwardRegressor", "tanh_xdot",
+                                 "joint"])
 @pytest.mark.parametrize("source", ["learned", "observer"])
 def test_learned_models_run_compiled_and_match_numpy(fitted_nets, net, source):
     cfg = {"robot": ANALYTIC, "sim": {"duration": 0.5}, "friction": SMOOTH,
@@ -231,6 +237,30 @@ def test_learned_models_run_compiled_and_match_numpy(fitted_nets, net, source):
     # both engines log the network's predictive std (positive: noise + parameter term)
     assert {"tau_nn_std", "nn_ood"} <= set(a.signals) and (a["tau_nn_std"] > 0).all()
     assert_same(a, b)
+
+
+def test_a_joint_feature_network_sees_the_measured_state_on_both_engines(fitted_nets):
+    """With sensors, the network is given [x, ẋ, q, q̇] as the controller sees them (measured):
+    the logged tau_nn is predict on the logged measured signals, on both engines alike, and
+    attach_separation recomputes it offline from the log."""
+    from phantom_ctrl.learning.features import model_inputs
+    from phantom_ctrl.learning.separation import attach_separation
+
+    model = fitted_nets["joint"]
+    cfg = {"robot": ANALYTIC, "friction": SMOOTH, "compensation": {"source": "learned"},
+           "sensors": {"velocity_cutoff": 30.0, "delay": 1}}
+    a = simulate(dict(cfg, sim={"duration": 0.2, "engine": "compiled"}), residual_model=model)
+    b = simulate(dict(cfg, sim={"duration": 0.2, "engine": "numpy"}), residual_model=model)
+    assert a.metadata["engine"] == "compiled"
+    assert_same(a, b)
+    seen = model.predict(model_inputs(model, *(a[name][:, 0] for name in
+                                               ("x_meas", "xdot_meas", "q_meas", "v_meas"))))
+    true = model.predict(model_inputs(model, *(a[name][:, 0] for name in
+                                               ("x", "xdot", "q", "v"))))
+    np.testing.assert_allclose(a["tau_nn"][:, 0], seen, rtol=0, atol=1e-12)
+    assert np.abs(a["tau_nn"][:, 0] - true).max() > 1e-9  # the measured state, not the true one
+    np.testing.assert_allclose(attach_separation(a, model)["tau_nn"], a["tau_nn"], rtol=0,
+                               atol=1e-12)
 
 
 def test_other_learned_models_fall_back_to_numpy():
