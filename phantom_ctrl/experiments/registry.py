@@ -29,6 +29,7 @@ EXPERIMENTS = {
     "sensing": "phantom_ctrl.experiments.sensing",
     "generalisation": "phantom_ctrl.experiments.generalisation",
     "collision_detection": "phantom_ctrl.experiments.collision_detection",
+    "real_like_panda": "phantom_ctrl.experiments.real_like_panda",
 }
 
 

@@ -1,4 +1,4 @@
-"""Inertial variants of a Pinocchio model: an added point mass, scaled bodies.
+"""Inertial variants of a Pinocchio model: an added point mass or body, scaled bodies.
 
 Pure functions on ``pinocchio.Model`` (the input is never modified); :class:`RobotModel`'s
 ``with_point_mass`` and ``with_scaled_inertias`` wrap them.
@@ -13,7 +13,7 @@ import pinocchio as pin
 
 from phantom_ctrl.errors import GainError, ShapeError
 
-__all__ = ["add_point_mass", "scale_inertias"]
+__all__ = ["add_point_mass", "add_body", "scale_inertias"]
 
 
 def add_point_mass(
@@ -35,6 +35,37 @@ def add_point_mass(
     where = f.placement * pin.SE3(np.eye(3), off)
     point = where.act(pin.Inertia.FromSphere(float(mass), 0.0))
     out.inertias[f.parentJoint] = out.inertias[f.parentJoint] + point
+    return out
+
+
+def add_body(
+    model: pin.Model,
+    frame_id: int,
+    inertia: pin.Inertia,
+    offset: Sequence[float] = (0.0, 0.0, 0.0),
+) -> pin.Model:
+    """Copy of ``model`` with a rigid body rigidly attached at a frame.
+
+    Args:
+        model: The model (unchanged).
+        frame_id: The frame the body is fixed to.
+        inertia: The body's inertia, about its own origin and in its own axes, which are
+            placed at ``offset`` [m] from the frame's origin in the frame's axes.
+        offset: Where the body's origin sits in the frame [m].
+
+    Raises:
+        GainError: On a negative or non-finite mass.
+        ShapeError: On an offset that is not 3 finite numbers.
+    """
+    if not np.isfinite(inertia.mass) or inertia.mass < 0:
+        raise GainError(f"mass must be finite and >= 0 [kg], got {inertia.mass}")
+    off = np.asarray(offset, dtype=float)
+    if off.shape != (3,) or not np.all(np.isfinite(off)):
+        raise ShapeError(f"offset must be 3 finite numbers [m], got {offset!r}")
+    out = pin.Model(model)
+    f = out.frames[frame_id]
+    where = f.placement * pin.SE3(np.eye(3), off)
+    out.inertias[f.parentJoint] = out.inertias[f.parentJoint] + where.act(inertia)
     return out
 
 

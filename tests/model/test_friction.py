@@ -91,3 +91,27 @@ def test_bad_velocity_shape_raises():
         PHANTOM.torque(np.zeros(4))
     with pytest.raises(ShapeError, match="NaN"):
         PHANTOM.torque([0.0, np.nan, 0.0])
+
+
+def test_asymmetric_levels_and_offset_act_per_direction():
+    Fc, Fc_neg, Fv, off = [0.3, 0.5], [0.4, 0.2], [0.1, 0.2], [0.05, -0.1]
+    f = StribeckFriction(Fc=Fc, Fs=[0.35, 0.6], Fv=Fv, vs=[0.01, 0.01], smooth_velocity=1e-3,
+                         Fc_negative=Fc_neg, Fs_negative=[0.5, 0.25], offset=off)
+    for v in (0.5, -0.5):  # far past the Stribeck velocity: levels, viscous and offset only
+        level = np.array(Fc) if v > 0 else -np.array(Fc_neg)
+        np.testing.assert_allclose(f.torque(np.full(2, v))[0], level + np.multiply(Fv, v) + off,
+                                   rtol=1e-12)
+    np.testing.assert_allclose(f.torque(np.zeros(2))[0], off)  # at rest: the offset alone
+    assert not f.symmetric and PHANTOM.symmetric
+    with pytest.raises(GainError, match="Fc_negative"):
+        StribeckFriction(Fc=Fc, Fs=Fc, Fv=Fv, vs=[1, 1], Fc_negative=[-0.1, 0.1])
+
+
+@pytest.mark.parametrize("smooth", [None, 1e-3])
+def test_explicit_symmetric_levels_give_eq_5_to_the_bit(smooth):
+    p = {"Fc": PHANTOM.Fc, "Fs": PHANTOM.Fs, "Fv": PHANTOM.Fv, "vs": PHANTOM.vs,
+         "smooth_velocity": smooth}
+    V = np.random.default_rng(1).normal(scale=1e-3, size=(200, 3))
+    V[:3] = 0.0
+    same = StribeckFriction(**p, Fc_negative=PHANTOM.Fc, Fs_negative=PHANTOM.Fs, offset=[0.0] * 3)
+    assert same.torque(V).tobytes() == StribeckFriction(**p).torque(V).tobytes()
