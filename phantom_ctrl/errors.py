@@ -70,11 +70,18 @@ class DivergenceError(PhantomCtrlError):
 
     Attributes:
         t: Simulated time [s] at which divergence was detected.
+        message: What diverged (without the time).
+        note: What the checks before the first period saw (the closest to failing), or None.
     """
 
-    def __init__(self, message: str, t: float):
-        self.t = t
-        super().__init__(f"{message} at t = {t:.3f} s")
+    def __init__(self, message: str, t: float, note: str | None = None):
+        self.t, self.message, self.note = t, message, note
+        tail = "" if note is None else f"; {note}"
+        super().__init__(f"{message} at t = {t:.3f} s{tail}")
+
+    def noted(self, note: str) -> DivergenceError:
+        """The same divergence with ``note`` appended."""
+        return DivergenceError(self.message, self.t, note)
 
 
 class NotFittedError(PhantomCtrlError, ValueError):

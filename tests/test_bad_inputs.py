@@ -148,8 +148,8 @@ def test_a_rerun_replaces_an_earlier_batch_exactly(tmp_path, capsys):
 def test_a_failed_rerun_leaves_the_earlier_output_untouched(tmp_path, capsys):
     out = tmp_path / "out"
     before = earlier_output(out)
-    cfg = write(tmp_path, {"controller": {"stiffness": 1e7}, "sim": {"duration": 0.5,
-                                                                     "engine": "numpy"}})
+    cfg = write(tmp_path, {"disturbances": [{"type": "joint_torque", "torque": [50, 50, 50]}],
+                           "sim": {"duration": 0.5, "engine": "numpy"}})
     refused(capsys, ["--config", cfg, "--out", str(out), "--quiet"], "diverged")
     assert contents(out) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cfg.yaml", "out"]
@@ -294,7 +294,8 @@ def test_a_sweep_with_failed_runs_exits_1_with_a_summary(tmp_path, capsys):
     from phantom_ctrl.sweep import main as sweep
 
     spec = {"base": {"sim": {"duration": 0.2, "engine": "numpy"}},
-            "list": [{"sim.seed": 0}, {"controller.stiffness": 1.0e7}]}
+            "list": [{"sim.seed": 0},
+                     {"disturbances": [{"type": "joint_torque", "torque": [50, 50, 50]}]}]}
     out = tmp_path / "s"
     assert sweep(["--config", write(tmp_path, spec), "--out", str(out), "--quiet",
                   "--n-jobs", "1"]) == 1

@@ -27,7 +27,8 @@ ROOT = Path(__file__).resolve().parents[1]
 QUICK = str(config_dir() / "figure_eight_quick.yaml")
 RUN_COLS = ["run_id", "status", "error", "computed", "wall_s", "worker", "warnings"]
 
-# 2 model errors x (NDOB, GMO, a diverging stiffness, a q0 of the wrong length) = 8 runs, 4 fail
+# 2 model errors x (NDOB, GMO, an unstable stiffness, a q0 of the wrong length) = 8 runs,
+# 4 fail
 SMALL = {
     "base": QUICK,
     "fixed": {"sim.duration": 0.3},
@@ -157,7 +158,8 @@ def test_local_sweep_table(local):
     ok, bad = df[df.status == "ok"], df[df.status == "error"]
     assert len(ok) == 4 and ok.error.isna().all()
     assert np.isfinite(ok["tracking_rms_mm"]).all() and (ok["tracking_rms_mm"] > 0).all()
-    assert bad.error.str.startswith("DivergenceError").sum() == 2
+    assert bad.error.str.startswith("GainError").sum() == 2  # refused before the first period
+    assert bad.error.str.contains("plant's step is unstable").sum() == 2
     assert bad.error.str.contains("robot.q0").sum() == 2
     assert bad[_metric_cols(df)].isna().all().all()
     # each observer's columns are filled exactly on the runs that have that observer
@@ -297,12 +299,16 @@ def test_flatten_metrics_nests_dataclasses_and_maps_none_to_nan():
 
 
 def test_sweep_runs_carry_their_sanity_warnings(tmp_path):
-    """A run whose start pose is near-singular has the warning in its row and the summary."""
+    """A run whose start pose is near-singular has the warning in its row and the summary.
+
+    (The Kinova stretched up, bent 0.02 rad at the elbow: σ_min ≈ 6 mm, warned, not refused.)
+    """
     from phantom_ctrl.sweep.core import run_sweep, summary
 
     spec = tmp_path / "sweep.yaml"
     spec.write_text(
-        "base:\n  robot: {name: kinova}\n  friction: {enabled: false}\n"
+        "base:\n  robot: {name: kinova, q0: [0.0, 3.14159, 3.16159, 0.0, 3.14159, 0.0]}\n"
+        "  friction: {enabled: false}\n"
         "  sim: {duration: 0.05, engine: numpy}\ngrid:\n  sim.seed: [0]\n")
     result = run_sweep(spec, tmp_path / "out", n_jobs=1)
     assert "near-singular" in result.table["warnings"].iloc[0]

@@ -2,17 +2,26 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numba import njit
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from phantom_ctrl.components import CONTROLLERS, Gain, Strict
 from phantom_ctrl.controllers.base import TaskReference
 from phantom_ctrl.controllers.gains import task_gain
 from phantom_ctrl.controllers.null_space import NullSpaceCfg, NullSpacePosture
 from phantom_ctrl.controllers.pd_gravity import task_force
+from phantom_ctrl.controllers.scaled_gains import (
+    DEFAULT_DAMPING_RATIO,
+    DEFAULT_NATURAL_FREQUENCY,
+    StartInertia,
+    null_space_damping,
+    null_space_gains,
+    stiffness_from_frequency,
+    task_section_gains,
+)
 from phantom_ctrl.errors import DivergenceError, GainError, ShapeError
 from phantom_ctrl.linalg import gram, matvec, solve, tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
@@ -152,31 +161,58 @@ class ImpedanceCfg(Strict):
     """The ``controller:`` section of the impedance law (Eq. 3), the default controller.
 
     Attributes:
-        stiffness: K_m [N/m], scalar or per axis (Table I: 7.5).
-        damping: D_m [N·s/m]; null = 2·√K_m.
+        stiffness: K_m [N/m], scalar or per axis (Table I: 7.5, the default on the PHANToM);
+            null: ω_n² Λ(q0) from the robot's task inertia at the start posture
+            (:mod:`~phantom_ctrl.controllers.scaled_gains`), the default on any other robot.
+        damping: D_m [N·s/m]; null = 2·√K_m for a given stiffness, 2ζω_n Λ(q0) for a derived
+            one.
+        natural_frequency: ω_n [rad/s] of the derived gains (task and null space).
+        damping_ratio: ζ [-] of the derived gains.
         singular_damping: λ [m] of the damped least-squares J⁻¹ (null: exact for a square J,
             1e-2 m otherwise).
-        null_space: Posture damping/stiffness for 6/7-DOF arms, or null.
+        null_space: Posture damping/stiffness for 6/7-DOF arms, or null (no term; the default
+            on any robot but the PHANToM is the derived term).
     """
 
     type: Literal["impedance"] = "impedance"
-    stiffness: Gain = 7.5
+    stiffness: Gain | None = 7.5
     damping: Gain | None = None
+    natural_frequency: float = Field(DEFAULT_NATURAL_FREQUENCY, gt=0)
+    damping_ratio: float = Field(DEFAULT_DAMPING_RATIO, gt=0)
     singular_damping: float | None = Field(None, ge=0)
     null_space: NullSpaceCfg | None = None
 
+    @model_validator(mode="before")
+    @classmethod
+    def _derive(cls, raw: Any) -> Any:
+        return stiffness_from_frequency(raw)
+
+
+def _null_space(cfg: ImpedanceCfg, q_home: np.ndarray,
+                start: StartInertia | None) -> NullSpacePosture | None:
+    ns = cfg.null_space
+    if ns is None:
+        return None
+    lam = DEFAULT_SINGULAR_DAMPING if cfg.singular_damping is None else cfg.singular_damping
+    K: Any = ns.stiffness
+    D: Any = ns.damping
+    if K is None or D is None:
+        if q_home.size <= 3:
+            return None  # no joint beyond the position task's three: no null space
+        if start is None:
+            raise GainError("controller.null_space: null gains are derived from the robot at "
+                            "its start posture; build from a config or give them")
+        K_d, D_d = null_space_gains(start, cfg.natural_frequency, cfg.damping_ratio)
+        K, D = (K_d if K is None else K), (D_d if D is None else D)
+        lam = null_space_damping(lam, start)
+    try:
+        return NullSpacePosture(np.asarray(D), np.asarray(K), q_home, ns.projector, lam)
+    except (GainError, ShapeError) as exc:
+        raise type(exc)(f"controller.null_space: {exc}") from None
+
 
 @CONTROLLERS.register(ImpedanceCfg)
-def _impedance(cfg: ImpedanceCfg, q_home: np.ndarray) -> ImpedanceController:
-    null = None
-    if cfg.null_space is not None:
-        ns = cfg.null_space
-        lam = DEFAULT_SINGULAR_DAMPING if cfg.singular_damping is None else cfg.singular_damping
-        try:
-            null = NullSpacePosture(np.asarray(ns.damping), np.asarray(ns.stiffness), q_home,
-                                    ns.projector, lam)
-        except (GainError, ShapeError) as exc:
-            raise type(exc)(f"controller.null_space: {exc}") from None
-    return ImpedanceController(np.asarray(cfg.stiffness),
-                               None if cfg.damping is None else np.asarray(cfg.damping),
-                               cfg.singular_damping, null)
+def _impedance(cfg: ImpedanceCfg, q_home: np.ndarray,
+               start: StartInertia | None = None) -> ImpedanceController:
+    K, D = task_section_gains(cfg, start)
+    return ImpedanceController(K, D, cfg.singular_damping, _null_space(cfg, q_home, start))

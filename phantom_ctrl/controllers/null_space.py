@@ -39,13 +39,17 @@ __all__ = ["NullSpaceCfg", "NullSpacePosture", "null_space_torque", "null_space_
 class NullSpaceCfg(Strict):
     """Null-space posture term of a redundant arm (impedance only, see NullSpacePosture).
 
-    D_null [N·m·s/rad] and K_null [N·m/rad] per joint (or scalar); the posture target is the
-    run's start pose (``robot.q0`` or the robot's home posture); projector ``dynamic``
-    (dynamically consistent, J M̂⁻¹ τ_null = 0) or ``simple`` (J τ_null = 0).
+    D_null [N·m·s/rad] and K_null [N·m/rad] per joint (or scalar); null: derived from
+    diag M(q0) with the controller's natural frequency and damping ratio, the projector's
+    inverse then regularised in the arm's inertia scale
+    (:mod:`~phantom_ctrl.controllers.scaled_gains`; both null is the default on a robot other
+    than the PHANToM). The posture target is the run's start pose (``robot.q0`` or the
+    robot's home posture); projector ``dynamic`` (dynamically consistent, J M̂⁻¹ τ_null = 0)
+    or ``simple`` (J τ_null = 0).
     """
 
-    damping: Gain = 0.0
-    stiffness: Gain = 0.0
+    damping: Gain | None = 0.0
+    stiffness: Gain | None = 0.0
     projector: Literal["dynamic", "simple"] = "dynamic"
 
 PROJECTORS = ("dynamic", "simple")

@@ -2,14 +2,22 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numba import njit
+from pydantic import Field, model_validator
 
 from phantom_ctrl.components import CONTROLLERS, Gain, Strict
 from phantom_ctrl.controllers.base import TaskReference
 from phantom_ctrl.controllers.gains import task_gain
+from phantom_ctrl.controllers.scaled_gains import (
+    DEFAULT_DAMPING_RATIO,
+    DEFAULT_NATURAL_FREQUENCY,
+    StartInertia,
+    stiffness_from_frequency,
+    task_section_gains,
+)
 from phantom_ctrl.linalg import tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
@@ -74,16 +82,27 @@ class PDGravityCfg(Strict):
     """The ``controller:`` section of PD with gravity compensation (Eq. 4).
 
     Attributes:
-        stiffness: K_m [N/m], scalar or per axis.
-        damping: D_m [N·s/m]; null = 2·√K_m.
+        stiffness: K_m [N/m], scalar or per axis (7.5 on the PHANToM); null: ω_n² Λ(q0), the
+            default on any other robot (:mod:`~phantom_ctrl.controllers.scaled_gains`).
+        damping: D_m [N·s/m]; null = 2·√K_m for a given stiffness, 2ζω_n Λ(q0) for a derived
+            one.
+        natural_frequency: ω_n [rad/s] of the derived gains.
+        damping_ratio: ζ [-] of the derived gains.
     """
 
     type: Literal["pd_gravity"] = "pd_gravity"
-    stiffness: Gain = 7.5
+    stiffness: Gain | None = 7.5
     damping: Gain | None = None
+    natural_frequency: float = Field(DEFAULT_NATURAL_FREQUENCY, gt=0)
+    damping_ratio: float = Field(DEFAULT_DAMPING_RATIO, gt=0)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _derive(cls, raw: Any) -> Any:
+        return stiffness_from_frequency(raw)
 
 
 @CONTROLLERS.register(PDGravityCfg)
-def _pd_gravity(cfg: PDGravityCfg, q_home: np.ndarray) -> PDGravityController:
-    return PDGravityController(np.asarray(cfg.stiffness),
-                               None if cfg.damping is None else np.asarray(cfg.damping))
+def _pd_gravity(cfg: PDGravityCfg, q_home: np.ndarray,
+                start: StartInertia | None = None) -> PDGravityController:
+    return PDGravityController(*task_section_gains(cfg, start))

@@ -215,10 +215,14 @@ def train_models(
 
 
 def stiffness_matrix(base: SimConfig) -> np.ndarray:
-    """K_m of the base controller as a (3, 3) matrix [N/m]."""
+    """K_m of the base controller as a (3, 3) matrix [N/m] (derived ones: as built)."""
     from phantom_ctrl.controllers.gains import task_gain
 
     stiffness = base.controller.stiffness  # type: ignore[attr-defined]  # every controller has K_m
+    if stiffness is None:  # derived from the robot at its start posture
+        from phantom_ctrl.sim.build import build
+
+        return np.array(build(base).simulation.controller.K)  # type: ignore[attr-defined]
     return np.array(task_gain(np.asarray(stiffness), "controller.stiffness"))
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -15,26 +15,43 @@ from phantom_ctrl.controllers.compensation import (
     NoCompensation,
     ObserverCompensation,
 )
+from phantom_ctrl.controllers.scaled_gains import StartInertia
 from phantom_ctrl.errors import ConfigError, FrameNotFound, GainError, ModelError, ShapeError
 from phantom_ctrl.model.estimate import EstimateModel
 from phantom_ctrl.model.home import home_posture
 from phantom_ctrl.model.robot import RobotModel
+from phantom_ctrl.observers.bandwidth import observer_params
 from phantom_ctrl.observers.base import make_observer
 from phantom_ctrl.sim import config as C
 from phantom_ctrl.sim.build_sources import build_disturbances, build_friction, build_trajectory
+from phantom_ctrl.sim.checks import PreflightReport, check_start, run_checks
 from phantom_ctrl.sim.engine import Simulation
 
 __all__ = ["Built", "build", "load_robot_cfg", "load_regressor", "build_estimate",
-           "build_observers"]
+           "build_observers", "start_inertia"]
 
 
 @dataclass(frozen=True)
 class Built:
-    """A simulation with its initial state (B, n)."""
+    """A simulation with its initial state (B, n) and what the checks before it saw.
+
+    Attributes:
+        simulation: The simulation.
+        q0: Initial joint positions (B, n) [rad].
+        v0: Initial joint velocities (B, n) [rad/s].
+        checks: The findings of the checks before the first period
+            (:mod:`phantom_ctrl.sim.checks`); their warnings are :attr:`warnings`.
+    """
 
     simulation: Simulation
     q0: np.ndarray
     v0: np.ndarray
+    checks: PreflightReport = field(default_factory=PreflightReport)
+
+    @property
+    def warnings(self) -> list[str]:
+        """The checks' warning lines (the start posture, the reference)."""
+        return self.checks.warnings
 
 
 def load_robot_cfg(cfg: C.RobotCfg) -> RobotModel:
@@ -116,9 +133,25 @@ def build_estimate(cfg: C.EstimateCfg, robot: RobotModel) -> EstimateModel:
     return EstimateModel.scaled(robot.nv, cfg.model_error, cfg.mass_matrix)
 
 
-def _controller(cfg: Any, q_home: np.ndarray) -> Any:
+def _controller(cfg: Any, q_home: np.ndarray, start: StartInertia) -> Any:
     """The controller a ``controller:`` section names (its registered factory)."""
-    return CONTROLLERS.build(cfg, q_home)
+    return CONTROLLERS.build(cfg, q_home, start=start)
+
+
+def start_inertia(robot: RobotModel, estimate: EstimateModel, q0: np.ndarray) -> StartInertia:
+    """The robot and its estimate at the start posture q0 (n,), for the derived gains."""
+    q, v = q0[None, :], np.zeros((1, robot.nv))
+    M_hat = np.array(np.broadcast_to(estimate.terms(q, v, robot.terms(q, v)).M[0],
+                                     (robot.nv, robot.nv)))
+    return StartInertia(np.asarray(robot.mass_matrix(q0)), M_hat, np.asarray(robot.jacobian(q0)))
+
+
+def _compensation_for(cfg: C.CompensationCfg, observers: dict[str, Any],
+                      residual_model: Any) -> Any:
+    """The section's compensation; ``learned`` without a file uses ``residual_model``."""
+    if cfg.source == "learned" and cfg.model is None and residual_model is not None:
+        return LearnedCompensation(residual_model)
+    return _compensation(cfg, observers)
 
 
 def _compensation(cfg: C.CompensationCfg, observers: dict[str, Any]) -> Any:
@@ -136,12 +169,22 @@ def _compensation(cfg: C.CompensationCfg, observers: dict[str, Any]) -> Any:
     return LearnedCompensation(load_regressor(cfg.model))
 
 
-def build_observers(cfgs: Sequence[C.ObserverCfg], n: int) -> dict[str, Any]:
-    """The observers of an ``observers:`` section by name, for n joints (fresh objects)."""
+def build_observers(
+    cfgs: Sequence[C.ObserverCfg], n: int, M0: np.ndarray | None = None
+) -> dict[str, Any]:
+    """The observers of an ``observers:`` section by name, for n joints (fresh objects).
+
+    Args:
+        cfgs: The observer sections.
+        n: Number of joints.
+        M0: The estimate's M̂ at the start posture (n, n) [kg·m²]: with it a ``bandwidth``
+            param becomes gains and an NDOB without Y gets Y = 95.8 rad/s · M̂(q0)
+            (:mod:`phantom_ctrl.observers.bandwidth`); None keeps the classes' defaults.
+    """
     out = {}
     for i, o in enumerate(cfgs):
         try:
-            out[o.name] = make_observer(o.name, n, **o.params)
+            out[o.name] = make_observer(o.name, n, **observer_params(o.name, o.params, n, M0))
         except (ConfigError, GainError, ShapeError) as exc:
             raise type(exc)(f"observers[{i}]: {exc}") from None
         except (TypeError, ValueError) as exc:  # free-form params: a wrong name or type
@@ -191,26 +234,27 @@ def build(
     """
     robot = load_robot_cfg(cfg.robot) if robot is None else robot
     settings = cfg.sim  # the engines' settings are the config's ``sim:`` section
-    observers = build_observers(cfg.observer_list(), robot.nv)
+    q_start = _start(cfg, robot)
+    estimate = build_estimate(cfg.estimate, robot)
+    start = start_inertia(robot, estimate, q_start)
+    observers = build_observers(cfg.observer_list(), robot.nv, start.M_hat)
     if len(observers) != len(cfg.observer_list()):
         raise ConfigError("observers: each observer may appear only once")
     if residual_model is None and cfg.residual_model is not None:
         residual_model = load_regressor(cfg.residual_model)
-    comp_cfg = cfg.compensation
-    if comp_cfg.source == "learned" and comp_cfg.model is None and residual_model is not None:
-        compensation: Any = LearnedCompensation(residual_model)
-    else:
-        compensation = _compensation(comp_cfg, observers)
-    q_start = _start(cfg, robot)
+    compensation = _compensation_for(cfg.compensation, observers, residual_model)
     traj, q0, v0 = build_trajectory(cfg, robot, q_start)
+    q0_given = cfg.robot.q0 is not None
+    posture = check_start(robot, cfg.controller, q0, q0_given)  # before gains derived there
     disturbances, rigid_mass = build_disturbances(cfg, robot, traj)
     plant, nominal = robot, None
     if rigid_mass > 0:
         plant, nominal = robot.with_point_mass(rigid_mass), robot
+    controller = _controller(cfg.controller, q_start, start)
     sim = Simulation(
         plant=plant,
-        estimate=build_estimate(cfg.estimate, robot),
-        controller=_controller(cfg.controller, q_start),
+        estimate=estimate,
+        controller=controller,
         trajectory=traj,
         observers=observers,
         compensation=compensation,
@@ -220,30 +264,29 @@ def build(
         nominal=nominal,
         settings=settings,
         sensors=cfg.sensors,
-        metadata=dict(metadata or {}),
+        metadata=_with_derived(dict(metadata or {}), cfg, controller, observers),
     )
     settings.check_log_memory(q0.shape[0], _log_columns(sim))
-    _check_discretisations(sim, q0, v0)
-    return Built(sim, q0, v0)
+    sim.preflight = run_checks(sim, q0, v0, q0_given, start=posture)
+    return Built(sim, q0, v0, sim.preflight)
 
 
-def _check_discretisations(sim: Simulation, q0: np.ndarray, v0: np.ndarray) -> None:
-    """Every observer's discretisation at dt and the initial M̂, before any period runs.
-
-    The checks the compiled loop's lowering makes (e.g. the explicit NDOB's stability), for
-    either engine: a gain unstable at the control period is a build-time GainError.
-    """
-    compiled = [(name, o) for name, o in sim.observers.items()
-                if hasattr(o, "compiled_parameters")]
-    if not compiled:
-        return
-    true = sim.plant.terms(q0, v0)
-    nominal = true if sim.nominal is None else sim.nominal.terms(q0, v0)
-    M0 = np.array(np.broadcast_to(sim.estimate.terms(q0, v0, nominal).M,
-                                  (q0.shape[0], sim.plant.nv, sim.plant.nv)))
-    A0 = np.linalg.inv(M0)
-    for name, o in compiled:
-        try:
-            o.compiled_parameters(A0, M0, sim.estimate.M_hat is not None, sim.settings.dt)
-        except GainError as exc:
-            raise GainError(f"observers: {name}: {exc}") from None
+def _with_derived(meta: dict[str, Any], cfg: C.SimConfig, controller: Any,
+                  observers: dict[str, Any]) -> dict[str, Any]:
+    """The metadata with the gains derived from the robot (``derived``), if any."""
+    derived: dict[str, Any] = {}
+    if getattr(cfg.controller, "stiffness", 0.0) is None:
+        derived.update({"controller.stiffness": controller.K.tolist(),
+                        "controller.damping": controller.D.tolist()})
+    ns = getattr(controller, "null_space", None)
+    ns_cfg = getattr(cfg.controller, "null_space", None)
+    if ns is not None and ns_cfg is not None and None in (ns_cfg.stiffness, ns_cfg.damping):
+        derived.update({"controller.null_space.stiffness": ns.K.tolist(),
+                        "controller.null_space.damping": ns.D.tolist(),
+                        "controller.null_space.singular_damping": ns.singular_damping})
+    for o in cfg.observer_list():
+        if "bandwidth" in o.params or (o.name == "ndob" and "Y" not in o.params):
+            derived[f"observers.{o.name}"] = {
+                k: np.asarray(v).tolist() for k, v in vars(observers[o.name]).items()
+                if k in ("Y", "K_O", "omega", "K1", "K2")}
+    return dict(meta, derived=derived) if derived else meta

@@ -39,23 +39,38 @@ def build_disturbances(cfg: C.SimConfig, robot: RobotModel, traj: Any) -> tuple[
 
 
 def build_friction(cfg: C.FrictionCfg, robot: RobotModel) -> Any:
-    """Stribeck friction of the true plant, or None when disabled."""
+    """Stribeck friction of the true plant (asymmetric if the section says), or None.
+
+    A value the section leaves out is the robot's default
+    (:func:`~phantom_ctrl.model.friction_defaults.default_friction`: Table I on the PHANToM,
+    scaled to the effort limits on any other robot).
+    """
     from phantom_ctrl.model.friction import StribeckFriction
+    from phantom_ctrl.model.friction_defaults import (
+        DEFAULT_SMOOTH_VELOCITY,
+        default_friction,
+        is_table_i,
+    )
 
     if not cfg.enabled:
         return None
-    base = StribeckFriction.phantom()
+    base = default_friction(robot)
     values = {}
     for key in ("Fc", "Fs", "Fv", "vs"):
         given = getattr(cfg, key)
-        if given is None and robot.nv != len(getattr(base, key)):
-            raise ConfigError(
-                f"friction.{key}: the Table I default has 3 values; give {robot.nv} for "
-                f"{robot.name} (or set friction.enabled: false)"
-            )
-        val = np.asarray(getattr(base, key) if given is None else given, dtype=float)
+        val = np.asarray(base[key] if given is None else given, dtype=float)
         if val.shape != (robot.nv,):
             raise ConfigError(f"friction.{key}: expected {robot.nv} values, got {val.size}")
         values[key] = val
+    optional = {}
+    for key in ("Fc_negative", "Fs_negative", "offset"):  # the asymmetry: none by default
+        given = getattr(cfg, key)
+        if given is not None and len(given) != robot.nv:
+            raise ConfigError(f"friction.{key}: expected {robot.nv} values, got {len(given)}")
+        optional[key] = given
+    smooth = cfg.smooth_velocity
+    defaulted = any(getattr(cfg, k) is None for k in ("Fc", "Fs", "Fv", "vs"))
+    if defaulted and "smooth_velocity" not in cfg.model_fields_set and not is_table_i(robot):
+        smooth = DEFAULT_SMOOTH_VELOCITY
     return StribeckFriction(values["Fc"], values["Fs"], values["Fv"], values["vs"],
-                            smooth_velocity=cfg.smooth_velocity)
+                            smooth_velocity=smooth, **optional)

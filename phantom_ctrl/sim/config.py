@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import BaseModel, Field, ValidationError
+from pydantic import BaseModel, Field, ValidationError, model_validator
 
 import phantom_ctrl.controllers  # noqa: F401 - registers the controller sections
 import phantom_ctrl.disturbances  # noqa: F401 - registers the disturbance sections
@@ -26,6 +26,7 @@ from phantom_ctrl.model.friction import FrictionCfg
 from phantom_ctrl.model.loading import RobotCfg
 from phantom_ctrl.observers.base import ObserverCfg
 from phantom_ctrl.sensors import SensorsCfg
+from phantom_ctrl.sim.robot_defaults import apply_robot_defaults
 from phantom_ctrl.sim.settings import SimSettings
 from phantom_ctrl.trajectories.figure_eight import FigureEightCfg
 
@@ -51,7 +52,11 @@ ControllerCfg = CONTROLLERS.config_union(default="impedance")
 
 
 class SimConfig(_Strict):
-    """One simulation (one run or a batch) as docs/design.md §5 describes it."""
+    """One simulation (one run or a batch) as docs/design.md §5 describes it.
+
+    Defaults are Table I's on the PHANToM and scale to any other robot
+    (:mod:`phantom_ctrl.sim.robot_defaults`).
+    """
 
     robot: RobotCfg = Field(default_factory=RobotCfg)
     sim: SimCfg = Field(default_factory=SimCfg)
@@ -66,6 +71,11 @@ class SimConfig(_Strict):
     disturbances: list[DisturbanceCfg] = Field(default_factory=list)  # type: ignore[valid-type]
     residual_model: str | None = None
     sensors: SensorsCfg | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _robot_defaults(cls, raw: Any) -> Any:
+        return apply_robot_defaults(raw)
 
     def observer_list(self) -> list[ObserverCfg]:
         """The observers, names promoted to ObserverCfg."""

@@ -28,7 +28,7 @@ from phantom_ctrl.controllers.compensation import (
     predict_internal,
 )
 from phantom_ctrl.disturbances.base import Disturbance
-from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.errors import ConfigError, DivergenceError
 from phantom_ctrl.learning.domain import DomainCheck, acceleration_bound_of
 from phantom_ctrl.learning.separation import std_model
 from phantom_ctrl.log import (
@@ -74,6 +74,9 @@ class Simulation:
         settings: Timing and integration settings.
         sensors: Encoders, velocity estimate, actuation delay and noise; None = exact.
         metadata: Extra metadata stored in the log (config, version).
+        preflight: What the checks before the first period saw
+            (:class:`~phantom_ctrl.sim.checks.PreflightReport`); a divergence reports the
+            check closest to failing. None: no checks ran.
     """
 
     plant: RobotModel
@@ -90,6 +93,7 @@ class Simulation:
     settings: SimSettings = field(default_factory=SimSettings)
     sensors: SensorsCfg | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
+    preflight: Any = None
 
     def sensor_arrays(self) -> Any:
         """The sensors' compiled form (:func:`~phantom_ctrl.sensors.sensor_arrays`)."""
@@ -115,8 +119,18 @@ class Simulation:
             DivergenceError: On a NaN state or a joint far past its limit, with the time.
         """
         q, v = self._initial_state(q0, v0)
-        s = self.settings
         rng = np.random.default_rng(0) if rng is None else rng
+        try:
+            return self._run(q, v, rng, progress)
+        except DivergenceError as exc:
+            if self.preflight is None or exc.note is not None:
+                raise
+            raise exc.noted(self.preflight.divergence_note()) from None
+
+    def _run(
+        self, q: np.ndarray, v: np.ndarray, rng: np.random.Generator, progress: bool
+    ) -> RunLog:
+        s = self.settings
         if s.engine != "numpy":
             from phantom_ctrl.sim.compiled import run_compiled
 

@@ -2,10 +2,16 @@
 
 Each check gives one line (units in it) that the CLI prints on stderr and writes into
 ``metrics.json`` under ``warnings``. A warning never stops a run: the run is valid, its
-result may not mean what the config's author thinks.
+result may not mean what the config's author thinks. The warnings of the checks before the
+first period (:mod:`phantom_ctrl.sim.checks`) come first:
 
 - the start pose is near-singular: the smallest singular value of the translational task
-  Jacobian at ``q0`` is below :data:`SINGULAR_SIGMA_M`;
+  Jacobian at ``q0`` is below :data:`SINGULAR_SIGMA_M` (or the controller's damping; far
+  below it the run is refused before it starts);
+- the reference may leave the joint limits or the workspace (predicted before the run);
+
+then those of the finished run:
+
 - the reference leaves the reachable workspace: with no external force acting, the task
   error peaks above :data:`TRACKING_PEAK_MM`;
 - the null-space posture drifts: a redundant robot on a task-space path moves a joint more
@@ -107,8 +113,7 @@ def outside_domain(log: RunLog, model: Any) -> str | None:
 def sanity_warnings(built: Any, log: RunLog) -> list[str]:
     """Every warning that applies to a finished run of ``built`` (a :class:`Built`)."""
     sim = built.simulation
-    found = [singular_start(sim.plant, built.q0), unreachable_path(log),
-             outside_domain(log, sim.residual_model)]
+    found = [*built.warnings, unreachable_path(log), outside_domain(log, sim.residual_model)]
     if sim.trajectory.sample(np.zeros(1)).space == "task":
         found.append(null_space_drift(log))
     return [w for w in found if w is not None]
@@ -123,8 +128,7 @@ def experiment_warnings(base: Any, result: Any) -> list[str]:
     from phantom_ctrl.learning.separation import std_model
     from phantom_ctrl.sim.build import build
 
-    built = build(base)
-    found = [singular_start(built.simulation.plant, built.q0)]
+    found: list[str | None] = list(build(base).warnings)
     tests = getattr(result, "tests", None)
     if isinstance(tests, dict):
         model = getattr(result, "model", None)

@@ -14,6 +14,8 @@ from phantom_ctrl.log import read_log
 from phantom_ctrl.sim.output import MANIFEST
 
 GOOD = {"sim": {"duration": 0.2}}
+#: A joint torque that throws the PHANToM past its limits within the first 0.1 s [N·m].
+THROW = {"type": "joint_torque", "torque": [50.0, 50.0, 50.0]}
 
 # (config written to the file or raw text, extra CLI args, word the error line must name)
 BAD = {
@@ -25,11 +27,12 @@ BAD = {
     "unknown_trajectory": ({"trajectory": {"type": "spiral"}, **GOOD}, [], "trajectory"),
     "unknown_observer": ({"observers": ["nope"], **GOOD}, [], "observers[0]"),
     "bad_set_syntax": (GOOD, ["--set", "sim.duration"], "--set"),
-    "diverging_run": ({"controller": {"stiffness": 1e7}, "sim": {"duration": 0.5}}, [],
-                      "diverged"),
-    "diverging_compiled_run": ({"controller": {"stiffness": 1e7}, "sim": {"duration": 0.5},
+    "diverging_run": ({"disturbances": [THROW], "sim": {"duration": 0.5}}, [], "diverged"),
+    "diverging_compiled_run": ({"disturbances": [THROW], "sim": {"duration": 0.5},
                                 "robot": {"name": "phantom", "backend": "analytic"}}, [],
                                "diverged"),
+    "unstable_gains": ({"controller": {"stiffness": 1e7}, "sim": {"duration": 0.5}}, [],
+                       "plant's step is unstable"),
     "compiled_engine_unsupported": (GOOD, ["--set", "sim.engine=compiled", "--set",
                                            "sim.integrator=rk4"], "semi-implicit Euler"),
     "unknown_engine": (GOOD, ["--set", "sim.engine=jit"], "sim.engine"),

@@ -106,7 +106,8 @@ def test_rk4_agrees_with_semi_implicit_euler_at_small_steps(simh):
 
 @pytest.mark.parametrize(
     "override",
-    ["controller.stiffness=1e7", "disturbances=[{type: joint_torque, torque: [50, 50, 50]}]"],
+    ["disturbances=[{type: joint_torque, torque: [0, 50, 0]}]",
+     "disturbances=[{type: joint_torque, torque: [50, 50, 50]}]"],
 )
 def test_a_diverging_run_raises_with_the_simulated_time(simh, override):
     with pytest.raises(DivergenceError) as info:

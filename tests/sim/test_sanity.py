@@ -27,11 +27,18 @@ def log_of(q, x=None, x_des=None, **extra) -> RunLog:
                                          for k, v in sig.items()})
 
 
-def test_a_singular_home_posture_is_reported_and_a_regular_one_is_not():
+#: The Kinova stretched straight up (the middle of its joint ranges) [rad].
+UPRIGHT = [0.0, np.pi, np.pi, 0.0, np.pi, 0.0]
+#: Bent 0.02 rad at the elbow: near-singular at the finger tip (σ_min ≈ 6 mm), not refused.
+BENT = [0.0, np.pi, np.pi + 0.02, 0.0, np.pi, 0.0]
+
+
+def test_a_singular_start_posture_is_reported_and_the_home_postures_are_not():
     kinova, ur5 = load_robot("kinova"), load_robot("ur5")
-    line = sanity.singular_start(kinova, home_posture(kinova))
+    line = sanity.singular_start(kinova, np.array(UPRIGHT))
     assert line is not None and "near-singular" in line and " m " in line
     assert sanity.singular_start(ur5, home_posture(ur5)) is None
+    assert sanity.singular_start(kinova, home_posture(kinova)) is None  # chosen for σ_min
 
 
 def test_a_path_error_only_counts_while_no_external_force_acts():
@@ -70,7 +77,8 @@ def test_samples_outside_the_learned_domain_are_reported():
 
 def test_the_cli_prints_each_warning_once_and_writes_them_into_the_metrics(tmp_path, capsys):
     cfg = tmp_path / "cfg.yaml"
-    cfg.write_text(yaml.safe_dump({"robot": {"name": "kinova"}, "friction": {"enabled": False},
+    cfg.write_text(yaml.safe_dump({"robot": {"name": "kinova", "q0": BENT},
+                                   "friction": {"enabled": False},
                                    "sim": {"duration": 0.2, "engine": "numpy"}}))
     assert main(["--config", str(cfg), "--out", str(tmp_path / "o"), "--quiet"]) == 0
     err = capsys.readouterr().err.strip().splitlines()
@@ -106,7 +114,7 @@ def test_experiments_report_their_start_pose_and_each_test_path():
     x[:, 0] = 0.02  # 20 mm off the path with no external force acting
     result = SimpleNamespace(tests={"figure_eight": log_of(np.zeros((K, 7)), x, x_des)},
                              model=None)
-    base = parse_config({"robot": {"name": "kinova"}, "friction": {"enabled": False}})
+    base = parse_config({"robot": {"name": "kinova", "q0": BENT}, "friction": {"enabled": False}})
     warnings = sanity.experiment_warnings(base, result)
     assert any("near-singular" in w for w in warnings)
     assert any(w.startswith("figure_eight: ") and "mm" in w for w in warnings)
