@@ -141,6 +141,9 @@ def _body(net: FeedForwardNet) -> str:
     lines.append(f"    for (i = 0; i < {n_f}; ++i)\n"
                  f"        z0[i] = {p}x_gain[i] == 0.0 ? 0.0 : (f[i] - {p}x_offset[i]) / "
                  f"{p}x_gain[i];")
+    if net.clip:  # outside the training range the network holds its edge value
+        lines.append(f"    for (i = 0; i < {n_f}; ++i)\n"
+                     "        z0[i] = z0[i] > 1.0 ? 1.0 : (z0[i] < -1.0 ? -1.0 : z0[i]);")
     n_prev = n_f
     for k, layer in enumerate(net.hidden, start=1):
         lines += _layer_lines(k, layer.b.shape[0], n_prev, f"z{k - 1}")

@@ -73,6 +73,7 @@ class FeedForwardNet:
         W_out, b_out: Linear output layer, shape (n_out, n_last), (n_out,).
         W_direct: Direct input-to-output weights (n_out, n_features) of the cNN, or None.
         y_gain, y_offset: Output map, shape (n_out,), in target units.
+        clip: Whether the normalised inputs are clipped to [−1, 1] (the training range).
     """
 
     kind: str
@@ -88,6 +89,7 @@ class FeedForwardNet:
     W_direct: FloatArray | None
     y_gain: FloatArray
     y_offset: FloatArray
+    clip: bool = False
 
     @property
     def n_features(self) -> int:
@@ -138,7 +140,8 @@ class FeedForwardNet:
 
 
 def _network(kind: str, x_map: tuple[Any, Any], hidden: list[tuple[Any, Any]],
-             out: tuple[Any, Any], W_direct: Any, y_map: tuple[Any, Any]) -> FeedForwardNet:
+             out: tuple[Any, Any], W_direct: Any, y_map: tuple[Any, Any],
+             clip: bool = False) -> FeedForwardNet:
     """A FeedForwardNet on the raw network inputs (no features) with read-only arrays."""
     x_offset = _frozen(x_map[0])
     return FeedForwardNet(
@@ -148,7 +151,7 @@ def _network(kind: str, x_map: tuple[Any, Any], hidden: list[tuple[Any, Any]],
         hidden=tuple(DenseLayer(_frozen(W), _frozen(b)) for W, b in hidden),
         W_out=_frozen(out[0]), b_out=_frozen(out[1]),
         W_direct=None if W_direct is None else _frozen(W_direct),
-        y_gain=_frozen(y_map[0]), y_offset=_frozen(y_map[1]),
+        y_gain=_frozen(y_map[0]), y_offset=_frozen(y_map[1]), clip=bool(clip),
     )
 
 
@@ -158,7 +161,7 @@ def _bayesian(model: Any) -> FeedForwardNet:
     net = model.tanh_network()
     return _network("cNN" if net.W_direct is not None else "fNN", (net.x_offset, net.x_gain),
                     [(net.W1, net.b1)], (net.W2, net.b2), net.W_direct,
-                    (net.y_gain, net.y_offset))
+                    (net.y_gain, net.y_offset), net.clip)
 
 
 def _mlp_pipeline(model: Any) -> FeedForwardNet:

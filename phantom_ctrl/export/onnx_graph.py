@@ -106,6 +106,8 @@ def _normalised(g: _Graph, net: FeedForwardNet, f: str) -> str:
     safe = np.where(constant, 1.0, net.x_gain)
     diff = g.op("Sub", [f, g.const("x_offset", net.x_offset)], "x_centred")
     z0 = g.op("Div", [diff, g.const("x_gain", safe)], "x_divided")
+    if net.clip:  # outside the training range the network holds its edge value
+        z0 = g.op("Clip", [z0, g.const("x_low", -1.0), g.const("x_high", 1.0)], "x_clipped")
     if not constant.any():
         return z0
     return g.op("Where", [g.const("x_constant", constant), g.const("zero", 0.0), z0],

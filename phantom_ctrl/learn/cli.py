@@ -56,6 +56,13 @@ def _summary(metrics: dict) -> str:
         lines.append(f"network trained on {metrics['n_train_samples']} of "
                      f"{metrics['n_samples']} samples (target tau_hat_{metrics['observer']}) "
                      f"in {metrics['train_seconds']:.1f} s; training RMSE per joint [{rmse}] N·m")
+    gate = metrics.get("network_gate")
+    if gate is not None:
+        used = [str(i + 1) for i, k in enumerate(gate["keep"]) if k]
+        pairs = ", ".join(f"{a:.3g}→{b:.3g}" for a, b in zip(gate["rms_without_Nm"],
+                                                            gate["rms_with_Nm"], strict=True))
+        lines.append(f"network used on joint(s) {', '.join(used) or 'none'} (it must lower the "
+                     f"calibration slice's RMS per joint: {pairs} N·m)")
     lines.append(evaluation_table(metrics))
     return "\n".join(lines)
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from phantom_ctrl.components import Strict
 from phantom_ctrl.learning.factory import ModelCfg
@@ -42,7 +42,9 @@ class IdentifyCfg(Strict):
         coulomb: A Coulomb column per joint, tanh(q̇/smooth_velocity) [N·m].
         offset: A constant torque column per joint [N·m] (with the Coulomb one it also fits
             an asymmetric Coulomb level).
-        smooth_velocity: ε of the smooth sign tanh(q̇/ε) [rad/s]; null = sign(q̇).
+        smooth_velocity: ε of the smooth sign tanh(q̇/ε) [rad/s]; null = sign(q̇); a list: the
+            value of the list whose fit leaves the smallest weighted residual on the training
+            data (the friction's shape is part of the fit).
         consistent: Physically consistent standard parameters (the SDP); false = the
             minimal-norm correction of the URDF's values (can be non-physical).
         margin: ε of the pseudo-inertia LMIs (dimensionless).
@@ -60,11 +62,19 @@ class IdentifyCfg(Strict):
     viscous: bool = True
     coulomb: bool = True
     offset: bool = True
-    smooth_velocity: float | None = Field(0.02, gt=0)
+    smooth_velocity: float | list[float] | None = 0.02
     consistent: bool = True
     margin: float = Field(1e-6, ge=0)
     prior_weight: float = Field(1.0, ge=0)
     warn_condition: float = Field(1000.0, gt=1)
+
+    @field_validator("smooth_velocity")
+    @classmethod
+    def _positive(cls, v: float | list[float] | None) -> float | list[float] | None:
+        values = v if isinstance(v, list) else [] if v is None else [v]
+        if (isinstance(v, list) and not v) or any(not x > 0 for x in values):
+            raise ValueError("must be > 0 [rad/s], a non-empty list of such values, or null")
+        return v
 
 
 class LearnCfg(Strict):
@@ -99,8 +109,9 @@ class LearnCfg(Strict):
         holdout: The last fraction of each log in time is held out: never trained on, used to
             evaluate (``--holdout``).
         calibration: The last fraction of each training segment in time is kept from the
-            network's fit and calibrates its predictive std and out-of-domain threshold (0:
-            calibrated in-sample).
+            network's fit; on it the network must lower the error of each joint (else that
+            joint's output is zeroed: the estimate model alone there), and it calibrates the
+            predictive std and out-of-domain threshold (0: none of this, calibrated in-sample).
     """
 
     robot: RobotCfg = Field(default_factory=RobotCfg)

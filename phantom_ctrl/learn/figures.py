@@ -39,23 +39,38 @@ def heldout_figure(result: Any, path: str | Path) -> Path:
     stages = [k for k in res if k != "std"]
     n = res[stages[0]].shape[1]
     ev = result.metrics["evaluation"]["held_out"]["stages"]
-    fig, axes = plt.subplots(n, 1, figsize=(8.0, 1.3 * n + 1.0), sharex=True, squeeze=False)
-    for i, ax in enumerate(axes[:, 0]):
-        if "std" in res:
-            last = res[stages[-1]][:, i]
-            band = 2.0 * res["std"][:, i]
-            ax.fill_between(t, last - band, last + band, color=STAGE_COLORS.get(
-                stages[-1], "tab:green"), alpha=0.15, lw=0, label="±2σ (network)")
-        for name in stages:
-            rms = ev[name]["rms_Nm"][i]
-            ax.plot(t, res[name][:, i], lw=0.7, color=STAGE_COLORS.get(name, None),
-                    label=f"{name} (RMS {rms:.2f} N·m)")
-        ax.axhline(0.0, color="k", lw=0.5)
-        ax.set_ylabel(f"j{i + 1} [N·m]")
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=6, frameon=False)
-    axes[-1, 0].set_xlabel("t [s] (held-out samples; gaps between segments)")
-    fig.suptitle("held-out τ̂_ext (free motion: the true value is 0)", fontsize=9)
-    fig.tight_layout()
+    zoomed = [k for k in stages if k != "urdf"] or stages
+    fig, axes = plt.subplots(n, 2, figsize=(11.0, 1.25 * n + 1.2), sharex=True, squeeze=False)
+    for i in range(n):
+        for col, names in enumerate((stages, zoomed)):
+            ax = axes[i, col]
+            if "std" in res and col == 1:
+                last = res[stages[-1]][:, i]
+                band = 2.0 * res["std"][:, i]
+                ax.fill_between(t, last - band, last + band, lw=0, alpha=0.2,
+                                color=STAGE_COLORS.get(stages[-1], "tab:green"),
+                                label="±2σ of the network")
+            for name in names:
+                ax.plot(t, res[name][:, i], lw=0.7, color=STAGE_COLORS.get(name, None),
+                        label=f"{name}" if i == 0 else None)
+            ax.axhline(0.0, color="k", lw=0.5)
+            rms = ", ".join(f"{ev[k]['rms_Nm'][i]:.3g}" for k in names)
+            ax.set_title(f"j{i + 1}: RMS {rms} N·m", fontsize=7, loc="left", pad=2)
+            ax.tick_params(labelsize=7)
+        axes[i, 0].set_ylabel(f"j{i + 1} [N·m]", fontsize=8)
+    handles, labels = [], []
+    for ax in axes[0]:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    fig.legend(handles, labels, loc="upper center", ncol=len(labels), fontsize=8, frameon=False,
+               bbox_to_anchor=(0.5, 0.985))
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s] (held-out samples)", fontsize=8)
+    fig.suptitle("held-out τ̂_ext in free motion (the true value is 0): every stage (left), "
+                 "zoomed on the identified model (right)", fontsize=9, y=0.999)
+    fig.tight_layout(rect=(0, 0, 1, 0.965))
     path = Path(path)
     fig.savefig(path, dpi=110)
     plt.close(fig)

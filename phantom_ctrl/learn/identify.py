@@ -75,37 +75,21 @@ def identify_from_segments(
         ConfigError: Too few samples, or cvxpy missing for the SDP.
         ModelError: If the solver fails.
     """
-    from identification.base import base_parameters
     from identification.consistency import check_consistency, check_parameters
     from identification.consistent import consistent_least_squares
-    from identification.data import JointData, condition
-    from identification.estimation import Conditioning, least_squares, prepare, row_weights
+    from identification.estimation import row_weights
     from identification.model_file import identified_document
-    from identification.regressor import FrictionTerms, Regressor
-    from phantom_ctrl.errors import ConfigError
     from phantom_ctrl.model.identified import with_parameters
 
-    terms = FrictionTerms(cfg.viscous, cfg.coulomb, cfg.offset, cfg.smooth_velocity)
-    reg = Regressor(robot, terms, inertial="nonzero", armature="identify")
-    base = base_parameters(reg, 300, 0, 1e-8)
-    conditioning = Conditioning(cfg.cutoff, cfg.order, cfg.trim_s, cfg.decimate)
-    W_parts, tau_parts = [], []
-    for t, q, v, tau in segments:
-        if t.size < 3 or t[-1] - t[0] <= 2 * cfg.trim_s:
-            continue
-        data = condition(JointData(t, q, tau, v), cfg.cutoff, cfg.order, "central")
-        try:
-            W_b, tau_f = prepare(reg, base, data, conditioning)
-        except ConfigError:
-            continue  # a segment too short after trimming: the others may do
-        W_parts.append(W_b)
-        tau_parts.append(tau_f)
-    if not W_parts or sum(w.shape[0] for w in W_parts) * robot.nv < 2 * base.count:
-        raise ConfigError(f"identify: too little training data for {base.count} base "
-                          f"parameters (segments shorter than 2·trim_s = {2 * cfg.trim_s} s "
-                          "are not used)")
-    W_b, tau = np.concatenate(W_parts), np.concatenate(tau_parts)
-    est = least_squares(W_b, tau, cfg.method)
+    eps_grid = (cfg.smooth_velocity if isinstance(cfg.smooth_velocity, list)
+                else [cfg.smooth_velocity])
+    best = None
+    for eps in eps_grid:
+        fit = _least_squares(robot, segments, cfg, eps)
+        if best is None or fit[-1] < best[-1]:
+            best = fit
+    assert best is not None
+    reg, base, W_b, tau, est, _ = best
     ref = np.asarray(reg.reference)
     pi_hat = ref + np.linalg.pinv(base.K_b) @ (est.beta - base.K_b @ ref)
     sdp = None
@@ -126,7 +110,44 @@ def identify_from_segments(
     extra = {"n_base": base.count, "n_base_inertial": base.n_inertial,
              "physically_consistent": bool(consistent and bodies_ok),
              "source": "phantom_ctrl.learn (training part of the logs)"}
+    if len(eps_grid) > 1:
+        extra["smooth_velocity_candidates"] = [e for e in eps_grid if e is not None]
     doc = identified_document(reg, base, est, None, extra, sdp)
     return Identification(doc, float(est.condition_number), int(tau.size), int(base.count),
                           np.sqrt(np.mean(residual**2, axis=0)).tolist(),
                           bool(consistent and bodies_ok), tuple(warnings))
+
+
+def _least_squares(robot: RobotModel, segments: Sequence, cfg: IdentifyCfg,
+                   eps: float | None) -> tuple:
+    """(regressor, base, W_b, τ, estimate, weighted residual) with the smooth sign's ε."""
+    from identification.base import base_parameters
+    from identification.data import JointData, condition
+    from identification.estimation import Conditioning, least_squares, prepare, row_weights
+    from identification.regressor import FrictionTerms, Regressor
+    from phantom_ctrl.errors import ConfigError
+
+    terms = FrictionTerms(cfg.viscous, cfg.coulomb, cfg.offset, eps)
+    reg = Regressor(robot, terms, inertial="nonzero", armature="identify")
+    base = base_parameters(reg, 300, 0, 1e-8)
+    conditioning = Conditioning(cfg.cutoff, cfg.order, cfg.trim_s, cfg.decimate)
+    W_parts, tau_parts = [], []
+    for t, q, v, tau in segments:
+        if t.size < 3 or t[-1] - t[0] <= 2 * cfg.trim_s:
+            continue
+        data = condition(JointData(t, q, tau, v), cfg.cutoff, cfg.order, "central")
+        try:
+            W_b, tau_f = prepare(reg, base, data, conditioning)
+        except ConfigError:
+            continue  # a segment too short after trimming: the others may do
+        W_parts.append(W_b)
+        tau_parts.append(tau_f)
+    if not W_parts or sum(w.shape[0] for w in W_parts) * robot.nv < 2 * base.count:
+        raise ConfigError(f"identify: too little training data for {base.count} base "
+                          f"parameters (segments shorter than 2·trim_s = {2 * cfg.trim_s} s "
+                          "are not used)")
+    W_b, tau = np.concatenate(W_parts), np.concatenate(tau_parts)
+    est = least_squares(W_b, tau, cfg.method)
+    w = row_weights(W_b, tau, "ols")  # one pooled weight: residuals comparable across ε
+    res = float(np.sum(((tau - W_b @ est.beta) * w) ** 2))
+    return reg, base, W_b, tau, est, res

@@ -203,19 +203,22 @@ def learn_from_logs(
     identification, doc_estimate = None, urdf_estimate
     if cfg.identify is not None:
         _progress(quiet, "identifying the estimate model on the training part ...")
-        identification, doc_estimate = _identify(cfg, robot, parts)
+        logged = {run for run, _, log, _ in logs if log.v is not None}
+        identification, doc_estimate = _identify(cfg, robot, parts, logged)
     observer = cfg.observer_list()[0].name
     _progress(quiet, f"replaying {', '.join(names)} on {len(parts)} segment(s) ...")
     replayed = _replay_all(cfg, parts, robot, doc_estimate,
                            urdf_estimate if identification is not None else None)
-    model, seconds = None, 0.0
+    model, seconds, gate = None, 0.0, None
     if cfg.model is not None:
         X, y = _training_rows(replayed, observer, cfg)
         if X.shape[0] == 0:
             raise ConfigError(f"skip_s: {cfg.skip_s} s leaves no training samples")
         _progress(quiet, f"training the {cfg.model.type} network on {X.shape[0]} rows ...")
-        model, seconds = _fit(cfg, replayed, observer, X, y)
+        model, seconds, gate = _fit(cfg, replayed, observer, X, y)
     metrics = _metrics(cfg, logs + tests, replayed, observer, model, seconds)
+    if model is not None and gate is not None:
+        metrics["network_gate"] = gate
     if identification is not None:
         metrics["identification"] = _identification_report(identification)
     metrics["evaluation"] = evaluate(replayed, observer, model, cfg.skip_s)
@@ -225,8 +228,12 @@ def learn_from_logs(
     return result
 
 
-def _identify(cfg: LearnCfg, robot: Any, parts: list) -> tuple[Any, Any]:
-    """The identification on the training segments, and its estimate model (friction in)."""
+def _identify(cfg: LearnCfg, robot: Any, parts: list, logged: set[str]) -> tuple[Any, Any]:
+    """The identification on the training segments, and its estimate model (friction in).
+
+    Logged velocities are used (zero-phase filtered); without them the angles are filtered
+    and differentiated (zero-phase), not the causal estimate the observers get.
+    """
     import tempfile
 
     from identification.model_file import write_identified
@@ -237,14 +244,15 @@ def _identify(cfg: LearnCfg, robot: Any, parts: list) -> tuple[Any, Any]:
     assert cfg.identify is not None
     lag = 0 if cfg.torque == "measured" else 1
     rows = []
-    for _, s, p in parts:
+    for run, s, p in parts:
         if p != "train":
             continue
         # the torque simultaneous with each state: a commanded one acts from its own stamp
         tau = np.asarray(s.tau_cmd)
         if lag:
             tau = np.concatenate([tau[:1], tau[:-1]])
-        rows.append((np.asarray(s.t), np.asarray(s.q), np.asarray(s.v), tau))
+        rows.append((np.asarray(s.t), np.asarray(s.q),
+                     np.asarray(s.v) if run in logged else None, tau))
     ident = identify_from_segments(robot, rows, cfg.identify)
     with tempfile.TemporaryDirectory() as tmp:
         path = write_identified(Path(tmp) / IDENTIFIED_FILE, ident.document)
@@ -319,23 +327,100 @@ def _training_rows(replayed: Sequence[ReplayedSegment], observer: str,
 
 
 def _fit(cfg: LearnCfg, replayed: list, observer: str, X: np.ndarray,
-         y: np.ndarray) -> tuple[Any, float]:
-    """The fitted network: trained, its std calibrated, its acceleration range set."""
+         y: np.ndarray) -> tuple[Any, float, dict[str, Any] | None]:
+    """The fitted network and the gate's report.
+
+    Trained, gated per joint and its std calibrated on the calibration rows (with
+    ``calibration``), its acceleration range set.
+    """
+    from phantom_ctrl.errors import ConfigError
     from phantom_ctrl.learning.domain import fit_acceleration_range
     from phantom_ctrl.learning.factory import make_regressor
 
     assert cfg.model is not None
-    model = make_regressor(cfg.model)
     t0 = time.perf_counter()
-    model.fit(X, y)
+    model: Any
+    plain = cfg.model.model_copy(update={"structure": "full", "clip_inputs": False})
+    if cfg.model.structure == "joint":
+        from phantom_ctrl.learning.jointwise import fit_jointwise
+
+        if cfg.model.type != "bayesian":
+            raise ConfigError("model.structure 'joint' needs model.type 'bayesian'")
+        inner = make_regressor(plain.model_copy(update={"features": ["x", "xdot"]}))
+        model = fit_jointwise(inner, cfg.model.features, X, y, cfg.model.joint_velocity_scale)
+    else:
+        model = make_regressor(plain)
+        model.fit(X, y)
+    if cfg.model.clip_inputs:
+        net = getattr(model, "estimator_", model)
+        if not hasattr(net, "tanh_network"):
+            raise ConfigError("model.clip_inputs needs a network of phantom_ctrl.learning "
+                              "(type bayesian or cascade)")
+        net.clip_inputs_ = True  # read by tanh_network(): every path evaluates it clipped
+    gate = None
     if cfg.calibration > 0:
         Xc, yc = _training_rows(replayed, observer, cfg, "calibration")
         if Xc.shape[0] >= 10:
+            gate = gate_joints(model, Xc, yc)
             calibrate_std(model, Xc, yc)
     # the training rows' acceleration range, estimated at the control period as the online
     # estimator does (docs/algorithms.md §12)
     fit_acceleration_range(model, _training_accelerations(replayed, cfg.dt))
-    return model, time.perf_counter() - t0
+    return model, time.perf_counter() - t0, gate
+
+
+#: A joint keeps the network's output when it lowers the calibration slice's RMS by this much.
+GATE_MARGIN = 0.02
+
+
+def gate_joints(model: Any, X: np.ndarray, y: np.ndarray) -> dict[str, Any]:
+    """Keep the network only on the joints where it lowers the error on held-out-in-time rows.
+
+    Per joint, the RMS of the target (what the observer sees on the estimate model) and of
+    the target minus the network on the calibration rows; a joint whose network does not lower
+    it by :data:`GATE_MARGIN` gets a zero output (its weights to that output and its output
+    offset zeroed, its std the noise alone), so there τ̂_ext is the estimate model's.
+
+    Returns:
+        ``keep`` (per joint), ``rms_without_Nm`` and ``rms_with_Nm`` on the calibration rows.
+    """
+    from phantom_ctrl.learning.domain import std_model
+
+    y = np.asarray(y, dtype=float)
+    before = np.sqrt(np.mean(y**2, axis=0))
+    after = np.sqrt(np.mean((y - np.asarray(model.predict(X)).reshape(y.shape)) ** 2, axis=0))
+    keep = after < (1.0 - GATE_MARGIN) * before
+    net = getattr(model, "estimator_", model)
+    if not keep.all() and hasattr(net, "_layout") and std_model(model) is not None:
+        _zero_outputs(net, ~keep)
+    elif not keep.all():
+        keep[:] = True  # a model of another kind is used as it is
+    return {"keep": keep.tolist(), "rms_without_Nm": before.tolist(),
+            "rms_with_Nm": after.tolist()}
+
+
+def _zero_outputs(net: Any, drop: np.ndarray) -> None:
+    """Make the outputs ``drop`` of a fitted Bayesian network exactly zero."""
+    from phantom_ctrl.learning.mapminmax import MapMinMax
+
+    layout = net._layout
+    w = np.array(net._w)
+    _, w2b = layout.unpack(w)
+    w2b[drop, :] = 0.0
+    idx = np.flatnonzero(np.repeat(drop, layout.n_out_cols)) + layout.n_hidden_params
+    cov = np.array(net.posterior_cov_)
+    cov[idx, :] = 0.0
+    cov[:, idx] = 0.0
+    offset = np.array(net.y_map_.offset)
+    offset[drop] = 0.0
+    for a in (w, cov):
+        a.setflags(write=False)
+    net._w, net.posterior_cov_ = w, cov
+    net.y_map_ = MapMinMax._frozen(offset, net.y_map_.gain)
+    W1b, W2b = layout.unpack(net._w)
+    net.coefs_ = [W1b[:, :-1].T, W2b[:, :layout.n_hidden].T]
+    net.intercepts_ = [W1b[:, -1], W2b[:, layout.n_hidden]]
+    net.__dict__.pop("_net", None)
 
 
 def calibrate_std(model: Any, X: np.ndarray, y: np.ndarray, quantile: float = 0.99) -> None:
@@ -389,8 +474,9 @@ def evaluate(replayed: Sequence[ReplayedSegment], observer: str, model: Any,
     Training rows are those at least ``skip_s`` [s] into their segment (the calibration
     slice included); held-out rows are every sample of the held-out and test segments (the
     observers' start-up included, as an online estimator started there sees it). With a
-    network with a predictive std, also the fraction of samples whose residual lies within
-    ±2σ and the mean std.
+    network with a predictive std, also per joint the fraction of samples whose residual lies
+    within ±2σ, the fraction its std flags out of domain, the fraction that is either, and the
+    mean std.
     """
     out: dict[str, Any] = {"observer": observer, "unit": "N·m"}
     for part, name in (("train", "train"), ("holdout", "held_out")):
@@ -406,9 +492,14 @@ def evaluate(replayed: Sequence[ReplayedSegment], observer: str, model: Any,
         entry: dict[str, Any] = {"n_samples": int(next(iter(res.values())).shape[0]),
                                  "stages": stages}
         if "std" in res and model is not None:
+            from phantom_ctrl.learning.domain import std_model
+
             err, std = res[_last(res)], res["std"]
             inside = np.abs(err) <= 2.0 * std
+            flagged = std > np.asarray(getattr(std_model(model), "std_threshold_", np.inf))
             entry["coverage_2sigma"] = np.mean(inside, axis=0).tolist()
+            entry["flagged_std"] = np.mean(flagged, axis=0).tolist()
+            entry["covered_or_flagged"] = np.mean(inside | flagged, axis=0).tolist()
             entry["mean_std_Nm"] = np.mean(std, axis=0).tolist()
         out[name] = entry
     return out
@@ -525,6 +616,8 @@ def evaluation_table(metrics: dict[str, Any]) -> str:
         if "coverage_2sigma" in entry:
             lines.append(f"  {'within ±2σ of the network [%]':<42}" + "".join(
                 f"{100 * c:7.1f}" for c in entry["coverage_2sigma"]))
+            lines.append(f"  {'within ±2σ or flagged out of domain [%]':<42}" + "".join(
+                f"{100 * c:7.1f}" for c in entry["covered_or_flagged"]))
     return "\n".join(lines)
 
 

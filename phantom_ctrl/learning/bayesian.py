@@ -19,52 +19,14 @@ from sklearn.metrics import r2_score
 from threadpoolctl import threadpool_limits
 
 from phantom_ctrl.errors import ConfigError, ModelError, NotFittedError, ShapeError
+from phantom_ctrl.learning.least_squares import NetLeastSquares
 from phantom_ctrl.learning.mapminmax import MapMinMax
-from phantom_ctrl.learning.network import (
-    NetLayout,
-    TanhNetwork,
-    hidden,
-    initnw,
-    normal_equations,
-    output,
-)
+from phantom_ctrl.learning.network import NetLayout, TanhNetwork, initnw
 from phantom_ctrl.learning.trainbr import TrainbrOptions, train_br
 
 __all__ = ["BayesianMLPRegressor"]
 
 FloatArray = NDArray[np.float64]
-
-
-class _NetProblem:
-    """The least-squares problem of one network on one (scaled) data set.
-
-    Caches the hidden activations of the last evaluated weights: an accepted LM step is
-    evaluated by :meth:`sse` and then linearised by :meth:`normal_equations` at the same weights.
-    """
-
-    def __init__(
-        self, layout: NetLayout, x: FloatArray, xs: FloatArray, t: FloatArray, y_map: MapMinMax,
-        n_jobs: int,
-    ):
-        self.layout, self.x, self.xs, self.t = layout, x, xs, t
-        self.y_map, self.n_jobs = y_map, n_jobs
-        self._cache: tuple[FloatArray, FloatArray] | None = None
-
-    def _hidden(self, w: FloatArray) -> FloatArray:
-        if self._cache is None or not np.array_equal(self._cache[0], w):
-            self._cache = (w.copy(), hidden(self.layout, w, self.xs))
-        return self._cache[1]
-
-    def sse(self, w: FloatArray) -> float:
-        ys = output(self.layout, w, self.xs, self._hidden(w))
-        e = self.t - self.y_map.inverse(ys)
-        return float(np.einsum("ij,ij->", e, e))
-
-    def normal_equations(self, w: FloatArray) -> tuple[FloatArray, FloatArray, float]:
-        return normal_equations(
-            self.layout, w, self.xs, self.t, np.asarray(self.y_map.gain),
-            np.asarray(self.y_map.offset), h=self._hidden(w), n_jobs=self.n_jobs,
-        )
 
 
 def _as_matrix(data: ArrayLike, name: str) -> FloatArray:
@@ -130,8 +92,9 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
             without a hold-out) that sets ``std_threshold_``, in (0, 1).
         regularization: False trains with plain LM (``trainlm``; ``alpha = 0``), for
             comparison.
-        n_jobs: Threads that accumulate ``J^T J`` (joblib convention: None is 1, -1 is all
-            CPUs). Results do not depend on it beyond floating-point summation order. During
+        n_jobs: Threads that run the forward pass and accumulate ``J^T J``, one block of rows
+            each (joblib convention: None is 1, -1 is all CPUs); match it to the physical
+            cores. Results do not depend on it beyond floating-point summation order. During
             training BLAS is limited to one thread (``threadpoolctl``; restored afterwards),
             because OpenBLAS threading is far slower than single-threaded BLAS on these
             small matrices.
@@ -254,14 +217,15 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         self.x_map_ = MapMinMax.fit(x) if self.scale_inputs else MapMinMax.identity(x.shape[1])
         self.y_map_ = MapMinMax.fit(t) if self.scale_outputs else MapMinMax.identity(t.shape[1])
         layout = NetLayout(x.shape[1], self._n_hidden(), t.shape[1], bool(self.direct_connection))
-        n_jobs = int(effective_n_jobs(self.n_jobs))
-        problem = _NetProblem(layout, x, self.x_map_.transform(x), t, self.y_map_, n_jobs)
         n_terms = x.shape[0] * int(np.count_nonzero(~self.y_map_.constant))
         w0 = initnw(layout, rng)
-        with threadpool_limits(limits=1, user_api="blas"):
-            result = train_br(problem, w0, n_terms, self._options())
-        self._store(layout, result)
-        self._store_posterior(result, problem, x_all[val] if val.size > 1 else x)
+        with NetLeastSquares(layout, self.x_map_.transform(x), t, np.asarray(self.y_map_.gain),
+                             np.asarray(self.y_map_.offset),
+                             int(effective_n_jobs(self.n_jobs))) as problem:
+            with threadpool_limits(limits=1, user_api="blas"):
+                result = train_br(problem, w0, n_terms, self._options())
+            self._store(layout, result)
+            self._store_posterior(result, problem, x, t, x_all[val] if val.size > 1 else x)
         if val.size > 1:
             e_val = t_all[val] - self._predict_2d(x_all[val])
             self.validation_score_ = float(r2_score(t_all[val], t_all[val] - e_val))
@@ -296,13 +260,14 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         self.n_features_in_, self.n_outputs_ = layout.n_in, layout.n_out
 
     def _store_posterior(
-        self, result: Any, problem: _NetProblem, x_cal: FloatArray
+        self, result: Any, problem: NetLeastSquares, x: FloatArray, t: FloatArray,
+        x_cal: FloatArray,
     ) -> None:
         """The Laplace approximation at the solution and the calibrated std threshold.
 
         trainbr pools one beta over all outputs; the posterior here weights each output by its
-        own noise precision ``beta_o = 1 / (2 sigma_o^2)`` (one pass of the normal equations
-        with the output gains scaled by ``sqrt(2 beta_o)``), so outputs with different noise
+        own noise precision ``beta_o = 1 / (2 sigma_o^2)`` (``J^T J`` from the last epoch's Gram
+        sums with the output gains scaled by ``sqrt(2 beta_o)``), so outputs with different noise
         levels each get a calibrated std. With equal noise it is trainbr's ``A``.
         """
         if not self.regularization:
@@ -310,15 +275,14 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
             self.output_noise_var_ = self.std_threshold_ = None
             return
         layout, w, gain = self._layout, self._w, np.asarray(self.y_map_.gain)
-        e = problem.t - self._predict_2d(problem.x)
+        e = t - self._predict_2d(x)
         active = ~self.y_map_.constant
-        dof = max(problem.x.shape[0] - result.gamma / max(int(active.sum()), 1), 1.0)
+        dof = max(x.shape[0] - result.gamma / max(int(active.sum()), 1), 1.0)
         noise_var = np.where(active, np.einsum("ij,ij->j", e, e) / dof, 0.0)
         self.output_noise_var_ = _read_only(noise_var)
         weight = np.sqrt(np.divide(1.0, noise_var, out=np.zeros_like(noise_var),
                                    where=noise_var > 0))
-        jtj = normal_equations(layout, w, problem.xs, problem.t, gain * weight,
-                               np.asarray(self.y_map_.offset), n_jobs=problem.n_jobs)[0]
+        jtj = problem.jtj(w, gain * weight)  # the last epoch's Gram sums, no pass over the rows
         hessian = jtj + 2.0 * result.alpha * np.eye(layout.n_params)  # 2 (Σ β_o J_oᵀJ_o + α I)
         chol = _cholesky(0.5 * (hessian + hessian.T), result.alpha)
         self.hessian_cholesky_ = _read_only(chol)
@@ -354,7 +318,8 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         """
         if not hasattr(self, "_w"):
             raise NotFittedError(f"{type(self).__name__} is not fitted; call fit first")
-        return TanhNetwork.from_packed(self._layout, self._w, self.x_map_, self.y_map_)
+        return TanhNetwork.from_packed(self._layout, self._w, self.x_map_, self.y_map_,
+                                       bool(getattr(self, "clip_inputs_", False)))
 
     def _predict_2d(self, x: FloatArray) -> FloatArray:
         """Predict in target units from a validated 2-D input (no checks; fast path).
@@ -363,7 +328,8 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         1 kHz loop evaluates.
         """
         net = self.__dict__.get("_net")
-        if net is None or net[0] is not self._w:
+        if (net is None or net[0] is not self._w
+                or net[1].clip != bool(getattr(self, "clip_inputs_", False))):
             net = self.__dict__["_net"] = (self._w, self.tanh_network())
         return net[1].predict(x)
 

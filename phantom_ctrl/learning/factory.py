@@ -31,6 +31,13 @@ class ModelCfg(BaseModel):
     features ``q`` [rad], ``qdot`` [rad/s] and ``tanh_qdot`` = tanh(q̇ / joint_velocity_scale)
     (``joint_velocity_scale`` [rad/s], default 0.02) make the model take
     X = [x, ẋ, q, q̇] (N, 6 + 2n) instead of [x, ẋ] (N, 6).
+
+    ``structure``: ``full`` (every input reaches every output, the paper's) or ``joint`` (one
+    network of ``hidden`` units per joint on that joint's own joint features, assembled into
+    one: :mod:`phantom_ctrl.learning.jointwise`; trained by ``python -m phantom_ctrl.learn``).
+    ``clip_inputs``: the normalised inputs are clipped to the training range [−1, 1], so
+    outside its data the network holds its edge value instead of extrapolating (a Bayesian
+    network trained by ``python -m phantom_ctrl.learn``; the paper's networks do not clip).
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -44,6 +51,8 @@ class ModelCfg(BaseModel):
     velocity_scale: float = Field(0.005, gt=0, description="v0 of tanh_xdot [m/s]")
     joint_velocity_scale: float = Field(
         0.02, gt=0, description="v0 of tanh_qdot = tanh(q̇ / v0) [rad/s]")
+    structure: Literal["full", "joint"] = "full"
+    clip_inputs: bool = False
 
 
 def make_regressor(cfg: ModelCfg) -> Any:
@@ -51,9 +60,13 @@ def make_regressor(cfg: ModelCfg) -> Any:
 
     X is [x, ẋ] (N, 6), or [x, ẋ, q, q̇] (N, 6 + 2n) when ``cfg.features`` has a joint feature.
     """
+    from phantom_ctrl.errors import ConfigError
     from phantom_ctrl.learning import BayesianMLPRegressor, CascadeForwardRegressor, make_fnn
     from phantom_ctrl.learning.features import FeatureRegressor
 
+    if cfg.structure != "full" or cfg.clip_inputs:
+        raise ConfigError("model.structure 'joint' and model.clip_inputs are options of python "
+                          "-m phantom_ctrl.learn (phantom_ctrl.learning.jointwise)")
     model: Any
     if cfg.type == "mlp":
         model = make_fnn(random_state=cfg.random_state, hidden=cfg.hidden,

@@ -12,13 +12,12 @@ Parameters are packed into one vector ``w = [vec(W1b), vec(W2b)]`` (row-major) w
 ``W1b = [W1 | b1]`` has shape ``(H, n_in + 1)`` and ``W2b = [W2 | b2 | W21]`` has shape
 ``(n_out, H + 1 [+ n_in])``. This layout makes the Gauss-Newton matrix ``J^T J`` cheap: every
 output shares the hidden-layer features, so ``J^T J`` follows from one Gram matrix of
-``[d (x) z, h, 1, x~]`` per chunk of samples (see :func:`normal_equations`).
+``[d (x) z, h, 1, x~]`` (see :mod:`phantom_ctrl.learning.least_squares`).
 """
 
 from __future__ import annotations
 
 import math
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,11 +37,9 @@ __all__ = [
     "forward",
     "errors",
     "jacobian",
-    "normal_equations",
 ]
 
 FloatArray = NDArray[np.float64]
-_CHUNK_ROWS = 8192
 
 
 @dataclass(frozen=True)
@@ -123,16 +120,19 @@ def output(layout: NetLayout, w: FloatArray, xs: FloatArray, h: FloatArray) -> F
 
 
 @njit(cache=True, _nrt=False)
-def network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, xin, xs,
-                 h, out):  # pragma: no cover - compiled
+def network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, clip,
+                 xin, xs, h, out):  # pragma: no cover - compiled
     """One sample of the fitted network into ``out`` (the :class:`TanhNetwork` formula).
 
-    x~ = (x − c_x)/g_x (0 where g_x = 0), h = tanh(W1 x~ + b1), y = g_y (W2 h + b2 [+ W_d x~])
-    + c_y; xs (n_in,), h (H,) are scratch.
+    x~ = (x − c_x)/g_x (0 where g_x = 0), clipped to [−1, 1] (the training range) when
+    ``clip`` (:func:`network_std_step` then scales the std by 1 + the distance outside it),
+    h = tanh(W1 x~ + b1), y = g_y (W2 h + b2 [+ W_d x~]) + c_y; xs (n_in,), h (H,) are scratch.
     """
     n_in = W1.shape[1]
     for c in range(n_in):
         xs[c] = 0.0 if x_gain[c] == 0.0 else (xin[c] - x_offset[c]) / x_gain[c]
+        if clip:
+            xs[c] = min(1.0, max(-1.0, xs[c]))
     for j in range(W1.shape[0]):
         s = 0.0
         for c in range(n_in):
@@ -157,7 +157,7 @@ def std_work_size(layout: NetLayout) -> int:
 
 
 @njit(cache=True, _nrt=False)
-def network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
+def network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, clip,
                      Sigma, noise_var, xin, xs, h, work, out, std):  # pragma: no cover - compiled
     """One sample's prediction into ``out`` and its predictive std into ``std`` [target units].
 
@@ -172,8 +172,8 @@ def network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain,
     ``noise_var`` (n_out,) holds σ²_o; ``work`` (:func:`std_work_size`) is scratch. A
     constant output (g_y = 0) has std 0.
     """
-    network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, xin, xs,
-                 h, out)
+    network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, clip, xin,
+                 xs, h, out)
     n_h, n_in, n_out = W1.shape[0], W1.shape[1], W2.shape[0]
     nz, n_cols = n_in + 1, n_h + 1 + (n_in if direct else 0)
     nh = n_h * nz
@@ -225,29 +225,52 @@ def network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain,
                 r += Sigma[start + m, start + m2] * b[m2]
             var += b[m] * r
         std[o] = math.sqrt(noise_var[o] + y_gain[o] * y_gain[o] * max(var, 0.0))
+        if clip:  # outside the training range the std grows with the distance from it
+            std[o] *= 1.0 + _excess(x_offset, x_gain, W1, W2, xin, o)
+
+
+@njit(cache=True, _nrt=False)
+def _excess(x_offset, x_gain, W1, W2, xin, o):  # pragma: no cover - compiled
+    """How far output o's inputs lie outside the training range, in half-ranges (max, ≥ 0).
+
+    Only the inputs output o depends on count (a hidden unit with W2[o, j] ≠ 0 and
+    W1[j, c] ≠ 0): a joint-wise network's joint is not flagged for another joint's inputs.
+    """
+    e = 0.0
+    for c in range(W1.shape[1]):
+        if x_gain[c] == 0.0:
+            continue
+        d = abs((xin[c] - x_offset[c]) / x_gain[c]) - 1.0
+        if d <= e:
+            continue
+        for j in range(W1.shape[0]):
+            if W2[o, j] != 0.0 and W1[j, c] != 0.0:
+                e = d
+                break
+    return e
 
 
 @njit(cache=True)
 def _predict_std_batch(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
-                       Sigma, noise_var, X):  # pragma: no cover - compiled
+                       clip, Sigma, noise_var, X):  # pragma: no cover - compiled
     out, std = np.empty((X.shape[0], W2.shape[0])), np.empty((X.shape[0], W2.shape[0]))
     xs, h = np.empty(W1.shape[1]), np.empty(W1.shape[0])
     n_h, n_in = W1.shape[0], W1.shape[1]
     work = np.empty(n_h * (n_h + 1) + n_in + 1 + n_h + 1 + (n_in if direct else 0))
     for k in range(X.shape[0]):
         network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
-                         Sigma, noise_var, X[k], xs, h, work, out[k], std[k])
+                         clip, Sigma, noise_var, X[k], xs, h, work, out[k], std[k])
     return out, std
 
 
 @njit(cache=True)
-def _predict_batch(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
+def _predict_batch(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, clip,
                    X):  # pragma: no cover - compiled
     out = np.empty((X.shape[0], W2.shape[0]))
     xs, h = np.empty(W1.shape[1]), np.empty(W1.shape[0])
     for k in range(X.shape[0]):
-        network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, X[k],
-                     xs, h, out[k])
+        network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, clip,
+                     X[k], xs, h, out[k])
     return out
 
 
@@ -264,6 +287,8 @@ class TanhNetwork:
         W2, b2: Output layer (n_out, H), (n_out,).
         W_direct: Direct input-output weights (n_out, n_in) of a cascade net, or None.
         y_gain, y_offset: Output map (n_out,) in target units.
+        clip: Whether x~ is clipped to [−1, 1], the training range: outside its data the
+            network holds its edge value instead of extrapolating.
     """
 
     x_offset: FloatArray
@@ -275,15 +300,17 @@ class TanhNetwork:
     W_direct: FloatArray | None
     y_gain: FloatArray
     y_offset: FloatArray
+    clip: bool = False
 
     @classmethod
-    def from_packed(cls, layout: NetLayout, w: FloatArray, x_map: Any, y_map: Any) -> TanhNetwork:
+    def from_packed(cls, layout: NetLayout, w: FloatArray, x_map: Any, y_map: Any,
+                    clip: bool = False) -> TanhNetwork:
         """Unpack the parameter vector ``w`` of ``layout`` with the fitted maps."""
         w1b, w2b = layout.unpack(w)
         n_h = layout.n_hidden
         direct = w2b[:, n_h + 1 :] if layout.direct else None
         return cls(x_map.offset, x_map.gain, w1b[:, :-1], w1b[:, -1], w2b[:, :n_h],
-                   w2b[:, n_h], direct, y_map.gain, y_map.offset)
+                   w2b[:, n_h], direct, y_map.gain, y_map.offset, bool(clip))
 
     def step_arguments(self) -> tuple:
         """The parameters as :func:`network_step` takes them (contiguous float arrays)."""
@@ -292,7 +319,7 @@ class TanhNetwork:
         Wd = c(self.W_direct) if direct else np.zeros((self.W2.shape[0], self.W1.shape[1]))
         return (c(self.x_offset, dtype=float), c(self.x_gain, dtype=float), c(self.W1), c(self.b1),
                 c(self.W2), c(self.b2), direct, Wd, c(self.y_gain, dtype=float),
-                c(self.y_offset, dtype=float))
+                c(self.y_offset, dtype=float), bool(self.clip))
 
     def predict(self, X: FloatArray) -> FloatArray:
         """Outputs (N, n_out) in target units for inputs X (N, n_in), compiled."""
@@ -335,7 +362,8 @@ def errors(
 def jacobian(layout: NetLayout, w: FloatArray, xs: FloatArray, gain: FloatArray) -> FloatArray:
     """Dense Jacobian ``de/dw`` of the errors, rows ordered (sample, output).
 
-    Meant for tests and small problems; training uses :func:`normal_equations`.
+    Meant for tests and small problems; training uses
+    :class:`~phantom_ctrl.learning.least_squares.NetLeastSquares`.
 
     Returns:
         Array of shape ``(n_samples * n_out, n_params)``.
@@ -352,97 +380,3 @@ def jacobian(layout: NetLayout, w: FloatArray, xs: FloatArray, gain: FloatArray)
         jac[:, k, start : start + layout.n_out_cols] = b
         jac[:, k, :] *= -gain[k]
     return jac.reshape(n * n_out, layout.n_params)
-
-
-def normal_equations(
-    layout: NetLayout, w: FloatArray, xs: FloatArray, t: FloatArray, gain: FloatArray,
-    offset: FloatArray, h: FloatArray | None = None, chunk_rows: int = _CHUNK_ROWS,
-    n_jobs: int = 1,
-) -> tuple[FloatArray, FloatArray, float]:
-    """Accumulate ``J^T J``, ``J^T e`` and ``E_D = sum(e^2)`` over chunks of samples.
-
-    Uses the structure of the one-hidden-layer Jacobian: with ``d = 1 - h^2``, ``z = [x~, 1]``,
-    ``v = d (x) z`` and ``b = [h, 1, x~]``, all blocks of ``J^T J`` follow from the Gram
-    matrix ``S`` of ``[v, b]`` and ``P = W2^T diag(g^2) W2``. Memory is ``O(chunk_rows n)``
-    beyond the inputs. With ``n_jobs > 1`` contiguous blocks of rows go to threads and the
-    partial sums are added in a fixed order, so results do not depend on thread timing.
-
-    Args:
-        layout: Network sizes.
-        w: Packed parameters.
-        xs: Scaled inputs, shape ``(n_samples, n_in)``.
-        t: Targets in target units, shape ``(n_samples, n_out)``.
-        gain: Reverse-mapminmax gain per output.
-        offset: Reverse-mapminmax offset per output.
-        h: Hidden activations at ``w`` if already known (saves one pass).
-        chunk_rows: Samples per chunk.
-        n_jobs: Number of threads.
-
-    Returns:
-        ``(JtJ, Jte, E_D)`` with ``J = de/dw``.
-    """
-    h = hidden(layout, w, xs) if h is None else h
-    n = xs.shape[0]
-    n_blocks = max(1, min(n_jobs, -(-n // chunk_rows)))
-    edges = np.linspace(0, n, n_blocks + 1).astype(int)
-
-    def block(i: int) -> tuple[FloatArray, FloatArray, FloatArray, float]:
-        rows = slice(edges[i], edges[i + 1])
-        return _accumulate(layout, w, xs[rows], t[rows], gain, offset, h[rows], chunk_rows)
-
-    if n_blocks == 1:
-        parts = [block(0)]
-    else:
-        with ThreadPoolExecutor(max_workers=n_blocks) as pool:
-            parts = list(pool.map(block, range(n_blocks)))
-    gram, r_hidden, r_out, sse = parts[0]
-    for part in parts[1:]:
-        gram, r_hidden, r_out, sse = gram + part[0], r_hidden + part[1], r_out + part[2], \
-            sse + part[3]
-    jte = -np.concatenate([r_hidden.ravel(), r_out.ravel()])
-    return _assemble_jtj(layout, layout.unpack(w)[1], gram, gain), jte, sse
-
-
-def _accumulate(
-    layout: NetLayout, w: FloatArray, xs: FloatArray, t: FloatArray, gain: FloatArray,
-    offset: FloatArray, h: FloatArray, chunk_rows: int,
-) -> tuple[FloatArray, FloatArray, FloatArray, float]:
-    """Sums over ``xs`` of the Gram matrix of ``[v, b]``, ``g e W2 d z^T``, ``g e b^T``, ``e^2``."""
-    w2b = layout.unpack(w)[1]
-    n_h, nz, nh, nb = layout.n_hidden, layout.n_in + 1, layout.n_hidden_params, layout.n_out_cols
-    gram, r_hidden, r_out, sse = np.zeros((nh + nb,) * 2), np.zeros((n_h, nz)), 0 * w2b, 0.0
-    u = np.empty((min(chunk_rows, xs.shape[0]), nh + nb))
-    for start in range(0, xs.shape[0], chunk_rows):
-        hc, xc = h[start : start + chunk_rows], xs[start : start + chunk_rows]
-        uc = u[: hc.shape[0]]
-        b = uc[:, nh:]  # output-layer features [h, 1, x~]
-        b[:, :n_h], b[:, n_h] = hc, 1.0
-        if layout.direct:
-            b[:, n_h + 1 :] = xc
-        d = 1.0 - hc**2
-        e = t[start : start + chunk_rows] - ((b @ w2b.T) * gain + offset)
-        sse += float(np.einsum("ij,ij->", e, e))
-        z = np.hstack([xc, np.ones((hc.shape[0], 1))])
-        np.multiply(d[:, :, None], z[:, None, :], out=uc[:, :nh].reshape(-1, n_h, nz))
-        gram += uc.T @ uc
-        eg = e * gain
-        r_hidden += ((eg @ w2b[:, :n_h]) * d).T @ z
-        r_out += eg.T @ b
-    return gram, r_hidden, r_out, sse
-
-
-def _assemble_jtj(
-    layout: NetLayout, w2b: FloatArray, gram: FloatArray, gain: FloatArray
-) -> FloatArray:
-    """Build ``J^T J`` from the feature Gram matrix (see :func:`normal_equations`)."""
-    nh, nz, g2 = layout.n_hidden_params, layout.n_in + 1, gain**2
-    w2 = w2b[:, : layout.n_hidden]
-    s_vv, s_vb, s_bb = gram[:nh, :nh], gram[:nh, nh:], gram[nh:, nh:]
-    mixing = w2.T @ (g2[:, None] * w2)
-    jtj = np.empty((layout.n_params, layout.n_params))
-    jtj[:nh, :nh] = np.kron(mixing, np.ones((nz, nz))) * s_vv
-    cross = np.hstack([(g2[k] * np.repeat(w2[k], nz))[:, None] * s_vb for k in range(layout.n_out)])
-    jtj[:nh, nh:] = cross
-    jtj[nh:, :nh] = cross.T
-    jtj[nh:, nh:] = np.kron(np.diag(g2), s_bb)
-    return jtj

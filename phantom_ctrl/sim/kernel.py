@@ -221,11 +221,11 @@ def _learned_network(nn, x, xd, q, v, xi, xs, h, out, with_std,
     feature_step(nn.features, nn.v0, nn.v0q, x, xd, q, v, xi)
     if with_std and nn.std:
         network_std_step(nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, nn.direct,
-                         nn.W_direct, nn.y_gain, nn.y_offset, nn.Sigma, nn.noise_var, xi, xs,
-                         h, nn.std_work, out, std)
+                         nn.W_direct, nn.y_gain, nn.y_offset, nn.clip, nn.Sigma, nn.noise_var,
+                         xi, xs, h, nn.std_work, out, std)
         return
     network_step(nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, nn.direct, nn.W_direct,
-                 nn.y_gain, nn.y_offset, xi, xs, h, out)
+                 nn.y_gain, nn.y_offset, nn.clip, xi, xs, h, out)
 
 
 # a learned τ_int model on [x, ẋ] (or [x, ẋ, q, q̇]): used as compensation and/or logged
@@ -236,7 +236,7 @@ def _learned_network(nn, x, xd, q, v, xi, xs, h, out, with_std,
 # (Sigma = A⁻¹, noise_var σ²_o, the out-of-domain threshold per output, std_work scratch);
 # acc: the model carries its training acceleration range acc_bound [rad/s²], checked against
 # q̈ estimated at the log rows (period acc_dt [s], filter coefficient acc_alpha)
-NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features v0 v0q direct "
+NetworkArrays = namedtuple("NetworkArrays", "compensate log sep features clip v0 v0q direct "
                                             "x_offset x_gain W1 b1 W2 b2 W_direct y_gain y_offset "
                                             "std Sigma noise_var threshold std_work "
                                             "acc acc_bound acc_alpha acc_dt")

@@ -226,8 +226,8 @@ def lower_network(sim: Any) -> Any:
     names = list(sim.observers)
     sep = (names.index(sim.separation_observer or names[0]) if log and names else -1)
     if not models:
-        flags = dict(compensate=False, log=False, sep=-1, v0=1.0, v0q=1.0, direct=False,
-                     std=False, acc=False, acc_alpha=1.0, acc_dt=1.0)
+        flags = dict(compensate=False, log=False, sep=-1, clip=False, v0=1.0, v0q=1.0,
+                     direct=False, std=False, acc=False, acc_alpha=1.0, acc_dt=1.0)
         return NoNetwork(**{name: flags.get(name) for name in NoNetwork._fields})
     inner, features, v0, v0q = _network_and_features(models[0])
     net = inner.tanh_network()
@@ -239,7 +239,8 @@ def lower_network(sim: Any) -> Any:
     acc_dt = sim.settings.log_every * sim.settings.dt  # the log rows' period [s]
     n_h, n_in = net.W1.shape
     layout = NetLayout(n_in, n_h, n, direct)
-    return NetworkArrays(compensate, log, sep, codes, v0, v0q, direct, net.x_offset, net.x_gain,
+    return NetworkArrays(compensate, log, sep, codes, bool(net.clip), v0, v0q, direct,
+                         net.x_offset, net.x_gain,
                          net.W1, net.b1, net.W2, net.b2,
                          net.W_direct if direct else np.zeros((n, net.W1.shape[1])),
                          net.y_gain, net.y_offset, bool(std),

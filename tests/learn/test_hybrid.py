@@ -19,11 +19,12 @@ from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.estimator import Estimator
 from phantom_ctrl.learn import learn_from_logs
 from phantom_ctrl.learn.cli import main as learn_main
+from phantom_ctrl.learning.features import model_inputs
 from phantom_ctrl.model.loading import RobotCfg
 from phantom_ctrl.sim.build import build_estimate, load_robot_cfg
 from phantom_ctrl.sim.config import read_yaml
 
-DURATION, HOLDOUT = 8.0, 0.25  # [s], fraction
+DURATION, HOLDOUT = 6.0, 0.25  # [s], fraction
 FC = np.array([0.6, 0.6, 0.5, 0.5, 0.3, 0.3, 0.2])  # [N·m]
 FV = np.array([0.4, 0.4, 0.3, 0.3, 0.1, 0.1, 0.05])  # [N·m·s/rad]
 OFFSET = np.array([0.2, -0.3, 0.1, 0.3, -0.05, 0.05, 0.02])  # [N·m]
@@ -70,16 +71,21 @@ def logs(tmp_path_factory):
 
 def _cfg(**changes):
     raw = read_yaml("configs/learn_panda.yaml")
-    raw["model"] = dict(raw["model"], hidden=6, max_epochs=40)
+    raw["model"] = dict(raw["model"], hidden=3, max_epochs=40)
+    raw["identify"] = dict(raw["identify"], smooth_velocity=[0.02, 0.1])
     raw.update(changes)
     return raw
 
 
 @pytest.fixture(scope="module")
-def identified(logs):
+def hybrid(logs):
     tmp = logs[0]
-    return learn_from_logs(_cfg(model=None, holdout=HOLDOUT), [tmp / "log.csv"],
-                           out=tmp / "identified")
+    return learn_from_logs(_cfg(holdout=HOLDOUT), [tmp / "log.csv"], out=tmp / "hybrid")
+
+
+@pytest.fixture(scope="module")
+def identified(hybrid):
+    return hybrid
 
 
 def test_the_proxy_errs_as_a_real_arm(logs):
@@ -94,13 +100,14 @@ def test_identification_on_the_training_part_generalises_to_the_held_out_part(id
     assert ident["physically_consistent"] and ident["condition_number"] < 1000
     held = m["evaluation"]["held_out"]["stages"]
     train = m["evaluation"]["train"]["stages"]
-    assert set(held) == {"urdf", "identified"}
+    assert set(held) == {"urdf", "identified", "identified+network"}
     urdf, ident_rms = np.array(held["urdf"]["rms_Nm"]), np.array(held["identified"]["rms_Nm"])
     assert np.all(ident_rms < urdf)  # every joint better
     assert held["identified"]["improvement_over_urdf"] >= 5.0
     # not fitted to the training part alone: held-out error of the same size as in training
     assert held["identified"]["rms_over_joints"] < 2.0 * train["identified"]["rms_over_joints"]
     # the identified friction is what the log holds (Coulomb: the symmetric part of the step)
+    assert ident["friction"]["smooth_velocity"] == 0.02  # the shape of the log's friction
     fr = ident["friction"]
     np.testing.assert_allclose(fr["coulomb"][:4], FC[:4] + 0.05, atol=0.08)
     np.testing.assert_allclose(fr["viscous"][:4], FV[:4], atol=0.1)
@@ -119,7 +126,7 @@ def test_the_learn_folder_is_the_estimate_model_of_a_simulation(identified, logs
     from phantom_ctrl.model.estimate import EstimateCfg
 
     robot = load_robot_cfg(RobotCfg(name="panda", ee_frame="panda_hand_tcp"))
-    est = build_estimate(EstimateCfg(identified=str(logs[0] / "identified"), mass_matrix=None,
+    est = build_estimate(EstimateCfg(identified=str(logs[0] / "hybrid"), mass_matrix=None,
                                      model_error=0.0), robot)
     assert est.friction is not None and est.robot is not None
     np.testing.assert_allclose(est.friction.coulomb,
@@ -127,7 +134,7 @@ def test_the_learn_folder_is_the_estimate_model_of_a_simulation(identified, logs
     # friction in the model: Ŝq̇ grows by F_v q̇ + F_c tanh(q̇/ε) at a moving state
     q, v = np.zeros((1, 7)), np.full((1, 7), 0.5)
     with_f = est.terms(q, v, robot.terms(q, v))
-    bare = build_estimate(EstimateCfg(identified=str(logs[0] / "identified"), friction=False,
+    bare = build_estimate(EstimateCfg(identified=str(logs[0] / "hybrid"), friction=False,
                                       mass_matrix=None, model_error=0.0), robot)
     diff = with_f.Cv - bare.terms(q, v, robot.terms(q, v)).Cv
     np.testing.assert_allclose(diff[0], est.friction.viscous * 0.5 + est.friction.coulomb
@@ -147,12 +154,6 @@ def _online(folder, df, start):
     return est, out
 
 
-@pytest.fixture(scope="module")
-def hybrid(logs):
-    tmp = logs[0]
-    return learn_from_logs(_cfg(holdout=HOLDOUT), [tmp / "log.csv"], out=tmp / "hybrid")
-
-
 def test_the_hybrid_folder_runs_online_as_evaluated_offline(hybrid, logs):
     tmp, df, _ = logs
     folder = tmp / "hybrid"
@@ -168,8 +169,24 @@ def test_the_hybrid_folder_runs_online_as_evaluated_offline(hybrid, logs):
     assert est.missed_periods == 0 and est.repeated_stamps == 0
 
 
+def test_the_network_is_kept_only_where_it_lowers_the_calibration_error(hybrid, logs):
+    """On the calibration slice (held out in time from the network's fit) every kept joint's
+    error went down, every dropped joint's network output is exactly zero."""
+    gate = hybrid.metrics["network_gate"]
+    keep = np.array(gate["keep"])
+    before, after = np.array(gate["rms_without_Nm"]), np.array(gate["rms_with_Nm"])
+    assert np.all(after[keep] < before[keep])
+    r = hybrid.segments[0]
+    nn = hybrid.model.predict(model_inputs(hybrid.model, r.replay.x, r.replay.xdot,
+                                           np.asarray(r.segment.q), np.asarray(r.segment.v)))
+    assert nn.shape == r.segment.q.shape and np.all(nn[:, ~keep] == 0.0)
+    held = hybrid.metrics["evaluation"]["held_out"]["stages"]
+    assert held["identified+network"]["rms_over_joints"] <= 1.02 * held["identified"][
+        "rms_over_joints"]
+
+
 def test_update_counts_missed_periods(identified, logs):
-    est = Estimator.load(logs[0] / "identified")
+    est = Estimator.load(logs[0] / "hybrid")
     q, tau = np.zeros(7), np.zeros(7)
     for t in (0.0, 0.001, 0.002, 0.006, 0.007, 0.007):  # 3 periods missed, one stamp repeated
         e = est.update(t, q, tau, q)
@@ -179,23 +196,28 @@ def test_update_counts_missed_periods(identified, logs):
 
 def test_a_measured_torque_enters_the_same_update(identified, logs):
     """A measured torque is simultaneous with the state: with a constant extra torque from
-    sample 1 on, the measured convention sees it one update earlier than the commanded one."""
-    folder = logs[0] / "identified"
+    sample 1 on (the shoulder's), the measured convention sees it one update earlier."""
+    folder = logs[0] / "hybrid"
     desc = read_yaml(folder / "estimator.yaml")
     assert desc["torque"] == "measured"
     q0 = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8])
     runs = {}
+    from phantom_ctrl.learning.store import load_network
+
+    model = load_network(folder)  # (the estimator of the folder's kind is compiled already)
     for torque in ("measured", "commanded"):
         est = Estimator.from_config({k: desc[k] for k in ("robot", "observers", "sim")} |
                                     {"estimate": dict(desc["estimate"], identified=str(
-                                        folder / "identified.yaml"))}, torque=torque)
+                                        folder / "identified.yaml"))}, model, torque=torque)
         z = np.zeros((1, 7))
         sim = est.simulation
         hold = np.asarray(sim.estimate.terms(q0[None], z, sim.plant.terms(q0[None], z)).g[0])
         est.update(0.0, q0, hold, np.zeros(7))  # first call: the observer starts at rest
-        runs[torque] = [est.update(0.001 * k, q0, hold + 1.0, np.zeros(7)).tau_observer[0]
+        push = hold + np.eye(7)[1]  # +1 N·m on the shoulder
+        runs[torque] = [est.update(0.001 * k, q0, push, np.zeros(7)).tau_observer[1]
                         for k in (1, 2)]
-    assert runs["measured"][0] > 1e-3 and abs(runs["commanded"][0]) < 1e-9
+    # a torque the robot does not follow is a disturbance of −1 N·m: the estimate heads there
+    assert runs["measured"][0] < -1e-5 and abs(runs["commanded"][0]) < 1e-12
     assert runs["commanded"][1] == pytest.approx(runs["measured"][0], rel=1e-9)
 
 
@@ -208,3 +230,23 @@ def test_bad_learn_inputs_are_one_error_line(tmp_path, logs, capsys):
     assert not (tmp_path / "o").exists()
     with pytest.raises(ConfigError, match="not a learn folder"):
         Estimator.load(tmp_path)
+
+
+def test_test_logs_are_only_evaluated_and_the_holdout_cuts_each_log(logs):
+    """``--test-log``: every segment is a 'test' part; ``holdout`` cuts a training log in time."""
+    from phantom_ctrl.learn.config import LearnCfg
+    from phantom_ctrl.learn.logs import read_joint_log
+    from phantom_ctrl.learn.pipeline import _parts
+    from phantom_ctrl.learn.segments import split_log
+
+    robot = load_robot_cfg(RobotCfg(name="panda", ee_frame="panda_hand_tcp"))
+    log = read_joint_log(logs[0] / "log.csv", robot.actuated_names, "/joint_states")
+    split = split_log(log, 1e-3, 10, 0.5, None)
+    entry = [("run", logs[0] / "log.csv", log, split)]
+    parts = _parts(LearnCfg(holdout=0.5), entry, entry, robot)
+    kinds = [p for _, _, p in parts]
+    assert kinds == ["train", "holdout", "test"]
+    train, held, test = (s for _, s, _ in parts)
+    assert train.t[-1] < held.t[0] and held.t[-1] <= log.t[-1] + 1e-9
+    assert abs(held.t[0] - (log.t[0] + 0.5 * (log.t[-1] - log.t[0]))) < 2e-3
+    assert test.t.size == train.t.size + held.t.size

@@ -8,7 +8,7 @@ from sklearn.preprocessing import StandardScaler
 from phantom_ctrl.errors import ConfigError, NotFittedError, ShapeError
 from phantom_ctrl.learning import BayesianMLPRegressor
 from phantom_ctrl.learning.mapminmax import MapMinMax
-from phantom_ctrl.learning.network import NetLayout, errors, initnw, jacobian, normal_equations
+from phantom_ctrl.learning.network import NetLayout, errors, initnw, jacobian
 
 
 def noisy_sine(n, sigma, seed):
@@ -81,13 +81,6 @@ def test_analytic_jacobian_matches_finite_differences(direct):
         e_minus = errors(layout, w - dw, xs, t, gain, offset)
         fd[:, i] = (e_plus - e_minus).ravel() / (2 * step)
     np.testing.assert_allclose(jac, fd, atol=1e-7, rtol=1e-6)
-    e = errors(layout, w, xs, t, gain, offset).ravel()
-    for n_jobs in (1, 3):
-        jtj, jte, sse = normal_equations(layout, w, xs, t, gain, offset, chunk_rows=7,
-                                         n_jobs=n_jobs)
-        np.testing.assert_allclose(jtj, jac.T @ jac, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(jte, jac.T @ e, rtol=1e-12, atol=1e-12)
-        assert sse == pytest.approx(e @ e)
 
 
 def test_initnw_scales_hidden_layer():
