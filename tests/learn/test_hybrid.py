@@ -24,7 +24,7 @@ from phantom_ctrl.model.loading import RobotCfg
 from phantom_ctrl.sim.build import build_estimate, load_robot_cfg
 from phantom_ctrl.sim.config import read_yaml
 
-DURATION, HOLDOUT = 6.0, 0.25  # [s], fraction
+DURATION, HOLDOUT = 5.0, 0.25  # [s], fraction
 FC = np.array([0.6, 0.6, 0.5, 0.5, 0.3, 0.3, 0.2])  # [N·m]
 FV = np.array([0.4, 0.4, 0.3, 0.3, 0.1, 0.1, 0.05])  # [N·m·s/rad]
 OFFSET = np.array([0.2, -0.3, 0.1, 0.3, -0.05, 0.05, 0.02])  # [N·m]

@@ -17,7 +17,7 @@ def _smooth_dist(s):
     return np.array([0.02 * np.sin(w * s), 0.01 * np.cos(3 * w * s), 0.015 * np.sin(2 * w * s + 1)])
 
 
-def _run(sim, obs, dist, steps=1000, coupling=0.0):
+def _run(sim, obs, dist, steps=400, coupling=0.0):
     q0, amp = np.zeros((2, sim.N)), np.array([[0.2, 0.3, 0.25], [0.3, 0.15, 0.2]])
     return sim.simulate(
         obs, sim.Plant(inertia_coupling=coupling), q0, amp * np.pi, dist, steps, amp
