@@ -8,6 +8,8 @@ for ``panda``. The default task frame is the world frame (the PHANToM preset use
 
 from __future__ import annotations
 
+import functools
+
 from pathlib import Path
 from typing import Literal
 
@@ -93,7 +95,13 @@ def _load_urdf(path: Path, ee_frame: str | None, task_frame: str | None) -> Robo
     )
 
 
-def _load_named(name: str, ee_frame: str | None, task_frame: str | None) -> RobotModel:
+@functools.lru_cache(maxsize=16)
+def _parsed_named(name: str) -> tuple[pin.Model, str]:
+    """example-robot-data's model of ``name`` and its URDF path, parsed once per process.
+
+    Parsing a URDF takes ≈ 0.5 s (the Panda); the parsed model is never handed out, only
+    copies of it, so nothing is shared between robots.
+    """
     import example_robot_data
 
     try:
@@ -103,13 +111,18 @@ def _load_named(name: str, ee_frame: str | None, task_frame: str | None) -> Robo
         raise ModelError(
             f"unknown robot {name!r}; give a URDF path or a known name, e.g. {known}"
         ) from None
-    model = robot.model
+    return robot.model, str(robot.urdf)
+
+
+def _load_named(name: str, ee_frame: str | None, task_frame: str | None) -> RobotModel:
+    parsed, urdf = _parsed_named(name)
+    model = pin.Model(parsed)  # a copy: the parsed model stays as parsed
     check_inertias(model, name)
     locked = [model.getJointId(j) for j in _LOCKED_JOINTS.get(name, ()) if model.existJointName(j)]
     ee = ee_frame or default_ee_frame(model, tuple(locked))
     if locked:
         model = pin.buildReducedModel(model, locked, np.zeros(model.nq))
-    return RobotModel(model, np.eye(model.nv), ee, task_frame, name=name, urdf_path=robot.urdf)
+    return RobotModel(model, np.eye(model.nv), ee, task_frame, name=name, urdf_path=urdf)
 
 
 def load_phantom(backend: str = "pinocchio") -> RobotModel:

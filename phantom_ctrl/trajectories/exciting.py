@@ -266,7 +266,11 @@ def _exciting_box(
     center = q_start if tc.q_center is None else np.asarray(tc.q_center, dtype=float)
     if center.shape != (robot.nv,):
         raise ConfigError(f"trajectory.q_center: expected {robot.nv} values, got {center.size}")
-    half = np.broadcast_to(np.asarray(tc.half_range, dtype=float), (robot.nv,))
+    half = np.asarray(tc.half_range, dtype=float)
+    if half.ndim > 1 or half.size not in (1, robot.nv):
+        raise ConfigError(f"trajectory.half_range: expected one value or {robot.nv} values "
+                          f"[rad], got {half.size}")
+    half = np.broadcast_to(half.reshape(-1), (robot.nv,))
     if np.any(half <= tc.margin):
         raise ConfigError("trajectory.half_range must exceed trajectory.margin [rad]")
     lower = np.maximum(robot.q_lower, center - half - tc.margin)

@@ -146,3 +146,13 @@ def test_direct_constructor_validates_shapes():
         ExcitingTrajectory(np.zeros(2), np.zeros((2, 3, 4)), np.zeros((2, 3, 4)))
     with pytest.raises(ShapeError):
         make().sample(np.zeros((2, 2)))
+
+
+def test_a_half_range_per_joint_must_name_every_joint():
+    from phantom_ctrl.sim.build import build
+    from phantom_ctrl.sim.config import parse_config
+
+    raw = {"robot": {"name": "phantom"}, "sim": {"duration": 0.01},
+           "trajectory": {"type": "exciting", "half_range": [0.3, 0.3]}}
+    with pytest.raises(ConfigError, match=r"half_range: expected one value or 3 values"):
+        build(parse_config(raw))
