@@ -9,7 +9,6 @@ for ``panda``. The default task frame is the world frame (the PHANToM preset use
 from __future__ import annotations
 
 import functools
-
 from pathlib import Path
 from typing import Literal
 
