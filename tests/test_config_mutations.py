@@ -27,7 +27,7 @@ from phantom_ctrl.cli import main
 from phantom_ctrl.sim.output import MANIFEST
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
-NOT_SIM = {"identification_phantom", "sweep_model_error"}
+NOT_SIM = {"identification_phantom", "sweep_model_error", "learn_phantom", "learn_panda"}
 
 
 def _shipped() -> dict[str, dict[str, Any]]:

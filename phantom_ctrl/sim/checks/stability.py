@@ -94,7 +94,7 @@ def gain_margin(M: np.ndarray, Kq: np.ndarray, Dq: np.ndarray, dt: float, c: flo
         return 0.0
     else:
         lo = 1e-9
-    for _ in range(40):
+    for _ in range(12 if lo >= 1.0 else 40):  # a factor-2 bracket to 0.02 % in 12 halvings
         mid = np.sqrt(lo * hi)
         lo, hi = (mid, hi) if _stable(M, mid * Kq, mid * Dq, dt, c) else (lo, mid)
     return float(lo)
