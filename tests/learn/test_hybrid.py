@@ -194,31 +194,30 @@ def test_update_counts_missed_periods(identified, logs):
     assert e.missed == 0
 
 
-def test_a_measured_torque_enters_the_same_update(identified, logs):
-    """A measured torque is simultaneous with the state: with a constant extra torque from
-    sample 1 on (the shoulder's), the measured convention sees it one update earlier."""
-    folder = logs[0] / "hybrid"
-    desc = read_yaml(folder / "estimator.yaml")
-    assert desc["torque"] == "measured"
-    q0 = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8])
-    runs = {}
-    from phantom_ctrl.learning.store import load_network
+def test_a_measured_torque_enters_the_same_update(identified):
+    """A measured torque is simultaneous with the state: replayed with ``torque: measured`` the
+    observer's update at sample k takes τ_k, with ``commanded`` τ_(k−1) — the same replay one
+    sample later (the estimator does the same: the online run above reproduces the replay)."""
+    from dataclasses import replace
 
-    model = load_network(folder)  # (the estimator of the folder's kind is compiled already)
+    from phantom_ctrl.learn.replay import replay_segment
+    from phantom_ctrl.sim.build import build_observers
+
+    r = identified.segments[0]
+    seg = replace(r.segment, t=r.segment.t[:300], q=r.segment.q[:300], v=r.segment.v[:300],
+                  tau_cmd=r.segment.tau_cmd[:300])
+    robot = load_robot_cfg(RobotCfg(name="panda", ee_frame="panda_hand_tcp"))
+    est = build_estimate(identified.config.estimate, robot)
+    obs = identified.config.observer_list()
+    hats = {}
     for torque in ("measured", "commanded"):
-        est = Estimator.from_config({k: desc[k] for k in ("robot", "observers", "sim")} |
-                                    {"estimate": dict(desc["estimate"], identified=str(
-                                        folder / "identified.yaml"))}, model, torque=torque)
-        z = np.zeros((1, 7))
-        sim = est.simulation
-        hold = np.asarray(sim.estimate.terms(q0[None], z, sim.plant.terms(q0[None], z)).g[0])
-        est.update(0.0, q0, hold, np.zeros(7))  # first call: the observer starts at rest
-        push = hold + np.eye(7)[1]  # +1 N·m on the shoulder
-        runs[torque] = [est.update(0.001 * k, q0, push, np.zeros(7)).tau_observer[1]
-                        for k in (1, 2)]
-    # a torque the robot does not follow is a disturbance of −1 N·m: the estimate heads there
-    assert runs["measured"][0] < -1e-5 and abs(runs["commanded"][0]) < 1e-12
-    assert runs["commanded"][1] == pytest.approx(runs["measured"][0], rel=1e-9)
+        shifted = seg if torque == "measured" else replace(
+            seg, tau_cmd=np.concatenate([seg.tau_cmd[1:], seg.tau_cmd[-1:]]))
+        hats[torque] = replay_segment(robot, est, build_observers(obs, 7), shifted, 1e-3,
+                                      torque).tau_hat["ndob"]
+    np.testing.assert_allclose(hats["commanded"], hats["measured"], rtol=0, atol=1e-12)
+    other = replay_segment(robot, est, build_observers(obs, 7), seg, 1e-3, "commanded")
+    assert np.abs(other.tau_hat["ndob"] - hats["measured"]).max() > 1e-6
 
 
 def test_bad_learn_inputs_are_one_error_line(tmp_path, logs, capsys):

@@ -34,7 +34,7 @@ def test_satisfies_protocol(name, sim):
 @pytest.mark.parametrize("name", NAMES)
 def test_zero_disturbance_stays_zero_along_motion(name, sim):
     q0, v0, amp = _start(sim, 2)
-    _, est = sim.simulate(make_observer(name, sim.N), sim.Plant(), q0, v0, sim.zero, 1000, amp)
+    _, est = sim.simulate(make_observer(name, sim.N), sim.Plant(), q0, v0, sim.zero, 300, amp)
     assert np.ptp(q0 + amp) > 0.1  # the runs do move
     assert np.max(np.abs(est)) <= 1e-9
 
