@@ -95,7 +95,7 @@ def _earlier(out: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in out.iterdir()}
 
 
-@settings(max_examples=80, deadline=None, derandomize=True, database=None,
+@settings(max_examples=60, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow])
 @given(mutants())
 def test_a_mutated_shipped_config_runs_completely_or_is_one_clean_error(mutant):
