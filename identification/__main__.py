@@ -4,23 +4,30 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 
 from identification.config import load_identification_config
 from identification.pipeline import format_table, run_identification, write_result
-from phantom_ctrl.errors import PhantomCtrlError
+from phantom_ctrl.errors import ModelWarning, PhantomCtrlError
 from phantom_ctrl.resources import resolve_config
 from phantom_ctrl.sim.output import atomic_output
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     """Run an identification config, print the table, write the identified-model file.
+
+    Args:
+        argv: The arguments (default: the command line's).
+        prog: The name in the usage line (default ``python -m identification``).
 
     Returns:
         0 on success, 2 on a configuration, model or output-folder error (one line on
         stderr, no output), 128 + the signal number on SIGINT/SIGTERM.
     """
-    parser = argparse.ArgumentParser(prog="python -m identification", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog=prog or "python -m identification",
+        description="Excitation design and base-parameter identification of a robot model.")
     parser.add_argument("--config", required=True, help="YAML config or shipped name")
     parser.add_argument("--out", default=None,
                         help="output folder (default: out/<config name>)")
@@ -29,7 +36,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         cfg = load_identification_config(resolve_config(args.config))
         with atomic_output(out, kind="identification") as tmp:  # checks --out first
-            result = run_identification(cfg)
+            with warnings.catch_warnings():  # the model's load warnings: printed below
+                warnings.simplefilter("ignore", ModelWarning)
+                result = run_identification(cfg)
             path = write_result(result, tmp, cfg.output)
     except PhantomCtrlError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -38,6 +47,8 @@ def main(argv: list[str] | None = None) -> int:
         print("error: interrupted", file=sys.stderr)
         return 128 + getattr(exc, "signum", 2)
     print(format_table(result))
+    for line in result.regressor.robot.load_warnings:
+        print(f"warning: {line}", file=sys.stderr)
     print(f"wrote {out / path.name}")
     return 0
 

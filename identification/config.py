@@ -10,6 +10,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from phantom_ctrl.model.loading import RobotCfg
 from phantom_ctrl.sim.config import parse_config, read_yaml
 
 __all__ = ["IdentificationConfig", "load_identification_config"]
@@ -126,11 +127,13 @@ class ConsistentCfg(_Strict):
 class IdentificationConfig(_Strict):
     """One identification run: robot, regressor, base, excitation, data, estimation, output.
 
+    ``robot``: a robot name or URDF path, or a simulation config's ``robot:`` section (its
+    ``joints``, ``locked``, ``base`` and ``inertia``; ``backend`` and ``q0`` are not used).
     ``consistent: null`` skips the SDP (the model then takes the minimal-norm standard
     parameters, which need not be physically consistent).
     """
 
-    robot: str = "phantom"
+    robot: str | RobotCfg = "phantom"
     regressor: RegressorCfg = Field(default_factory=RegressorCfg)
     base: BaseCfg = Field(default_factory=BaseCfg)
     excitation: ExcitationCfg | None = Field(default_factory=ExcitationCfg)

@@ -20,7 +20,7 @@ from identification.stribeck import StribeckFit, fit_stribeck
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.model.identified import with_parameters
-from phantom_ctrl.model.loading import load_robot
+from phantom_ctrl.model.loading import load_configured, load_robot
 from phantom_ctrl.model.robot import RobotModel
 
 __all__ = ["IdentificationResult", "run_identification", "format_table"]
@@ -152,7 +152,7 @@ def _stribeck(reg: Regressor, base: BaseParameters, est: Estimate, data: JointDa
 
 def run_identification(cfg: IdentificationConfig) -> IdentificationResult:
     """Run the whole pipeline a config describes (nothing is written)."""
-    robot = load_robot(cfg.robot)
+    robot = load_robot(cfg.robot) if isinstance(cfg.robot, str) else load_configured(cfg.robot)
     reg = _regressor(cfg, robot)
     base = base_parameters(reg, cfg.base.n_samples, cfg.base.seed, cfg.base.tol)
     design = _design(cfg, reg, base)

@@ -11,30 +11,44 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 
-from phantom_ctrl.errors import PhantomCtrlError
+from phantom_ctrl.errors import ModelWarning, PhantomCtrlError
 from phantom_ctrl.resources import resolve_config, shipped_configs
 
 __all__ = ["main"]
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser(prog: str | None = None) -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="python -m phantom_ctrl.sim", description=__doc__.split("\n")[0]
+        prog=prog or "python -m phantom_ctrl.sim",
+        description="Run a config: one simulation (one run or a batch), or the experiment a "
+        "config with a top-level 'experiment:' key names.",
     )
     p.add_argument("--config", help="YAML config file, or the name of a shipped config")
     p.add_argument("--list-configs", action="store_true", help="list the shipped configs")
     p.add_argument("--out", default=None, help="output folder (default: out/<config name>)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a config value, e.g. --set sim.duration=2 (repeatable)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bars (the simulation and the training)")
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the process exit status."""
-    parser = _parser()
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """Entry point; returns the process exit status (``prog``: the name in the usage line).
+
+    A model's load warnings are printed as ``warning: …`` lines (the checks' report), not as
+    Python warnings.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelWarning)
+        return _main(argv, prog)
+
+
+def _main(argv: list[str] | None, prog: str | None) -> int:
+    parser = _parser(prog)
     args = parser.parse_args(argv)
     if args.list_configs:
         print("\n".join(shipped_configs()))

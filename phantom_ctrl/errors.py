@@ -1,7 +1,8 @@
 """One exception hierarchy for phantom_ctrl.
 
 Every error the library raises on purpose derives from :class:`PhantomCtrlError`, so a caller
-(or the CLI) can catch the whole family and print one clear line.
+(or the CLI) can catch the whole family and print one clear line. Its warnings derive from
+:class:`PhantomCtrlWarning`.
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ __all__ = [
     "LogError",
     "OutputError",
     "LogFormatError",
+    "PhantomCtrlWarning",
+    "ModelWarning",
 ]
 
 
@@ -101,3 +104,18 @@ class OutputError(PhantomCtrlError):
 
 class LogFormatError(PhantomCtrlError, ValueError):
     """A file is not a phantom_ctrl log: not Parquet, or missing the columns a log has."""
+
+
+class PhantomCtrlWarning(UserWarning):
+    """Base class of the warnings phantom_ctrl issues.
+
+    The command-line tools print them as ``warning: …`` lines instead.
+    """
+
+
+class ModelWarning(PhantomCtrlWarning):
+    """A robot model loaded, but something in it is doubtful.
+
+    E.g. a CAD inertia that is not physically consistent: the message names the link, the
+    values and the choices.
+    """

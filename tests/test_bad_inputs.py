@@ -225,7 +225,7 @@ def test_a_link_without_positive_mass_is_a_model_error(tmp_path, capsys, mass, b
             "robot.urdf", "mass", "not positive")
 
 
-def test_an_inertia_breaking_the_triangle_inequality_is_a_model_error(tmp_path):
+def test_an_inertia_breaking_the_triangle_inequality_is_a_model_error_when_strict(tmp_path):
     text = PHANTOM_URDF.read_text()
     start = text.index('<mass value="0.2359"/>')
     head, tail = text[:start], text[start:]
@@ -234,7 +234,44 @@ def test_an_inertia_breaking_the_triangle_inequality_is_a_model_error(tmp_path):
                         ) + tail[i1:]
     (tmp_path / "tri.urdf").write_text(head + tail)
     with pytest.raises(ModelError, match="triangle"):
-        load_robot(tmp_path / "tri.urdf")
+        load_robot(tmp_path / "tri.urdf", inertia="strict")
+
+
+ARM = ["torso_lift_joint", *(f"arm_{i}_joint" for i in range(1, 8))]
+
+
+@pytest.mark.parametrize("robot, words", [
+    ({"joints": ["torso_lift_joint", "arm_9_joint"]},
+     ("robot.joints", "'arm_9_joint'", "arm_7_joint, ", "head_2_joint")),
+    ({"joints": ["arm_1_joint", "hand_index_virtual_joint"]},
+     ("robot.joints", "mimics 'hand_index_joint'")),
+    ({"joints": ["arm_1_joint", "arm_1_joint"]}, ("robot.joints", "more than once")),
+    ({"joints": []}, ("robot.joints", "at least one")),
+    ({"joints": ARM, "locked": {"head_2_joint": 2.0}},
+     ("robot.locked", "head_2_joint = 2 rad", "[-1.047, 0.785] rad")),
+    ({"joints": ARM[1:], "locked": {"torso_lift_joint": 0.5}},
+     ("robot.locked", "torso_lift_joint = 0.5 m", "[0, 0.35] m")),
+    ({"joints": ARM, "locked": {"arm_2_joint": 0.0}}, ("robot.locked", "also in robot.joints")),
+    ({"joints": ARM, "locked": {"nope": 0.0}}, ("robot.locked", "'nope'", "wheel_left_joint")),
+    ({"joints": ARM, "base": {"type": "planar", "pose": [1.0, 2.0]}},
+     ("robot.base", "3 values", "m, m, rad")),
+    ({"joints": ARM, "base": {"type": "fixed", "pose": [0.0, 0.0, 0.0]}},
+     ("robot.base", "no pose")),
+    ({"joints": ARM, "inertia": "maybe"}, ("robot.inertia", "strict")),
+    ({"joints": ARM, "inertia": "strict"},
+     ("robot.urdf", "'arm_1_link'", "0.00191, 0.00846, 0.0106 kg·m²", "triangle")),
+    ({"joints": ARM, "q0": [0.1] * 7}, ("robot.q0", "8")),
+])
+def test_bad_joints_locked_base_or_inertia_are_one_line(tmp_path, capsys,
+                                                        mobile_manipulator_urdf, robot, words):
+    cfg = write(tmp_path, {**SHORT, "robot": {"urdf": mobile_manipulator_urdf, **robot}})
+    refused(capsys, ["--config", cfg, "--out", str(tmp_path / "o"), "--quiet"], *words)
+
+
+def test_the_phantom_preset_keeps_its_joints(tmp_path, capsys):
+    cfg = write(tmp_path, {**SHORT, "robot": {"joints": ["theta1"]}})
+    refused(capsys, ["--config", cfg, "--out", str(tmp_path / "o"), "--quiet"],
+            "robot.joints", "phantom preset")
 
 
 def test_nan_or_complex_states_are_non_finite_errors():

@@ -8,20 +8,25 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 
-from phantom_ctrl.errors import PhantomCtrlError
+from phantom_ctrl.errors import ModelWarning, PhantomCtrlError
 
 __all__ = ["main"]
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m phantom_ctrl.learn",
-                                description=__doc__.split("\n")[0])
+def _parser(prog: str | None = None) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog=prog or "python -m phantom_ctrl.learn",
+        description="Learn the internal disturbance from recorded logs (CSV, Parquet, ROS 2 "
+        "bags): identification, observer replay, network; the output folder is the estimator.")
     p.add_argument("--config", required=True, help="YAML config (robot, estimate, observers, "
-                   "model, topic, dt)")
+                   "model, topic, dt) or the name of a shipped one (learn_phantom)")
     p.add_argument("--log", dest="logs", action="append", required=True, metavar="PATH",
-                   help="a CSV/Parquet log or a ROS 2 bag (directory, .db3, .mcap); repeatable")
+                   help="a CSV/Parquet log, a ROS 2 bag (directory, .db3, .mcap) or the name "
+                   "of a shipped sample log (phantom_sample.csv, phantom_sample_bag); "
+                   "repeatable")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a config value, e.g. --set dt=0.002 (repeatable)")
@@ -30,7 +35,8 @@ def _parser() -> argparse.ArgumentParser:
                    "evaluated); overrides the config's holdout")
     p.add_argument("--test-log", dest="test_logs", action="append", default=[], metavar="PATH",
                    help="a log used for evaluation only (repeatable)")
-    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress lines and no training progress bar")
     return p
 
 
@@ -43,6 +49,7 @@ def _summary(metrics: dict) -> str:
     lines = [f"{len(metrics['files'])} log(s), {metrics['n_segments']} segment(s), "
              f"{metrics['n_gaps']} gap(s), {dup} duplicate stamp(s) and {rep} repeated "
              f"sample(s) dropped; {metrics['n_heldout_samples']} held-out samples"]
+    lines += [f"warning: {w}" for w in metrics.get("robot_warnings", [])]
     ident = metrics.get("identification")
     if ident is not None:
         res = ", ".join(f"{x:.3g}" for x in ident["residual_rms_Nm"])
@@ -67,9 +74,18 @@ def _summary(metrics: dict) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the process exit status."""
-    args = _parser().parse_args(argv)
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """Entry point; returns the process exit status (``prog``: the name in the usage line).
+
+    A model's load warnings are ``warning: …`` lines of the summary, not Python warnings.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelWarning)
+        return _main(argv, prog)
+
+
+def _main(argv: list[str] | None, prog: str | None) -> int:
+    args = _parser(prog).parse_args(argv)
     try:
         from phantom_ctrl.learn.config import load_learn_config
         from phantom_ctrl.learn.pipeline import learn_from_logs

@@ -174,9 +174,11 @@ def learn_from_logs(
     """Identify (optional), replay the observers and learn the internal disturbance from logs.
 
     Args:
-        cfg: A LearnCfg, a raw mapping or a YAML path.
+        cfg: A LearnCfg, a raw mapping, a YAML path or the name of a shipped config
+            (``learn_phantom``).
         paths: The training logs: CSV/Parquet tables or ROS 2 bags (see
-            docs/learn_from_logs.md); their last ``holdout`` fraction is held out.
+            docs/learn_from_logs.md), or the names of shipped sample logs
+            (``phantom_sample.csv``); their last ``holdout`` fraction is held out.
         out: If given, the folder :func:`write_outputs` writes to.
         test_paths: Logs used for evaluation only (never trained on).
         quiet: No stage lines on stderr.
@@ -185,6 +187,7 @@ def learn_from_logs(
         ConfigError: On a bad config. LogError: On a bad log (nothing is written).
     """
     from phantom_ctrl.errors import ConfigError
+    from phantom_ctrl.resources import resolve_log
     from phantom_ctrl.sim.build import build_estimate, load_robot_cfg
 
     cfg = _resolve(cfg)
@@ -195,8 +198,8 @@ def learn_from_logs(
         raise ConfigError("observers: each observer may appear only once")
     robot = load_robot_cfg(cfg.robot)
     urdf_estimate = build_estimate(cfg.estimate, robot)
-    logs = _split_all(cfg, [Path(p) for p in paths], robot.actuated_names)
-    tests = _split_all(cfg, [Path(p) for p in test_paths], robot.actuated_names)
+    logs = _split_all(cfg, [resolve_log(p) for p in paths], robot.actuated_names)
+    tests = _split_all(cfg, [resolve_log(p) for p in test_paths], robot.actuated_names)
     parts = _parts(cfg, logs, tests, robot)
     if not any(p == "train" for _, _, p in parts):
         raise ConfigError(f"holdout: {cfg.holdout} leaves no training samples")
@@ -215,8 +218,9 @@ def learn_from_logs(
         if X.shape[0] == 0:
             raise ConfigError(f"skip_s: {cfg.skip_s} s leaves no training samples")
         _progress(quiet, f"training the {cfg.model.type} network on {X.shape[0]} rows ...")
-        model, seconds, gate = _fit(cfg, replayed, observer, X, y)
+        model, seconds, gate = _fit(cfg, replayed, observer, X, y, progress=not quiet)
     metrics = _metrics(cfg, logs + tests, replayed, observer, model, seconds)
+    metrics["robot_warnings"] = list(robot.load_warnings)
     if model is not None and gate is not None:
         metrics["network_gate"] = gate
     if identification is not None:
@@ -272,18 +276,28 @@ def _identification_report(ident: Any) -> dict[str, Any]:
 
 def _replay_all(cfg: LearnCfg, parts: list, robot: Any, estimate: Any,
                 baseline: Any) -> list[ReplayedSegment]:
-    """Fresh observers replayed on every segment; the training and calibration masks."""
-    from phantom_ctrl.sim.build import build_observers
+    """Fresh observers replayed on every segment; the training and calibration masks.
+
+    The observers' derived gains (an NDOB without Y, a ``bandwidth``) are those a simulation
+    and the estimator built from the same sections get: at the estimate's M̂ at the robot's
+    start posture (``robot.q0`` or its home posture), so the offline replay is the online
+    estimate.
+    """
+    from phantom_ctrl.sim.build import build_observers, start_inertia, start_posture
+
+    q_start = start_posture(cfg.robot, robot)
+
+    def observers_of(model: Any) -> dict[str, Any]:
+        M0 = start_inertia(robot, model, q_start).M_hat
+        return build_observers(cfg.observer_list(), robot.nv, M0)
 
     replayed = []
     for run, seg, part in parts:
-        observers = build_observers(cfg.observer_list(), robot.nv)
-        rep = replay_segment(robot, estimate, observers, seg, cfg.dt, cfg.torque)
+        rep = replay_segment(robot, estimate, observers_of(estimate), seg, cfg.dt, cfg.torque)
         base = None
         if baseline is not None:
-            base = replay_segment(robot, baseline, build_observers(cfg.observer_list(),
-                                                                   robot.nv),
-                                  seg, cfg.dt, cfg.torque)
+            base = replay_segment(robot, baseline, observers_of(baseline), seg, cfg.dt,
+                                  cfg.torque)
         rows = np.arange(seg.t.size) % cfg.train_every == 0
         settled = seg.t - seg.t[0] >= cfg.skip_s - 1e-9 * cfg.dt
         cal = np.zeros(seg.t.size, dtype=bool)
@@ -327,15 +341,15 @@ def _training_rows(replayed: Sequence[ReplayedSegment], observer: str,
 
 
 def _fit(cfg: LearnCfg, replayed: list, observer: str, X: np.ndarray,
-         y: np.ndarray) -> tuple[Any, float, dict[str, Any] | None]:
+         y: np.ndarray, progress: bool = False) -> tuple[Any, float, dict[str, Any] | None]:
     """The fitted network and the gate's report.
 
-    Trained, gated per joint and its std calibrated on the calibration rows (with
-    ``calibration``), its acceleration range set.
+    Trained (with ``progress``, the epochs on a progress bar), gated per joint and its std
+    calibrated on the calibration rows (with ``calibration``), its acceleration range set.
     """
     from phantom_ctrl.errors import ConfigError
     from phantom_ctrl.learning.domain import fit_acceleration_range
-    from phantom_ctrl.learning.factory import make_regressor
+    from phantom_ctrl.learning.factory import make_regressor, show_training
 
     assert cfg.model is not None
     t0 = time.perf_counter()
@@ -346,11 +360,13 @@ def _fit(cfg: LearnCfg, replayed: list, observer: str, X: np.ndarray,
 
         if cfg.model.type != "bayesian":
             raise ConfigError("model.structure 'joint' needs model.type 'bayesian'")
-        inner = make_regressor(plain.model_copy(update={"features": ["x", "xdot"]}))
+        inner = show_training(make_regressor(plain.model_copy(update={"features": ["x", "xdot"]})),
+                              progress)
         model = fit_jointwise(inner, cfg.model.features, X, y, cfg.model.joint_velocity_scale)
     else:
-        model = make_regressor(plain)
+        model = show_training(make_regressor(plain), progress)
         model.fit(X, y)
+    show_training(model, False)
     if cfg.model.clip_inputs:
         net = getattr(model, "estimator_", model)
         if not hasattr(net, "tanh_network"):

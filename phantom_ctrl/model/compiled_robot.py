@@ -121,7 +121,8 @@ class CompiledRobotModel(RobotModel):
 
     def __init__(self, robot: RobotModel, tol: float = 1e-9):
         super().__init__(robot.pin_model, robot.G, robot.ee_frame, robot.task_frame,
-                         robot.name, robot.urdf_path, robot.actuated_names)
+                         robot.name, robot.urdf_path, robot.actuated_names,
+                         robot.load_warnings)
         self.arrays = rigid_body_arrays(self, tol)
         self._work = kernels.workspace(self.arrays)
 

@@ -50,6 +50,8 @@ class RobotModel:
         urdf_path: Source URDF (for visualisation), if any.
         actuated_names: Names of the actuated coordinates; default: the tree joint names if G
             is the identity, else ``q1..qn``.
+        load_warnings: What loading found doubtful (e.g. an inconsistent CAD inertia), one
+            line each; kept as :attr:`load_warnings` for the tools to print.
 
     Raises:
         ModelError: On unsupported joints, a bad coupling matrix or a moving task frame.
@@ -65,6 +67,7 @@ class RobotModel:
         name: str = "robot",
         urdf_path: str | None = None,
         actuated_names: Sequence[str] | None = None,
+        load_warnings: Sequence[str] = (),
     ):
         self._model = pin.Model(pin_model)
         self._data = self._model.createData()
@@ -76,6 +79,7 @@ class RobotModel:
         if len(actuated_names) != n:
             raise ModelError(f"{len(actuated_names)} actuated names given for {n} coordinates")
         self.actuated_names: tuple[str, ...] = tuple(actuated_names)
+        self.load_warnings: tuple[str, ...] = tuple(load_warnings)
         self.name = name
         self.urdf_path = None if urdf_path is None else str(urdf_path)
         self.ee_frame = ee_frame
@@ -418,6 +422,7 @@ class RobotModel:
             self.name,
             self.urdf_path,
             self.actuated_names,
+            self.load_warnings,
         )
 
     def with_point_mass(

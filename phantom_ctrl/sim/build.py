@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,7 +17,7 @@ from phantom_ctrl.controllers.compensation import (
     ObserverCompensation,
 )
 from phantom_ctrl.controllers.scaled_gains import StartInertia
-from phantom_ctrl.errors import ConfigError, FrameNotFound, GainError, ModelError, ShapeError
+from phantom_ctrl.errors import ConfigError, GainError, ModelError, ShapeError
 from phantom_ctrl.model.estimate import EstimateModel
 from phantom_ctrl.model.home import home_posture
 from phantom_ctrl.model.robot import RobotModel
@@ -24,11 +25,11 @@ from phantom_ctrl.observers.bandwidth import observer_params
 from phantom_ctrl.observers.base import make_observer
 from phantom_ctrl.sim import config as C
 from phantom_ctrl.sim.build_sources import build_disturbances, build_friction, build_trajectory
-from phantom_ctrl.sim.checks import PreflightReport, check_start, run_checks
+from phantom_ctrl.sim.checks import Finding, PreflightReport, check_start, run_checks
 from phantom_ctrl.sim.engine import Simulation
 
 __all__ = ["Built", "build", "load_robot_cfg", "load_regressor", "build_estimate",
-           "build_observers", "start_inertia"]
+           "build_observers", "start_inertia", "start_posture"]
 
 
 @dataclass(frozen=True)
@@ -55,28 +56,25 @@ class Built:
 
 
 def load_robot_cfg(cfg: C.RobotCfg) -> RobotModel:
-    """Load the robot a config names, on the backend it asks for."""
+    """Load the robot a config names, on the backend it asks for.
+
+    The model's load warnings (an inconsistent CAD inertia) are issued as
+    :class:`~phantom_ctrl.errors.ModelWarning` s and kept in its ``load_warnings``.
+    """
     from phantom_ctrl.model.compiled_robot import CompiledRobotModel
-    from phantom_ctrl.model.loading import load_phantom, load_robot
+    from phantom_ctrl.model.loading import load_configured, load_phantom
 
     preset = cfg.urdf is None and cfg.name == "phantom"
     if cfg.backend == "analytic" and not preset:
         raise ConfigError("robot.backend: 'analytic' exists only for the phantom preset")
     if preset and (cfg.ee_frame is not None or cfg.task_frame is not None):
         raise ConfigError("robot.ee_frame/task_frame cannot be changed for the phantom preset")
+    if preset and cfg.selects():
+        raise ConfigError("robot.joints/locked/base cannot be changed for the phantom preset "
+                          "(its three actuated coordinates are declared in its URDF)")
     if preset and cfg.backend in ("auto", "analytic"):
         return load_phantom("analytic")
-    if preset:
-        robot = load_phantom("pinocchio")
-    elif cfg.urdf is not None:
-        try:
-            robot = load_robot(cfg.urdf, ee_frame=cfg.ee_frame, task_frame=cfg.task_frame)
-        except FrameNotFound:
-            raise
-        except ModelError as exc:
-            raise ModelError(f"robot.urdf: {exc}") from None
-    else:
-        robot = load_robot(cfg.name, ee_frame=cfg.ee_frame, task_frame=cfg.task_frame)
+    robot = load_phantom("pinocchio") if preset else load_configured(cfg)
     if cfg.backend == "pinocchio":
         return robot
     try:
@@ -194,9 +192,20 @@ def build_observers(
 
 def _start(cfg: C.SimConfig, robot: RobotModel) -> np.ndarray:
     """``robot.q0``, or the robot's default home posture (:func:`home_posture`)."""
-    if cfg.robot.q0 is None:
+    return start_posture(cfg.robot, robot)
+
+
+def start_posture(section: Any, robot: RobotModel) -> np.ndarray:
+    """The start posture [rad] of a ``robot:`` section: its ``q0``, or the robot's home posture.
+
+    The posture the derived gains are computed at (:func:`start_inertia`).
+
+    Raises:
+        ConfigError: If ``q0`` has the wrong length or is outside the joint limits.
+    """
+    if section.q0 is None:
         return home_posture(robot)
-    q0 = np.asarray(cfg.robot.q0, dtype=float)
+    q0 = np.asarray(section.q0, dtype=float)
     if q0.shape != (robot.nv,):
         raise ConfigError(f"robot.q0: expected {robot.nv} joint values, got {q0.size}")
     lo, hi = np.asarray(robot.q_lower), np.asarray(robot.q_upper)
@@ -267,7 +276,9 @@ def build(
         metadata=_with_derived(dict(metadata or {}), cfg, controller, observers),
     )
     settings.check_log_memory(q0.shape[0], _log_columns(sim))
-    sim.preflight = run_checks(sim, q0, v0, q0_given, start=posture)
+    loaded = tuple(Finding("robot model", "warning", math.inf, w) for w in robot.load_warnings)
+    report = run_checks(sim, q0, v0, q0_given, start=posture)
+    sim.preflight = PreflightReport(loaded + report.findings)
     return Built(sim, q0, v0, sim.preflight)
 
 

@@ -52,8 +52,17 @@ def test_cli_prints_the_table_and_writes_a_loadable_file(tmp_path, capsys, phant
     "patch, message",
     [({"bogus": 1}, "bogus: unknown key"), ({"data": {"source": "log", "path": "/no/file"}}, "")],
 )
-def test_cli_errors_are_one_line_exit_2_no_output(tmp_path, patch, message):
-    cfg = dict(QUICK, **patch)
+def test_cli_errors_are_one_line_exit_2_no_output(tmp_path, capsys, patch, message):
+    out = tmp_path / "out"
+    assert main(["--config", str(_write(tmp_path, dict(QUICK, **patch))), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error:")
+    assert message in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_module_entry_point_exits_2_with_one_error_line(tmp_path):
+    """``python -m identification`` as a process: main()'s status and one stderr line."""
     out = tmp_path / "out"
     proc = subprocess.run(
         [
@@ -61,7 +70,7 @@ def test_cli_errors_are_one_line_exit_2_no_output(tmp_path, patch, message):
             "-m",
             "identification",
             "--config",
-            str(_write(tmp_path, cfg)),
+            str(_write(tmp_path, dict(QUICK, bogus=1))),
             "--out",
             str(out),
         ],
@@ -71,7 +80,7 @@ def test_cli_errors_are_one_line_exit_2_no_output(tmp_path, patch, message):
     )
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and proc.stderr.startswith("error:")
-    assert message in proc.stderr and "Traceback" not in proc.stderr
+    assert "bogus: unknown key" in proc.stderr and "Traceback" not in proc.stderr
     assert not out.exists()
 
 

@@ -7,33 +7,14 @@ import numpy as np
 from phantom_ctrl.model.conditioning import task_rank, weakest_singular_value
 from phantom_ctrl.model.loading import load_robot
 
-PLANAR_3R = """<?xml version="1.0"?>
-<robot name="planar_3r">
-  <link name="base"/>
-  <link name="l1"><inertial><origin xyz="0.1 0 0"/><mass value="1.0"/>
-    <inertia ixx="0.001" iyy="0.004" izz="0.004" ixy="0" ixz="0" iyz="0"/></inertial></link>
-  <link name="l2"><inertial><origin xyz="0.1 0 0"/><mass value="0.8"/>
-    <inertia ixx="0.001" iyy="0.003" izz="0.003" ixy="0" ixz="0" iyz="0"/></inertial></link>
-  <link name="l3"><inertial><origin xyz="0.05 0 0"/><mass value="0.3"/>
-    <inertia ixx="0.0005" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
-  <link name="tip"/>
-  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
-    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="20" velocity="5"/></joint>
-  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
-    <origin xyz="0.2 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="-3" upper="3" effort="20" velocity="5"/></joint>
-  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
-    <origin xyz="0.2 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="-3" upper="3" effort="10" velocity="5"/></joint>
-  <joint name="tip_joint" type="fixed"><parent link="l3"/><child link="tip"/>
-    <origin xyz="0.1 0 0"/></joint>
-</robot>
-"""
+# the links' (mass [kg], com [m], I_xx, I_yy = I_zz [kg·m²]); the joints' (effort [N·m], offset [m])
+PLANAR_3R = ((1.0, 0.1, 0.001, 0.004), (0.8, 0.1, 0.001, 0.003), (0.3, 0.05, 0.0005, 0.001))
+PLANAR_3R_JOINTS = ((20.0, 0.0), (20.0, 0.2), (10.0, 0.2))
 
 
-def test_a_planar_arm_is_judged_on_the_directions_it_has(tmp_path):
+def test_a_planar_arm_is_judged_on_the_directions_it_has(tmp_path, urdfs):
     path = tmp_path / "planar_3r.urdf"
-    path.write_text(PLANAR_3R)
+    path.write_text(urdfs.planar_arm("planar_3r", PLANAR_3R, PLANAR_3R_JOINTS, tip=0.1))
     planar = load_robot(str(path), ee_frame="tip")
     assert task_rank(planar) == 2  # it never leaves its plane
     bent = np.array([0.3, 0.8, 0.5])

@@ -19,23 +19,10 @@ from phantom_ctrl.sim.run import simulate
 
 CONFIGS = config_dir()
 
-PLANAR_2R = """<?xml version="1.0"?>
-<robot name="planar_2r">
-  <link name="base"/>
-  <link name="upper"><inertial><origin xyz="0.15 0 0"/><mass value="1.0"/>
-    <inertia ixx="0.001" iyy="0.008" izz="0.008" ixy="0" ixz="0" iyz="0"/></inertial></link>
-  <link name="fore"><inertial><origin xyz="0.12 0 0"/><mass value="0.7"/>
-    <inertia ixx="0.0007" iyy="0.004" izz="0.004" ixy="0" ixz="0" iyz="0"/></inertial></link>
-  <link name="tip"/>
-  <joint name="j1" type="revolute"><parent link="base"/><child link="upper"/>
-    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="30" velocity="5"/></joint>
-  <joint name="j2" type="revolute"><parent link="upper"/><child link="fore"/>
-    <origin xyz="0.3 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="-3" upper="3" effort="30" velocity="5"/></joint>
-  <joint name="tip_joint" type="fixed"><parent link="fore"/><child link="tip"/>
-    <origin xyz="0.25 0 0"/></joint>
-</robot>
-"""
+# the upper arm and forearm: (mass [kg], com [m], I_xx, I_yy = I_zz [kg·m²]); the joints:
+# (effort [N·m], offset [m])
+PLANAR_2R = ((1.0, 0.15, 0.001, 0.008), (0.7, 0.12, 0.0007, 0.004))
+PLANAR_2R_JOINTS = ((30.0, 0.0), (30.0, 0.3))
 
 
 def _base(robot: str) -> dict:
@@ -80,9 +67,10 @@ def test_compiled_loop_matches_numpy_engine_with_every_term(robot):
 
 
 @pytest.fixture(scope="module")
-def planar_urdf(tmp_path_factory):
+def planar_urdf(tmp_path_factory, urdfs):
     path = tmp_path_factory.mktemp("urdf") / "planar_2r.urdf"
-    path.write_text(PLANAR_2R)
+    path.write_text(urdfs.planar_arm("planar_2r", PLANAR_2R, PLANAR_2R_JOINTS, tip=0.25,
+                                     links=("upper", "fore")))
     return str(path)
 
 
