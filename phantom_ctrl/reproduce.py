@@ -4,7 +4,7 @@ Runs Fig. 3 (observers), the framework at 10 % model error (shared by Fig. 4, th
 curve and Fig. 7), Figs. 5/6 (the other model-error levels) and Fig. 7 (virtual fixture), and
 writes the PNG figures and ``REPORT.md`` with every metric table beside what the paper states.
 The configs are the shipped ``configs/*.yaml``; ``--quick`` shrinks the data (8 trajectories of
-10 s, 100 epochs) for a run of about 20 s.
+10 s, 100 epochs) for a run of about a minute (docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -19,13 +19,15 @@ from typing import Any
 from phantom_ctrl.errors import PhantomCtrlError
 from phantom_ctrl.resources import package_file
 
-__all__ = ["reproduce", "main", "load_experiment", "CONFIG_DIR", "QUICK"]
+__all__ = ["reproduce", "main", "load_experiment", "CONFIG_DIR", "QUICK", "QUICK_NOTE"]
 
 CONFIG_DIR = package_file("configs")  # the shipped configs (configs/*.yaml)
 QUICK = {
     "n_train": 8, "train_duration": 10.0, "test_duration": 10.0,
     "model": {"type": "bayesian", "hidden": 12, "max_epochs": 100, "random_state": 0},
 }
+#: The footnote of every figure of a quick run.
+QUICK_NOTE = "quick run (reproduce --quick): reduced data and training, not the full run"
 CLAIMS = {
     "fig3": "All four observers quickly and accurately estimate the 22 g payload; the ESO needs "
             "slightly longer, the other three are comparable.",
@@ -51,13 +53,16 @@ CLAIMS = {
 def load_experiment(
     name: str, quick: bool = False, extra: dict | None = None
 ) -> tuple[Any, Any, Any]:
-    """(module, base, params) of a shipped experiment config, optionally at quick size."""
+    """(module, base, params) of a shipped experiment config, optionally at quick size.
+
+    ``extra``: params on top of the quick size (they take precedence over ``QUICK``).
+    """
     from phantom_ctrl.experiments.registry import parse_experiment
     from phantom_ctrl.sim.config import read_yaml
 
     raw = read_yaml(CONFIG_DIR / f"{name}.yaml")
     if quick and name != "fig3_observers":
-        raw["params"] = dict(raw.get("params") or {}, **QUICK, **(extra or {}))
+        raw["params"] = {**(raw.get("params") or {}), **QUICK, **(extra or {})}
     return parse_experiment(raw)
 
 
@@ -76,7 +81,7 @@ COMPARE = {
     "fig7": "the paper's Fig. 7. Compare the paths (equal scale: how far the end effector "
             "enters the obstacle) and the contact force on the shared log axis (peak ratio "
             "written on it). The 3D view: `python -m phantom_ctrl.viz --log fig7/condition_ndob."
-            "parquet --log fig7/condition_fnn.parquet --html fig7.html`.",
+            "parquet --log fig7/condition_fnn.parquet --html fig7.html --frame motion`.",
     "hri": "no paper figure (beyond the paper). Compare each condition's displacement with "
            "the dotted line F/K_m = 1 inside the grey scoring window (the steady part of each "
            "push, where the displacement is scored), and F̂ (dashed) with F (solid).",
@@ -108,12 +113,16 @@ def _cmd(config: str) -> str:
     return f"python -m phantom_ctrl.sim --config configs/{config}.yaml"
 
 
+def _note(quick: bool) -> str | None:
+    return QUICK_NOTE if quick else None
+
+
 def _fig3(tmp: Path, quick: bool) -> str:
     from phantom_ctrl.experiments import fig3_observers as fig3
 
     _, base, params = load_experiment("fig3_observers", quick)
     r = fig3.run(params, base)
-    fig3.write(r, _sub(tmp, "fig3"))
+    fig3.write(r, _sub(tmp, "fig3"), _note(quick))
     return _section("Fig. 3 — observers", CLAIMS["fig3"], fig3.metrics_table(r),
                     ["fig3/fig3_observers.png"], _cmd("fig3_observers"), COMPARE["fig3"])
 
@@ -136,12 +145,12 @@ def _framework_group(tmp: Path, quick: bool, progress: bool) -> tuple[list[str],
     train = data.subset(range(fparams.n_train))
     tests = fw.simulate_tests(fparams, base)
     rf = fw.run(fparams, base, train=train, tests=tests)
-    fw.write(rf, _sub(tmp, "framework"))
+    fw.write(rf, _sub(tmp, "framework"), _note(quick))
     r4 = fig4.run(p4, base, train=train, tests=tests)
-    fig4.write(r4, _sub(tmp, "fig4"))
+    fig4.write(r4, _sub(tmp, "fig4"), _note(quick))
     rc = lc.run(lc.Params(**dict(p4_fw.model_dump(), sizes=sizes)), base, data=data,
                 tests=tests)
-    lc.write(rc, _sub(tmp, "learning_curve"))
+    lc.write(rc, _sub(tmp, "learning_curve"), _note(quick))
     unc = rf.uncertainty
     calibration = ("\n\n" + fw.training_line(rf) + ".\n\nCalibration of the predictive std "
                    "(|τ̂_ext − τ_ext| within ±1σ / ±2σ; a Gaussian gives 68.3 / 95.4 %):\n\n"
@@ -164,7 +173,7 @@ def _fig56(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
 
     _, base, params = load_experiment("fig5_fig6_model_error", quick)
     r = fig56.run(params, base, progress, done={shared.params.model_error: shared.framework})
-    fig56.write(r, _sub(tmp, "fig5_fig6"))
+    fig56.write(r, _sub(tmp, "fig5_fig6"), _note(quick))
     return _section("Figs. 5 and 6 — model error", CLAIMS["fig56"], fig56.metrics_table(r),
                     ["fig5_fig6/fig5_model_error_figure_eight.png",
                      "fig5_fig6/fig6_model_error_exciting.png"], _cmd("fig5_fig6_model_error"),
@@ -190,7 +199,7 @@ def _fig7(tmp: Path, quick: bool, shared: _Shared) -> str:
     _, base, params = load_experiment("fig7_virtual_fixture", quick,
                                       {"duration": 6.0} if quick else None)
     r = fig7.run(params, base, model=shared.framework.model)
-    fig7.write(r, _sub(tmp, "fig7"))
+    fig7.write(r, _sub(tmp, "fig7"), _note(quick))
     return _section("Fig. 7 — virtual fixture", CLAIMS["fig7"], fig7.metrics_table(r),
                     ["fig7/fig7_virtual_fixture.png", "fig7/fig7_virtual_fixture_saturated.png"],
                     _cmd("fig7_virtual_fixture"), COMPARE["fig7"])
@@ -201,7 +210,7 @@ def _hri(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
 
     _, base, params = load_experiment("hri_setpoint", quick, hri.QUICK if quick else None)
     r = hri.run(params, base, progress, models=_hri_models(hri, params, base, shared))
-    hri.write(r, _sub(tmp, "hri_setpoint"))
+    hri.write(r, _sub(tmp, "hri_setpoint"), _note(quick))
     return (hri.report_section(r) + "\n![hri_setpoint/hri_setpoint.png](hri_setpoint/"
             f"hri_setpoint.png)\n\n**Figure:** {COMPARE['hri']}\n")
 
@@ -213,7 +222,7 @@ def _sensing(tmp: Path, quick: bool, progress: bool) -> str:
     _, base, params = load_experiment("sensing", quick, {"single_terms": False} if quick
                                       else None)
     r = sensing.run(params, base, progress)
-    sensing.write(r, _sub(tmp, "sensing"))
+    sensing.write(r, _sub(tmp, "sensing"), _note(quick))
     return _section("Realistic sensing", CLAIMS["sensing"], sensing.metrics_table(r),
                     ["sensing/sensing.png"], _cmd("sensing"), COMPARE["sensing"])
 
@@ -225,7 +234,7 @@ def _collisions(tmp: Path, quick: bool) -> str:
     if quick:
         params = params.model_copy(update=cd.QUICK)
     r = cd.run(params, base)
-    text = cd.write(r, _sub(tmp, "collisions"))
+    text = cd.write(r, _sub(tmp, "collisions"), _note(quick))
     return _section("Collision detection (PHANToM)", CLAIMS["collisions"], text,
                     ["collisions/roc.png", "collisions/delay_vs_force.png"],
                     _cmd("collision_detection"))
@@ -278,15 +287,25 @@ def _sub(tmp: Path, name: str) -> Path:
     return d
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit status."""
-    p = argparse.ArgumentParser(prog="python -m phantom_ctrl.reproduce",
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """Entry point; returns the exit status (``prog``: the name in the usage line)."""
+    p = argparse.ArgumentParser(prog=prog or "python -m phantom_ctrl.reproduce",
                                 description="Regenerate every paper figure and REPORT.md.")
-    p.add_argument("--quick", action="store_true", help="small data, about 20 s")
+    p.add_argument("--quick", action="store_true",
+                   help="short runs and small data: every figure and table, quickly")
     p.add_argument("--out", default="out/reproduce", help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--docs-images", nargs="?", const="docs/img", default=None, metavar="DIR",
+                   help="regenerate every image of the documentation into DIR (default "
+                   "docs/img) from a quick run, the 3D replays and a realistic Panda log")
     args = p.parse_args(argv)
     try:
+        if args.docs_images is not None:
+            from phantom_ctrl.docs_images import generate
+
+            written = generate(args.docs_images, progress=not args.quiet)
+            print(f"{len(written)} images written to {args.docs_images}")
+            return 0
         report = reproduce(Path(args.out), args.quick, progress=not args.quiet)
     except PhantomCtrlError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -30,3 +30,13 @@ def test_quick_reproduction_writes_every_figure_and_table(tmp_path):
                 "learning_curve/learning_curve.png", "framework/separation.png",
                 "sensing/sensing.png"):
         assert (out / png).stat().st_size > 10_000, png
+    from PIL import Image
+
+    from phantom_ctrl.reproduce import QUICK_NOTE
+
+    for png in out.rglob("*.png"):  # every quick figure says it is quick, under it
+        assert Image.open(png).text.get("Comment") == QUICK_NOTE, png
+    from phantom_ctrl.docs_images import REPRODUCED
+
+    for src in REPRODUCED.values():  # what --docs-images copies from this output
+        assert (out / src).is_file(), src

@@ -346,9 +346,9 @@ def run(params: Params, base: SimConfig, progress: bool = False) -> Result:
     return Result(params, metrics, roc, reaction, lowering)
 
 
-def write(result: Result, out: Path) -> str:
-    """metrics.json / metrics.md, roc.png and delay_vs_force.png."""
-    from phantom_ctrl.experiments.collision_reaction import plot_delay, plot_roc, table
+def write(result: Result, out: Path, note: str | None = None) -> str:
+    """metrics.json / metrics.md, roc.png and delay_vs_force.png (``note``: their footnote)."""
+    from phantom_ctrl.experiments.collision_figures import plot_delay, plot_roc, table
     from phantom_ctrl.sim.output import write_metrics
     from phantom_ctrl.viz.plots import save_figure
 
@@ -358,6 +358,6 @@ def write(result: Result, out: Path) -> str:
                               "roc": {k: [{"multiplier": m, "false_alarms_per_min": f,
                                            "detection_rate": d} for m, f, d in v]
                                       for k, v in result.roc.items()}})
-    save_figure(plot_roc(result), out / "roc.png")
-    save_figure(plot_delay(result), out / "delay_vs_force.png")
+    save_figure(plot_roc(result), out / "roc.png", note=note)
+    save_figure(plot_delay(result), out / "delay_vs_force.png", note=note)
     return text

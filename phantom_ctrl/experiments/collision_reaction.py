@@ -1,4 +1,4 @@
-"""The collision experiment's reaction run, figures and table.
+"""The collision experiment's reaction run (its figures and table: ``collision_figures``).
 
 The reaction run holds the start pose at rest until the detector is armed (``skip_s``, past
 the observer's start-up transient), then runs the figure-eight (blended in from rest) into the
@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from phantom_ctrl.detection import ReactiveController, Tap, ThresholdDetector
+from phantom_ctrl.experiments.collision_figures import plot_delay, plot_roc, table
 from phantom_ctrl.trajectories.base import Reference, Trajectory
 
 __all__ = ["Held", "Approach", "reaction_peaks", "plot_roc", "plot_delay", "table",
@@ -185,83 +186,3 @@ def _clamp_metrics(params: Any, log: Any, F: np.ndarray, key: str) -> dict:
             f"force_integral_{key}_Ns": float(F.sum() * dt),
             f"time_in_contact_{key}_s": float((F > 0).sum() * dt),
             f"touch_speed_{key}_m_s": speed}
-
-
-def plot_roc(result: Any) -> Any:
-    """Detection rate vs false alarms [1/min] over the threshold multipliers, per detector."""
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(5, 3.6))
-    for name, pts in result.roc.items():
-        fa, rate = np.array([p[1] for p in pts]), np.array([p[2] for p in pts])
-        ax.plot(fa, 100 * rate, "o-", label=name)
-    ax.set_xlabel("false alarms [1/min] (free motion)")
-    ax.set_ylabel("contacts detected [%]")
-    ax.legend()
-    fig.tight_layout()
-    return fig
-
-
-def plot_delay(result: Any) -> Any:
-    """Median detection delay [ms] vs peak force [N] at zero false alarms, per detector."""
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(5, 3.6))
-    for name, m in result.metrics.items():
-        levels = m.get("levels", {})
-        P = [float(k.split()[0]) for k, v in levels.items() if v["median_delay_ms"] is not None]
-        d = [v["median_delay_ms"] for v in levels.values() if v["median_delay_ms"] is not None]
-        ax.plot(P, d, "o-", label=name)
-    ax.set_xscale("log")
-    ax.set_xlabel("peak contact force [N]")
-    ax.set_ylabel("median detection delay [ms]")
-    ax.legend()
-    fig.tight_layout()
-    return fig
-
-
-def _pct(x: float | None) -> str:
-    return "-" if x is None else f"{100 * x:.0f} %"
-
-
-def _by_link(by: dict | None) -> str:
-    return "-" if not by else ", ".join(f"{k}: {_pct(v)}" for k, v in by.items())
-
-
-def _other_rules(m: dict) -> str:
-    """The isolation accuracy of the rules not in use (scored on the same alarms)."""
-    rules = m.get("isolation_by_rule", {})
-    other = [f"{k} {_pct(v['accuracy'])} (by link {_by_link(v['by_link'])})"
-             for k, v in rules.items() if k != m.get("isolation_rule")]
-    return "" if not other else "; other rule: " + ", ".join(other)
-
-
-def table(result: Any) -> str:
-    """Markdown: per detector and force level, rate [%] and median / p95 delay [ms]."""
-    rows = ["| detector | peak force | detected [%] | median delay [ms] | p95 delay [ms] | "
-            "missed: masked / weak |", "|---|---|---|---|---|---|"]
-    for name, m in result.metrics.items():
-        for lv, v in m.get("levels", {}).items():
-            med = "-" if v["median_delay_ms"] is None else f"{v['median_delay_ms']:.0f}"
-            p95 = "-" if v["p95_delay_ms"] is None else f"{v['p95_delay_ms']:.0f}"
-            rows.append(f"| {name} | {lv} | {100 * v['detection_rate']:.0f} | {med} | {p95} | "
-                        f"{v['missed_masked']} / {v['missed_weak']} |")
-    lines = ["\n".join(rows), ""]
-    for name, m in result.metrics.items():
-        s = m.get("smallest_force_95pct_N")
-        lines.append(f"- {name}: smallest force detected >= 95 % at 0 false alarms/min: "
-                     f"{'none' if s is None else f'{s:g} N'}; isolation accuracy: "
-                     f"{_pct(m.get('isolation_accuracy'))} of the detected contacts, "
-                     f"{_pct(m.get('isolation_accuracy_isolable'))} of the isolable ones "
-                     f"({_pct(m.get('isolable_fraction'))} of those detected; by link "
-                     f"{_by_link(m.get('isolation_by_link'))}; rule "
-                     f"{m.get('isolation_rule', '-')}{_other_rules(m)}); false alarms "
-                     f"in the contact run: {m.get('false_alarms_per_min_contact_run', '-')} /min")
-    for k, v in result.reaction.items():
-        lines.append(f"- reaction {k}: {v if v is None else round(v, 3)}")
-    low = result.lowering
-    if low:
-        lines.append(f"- contact torques lowered on the {low['lowering']} configuration: error vs "
-                     f"J_site(q_true) median {low['median_pct']:.1f} %, max {low['max_pct']:.1f} % "
-                     "of each contact's peak torque")
-    return "\n".join(lines)

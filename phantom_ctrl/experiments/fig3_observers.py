@@ -76,23 +76,26 @@ def plot(result: Fig3Result, zoom_s: float = 0.1) -> Any:
     """Estimates and tracking errors of every observer on the loaded joint, and the rise zoomed.
 
     Left: the whole run; right: the ``zoom_s`` [s] after the step, where the observers differ
-    (over the whole run their curves lie on top of each other).
+    (over the whole run their curves lie on top of each other). The legend sits above the
+    panels, off the data; each observer has its palette colour.
     """
+    from phantom_ctrl.viz.palette import color
     from phantom_ctrl.viz.plots import display_name, pyplot
 
     plt = pyplot()
     log, j = result.log, result.joint
-    fig, axes = plt.subplots(2, 2, figsize=(11, 5.5), sharex="col",
+    fig, axes = plt.subplots(2, 2, figsize=(11, 5.8), sharex="col",
                              gridspec_kw={"width_ratios": [1.3, 1]})
     truth = log["tau_dist"][:, 0, j]
     zoom = (log.t >= result.t_step - 0.1 * zoom_s) & (log.t <= result.t_step + zoom_s)
     for col, keep in enumerate((np.ones_like(zoom), zoom)):
         t = 1e3 * (log.t[keep] - result.t_step) if col else log.t[keep]
-        axes[0, col].plot(t, truth[keep], "k", lw=2, label="true τ_dist")
+        axes[0, col].plot(t, truth[keep], color=color("truth"), lw=2, label="true τ_dist")
         for name in result.metrics:
             est = log[f"tau_hat_{name}"][:, 0, j]
-            axes[0, col].plot(t, est[keep], lw=1, label=display_name(name))
-            axes[1, col].plot(t, (est - truth)[keep], lw=1, label=display_name(name))
+            axes[0, col].plot(t, est[keep], lw=1, color=color(name), label=display_name(name))
+            axes[1, col].plot(t, (est - truth)[keep], lw=1, color=color(name),
+                              label=display_name(name))
         for ax in axes[:, col]:
             ax.grid(alpha=0.3)
     axes[0, 0].set_ylabel(f"joint {j + 1} disturbance [N·m]")
@@ -100,10 +103,12 @@ def plot(result: Fig3Result, zoom_s: float = 0.1) -> Any:
     axes[1, 0].set_xlabel("time [s]")
     axes[1, 1].set_xlabel(f"time after the step at {result.t_step:g} s [ms]")
     axes[0, 1].set_title(f"zoom: the first {1e3 * zoom_s:.0f} ms after the step", fontsize=10)
-    axes[0, 1].legend(fontsize=8, loc="lower right")
     axes[0, 0].set_title(f"Fig. 3: {len(result.metrics)} observers tracking a "
                          f"{1000 * _mass(log):.0f} g payload step", fontsize=10)
-    fig.tight_layout()
+    handles, labels = axes[0, 1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=len(labels), fontsize=8,
+               frameon=False, bbox_to_anchor=(0.5, 1.0))
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
     return fig
 
 
@@ -114,13 +119,16 @@ def _mass(log: RunLog) -> float:
     return float("nan")
 
 
-def write(result: Fig3Result, out: Path) -> str:
-    """Write the figure, the table, metrics.json and the log; return the printed summary."""
+def write(result: Fig3Result, out: Path, note: str | None = None) -> str:
+    """Write the figure, the table, metrics.json and the log; return the printed summary.
+
+    ``note``: a footnote under the figure (e.g. that it comes from a quick run).
+    """
     from dataclasses import asdict
 
     from phantom_ctrl.sim.output import write_metrics
 
-    save_figure(plot(result), out / "fig3_observers.png")
+    save_figure(plot(result), out / "fig3_observers.png", note=note)
     table = metrics_table(result)
     write_metrics(out, table, {k: asdict(m) for k, m in result.metrics.items()})
     result.log.to_parquet(out / "log.parquet")

@@ -125,6 +125,7 @@ def plot(result: Fig4Result, joint: int | None = None,
     error panels' y-range ignores the start-up transient before ``skip_s`` [s] (not scored
     either), saying so on the plot.
     """
+    from phantom_ctrl.viz.palette import color
     from phantom_ctrl.viz.plots import clip_startup, pyplot
 
     plt = pyplot()
@@ -137,13 +138,15 @@ def plot(result: Fig4Result, joint: int | None = None,
         ref = next(iter(result.logs.values()))[ts]
         for r, j in enumerate(joints):
             top, err = axes[2 * r, c], axes[2 * r + 1, c]
-            top.plot(ref.t, ref["tau_ext"][:, 0, j], "k", lw=2, label="true τ_ext")
+            top.plot(ref.t, ref["tau_ext"][:, 0, j], color=color("truth"), lw=2,
+                     label="true τ_ext")
             for model, per_set in result.logs.items():
                 log = per_set[ts]
                 est = log["tau_ext_hat"][:, 0, j]
                 nrmse = 100 * result.metrics[model][ts].nrmse[j]
-                top.plot(log.t, est, lw=1, label=f"{model} ({nrmse:.1f} %)")
-                err.plot(log.t, est - log["tau_ext"][:, 0, j], lw=1, label=model)
+                top.plot(log.t, est, lw=1, color=color(model), label=f"{model} ({nrmse:.1f} %)")
+                err.plot(log.t, est - log["tau_ext"][:, 0, j], lw=1, color=color(model),
+                         label=model)
             top.set_ylabel(f"joint {j + 1} τ_ext [N·m]")
             err.set_ylabel(f"joint {j + 1} error [N·m]")
             top.legend(fontsize=7, title="model (NRMSE)", title_fontsize=7, loc="upper left",
@@ -158,11 +161,11 @@ def plot(result: Fig4Result, joint: int | None = None,
     return fig
 
 
-def write(result: Fig4Result, out: Path) -> str:
-    """Figure, table, metrics.json; returns the summary."""
+def write(result: Fig4Result, out: Path, note: str | None = None) -> str:
+    """Figure (``note``: its footnote), table, metrics.json; returns the summary."""
     from phantom_ctrl.sim.output import write_metrics
 
-    save_figure(plot(result), out / "fig4_networks.png")
+    save_figure(plot(result), out / "fig4_networks.png", note=note)
     table = metrics_table(result)
     write_metrics(out, table, {
         "train_seconds": result.train_seconds,

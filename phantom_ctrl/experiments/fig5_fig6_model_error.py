@@ -9,7 +9,7 @@ level: what a user gets when the robot's model error changes after training.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -39,14 +39,15 @@ class Params(fw.Params):
 class ModelErrorResult:
     """Per level e: the test logs (with τ̂_ext) and their metrics.
 
-    ``metrics`` for the network trained at e, ``fixed`` for the one trained at
-    ``fixed_level`` (empty without one).
+    ``metrics`` for the network trained at e, ``fixed`` (and its logs ``fixed_logs``) for
+    the one trained at ``fixed_level`` (empty without one).
     """
 
     logs: dict[float, dict[str, RunLog]]
     metrics: dict[float, dict[str, SeparationMetrics]]
     fixed: dict[float, dict[str, SeparationMetrics]]
     fixed_level: float | None = None
+    fixed_logs: dict[float, dict[str, RunLog]] = field(default_factory=dict)
 
 
 def run(
@@ -68,11 +69,13 @@ def run(
         res = fw.run(_at(params, e), base, progress)
         logs[e], metrics[e], models[e] = res.tests, res.metrics, res.model
     fixed: dict[float, dict[str, SeparationMetrics]] = {}
+    fixed_logs: dict[float, dict[str, RunLog]] = {}
     f = params.fixed_level
     if f is not None:
         model = models[f] if f in models else fw.run(_at(params, f), base, progress).model
-        fixed = {e: fw.evaluate(_at(params, e), model, logs[e])[1] for e in params.levels}
-    return ModelErrorResult(logs, metrics, fixed, f)
+        for e in params.levels:
+            fixed_logs[e], fixed[e] = fw.evaluate(_at(params, e), model, logs[e])
+    return ModelErrorResult(logs, metrics, fixed, f, fixed_logs)
 
 
 def _at(params: Params, e: float) -> fw.Params:
@@ -98,40 +101,67 @@ def plot(result: ModelErrorResult, test_set: str, joint: int = 1,
          skip_s: float = fw.Params.model_fields["skip_s"].default) -> Any:
     """(a) τ̂_ext per level against the truth, (b) the estimation errors, on one joint.
 
-    The errors' y-range ignores the start-up transient before ``skip_s`` [s] (not scored).
+    With a network trained once at ``fixed_level``, (c) the errors of that network at every
+    level: where the unlearned change of the model shows. Every level is a shade of the
+    fNN's colour (light: e = 0, dark: e = 100 %) with its own line style. The errors'
+    y-range ignores the start-up transient before ``skip_s`` [s] (not scored); (b) and (c)
+    share it.
     """
+    from phantom_ctrl.viz.palette import STYLE_CYCLE, color, shades
     from phantom_ctrl.viz.plots import clip_startup, pyplot
 
     plt = pyplot()
-    fig, (a, b) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
-    styles = ["-", "--", "-.", ":"]
+    fixed = result.fixed_logs if result.fixed_level is not None else {}
+    rows = 3 if fixed else 2
+    fig, axes = plt.subplots(rows, 1, figsize=(7, 2.6 * rows + 0.4), sharex=True)
+    a, b = axes[0], axes[1]
+    tone = dict(zip(result.logs, shades("fnn", len(result.logs)), strict=True))
     for k, (e, per_set) in enumerate(result.logs.items()):
         log = per_set[test_set]
         if k == 0:
-            a.plot(log.t, log["tau_ext"][:, 0, joint], "k", lw=2.2, label="true τ_ext")
+            a.plot(log.t, log["tau_ext"][:, 0, joint], color=color("truth"), lw=2.2,
+                   label="true τ_ext")
         est = log["tau_ext_hat"][:, 0, joint]
-        a.plot(log.t, est, styles[k % 4], lw=1, label=f"e = {100 * e:.0f} %")
-        b.plot(log.t, est - log["tau_ext"][:, 0, joint], styles[k % 4], lw=1,
-               label=f"e = {100 * e:.0f} %")
+        style = {"ls": STYLE_CYCLE[k % 4], "lw": 1.1, "color": tone[e],
+                 "label": f"e = {100 * e:.0f} %"}
+        a.plot(log.t, est, **style)
+        b.plot(log.t, est - log["tau_ext"][:, 0, joint], **style)
     fig_no = 5 if test_set == "figure_eight" else 6
     a.set_title(f"Fig. {fig_no}: fNN separation vs model error ({test_set.replace('_', ' ')})")
     a.set_ylabel(f"joint {joint + 1} τ_ext [N·m]")
-    b.set_ylabel("estimation error [N·m]")
-    b.set_xlabel("time [s]")
-    for ax in (a, b):
+    b.set_ylabel("error [N·m]")
+    b.set_title("(b) trained at each e", fontsize=9, loc="left")
+    limits = clip_startup(b, skip_s)
+    if fixed:
+        c = axes[2]
+        for k, (e, per_set) in enumerate(fixed.items()):
+            log = per_set[test_set]
+            c.plot(log.t, log["tau_ext_hat"][:, 0, joint] - log["tau_ext"][:, 0, joint],
+                   ls=STYLE_CYCLE[k % 4], lw=1.1, color=tone[e], label=f"e = {100 * e:.0f} %")
+        c.set_ylabel("error [N·m]")
+        c.set_title(f"(c) trained once at e = {100 * (result.fixed_level or 0):.0f} %, "
+                    "used at each e", fontsize=9, loc="left")
+        both = clip_startup(c, skip_s)
+        if limits is not None and both is not None:  # one error scale for (b) and (c)
+            lo, hi = min(limits[0], both[0]), max(limits[1], both[1])
+            b.set_ylim(lo, hi)
+            c.set_ylim(lo, hi)
+    axes[-1].set_xlabel("time [s]")
+    for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    clip_startup(b, skip_s)
+    handles, labels = a.get_legend_handles_labels()
+    a.legend(handles, labels, fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     fig.tight_layout()
     return fig
 
 
-def write(result: ModelErrorResult, out: Path) -> str:
-    """Both figures, the table and metrics.json; returns the summary."""
+def write(result: ModelErrorResult, out: Path, note: str | None = None) -> str:
+    """Both figures (``note``: their footnote), the table and metrics.json; the summary."""
     from phantom_ctrl.sim.output import write_metrics
 
-    save_figure(plot(result, "figure_eight"), out / "fig5_model_error_figure_eight.png")
-    save_figure(plot(result, "exciting"), out / "fig6_model_error_exciting.png")
+    save_figure(plot(result, "figure_eight"), out / "fig5_model_error_figure_eight.png",
+                note=note)
+    save_figure(plot(result, "exciting"), out / "fig6_model_error_exciting.png", note=note)
     table = metrics_table(result)
     write_metrics(out, table, {
         **{f"{e:g}": {k: v.as_dict() for k, v in d.items()} for e, d in result.metrics.items()},

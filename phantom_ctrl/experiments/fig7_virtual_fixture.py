@@ -127,6 +127,7 @@ def _obstacle_label(p: Params) -> tuple[int, bool, str]:
 
 def _path_panel(ax: Any, log: RunLog, p: Params) -> None:
     """The y–x path, desired and actual, at equal scale, with the obstacle shaded."""
+    from phantom_ctrl.viz.palette import color
     from phantom_ctrl.viz.plots import equal_aspect_paths
 
     x, xd = 1e3 * log["x"][:, 0], 1e3 * log["x_des"][:, 0]
@@ -134,12 +135,16 @@ def _path_panel(ax: Any, log: RunLog, p: Params) -> None:
     lo = min(x[:, :2].min(), xd[:, :2].min()) - 5.0
     hi = max(x[:, :2].max(), xd[:, :2].max()) + 5.0
     span = (1e3 * p.point[i], hi) if above else (lo, 1e3 * p.point[i])
+    shade = {"color": color("obstacle"), "alpha": 0.18, "lw": 0, "label": label}
+    edge = {"color": color("obstacle"), "lw": 1.0}
     if i == 1:
-        ax.axhspan(*span, color="0.85", label=label)
+        ax.axhspan(*span, **shade)
+        ax.axhline(1e3 * p.point[i], **edge)
     elif i == 0:
-        ax.axvspan(*span, color="0.85", label=label)
-    ax.plot(xd[:, 0], xd[:, 1], "k--", lw=1, label="desired")
-    ax.plot(x[:, 0], x[:, 1], "C0", lw=1.4, label="end effector")
+        ax.axvspan(*span, **shade)
+        ax.axvline(1e3 * p.point[i], **edge)
+    ax.plot(xd[:, 0], xd[:, 1], "--", color=color("desired"), lw=1.2, label="desired")
+    ax.plot(x[:, 0], x[:, 1], color=color("actual"), lw=1.4, label="end effector")
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("y [mm]")
     equal_aspect_paths(ax)
@@ -147,26 +152,40 @@ def _path_panel(ax: Any, log: RunLog, p: Params) -> None:
 
 def _torque_panel(ax: Any, log: RunLog) -> None:
     """Joint-2 external torque: the truth and the estimate τ̂_ext = τ̂_NDOB − NN."""
-    ax.plot(log.t, log["tau_ext"][:, 0, 1], "k", lw=1.6, label="true τ_ext")
+    from phantom_ctrl.viz.palette import color
+
+    ax.plot(log.t, log["tau_ext"][:, 0, 1], color=color("truth"), lw=1.6, label="true τ_ext")
     if "tau_ext_hat" in log.signals:
-        ax.plot(log.t, log["tau_ext_hat"][:, 0, 1], "C3", lw=1, label="estimate τ̂_NDOB − NN")
-    ax.set_ylabel("joint-2 external torque [N·m]")
+        ax.plot(log.t, log["tau_ext_hat"][:, 0, 1], color=color("fnn"), lw=1,
+                label="estimate τ̂_NDOB − NN")
+    ax.set_ylabel("joint-2 τ_ext [N·m]")
     ax.set_xlabel("time [s]")
-    ax.legend(fontsize=7, loc="lower left")
+
+
+def _force_panel(ax: Any, log: RunLog) -> float:
+    """|F_contact| [N] on a log axis (the palette's force colour); returns its peak."""
+    from phantom_ctrl.viz.palette import color
+
+    f = np.linalg.norm(log["F_contact"][:, 0], axis=1)
+    ax.semilogy(log.t, np.maximum(f, 1e-4), color=color("force"), lw=1.2, label="|F_contact|")
+    ax.set_ylabel("|F_contact| [N] (log)")
+    return float(f.max())
 
 
 def plot(result: Fig7Result, saturate: bool = False) -> Any:
     """Per condition: the y–x path (equal scale), |F_contact| (shared log axis), joint-2 τ_ext.
 
     The force panels share one logarithmic axis and the peak ratio is written on them: the
-    NDOB condition's contact force is tens of times the fNN condition's.
+    NDOB condition's contact force is tens of times the fNN condition's. The torque panels
+    keep their own y axes (the NDOB's torque is as many times larger), and say so. One
+    legend above the panels, off the data.
     """
     from phantom_ctrl.viz.plots import pyplot
 
     plt = pyplot()
     fig, axes = plt.subplots(3, 2, figsize=(10, 9.5), gridspec_kw={"height_ratios": [1.6, 1, 1]})
     axes[1, 1].sharey(axes[1, 0])
-    p, peaks = result.params, {}
+    p, peaks, torque = result.params, {}, {}
     for c, cond in enumerate(("ndob", "fnn")):
         log = result.logs.get((cond, saturate))
         if log is None:
@@ -174,11 +193,9 @@ def plot(result: Fig7Result, saturate: bool = False) -> Any:
         _path_panel(axes[0, c], log, p)
         axes[0, c].set_title(f"Condition {c + 1}: {'NDOB' if cond == 'ndob' else 'fNN'} "
                              "compensation")
-        f = np.linalg.norm(log["F_contact"][:, 0], axis=1)
-        peaks[cond] = float(f.max())
-        axes[1, c].semilogy(log.t, np.maximum(f, 1e-4), "C3")
-        axes[1, c].set_ylabel("|F_contact| [N] (log)")
+        peaks[cond] = _force_panel(axes[1, c], log)
         _torque_panel(axes[2, c], log)
+        torque[cond] = float(np.abs(log["tau_ext"][:, 0, 1]).max())
         for ax in axes[1:, c]:
             ax.grid(alpha=0.3, which="both")
     axes[1, 0].set_ylim(1e-3, 2 * max(peaks.values(), default=1.0))
@@ -187,22 +204,34 @@ def plot(result: Fig7Result, saturate: bool = False) -> Any:
         for ax in axes[1]:
             ax.text(0.02, 0.95, f"peak: NDOB {peaks['ndob']:.3g} N, fNN {peaks['fnn']:.3g} N "
                     f"(ratio {ratio:.0f}×)", transform=ax.transAxes, va="top", fontsize=8)
-    handles, labels = axes[0, 0].get_legend_handles_labels()
+    if torque.get("fnn", 0) > 0 and "ndob" in torque:
+        for ax in axes[2]:
+            ax.set_title(f"y axes not shared: the NDOB's peak |τ_ext| is "
+                         f"{torque['ndob'] / torque['fnn']:.0f}× the fNN's", fontsize=8,
+                         loc="left")
+    handles, labels = [], []
+    for ax in (axes[0, 0], axes[1, 0], axes[2, 0]):
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.append(h)
+            labels.append(lab)
     fig.legend(handles, labels, loc="upper center", ncol=3, fontsize=8,
-               bbox_to_anchor=(0.5, 0.955))
+               bbox_to_anchor=(0.5, 0.965))
     fig.suptitle(f"Fig. 7: virtual fixture (k = {p.stiffness:.0f} N/m), saturation "
                  f"{'on' if saturate else 'off'}")
-    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    fig.tight_layout(rect=(0, 0, 1, 0.92))
     return fig
 
 
-def write(result: Fig7Result, out: Path) -> str:
-    """Figures, logs (condition_ndob/fnn.parquet), table, metrics.json; returns the summary."""
+def write(result: Fig7Result, out: Path, note: str | None = None) -> str:
+    """Figures, logs (condition_ndob/fnn.parquet), table, metrics.json; the summary.
+
+    ``note``: a footnote under the figures (e.g. that they come from a quick run).
+    """
     from phantom_ctrl.sim.output import write_metrics
 
     for sat in result.params.saturation:
         suffix = "_saturated" if sat else ""
-        save_figure(plot(result, sat), out / f"fig7_virtual_fixture{suffix}.png")
+        save_figure(plot(result, sat), out / f"fig7_virtual_fixture{suffix}.png", note=note)
         for cond in ("ndob", "fnn"):
             result.logs[(cond, sat)].to_parquet(out / f"condition_{cond}{suffix}.parquet")
     table = metrics_table(result)

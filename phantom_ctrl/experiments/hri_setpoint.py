@@ -331,38 +331,17 @@ def metrics_table(result: HriResult) -> str:
 
 
 def plot(result: HriResult) -> Any:
-    """Per condition: normalised displacement along each push, and F̂ vs F along it."""
-    from phantom_ctrl.viz.plots import pyplot
+    """The figure of :mod:`phantom_ctrl.experiments.hri_figure`."""
+    from phantom_ctrl.experiments.hri_figure import plot_hri
 
-    plt = pyplot()
-    conds = list(result.logs)
-    fig, axes = plt.subplots(2, len(conds), figsize=(4.5 * len(conds), 6.5), squeeze=False)
-    plateau, steady = hold_windows(result.params, next(iter(result.logs.values())).t)
-    for c, cond in enumerate(conds):
-        log, ms = result.logs[cond], result.metrics[cond]
-        for b, m in enumerate(ms):
-            d = m.direction
-            disp = (log["x"][:, b] - log["x_des"][:, b]) @ d
-            axes[0, c].plot(log.t, 1e3 * disp / m.expected_mm, lw=1, label=_push_name(m))
-            line, = axes[1, c].plot(log.t, log["F_ext"][:, b] @ d, lw=1)
-            axes[1, c].plot(log.t, log["F_ext_hat"][:, b] @ d, "--", lw=1, color=line.get_color())
-        axes[0, c].axhline(1.0, color="k", lw=0.8, ls=":")
-        axes[0, c].axvspan(log.t[steady][0], log.t[steady][-1], color="0.9",
-                           label="scoring window (steady part of the push)")
-        axes[0, c].set_title(LABELS[cond], fontsize=10)
-        axes[0, c].set_ylabel("displacement / (F/K_m) [-]")
-        axes[1, c].set_ylabel("force along push [N] (— true, -- F̂)")
-        axes[1, c].set_xlabel("time [s]")
-        for ax in axes[:, c]:
-            ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=7)
-    fig.suptitle("Set-point regulation with a human push (K_m impedance), sensorless F̂_ext")
-    fig.tight_layout()
-    return fig
+    return plot_hri(result)
 
 
-def write(result: HriResult, out: Path) -> str:
-    """Logs (condition_<c>_push<k>.parquet), models, metrics.json/.md and the figure."""
+def write(result: HriResult, out: Path, note: str | None = None) -> str:
+    """Logs (condition_<c>_push<k>.parquet), models, metrics.json/.md and the figure.
+
+    ``note``: a footnote under the figure (e.g. that it comes from a quick run).
+    """
     import joblib
 
     from phantom_ctrl.sim.output import write_metrics
@@ -377,7 +356,7 @@ def write(result: HriResult, out: Path) -> str:
     write_metrics(out, table, {
         "train_rows": result.train_rows, "train_seconds": result.train_seconds,
         **{c: [m.as_dict() for m in ms] for c, ms in result.metrics.items()}})
-    save_figure(plot(result), out / "hri_setpoint.png")
+    save_figure(plot(result), out / "hri_setpoint.png", note=note)
     return "Set-point HRI (human push, sensorless force):\n" + table
 
 

@@ -82,14 +82,16 @@ def metrics_table(result: LearningCurveResult) -> str:
 
 def plot(result: LearningCurveResult) -> Any:
     """Mean NRMSE vs number of training trajectories (log x, ticked at the sizes run)."""
+    from phantom_ctrl.viz.palette import STYLE_CYCLE, color
     from phantom_ctrl.viz.plots import log_ticks, pyplot
 
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 3.8))
     sizes = list(result.metrics)
-    for s in next(iter(result.metrics.values())):
-        ax.plot(sizes, [100 * np.nanmean(result.metrics[n][s].nrmse) for n in sizes], "o-",
-                label=s.replace("_", " "))
+    for k, s in enumerate(next(iter(result.metrics.values()))):  # the fNN's colour, per test
+        ax.plot(sizes, [100 * np.nanmean(result.metrics[n][s].nrmse) for n in sizes],
+                marker="os^D"[k % 4], ls=STYLE_CYCLE[k % 4], color=color("fnn"),
+                label=f"{s.replace('_', ' ')} test")
     log_ticks(ax, sizes)
     each = "" if result.train_duration_s is None else f" ({result.train_duration_s:g} s each)"
     ax.set_xlabel(f"number of training trajectories{each}")
@@ -101,11 +103,11 @@ def plot(result: LearningCurveResult) -> Any:
     return fig
 
 
-def write(result: LearningCurveResult, out: Path) -> str:
-    """Figure, table, metrics.json; returns the summary."""
+def write(result: LearningCurveResult, out: Path, note: str | None = None) -> str:
+    """Figure (``note``: its footnote), table, metrics.json; returns the summary."""
     from phantom_ctrl.sim.output import write_metrics
 
-    save_figure(plot(result), out / "learning_curve.png")
+    save_figure(plot(result), out / "learning_curve.png", note=note)
     table = metrics_table(result)
     write_metrics(out, table, {
         str(n): {k: v.as_dict() for k, v in d.items()} for n, d in result.metrics.items()

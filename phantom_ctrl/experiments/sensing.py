@@ -166,30 +166,50 @@ def metrics_table(result: SensingResult) -> str:
 
 
 def plot(result: SensingResult) -> Any:
-    """Bar chart: worst-joint separation NRMSE [%] per level and test set, NDOB alone dashed."""
-    import matplotlib.pyplot as plt
+    """Bar chart: worst-joint separation NRMSE [%] per level and test set, NDOB alone dashed.
 
-    names = list(result.metrics)
-    tests = list(result.metrics[names[0]])
-    first = names[0]
-    fig, ax = plt.subplots(figsize=(8, 3.6))
+    Every level of the table has its place on the x axis; a level whose closed loop diverged
+    has no bars but a "diverged" mark there. The bars are the fNN's colour (one test set
+    solid, the other hatched), the NDOB alone its grey.
+    """
+    from phantom_ctrl.viz.palette import color, shades
+    from phantom_ctrl.viz.plots import pyplot
+
+    plt = pyplot()
+    names = list(result.sensors)
+    scored = [n for n in names if n in result.metrics]
+    tests = list(result.metrics[scored[0]])
+    fig, ax = plt.subplots(figsize=(8, 3.8))
     width = 0.8 / len(tests)
     x = np.arange(len(names))
+    faces = [color("fnn")] + shades("fnn", 3)[:1] * max(0, len(tests) - 1)
+    tallest = 0.0
     for j, t in enumerate(tests):
-        nn = [100 * float(np.nanmax(result.metrics[n][t].nrmse)) for n in names]
-        ax.bar(x + j * width, nn, width, label=f"{t}: NDOB − NN")
-    base = [100 * float(np.nanmax(result.metrics[first][t].baseline_nrmse)) for t in tests]
-    ax.axhline(max(base), color="k", ls="--", lw=1, label=f"NDOB alone ({first}, worst joint)")
+        nn = [100 * float(np.nanmax(result.metrics[n][t].nrmse)) if n in result.metrics
+              else np.nan for n in names]
+        tallest = max(tallest, float(np.nanmax(nn)))
+        ax.bar(x + j * width, nn, width, color=faces[j], edgecolor=color("fnn"),
+               hatch="//" if j else None, label=f"{t.replace('_', ' ')} test: NDOB − NN")
+    base = [100 * float(np.nanmax(result.metrics[scored[0]][t].baseline_nrmse)) for t in tests]
+    ax.axhline(max(base), color=color("ndob"), ls="--", lw=1.2,
+               label=f"NDOB alone ({scored[0]}, worst joint)")
+    for k, n in enumerate(names):
+        if n in result.diverged:
+            ax.plot(x[k] + 0.4 - width / 2, 0.0, "x", color=color("truth"), ms=9, mew=2,
+                    clip_on=False)
+            ax.text(x[k] + 0.4 - width / 2, 0.07 * max(base), "closed loop\ndiverged",
+                    ha="center", va="bottom", fontsize=8)
     ax.set_xticks(x + 0.4 - width / 2, names, rotation=25, ha="right")
     ax.set_ylabel("worst-joint NRMSE [%]")
+    ax.set_ylim(0, 1.15 * max(max(base), tallest))
     ax.set_title("Separation of the external torque vs sensing quality")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     fig.tight_layout()
     return fig
 
 
-def write(result: SensingResult, out: Path) -> str:
-    """metrics.json/.md and sensing.png; returns the table."""
+def write(result: SensingResult, out: Path, note: str | None = None) -> str:
+    """metrics.json/.md and sensing.png (``note``: its footnote); returns the table."""
     from phantom_ctrl.sim.output import write_metrics
 
     table = metrics_table(result)
@@ -199,5 +219,5 @@ def write(result: SensingResult, out: Path) -> str:
                "train_seconds": result.train_seconds.get(name),
                **{t: m.as_dict() for t, m in result.metrics.get(name, {}).items()}}
         for name, s in result.sensors.items()})
-    save_figure(plot(result), out / "sensing.png")
+    save_figure(plot(result), out / "sensing.png", note=note)
     return table

@@ -28,8 +28,10 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m phantom_ctrl.viz", description=__doc__.split("\n")[0])
+def _parser(prog: str | None = None) -> argparse.ArgumentParser:
+    p = _Parser(prog=prog or "python -m phantom_ctrl.viz",
+                description="Replay a logged run in Meshcat: a self-contained HTML page or a "
+                "live viewer; two or more logs side by side.")
     p.add_argument("--log", required=True, action="append",
                    help="Parquet log written by phantom_ctrl.sim (twice: side by side)")
     out = p.add_mutually_exclusive_group(required=True)
@@ -57,6 +59,11 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--at-time", type=float, default=None,
                    help="open the page paused at this log time [s]")
+    p.add_argument("--frame", choices=("arm", "motion"), default="arm",
+                   help="frame the camera on the whole arm and the obstacles (default) or "
+                   "close up on the motion")
+    p.add_argument("--loop", action="store_true",
+                   help="play the HTML page in a loop (default: stop on the last frame)")
     return p
 
 
@@ -114,9 +121,11 @@ def run(args: argparse.Namespace) -> str:
         robot = _robot(args.robot, cfg)
         obstacles = _obstacles(cfg, robot) if args.obstacle_from_config else []
         panels.append(Panel(_label(log, path), log, robot, obstacles))
-    options = {"downsample": args.downsample, "force_scale": args.force_scale}
+    options = {"downsample": args.downsample, "force_scale": args.force_scale,
+               "frame": args.frame}
     if args.html is not None:
-        path = write_comparison(panels, args.html, at_time=args.at_time, **options)
+        path = write_comparison(panels, args.html, at_time=args.at_time, loop=args.loop,
+                                **options)
         return f"wrote {path}"
     url = show(panels[0].log, panels[0].robot, panels[0].obstacle, **options)
     print(f"serving {url} (Ctrl-C to stop)", flush=True)
@@ -124,11 +133,11 @@ def run(args: argparse.Namespace) -> str:
         time.sleep(3600)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the process exit status."""
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """Entry point; returns the process exit status (``prog``: the name in the usage line)."""
     from phantom_ctrl.sim.output import handle_sigterm
 
-    args = _parser().parse_args(argv)
+    args = _parser(prog).parse_args(argv)
     try:
         with handle_sigterm():  # SIGTERM stops a live server as Ctrl-C does
             message = run(args)

@@ -20,27 +20,29 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
-from phantom_ctrl.disturbances.virtual_fixture import FixtureRegion, VirtualFixture
-from phantom_ctrl.errors import PhantomCtrlError, ShapeError
+from phantom_ctrl.errors import PhantomCtrlError
 from phantom_ctrl.log import RunLog
-from phantom_ctrl.model.coupling import CoordinateMap
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.viz.robot_visuals import RobotVisuals
+from phantom_ctrl.viz.run_signals import Obstacles, RunSignals, regions, run_signals
 from phantom_ctrl.viz.scene import (
+    COLORS,
     DESIRED_POINT,
+    EE_POINT,
+    FORCE_MARKER,
     FORCE_PATH,
     OBSTACLE_PATH,
     PATH_ACTUAL,
     PATH_DESIRED,
     View,
     arrow_frames,
-    away_from_arm,
     draw_arrow,
     draw_obstacles,
     draw_paths,
     frame_view,
+    inside_direction,
+    obstacle_corners,
     pose,
     set_camera,
 )
@@ -52,6 +54,8 @@ __all__ = [
     "Panel",
     "write_comparison",
     "DESIRED_POINT",
+    "EE_POINT",
+    "FORCE_MARKER",
     "notebook_view",
     "Replay",
     "replay",
@@ -63,8 +67,6 @@ __all__ = [
     "FORCE_PATH",
 ]
 
-Obstacles = VirtualFixture | FixtureRegion | Sequence[VirtualFixture | FixtureRegion] | None
-_TINY = 1e-6  # scale of a zero-length part (an exactly singular matrix upsets three.js)
 
 
 @dataclass(frozen=True)
@@ -80,6 +82,9 @@ class Replay:
         view: The camera, drawn sizes and force scale used.
         force_N: |F_contact| at each frame [N] (zeros if the log has no contact force).
         arrow_length: Drawn force-arrow length at each frame [m].
+        force_small: Whether each frame's force is below the arrow scale (drawn as a
+            marker beside the end effector, its value labelled).
+        label_at: Where each frame's force label goes along the arrow from its base [m].
     """
 
     t: np.ndarray
@@ -90,6 +95,8 @@ class Replay:
     view: View
     force_N: np.ndarray
     arrow_length: np.ndarray
+    force_small: np.ndarray
+    label_at: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -102,90 +109,54 @@ class Panel:
     obstacle: Obstacles = None
 
 
-@dataclass(frozen=True)
-class _Signals:
-    """World-frame signals of the kept rows of one run."""
-
-    rows: np.ndarray
-    theta: np.ndarray
-    x: np.ndarray  # (K', 3) [m]
-    x_des: np.ndarray | None  # (K', 3) [m]
-    F: np.ndarray  # (K', 3) [N], zeros without F_contact
-    away: np.ndarray  # direction off the arm at the start (camera side) [-]
-
-
-def _regions(obstacle: Obstacles) -> list[FixtureRegion]:
-    """The obstacle regions (task frame) of None, one obstacle or a sequence of them."""
-    if obstacle is None:
-        return []
-    items = [obstacle] if isinstance(obstacle, (VirtualFixture, FixtureRegion)) else obstacle
-    out = []
-    for item in items:
-        if isinstance(item, VirtualFixture):
-            item = item.region()
-        if not isinstance(item, FixtureRegion):
-            raise PhantomCtrlError(f"obstacle must be a VirtualFixture or FixtureRegion: {item!r}")
-        out.append(item)
-    return out
-
-
-def _rows(log: RunLog, b: int, downsample: int) -> np.ndarray:
-    if not isinstance(downsample, int) or downsample < 1:
-        raise ShapeError(f"downsample must be an integer >= 1, got {downsample!r}")
-    if not 0 <= b < log.n_runs:
-        raise ShapeError(f"run b={b} out of range: the log has {log.n_runs} run(s)")
-    if log.t.shape[0] < 1:
-        raise ShapeError("the log has no samples")
-    return np.arange(0, log.t.shape[0], downsample)
-
-
-def _signals(log: RunLog, robot: RobotModel, b: int, downsample: int) -> _Signals:
-    rows = _rows(log, b, downsample)
-    theta = np.asarray(log["q"][rows, b], dtype=float)
-    if theta.shape[1] != robot.nv:
-        raise ShapeError(f"log q has {theta.shape[1]} coordinates, robot {robot.name} {robot.nv}")
-    R, p = robot.task_pose
-    x_task = np.asarray(log["x"][rows, b]) if "x" in log.signals else robot.fk(theta)
-    x_des = np.asarray(log["x_des"][rows, b]) @ R.T + p if "x_des" in log.signals else None
-    F = np.asarray(log["F_contact"][rows, b]) @ R.T if "F_contact" in log.signals else None
-    model = robot.pin_model
-    data = model.createData()
-    pin.forwardKinematics(model, data, CoordinateMap(model, robot.G).config(theta[:1])[0])
-    x = x_task @ R.T + p
-    last = model.frames[model.getFrameId(robot.ee_frame)].parentJoint
-    away = away_from_arm(x[0], data.oMi[min(1, model.njoints - 1)].translation,
-                         data.oMi[last].translation)
-    return _Signals(rows, theta, x, x_des, np.zeros((rows.size, 3)) if F is None else F, away)
-
-
 def frame_panels(
-    panels: Sequence[Panel], b: int = 0, downsample: int = 1, force_scale: float | None = None
+    panels: Sequence[Panel], b: int = 0, downsample: int = 1, force_scale: float | None = None,
+    frame: str = "arm",
 ) -> View:
-    """One view for every panel: framed on all their paths, one force scale for all."""
-    sig = [_signals(pn.log, pn.robot, b, downsample) for pn in panels]
+    """One view for every panel, one force scale for all.
+
+    Framed on all their arms, paths and obstacles (``frame="arm"``) or on their paths
+    (``frame="motion"``); see :func:`~phantom_ctrl.viz.camera.frame_view`.
+    """
+    sig = [run_signals(pn.log, pn.robot, b, downsample) for pn in panels]
     paths = [s.x for s in sig] + [s.x_des for s in sig if s.x_des is not None]
     F_max = max(float(np.linalg.norm(s.F, axis=1).max()) for s in sig)
-    return frame_view(paths, F_max, sig[0].away, force_scale)
+    obstacles = [(r, pn.robot.task_pose) for pn in panels for r in regions(pn.obstacle)]
+    normals = [pose_[0] @ np.asarray(r.normal, dtype=float) for r, pose_ in obstacles
+               if r.kind == "halfspace"]
+    inside = [inside_direction(r, pose_, sig[0].x[0]) for r, pose_ in obstacles
+              if r.kind != "halfspace"]
+
+    def volumes(anchor: np.ndarray, extent: float) -> np.ndarray:
+        return np.vstack([np.zeros((0, 3))] + [
+            obstacle_corners([r], pose_, anchor, extent) for r, pose_ in obstacles])
+
+    return frame_view(paths, F_max, sig[0].away, force_scale,
+                      arm_world=np.vstack([s.arm for s in sig]), chain_world=sig[0].chain,
+                      normals=normals, inside=inside, volumes=volumes, frame=frame)
 
 
-def _animate(vis: Any, visuals: RobotVisuals, q_tree: np.ndarray, sig: _Signals,
-             arrows: list, fps: float) -> Any:
-    """One animation frame per configuration: visuals, desired point and the force arrow."""
+def _animate(vis: Any, visuals: RobotVisuals, drawn: tuple[int, ...], q_tree: np.ndarray,
+             sig: RunSignals, arrows: list, fps: float) -> Any:
+    """One animation frame per configuration: visuals, markers and the force arrow."""
     from meshcat.animation import Animation
 
     anim = Animation(default_framerate=fps)
     for k, qc in enumerate(q_tree):
         with anim.at_frame(vis, k) as frame:
-            for i, M in enumerate(visuals.placements(qc)):
-                frame[visuals.node(i)].set_transform(M)
+            placements = visuals.placements(qc)
+            for i in drawn:
+                frame[visuals.node(i)].set_transform(placements[i])
             if sig.x_des is not None:
                 frame[DESIRED_POINT].set_transform(pose(np.eye(3), sig.x_des[k]))
+            frame[EE_POINT].set_transform(pose(np.eye(3), sig.x[k]))
             a = arrows[k]
             frame[FORCE_PATH].set_transform(a["base"])
             frame[f"{FORCE_PATH}/shaft"].set_transform(a["shaft_T"])
             frame[f"{FORCE_PATH}/shaft"].set_property("scale", "vector3", a["shaft_scale"].tolist())
             frame[f"{FORCE_PATH}/head"].set_transform(a["head_T"])
             frame[f"{FORCE_PATH}/head"].set_property("scale", "vector3", a["head_scale"].tolist())
+            frame[FORCE_MARKER].set_property("scale", "vector3", a["marker_scale"].tolist())
     return anim
 
 
@@ -200,13 +171,18 @@ def replay(
     view: View | None = None,
     robot_opacity: float = 0.6,
     play: bool = True,
+    frame: str = "arm",
+    robot_color: int | None = COLORS["robot"],
 ) -> Replay:
     """Draw run ``b`` of a log into a Meshcat visualizer and set its animation.
 
-    The camera is framed on the task-space motion (see :func:`~phantom_ctrl.viz.scene.frame_view`);
-    the paths are tubes, the obstacle a translucent volume on its side of the boundary, the
-    moving desired point a sphere and the contact force an arrow from the end effector's
-    sphere. Meshcat's grid and axes (at the world origin) are hidden.
+    The camera is framed on the whole arm, the paths and the obstacles, or on the paths
+    alone (see :func:`~phantom_ctrl.viz.camera.frame_view`); the paths are tubes, the
+    obstacle a translucent volume on its side of the boundary, the end effector a
+    translucent sphere (it replaces a URDF sphere centred there), the moving desired point
+    a sphere and the contact force an arrow from the end effector's sphere (a force below
+    the arrow scale: a marker beside it). Meshcat's grid and axes (at the world origin) are
+    hidden.
 
     Args:
         vis: A ``meshcat.Visualizer`` (live, or a :class:`SceneRecorder`'s).
@@ -218,38 +194,46 @@ def replay(
         b: Which run of the log.
         downsample: Keep every ``downsample``-th log row; one animation frame per kept row.
         force_scale: Fixed arrow length per newton [m/N] to compare pages; None: the log's
-            largest |F| draws an arrow half the path extent long.
+            largest |F| draws an arrow half the view's extent long.
         view: A view shared with other panes (camera, sizes, force scale); overrides
-            ``force_scale``.
+            ``force_scale`` and ``frame``.
         robot_opacity: Opacity of the robot's links, so the paths show through them.
         play: Start playing the animation when the viewer opens.
+        frame: ``"arm"`` (the whole arm and the obstacles in view) or ``"motion"`` (a
+            close-up on the paths).
+        robot_color: One colour 0xRRGGBB for the links (default the palette's neutral
+            ``robot``, so no link takes a signal's colour); None: the URDF's colours.
 
     Returns:
         The frame times, configurations, animation, view and arrow lengths.
 
     Raises:
-        ShapeError: On a bad ``b``, ``downsample`` or ``force_scale``, or a log whose q does
-            not fit the robot.
+        ShapeError: On a bad ``b``, ``downsample``, ``force_scale`` or ``frame``, or a log
+            whose q does not fit the robot.
         ModelError: If the robot's visuals cannot be built.
     """
-    sig = _signals(log, robot, b, downsample)
+    sig = run_signals(log, robot, b, downsample)
     if view is None:
-        view = frame_panels([Panel("", log, robot)], b, downsample, force_scale)
+        view = frame_panels([Panel("", log, robot, obstacle)], b, downsample, force_scale,
+                            frame)
     visuals = RobotVisuals(robot)
-    visuals.draw(vis, opacity=robot_opacity)
     q_tree = visuals.tree_configurations(sig.theta)
+    drawn = visuals.draw(vis, opacity=robot_opacity, color=robot_color,
+                         skip=visuals.spheres_at(q_tree[0], sig.x[0]))
     draw_paths(vis, sig.x, sig.x_des, view)
-    draw_obstacles(vis, _regions(obstacle), robot.task_pose, view)
+    draw_obstacles(vis, regions(obstacle), robot.task_pose, view)
     draw_arrow(vis, view)
-    arrows = arrow_frames(sig.F, sig.x, view, visuals.sphere_radius_at(q_tree[0], sig.x[0]))
+    arrows = arrow_frames(sig.F, sig.x, view, view.marker_radius)
     t = np.asarray(log.t[sig.rows], dtype=float)
     fps = 1.0 / float(np.median(np.diff(t))) if t.size > 1 else 1.0
-    anim = _animate(vis, visuals, q_tree, sig, arrows, fps)
+    anim = _animate(vis, visuals, drawn, q_tree, sig, arrows, fps)
     set_camera(vis, view)
     vis.set_animation(anim, play=play, repetitions=1)
-    nodes = tuple(visuals.node(i) for i in range(len(visuals.names)))
+    nodes = tuple(visuals.node(i) for i in drawn)
     return Replay(t, q_tree, fps, anim, nodes, view, np.linalg.norm(sig.F, axis=1),
-                  np.array([float(a["length"]) for a in arrows]))
+                  np.array([float(a["length"]) for a in arrows]),
+                  np.array([bool(a["small"]) for a in arrows]),
+                  np.array([float(a["label_at"]) for a in arrows]))
 
 
 def _write_atomic(path: Path, text: str) -> Path:
@@ -273,6 +257,8 @@ def comparison_page(
     downsample: int = 1,
     force_scale: float | None = None,
     at_time: float | None = None,
+    frame: str = "arm",
+    loop: bool = False,
     **kwargs: Any,
 ) -> str:
     """One page, the panels side by side: same camera, same force scale, time in sync.
@@ -282,25 +268,27 @@ def comparison_page(
         b: Which run of each log.
         downsample: Keep every ``downsample``-th log row.
         force_scale: Fixed arrow length per newton [m/N]; None: the largest |F| of all
-            panels draws an arrow half the path extent long.
+            panels draws an arrow half the view's extent long.
         at_time: Open paused at this log time [s] (the URL's ``#t=`` does the same).
-        **kwargs: Passed to :func:`replay` (``robot_opacity``, ``play``).
+        frame: ``"arm"`` (the whole arms and the obstacles) or ``"motion"`` (the paths).
+        loop: Play in a loop (default: stop on the last frame).
+        **kwargs: Passed to :func:`replay` (``robot_opacity``, ``play``, ``robot_color``).
     """
     from phantom_ctrl.viz.page import Pane, page_html
     from phantom_ctrl.viz.recorder import SceneRecorder
 
     if not panels:
         raise PhantomCtrlError("no run to show")
-    view = frame_panels(panels, b, downsample, force_scale)
+    view = frame_panels(panels, b, downsample, force_scale, frame)
     panes = []
     for pn in panels:
         recorder = SceneRecorder()
         rep = replay(recorder.visualizer(), pn.log, pn.robot, pn.obstacle, b=b,
                      downsample=downsample, view=view, **kwargs)
         panes.append(Pane(recorder.encoded_commands(), pn.label, rep.t, rep.force_N,
-                          view.force_scale))
+                          view.force_scale, rep.label_at))
     title = "phantom_ctrl: " + " | ".join(pn.label or pn.robot.name for pn in panels)
-    return page_html(panes, title, at_time)
+    return page_html(panes, title, at_time, loop)
 
 
 def write_comparison(panels: Sequence[Panel], path: str | Path, **kwargs: Any) -> Path:
@@ -326,7 +314,7 @@ def write_html(
         path: Output HTML file.
         obstacle: Virtual fixture(s) or region(s) to draw, or None.
         **kwargs: Passed to :func:`comparison_page` (``b``, ``downsample``, ``force_scale``,
-            ``at_time``, ``label``, ...).
+            ``at_time``, ``frame``, ``loop``, ``label``, ...).
 
     Returns:
         The path written.
@@ -338,7 +326,7 @@ def html_page(log: RunLog, robot: RobotModel, obstacle: Obstacles = None, **kwar
     """The self-contained HTML animation of one run, as a string (see :func:`write_html`).
 
     The page has the overlay of :mod:`phantom_ctrl.viz.page`: label (``label=``, default the
-    robot's name), time, |F_contact|, the force scale and the colour legend.
+    robot's name), time, |F_contact|, the force scale, the colour legend and the player.
     """
     label = kwargs.pop("label", robot.name)
     return comparison_page([Panel(label, log, robot, obstacle)], **kwargs)

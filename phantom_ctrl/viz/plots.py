@@ -16,11 +16,14 @@ __all__ = [
     "log_ticks",
     "plot_separation",
     "pyplot",
+    "add_note",
+    "figure_note",
     "save_figure",
     "CLIPPED_NOTE",
 ]
 
 CLIPPED_NOTE = "start-up transient (t < {skip:g} s) clipped"
+_NOTE_TAG = "phantom_ctrl-note"  # the gid of a figure's footnote (one per figure)
 
 
 def pyplot() -> Any:
@@ -36,31 +39,68 @@ def pyplot() -> Any:
     return plt
 
 
-def save_figure(fig: Any, path: Any, dpi: int = 120) -> None:
-    """Save a figure and close it (experiments make many; keep memory flat)."""
-    fig.savefig(path, dpi=dpi)
+def add_note(fig: Any, note: str) -> None:
+    """Write ``note`` under the figure, bottom left, in small grey (e.g. "quick run")."""
+    fig.text(0.005, -0.005, note, ha="left", va="top", fontsize=7.5, color="0.3",
+             gid=_NOTE_TAG)
+
+
+def figure_note(fig: Any) -> str | None:
+    """The footnote written by :func:`add_note` (or :func:`save_figure`), or None."""
+    return next((t.get_text() for t in fig.texts if t.get_gid() == _NOTE_TAG), None)
+
+
+def save_figure(fig: Any, path: Any, dpi: int = 120, note: str | None = None) -> None:
+    """Save a figure as a lossless PNG and close it (experiments make many; memory flat).
+
+    Args:
+        fig: The figure.
+        path: The PNG.
+        dpi: Resolution [1/in].
+        note: A footnote under the figure (``reproduce --quick`` says "quick run" there),
+            also kept in the PNG's ``Comment`` text.
+    """
+    if note:
+        add_note(fig, note)
+    fig.savefig(path, dpi=dpi, bbox_inches="tight", pad_inches=0.08,
+                metadata={"Comment": note} if note else None)
     pyplot().close(fig)
 
 
-def plot_separation(tests: Mapping[str, RunLog], observer: str = "ndob") -> Any:
-    """True τ_ext, the separated τ̂_ext = τ̂_dist − NN and the observer alone, per joint."""
+def plot_separation(tests: Mapping[str, RunLog], observer: str = "ndob",
+                    network: str = "fnn") -> Any:
+    """True τ_ext, the separated τ̂_ext = τ̂_dist − NN and the observer alone, per joint.
+
+    Args:
+        tests: Test logs by name, with ``tau_ext``, ``tau_ext_hat`` and
+            ``tau_hat_<observer>`` [N·m].
+        observer: The observer whose estimate the network corrects.
+        network: The network's palette name (its colour; ``fnn`` for the paper's).
+    """
+    from phantom_ctrl.viz.palette import color
+
     plt = pyplot()
     n = next(iter(tests.values()))["tau_ext"].shape[2]
     fig, axes = plt.subplots(n, len(tests), figsize=(5 * len(tests), 2.2 * n), squeeze=False,
                              sharex="col")
+    who = display_name(observer)
     for c, (name, log) in enumerate(tests.items()):
         for i in range(n):
             ax = axes[i, c]
-            ax.plot(log.t, log["tau_hat_" + observer][:, 0, i], color="0.7", lw=1,
-                    label=f"{observer.upper()} alone")
-            ax.plot(log.t, log["tau_ext"][:, 0, i], "k", lw=1.8, label="true τ_ext")
-            ax.plot(log.t, log["tau_ext_hat"][:, 0, i], "C3", lw=1, label="τ̂_ext = NDOB − NN")
+            ax.plot(log.t, log["tau_hat_" + observer][:, 0, i], color=color(observer), lw=1,
+                    alpha=0.8, label=f"{who} alone")
+            ax.plot(log.t, log["tau_ext"][:, 0, i], color=color("truth"), lw=1.8,
+                    label="true τ_ext")
+            ax.plot(log.t, log["tau_ext_hat"][:, 0, i], color=color(network), lw=1,
+                    label=f"τ̂_ext = {who} − NN")
             ax.set_ylabel(f"joint {i + 1} [N·m]")
             ax.grid(alpha=0.3)
         axes[0, c].set_title(f"test: {name.replace('_', ' ')}")
         axes[-1, c].set_xlabel("time [s]")
-    axes[0, 0].legend(fontsize=8)
-    fig.tight_layout()
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=3, fontsize=8, frameon=False,
+               bbox_to_anchor=(0.5, 1.0))
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
     return fig
 
 

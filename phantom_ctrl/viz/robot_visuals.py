@@ -97,24 +97,36 @@ class RobotVisuals:
         """Meshcat path of visual ``i`` (the node that carries its world placement)."""
         return f"{self.root}/{self.names[i]}"
 
-    def draw(self, vis: Any, opacity: float = 1.0) -> None:
+    def draw(self, vis: Any, opacity: float = 1.0, color: int | None = None,
+             skip: tuple[int, ...] = ()) -> tuple[int, ...]:
         """Create every visual's Meshcat object under ``vis`` (placed at the identity).
 
         Args:
             vis: The Meshcat visualizer.
             opacity: At most this opacity in [0, 1] (below 1 the paths show through links).
+            color: One colour 0xRRGGBB for every visual (None: the URDF's colours).
+            skip: Indices of visuals not to draw (the replay draws its own markers).
+
+        Returns:
+            The indices of the visuals drawn.
         """
         import meshcat.geometry as mg
 
+        drawn = []
         for i, obj in enumerate(self._geom.geometryObjects):
+            if i in skip:
+                continue
             shape, local = _shape(obj)
-            color, own = _color(np.asarray(obj.meshColor))
+            own_color, own = _color(np.asarray(obj.meshColor))
             alpha = min(own, float(opacity))
             material = mg.MeshLambertMaterial(
-                color=color, opacity=alpha, transparent=alpha < 1.0
+                color=own_color if color is None else color, opacity=alpha,
+                transparent=alpha < 1.0
             )
             vis[f"{self.node(i)}/shape"].set_object(shape, material)
             vis[f"{self.node(i)}/shape"].set_transform(local)
+            drawn.append(i)
+        return tuple(drawn)
 
     def tree_configurations(self, theta: np.ndarray) -> np.ndarray:
         """Pinocchio configurations (K, nq) of actuated positions θ (K, n) [rad]."""
@@ -126,16 +138,21 @@ class RobotVisuals:
         pin.updateGeometryPlacements(self._model, self._data, self._geom, self._gdata)
         return np.array([M.homogeneous for M in self._gdata.oMg])
 
-    def sphere_radius_at(self, q_tree: np.ndarray, point_world: np.ndarray) -> float:
-        """Radius [m] of the largest sphere visual centred on ``point_world`` [m], else 0."""
+    def spheres_at(self, q_tree: np.ndarray, point_world: np.ndarray) -> tuple[int, ...]:
+        """Indices of the sphere visuals centred on ``point_world`` [m] (a marker there)."""
         placements = self.placements(q_tree)
-        radii = [
-            float(obj.geometry.radius)
-            for obj, M in zip(self._geom.geometryObjects, placements, strict=True)
+        return tuple(
+            i for i, (obj, M) in enumerate(zip(self._geom.geometryObjects, placements,
+                                              strict=True))
             if type(obj.geometry).__name__ == "Sphere"
             and np.linalg.norm(M[:3, 3] - point_world) < 1e-6
-        ]
-        return max(radii, default=0.0)
+        )
+
+    def sphere_radius_at(self, q_tree: np.ndarray, point_world: np.ndarray) -> float:
+        """Radius [m] of the largest sphere visual centred on ``point_world`` [m], else 0."""
+        objs = self._geom.geometryObjects
+        return max((float(objs[i].geometry.radius) for i in self.spheres_at(q_tree, point_world)),
+                   default=0.0)
 
     def parent_joints(self) -> tuple[int, ...]:
         """Pinocchio joint each visual is attached to."""

@@ -50,7 +50,7 @@ def test_figure_names_every_observer_and_zooms_on_the_rise(result):
 
     fig = fig3.plot(result)
     ax_full, ax_zoom = fig.axes[0], fig.axes[1]
-    labels = [t.get_text() for t in ax_zoom.get_legend().get_texts()]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]  # above the panels
     assert labels[1:] == [display_name(n) for n in result.metrics]  # from the config
     assert all("_" not in s for s in labels[1:])
     assert f"{len(result.metrics)} observers" in ax_full.get_title()

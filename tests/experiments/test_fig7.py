@@ -73,6 +73,6 @@ def test_figure_shows_the_8_at_equal_scale_and_the_force_ratio(result):
              for c in ("ndob", "fnn")]
     note = [t.get_text() for t in axes[1, 0].texts]
     assert any(f"ratio {peaks[0] / peaks[1]:.0f}×" in s for s in note), note
-    for ax in axes[2]:  # the estimate, not only the truth
-        assert "estimate τ̂_NDOB − NN" in [t.get_text() for t in ax.get_legend().get_texts()]
+    # the estimate, not only the truth, in the one legend above the panels
+    assert "estimate τ̂_NDOB − NN" in [t.get_text() for t in fig.legends[0].get_texts()]
     pyplot().close(fig)

@@ -1,5 +1,6 @@
 """``python -m phantom_ctrl.viz``: HTML from a log; bad input exits 2, leaving no file."""
 
+import re
 import subprocess
 import sys
 
@@ -15,6 +16,22 @@ def test_writes_html_with_robot_and_obstacle_from_the_config(phantom_parquet, tm
     assert "MeshCat.Viewer" in text
     assert sorted(p.name for p in tmp_path.iterdir()) == ["replay.html"]
     assert "wrote" in capsys.readouterr().out
+
+
+def test_frame_and_loop_options_reach_the_page(phantom_parquet, tmp_path):
+    """--frame motion is a close-up (a smaller view than the whole arm), --loop starts looped."""
+    pages = {}
+    for name, extra in (("arm", []), ("motion", ["--frame", "motion", "--loop"])):
+        pages[name] = tmp_path / f"{name}.html"
+        assert main(["--log", str(phantom_parquet), "--html", str(pages[name]), *extra]) == 0
+    texts = {k: v.read_text(encoding="utf-8") for k, v in pages.items()}
+    assert "loopBox.checked = false" in texts["arm"] and "loopBox.checked = true" in texts["motion"]
+    scale = {k: float(re.search(r"force arrow: ([0-9.e+-]+) mm/N", t).group(1))
+             for k, t in texts.items()}
+    assert scale["motion"] < scale["arm"]  # the same force, a smaller scene: a shorter arrow
+    with pytest.raises(SystemExit, match="2"):  # a usage error: one line, status 2
+        main(["--log", str(phantom_parquet), "--html", str(tmp_path / "x.html"),
+              "--frame", "sideways"])
 
 
 def test_obstacle_can_be_left_out(phantom_parquet, tmp_path):

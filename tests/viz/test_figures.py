@@ -1,4 +1,4 @@
-"""Figs. 4, 5/6 and the learning curve, drawn from small synthetic results: what they show.
+"""The experiments' figures, drawn from small synthetic results: what they show.
 
 Each test checks mechanically what the picture must make visible: every joint where the claim
 is about every joint, the NRMSE in the legend, the start-up transient kept out of the error
@@ -97,3 +97,106 @@ def test_learning_curve_names_the_runs_trajectory_length_and_ticks_the_sizes(dur
     assert list(ax.get_xticks()) == sizes
     assert [t.get_text() for t in ax.get_xticklabels()] == [str(s) for s in sizes]
     _close(fig)
+
+
+def _legends_clear_of_the_axes(fig):
+    """No legend lies over any axes (data) of the figure."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    assert legends
+    for legend in legends:
+        box = legend.get_window_extent(renderer).padded(-1.0)
+        for ax in fig.axes:
+            assert not box.overlaps(ax.get_window_extent(renderer)), ax.get_title()
+
+
+def test_fig5_fig6_show_the_network_trained_once_where_the_error_shows(rng):
+    levels = (0.0, 0.1, 0.5, 1.0)
+    logs = {e: {s: _log(0.002, rng) for s in ("figure_eight", "exciting")} for e in levels}
+    fixed = {e: {s: _log(0.002 + 0.01 * e, rng) for s in ("figure_eight", "exciting")}
+             for e in levels}
+    result = fig56.ModelErrorResult(logs, {e: {} for e in levels}, {e: {} for e in levels},
+                                    0.1, fixed)
+    fig = fig56.plot(result, "figure_eight")
+    (a, b, c) = fig.axes[:3]
+    assert "trained once at e = 10 %" in c.get_title(loc="left")
+    assert len(c.get_lines()) == len(levels) and b.get_ylim() == c.get_ylim()  # one scale
+    _legends_clear_of_the_axes(fig)
+    _close(fig)
+
+
+def test_fig3_and_fig7_legends_leave_the_data_free_and_fig7_says_its_scales_differ():
+    from phantom_ctrl.experiments import fig3_observers as fig3
+    from phantom_ctrl.experiments import fig7_virtual_fixture as fig7
+    from phantom_ctrl.experiments.step_metrics import StepMetrics
+
+    names = ("ndob", "gmo", "eso", "eso_position", "dkf")
+    truth = np.where(T > 0.5, -0.05, 0.0)[:, None, None] * np.ones((1, 1, 3))
+    log = RunLog(T.copy(), {"tau_dist": truth, **{f"tau_hat_{k}": truth * 0.9 for k in names}})
+    fig = fig3.plot(fig3.Fig3Result(log, 1, 0.5, {k: StepMetrics(1, 1, 0, 0) for k in names}))
+    _legends_clear_of_the_axes(fig)
+    _close(fig)
+    x = np.stack([0.01 * np.sin(2 * T), 0.02 * np.sin(T), 0 * T], 1)[:, None]
+    tau = np.zeros((T.size, 1, 3))
+    logs = {}
+    for cond, k in (("ndob", 36.0), ("fnn", 1.0)):
+        F = np.zeros_like(x)
+        F[100:200, 0, 1] = -0.1 * k
+        tau[100:200, 0, 1] = -0.04 * k
+        logs[(cond, False)] = RunLog(T.copy(), {"x": x, "x_des": x, "F_contact": F,
+                                                "tau_ext": tau.copy(), "tau_ext_hat": tau.copy()})
+    fig = fig7.plot(fig7.Fig7Result(logs, fig7.Params(), 2000.0))
+    _legends_clear_of_the_axes(fig)
+    bottom = fig.axes[4:6]
+    assert all("not shared" in ax.get_title(loc="left") and "36×" in ax.get_title(loc="left")
+               for ax in bottom)
+    _close(fig)
+
+
+def test_sensing_figure_shows_the_level_that_diverged():
+    from phantom_ctrl.experiments import sensing
+
+    m = {"figure_eight": _metrics([0.05] * N), "exciting": _metrics([0.06] * N)}
+    result = sensing.SensingResult({"ideal": None, "realistic": None, "10× coarser": None},
+                                   {"ideal": m, "realistic": m}, {}, {"10× coarser": "boom"})
+    fig = sensing.plot(result)
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_xticklabels()] == list(result.sensors)
+    assert any("diverged" in t.get_text() for t in ax.texts)
+    _close(fig)
+
+
+def test_hri_full_compliance_line_is_inside_the_axes():
+    from phantom_ctrl.experiments import hri_setpoint as hri
+
+    params = hri.Params()
+    t = np.linspace(0.0, params.duration, 300)
+    F = np.zeros((t.size, 1, 3))
+    F[:, 0, 0] = 0.2
+    x = np.zeros((t.size, 1, 3))
+    x[:, 0, 0] = 0.0267
+    log = RunLog(t, {"x": x, "x_des": 0 * x, "F_ext": F, "F_ext_hat": F})
+    push = hri.PushMetrics(np.array([1.0, 0, 0]), 0.2, 26.7, 1.0, 0.0, 0.0)
+    result = hri.HriResult(params, {"ndob": log, "fnn_traj": log}, {},
+                           {"ndob": [push], "fnn_traj": [push]}, {}, 0.0, np.eye(3))
+    fig = hri.plot(result)
+    for ax in fig.axes[:2]:
+        lo, hi = ax.get_ylim()
+        assert hi > 1.05 and lo < 0  # F/K_m = 1 and the full displacement clear of the frame
+    _legends_clear_of_the_axes(fig)
+    _close(fig)
+
+
+def test_a_quick_figure_says_so_under_it(tmp_path):
+    from PIL import Image
+
+    from phantom_ctrl.reproduce import QUICK_NOTE
+    from phantom_ctrl.viz.plots import figure_note, save_figure
+
+    fig, ax = pyplot().subplots()
+    ax.plot([0, 1], [0, 1])
+    save_figure(fig, tmp_path / "f.png", note=QUICK_NOTE)
+    assert figure_note(fig) == QUICK_NOTE and "quick" in QUICK_NOTE
+    image = Image.open(tmp_path / "f.png")
+    assert image.mode == "RGBA" and image.text["Comment"] == QUICK_NOTE  # lossless, marked

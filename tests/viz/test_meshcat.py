@@ -11,6 +11,8 @@ from phantom_ctrl.errors import PhantomCtrlError, ShapeError
 from phantom_ctrl.log import RunLog
 from phantom_ctrl.viz.meshcat import (
     DESIRED_POINT,
+    EE_POINT,
+    FORCE_MARKER,
     FORCE_PATH,
     OBSTACLE_PATH,
     PATH_ACTUAL,
@@ -69,31 +71,27 @@ def test_one_frame_per_kept_row(runs, name, downsample):
 
 
 @pytest.mark.parametrize("name", ["phantom", "ur5"])
-def test_animated_robot_reaches_logged_ee_position(runs, name):
-    """ee of the animated visual placements = task pose applied to the log's x."""
+def test_animated_robot_and_ee_marker_follow_the_log(runs, name):
+    """Every drawn visual is where Pinocchio puts it; the ee marker rides on the log's x."""
     _, rep, log, robot = _record(runs, name, downsample=2)
     model, data = robot.pin_model, robot.pin_model.createData()
-    fid = model.getFrameId(robot.ee_frame)
-    ee_joint = model.frames[fid].parentJoint
     package_dirs = [str(p) for p in Path(robot.urdf_path).resolve().parents]
     visuals = pin.buildGeomFromUrdf(
         model, robot.urdf_path, pin.GeometryType.VISUAL, package_dirs=package_dirs
     )
-    i = next(k for k, o in enumerate(visuals.geometryObjects) if o.parentJoint == ee_joint)
-    # ee in the frame of visual i: constant, since both ride on the same joint.
     gdata = visuals.createData()
-    pin.framesForwardKinematics(model, data, rep.q_tree[0])
+    clips = _clips(rep)
+    k = len(rep.t) - 1
+    pin.forwardKinematics(model, data, rep.q_tree[k])
     pin.updateGeometryPlacements(model, data, visuals, gdata)
-    ee_in_visual = gdata.oMg[i].inverse() * data.oMf[fid]
-    tracks = _clips(rep)[rep.visual_nodes[i]]
-    positions, quats = tracks[".position"], tracks[".quaternion"]
-    ee_world = np.array(
-        [
-            (_pose(pk["value"], qk["value"]) @ ee_in_visual.homogeneous)[:3, 3]
-            for pk, qk in zip(positions, quats, strict=True)
-        ]
-    )
-    np.testing.assert_allclose(ee_world, _to_world(robot, log["x"][::2, 0]), atol=1e-6)
+    names = [o.name for o in visuals.geometryObjects]
+    for node in rep.visual_nodes:
+        tracks = clips[node]
+        T = _pose(tracks[".position"][k]["value"], tracks[".quaternion"][k]["value"])
+        np.testing.assert_allclose(T, gdata.oMg[names.index(node.split("/")[-1])].homogeneous,
+                                   atol=1e-6)
+    ee = np.array([key["value"] for key in clips[EE_POINT][".position"]])
+    np.testing.assert_allclose(ee, _to_world(robot, log["x"][::2, 0]), atol=1e-9)
 
 
 def _scaled_force(log, peak_N):
@@ -117,8 +115,8 @@ def _camera(recorder):
 def test_scene_has_obstacle_paths_marker_and_arrow(runs, name):
     recorder, rep, log, robot = _record(runs, name)
     paths = recorder.object_paths
-    for node in (f"{OBSTACLE_PATH}/0", PATH_DESIRED, PATH_ACTUAL, DESIRED_POINT,
-                 f"{FORCE_PATH}/shaft", f"{FORCE_PATH}/head"):
+    for node in (f"{OBSTACLE_PATH}/0", PATH_DESIRED, PATH_ACTUAL, DESIRED_POINT, EE_POINT,
+                 f"{FORCE_PATH}/shaft", f"{FORCE_PATH}/head", FORCE_MARKER):
         assert f"/meshcat/{node}" in paths, node
     desired = recorder.object(f"/meshcat/{PATH_DESIRED}")["object"]["geometries"][0]
     packed = desired["data"]["attributes"]["position"]["array"]  # msgpack Float32Array ext
@@ -135,8 +133,8 @@ def test_scene_has_obstacle_paths_marker_and_arrow(runs, name):
 
 
 @pytest.mark.parametrize("name", ["phantom", "ur5"])
-def test_camera_frames_the_motion_and_hides_the_origin_grid(runs, name):
-    recorder, rep, log, robot = _record(runs, name)
+def test_motion_framing_is_a_close_up_and_hides_the_origin_grid(runs, name):
+    recorder, rep, log, robot = _record(runs, name, frame="motion")
     points = np.vstack([_to_world(robot, log[k][:, 0]) for k in ("x", "x_des")])
     extent = np.ptp(points, axis=0).max()
     target, eye, props = _camera(recorder)
@@ -151,19 +149,22 @@ def test_camera_frames_the_motion_and_hides_the_origin_grid(runs, name):
     tool = points[0] - data.oMi[last].translation  # from the joint carrying the ee, outward
     off_arm = points[0] - data.oMi[1].translation
     side = (eye - target) @ (off_arm / np.linalg.norm(off_arm) + 2 * tool / np.linalg.norm(tool))
-    assert side > 0  # the camera is off the arm's side of the path, not behind the links
+    if name == "phantom":  # the eight's plane, seen from off the arm's side, not the links'
+        assert side > 0
     for node in ("/Grid", "/Axes"):
         prop = recorder.properties(node)[0]
         assert (prop["property"], prop["value"]) == ("visible", False)
 
 
+@pytest.mark.parametrize("frame, share", [("motion", 0.15), ("arm", 0.05)])
 @pytest.mark.parametrize("peak_N", [0.2, 130.0])
-def test_arrow_length_is_a_fraction_of_the_view_for_any_force(runs, peak_N):
+def test_arrow_length_is_a_fraction_of_the_view_for_any_force(runs, peak_N, frame, share):
     log, robot, obstacle = runs["phantom"]
     recorder = SceneRecorder()
-    rep = replay(recorder.visualizer(), _scaled_force(log, peak_N), robot, obstacle)
+    rep = replay(recorder.visualizer(), _scaled_force(log, peak_N), robot, obstacle,
+                 frame=frame)
     longest = rep.arrow_length.max()
-    assert 0.15 < longest / rep.view.view_height < 0.6, longest
+    assert share < longest / rep.view.view_height < 0.6, longest
     assert rep.force_N.max() == pytest.approx(peak_N)
     assert longest > 20 * rep.view.tube_radius  # reads as an arrow beside the drawn paths
 
@@ -185,8 +186,9 @@ def test_force_arrow_length_and_direction_follow_F_contact(runs):
         T = _pose(tracks[".position"][k]["value"], tracks[".quaternion"][k]["value"])
         u = F_world[k] / norm[k]
         np.testing.assert_allclose(T[:3, 1], u, atol=1e-9)  # y along F
-        # starts on the surface of the 6 mm end-effector sphere
-        np.testing.assert_allclose(T[:3, 3], x_world[k] + 0.006 * u, atol=1e-9)
+        # starts on the surface of the end-effector marker
+        np.testing.assert_allclose(T[:3, 3], x_world[k] + rep.view.marker_radius * u,
+                                   atol=1e-9)
 
 
 def test_halfspace_volume_lies_on_the_obstacle_side_of_the_boundary(runs):
@@ -212,7 +214,7 @@ def test_comparison_page_shares_camera_and_force_scale(runs, tmp_path):
     panels = [Panel("NDOB", log, robot, obstacle), Panel("fNN", weak, robot, obstacle)]
     view = frame_panels(panels)
     strong = np.linalg.norm(log["F_contact"][:, 0], axis=1).max()
-    assert view.force_scale == pytest.approx(0.5 * view.extent / strong)  # the larger |F|
+    assert view.force_scale == pytest.approx(0.5 * view.size / strong)  # the larger |F|
     out = write_comparison(panels, tmp_path / "cmp.html", at_time=0.3)
     text = out.read_text(encoding="utf-8")
     assert text.count('class="pane"') == 2 and "NDOB" in text and "fNN" in text
@@ -248,3 +250,43 @@ def test_write_html_is_atomic_and_self_contained(runs, tmp_path):
     with pytest.raises(PhantomCtrlError, match="output folder"):
         write_html(log, robot, tmp_path / "missing" / "x.html")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["replay.html"]
+
+
+def test_a_force_below_the_arrow_scale_gets_a_marker_and_a_label(runs, tmp_path):
+    """At a shared scale made for a 36× larger force the weak run's arrow is shorter than
+    its head: a marker is shown beside the end effector and its value is labelled."""
+    log, robot, obstacle = runs["phantom"]
+    strong = np.linalg.norm(log["F_contact"][:, 0], axis=1).max()
+    weak = _scaled_force(log, strong / 36)
+    view = frame_panels([Panel("NDOB", log, robot, obstacle), Panel("fNN", weak, robot,
+                                                                     obstacle)])
+    recorder = SceneRecorder()
+    rep = replay(recorder.visualizer(), weak, robot, obstacle, view=view)
+    F = rep.force_N
+    assert (F > 0).any() and (F == 0).any()
+    np.testing.assert_array_equal(rep.force_small, F > 0)  # all of the weak run's contact
+    marker = np.array([k["value"][0] for k in _clips(rep)[FORCE_MARKER][".scale"]])
+    np.testing.assert_array_equal(marker == 1.0, F > 0)  # shown exactly then
+    assert (marker[F == 0] < 1e-5).all()
+    sphere = recorder.object(f"/meshcat/{FORCE_MARKER}")["object"]["geometries"][0]
+    assert sphere["radius"] > 0.003 * rep.view.view_height  # a few pixels at least
+    assert (rep.label_at[F > 0] > 0).all()  # the label sits beyond the marker
+    page = write_comparison([Panel("fNN", weak, robot, obstacle)], tmp_path / "w.html",
+                            force_scale=view.force_scale).read_text(encoding="utf-8")
+    assert 'id="flabel0"' in page and "below the arrow scale" in page  # label and legend
+
+
+def test_ee_marker_replaces_the_urdf_sphere_and_the_robot_is_neutral(runs):
+    """The PHANToM's 12 mm ball would hide a 3 mm penetration: a translucent marker sized to
+    the motion replaces it; every link is drawn in the neutral robot colour."""
+    from phantom_ctrl.viz.scene import COLORS
+
+    recorder, rep, log, robot = _record(runs, "phantom", frame="motion")
+    ball = recorder.object(f"/meshcat/{EE_POINT}")["object"]
+    assert ball["geometries"][0]["radius"] < 0.002  # [m], the URDF's is 6 mm
+    assert ball["geometries"][0]["radius"] == pytest.approx(rep.view.marker_radius)
+    assert ball["materials"][0]["transparent"] and ball["materials"][0]["opacity"] < 1
+    shapes = [p for p in recorder.object_paths if p.startswith("/meshcat/robot/")]
+    assert shapes and not any(p.startswith("/meshcat/robot/ee") for p in shapes)
+    for path in shapes:
+        assert recorder.object(path)["object"]["materials"][0]["color"] == COLORS["robot"], path
