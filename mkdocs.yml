@@ -16,6 +16,7 @@ nav:
   - Learning from recorded logs: learn_from_logs.md
   - Exporting the learned model: export.md
   - The 3D replay: replay.md
+  - Benchmarks: benchmarks.md
   - Experiments:
       - experiments/index.md
       - Fig. 3 — observers: experiments/fig3-observers.md

@@ -1,6 +1,6 @@
 """Run the estimator online at 1 kHz against a simulated device, and print the loop's jitter.
 
-    python examples/online_estimator.py [--model out/framework/model.joblib] [--seconds 3]
+    python examples/online_estimator.py [--model out/learned/model.joblib] [--seconds 3]
 
 ``SimulatedDevice`` has the read/write interface a real driver implements (``read()`` →
 joint angles [rad], ``write(tau)`` [N·m], ``period`` [s]); here it integrates the PHANToM's
@@ -52,10 +52,13 @@ class SimulatedDevice:
 def main(argv: list[str] | None = None) -> int:
     """Run the loop; returns the exit status."""
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--model", default=None, help="a trained model.joblib (default: none)")
+    p.add_argument("--model", default=None,
+                   help="a trained model.joblib or a learn folder (default: none)")
     p.add_argument("--seconds", type=float, default=3.0, help="loop duration [s]")
     args = p.parse_args(argv)
-    print("building the estimator (its first build in a process compiles, 15-35 s) ...", flush=True)
+    print("building the estimator (the first build in an install compiles its step: "
+          "docs/benchmarks.md) ...", flush=True)
+    t0 = time.perf_counter()
     est = Estimator.from_config({"robot": {"name": "phantom"}, "observers": ["ndob"],
                                  "estimate": {"model_error": 0.1, "mass_matrix": 0.001}},
                                 model=args.model)
@@ -65,6 +68,8 @@ def main(argv: list[str] | None = None) -> int:
     est.reset(q0)
     est.update_into(q0, np.zeros(3))  # compile the step before the clock starts
     est.reset(q0)
+    print(f"estimator built in {time.perf_counter() - t0:.1f} s "
+          f"({'with' if args.model else 'without'} a network)")
     K, Kp, Kd = int(args.seconds / dev.period), 2.0, 0.05
     periods, costs, forces, overruns = [], [], [], 0
     q_prev, tau = q0.copy(), np.zeros(3)

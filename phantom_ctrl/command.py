@@ -1,8 +1,9 @@
 """The ``phantom-ctrl`` command: one entry point for every tool of the package.
 
-``phantom-ctrl SUBCOMMAND [ARGS ...]`` hands ``ARGS`` unchanged to the ``main(argv)`` of the
-module the subcommand names (:data:`SUBCOMMANDS`), so ``phantom-ctrl sim --config framework``
-and ``python -m phantom_ctrl.sim --config framework`` behave identically. A subcommand whose
+``phantom-ctrl SUBCOMMAND [ARGS ...]`` hands ``ARGS`` unchanged to the ``main(argv, prog)`` of
+the module the subcommand names (:data:`SUBCOMMANDS`), so ``phantom-ctrl sim --config
+framework`` and ``python -m phantom_ctrl.sim --config framework`` behave identically; only the
+usage line of ``--help`` names the command it was called as. A subcommand whose
 module is not part of this installation prints ``error: …`` and exits with status 2.
 """
 
@@ -15,7 +16,8 @@ from collections.abc import Callable
 
 __all__ = ["SUBCOMMANDS", "main"]
 
-# subcommand → ("module:function", one-line help); the function is main(argv) -> exit status.
+# subcommand → ("module:function", one-line help); the function is main(argv, prog) -> exit
+# status, prog the name its usage line shows.
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "sim": ("phantom_ctrl.cli:main", "run a config: one simulation, a batch or an experiment"),
     "reproduce": ("phantom_ctrl.reproduce:main", "regenerate every paper figure and REPORT.md"),
@@ -46,7 +48,7 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _load(target: str) -> Callable[[list[str] | None], int] | None:
+def _load(target: str) -> Callable[..., int] | None:
     """The function ``module:function`` names, or None if that module is not installed."""
     module_name, _, function = target.partition(":")
     try:
@@ -72,4 +74,4 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: subcommand {name!r} is not available in this installation",
               file=sys.stderr)
         return 2
-    return int(run(rest))
+    return int(run(rest, prog=f"phantom-ctrl {name}"))

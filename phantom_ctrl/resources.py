@@ -1,10 +1,12 @@
-"""The package's data: the PHANToM URDF and the shipped configs, found with importlib.resources.
+"""The package's data: the PHANToM URDF, the shipped configs and the sample logs.
 
-The repository keeps them in the top-level ``urdf/`` and ``configs/`` folders; the package
-reaches them as ``phantom_ctrl/urdf`` and ``phantom_ctrl/configs`` (links in the source tree,
-copies in a wheel), so the same lookup works from a checkout, an editable install and a wheel.
-``--config NAME`` of the command-line tools resolves a shipped config by name through
-:func:`resolve_config` when no file of that name exists.
+The repository keeps them in the top-level ``urdf/``, ``configs/`` and ``sample_logs/``
+folders; the package reaches them as ``phantom_ctrl/urdf``, ``phantom_ctrl/configs`` and
+``phantom_ctrl/sample_logs`` (links in the source tree, copies in a wheel), found with
+importlib.resources, so the same lookup works from a checkout, an editable install and a
+wheel. ``--config NAME`` of the command-line tools (and :func:`~phantom_ctrl.load_config`)
+resolves a shipped config by name through :func:`resolve_config` when no file of that name
+exists; ``--log NAME`` of ``phantom_ctrl.learn`` a sample log through :func:`resolve_log`.
 """
 
 from __future__ import annotations
@@ -21,6 +23,9 @@ __all__ = [
     "config_dir",
     "shipped_configs",
     "resolve_config",
+    "sample_logs",
+    "sample_log",
+    "resolve_log",
     "package_robot_name",
     "PACKAGE_ROBOTS",
 ]
@@ -86,6 +91,41 @@ def resolve_config(arg: str | Path) -> Path:
         f"config {str(arg)!r} is neither a file nor a shipped config; shipped configs: "
         f"{', '.join(shipped_configs())}"
     )
+
+
+def sample_logs() -> list[str]:
+    """Names of the shipped sample logs (``sample_logs/`` of the repository), sorted.
+
+    A PHANToM CSV table and a ROS 2 bag (a folder), written by
+    ``phantom-ctrl sim --config sample_log`` (docs/learn_from_logs.md, "The sample logs").
+    """
+    return sorted(p.name for p in data_path("sample_logs").iterdir()
+                  if p.suffix == ".csv" or p.is_dir())
+
+
+def sample_log(name: str) -> Path:
+    """Path of the shipped sample log ``name`` (``phantom_sample.csv``, ``phantom_sample_bag``).
+
+    Raises:
+        ModelError: If no sample log has that name (the message lists the shipped ones).
+    """
+    path = package_file("sample_logs", name)
+    if len(Path(name).parts) != 1 or name.startswith(".") or not path.exists():
+        raise ModelError(f"no sample log {name!r}; shipped sample logs: "
+                         f"{', '.join(sample_logs())}")
+    return path
+
+
+def resolve_log(arg: str | Path) -> Path:
+    """The log a ``--log`` argument names: an existing path, else a shipped sample log.
+
+    A bare name that is neither a file nor a sample log is returned unchanged, so the
+    reader reports the missing file.
+    """
+    path = Path(arg)
+    if path.exists() or len(path.parts) != 1 or path.name not in sample_logs():
+        return path
+    return sample_log(path.name)
 
 
 def package_robot_name(urdf: str | Path | None) -> str | None:

@@ -66,3 +66,22 @@ def test_unknown_or_missing_subcommand_exits_2(capsys):
             main(argv)
         assert exc.value.code == 2
     assert "invalid choice" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_help_names_the_command_it_was_called_as_in_plain_words(name, capsys):
+    if name in OPTIONAL and not _installed(name):
+        pytest.skip(f"phantom_ctrl.{name} is not part of this branch")
+    with pytest.raises(SystemExit):
+        main([name, "--help"])
+    text = capsys.readouterr().out
+    assert text.startswith(f"usage: phantom-ctrl {name} ") and "python -m" not in text
+    assert "``" not in text  # plain text, not reST markup
+
+
+def test_the_module_form_keeps_its_own_usage_line(capsys):
+    from phantom_ctrl.cli import main as sim_main
+
+    with pytest.raises(SystemExit):
+        sim_main(["--help"])
+    assert capsys.readouterr().out.startswith("usage: python -m phantom_ctrl.sim ")

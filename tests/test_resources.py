@@ -71,3 +71,34 @@ def test_written_identified_file_has_no_absolute_path(tmp_path):
     path = write_identified(tmp_path / "ident.yaml", doc)
     assert yaml.safe_load(path.read_text())["robot"]["urdf"] == "phantom_premium"
     assert doc["robot"]["urdf"] == str(PHANTOM_URDF)  # the caller's document is not modified
+
+
+def test_sample_logs_are_package_data_found_by_name_from_any_folder(tmp_path, monkeypatch):
+    from phantom_ctrl.errors import ModelError
+    from phantom_ctrl.resources import resolve_log, sample_log, sample_logs
+
+    monkeypatch.chdir(tmp_path)
+    assert sample_logs() == ["phantom_sample.csv", "phantom_sample_bag"]
+    csv = sample_log("phantom_sample.csv")
+    assert csv.read_bytes() == (Path(__file__).parents[1] / "sample_logs" /
+                                "phantom_sample.csv").read_bytes()
+    assert (sample_log("phantom_sample_bag") / "metadata.yaml").is_file()
+    assert resolve_log("phantom_sample.csv") == csv
+    (tmp_path / "phantom_sample.csv").write_text("t\n")
+    assert resolve_log("phantom_sample.csv") == Path("phantom_sample.csv")  # a file wins
+    assert resolve_log("run.csv") == Path("run.csv")  # left to the reader
+    with pytest.raises(ModelError, match="phantom_sample_bag"):
+        sample_log("no_such_log.csv")
+
+
+def test_load_config_takes_a_shipped_name_as_the_command_line_does(tmp_path, monkeypatch):
+    from phantom_ctrl.learn import load_learn_config
+    from phantom_ctrl.sim.config import load_config
+
+    monkeypatch.chdir(tmp_path)
+    assert load_config("figure_eight_quick", ["sim.duration=0.5"]).sim.duration == 0.5
+    assert load_config("figure_eight_quick") == load_config(
+        config_dir() / "figure_eight_quick.yaml")
+    assert load_learn_config("learn_phantom").dt == 1e-3
+    with pytest.raises(ConfigError, match="neither a file nor a shipped config"):
+        load_config("no_such_config")

@@ -19,7 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.domain import fit_acceleration_range
-from phantom_ctrl.learning.factory import ModelCfg, make_regressor
+from phantom_ctrl.learning.factory import ModelCfg, make_regressor, show_training
 from phantom_ctrl.learning.separation import (
     SeparationMetrics,
     attach_separation,
@@ -156,14 +156,18 @@ def run(
     train: Dataset | None = None,
     tests: dict[str, RunLog] | None = None,
 ) -> FrameworkResult:
-    """Collect, train, test (``train``/``tests`` may be passed in to reuse earlier runs)."""
+    """Collect, train, test (``train``/``tests`` may be passed in to reuse earlier runs).
+
+    With ``progress`` the collection and the training show progress bars (on a terminal).
+    """
     import time
 
     train = collect_training(params, base, progress) if train is None else train
-    model = make_regressor(params.model)
+    model = show_training(make_regressor(params.model), progress)
     t0 = time.perf_counter()
     fit_acceleration_range(model.fit(train.X, train.y), train.qdd)
     seconds = time.perf_counter() - t0
+    show_training(model, False)
     tests = simulate_tests(params, base) if tests is None else tests
     logs, metrics = evaluate(params, model, tests)
     return FrameworkResult(params, train, model, logs, metrics, seconds)
@@ -218,8 +222,16 @@ def metrics_table(metrics: dict[str, SeparationMetrics]) -> str:
     return with_footnote("\n".join(rows))
 
 
-def write(result: FrameworkResult, out: Path) -> str:
-    """Write test logs, the trained model, the training dataset, metrics and a figure."""
+def _network(model: Any) -> str:
+    """The palette name of a network config (its colour in the figures)."""
+    return {"cascade": "cnn"}.get(str(getattr(model, "type", "")), "fnn")
+
+
+def write(result: FrameworkResult, out: Path, note: str | None = None) -> str:
+    """Write test logs, the trained model, the training dataset, metrics and a figure.
+
+    ``note``: a footnote under the figure (e.g. that it comes from a quick run).
+    """
     import joblib
 
     from phantom_ctrl.sim.output import write_metrics
@@ -238,8 +250,8 @@ def write(result: FrameworkResult, out: Path) -> str:
         **{k: m.as_dict() for k, m in result.metrics.items()},
         "uncertainty": {k: u.as_dict() for k, u in unc.items()},
     })
-    fig = plot_separation(result.tests)
-    save_figure(fig, out / "separation.png")
+    fig = plot_separation(result.tests, result.params.observer, _network(result.params.model))
+    save_figure(fig, out / "separation.png", note=note)
     lines = [training_line(result), table]
     if unc:
         lines += [uncertainty_table(unc), *(ood_line(k, u) for k, u in unc.items())]

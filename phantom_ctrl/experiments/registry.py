@@ -30,6 +30,7 @@ EXPERIMENTS = {
     "generalisation": "phantom_ctrl.experiments.generalisation",
     "collision_detection": "phantom_ctrl.experiments.collision_detection",
     "real_like_panda": "phantom_ctrl.experiments.real_like_panda",
+    "sample_log": "phantom_ctrl.experiments.sample_log",
 }
 
 

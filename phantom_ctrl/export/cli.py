@@ -15,18 +15,24 @@ from phantom_ctrl.errors import PhantomCtrlError
 __all__ = ["main"]
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m phantom_ctrl.export",
-                                description=__doc__.split("\n\n")[1].replace("\n", " "))
-    p.add_argument("--model", required=True, help="model.joblib written by the framework")
+def _parser(prog: str | None = None) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog=prog or "python -m phantom_ctrl.export",
+        description="Export a trained network (model.joblib) to a float64 ONNX graph and/or a "
+        "C99 header. Bad input exits with status 2 and one 'error:' line, writing no file.")
+    p.add_argument("--model", required=True,
+                   help="model.joblib written by the framework or by phantom_ctrl.learn")
     p.add_argument("--onnx", default=None, metavar="FILE", help="ONNX file to write")
     p.add_argument("--c-header", default=None, metavar="FILE", help="C99 header to write")
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the process exit status (0 on success, 2 on bad input)."""
-    args = _parser().parse_args(argv)
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """Entry point; returns the process exit status (0 on success, 2 on bad input).
+
+    ``prog`` is the name in the usage line.
+    """
+    args = _parser(prog).parse_args(argv)
     try:
         from phantom_ctrl.export.files import check_outputs, load_model, write_exports
 

@@ -138,5 +138,14 @@ class LearnCfg(Strict):
 
 
 def load_learn_config(path: str | Path, overrides: list[str] | None = None) -> LearnCfg:
-    """Load and validate a learning config from YAML (ConfigError naming the key)."""
-    return parse_config(apply_overrides(read_yaml(path), overrides or []), LearnCfg)
+    """Load and validate a learning config (ConfigError naming the key).
+
+    Args:
+        path: A YAML file, or the name of a shipped config (``learn_phantom``) when no such
+            file exists, as ``--config NAME``.
+        overrides: ``key=value`` strings, as ``--set``.
+    """
+    from phantom_ctrl.resources import resolve_config
+
+    return parse_config(apply_overrides(read_yaml(resolve_config(path)), overrides or []),
+                        LearnCfg)

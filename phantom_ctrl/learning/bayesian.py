@@ -99,7 +99,8 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
             because OpenBLAS threading is far slower than single-threaded BLAS on these
             small matrices.
         random_state: Seed or ``numpy.random.Generator`` for the split and initialisation.
-        verbose: Print training progress.
+        verbose: Show the training epochs on a progress bar (with ``E_D`` and γ) on stderr
+            when it is a terminal.
 
     Attributes:
         gamma_: Effective number of parameters ``gamma``.

@@ -16,7 +16,7 @@ and then re-estimates the hyper-parameters at the new weights (MacKay 1992, Fore
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import scipy.linalg
@@ -52,7 +52,8 @@ class TrainbrOptions:
         mu_max: Stop when mu reaches this value [mu_max].
         min_grad: Stop when ``||grad F|| = ||2 (beta J^T e + alpha w)||`` falls below [min_grad].
         regularization: False gives plain LM (``trainlm``) with ``alpha = 0``, ``beta = 1``.
-        verbose: Print progress every 50 epochs.
+        verbose: Show the epochs on a progress bar with ``E_D`` and ``gamma`` (stderr, only
+            when it is a terminal, as the simulator's bar).
     """
 
     max_epochs: int = 1000
@@ -134,6 +135,7 @@ def train_br(
     """
     state = _initial_state(problem, np.array(w0, dtype=float), n_terms, options)
     curve, epoch = [state.e_d], 0
+    bar = _progress_bar(options)
     while (reason := _stop_reason(state, epoch, options)) is None:
         _lm_step(problem, state, options)
         state.jtj, state.jte, state.e_d = problem.normal_equations(state.w)
@@ -141,14 +143,30 @@ def train_br(
             _mackay_update(state, n_terms)
         epoch += 1
         curve.append(state.e_d)
-        if options.verbose and epoch % 50 == 0:
-            print(f"trainbr epoch {epoch}: E_D={state.e_d:.6g} gamma={state.gamma:.2f} "
-                  f"mu={state.mu:.1e}")
+        if bar is not None:
+            bar.set_postfix_str(f"E_D={state.e_d:.4g}, γ={state.gamma:.1f}", refresh=False)
+            bar.update()
+    if bar is not None:
+        bar.refresh()  # the last epoch's figures, then the bar is cleared
+        bar.close()
     return TrainbrResult(
         w=state.w, gamma=state.gamma, alpha=state.alpha, beta=state.beta, n_epochs=epoch,
         loss_curve=np.asarray(curve), stop_reason=reason, mu=state.mu,
         jtj=state.jtj,
     )
+
+
+def _progress_bar(options: TrainbrOptions) -> Any:
+    """The epochs' tqdm bar (None unless ``verbose``).
+
+    ``disable=None``: no bar when stderr is not a terminal (logs, pipes, the tests).
+    """
+    if not options.verbose:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=options.max_epochs, desc="training", unit="epoch", leave=False,
+                disable=None)
 
 
 def _initial_state(

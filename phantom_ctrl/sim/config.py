@@ -176,5 +176,17 @@ def apply_overrides(raw: Any, overrides: list[str]) -> Any:
 
 
 def load_config(path: str | Path, overrides: list[str] | None = None) -> SimConfig:
-    """Load and validate a simulation config from a YAML file."""
-    return parse_config(apply_overrides(read_yaml(path), overrides or []))
+    """Load and validate a simulation config.
+
+    Args:
+        path: A YAML file, or the name of a shipped config (``figure_eight_quick``) when no
+            such file exists, as the command line's ``--config NAME``.
+        overrides: ``key=value`` strings, as ``--set``.
+
+    Raises:
+        ConfigError: A missing file or unknown name (the shipped names are listed), or an
+            invalid config, naming the key.
+    """
+    from phantom_ctrl.resources import resolve_config
+
+    return parse_config(apply_overrides(read_yaml(resolve_config(path)), overrides or []))

@@ -196,8 +196,8 @@ def summary(result: SweepResult) -> str:
     return "\n".join(lines)
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m phantom_ctrl.sweep",
+def _parser(prog: str | None = None) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=prog or "python -m phantom_ctrl.sweep",
                                 description=__doc__.split("\n")[0])
     p.add_argument("--config", required=True, help="sweep YAML file")
     p.add_argument("--out", default=None, help="output folder (default: out/<config name>)")
@@ -213,9 +213,12 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the process exit status (2 for a bad sweep config)."""
-    args = _parser().parse_args(argv)
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """Entry point; returns the process exit status (2 for a bad sweep config).
+
+    ``prog`` is the name in the usage line.
+    """
+    args = _parser(prog).parse_args(argv)
     out = Path(args.out) if args.out else Path("out") / Path(args.config).stem
     try:
         with handle_sigterm():

@@ -50,3 +50,42 @@ def test_joint_features_wrap_the_network_with_their_velocity_scale():
     assert ModelCfg().joint_velocity_scale == 0.02
     X = np.random.default_rng(0).uniform(-0.05, 0.05, (40, 6 + 2 * 2))  # [x, ẋ, q, q̇], n = 2
     assert model.fit(X, X[:, 6:8]).predict(X).shape == (40, 2) and model.n_joints_ == 2
+
+
+class _Terminal:
+    """A stand-in for stderr on a terminal: what tqdm draws is kept."""
+
+    def __init__(self):
+        self.text = ""
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+    def isatty(self):
+        return True
+
+
+@pytest.mark.parametrize("features", [["x", "xdot"], ["x", "xdot", "tanh_xdot"]])
+def test_show_training_draws_the_epochs_with_e_d_and_gamma_and_is_switched_off(features,
+                                                                              monkeypatch):
+    from phantom_ctrl.learning.factory import show_training
+
+    rng = np.random.default_rng(0)
+    X, y = rng.normal(size=(200, 6)), rng.normal(size=(200, 3))
+    terminal = _Terminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    model = show_training(make_regressor(ModelCfg(hidden=3, max_epochs=4, features=features)),
+                          True)
+    model.fit(X, y)
+    show_training(model, False)
+    drawn = terminal.text.replace("\r", "\n")
+    assert "training" in drawn and "4/4" in drawn and "E_D=" in drawn and "γ=" in drawn
+    nets = [m for m in (model, getattr(model, "estimator", None),
+                        getattr(model, "estimator_", None)) if isinstance(m, BayesianMLPRegressor)]
+    assert nets and not any(net.verbose for net in nets)  # the stored model does not draw
+    terminal.text = ""
+    make_regressor(ModelCfg(hidden=3, max_epochs=4, features=features)).fit(X, y)
+    assert terminal.text == ""  # off by default

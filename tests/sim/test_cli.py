@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import warnings
 
 import pytest
 import yaml
@@ -54,19 +55,29 @@ def assert_one_clean_line(err: str, word: str) -> None:
     assert "Traceback" not in err
 
 
+#: What a fresh interpreter's default filters print to stderr (everything but these).
+SILENT = (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning)
+
+
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_bad_input_in_process_is_status_2_one_line_no_outputs(tmp_path, capsys, case):
     content, extra, word = BAD[case]
     out = tmp_path / "out"
-    status = main(["--config", write_config(tmp_path, content), "--out", str(out), "--quiet",
-                   *extra])
+    with warnings.catch_warnings(record=True) as caught:  # a process would print them
+        warnings.simplefilter("always")
+        status = main(["--config", write_config(tmp_path, content), "--out", str(out),
+                       "--quiet", *extra])
     assert status == 2
     assert_one_clean_line(capsys.readouterr().err, word)
+    assert [str(w.message) for w in caught if not issubclass(w.category, SILENT)] == []
     assert not out.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cfg.yaml"]  # no temp leftovers
 
 
-@pytest.mark.parametrize("case", sorted(BAD))
+# As a process (exit status, nothing else on stderr), one case per stage: the config, a run
+# diverging in the NumPy engine, one in the compiled loop (its first load in the process); the
+# in-process test above takes every case, with the warnings a process would print.
+@pytest.mark.parametrize("case", ["unknown_key", "diverging_run", "diverging_compiled_run"])
 def test_bad_input_as_a_subprocess(tmp_path, case):
     content, extra, word = BAD[case]
     out = tmp_path / "out"
