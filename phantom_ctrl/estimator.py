@@ -27,8 +27,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numba import njit, typeof
-from numba.experimental import jitclass
+from numba import njit, types
+from numba.experimental import structref
 
 from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.jit import compile_level
@@ -89,26 +89,37 @@ class Estimate:
     missed: int = 0
 
 
-_CLASSES: dict[tuple, Any] = {}  # one jitclass (and one compilation of _step) per field types
+@structref.register
+class _BundleType(types.StructRef):
+    """The compiled type of :class:`_Bundle`, one per set of field types."""
+
+    def preprocess_fields(self, fields: Any) -> tuple:
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)
 
 
-def _bundle_class(fields: dict[str, Any]) -> Any:
-    """A jitclass holding the estimator's arrays: one object to pass per call (cheap to unbox)."""
-    spec = [(name, typeof(value)) for name, value in fields.items()]
-    key = tuple(spec)
-    if key in _CLASSES:
-        return _CLASSES[key]
-    names = list(fields)
-    src = "def __init__(self, {}):\n{}".format(
-        ", ".join(names), "".join(f"    self.{n} = {n}\n" for n in names))
-    namespace: dict[str, Any] = {}
-    exec(src, namespace)  # noqa: S102 - a constructor for the fields above, no user input
-    cls = type("EstimatorArrays", (), {"__init__": namespace["__init__"]})
-    _CLASSES[key] = jitclass(spec)(cls)
-    return _CLASSES[key]
+class _Bundle(structref.StructRefProxy):
+    """The estimator's arrays as one compiled object: one argument to pass per call.
+
+    A structure whose type Numba can write to its on-disk cache (a jitclass cannot), so a new
+    process loads the compiled step instead of compiling it again.
+    """
 
 
-@njit
+#: The bundle's fields: the lowered components (:mod:`phantom_ctrl.sim.lowering`), the
+#: state, scratch and terms, and the step's settings.
+_FIELDS = ("pl", "rp", "rn", "re", "es", "ob", "nn", "se", "state", "ws", "rw", "T", "dt", "lam2",
+           "sep", "meas", "add_g")
+structref.define_proxy(_Bundle, _BundleType, list(_FIELDS))
+
+
+@njit(cache=True)
+def _bundle(pl, rp, rn, re, es, ob, nn, se, state, ws, rw, T, dt, lam2, sep, meas,
+            add_g):  # pragma: no cover - compiled
+    """The :class:`_Bundle` of these fields (built by compiled code: its type is cached)."""
+    return _Bundle(pl, rp, rn, re, es, ob, nn, se, state, ws, rw, T, dt, lam2, sep, meas, add_g)
+
+
+@njit(cache=True)
 def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compiled
     """One period: velocity, terms, observer (with the previous torque), NN, separation, force.
 
@@ -117,7 +128,7 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
     """
     if k < 0:  # a call that only compiles the step
         return
-    st, ws, T = e.st, e.ws, e.T
+    st, ws, T = e.state, e.ws, e.T
     q, v = st.q[0], st.v[0]
     n = q.shape[0]
     for i in range(n):
@@ -276,9 +287,9 @@ class Estimator:
         """An estimator from a config's robot, estimate, observers, sim (dt) sections.
 
         Args:
-            config: A YAML path or mapping: a simulation config, an experiment config (its
-                ``base``), or a learn config; sections other than :data:`ESTIMATOR_KEYS`
-                are ignored.
+            config: A YAML path, the name of a shipped config (``learn_phantom``) or a
+                mapping: a simulation config, an experiment config (its ``base``), or a
+                learn config; sections other than :data:`ESTIMATOR_KEYS` are ignored.
             model: The learned model, a path to its ``model.joblib``, or a learn folder
                 (its network, stored as data); None = the observer alone (τ̂_ext =
                 τ̂_observer).
@@ -287,10 +298,14 @@ class Estimator:
             torque: See the class; None = a learn config's ``torque`` (else commanded).
             add_gravity: See the class; None = a learn config's ``add_gravity`` (else false).
         """
+        from phantom_ctrl.resources import resolve_config
         from phantom_ctrl.sim.build import build, load_regressor
         from phantom_ctrl.sim.config import parse_config, read_yaml
 
-        raw = read_yaml(config) if isinstance(config, (str, Path)) else dict(config)
+        if isinstance(config, (str, Path)):
+            raw = read_yaml(resolve_config(config))
+        else:
+            raw = dict(config)
         if not isinstance(raw, dict):
             raise ConfigError("config must be a mapping at the top level")
         if "experiment" in raw:
@@ -329,11 +344,12 @@ class Estimator:
         u = cp._uniform
         nn = u(nn)
         fields = dict(pl=u(plant), rp=u(forms.plant), rn=u(forms.nominal), re=u(rw_fields[2]),
-                      es=u(est), ob=u(ob), nn=nn, se=u(self._sensors), st=u(state),
+                      es=u(est), ob=u(ob), nn=nn, se=u(self._sensors), state=u(state),
                       ws=_workspace(nn, self.n), rw=rw, T=T, dt=self.dt, lam2=self._lam2,
                       sep=0, meas=self._measured, add_g=self._add_gravity)
+        assert tuple(fields) == _FIELDS
         with compile_level():  # compiles the bundle and the step (k = -1: nothing runs)
-            self._e = _bundle_class(fields)(*fields.values())
+            self._e = _bundle(*fields.values())
             _step(self._e, self._inv, -1, q[0], v[0], True, q[0], self._out)
         self._k = 0
         self._t_prev = None

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-__all__ = ["ModelCfg", "make_regressor"]
+__all__ = ["ModelCfg", "make_regressor", "show_training"]
 
 Feature = Literal["x", "xdot", "tanh_xdot", "q", "qdot", "tanh_qdot"]
 _PAPER_FEATURES: list[Feature] = ["x", "xdot"]
@@ -45,7 +45,7 @@ class ModelCfg(BaseModel):
     hidden: int = Field(12, ge=1)
     max_epochs: int = Field(1000, ge=1)
     validation_fraction: float = Field(0.2, ge=0, lt=1)
-    n_jobs: int = Field(1, ge=1)
+    n_jobs: int = Field(-1, ge=-1, description="training threads; -1 = one per CPU")
     random_state: int = Field(0, ge=0)
     features: list[Feature] = Field(default_factory=lambda: _PAPER_FEATURES.copy(), min_length=1)
     velocity_scale: float = Field(0.005, gt=0, description="v0 of tanh_xdot [m/s]")
@@ -53,6 +53,13 @@ class ModelCfg(BaseModel):
         0.02, gt=0, description="v0 of tanh_qdot = tanh(q̇ / v0) [rad/s]")
     structure: Literal["full", "joint"] = "full"
     clip_inputs: bool = False
+
+    @field_validator("n_jobs")
+    @classmethod
+    def _threads(cls, v: int) -> int:
+        if v == 0:
+            raise ValueError("n_jobs: 0 threads; use -1 (one per CPU) or a count ≥ 1")
+        return v
 
 
 def make_regressor(cfg: ModelCfg) -> Any:
@@ -80,3 +87,19 @@ def make_regressor(cfg: ModelCfg) -> Any:
         return model
     return FeatureRegressor(model, tuple(cfg.features), cfg.velocity_scale,
                             cfg.joint_velocity_scale)
+
+
+def show_training(model: Any, on: bool) -> Any:
+    """Switch the training progress bar of the package's networks in ``model``; returns it.
+
+    The bar (epochs, E_D, γ: :func:`~phantom_ctrl.learning.trainbr.train_br`) is the
+    networks' ``verbose``; this reaches the network itself, a FeatureRegressor's inner one and
+    its fitted copy. Other models (scikit-learn's MLP, NARX) are left as they are. Switch it
+    off after fitting, so that the stored model does not carry it.
+    """
+    from phantom_ctrl.learning import BayesianMLPRegressor
+
+    for net in (model, getattr(model, "estimator", None), getattr(model, "estimator_", None)):
+        if isinstance(net, BayesianMLPRegressor):
+            net.verbose = bool(on)
+    return model

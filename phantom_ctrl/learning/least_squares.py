@@ -6,22 +6,25 @@ one. :class:`NetLeastSquares` answers both over contiguous blocks of rows, one t
 with every buffer allocated once per fit:
 
 - :meth:`NetLeastSquares.sse` runs the forward pass ``h = tanh(W1 x~ + b1)``, ``e = t - (g y~
-  + c)`` into row buffers it keeps;
+  + c)`` and its sum of squares in one compiled pass over the rows, into row buffers it keeps;
 - :meth:`NetLeastSquares.normal_equations` at the same weights (the accepted step is always
-  the last one evaluated) reuses ``h``, so the tanh is not evaluated again, and builds the
-  Jacobian features ``u = [d (x) z, h, 1, x~]`` in place, one chunk at a time (a compiled
-  pass), for the one product that matters, the Gram matrix ``u^T u`` (BLAS ``syrk``).
+  the last one evaluated) reuses ``h`` and ``e``, so nothing of the forward pass is evaluated
+  again, and builds, one chunk of rows at a time (a compiled pass), the Jacobian features
+  ``u = [d (x) z, h, 1, x~]`` with the scaled errors ``g e`` beside them, for the one product
+  that matters: the Gram matrix of ``[u, g e]`` (one BLAS GEMM), whose last columns are
+  ``u^T (g e)``, from which ``J^T e`` follows without another pass.
 
-An epoch then costs about one Gram matrix plus one tanh of ``N x H`` per trial step (about
-two per epoch). The arithmetic is that of the plain formulas
-(:func:`~phantom_ctrl.learning.network.hidden`, ``output``) operation by operation, including
-the output layer's errors recomputed per chunk from ``b = [h, 1, x~]``, and chunks and blocks
-fall where the earlier one-shot implementation put them, so the trained weights are the same
-to the bit (the tests hold them to stored values).
+An epoch then costs one Gram matrix plus one forward pass per trial step (about two trial
+steps per epoch: LM's damping goes down after an accepted step and up after a rejected one,
+and most rejected steps are near misses, so they cannot be cut short). The sums run in
+another order than the plain formulas (:func:`~phantom_ctrl.learning.network.hidden`,
+``output``; ``tanh`` as ``(1 - exp(-2|a|)) / (1 + exp(-2|a|))``, within 3e-16 of NumPy's):
+the trained weights agree with them to round-off (the tests hold them to stored values).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -43,30 +46,11 @@ _CHUNK_ROWS = 8192
 
 
 @dataclass(frozen=True)
-class _Weights:
-    """Views of the packed parameters in the shapes the products take."""
-
-    W1: FloatArray  # (H, n_in)
-    b1: FloatArray  # (H,)
-    W2: FloatArray  # (n_out, H)
-    b2: FloatArray  # (n_out,)
-    W2b: FloatArray  # (n_out, n_out_cols): [W2 | b2 | W21]
-    W_direct: FloatArray | None  # (n_out, n_in), cascade net only
-
-    @classmethod
-    def of(cls, layout: NetLayout, w: FloatArray) -> _Weights:
-        w1b, w2b = layout.unpack(w)
-        n_h = layout.n_hidden
-        direct = w2b[:, n_h + 1 :] if layout.direct else None
-        return cls(w1b[:, :-1], w1b[:, -1], w2b[:, :n_h], w2b[:, n_h], w2b, direct)
-
-
-@dataclass(frozen=True)
 class _Block:
     """One contiguous block of rows: views of the data and the scratch its thread reuses.
 
     Row arrays are views into the problem's own arrays (``h``, ``e`` are the forward pass the
-    block writes); the chunk arrays hold ``chunk_rows`` rows and are rewritten every chunk.
+    block writes); the chunk array ``u`` holds ``chunk_rows`` rows, rewritten every chunk.
     """
 
     xs: FloatArray  # (rows, n_in) scaled inputs
@@ -74,68 +58,81 @@ class _Block:
     t: FloatArray  # (rows, n_out) targets [target units]
     h: FloatArray  # (rows, H) hidden activations (written by the forward pass)
     e: FloatArray  # (rows, n_out) errors [target units] (written by the forward pass)
-    y: FloatArray  # (rows, n_out) forward-pass output
-    y_direct: FloatArray  # (rows, n_out) direct-connection term (cascade net)
-    u: FloatArray  # (chunk, n_hidden_params + n_out_cols) Jacobian features [v, b]
-    d: FloatArray  # (chunk, H) 1 - h^2
-    e_chunk: FloatArray  # (chunk, n_out) errors of the normal equations
-    eg: FloatArray  # (chunk, n_out) g * e
-    q: FloatArray  # (chunk, H) (g e W2) * d
-    gram_chunk: FloatArray  # (n_u, n_u)
-    r_hidden_chunk: FloatArray  # (H, n_in + 1)
-    r_out_chunk: FloatArray  # (n_out, n_out_cols)
-    gram: FloatArray  # (n_u, n_u) sums over the block
-    r_hidden: FloatArray  # (H, n_in + 1)
-    r_out: FloatArray  # (n_out, n_out_cols)
+    u: FloatArray  # (chunk, n_u + n_out) Jacobian features [v, b] and g e
+    gram_chunk: FloatArray  # (n_u + n_out, n_u + n_out)
+    gram: FloatArray  # (n_u + n_out, n_u + n_out) sums over the block
 
 
 def _make_block(
     layout: NetLayout, xs: FloatArray, z: FloatArray, t: FloatArray, h: FloatArray,
     e: FloatArray, chunk_rows: int,
 ) -> _Block:
-    n_rows, n_out, n_h = xs.shape[0], layout.n_out, layout.n_hidden
-    nz, nb = layout.n_in + 1, layout.n_out_cols
-    n_u, chunk = layout.n_hidden_params + nb, min(chunk_rows, n_rows)
-    return _Block(
-        xs=xs, z=z, t=t, h=h, e=e, y=np.empty((n_rows, n_out)),
-        y_direct=np.empty((n_rows, n_out) if layout.direct else (0, n_out)),
-        u=np.empty((chunk, n_u)),
-        d=np.empty((chunk, n_h)), e_chunk=np.empty((chunk, n_out)), eg=np.empty((chunk, n_out)),
-        q=np.empty((chunk, n_h)), gram_chunk=np.empty((n_u, n_u)),
-        r_hidden_chunk=np.empty((n_h, nz)), r_out_chunk=np.empty((n_out, nb)),
-        gram=np.empty((n_u, n_u)), r_hidden=np.empty((n_h, nz)), r_out=np.empty((n_out, nb)),
-    )
+    n_rows = xs.shape[0]
+    n_ext = layout.n_hidden_params + layout.n_out_cols + layout.n_out
+    return _Block(xs=xs, z=z, t=t, h=h, e=e, u=np.empty((min(chunk_rows, n_rows), n_ext)),
+                  gram_chunk=np.empty((n_ext, n_ext)), gram=np.empty((n_ext, n_ext)))
 
 
-def _forward(weights: _Weights, gain: FloatArray, offset: FloatArray, blk: _Block) -> None:
-    """``h = tanh(W1 x~ + b1)`` and ``e = t - (g (W2 h + b2 [+ W21 x~]) + c)`` into the block."""
-    h, y = blk.h, blk.y
-    np.matmul(blk.xs, weights.W1.T, out=h)
-    h += weights.b1
-    np.tanh(h, out=h)
-    np.matmul(h, weights.W2.T, out=y)
-    y += weights.b2
-    if weights.W_direct is not None:
-        y += np.matmul(blk.xs, weights.W_direct.T, out=blk.y_direct)
-    y *= gain
-    y += offset
-    np.subtract(blk.t, y, out=blk.e)
+@njit(cache=True, nogil=True, _nrt=False, inline="always")
+def _tanh(a):  # pragma: no cover - compiled
+    """``tanh(a)`` from one ``exp`` (half the time of NumPy's ``tanh``; within 3e-16 of it)."""
+    r = math.exp(-2.0 * abs(a))
+    t = (1.0 - r) / (1.0 + r)
+    return t if a >= 0.0 else -t
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _fill_features(h, z, direct, u, d):  # pragma: no cover - compiled
-    """``d = 1 - h^2`` and the Jacobian features ``u = [d (x) z, h, 1, x~]``, row by row.
+def _forward_rows(xs, w1b, w2b, direct, gain, offset, t, h, e, a):  # pragma: no cover
+    """``h = tanh(W1 x~ + b1)``, ``e = t - (g (W2 h + b2 [+ W21 x~]) + c)``; returns ``sum e^2``.
 
-    One pass over the rows instead of a broadcast product into a strided view; each entry is
-    the same single rounding as ``1.0 - h**2`` and ``d[:, :, None] * z[:, None, :]``.
+    ``w1b = [W1 | b1]``, ``w2b = [W2 | b2 | W21]`` (:meth:`NetLayout.unpack`); ``a`` is
+    scratch of H values.
     """
-    n_h, nz = h.shape[1], z.shape[1]
+    n_in, n_h, n_out = xs.shape[1], h.shape[1], e.shape[1]
+    sse = 0.0
+    for r in range(xs.shape[0]):
+        for j in range(n_h):
+            a[j] = w1b[j, n_in]
+        for i in range(n_in):
+            xi = xs[r, i]
+            for j in range(n_h):
+                a[j] += w1b[j, i] * xi
+        for j in range(n_h):
+            h[r, j] = _tanh(a[j])
+        for k in range(n_out):
+            y = w2b[k, n_h]
+            for j in range(n_h):
+                y += w2b[k, j] * h[r, j]
+            if direct:
+                for i in range(n_in):
+                    y += w2b[k, n_h + 1 + i] * xs[r, i]
+            ek = t[r, k] - (gain[k] * y + offset[k])
+            e[r, k] = ek
+            sse += ek * ek
+    return sse
+
+
+def _forward(w: FloatArray, layout: NetLayout, gain: FloatArray, offset: FloatArray,
+             blk: _Block) -> float:
+    """The forward pass at the packed weights ``w`` into the block; its ``sum(e^2)``."""
+    w1b, w2b = layout.unpack(w)
+    return float(_forward_rows(blk.xs, w1b, w2b, layout.direct, gain, offset, blk.t, blk.h,
+                               blk.e, np.empty(layout.n_hidden)))
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _fill_features(h, z, e, gain, direct, u):  # pragma: no cover - compiled
+    """The Jacobian features ``u = [d (x) z, h, 1, x~]`` and ``g e`` beside them, row by row.
+
+    ``d = 1 - h^2``; one pass over the rows instead of broadcast products into strided views.
+    """
+    n_h, nz, n_out = h.shape[1], z.shape[1], e.shape[1]
     nh = n_h * nz
+    n_u = u.shape[1] - n_out
     for r in range(h.shape[0]):
         for j in range(n_h):
             hj = h[r, j]
             dj = 1.0 - hj * hj
-            d[r, j] = dj
             u[r, nh + j] = hj
             for c in range(nz):
                 u[r, j * nz + c] = dj * z[r, c]
@@ -143,39 +140,20 @@ def _fill_features(h, z, direct, u, d):  # pragma: no cover - compiled
         if direct:
             for c in range(nz - 1):
                 u[r, nh + n_h + 1 + c] = z[r, c]
+        for k in range(n_out):
+            u[r, n_u + k] = gain[k] * e[r, k]
 
 
-def _accumulate(
-    layout: NetLayout, weights: _Weights, gain: FloatArray, offset: FloatArray, blk: _Block,
-) -> float:
-    """Sums over the block of the Gram matrix of ``u = [v, b]``, ``g e W2 d z^T``, ``g e b^T``.
-
-    Into ``blk.gram``, ``blk.r_hidden``, ``blk.r_out``; returns the block's ``sum(e^2)``.
-    """
-    nh = layout.n_hidden_params
+def _accumulate(layout: NetLayout, gain: FloatArray, blk: _Block) -> None:
+    """The block's sum of the Gram matrix of ``[u, g e]`` into ``blk.gram``, chunk by chunk."""
     chunk, n_rows = blk.u.shape[0], blk.h.shape[0]
-    gram, r_hidden, r_out = blk.gram, blk.r_hidden, blk.r_out
-    gram[:], r_hidden[:], r_out[:] = 0.0, 0.0, 0.0
-    sse = 0.0
+    gram = blk.gram
+    gram[:] = 0.0
     for start in range(0, n_rows, chunk):
         rows = slice(start, start + chunk)
-        zc = blk.z[rows]
-        m = zc.shape[0]
-        uc, d, e, eg, q = blk.u[:m], blk.d[:m], blk.e_chunk[:m], blk.eg[:m], blk.q[:m]
-        _fill_features(blk.h[rows], zc, layout.direct, uc, d)
-        b = uc[:, nh:]  # output-layer features [h, 1, x~]
-        np.matmul(b, weights.W2b.T, out=e)
-        e *= gain
-        e += offset
-        np.subtract(blk.t[rows], e, out=e)
-        sse += float(np.einsum("ij,ij->", e, e))
+        uc = blk.u[: blk.z[rows].shape[0]]
+        _fill_features(blk.h[rows], blk.z[rows], blk.e[rows], gain, layout.direct, uc)
         gram += np.matmul(uc.T, uc, out=blk.gram_chunk)
-        np.multiply(e, gain, out=eg)
-        np.matmul(eg, weights.W2, out=q)
-        q *= d
-        r_hidden += np.matmul(q.T, zc, out=blk.r_hidden_chunk)
-        r_out += np.matmul(eg.T, b, out=blk.r_out_chunk)
-    return sse
 
 
 class NetLeastSquares:
@@ -228,7 +206,8 @@ class NetLeastSquares:
         self._pool = ThreadPoolExecutor(n_blocks - 1) if n_blocks > 1 else None
         self._w_forward: FloatArray | None = None  # weights of h and e
         self._w_gram: FloatArray | None = None  # weights of the blocks' Gram sums
-        self._sse = self._gram_sse = 0.0
+        self._sse = 0.0
+        self._gram_sum = np.empty((0, 0))
 
     def __enter__(self) -> NetLeastSquares:
         return self
@@ -257,43 +236,46 @@ class NetLeastSquares:
     def sse(self, w: FloatArray) -> float:
         """Sum of squared errors ``E_D`` [target-unit^2] at ``w``; keeps its forward pass."""
         if self._w_forward is None or not np.array_equal(self._w_forward, w):
-            self._map(_forward, _Weights.of(self.layout, w), self.gain, self.offset)
-            self._w_forward, self._w_gram = np.array(w, dtype=float), None
-            self._sse = float(np.einsum("ij,ij->", self._e, self._e))
+            self._w_forward, self._w_gram = None, None  # (h, e hold no weights' pass meanwhile)
+            parts = self._map(_forward, w, self.layout, self.gain, self.offset)
+            self._sse = sum(parts[1:], parts[0])
+            self._w_forward = np.array(w, dtype=float)
         return self._sse
 
     def normal_equations(self, w: FloatArray) -> tuple[FloatArray, FloatArray, float]:
         """``(J^T J, J^T e, E_D)`` at ``w`` with ``J = de/dw`` (new arrays)."""
-        sse = self._gram(w)
-        blocks = self._blocks
-        r_hidden, r_out = blocks[0].r_hidden, blocks[0].r_out
-        for blk in blocks[1:]:
-            r_hidden, r_out = r_hidden + blk.r_hidden, r_out + blk.r_out
-        jte = -np.concatenate([r_hidden.ravel(), r_out.ravel()])
-        return self.jtj(w), jte, sse
+        gram = self._gram(w)
+        layout = self.layout
+        nv, n_u = layout.n_hidden_params, layout.n_hidden_params + layout.n_out_cols
+        ue = gram[:n_u, n_u:]  # sum u (g e)^T, (n_u, n_out)
+        w2 = layout.unpack(np.asarray(w, dtype=float))[1][:, : layout.n_hidden]
+        # e = t - y: J^T e of the hidden layer is -sum (g e W2)_j d_j z, of the output -sum g e b
+        r_hidden = np.einsum("jck,kj->jc", ue[:nv].reshape(layout.n_hidden, -1, layout.n_out), w2)
+        jte = -np.concatenate([r_hidden.ravel(), ue[nv:].T.ravel()])
+        return self.jtj(w), jte, self._sse
 
     def jtj(self, w: FloatArray, gain: FloatArray | None = None) -> FloatArray:
         """``J^T J`` at ``w``, with the output gains ``gain`` instead of the problem's if given.
 
-        The Gram sums do not depend on the gains, so a second call at the same weights (the
-        posterior's per-output weighting) costs no pass over the rows.
+        The Gram sums of ``u`` do not depend on the gains, so a second call at the same
+        weights (the posterior's per-output weighting) costs no pass over the rows.
         """
-        self._gram(w)
-        gram = self._blocks[0].gram
-        for blk in self._blocks[1:]:
-            gram = gram + blk.gram
+        n_u = self.layout.n_hidden_params + self.layout.n_out_cols
+        gram = self._gram(w)[:n_u, :n_u]
         g = self.gain if gain is None else np.asarray(gain, dtype=float)
-        return _assemble_jtj(self.layout, _Weights.of(self.layout, w).W2, gram, g)
+        w2 = self.layout.unpack(np.asarray(w, dtype=float))[1][:, : self.layout.n_hidden]
+        return _assemble_jtj(self.layout, w2, gram, g)
 
-    def _gram(self, w: FloatArray) -> float:
-        """Fill the blocks' sums at ``w`` unless they hold them; ``E_D`` of those sums."""
+    def _gram(self, w: FloatArray) -> FloatArray:
+        """The Gram matrix of ``[u, g e]`` at ``w`` (summed over the blocks, kept)."""
         if self._w_gram is None or not np.array_equal(self._w_gram, w):
             self.sse(w)  # the forward pass, unless it is at w already
-            parts = self._map(_accumulate, self.layout, _Weights.of(self.layout, w), self.gain,
-                              self.offset)
-            self._gram_sse = sum(parts[1:], parts[0])
-            self._w_gram = self._w_forward
-        return self._gram_sse
+            self._map(_accumulate, self.layout, self.gain)
+            gram = self._blocks[0].gram.copy()
+            for blk in self._blocks[1:]:
+                gram += blk.gram
+            self._gram_sum, self._w_gram = gram, self._w_forward
+        return self._gram_sum
 
 
 def _assemble_jtj(layout: NetLayout, w2: FloatArray, gram: FloatArray, gain: FloatArray
