@@ -217,7 +217,7 @@ def test_dask_local_cluster_gives_the_same_table(local, tmp_path):
     pytest.importorskip("distributed", reason="dask[distributed] is not installed "
                         "(pip install 'phantom_ctrl[dask]')")
     _, ref = local
-    res = run_sweep(SMALL, tmp_path, local_cluster=2)
+    res = run_sweep(SMALL, tmp_path, local_cluster=1)  # a worker process imports for ≈ 3 s
     a, b = _by_id(ref.table), _by_id(res.table)
     assert list(a.run_id) == list(b.run_id) and list(a.status) == list(b.status)
     assert list(a.error.fillna("")) == list(b.error.fillna(""))
@@ -225,7 +225,7 @@ def test_dask_local_cluster_gives_the_same_table(local, tmp_path):
     assert list(b.columns) == list(a.columns)
     np.testing.assert_allclose(b[cols].to_numpy(), a[cols].to_numpy(), rtol=0, atol=1e-12)
     pids = {w.rsplit(":", 1)[1] for w in b.worker}
-    assert str(os.getpid()) not in pids and 1 <= len(pids) <= 2  # on the cluster's workers
+    assert str(os.getpid()) not in pids and len(pids) == 1  # on the cluster's worker
 
 
 def test_dask_scheduler_address(tmp_path):

@@ -12,7 +12,12 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def identified(tmp_path_factory):
+    """The shipped identification with the best of its random excitations, not refined: the
+    comparison is under test here (the refinement costs 7 of its 8 s, and changes the
+    NRMSE below in the fourth digit); test_consistent checks the shipped run itself."""
     cfg = load_identification_config("configs/identification_phantom.yaml")
+    cfg = cfg.model_copy(update={"excitation": cfg.excitation.model_copy(
+        update={"n_restarts": 0})})
     return write_result(run_identification(cfg), tmp_path_factory.mktemp("id"), cfg.output)
 
 

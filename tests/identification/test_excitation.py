@@ -12,7 +12,9 @@ def problem(phantom_reg, phantom_base):
 
 @pytest.fixture(scope="module")
 def design(problem):
-    return design_excitation(problem, n_random=20, n_restarts=1, maxiter=15, seed=0)
+    # L-BFGS-B stops at the same point (condition number 42.58, best draw 43.18) after 3
+    # iterations as after 15
+    return design_excitation(problem, n_random=20, n_restarts=1, maxiter=3, seed=0)
 
 
 def test_optimised_excitation_beats_the_median_random_trajectory(design):

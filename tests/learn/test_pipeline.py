@@ -19,7 +19,9 @@ from phantom_ctrl.sim.config import parse_config, read_yaml
 from phantom_ctrl.sim.output import MANIFEST
 from phantom_ctrl.sim.run import simulate
 
-N_RUNS, DURATION = 12, 6.0  # [s]; small, but enough for the fNN to generalise
+# [s]; small, but enough for the fNN to generalise: one run of each kind below (12 runs
+# separated the held-out exciting test 8× better than the NDOB alone, these 6 runs 4×)
+N_RUNS, DURATION = 6, 6.0
 GAP = (3.0, 3.02)  # [s] samples dropped from one bag: a 20 ms gap
 # run b is written as KINDS[b % 6]
 KINDS = ("sqlite3", "mcap", "csv", "csv", "csv_no_v", "csv")

@@ -16,7 +16,8 @@ sys.modules[_spec.name] = plant
 _spec.loader.exec_module(plant)
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def sim():
-    """The plant module: ``Plant``, ``simulate``, ``zero``, ``N``, ``DT``, ``M0``."""
+    """The plant module: ``Plant``, ``simulate`` (= ``observe`` of a ``run_plant``), ``zero``,
+    ``N``, ``DT``, ``M0``."""
     return plant

@@ -35,6 +35,8 @@ class Plant:
     inertia_coupling: float = 0.0
 
     def mass(self, q: np.ndarray) -> np.ndarray:
+        if self.inertia_coupling == 0.0:  # the same values as below, without the u(q) terms
+            return np.repeat((M0 * np.eye(N))[None], q.shape[0], axis=0)
         u = self._u(q)
         return M0 * (np.eye(N) + self.inertia_coupling * u[:, :, None] * u[:, None, :])
 
@@ -62,9 +64,10 @@ class Plant:
         return np.einsum("bijk,bk->bij", gam, v)
 
     def coriolis_torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        prod = np.stack([v[:, 1] * v[:, 2], -v[:, 0] * v[:, 2], v[:, 0] * v[:, 1]], axis=1)
-        extra = self.coriolis * prod if self.inertia_coupling == 0.0 else 0.0
-        return (self.christoffel(q, v) @ v[..., None])[..., 0] + extra
+        if self.inertia_coupling == 0.0:  # constant M̂: its Christoffel term is exactly zero
+            prod = np.stack([v[:, 1] * v[:, 2], -v[:, 0] * v[:, 2], v[:, 0] * v[:, 1]], axis=1)
+            return self.coriolis * prod
+        return (self.christoffel(q, v) @ v[..., None])[..., 0]
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         return G0 + self.gravity_amp * np.sin(q + np.array([0.3, -0.2, 0.5]))
@@ -117,6 +120,60 @@ def zero(_: float) -> np.ndarray:
     return np.zeros(N)
 
 
+@dataclass(frozen=True)
+class Run:
+    """A plant run (read-only): samples k = 0..steps, the torque held over each period.
+
+    The estimate is not fed back, so one run serves every observer that watches it.
+    """
+
+    plant: Plant
+    dt: float
+    q: np.ndarray  # (steps + 1, B, n) [rad]
+    v: np.ndarray  # (steps + 1, B, n) [rad/s]
+    tau: np.ndarray  # (steps, B, n) [N·m]
+
+    @property
+    def t(self) -> np.ndarray:
+        return np.arange(self.q.shape[0]) * self.dt
+
+    def head(self, steps: int) -> Run:
+        """The first ``steps`` periods (what a run of that length gives)."""
+        return Run(self.plant, self.dt, self.q[: steps + 1], self.v[: steps + 1],
+                   self.tau[:steps])
+
+
+def run_plant(plant: Plant, q0, v0, dist, steps: int, amp=None, dt=DT) -> Run:
+    """Run the plant under the tracking torque (the arguments of :func:`simulate`)."""
+    q, v = np.array(q0, float), np.array(v0, float)
+    amp = np.zeros_like(q) if amp is None else amp
+    qs, vs, taus = [q], [v], []
+    for k in range(steps):
+        t = k * dt
+        tau = plant.torque(t, q, v, amp)
+        q, v = plant.step(q, v, tau, dist, t, dt)
+        qs.append(q)
+        vs.append(v)
+        taus.append(tau)
+    arrays = [np.array(a) for a in (qs, vs, taus)]
+    for a in arrays:
+        a.setflags(write=False)
+    return Run(plant, dt, *arrays)
+
+
+def observe(observer, run: Run) -> np.ndarray:
+    """The observer's estimates (steps + 1, B, n) along ``run``; est[0] = 0 at reset."""
+    plant, dt = run.plant, run.dt
+    observer.reset(State(0.0, run.q[0], run.v[0]), plant.terms(run.q[0], run.v[0]))
+    est = [np.zeros_like(run.q[0])]
+    for k in range(run.tau.shape[0]):
+        t = k * dt
+        q, v = run.q[k + 1], run.v[k + 1]
+        est.append(np.array(observer.update(State(t + dt, q, v), run.tau[k], plant.terms(q, v),
+                                            dt)))
+    return np.array(est)
+
+
 def simulate(observer, plant: Plant, q0, v0, dist, steps: int, amp=None, dt=DT):
     """Run the plant with the observer in the loop (estimate not fed back).
 
@@ -132,13 +189,5 @@ def simulate(observer, plant: Plant, q0, v0, dist, steps: int, amp=None, dt=DT):
     Returns:
         (t, est): times (steps + 1,) and estimates (steps + 1, B, n); est[0] = 0 at reset.
     """
-    q, v = np.array(q0, float), np.array(v0, float)
-    amp = np.zeros_like(q) if amp is None else amp
-    observer.reset(State(0.0, q, v), plant.terms(q, v))
-    est = [np.zeros_like(q)]
-    for k in range(steps):
-        t = k * dt
-        tau = plant.torque(t, q, v, amp)
-        q, v = plant.step(q, v, tau, dist, t, dt)
-        est.append(np.array(observer.update(State(t + dt, q, v), tau, plant.terms(q, v), dt)))
-    return np.arange(steps + 1) * dt, np.array(est)
+    run = run_plant(plant, q0, v0, dist, steps, amp, dt)
+    return run.t, observe(observer, run)

@@ -31,31 +31,54 @@ def test_satisfies_protocol(name, sim):
     assert isinstance(make_observer(name, sim.N), Observer)
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_zero_disturbance_stays_zero_along_motion(name, sim):
+# The plant runs below are simulated once per module and watched by every observer (the
+# estimate is not fed back: each observer sees what it would see in a run of its own).
+
+
+@pytest.fixture(scope="module")
+def free_run(sim):
     q0, v0, amp = _start(sim, 2)
-    _, est = sim.simulate(make_observer(name, sim.N), sim.Plant(), q0, v0, sim.zero, 300, amp)
+    return sim.run_plant(sim.Plant(), q0, v0, sim.zero, 300, amp)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_zero_disturbance_stays_zero_along_motion(name, sim, free_run):
+    q0, _, amp = _start(sim, 2)
+    est = sim.observe(make_observer(name, sim.N), free_run)
     assert np.ptp(q0 + amp) > 0.1  # the runs do move
     assert np.max(np.abs(est)) <= 1e-9
 
 
+@pytest.fixture(scope="module")
+def constant_runs(sim):
+    q0, v0, amp = _start(sim, 2, seed=1)
+    return {c: sim.run_plant(sim.Plant(inertia_coupling=c), q0, v0, lambda s: D_CONST, 300, amp)
+            for c in (0.0, 0.3)}
+
+
 @pytest.mark.parametrize("coupling", [0.0, 0.3])
 @pytest.mark.parametrize("name", NAMES)
-def test_constant_disturbance_converges_within_ten_time_constants(name, coupling, sim):
-    q0, v0, amp = _start(sim, 2, seed=1)
-    plant = sim.Plant(inertia_coupling=coupling)
-    t, est = sim.simulate(make_observer(name, sim.N), plant, q0, v0, lambda s: D_CONST, 300, amp)
+def test_constant_disturbance_converges_within_ten_time_constants(name, coupling, sim,
+                                                                   constant_runs):
+    run = constant_runs[coupling]
+    t, est = run.t, sim.observe(make_observer(name, sim.N), run)
     late = t >= 10 * TAU
     assert np.max(np.abs(est[late] - D_CONST) / np.abs(D_CONST)) <= 0.01
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_default_minus_3db_bandwidth_matches_ndob(name, sim):
-    d0 = np.array([0.01, -0.02, 0.015])
+D_SINE = np.array([0.01, -0.02, 0.015])  # [N·m] at the bandwidth
+
+
+@pytest.fixture(scope="module")
+def sine_run(sim):
     q0 = np.zeros((1, sim.N))
-    t, est = sim.simulate(
-        make_observer(name, sim.N), sim.Plant(), q0, q0, lambda s: d0 * np.sin(BANDWIDTH * s), 600
-    )
+    return sim.run_plant(sim.Plant(), q0, q0, lambda s: D_SINE * np.sin(BANDWIDTH * s), 600)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_default_minus_3db_bandwidth_matches_ndob(name, sim, sine_run):
+    d0 = D_SINE
+    t, est = sine_run.t, sim.observe(make_observer(name, sim.N), sine_run)
     m = t >= 0.2
     basis = np.stack([np.sin(BANDWIDTH * t[m]), np.cos(BANDWIDTH * t[m])], axis=1)
     coef, *_ = np.linalg.lstsq(basis, est[m, 0, :], rcond=None)
@@ -63,19 +86,26 @@ def test_default_minus_3db_bandwidth_matches_ndob(name, sim):
     np.testing.assert_allclose(gain, 1 / np.sqrt(2), rtol=0.03)
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_batch_equals_single_runs(name, sim):
+@pytest.fixture(scope="module")
+def batch_runs(sim):
+    """A batch of B = 3 runs, and the same three runs one by one."""
     B = 3
     q0, v0, amp = _start(sim, B, seed=2)
     q0 = q0 + np.linspace(-0.2, 0.2, B)[:, None]
     dist = np.array([[0.01, 0.0, -0.02], [0.0, 0.005, 0.01], [-0.03, 0.02, 0.0]])
     plant = sim.Plant(inertia_coupling=0.2)
-    _, batch = sim.simulate(make_observer(name, sim.N), plant, q0, v0, lambda s: dist, 120, amp)
-    for b in range(B):
-        sl = slice(b, b + 1)
-        _, one = sim.simulate(
-            make_observer(name, sim.N), plant, q0[sl], v0[sl], lambda s, b=b: dist[b], 120, amp[sl]
-        )
+    batch = sim.run_plant(plant, q0, v0, lambda s: dist, 120, amp)
+    ones = [sim.run_plant(plant, q0[b:b + 1], v0[b:b + 1], lambda s, b=b: dist[b], 120,
+                          amp[b:b + 1]) for b in range(B)]
+    return batch, ones
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_batch_equals_single_runs(name, sim, batch_runs):
+    batch_run, ones = batch_runs
+    batch = sim.observe(make_observer(name, sim.N), batch_run)
+    for b, one_run in enumerate(ones):
+        one = sim.observe(make_observer(name, sim.N), one_run)
         np.testing.assert_allclose(batch[:, b], one[:, 0], rtol=0, atol=1e-12)
 
 

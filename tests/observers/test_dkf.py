@@ -18,10 +18,17 @@ def _run(sim, obs, dist, steps, coupling=0.0):
     )
 
 
+@pytest.fixture(scope="module")
+def free_run(sim):
+    """400 periods of free motion: one plant run, watched by each filter below."""
+    q0, amp = np.zeros((1, sim.N)), np.full((1, sim.N), 0.2)
+    return sim.run_plant(sim.Plant(), q0, amp * np.pi, sim.zero, 400, amp)
+
+
 @pytest.mark.parametrize("omega", [96.0, 150.0])
-def test_steady_state_is_a_butterworth_pair_at_omega(omega, sim):
+def test_steady_state_is_a_butterworth_pair_at_omega(omega, sim, free_run):
     obs = DisturbanceKalmanFilter(sim.N, omega=omega, r=4e-6)
-    _run(sim, obs, sim.zero, 400)
+    sim.observe(obs, free_run)
     P = obs.covariance[0]
     m, r = sim.M0, 4e-6
     F = np.array([[1.0, H / m], [0.0, 1.0]])

@@ -17,16 +17,30 @@ def _smooth_dist(s):
     return np.array([0.02 * np.sin(w * s), 0.01 * np.cos(3 * w * s), 0.015 * np.sin(2 * w * s + 1)])
 
 
-def _run(sim, obs, dist, steps=400, coupling=0.0):
+def _moving(sim, dist, steps=400, coupling=0.0):
+    """Two moving runs (one plant run, watched by every observer that needs it)."""
     q0, amp = np.zeros((2, sim.N)), np.array([[0.2, 0.3, 0.25], [0.3, 0.15, 0.2]])
-    return sim.simulate(
-        obs, sim.Plant(inertia_coupling=coupling), q0, amp * np.pi, dist, steps, amp
-    )
+    return sim.run_plant(sim.Plant(inertia_coupling=coupling), q0, amp * np.pi, dist, steps, amp)
 
 
-def test_tracks_ndob_with_K_O_equal_L(sim):
-    t, gmo = _run(sim, GeneralizedMomentumObserver(sim.N, K_O=95.8), _smooth_dist)
-    _, ndob = _run(sim, NonlinearDisturbanceObserver(sim.N), _smooth_dist)
+def _run(sim, obs, dist, steps=400, coupling=0.0):
+    run = _moving(sim, dist, steps, coupling)
+    return run.t, sim.observe(obs, run)
+
+
+@pytest.fixture(scope="module")
+def smooth(sim):
+    return _moving(sim, _smooth_dist)
+
+
+@pytest.fixture(scope="module")
+def smooth_coupled(sim):
+    return _moving(sim, _smooth_dist, coupling=0.3)
+
+
+def test_tracks_ndob_with_K_O_equal_L(sim, smooth):
+    t, gmo = smooth.t, sim.observe(GeneralizedMomentumObserver(sim.N, K_O=95.8), smooth)
+    ndob = sim.observe(NonlinearDisturbanceObserver(sim.N), smooth)
     diff = np.abs(gmo - ndob)
     assert np.max(diff) <= 0.02 * 0.02  # the initial step: Euler vs exact pole, < 2 %
     # smooth part: the Euler pole 1 − hL is ~5 % faster than e^{−hL}, a lag difference of
@@ -34,9 +48,9 @@ def test_tracks_ndob_with_K_O_equal_L(sim):
     assert np.max(diff[t > 0.1]) <= 0.01 * 0.02
 
 
-def test_form_A_is_the_explicit_ndob_for_constant_M_hat(sim):
-    _, gmo = _run(sim, GeneralizedMomentumObserver(sim.N, form="A"), _smooth_dist)
-    _, ndob = _run(sim, NonlinearDisturbanceObserver(sim.N), _smooth_dist)
+def test_form_A_is_the_explicit_ndob_for_constant_M_hat(sim, smooth):
+    gmo = sim.observe(GeneralizedMomentumObserver(sim.N, form="A"), smooth)
+    ndob = sim.observe(NonlinearDisturbanceObserver(sim.N), smooth)
     np.testing.assert_allclose(gmo, ndob, rtol=0, atol=1e-12)
 
 
@@ -49,16 +63,10 @@ def test_form_B_step_is_the_exact_first_order_response(sim):
 
 
 @pytest.mark.parametrize("form", ["A", "B"])
-def test_christoffel_and_general_forms_agree_for_configuration_dependent_M(form, sim):
-    runs = [
-        _run(
-            sim,
-            GeneralizedMomentumObserver(sim.N, form=form, christoffel=c),
-            _smooth_dist,
-            coupling=0.3,
-        )[1]
-        for c in (False, True)
-    ]
+def test_christoffel_and_general_forms_agree_for_configuration_dependent_M(form, sim,
+                                                                          smooth_coupled):
+    runs = [sim.observe(GeneralizedMomentumObserver(sim.N, form=form, christoffel=c),
+                        smooth_coupled) for c in (False, True)]
     assert np.max(np.abs(runs[0] - runs[1])) <= 1e-8
     # both are the discrete first-order filter of τ_dist, whatever M̂(q) does
     a = np.exp(-95.8e-3) if form == "B" else 1 - 95.8e-3
@@ -71,12 +79,9 @@ def test_christoffel_and_general_forms_agree_for_configuration_dependent_M(form,
 
 def test_christoffel_flag_without_C_uses_the_general_form(sim):
     q0 = np.zeros((1, sim.N))
-    runs = [
-        sim.simulate(
-            GeneralizedMomentumObserver(sim.N, christoffel=c), sim.Plant(), q0, q0, _smooth_dist, 50
-        )[1]
-        for c in (False, True)
-    ]
+    held = sim.run_plant(sim.Plant(), q0, q0, _smooth_dist, 50)
+    runs = [sim.observe(GeneralizedMomentumObserver(sim.N, christoffel=c), held)
+            for c in (False, True)]
     np.testing.assert_array_equal(runs[0], runs[1])
 
 

@@ -16,9 +16,16 @@ H = 1e-3  # [s]
 K1_CRIT, K2_CRIT = linear_gains(95.8, 1.0)  # critically damped, ω = 38.59 rad/s
 
 
-def _held(sim, obs, dist, steps, coupling=0.0):
+def _held_run(sim, dist, steps):
+    """The plant held at q = 0 under τ_dist (one run, watched by every observer needing it)."""
     q0 = np.zeros((1, sim.N))
-    return sim.simulate(obs, sim.Plant(inertia_coupling=coupling), q0, q0, dist, steps)
+    return sim.run_plant(sim.Plant(), q0, q0, dist, steps)
+
+
+@pytest.fixture(scope="module")
+def held_step(sim):
+    """900 periods held under the step STEP (the first 600 are a 600-period run)."""
+    return _held_run(sim, lambda s: STEP, 900)
 
 
 def _moving(sim, obs, dist, steps, coupling=0.0):
@@ -69,10 +76,11 @@ def test_linear_step_response_is_the_discrete_second_order_recursion(coupling, s
         )
 
 
-def test_critically_damped_step_overshoots_by_exp_minus_two_and_settles_exactly(sim):
+def test_critically_damped_step_overshoots_by_exp_minus_two_and_settles_exactly(sim, held_step):
     # the zero at −K2/K1 = −ω/2: r/D = 1 − (1 − ωt) e^{−ωt}, peak 1 + e⁻² at ωt = 2
     obs = SlidingModeMomentumObserver(sim.N, K1=K1_CRIT, K2=K2_CRIT)
-    t, est = _held(sim, obs, lambda s: STEP, 600)
+    run = held_step.head(600)
+    t, est = run.t, sim.observe(obs, run)
     y = est[:, 0] / STEP
     omega = np.sqrt(K2_CRIT)
     cont = 1 - (1 - omega * t) * np.exp(-omega * t)
@@ -89,8 +97,9 @@ def test_ramp_is_tracked_without_lag_unlike_the_gmo(sim):
     # the estimate leads τ_dist(t_k) by exactly h/2.
     rate = np.array([0.1, -0.05, 0.08])  # [N·m/s]
     smo = SlidingModeMomentumObserver(sim.N, K1=K1_CRIT, K2=K2_CRIT)
-    t, est = _held(sim, smo, lambda s: rate * s, 800)
-    _, gmo = _held(sim, GeneralizedMomentumObserver(sim.N, K_O=95.8), lambda s: rate * s, 800)
+    run = _held_run(sim, lambda s: rate * s, 800)
+    t, est = run.t, sim.observe(smo, run)
+    gmo = sim.observe(GeneralizedMomentumObserver(sim.N, K_O=95.8), run)
     late = t >= 0.6
     lead = np.outer(t[late] + H / 2, rate)
     assert np.max(np.abs(est[late, 0] - lead)) <= 1e-6 * np.max(np.abs(rate))
@@ -98,15 +107,14 @@ def test_ramp_is_tracked_without_lag_unlike_the_gmo(sim):
     np.testing.assert_allclose(lag, 1 / 95.8, rtol=0.01)
 
 
-def test_sliding_terms_converge_in_finite_time_where_the_linear_part_is_slow(sim):
+def test_sliding_terms_converge_in_finite_time_where_the_linear_part_is_slow(sim, held_step):
     # same K1, K2 (critically damped at ω = 10 rad/s, error (1 − ωt) e^{−ωt}, 2 % after
     # ~0.54 s); the super-twisting terms drive σ to zero in finite time, after which only
     # the discrete chatter of order S2·h is left
     K1, K2, S1, S2 = 20.0, 100.0, 0.5, 0.1
-    steps = 900
-    t, lin = _held(sim, SlidingModeMomentumObserver(sim.N, K1=K1, K2=K2), lambda s: STEP, steps)
+    t, lin = held_step.t, sim.observe(SlidingModeMomentumObserver(sim.N, K1=K1, K2=K2), held_step)
     stw_obs = SlidingModeMomentumObserver(sim.N, K1=K1, K2=K2, S1=S1, S2=S2)
-    _, stw = _held(sim, stw_obs, lambda s: STEP, steps)
+    stw = sim.observe(stw_obs, held_step)
     e_lin, e_stw = (np.abs(e[:, 0] - STEP) for e in (lin, stw))
     final = t >= 0.3
     assert np.max(e_stw[final]) <= 1.5 * S2 * H  # the discrete sliding-mode accuracy
