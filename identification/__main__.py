@@ -9,7 +9,8 @@ from pathlib import Path
 
 from identification.config import load_identification_config
 from identification.pipeline import format_table, run_identification, write_result
-from phantom_ctrl.errors import ModelWarning, PhantomCtrlError
+from phantom_ctrl.cli_errors import interrupted, run_guarded
+from phantom_ctrl.errors import ModelWarning
 from phantom_ctrl.resources import resolve_config
 from phantom_ctrl.sim.output import atomic_output
 
@@ -32,20 +33,17 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser.add_argument("--out", default=None,
                         help="output folder (default: out/<config name>)")
     args = parser.parse_args(argv)
+    return run_guarded(lambda: _run(args), on_interrupt=interrupted())
+
+
+def _run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("out") / Path(args.config).stem
-    try:
-        cfg = load_identification_config(resolve_config(args.config))
-        with atomic_output(out, kind="identification") as tmp:  # checks --out first
-            with warnings.catch_warnings():  # the model's load warnings: printed below
-                warnings.simplefilter("ignore", ModelWarning)
-                result = run_identification(cfg)
-            path = write_result(result, tmp, cfg.output)
-    except PhantomCtrlError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt as exc:
-        print("error: interrupted", file=sys.stderr)
-        return 128 + getattr(exc, "signum", 2)
+    cfg = load_identification_config(resolve_config(args.config))
+    with atomic_output(out, kind="identification") as tmp:  # checks --out first
+        with warnings.catch_warnings():  # the model's load warnings: printed below
+            warnings.simplefilter("ignore", ModelWarning)
+            result = run_identification(cfg)
+        path = write_result(result, tmp, cfg.output)
     print(format_table(result))
     for line in result.regressor.robot.load_warnings:
         print(f"warning: {line}", file=sys.stderr)

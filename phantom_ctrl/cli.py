@@ -10,10 +10,10 @@ above the simulator and the experiments, which it dispatches to.
 from __future__ import annotations
 
 import argparse
-import sys
 import warnings
 from pathlib import Path
 
+from phantom_ctrl.cli_errors import interrupted, run_guarded
 from phantom_ctrl.errors import ModelWarning, PhantomCtrlError
 from phantom_ctrl.resources import resolve_config, shipped_configs
 
@@ -55,30 +55,31 @@ def _main(argv: list[str] | None, prog: str | None) -> int:
         return 0
     if args.config is None:
         parser.error("the following arguments are required: --config")
-    try:
-        from phantom_ctrl.sim.config import apply_overrides, read_yaml
+    # a size no limit caught: one line, nothing written; SIGINT, or SIGTERM while outputs
+    # are open: "interrupted"
+    return run_guarded(lambda: _run(args), also={MemoryError: _memory},
+                       on_interrupt=interrupted())
 
-        raw = apply_overrides(read_yaml(resolve_config(args.config)), args.overrides)
-        if not isinstance(raw, dict):
-            raise PhantomCtrlError("config must be a mapping at the top level")
-        out = Path(args.out) if args.out else Path("out") / Path(args.config).stem
-        if "experiment" in raw:
-            from phantom_ctrl.experiments.registry import run_experiment_cli
 
-            summary = run_experiment_cli(raw, out, progress=not args.quiet)
-        else:
-            from phantom_ctrl.sim.cli import run_simulation_cli
+def _memory(exc: BaseException) -> str:
+    return f"not enough memory for this run ({exc})"
 
-            summary = run_simulation_cli(raw, out, progress=not args.quiet)
-    except PhantomCtrlError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except MemoryError as exc:  # a size no limit caught: one line, nothing written
-        print(f"error: not enough memory for this run ({exc})", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM while outputs are open
-        print("error: interrupted", file=sys.stderr)
-        return 128 + getattr(exc, "signum", 2)
+
+def _run(args: argparse.Namespace) -> int:
+    from phantom_ctrl.sim.config import apply_overrides, read_yaml
+
+    raw = apply_overrides(read_yaml(resolve_config(args.config)), args.overrides)
+    if not isinstance(raw, dict):
+        raise PhantomCtrlError("config must be a mapping at the top level")
+    out = Path(args.out) if args.out else Path("out") / Path(args.config).stem
+    if "experiment" in raw:
+        from phantom_ctrl.experiments.registry import run_experiment_cli
+
+        summary = run_experiment_cli(raw, out, progress=not args.quiet)
+    else:
+        from phantom_ctrl.sim.cli import run_simulation_cli
+
+        summary = run_simulation_cli(raw, out, progress=not args.quiet)
     print(summary)
     print(f"outputs written to {out}")
     return 0

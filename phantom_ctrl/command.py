@@ -14,6 +14,8 @@ import importlib
 import sys
 from collections.abc import Callable
 
+from phantom_ctrl.cli_errors import error
+
 __all__ = ["SUBCOMMANDS", "main"]
 
 # subcommand → ("module:function", one-line help); the function is main(argv, prog) -> exit
@@ -71,7 +73,5 @@ def main(argv: list[str] | None = None) -> int:
     name, rest = argv[0], argv[1:]
     run = _load(SUBCOMMANDS[name][0])
     if run is None:
-        print(f"error: subcommand {name!r} is not available in this installation",
-              file=sys.stderr)
-        return 2
+        return error(f"subcommand {name!r} is not available in this installation")
     return int(run(rest, prog=f"phantom-ctrl {name}"))

@@ -86,6 +86,29 @@ class DivergenceError(PhantomCtrlError):
         """The same divergence with ``note`` appended."""
         return DivergenceError(self.message, self.t, note)
 
+    # The wording of each kind of divergence, one place for both engines.
+
+    @classmethod
+    def non_finite_state(cls, t: float) -> DivergenceError:
+        """A NaN or infinite joint state at time ``t`` [s]."""
+        return cls("simulation diverged: non-finite state", t)
+
+    @classmethod
+    def past_limits(
+        cls, t: float, run: int, joint: int, q: float, lower: float, upper: float
+    ) -> DivergenceError:
+        """Joint ``joint`` (0-based) of run ``run`` at ``q`` [rad], far past its limits."""
+        return cls(
+            f"simulation diverged: run {run} joint {joint + 1} at {q:.3f} rad is far past "
+            f"its limits [{lower:.3f}, {upper:.3f}] rad", t)
+
+    @classmethod
+    def non_finite_torque(cls, t: float) -> DivergenceError:
+        """The impedance law gave a NaN or infinite torque at time ``t`` [s]."""
+        return cls(
+            "impedance controller diverged: non-finite torque (singular task Jacobian? "
+            "set controller.singular_damping > 0)", t)
+
 
 class NotFittedError(PhantomCtrlError, ValueError):
     """A learned model was used before it was fitted."""

@@ -36,11 +36,11 @@ from phantom_ctrl.learning.domain import acceleration_alpha
 from phantom_ctrl.linalg import damped_transpose_solve
 from phantom_ctrl.sensors import SensorsCfg, measure_step, sensor_arrays
 from phantom_ctrl.sim.kernel import (
-    _acceleration,
-    _domain,
-    _estimate,
-    _network,
-    _workspace,
+    domain_acceleration,
+    domain_flags,
+    estimate_terms,
+    loop_workspace,
+    network_torque,
     observe,
     robot_terms,
 )
@@ -147,7 +147,7 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
     if e.meas:  # a measured torque is simultaneous with the state: it enters this update
         for i in range(n):
             st.tau[0, i] = tau_in[i]
-    Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(e.pl, e.es, inv, e.rn, e.re, q, v, T, ws, e.rw)
+    Mn, Cvn, gn, Sh, gh, Mh, Ah = estimate_terms(e.pl, e.es, inv, e.rn, e.re, q, v, T, ws, e.rw)
     hat = st.hat[:, 0]
     if k > 0 and hat.shape[0] > 0:
         n_new = ws.v[11]
@@ -162,19 +162,19 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
     nn = e.nn
     tau_nn = out[1]
     if nn.log:
-        _network(nn, T[3], T[6], q, v, ws.xi, ws.xs, ws.h, tau_nn, True, out[5])
+        network_torque(nn, T[3], T[6], q, v, ws.xi, ws.xs, ws.h, tau_nn, True, out[5])
     else:
         for i in range(n):
             tau_nn[i] = 0.0
             out[5, i] = 0.0
     if nn.acc:  # the acceleration of the velocity used, every call
-        _acceleration(nn, k, v, st.nn_v[0], st.nn_a[0], out[6])
+        domain_acceleration(nn, k, v, st.nn_v[0], st.nn_a[0], out[6])
     if nn.log and nn.std:
-        _domain(nn, out[5], out[6], out[7:10])
+        domain_flags(nn, out[5], out[6], out[7:10])
     sep = e.sep
     for i in range(n):
         out[0, i] = hat[sep, i] if sep >= 0 else 0.0
-        out[2, i] = out[0, i] - tau_nn[i]
+        out[2, i] = out[0, i] - tau_nn[i]  # τ̂_ext, as learning.separation.separate
         out[3, i] = v[i]
         st.tau[0, i] = tau_in[i]  # what the observers are given next period
     damped_transpose_solve(T[4], out[2], e.lam2, ws.t[10], ws.s3, ws.t[11], ws.lu3)
@@ -193,7 +193,9 @@ class Estimator:
             separated), and whose ``residual_model`` is the learned model (or None).
         velocity_cutoff: Cutoff [Hz] of the filter on the differenced angles when
             :meth:`update` is not given velocities; None = unfiltered.
-        singular_damping: λ of the damped least-squares force mapping [m].
+        singular_damping: λ of the damped least-squares force mapping [m], constant (the
+            offline :func:`~phantom_ctrl.learning.force.task_force` damps only near a
+            singularity, with a λ that grows as σ_min falls).
         torque: What :meth:`update` is given: ``commanded`` (the torque sent now, acting over
             the next period: it enters the observer at the next call) or ``measured`` (joint
             torque sensors, simultaneous with q: it enters this call's update).
@@ -328,12 +330,13 @@ class Estimator:
         q = self._vector(q0, "q0")[None]
         v = np.zeros_like(q) if v0 is None else self._vector(v0, "v0")[None]
         lw, cp, sim, forms = self._lowering, self._compiled, self.simulation, self._forms
-        est, self._inv, n0, M0 = cp._estimate(sim, forms, q, v)  # (inv: an argument of the step)
+        # (inv: an argument of the step)
+        est, self._inv, n0, M0 = cp.estimate_arrays(sim, forms, q, v)
         ob, _ = lw.lower_observers(sim, M0, est.const)
         # the acceleration check at the estimator's own rate (the loop's runs at its log rows)
         nn = lw.lower_network(sim)._replace(acc_dt=self.dt, acc_alpha=acceleration_alpha(self.dt))
         state = lw.initial_state(q, v, n0, M0, q, ob, len(sim.observers), self._sensors)
-        plant = cp._plant(sim, forms)
+        plant = cp.plant_arrays(sim, forms)
         rw_fields = [forms.plant, forms.nominal, forms.estimate or forms.nominal]
         from phantom_ctrl.model.rbd_kernels import workspace
         from phantom_ctrl.sim.kernel import RobotWork
@@ -341,11 +344,11 @@ class Estimator:
         rw = RobotWork(*(workspace(r.rb) for r in rw_fields))
         T = (np.empty((self.n, self.n)), np.empty(self.n), np.empty(self.n), np.empty(3),
              np.empty((3, self.n)), np.empty(3), np.empty(3))
-        u = cp._uniform
+        u = cp.uniform
         nn = u(nn)
         fields = dict(pl=u(plant), rp=u(forms.plant), rn=u(forms.nominal), re=u(rw_fields[2]),
                       es=u(est), ob=u(ob), nn=nn, se=u(self._sensors), state=u(state),
-                      ws=_workspace(nn, self.n), rw=rw, T=T, dt=self.dt, lam2=self._lam2,
+                      ws=loop_workspace(nn, self.n), rw=rw, T=T, dt=self.dt, lam2=self._lam2,
                       sep=0, meas=self._measured, add_g=self._add_gravity)
         assert tuple(fields) == _FIELDS
         with compile_level():  # compiles the bundle and the step (k = -1: nothing runs)

@@ -5,13 +5,11 @@ LLVM's loop and SLP vectorisers on at every level. The package's kernels — the
 the rigid-body algorithms, the estimator's step — are scalar loops over arrays of a few
 joints; level 3's extra work (more inlining, loop unrolling, repeated simplification passes
 over one very large inlined loop) does not make them faster, but it is most of their first
-compilation. Measured on the Panda's loop (``benchmarks/bench_robots.py``): the first
-compilation on an empty Numba cache takes about a quarter less at level 1, and a period
-runs as fast (within the run-to-run spread of the benchmark). The vectorisers turn each loop
-over n ≤ 7 joints into 8-wide vector code with run-time overlap checks that never runs for
-such n (12 % more machine instructions over the UR5's compiled functions); without them the
-first compilation measured ≈ 8 % shorter (median of four alternated pairs, UR5) and a Panda
-period as fast (3.78–4.08 µs vs 3.95–4.19 µs).
+compilation: at level 1 the first compilation on an empty Numba cache is shorter and a
+period runs as fast. The vectorisers turn each loop over n ≤ 7 joints into 8-wide vector
+code with run-time overlap checks that never runs for such n; without them the first
+compilation is shorter again and a period as fast. docs/design.md §6 has what this measured
+(``benchmarks/bench_robots.py``, ``benchmarks/bench_compile.py``).
 
 :func:`compile_level` sets the level and switches the vectorisers off for the compilations
 done inside it and restores both afterwards, holding Numba's compiler lock so that no other

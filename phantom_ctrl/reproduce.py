@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from phantom_ctrl.errors import PhantomCtrlError
+from phantom_ctrl.cli_errors import interrupted, run_guarded
 from phantom_ctrl.resources import package_file
 
 __all__ = ["reproduce", "main", "load_experiment", "CONFIG_DIR", "QUICK", "QUICK_NOTE"]
@@ -299,20 +299,18 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
                    help="regenerate every image of the documentation into DIR (default "
                    "docs/img) from a quick run, the 3D replays and a realistic Panda log")
     args = p.parse_args(argv)
-    try:
-        if args.docs_images is not None:
-            from phantom_ctrl.docs_images import generate
+    # SIGINT, or SIGTERM while the outputs are open: "interrupted"
+    return run_guarded(lambda: _run(args), on_interrupt=interrupted())
 
-            written = generate(args.docs_images, progress=not args.quiet)
-            print(f"{len(written)} images written to {args.docs_images}")
-            return 0
-        report = reproduce(Path(args.out), args.quick, progress=not args.quiet)
-    except PhantomCtrlError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM while the outputs are open
-        print("error: interrupted", file=sys.stderr)
-        return 128 + getattr(exc, "signum", 2)
+
+def _run(args: argparse.Namespace) -> int:
+    if args.docs_images is not None:
+        from phantom_ctrl.docs_images import generate
+
+        written = generate(args.docs_images, progress=not args.quiet)
+        print(f"{len(written)} images written to {args.docs_images}")
+        return 0
+    report = reproduce(Path(args.out), args.quick, progress=not args.quiet)
     print(f"report written to {report}")
     return 0
 

@@ -11,6 +11,7 @@ from pydantic import Field, model_validator
 from phantom_ctrl.components import CONTROLLERS, Gain, Strict
 from phantom_ctrl.controllers.base import TaskReference
 from phantom_ctrl.controllers.gains import task_gain
+from phantom_ctrl.controllers.jacobian import DEFAULT_SINGULAR_DAMPING, singular_damping
 from phantom_ctrl.controllers.null_space import NullSpaceCfg, NullSpacePosture
 from phantom_ctrl.controllers.pd_gravity import task_force
 from phantom_ctrl.controllers.scaled_gains import (
@@ -28,7 +29,6 @@ from phantom_ctrl.model.terms import DynamicsTerms, State
 
 __all__ = ["ImpedanceController", "ImpedanceCfg", "DEFAULT_SINGULAR_DAMPING", "impedance_step"]
 
-DEFAULT_SINGULAR_DAMPING = 1e-2  # [m], λ of the damped least-squares J⁻¹ for a non-square J
 
 
 @njit(cache=True, _nrt=False)
@@ -131,9 +131,7 @@ class ImpedanceController:
             self.null_space.reset(state0)
 
     def _lambda(self, J: np.ndarray) -> float:
-        if self.singular_damping is not None:
-            return self.singular_damping
-        return 0.0 if J.shape[1] == J.shape[2] else DEFAULT_SINGULAR_DAMPING
+        return singular_damping(self.singular_damping, J.shape[2], J.shape[1])
 
     def compute(self, state: State, reference: TaskReference, terms: DynamicsTerms) -> np.ndarray:
         """Commanded torque (B, n) [N·m] for the task reference and estimate-model terms.
@@ -151,9 +149,7 @@ class ImpedanceController:
         if self.null_space is not None:
             tau += self.null_space.torque(state, terms)
         if not np.isfinite(tau).all():
-            raise DivergenceError(
-                "impedance controller diverged: non-finite torque (singular task Jacobian? "
-                "set controller.singular_damping > 0)", float(state.t))
+            raise DivergenceError.non_finite_torque(float(state.t))
         return tau
 
 

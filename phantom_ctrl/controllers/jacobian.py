@@ -6,9 +6,12 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["solve_batch", "solve_jacobian"]
+__all__ = ["solve_batch", "solve_jacobian", "singular_damping", "DEFAULT_SINGULAR_DAMPING"]
 
-try:  # the gufunc behind np.linalg.solve, without its per-call wrapper (~3 µs at B = 1)
+#: λ [m] of the damped least-squares J⁻¹ of a non-square J when none is configured.
+DEFAULT_SINGULAR_DAMPING = 1e-2
+
+try:  # the gufunc behind np.linalg.solve, without its per-call wrapper (docs/design.md §6)
     from numpy.linalg import _umath_linalg
 
     _solve1: Any = _umath_linalg.solve1
@@ -26,6 +29,17 @@ def solve_batch(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     if _solve1 is None or A.dtype != np.float64 or b.dtype != np.float64:
         return np.linalg.solve(A, b[..., None])[..., 0]
     return _solve1(A, b, signature="dd->d")
+
+
+def singular_damping(given: float | None, n: int, m: int = 3) -> float:
+    """λ [m] of the J⁻¹ of an m × n task Jacobian: ``given``, or the default.
+
+    The default is 0 (the exact solve) for a square J and :data:`DEFAULT_SINGULAR_DAMPING`
+    otherwise; the impedance law, its lowering and the start checks all ask here.
+    """
+    if given is not None:
+        return float(given)
+    return 0.0 if m == n else DEFAULT_SINGULAR_DAMPING
 
 
 def solve_jacobian(J: np.ndarray, rhs: np.ndarray, damping: float = 0.0) -> np.ndarray:

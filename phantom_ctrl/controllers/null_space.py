@@ -29,6 +29,7 @@ import numpy as np
 from numba import njit
 
 from phantom_ctrl.components import Gain, Strict
+from phantom_ctrl.controllers.jacobian import DEFAULT_SINGULAR_DAMPING
 from phantom_ctrl.errors import GainError, ShapeError
 from phantom_ctrl.linalg import gram, matvec, solve, tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
@@ -161,7 +162,7 @@ class NullSpacePosture:
         stiffness: float | np.ndarray = 0.0,
         q_home: np.ndarray | None = None,
         projector: str = "dynamic",
-        singular_damping: float = 1e-2,
+        singular_damping: float = DEFAULT_SINGULAR_DAMPING,
     ):
         if projector not in PROJECTORS:
             raise GainError(f"projector must be one of {PROJECTORS}, got {projector!r}")

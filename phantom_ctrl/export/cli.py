@@ -8,9 +8,8 @@ no file.
 from __future__ import annotations
 
 import argparse
-import sys
 
-from phantom_ctrl.errors import PhantomCtrlError
+from phantom_ctrl.cli_errors import run_guarded
 
 __all__ = ["main"]
 
@@ -33,14 +32,14 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     ``prog`` is the name in the usage line.
     """
     args = _parser(prog).parse_args(argv)
-    try:
-        from phantom_ctrl.export.files import check_outputs, load_model, write_exports
+    return run_guarded(lambda: _run(args))
 
-        check_outputs(args.onnx, args.c_header)  # before the (slow) model load
-        net = write_exports(load_model(args.model), onnx=args.onnx, c_header=args.c_header)
-    except PhantomCtrlError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+
+def _run(args: argparse.Namespace) -> int:
+    from phantom_ctrl.export.files import check_outputs, load_model, write_exports
+
+    check_outputs(args.onnx, args.c_header)  # before the (slow) model load
+    net = write_exports(load_model(args.model), onnx=args.onnx, c_header=args.c_header)
     written = ", ".join(p for p in (args.onnx, args.c_header) if p is not None)
     print(f"exported {net.kind} {net.sizes}; input: {net.input_doc()}; "
           f"output: {net.output_doc()}")

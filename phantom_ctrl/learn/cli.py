@@ -7,11 +7,11 @@ config or log exits with status 2 and one ``error:`` line on stderr, writing not
 from __future__ import annotations
 
 import argparse
-import sys
 import warnings
 from pathlib import Path
 
-from phantom_ctrl.errors import ModelWarning, PhantomCtrlError
+from phantom_ctrl.cli_errors import interrupted, run_guarded
+from phantom_ctrl.errors import ModelWarning
 
 __all__ = ["main"]
 
@@ -86,23 +86,20 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
 
 def _main(argv: list[str] | None, prog: str | None) -> int:
     args = _parser(prog).parse_args(argv)
-    try:
-        from phantom_ctrl.learn.config import load_learn_config
-        from phantom_ctrl.learn.pipeline import learn_from_logs
-        from phantom_ctrl.resources import resolve_config
+    return run_guarded(lambda: _run(args), on_interrupt=interrupted(status=130))
 
-        overrides = list(args.overrides)
-        if args.holdout is not None:
-            overrides.append(f"holdout={args.holdout}")
-        cfg = load_learn_config(resolve_config(args.config), overrides)
-        result = learn_from_logs(cfg, args.logs, out=Path(args.out), test_paths=args.test_logs,
-                                 quiet=args.quiet)
-    except PhantomCtrlError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
-        return 130
+
+def _run(args: argparse.Namespace) -> int:
+    from phantom_ctrl.learn.config import load_learn_config
+    from phantom_ctrl.learn.pipeline import learn_from_logs
+    from phantom_ctrl.resources import resolve_config
+
+    overrides = list(args.overrides)
+    if args.holdout is not None:
+        overrides.append(f"holdout={args.holdout}")
+    cfg = load_learn_config(resolve_config(args.config), overrides)
+    result = learn_from_logs(cfg, args.logs, out=Path(args.out), test_paths=args.test_logs,
+                             quiet=args.quiet)
     print(_summary(result.metrics))
     print(f"outputs written to {args.out}")
     return 0

@@ -27,7 +27,12 @@ __all__ = [
 
 
 def separate(tau_dist_hat: np.ndarray, tau_int_hat: np.ndarray) -> np.ndarray:
-    """τ̂_ext = τ̂_dist − τ̂_int, arrays of equal shape [N·m]."""
+    """τ̂_ext = τ̂_dist − τ̂_int, arrays of equal shape [N·m].
+
+    The separation of the NumPy engine and of :func:`attach_separation`; the compiled loop
+    (the log row of :mod:`phantom_ctrl.sim.kernel`) and the compiled step of
+    :mod:`phantom_ctrl.estimator` evaluate the same difference element by element.
+    """
     a, b = np.asarray(tau_dist_hat, float), np.asarray(tau_int_hat, float)
     if a.shape != b.shape:
         raise ShapeError(f"tau_dist_hat {a.shape} and tau_int_hat {b.shape} differ in shape")
@@ -135,7 +140,7 @@ def attach_separation(
     nn = np.asarray(tau_nn, dtype=float).reshape(K, B, n)
     stale = (*NN_STD_SIGNALS, *NN_ACC_SIGNALS)  # a model's earlier columns, replaced
     kept = {k: v for k, v in log.signals.items() if k not in stale}
-    signals = dict(kept, tau_nn=nn, **extra, tau_ext_hat=log[key] - nn)
+    signals = dict(kept, tau_nn=nn, **extra, tau_ext_hat=separate(log[key], nn))
     return RunLog(np.array(log.t), {k: np.array(v) for k, v in signals.items()},
                   dict(log.metadata))
 

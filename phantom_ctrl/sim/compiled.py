@@ -13,8 +13,9 @@ engine otherwise; ``compiled`` insists (a ConfigError names the component that h
   null``); Stribeck friction; semi-implicit Euler with any number of substeps; saturation;
 * controller: impedance (Eq. 3, with the null-space posture term and the damped
   least-squares J⁻¹ of a non-square J) or PD with gravity compensation (Eq. 4);
-* observers: any of NDOB (Eq. 7, explicit or implicit), GMO, ESO (velocity or position) and
-  DKF side by side;
+* observers: any of NDOB (Eq. 7, explicit or implicit), GMO, ESO (velocity or position), DKF
+  and SMO side by side (every registered class with a compiled form:
+  :mod:`phantom_ctrl.sim.kernel_observers`);
 * compensation: none, one observer's estimate, or the learned fNN / cNN of
   :mod:`phantom_ctrl.learning` (``BayesianMLPRegressor``, ``CascadeForwardRegressor``) on
   [x, ẋ] or on the features of a ``FeatureRegressor`` (x, ẋ, tanh(ẋ / v0), q, q̇,
@@ -68,7 +69,8 @@ from phantom_ctrl.sim.lowering import (
 )
 from phantom_ctrl.sim.reference import task_reference
 
-__all__ = ["run_compiled", "unsupported_reason", "CHUNK_PERIODS"]
+__all__ = ["run_compiled", "unsupported_reason", "plant_arrays", "estimate_arrays", "uniform",
+           "CHUNK_PERIODS"]
 
 CHUNK_PERIODS = 1000  # periods per kernel call: the progress bar moves once per simulated s
 
@@ -93,7 +95,8 @@ NullSpaceArrays = namedtuple("NullSpaceArrays", "K D dynamic lam")
 ReferenceArrays = namedtuple("ReferenceArrays", "x xd xdd")
 
 
-def _plant(sim: Any, forms: RobotForms) -> PlantArrays:
+def plant_arrays(sim: Any, forms: RobotForms) -> PlantArrays:
+    """The plant's settings, friction and divergence bounds as the loop's bundle."""
     s, f, robot = sim.settings, sim.friction, sim.plant
     friction = f.arrays() if f is not None else StribeckFriction.none(robot.nv)
     return PlantArrays(sim.nominal is not None, float(s.dt), int(s.substeps), friction,
@@ -127,7 +130,7 @@ def _compact(a: np.ndarray) -> np.ndarray:
 
 def _fix(value: Any) -> Any:
     if isinstance(value, tuple) and hasattr(value, "_fields"):
-        return _uniform(value)
+        return uniform(value)
     if isinstance(value, np.ndarray):
         dtype = value.dtype if value.dtype in (np.bool_, np.int64) else np.float64
         return np.array(value, dtype=dtype, order="C", copy=True)
@@ -140,7 +143,7 @@ def _fix(value: Any) -> Any:
     return float(value)
 
 
-def _uniform(bundle: Any) -> Any:
+def uniform(bundle: Any) -> Any:
     """The bundle with one type per field: writable C-contiguous arrays, Python scalars.
 
     Numba compiles one machine-code version per argument type, and read-only, strided or
@@ -186,7 +189,7 @@ def run_compiled(
             bar.close()
 
 
-def _estimate(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray):
+def estimate_arrays(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray):
     """EstimateArrays, the inverse flag, and n = Ŝ q̇ + ĝ and M̂ at the initial states.
 
     The flag is True when a varying M̂ is inverted every period, else None; the terms are the
@@ -230,7 +233,7 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
         d.reset(rng)
     sensors = sim.sensor_arrays()
     qm, vm = initial_sensor_state(sensors, q, v)[:2] if sensors.on else (q, v)
-    est, inv, n0, M0 = _estimate(sim, forms, qm, vm)
+    est, inv, n0, M0 = estimate_arrays(sim, forms, qm, vm)
     obs, names = lower_observers(sim, M0, est.const)
     nn = lower_network(sim)
     if nn.log:
@@ -244,7 +247,7 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     ref = ReferenceArrays(*(_compact(a) for a in task_reference(
         sim.plant, sim.trajectory, np.arange(K) * s.dt, B)))
     forces = lower_disturbances(sim.disturbances, K, B, n, s, sim.trajectory)
-    state = _uniform(initial_state(q, v, n0, M0, _home(sim, q), obs, len(sim.observers),
+    state = uniform(initial_state(q, v, n0, M0, _home(sim, q), obs, len(sim.observers),
                                    sensors))
     rows = -(-K // s.log_every)
     jb = np.zeros((len(JOINT_SIGNALS) + len(names), rows, B, n))
@@ -253,7 +256,7 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     # the payload-free robot only under a rigid payload, the estimate's robot only if it has its
     # own; else None (no arrays to pass, and no payload code in the loop)
     rn = forms.nominal if sim.nominal is not None else None
-    parts = (_plant(sim, forms), forms.plant, rn, forms.estimate, est, inv, *_control(sim),
+    parts = (plant_arrays(sim, forms), forms.plant, rn, forms.estimate, est, inv, *_control(sim),
              obs, forces, nn, sensors if sensors.on else None, ref)
     args = (*(_fix(p) for p in parts), state, jb, tb, int(s.log_every), status)
     edges = np.linspace(0, B, min(s.threads or os.cpu_count() or 1, B) + 1).astype(int)
@@ -293,13 +296,10 @@ def _divergence(sim: Any, state: Any, status: np.ndarray) -> DivergenceError:
     first, b = min(when)
     code, k, i = status[b]
     if code == kernel.TORQUE_NON_FINITE:
-        return DivergenceError(
-            "impedance controller diverged: non-finite torque (singular task Jacobian? "
-            "set controller.singular_damping > 0)", k * dt)
+        return DivergenceError.non_finite_torque(k * dt)
     t = k * dt + dt
     if any(status[c, 0] == kernel.NON_FINITE for w, c in when if w == first):
-        return DivergenceError("simulation diverged: non-finite state", t)
+        return DivergenceError.non_finite_state(t)
     robot = sim.plant
-    return DivergenceError(
-        f"simulation diverged: run {b} joint {i + 1} at {state.q[b, i]:.3f} rad is far past "
-        f"its limits [{robot.q_lower[i]:.3f}, {robot.q_upper[i]:.3f}] rad", t)
+    return DivergenceError.past_limits(t, int(b), int(i), state.q[b, i], robot.q_lower[i],
+                                       robot.q_upper[i])

@@ -30,7 +30,7 @@ from phantom_ctrl.controllers.compensation import (
 from phantom_ctrl.disturbances.base import Disturbance
 from phantom_ctrl.errors import ConfigError, DivergenceError
 from phantom_ctrl.learning.domain import DomainCheck, acceleration_bound_of
-from phantom_ctrl.learning.separation import std_model
+from phantom_ctrl.learning.separation import separate, std_model
 from phantom_ctrl.log import (
     NN_ACC_SIGNALS,
     NN_STD_SIGNALS,
@@ -55,7 +55,7 @@ __all__ = ["SimSettings", "Simulation"]
 
 @dataclass
 class Simulation:
-    """A plant, an estimate model, a controller and what acts on them, composed (STYLE 11).
+    """A plant, an estimate model, a controller and what acts on them, composed.
 
     Attributes:
         plant: The true robot.
@@ -284,7 +284,7 @@ class Simulation:
             extra["tau_nn"] = nn
             if self.observers:
                 sep = self.separation_observer or next(iter(self.observers))
-                extra["tau_ext_hat"] = hats[sep] - nn
+                extra["tau_ext_hat"] = separate(hats[sep], nn)
         rec.record(
             t, q=state.q, v=state.v, x=true.x, xdot=true.xdot, x_des=ref.x, tau_cmd=tau,
             tau_ext=step.tau_external, tau_int=tau_int, tau_dist=step.tau_external + tau_int,

@@ -50,9 +50,10 @@ from phantom_ctrl.sim.plant_step import (
     semi_implicit_euler,
 )
 
-__all__ = ["run_periods", "scratch", "robot_terms", "JOINT_SIGNALS", "TASK_SIGNALS", "OK",
-           "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE", "ClosedForm", "RigidBodyForm",
-           "NetworkArrays", "NoNetwork"]
+__all__ = ["run_periods", "scratch", "robot_terms", "estimate_terms", "network_torque",
+           "domain_flags", "domain_acceleration", "loop_workspace", "JOINT_SIGNALS",
+           "TASK_SIGNALS", "OK", "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE", "ClosedForm",
+           "RigidBodyForm", "NetworkArrays", "NoNetwork"]
 
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 _HAT = len(JOINT_SIGNALS)
@@ -71,7 +72,7 @@ RobotWork = namedtuple("RobotWork", "plant nominal estimate")
 # A robot's compiled form: the PHANToM closed form with parameters p, or the rigid-body arrays
 # rb of any tree; the unused field holds a placeholder. Two classes, so that the kind is a type:
 # a loop compiled for closed-form robots contains no rigid-body code and the reverse (the
-# first compilation of a PHANToM run skips the recursive algorithms, ≈ 6 s).
+# first compilation of a PHANToM run skips the recursive algorithms: docs/design.md §6).
 ClosedForm = namedtuple("ClosedForm", "p rb")
 RigidBodyForm = namedtuple("RigidBodyForm", "p rb")
 
@@ -247,12 +248,12 @@ NoNetwork = _namedtuple("NoNetwork", NetworkArrays._fields)
 
 
 #: τ_int ≈ NN(features of [x, ẋ, q, q̇]) [N·m] into ``out`` (nothing for a NoNetwork bundle).
-_network = _unless(NoNetwork)(_learned_network)
+network_torque = _unless(NoNetwork)(_learned_network)
 
 
 @_unless(NoNetwork)
 @njit(cache=True, _nrt=False, inline="always")
-def _domain(nn, std, qdd, flags):  # pragma: no cover - compiled
+def domain_flags(nn, std, qdd, flags):  # pragma: no cover - compiled
     """The out-of-domain flags of the learned model.
 
     Its own compiled step, :func:`~phantom_ctrl.learning.domain.domain_check`.
@@ -262,7 +263,7 @@ def _domain(nn, std, qdd, flags):  # pragma: no cover - compiled
 
 @_unless(NoNetwork)
 @njit(cache=True, _nrt=False, inline="always")
-def _acceleration(nn, k, v, v_prev, a_filt, out):  # pragma: no cover - compiled
+def domain_acceleration(nn, k, v, v_prev, a_filt, out):  # pragma: no cover - compiled
     """q̈ [rad/s²] of the velocities v at sample k for the learned model's domain check.
 
     The sensors' step :func:`~phantom_ctrl.sensors.filtered_difference` at the period
@@ -300,7 +301,7 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
             F_e[i] = F_e[i] + F_pay[i]
     n_obs = hat.shape[0]
     if nn.log and nn.std:  # the domain check (the estimated q̈ is in ws.v[30])
-        _domain(nn, nn_std, ws.v[30], ws.v[31:34])
+        domain_flags(nn, nn_std, ws.v[30], ws.v[31:34])
     tau_int = ws.v[15]
     internal_truth(internal, tau_plant, tau, fric, Mn, Mh, qdd, Cvn, Sh, gn, gh, tau_int)
     for i in range(n):
@@ -309,7 +310,7 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
         jb[5, row, b, i] = tau_ext[i] + tau_int[i]
         for o in range(n_obs):  # the observers' estimates (n_obs, n)
             jb[_HAT + o, row, b, i] = hat[o, i]
-        if nn.log:  # tau_nn, and tau_ext_hat = tau_hat[sep] − tau_nn
+        if nn.log:  # tau_nn, and tau_ext_hat = tau_hat[sep] − tau_nn (separation.separate)
             jb[_HAT + n_obs, row, b, i] = nn_out[i]
             col = _HAT + n_obs + 1
             if nn.sep >= 0:
@@ -370,7 +371,7 @@ def _check(lower, upper, q, v):  # pragma: no cover - compiled
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _estimate(pl, es, inv, rn, re, q, v, T, ws, rw):  # pragma: no cover - compiled
+def estimate_terms(pl, es, inv, rn, re, q, v, T, ws, rw):  # pragma: no cover - compiled
     """Nominal terms (M_n, C_n v, g_n), the estimate's Ŝ q̇ = (1 − e) S q̇, ĝ = (1 − e) g, M̂, M̂⁻¹.
 
     The nominal robot is the plant, or the payload-free robot under a rigid payload; the
@@ -406,7 +407,7 @@ def _estimate(pl, es, inv, rn, re, q, v, T, ws, rw):  # pragma: no cover - compi
     return Mn, Cvn, gn, Sh, gh, Ms, Ah
 
 
-def _workspace(nn, n):
+def loop_workspace(nn, n):
     """The loop's scratch (:data:`Workspace`), allocated in Python (nothing to compile)."""
     e = np.empty
     # xi holds the network's n_in features (3 per task block, n per joint block; lowering
@@ -429,7 +430,7 @@ def scratch(nn, n, rp, rn, re, sensed=True):
     Tm = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
           np.empty(3), np.empty(3)) if sensed else None
     robots = (workspace(r.rb) if r is not None else None for r in (rp, rn, re))
-    return T, Tm, np.empty(n), _workspace(nn, n), RobotWork(*robots)
+    return T, Tm, np.empty(n), loop_workspace(nn, n), RobotWork(*robots)
 
 
 @njit(cache=True, _nrt=False, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
@@ -470,7 +471,7 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, imp, pd, ns, ob, fo
                 robot_terms(rp, qm, vm, Tm, rw.plant, True)
             else:
                 qm, vm, Tc = q, v, T
-            Mn, Cvn, gn, Sh, gh, Mh, Ah = _estimate(pl, es, inv, rn, re, qm, vm, Tc, ws, rw)
+            Mn, Cvn, gn, Sh, gh, Mh, Ah = estimate_terms(pl, es, inv, rn, re, qm, vm, Tc, ws, rw)
             Nom = (Mn, Cvn, gn, Sh, gh)
             if se is not None:  # the ground truth needs the nominal robot at the true state
                 if pl.rigid:
@@ -488,10 +489,10 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, imp, pd, ns, ob, fo
             learned, nn_out = nn.compensate, w[3]
             x, xd = Tc[3], Tc[6]
             if learned or (logging and nn.log):
-                _network(nn, x, xd, qm, vm, ws.xi, ws.xs, ws.h, nn_out, logging and nn.log,
+                network_torque(nn, x, xd, qm, vm, ws.xi, ws.xs, ws.h, nn_out, logging and nn.log,
                          w[29])
             if logging and nn.log and nn.acc:  # q̈ of the measured velocity, at the log rows
-                _acceleration(nn, k // log_every, vm, st.nn_v[b], st.nn_a[b], w[30])
+                domain_acceleration(nn, k // log_every, vm, st.nn_v[b], st.nn_a[b], w[30])
             xr = _row(ref.x, k, b)
             _control(imp, pd, ns, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b),
                      Tc, qm, vm, st.home[b], tau, ws)

@@ -21,7 +21,8 @@ from phantom_ctrl.controllers.compensation import (
     NoCompensation,
     ObserverCompensation,
 )
-from phantom_ctrl.controllers.impedance import DEFAULT_SINGULAR_DAMPING, ImpedanceController
+from phantom_ctrl.controllers.impedance import ImpedanceController
+from phantom_ctrl.controllers.jacobian import singular_damping
 from phantom_ctrl.controllers.pd_gravity import PDGravityController
 from phantom_ctrl.disturbances.collisions import Collisions
 from phantom_ctrl.disturbances.fourier_force import FourierForce
@@ -55,7 +56,7 @@ __all__ = ["unsupported_reason", "robot_forms", "robot_arrays", "lower_observers
 # filter; :mod:`phantom_ctrl.learning.domain`), then each observer class's ``compiled_state``.
 # The parameters and state of an observer the run does not have are None: the loop never reads
 # them, and its arguments then carry no placeholder arrays (unboxing each array argument is
-# code in the loop's compiled entry point: ≈ 3 % of the loop's own first compilation, Panda)
+# code in the loop's compiled entry point, which the first compilation pays: docs/design.md §6)
 _OBSERVER_CLASSES = compiled_classes()
 _namedtuple: Any = namedtuple  # the fields come from the observer classes, not literals
 ObserverSet = _namedtuple("ObserverSet", ("slot", "comp") + tuple(
@@ -410,7 +411,4 @@ def _fixture_arrays(fixtures: list[Any]) -> Any:
 
 def control_lambda(controller: Any, n: int) -> float:
     """λ [m] of the controller's J⁻¹: as ImpedanceController uses it (0: exact square solve)."""
-    lam = controller.singular_damping
-    if lam is None:
-        return 0.0 if n == 3 else DEFAULT_SINGULAR_DAMPING
-    return float(lam)
+    return singular_damping(controller.singular_damping, n)

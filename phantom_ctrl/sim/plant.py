@@ -180,12 +180,9 @@ class Plant:
         if ((q >= self.lower) & (q <= self.upper)).all() and np.isfinite(v).all():
             return  # the common case in one pass (NaN fails the comparisons)
         if not (np.isfinite(q).all() and np.isfinite(v).all()):
-            raise DivergenceError("simulation diverged: non-finite state", t)
+            raise DivergenceError.non_finite_state(t)
         bad = (q < self.lower) | (q > self.upper)
         if bad.any():
             b, i = np.argwhere(bad)[0]
-            raise DivergenceError(
-                f"simulation diverged: run {b} joint {i + 1} at {q[b, i]:.3f} rad is far past "
-                f"its limits [{self.robot.q_lower[i]:.3f}, {self.robot.q_upper[i]:.3f}] rad",
-                t,
-            )
+            raise DivergenceError.past_limits(t, int(b), int(i), q[b, i],
+                                              self.robot.q_lower[i], self.robot.q_upper[i])

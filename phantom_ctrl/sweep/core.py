@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -24,7 +23,8 @@ from typing import Any
 
 import pandas as pd
 
-from phantom_ctrl.errors import ConfigError, PhantomCtrlError
+from phantom_ctrl.cli_errors import error, interrupted, run_guarded
+from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.resources import resolve_config
 from phantom_ctrl.sim.output import claim_output, handle_sigterm
 from phantom_ctrl.sweep.run import RunOutcome, execute_run
@@ -185,8 +185,8 @@ def summary(result: SweepResult) -> str:
     lines = [f"{n} runs: {result.n_computed} computed, {result.n_cached} reused; "
              f"{n - result.n_failed} ok, {result.n_failed} failed"]
     failed = result.table[result.table["status"] != "ok"]
-    for run, error in list(zip(failed["run_id"], failed["error"], strict=True))[:5]:
-        lines.append(f"  run {run} failed: {error}")
+    for run, message in list(zip(failed["run_id"], failed["error"], strict=True))[:5]:
+        lines.append(f"  run {run} failed: {message}")
     warned = result.table[result.table["warnings"].astype(bool)]
     if len(warned):
         lines.append(f"{len(warned)} runs with sanity warnings (the table's warnings column)")
@@ -220,24 +220,24 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     """
     args = _parser(prog).parse_args(argv)
     out = Path(args.out) if args.out else Path("out") / Path(args.config).stem
-    try:
+
+    def body() -> int:
         with handle_sigterm():
             result = run_sweep(resolve_config(args.config), out, n_jobs=args.n_jobs,
                                scheduler=args.scheduler, local_cluster=args.local_cluster,
                                progress=not args.quiet, retry_failed=args.retry_failed)
-    except PhantomCtrlError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:  # e.g. an unreachable --scheduler
-        print(f"error: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM (see handle_sigterm)
-        print("error: interrupted (finished runs are stored; rerun to resume)", file=sys.stderr)
-        return 128 + getattr(exc, "signum", 2)
-    print(summary(result))
-    if result.n_failed:
-        print(f"error: {result.n_failed} of {len(result.table)} runs failed (see above; "
-              f"rerun with --retry-failed to recompute them)", file=sys.stderr)
-        return 1
-    return 0
+        print(summary(result))
+        if result.n_failed:
+            return error(f"{result.n_failed} of {len(result.table)} runs failed (see above; "
+                         f"rerun with --retry-failed to recompute them)", 1)
+        return 0
+
+    # OSError: e.g. an unreachable --scheduler; SIGINT, or SIGTERM (see handle_sigterm)
+    return run_guarded(body, also={OSError: _named},
+                       on_interrupt=interrupted("interrupted (finished runs are stored; rerun "
+                                                "to resume)"))
+
+
+def _named(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {exc}"
 

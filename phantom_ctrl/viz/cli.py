@@ -11,11 +11,11 @@ on stderr, and leaves no partial HTML file.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from typing import Any
 
-from phantom_ctrl.errors import ConfigError, PhantomCtrlError
+from phantom_ctrl import cli_errors
+from phantom_ctrl.errors import ConfigError
 
 __all__ = ["main"]
 
@@ -24,8 +24,7 @@ class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose usage errors are one line on stderr and exit status 2."""
 
     def error(self, message: str) -> Any:  # noqa: D102 (argparse override)
-        print(f"error: {message}", file=sys.stderr)
-        raise SystemExit(2)
+        raise SystemExit(cli_errors.error(message))
 
 
 def _parser(prog: str | None = None) -> argparse.ArgumentParser:
@@ -138,14 +137,14 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     from phantom_ctrl.sim.output import handle_sigterm
 
     args = _parser(prog).parse_args(argv)
-    try:
+
+    def body() -> int:
         with handle_sigterm():  # SIGTERM stops a live server as Ctrl-C does
             message = run(args)
-    except (PhantomCtrlError, OSError, ValueError) as exc:
-        lines = str(exc).strip().splitlines() or [type(exc).__name__]
-        print(f"error: {lines[0]}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        return 0 if args.live else 130
-    print(message)
-    return 0
+        print(message)
+        return 0
+
+    first = cli_errors.first_line
+    return cli_errors.run_guarded(body, describe=first, also={OSError: first, ValueError: first},
+                                  on_interrupt=cli_errors.interrupted(None, 0 if args.live
+                                                                      else 130))

@@ -19,7 +19,7 @@ from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.model.terms import DynamicsTerms, State
 from phantom_ctrl.observers import make_observer
 from phantom_ctrl.sim import kernel, kernel_observers
-from phantom_ctrl.sim.compiled import NullSpaceArrays, _uniform
+from phantom_ctrl.sim.compiled import NullSpaceArrays, uniform
 from phantom_ctrl.sim.lowering import initial_state, lower_observers
 
 N, B, DT = 7, 3, 1e-3
@@ -80,8 +80,8 @@ def test_each_observer_class_and_loop_step_match_the_numpy_oracle(key, const):
     obs.reset(State(0.0, q0, v0), t0)
     oracle.reset(State(0.0, q0, v0), t0)
     ob, _ = lower_observers(sim, M0, const)
-    ob = _uniform(ob)
-    st = _uniform(initial_state(q0, v0, t0.Cv + t0.g, M0, q0, ob, 1))
+    ob = uniform(ob)
+    st = uniform(initial_state(q0, v0, t0.Cv + t0.g, M0, q0, ob, 1))
     ws, wm = np.zeros((12, N)), np.zeros((10, 2 * N, 2 * N + 1))
     for k in range(1, 6):
         q, v = rng.normal(size=(B, N)), rng.normal(size=(B, N))

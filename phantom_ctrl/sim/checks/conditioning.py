@@ -30,14 +30,11 @@ REFUSE_SHARE = 1.0 / 3.0
 
 def controller_damping(controller: Any, n: int) -> float:
     """λ [m] of a controller's (or its section's) J⁻¹: 0 for the exact solve and the PD law."""
-    from phantom_ctrl.controllers.impedance import DEFAULT_SINGULAR_DAMPING
+    from phantom_ctrl.controllers.jacobian import singular_damping
 
     if not hasattr(controller, "singular_damping"):
         return 0.0
-    lam = controller.singular_damping
-    if lam is None:
-        return 0.0 if n == 3 else DEFAULT_SINGULAR_DAMPING
-    return float(lam)
+    return singular_damping(controller.singular_damping, n)
 
 
 def _remedy(q0_given: bool) -> str:
