@@ -83,6 +83,7 @@ def bag(run, urdfs):
                      log["tau_cmd"][:, 0], list(urdfs.ARM_JOINTS), order=list(range(8))[::-1],
                      extra=OTHERS)
     resolved = yaml.safe_load((run["out"] / "config.yaml").read_text())
+    assert "name" not in resolved["robot"]  # a URDF robot's resolved section names no preset
     # the observer as the simulation had it, its gain derived (Y = ω_b M̂(q0)) by learn too
     cfg = {"robot": resolved["robot"], "estimate": resolved["estimate"], "model": None,
            "observers": ["ndob"], "skip_s": 0.05, "min_segment_s": 0.2}

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import pinocchio as pin
-from pydantic import Field, ValidationError
+from pydantic import Field, SerializerFunctionWrapHandler, ValidationError, model_serializer
 
 from phantom_ctrl.components import Strict
 from phantom_ctrl.errors import ConfigError, FrameNotFound, ModelError, ModelWarning
@@ -66,6 +66,18 @@ class RobotCfg(Strict):
     locked: dict[str, float] = Field(default_factory=dict)
     base: BaseCfg = Field(default_factory=BaseCfg)
     inertia: InertiaPolicy = "warn"
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler: SerializerFunctionWrapHandler) -> Any:
+        """The section as written out (a run's ``config.yaml``): a URDF robot has no name.
+
+        ``name`` is not used when ``urdf`` is given, so it is left out rather than shown as
+        the default ``phantom`` beside the URDF; the dump loads back to the same robot.
+        """
+        out = handler(self)
+        if self.urdf is not None and isinstance(out, dict):
+            out.pop("name", None)
+        return out
 
     def selects(self) -> bool:
         """Whether the section chooses joints or places the base (not the defaults)."""

@@ -1,19 +1,31 @@
-"""benchmarks/bench_sim.py runs on short horizons and measures the engine each label names."""
+"""benchmarks/bench_sim.py runs on short horizons and measures the engine each label names.
 
+Run in-process (its ``main`` with the arguments of a short run), so it reuses the loops this
+test process has compiled; the script's own command line is the same ``argparse`` call.
+"""
+
+import importlib.util
 import re
-import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def test_bench_sim_reports_both_engines_with_units():
-    out = subprocess.run(
-        [sys.executable, "benchmarks/bench_sim.py", "--single-s", "0.2", "--batch-s", "0.1",
-         "--batch", "3", "--repeats", "1", "--observer-s", "0.2"],
-        cwd=ROOT, capture_output=True, text=True, timeout=600, check=True,
-    ).stdout
+def _bench_sim():
+    spec = importlib.util.spec_from_file_location("bench_sim", ROOT / "benchmarks/bench_sim.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_bench_sim_reports_both_engines_with_units(monkeypatch, capsys):
+    monkeypatch.chdir(ROOT)  # the script reads configs/ relative to the checkout
+    monkeypatch.setattr(sys, "argv", [
+        "bench_sim.py", "--single-s", "0.2", "--batch-s", "0.1", "--batch", "3",
+        "--repeats", "1", "--observer-s", "0.2"])
+    _bench_sim().main()
+    out = capsys.readouterr().out
     # every case prints its cost per period [µs] and its real-time factor
     assert len(re.findall(r"per period\s+best\s+[\d.]+ µs", out)) == 6
     assert len(re.findall(r"real-time factor best\s+[\d.]+×", out)) == 6

@@ -15,7 +15,9 @@ def result():
     _, base, params = parse_experiment(read_yaml("configs/fig4_networks.yaml"))
     assert params.n_train == 38 and params.train_duration == 20.0
     assert params.model_error == pytest.approx(0.1)
-    return fig4.run(params, base)
+    # The NARX is checked for being reported in closed loop, not for an accuracy (0.14 N·m at
+    # the shipped 100 epochs): 20 epochs run the same branches at a fifth of its training.
+    return fig4.run(params.model_copy(update={"narx_max_epochs": 20}), base)
 
 
 def _aggregate(m, attr):
