@@ -27,15 +27,7 @@ def add_point_mass(
     """
     if not np.isfinite(mass) or mass < 0:
         raise GainError(f"mass must be finite and >= 0 [kg], got {mass}")
-    off = np.asarray(offset, dtype=float)
-    if off.shape != (3,) or not np.all(np.isfinite(off)):
-        raise ShapeError(f"offset must be 3 finite numbers [m], got {offset!r}")
-    out = pin.Model(model)
-    f = out.frames[frame_id]
-    where = f.placement * pin.SE3(np.eye(3), off)
-    point = where.act(pin.Inertia.FromSphere(float(mass), 0.0))
-    out.inertias[f.parentJoint] = out.inertias[f.parentJoint] + point
-    return out
+    return add_body(model, frame_id, pin.Inertia.FromSphere(float(mass), 0.0), offset)
 
 
 def add_body(
