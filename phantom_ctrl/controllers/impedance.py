@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import namedtuple
 from typing import Any, Literal
 
 import numpy as np
@@ -9,67 +10,78 @@ from numba import njit
 from pydantic import Field, model_validator
 
 from phantom_ctrl.components import CONTROLLERS, Gain, Strict
-from phantom_ctrl.controllers.base import TaskReference
+from phantom_ctrl.controllers.base import TaskReference, compiled_law, run_law
 from phantom_ctrl.controllers.gains import task_gain
 from phantom_ctrl.controllers.jacobian import DEFAULT_SINGULAR_DAMPING, singular_damping
-from phantom_ctrl.controllers.null_space import NullSpaceCfg, NullSpacePosture
+from phantom_ctrl.controllers.null_space import (
+    NullSpaceCfg,
+    NullSpacePosture,
+    add_null_space,
+    joint_gains_with,
+    null_space_data,
+    null_space_from,
+)
 from phantom_ctrl.controllers.pd_gravity import task_force
 from phantom_ctrl.controllers.scaled_gains import (
     DEFAULT_DAMPING_RATIO,
     DEFAULT_NATURAL_FREQUENCY,
     StartInertia,
-    null_space_damping,
-    null_space_gains,
     stiffness_from_frequency,
     task_section_gains,
 )
-from phantom_ctrl.errors import DivergenceError, GainError, ShapeError
+from phantom_ctrl.errors import DivergenceError, GainError
 from phantom_ctrl.linalg import gram, matvec, solve, tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-__all__ = ["ImpedanceController", "ImpedanceCfg", "DEFAULT_SINGULAR_DAMPING", "impedance_step"]
+__all__ = ["ImpedanceController", "ImpedanceCfg", "ImpedanceModel", "ImpedanceData",
+           "DEFAULT_SINGULAR_DAMPING", "impedance_step"]
 
 
 
+#: The impedance law's parameters: task stiffness K [N/m] and damping D [N·s/m] (3, 3), λ [m]
+#: of its J⁻¹ (0: the exact solve of a square J), and its null-space term (a
+#: :data:`~phantom_ctrl.controllers.null_space.NullSpaceModel`, or None).
+ImpedanceModel = namedtuple("ImpedanceModel", "K D lam null")
+#: Its scratch: position and velocity errors, task force, J⁻¹'s 3-vector (3,), JJᵀ (3, 3) and
+#: its LU (3, 7), q̈_ref and M̂ q̈_ref (n,), the n × n LU, and the null-space term's scratch.
+ImpedanceData = namedtuple("ImpedanceData", "e r F y3 JJt lu3 qdd y lu null")
+
+
+def _impedance_data(model: ImpedanceModel, n: int) -> ImpedanceData:
+    e = np.empty
+    return ImpedanceData(e(3), e(3), e(3), e(3), e((3, 3)), e((3, 7)), e(n), e(n),
+                         e((n, 2 * n + 1)), None if model.null is None else null_space_data(n))
+
+
+@compiled_law(ImpedanceModel, _impedance_data)
 @njit(cache=True, _nrt=False)
-def impedance_step(K, D, lam, xr, xdr, xddr, x, xd, J, Jdv, Mh, Sh, gh, tau, e, r, F, y3,
-                   JJt, lu3, qdd, y, lu):  # pragma: no cover - compiled
-    """Eq. (3) of one run into ``tau`` [N·m] (without τ_null), the class docstring's law.
+def impedance_step(model, data, inp, tau):  # pragma: no cover - compiled
+    """Eq. (3) of one run into ``tau`` [N·m] (+ τ_null), the class docstring's law.
 
     τ = M̂ J⁻¹(ẍ_d − J̇ q̇) + Ŝq̇ + ĝ + Jᵀ[K(x_d − x) + D(ẋ_d − ẋ)], J⁻¹ the exact solve for
     a square J with ``lam`` = 0, else Jᵀ(JJᵀ + λ²I)⁻¹ (the minimum-norm solution for λ = 0).
-    e, r, F, y3 (3,), JJt (3, 3), lu3 (3, 4+), qdd, y (n,) and lu (n, n + 1+) are scratch.
+    ``model`` an :data:`ImpedanceModel`, ``data`` its :data:`ImpedanceData`, ``inp`` a
+    :data:`~phantom_ctrl.controllers.base.ControlInput`.
     """
     n = tau.shape[0]
+    e, r, J, lam = data.e, data.r, inp.J, model.lam
     for i in range(3):
-        e[i] = xr[i] - x[i]
-        r[i] = xdr[i] - xd[i]
-    task_force(K, D, e, r, F)
-    tmatvec(J, F, tau)
+        e[i] = inp.xr[i] - inp.x[i]
+        r[i] = inp.xdr[i] - inp.xdot[i]
+    task_force(model.K, model.D, e, r, data.F)
+    tmatvec(J, data.F, tau)
     for i in range(3):
-        r[i] = xddr[i] - Jdv[i]
+        r[i] = inp.xddr[i] - inp.Jdot_v[i]
     if lam > 0.0 or n != 3:  # (damped) least squares Jᵀ(JJᵀ + λ²I)⁻¹ r
-        gram(J, J, lam * lam, JJt)
-        solve(JJt, r, y3, lu3)
-        tmatvec(J, y3, qdd)
+        gram(J, J, lam * lam, data.JJt)
+        solve(data.JJt, r, data.y3, data.lu3)
+        tmatvec(J, data.y3, data.qdd)
     else:
-        solve(J, r, qdd, lu)
-    matvec(Mh, qdd, y)
+        solve(J, r, data.qdd, data.lu)
+    matvec(inp.M, data.qdd, data.y)
     for i in range(n):
-        tau[i] = y[i] + (Sh[i] + gh[i] + tau[i])
-
-
-@njit(cache=True)
-def _compute_batch(K, D, lam, XR, XDR, XDDR, X, XD, J, JDV, M, S, G):  # pragma: no cover
-    B, n = S.shape
-    tau = np.empty((B, n))
-    e, r, F, y3, JJt, lu3 = (np.empty(3), np.empty(3), np.empty(3), np.empty(3),
-                             np.empty((3, 3)), np.empty((3, 7)))
-    qdd, y, lu = np.empty(n), np.empty(n), np.empty((n, 2 * n + 1))
-    for b in range(B):
-        impedance_step(K, D, lam, XR[b], XDR[b], XDDR[b], X[b], XD[b], J[b], JDV[b], M[b],
-                       S[b], G[b], tau[b], e, r, F, y3, JJt, lu3, qdd, y, lu)
-    return tau
+        tau[i] = data.y[i] + (inp.Cv[i] + inp.g[i] + tau[i])
+    add_null_space(model.null, data.null, inp, tau)
 
 
 class ImpedanceController:
@@ -130,8 +142,24 @@ class ImpedanceController:
         if self.null_space is not None:
             self.null_space.reset(state0)
 
-    def _lambda(self, J: np.ndarray) -> float:
-        return singular_damping(self.singular_damping, J.shape[2], J.shape[1])
+    @property
+    def uses_inverse_inertia(self) -> bool:
+        """Whether the law reads M̂⁻¹: its dynamically consistent null-space term does."""
+        return self.null_space is not None
+
+    def compiled_law(self, n: int) -> ImpedanceModel:
+        """The law's parameters for n joints (the compiled step's model)."""
+        ns = self.null_space
+        return ImpedanceModel(self.K, self.D, singular_damping(self.singular_damping, n),
+                              None if ns is None else ns.compiled(n))
+
+    def linear_gains(self, J: np.ndarray, M_hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(K_q, D_q) (n, n): Jᵀ K_m J, Jᵀ D_m J (+ the null-space term's N K_null, N D_null).
+
+        The law linearised at rest about a posture with Jacobian J (3, n) [m/rad] and the
+        estimate's M̂ (n, n) [kg·m²] (its null-space projector's).
+        """
+        return joint_gains_with(self.null_space, J.T @ self.K @ J, J.T @ self.D @ J, J, M_hat)
 
     def compute(self, state: State, reference: TaskReference, terms: DynamicsTerms) -> np.ndarray:
         """Commanded torque (B, n) [N·m] for the task reference and estimate-model terms.
@@ -139,15 +167,10 @@ class ImpedanceController:
         Raises:
             DivergenceError: If the torque is not finite (singular J with λ = 0, NaN input).
         """
-        c = np.ascontiguousarray
-        B, n = terms.Cv.shape
-        ref = [c(np.broadcast_to(a, (B, 3))) for a in (reference.x, reference.xdot,
-                                                       reference.xddot)]
-        tau = _compute_batch(self.K, self.D, self._lambda(terms.J), *ref, c(terms.x),
-                             c(terms.xdot), c(terms.J), c(terms.Jdot_v),
-                             c(np.broadcast_to(terms.M, (B, n, n))), c(terms.Cv), c(terms.g))
-        if self.null_space is not None:
-            tau += self.null_space.torque(state, terms)
+        n = terms.Cv.shape[1]
+        ns = self.null_space
+        tau = run_law(self.compiled_law(n), state, reference, terms,
+                      None if ns is None else ns.home(state))
         if not np.isfinite(tau).all():
             raise DivergenceError.non_finite_torque(float(state.t))
         return tau
@@ -184,31 +207,9 @@ class ImpedanceCfg(Strict):
         return stiffness_from_frequency(raw)
 
 
-def _null_space(cfg: ImpedanceCfg, q_home: np.ndarray,
-                start: StartInertia | None) -> NullSpacePosture | None:
-    ns = cfg.null_space
-    if ns is None:
-        return None
-    lam = DEFAULT_SINGULAR_DAMPING if cfg.singular_damping is None else cfg.singular_damping
-    K: Any = ns.stiffness
-    D: Any = ns.damping
-    if K is None or D is None:
-        if q_home.size <= 3:
-            return None  # no joint beyond the position task's three: no null space
-        if start is None:
-            raise GainError("controller.null_space: null gains are derived from the robot at "
-                            "its start posture; build from a config or give them")
-        K_d, D_d = null_space_gains(start, cfg.natural_frequency, cfg.damping_ratio)
-        K, D = (K_d if K is None else K), (D_d if D is None else D)
-        lam = null_space_damping(lam, start)
-    try:
-        return NullSpacePosture(np.asarray(D), np.asarray(K), q_home, ns.projector, lam)
-    except (GainError, ShapeError) as exc:
-        raise type(exc)(f"controller.null_space: {exc}") from None
-
-
 @CONTROLLERS.register(ImpedanceCfg)
 def _impedance(cfg: ImpedanceCfg, q_home: np.ndarray,
                start: StartInertia | None = None) -> ImpedanceController:
     K, D = task_section_gains(cfg, start)
-    return ImpedanceController(K, D, cfg.singular_damping, _null_space(cfg, q_home, start))
+    return ImpedanceController(K, D, cfg.singular_damping,
+                               null_space_from(cfg, q_home, start))

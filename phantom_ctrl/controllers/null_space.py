@@ -23,18 +23,26 @@ projector is zero and the term vanishes.
 
 from __future__ import annotations
 
-from typing import Literal
+from collections import namedtuple
+from typing import Any, Literal
 
 import numpy as np
 from numba import njit
 
 from phantom_ctrl.components import Gain, Strict
 from phantom_ctrl.controllers.jacobian import DEFAULT_SINGULAR_DAMPING
+from phantom_ctrl.controllers.scaled_gains import (
+    StartInertia,
+    null_space_damping,
+    null_space_gains,
+)
 from phantom_ctrl.errors import GainError, ShapeError
 from phantom_ctrl.linalg import gram, matvec, solve, tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-__all__ = ["NullSpaceCfg", "NullSpacePosture", "null_space_torque", "null_space_step"]
+__all__ = ["NullSpaceCfg", "NullSpacePosture", "NullSpaceModel", "NullSpaceData", "null_space_data",
+           "null_space_torque", "null_space_step", "task_mobility", "add_null_space",
+           "joint_gains_with", "null_space_from"]
 
 
 class NullSpaceCfg(Strict):
@@ -64,51 +72,85 @@ def _joint_gain(value: float | np.ndarray, name: str) -> np.ndarray:
     return a
 
 
+#: The null-space term's parameters: posture stiffness K and damping D per joint (n,)
+#: [N·m/rad, N·m·s/rad], the dynamically consistent projector (else the simple one) and λ [m]
+#: of the projector's inverse.
+NullSpaceModel = namedtuple("NullSpaceModel", "K D dynamic lam")
+#: Its scratch: τ₀, M̂⁻¹τ₀ (n,), J M̂⁻¹ (3, n), the 3 × 3 system, its right-hand side and
+#: solution (3,), the 3 × 3 LU, and τ_null (n,).
+NullSpaceData = namedtuple("NullSpaceData", "tau0 x0 X A3 w3 f3 lu3 out")
+
+
+def null_space_data(n: int) -> NullSpaceData:
+    """The null-space term's scratch for n joints."""
+    e = np.empty
+    return NullSpaceData(e(n), e(n), e((3, n)), e((3, 3)), e(3), e(3), e((3, 7)), e(n))
+
+
 @njit(cache=True, _nrt=False)
-def null_space_step(K, D, dynamic, lam, J, A, q, v, home, out, tau0, x0, X, A3, w3, f3,
-                    lu3):  # pragma: no cover - compiled
+def null_space_step(ns, nd, J, A, q, v, home, out):  # pragma: no cover - compiled
     """τ_null = τ₀ − Jᵀ f of one run into ``out``, τ₀ = K (q_home − q) − D q̇ (module docstring).
 
-    K, D: posture stiffness and damping per joint (n,); ``dynamic``: the dynamically consistent
-    projector (else the simple one); ``lam``: λ [m] of the projector's inverse; J the task
-    Jacobian (3, n); A = M̂⁻¹ (n, n), used by ``dynamic``; q, v, home: the state and the
-    posture target (n,). tau0, x0 (n,), X (3, n), A3 (3, 3), w3, f3 (3,), lu3 (3, 4+): scratch.
+    ``ns`` a :data:`NullSpaceModel`, ``nd`` its :data:`NullSpaceData`; J the task Jacobian
+    (3, n); A = M̂⁻¹ (n, n), used by the dynamic projector; q, v, home: the state and the
+    posture target (n,).
     """
     n = q.shape[0]
-    lam2 = lam * lam
+    lam2 = ns.lam * ns.lam
+    tau0, X, A3, w3, f3 = nd.tau0, nd.X, nd.A3, nd.w3, nd.f3
     for i in range(n):
-        tau0[i] = K[i] * (home[i] - q[i]) - D[i] * v[i]
-    if dynamic:  # A = J M̂⁻¹ Jᵀ + μ I, w = J M̂⁻¹ τ₀, μ = λ² tr(M̂⁻¹)/n
-        tr = 0.0
-        for i in range(n):
-            tr += A[i, i]
-        for c in range(3):  # X = J M̂⁻¹ (M̂ symmetric), (3, n)
-            for i in range(n):
-                s = 0.0
-                for m in range(n):
-                    s += J[c, m] * A[m, i]
-                X[c, i] = s
-        matvec(A, tau0, x0)
-        gram(J, X, lam2 * tr / n, A3)
-        matvec(J, x0, w3)
+        tau0[i] = ns.K[i] * (home[i] - q[i]) - ns.D[i] * v[i]
+    if ns.dynamic:  # A = J M̂⁻¹ Jᵀ + μ I, w = J M̂⁻¹ τ₀, μ = λ² tr(M̂⁻¹)/n
+        task_mobility(J, A, lam2, X, A3)
+        matvec(A, tau0, nd.x0)
+        matvec(J, nd.x0, w3)
     else:  # A = J Jᵀ + λ² I, w = J τ₀
         gram(J, J, lam2, A3)
         matvec(J, tau0, w3)
-    solve(A3, w3, f3, lu3)
+    solve(A3, w3, f3, nd.lu3)
     tmatvec(J, f3, out)
     for i in range(n):
         out[i] = tau0[i] - out[i]
 
 
+@njit(cache=True, _nrt=False)
+def task_mobility(J, A, lam2, X, out):  # pragma: no cover - compiled
+    """J M̂⁻¹ Jᵀ + μ I into ``out`` (3, 3), μ = λ² tr(M̂⁻¹)/n; X = J M̂⁻¹ (3, n) on the way.
+
+    The inverse of the task inertia Λ = (J M̂⁻¹ Jᵀ)⁻¹ [kg], damped near singularities with
+    μ = ``lam2`` tr(M̂⁻¹)/n (λ² [m²] in the scale of the mean joint mobility); A = M̂⁻¹.
+    """
+    n = A.shape[0]
+    tr = 0.0
+    for i in range(n):
+        tr += A[i, i]
+    for c in range(3):  # X = J M̂⁻¹ (M̂ symmetric)
+        for i in range(n):
+            s = 0.0
+            for m in range(n):
+                s += J[c, m] * A[m, i]
+            X[c, i] = s
+    gram(J, X, lam2 * tr / n, out)
+
+
+@njit(cache=True, _nrt=False)
+def add_null_space(ns, nd, inp, tau):  # pragma: no cover - compiled
+    """τ += τ_null of a law's null-space term ``ns`` (nothing when the law has none: None).
+
+    ``inp`` the law's :data:`~phantom_ctrl.controllers.base.ControlInput`.
+    """
+    if ns is not None:  # (Numba drops this code for a law without the term)
+        null_space_step(ns, nd, inp.J, inp.A, inp.q, inp.v, inp.home, nd.out)
+        for i in range(tau.shape[0]):
+            tau[i] += nd.out[i]
+
+
 @njit(cache=True)
-def _torque_batch(K, D, dynamic, lam, J, A, Q, V, HOME):  # pragma: no cover - compiled
+def _torque_batch(ns, nd, J, A, Q, V, HOME):  # pragma: no cover - compiled
     B, n = Q.shape
-    out, tau0, x0 = np.empty((B, n)), np.empty(n), np.empty(n)
-    X, A3, w3, f3, lu3 = np.empty((3, n)), np.empty((3, 3)), np.empty(3), np.empty(3), \
-        np.empty((3, 7))
+    out = np.empty((B, n))
     for b in range(B):
-        null_space_step(K, D, dynamic, lam, J[b], A[b], Q[b], V[b], HOME[b], out[b], tau0, x0, X,
-                        A3, w3, f3, lu3)
+        null_space_step(ns, nd, J[b], A[b], Q[b], V[b], HOME[b], out[b])
     return out
 
 
@@ -135,8 +177,8 @@ def null_space_torque(
     B, n = tau0.shape
     A = np.linalg.inv(M) if projector == "dynamic" else np.zeros((B, n, n))
     zeros = np.zeros((B, n))
-    return _torque_batch(np.ones(n), np.zeros(n), projector == "dynamic",
-                         float(singular_damping), np.ascontiguousarray(J, dtype=float),
+    ns = NullSpaceModel(np.ones(n), np.zeros(n), projector == "dynamic", float(singular_damping))
+    return _torque_batch(ns, null_space_data(n), np.ascontiguousarray(J, dtype=float),
                          np.ascontiguousarray(A), zeros, zeros, tau0)
 
 
@@ -194,14 +236,74 @@ class NullSpacePosture:
             if gain.size not in (1, n):
                 raise ShapeError(f"null-space {name} has {gain.size} entries for {n} joints")
 
+    def compiled(self, n: int) -> NullSpaceModel:
+        """The term's parameters for n joints (part of its controller's compiled law)."""
+        ones = np.ones(n)
+        return NullSpaceModel(self.K * ones, self.D * ones, self.projector == "dynamic",
+                              self.singular_damping)
+
+    def home(self, state: State) -> np.ndarray:
+        """The posture target of every run (B, n) [rad]: as :meth:`reset` fixed it."""
+        return np.asarray(state.q, dtype=float) if self._home is None else self._home
+
     def torque(self, state: State, terms: DynamicsTerms) -> np.ndarray:
         """The projected posture torque (B, n) [N·m] on the estimate model's terms."""
         q = np.ascontiguousarray(state.q, dtype=float)
-        home = q if self._home is None else self._home
         B, n = q.shape
-        dynamic = self.projector == "dynamic"
-        A = np.linalg.inv(terms.M) if dynamic else np.zeros((B, n, n))
-        return _torque_batch(self.K * np.ones(n), self.D * np.ones(n), dynamic,
-                             self.singular_damping, np.ascontiguousarray(terms.J, dtype=float),
-                             np.ascontiguousarray(A), q, np.ascontiguousarray(state.v, dtype=float),
-                             np.ascontiguousarray(home, dtype=float))
+        A = np.linalg.inv(terms.M) if self.projector == "dynamic" else np.zeros((B, n, n))
+        return _torque_batch(self.compiled(n), null_space_data(n),
+                             np.ascontiguousarray(terms.J, dtype=float),
+                             np.ascontiguousarray(A), q,
+                             np.ascontiguousarray(state.v, dtype=float),
+                             np.ascontiguousarray(self.home(state), dtype=float))
+
+
+def joint_gains_with(ns: NullSpacePosture | None, Kq: np.ndarray, Dq: np.ndarray, J: np.ndarray,
+                     M_hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A law's joint gains (K_q, D_q) (n, n) plus its null-space term's N K_null, N D_null.
+
+    At one posture: J (3, n) [m/rad], M̂ (n, n) [kg·m²] (the projector's); as given without a
+    term (``ns`` None).
+    """
+    if ns is None:
+        return Kq, Dq
+    n = J.shape[1]
+    N = null_space_torque(np.eye(n), np.broadcast_to(J, (n, 3, n)),
+                          np.broadcast_to(M_hat, (n, n, n)), ns.projector,
+                          ns.singular_damping).T
+    return Kq + N * (ns.K * np.ones(n)), Dq + N * (ns.D * np.ones(n))
+
+
+def null_space_from(section: Any, q_home: np.ndarray,
+                    start: StartInertia | None) -> NullSpacePosture | None:
+    """The null-space term of a controller section (its ``null_space``), or None.
+
+    ``section`` has ``null_space`` (a :class:`NullSpaceCfg` or None), ``singular_damping``,
+    ``natural_frequency`` and ``damping_ratio``. Null gains are derived from the robot at its
+    start posture (``start``), the projector's λ then set in the arm's inertia scale; a
+    3-joint arm (a square J) gets no term.
+
+    Raises:
+        GainError: Derived gains without the robot at hand, or invalid gains (named).
+        ShapeError: Gains of the wrong length (named).
+    """
+    ns = section.null_space
+    if ns is None:
+        return None
+    given = section.singular_damping
+    lam = DEFAULT_SINGULAR_DAMPING if given is None else given
+    K: Any = ns.stiffness
+    D: Any = ns.damping
+    if K is None or D is None:
+        if q_home.size <= 3:
+            return None  # no joint beyond the position task's three: no null space
+        if start is None:
+            raise GainError("controller.null_space: null gains are derived from the robot at "
+                            "its start posture; build from a config or give them")
+        K_d, D_d = null_space_gains(start, section.natural_frequency, section.damping_ratio)
+        K, D = (K_d if K is None else K), (D_d if D is None else D)
+        lam = null_space_damping(lam, start)
+    try:
+        return NullSpacePosture(np.asarray(D), np.asarray(K), q_home, ns.projector, lam)
+    except (GainError, ShapeError) as exc:
+        raise type(exc)(f"controller.null_space: {exc}") from None

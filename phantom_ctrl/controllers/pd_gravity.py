@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import namedtuple
 from typing import Any, Literal
 
 import numpy as np
@@ -9,7 +10,7 @@ from numba import njit
 from pydantic import Field, model_validator
 
 from phantom_ctrl.components import CONTROLLERS, Gain, Strict
-from phantom_ctrl.controllers.base import TaskReference
+from phantom_ctrl.controllers.base import TaskReference, compiled_law, run_law
 from phantom_ctrl.controllers.gains import task_gain
 from phantom_ctrl.controllers.scaled_gains import (
     DEFAULT_DAMPING_RATIO,
@@ -21,7 +22,8 @@ from phantom_ctrl.controllers.scaled_gains import (
 from phantom_ctrl.linalg import tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-__all__ = ["PDGravityController", "PDGravityCfg", "pd_gravity_step", "task_force"]
+__all__ = ["PDGravityController", "PDGravityCfg", "PDGravityModel", "PDGravityData",
+           "pd_gravity_step", "task_force"]
 
 
 @njit(cache=True, _nrt=False)
@@ -32,25 +34,28 @@ def task_force(K, D, e, r, F):  # pragma: no cover - compiled
                 + D[i, 0] * r[0] + D[i, 1] * r[1] + D[i, 2] * r[2])
 
 
+#: The PD + gravity law's parameters: task stiffness K [N/m] and damping D [N·s/m] (3, 3).
+PDGravityModel = namedtuple("PDGravityModel", "K D")
+#: Its scratch: the position and velocity errors and the task force (3,).
+PDGravityData = namedtuple("PDGravityData", "e r F")
+
+
+def _pd_gravity_data(model: PDGravityModel, n: int) -> PDGravityData:
+    return PDGravityData(np.empty(3), np.empty(3), np.empty(3))
+
+
+@compiled_law(PDGravityModel, _pd_gravity_data)
 @njit(cache=True, _nrt=False)
-def pd_gravity_step(K, D, xr, x, xd, J, gh, tau, e, r, F):  # pragma: no cover - compiled
-    """Eq. (4) of one run into ``tau`` [N·m]: τ = Jᵀ[K(x_d − x) − D ẋ] + ĝ; e, r, F: (3,)."""
+def pd_gravity_step(model, data, inp, tau):  # pragma: no cover - compiled
+    """Eq. (4) of one run into ``tau`` [N·m]: τ = Jᵀ[K(x_d − x) − D ẋ] + ĝ."""
+    e, r = data.e, data.r
     for i in range(3):
-        e[i] = xr[i] - x[i]
-        r[i] = -xd[i]
-    task_force(K, D, e, r, F)
-    tmatvec(J, F, tau)
+        e[i] = inp.xr[i] - inp.x[i]
+        r[i] = -inp.xdot[i]
+    task_force(model.K, model.D, e, r, data.F)
+    tmatvec(inp.J, data.F, tau)
     for i in range(tau.shape[0]):
-        tau[i] += gh[i]
-
-
-@njit(cache=True)
-def _compute_batch(K, D, XR, X, XD, J, G):  # pragma: no cover - compiled
-    B, n = G.shape
-    tau, e, r, F = np.empty((B, n)), np.empty(3), np.empty(3), np.empty(3)
-    for b in range(B):
-        pd_gravity_step(K, D, XR[b], X[b], XD[b], J[b], G[b], tau[b], e, r, F)
-    return tau
+        tau[i] += inp.g[i]
 
 
 class PDGravityController:
@@ -70,12 +75,17 @@ class PDGravityController:
     def reset(self, state0: State) -> None:
         """Stateless: nothing to reset."""
 
+    def compiled_law(self, n: int) -> PDGravityModel:
+        """The law's parameters (the compiled step's model)."""
+        return PDGravityModel(self.K, self.D)
+
+    def linear_gains(self, J: np.ndarray, M_hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(K_q, D_q) = (Jᵀ K_m J, Jᵀ D_m J) (n, n): the law linearised at rest at J (3, n)."""
+        return J.T @ self.K @ J, J.T @ self.D @ J
+
     def compute(self, state: State, reference: TaskReference, terms: DynamicsTerms) -> np.ndarray:
         """Commanded torque (B, n) [N·m]."""
-        c = np.ascontiguousarray
-        B = terms.x.shape[0]
-        return _compute_batch(self.K, self.D, c(np.broadcast_to(reference.x, (B, 3))),
-                              c(terms.x), c(terms.xdot), c(terms.J), c(terms.g))
+        return run_law(self.compiled_law(terms.Cv.shape[1]), state, reference, terms)
 
 
 class PDGravityCfg(Strict):

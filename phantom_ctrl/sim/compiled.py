@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from phantom_ctrl.controllers.pd_gravity import PDGravityController as PDGravity
+from phantom_ctrl.controllers.base import cacheable, uncached
 from phantom_ctrl.errors import ConfigError, DivergenceError
 from phantom_ctrl.jit import compile_level, flag
 from phantom_ctrl.log import (
@@ -59,7 +59,6 @@ from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.sensors import initial_sensor_state
 from phantom_ctrl.sim.lowering import (
     RobotForms,
-    control_lambda,
     initial_state,
     lower_disturbances,
     lower_network,
@@ -83,15 +82,9 @@ PlantArrays = namedtuple("PlantArrays", "rigid dt substeps friction lower upper"
 # fric: the estimate's identified joint friction (viscous f_v, Coulomb f_c with the smooth
 # sign's ε f_eps, 0 = sign; offset f_o), added to Ŝq̇ and ĝ; False: the arrays are zeros
 EstimateArrays = namedtuple("EstimateArrays", "k const M_hat A_hat own fric f_v f_c f_o f_eps")
-# the controller, as four bundles of the loop, of which the absent ones are None (Numba then
-# drops their code; which law runs and whether it has a null-space term are part of the
-# loop's type): the torque limits [N·m] and whether they saturate; the impedance law's task
-# gains K [N/m], D [N·s/m] and the damping λ [m] of its J⁻¹, or the PD + gravity law's K, D;
-# the null-space posture term (gains per joint, dynamic or simple projector, its λ)
-ControlArrays = namedtuple("ControlArrays", "saturate limit")
-ImpedanceArrays = namedtuple("ImpedanceArrays", "K D lam")
-PDGravityArrays = namedtuple("PDGravityArrays", "K D")
-NullSpaceArrays = namedtuple("NullSpaceArrays", "K D dynamic lam")
+# the controller: the torque limits [N·m] and whether they saturate, and its compiled law's
+# model (its type selects the law's step: phantom_ctrl.controllers.base)
+ControlArrays = namedtuple("ControlArrays", "saturate limit law")
 ReferenceArrays = namedtuple("ReferenceArrays", "x xd xdd")
 
 
@@ -103,22 +96,12 @@ def plant_arrays(sim: Any, forms: RobotForms) -> PlantArrays:
                        robot.q_lower - s.divergence_margin, robot.q_upper + s.divergence_margin)
 
 
-def _control(sim: Any) -> tuple[Any, Any, Any, Any]:
-    """The controller as (ControlArrays, ImpedanceArrays, PDGravityArrays, NullSpaceArrays).
-
-    The absent ones are None.
-    """
-    from phantom_ctrl.controllers.pd_gravity import PDGravityController
-
-    c, n = sim.controller, sim.plant.nv
+def _control(sim: Any) -> ControlArrays:
+    """The controller as the loop's bundle: its torque limits and its compiled law's model."""
     ct = ControlArrays(bool(sim.settings.saturate),
-                       np.asarray(sim.plant.effort_limit, dtype=float))
-    if isinstance(c, PDGravityController):
-        return ct, None, PDGravityArrays(c.K, c.D), None
-    ns, ones = c.null_space, np.ones(n)
-    return ct, ImpedanceArrays(c.K, c.D, float(control_lambda(c, n))), None, (
-        None if ns is None else NullSpaceArrays(ns.K * ones, ns.D * ones,
-                                                ns.projector == "dynamic", ns.singular_damping))
+                       np.asarray(sim.plant.effort_limit, dtype=float),
+                       sim.controller.compiled_law(sim.plant.nv))
+    return ct
 
 
 def _compact(a: np.ndarray) -> np.ndarray:
@@ -203,8 +186,8 @@ def estimate_arrays(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray):
     const = est.M_hat is not None
     M_hat = np.asarray(est.M_hat) if const else np.eye(n)
     own = forms.estimate is not None
-    need_inverse = bool(sim.observers) or (
-        not isinstance(sim.controller, PDGravity) and sim.controller.null_space is not None)
+    need_inverse = bool(sim.observers) or bool(getattr(sim.controller, "uses_inverse_inertia",
+                                                      False))
     fr = est.friction
     zero = np.zeros(n)
     fric = () if fr is None else (np.asarray(fr.viscous), np.asarray(fr.coulomb),
@@ -256,23 +239,26 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     # the payload-free robot only under a rigid payload, the estimate's robot only if it has its
     # own; else None (no arrays to pass, and no payload code in the loop)
     rn = forms.nominal if sim.nominal is not None else None
-    parts = (plant_arrays(sim, forms), forms.plant, rn, forms.estimate, est, inv, *_control(sim),
+    control = _control(sim)
+    law: Any = control.law
+    parts = (plant_arrays(sim, forms), forms.plant, rn, forms.estimate, est, inv, control,
              obs, forces, nn, sensors if sensors.on else None, ref)
     args = (*(_fix(p) for p in parts), state, jb, tb, int(s.log_every), status)
     edges = np.linspace(0, B, min(s.threads or os.cpu_count() or 1, B) + 1).astype(int)
     blocks = list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
-    # one scratch per thread (T, Tm, tau, ws, rw), reused over the chunks
-    work = [kernel.scratch(nn, n, args[1], args[2], args[3], sensors.on) for _ in blocks]
+    # one scratch per thread (T, Tm, tau, ws, rw, cd), reused over the chunks
+    work = [kernel.scratch(nn, n, args[1], args[2], args[3], sensors.on, law)
+            for _ in blocks]
+    run_periods = kernel.run_periods if cacheable(law) else uncached(kernel.run_periods)
     with compile_level():  # compiles the loop, or loads it from the cache: no period runs
-        kernel.run_periods(0, 0, 0, B, *args, *work[0])
+        run_periods(0, 0, 0, B, *args, *work[0])
     with ThreadPoolExecutor(len(blocks)) if len(blocks) > 1 else nullcontext() as pool:
         for k0 in range(0, K, CHUNK_PERIODS):
             k1 = min(k0 + CHUNK_PERIODS, K)
             if pool is None:
-                kernel.run_periods(k0, k1, 0, B, *args, *work[0])
+                run_periods(k0, k1, 0, B, *args, *work[0])
             else:  # disjoint run ranges, the GIL released: the threads run in parallel
-                list(pool.map(lambda r, w, k0=k0, k1=k1: kernel.run_periods(k0, k1, *r, *args,
-                                                                            *w),
+                list(pool.map(lambda r, w, k0=k0, k1=k1: run_periods(k0, k1, *r, *args, *w),
                               blocks, work))
             if status[:, 0].any():
                 raise _divergence(sim, state, status)

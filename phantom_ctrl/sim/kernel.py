@@ -28,9 +28,7 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
-from phantom_ctrl.controllers.impedance import impedance_step
-from phantom_ctrl.controllers.null_space import null_space_step
-from phantom_ctrl.controllers.pd_gravity import pd_gravity_step
+from phantom_ctrl.controllers.base import ControlInput, control_law, law_data
 from phantom_ctrl.disturbances.virtual_fixture import fixture_force
 from phantom_ctrl.learning.domain import domain_check
 from phantom_ctrl.learning.features import feature_step
@@ -177,37 +175,6 @@ def _forces(fo, fx, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma
     for i in range(ext.shape[0]):
         ext[i] += Te[i]
         internal[i] = tmp[i] + Ti[i]
-
-
-@njit(cache=True, _nrt=False, inline="always")
-def _null_space(ns, J, Mh, Ah, q, v, home, out, ws):  # pragma: no cover - compiled
-    """τ_null of :class:`~phantom_ctrl.controllers.null_space.NullSpacePosture` (its step)."""
-    null_space_step(ns.K, ns.D, ns.dynamic, ns.lam, J, Ah, q, v, home, out, ws.v[7], ws.v[8],
-                    ws.x3, ws.s3, ws.t[5], ws.t[6], ws.lu3)
-
-
-@njit(cache=True, _nrt=False, inline="always")
-def _control(imp, pd, ns, Sh, gh, Mh, Ah, xr, xdr, xddr, T, q, v, home, tau,
-             ws):  # pragma: no cover - compiled
-    """Impedance (Eq. 3, + τ_null) or PD-gravity (Eq. 4) torque on the estimate model [N·m].
-
-    The controllers' own steps (:mod:`phantom_ctrl.controllers.impedance`, ``pd_gravity``).
-    Of ``imp`` (impedance) and ``pd`` (PD + gravity) one is None, and ``ns`` (the null-space
-    term) is None without one: arguments of the loop, whose None branches Numba drops.
-    """
-    M, Cv, g, x, J, Jdv, xd = T
-    n = q.shape[0]
-    t = ws.t
-    if pd is not None:
-        pd_gravity_step(pd.K, pd.D, xr, x, xd, J, gh, tau, t[0], t[1], t[2])
-    if imp is not None:
-        impedance_step(imp.K, imp.D, imp.lam, xr, xdr, xddr, x, xd, J, Jdv, Mh, Sh, gh, tau,
-                       t[0], t[1], t[2], t[3], ws.s3, ws.lu3, ws.v[4], ws.v[5], ws.lu)
-        if ns is not None:
-            tn = ws.v[6]
-            _null_space(ns, J, Mh, Ah, q, v, home, tn, ws)
-            for i in range(n):
-                tau[i] += tn[i]
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
@@ -418,8 +385,10 @@ def loop_workspace(nn, n):
                      e(n_h))
 
 
-def scratch(nn, n, rp, rn, re, sensed=True):
-    """The scratch of one thread of :func:`run_periods`: (T, Tm, tau, ws, rw), reusable.
+def scratch(nn, n, rp, rn, re, sensed=True, law=None):
+    """The scratch of one thread of :func:`run_periods`: (T, Tm, tau, ws, rw, cd), reusable.
+
+    ``cd`` is the data of the controller's compiled law ``law`` (None without one).
 
     Tm (the terms of the measured state) is None unless ``sensed``.
 
@@ -430,18 +399,20 @@ def scratch(nn, n, rp, rn, re, sensed=True):
     Tm = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
           np.empty(3), np.empty(3)) if sensed else None
     robots = (workspace(r.rb) if r is not None else None for r in (rp, rn, re))
-    return T, Tm, np.empty(n), loop_workspace(nn, n), RobotWork(*robots)
+    cd = None if law is None else law_data(law, n)
+    return T, Tm, np.empty(n), loop_workspace(nn, n), RobotWork(*robots), cd
 
 
 @njit(cache=True, _nrt=False, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
-def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, imp, pd, ns, ob, fo, nn, se, ref,
-                st, jb, tb, log_every, status, T, Tm, tau, ws, rw):  # pragma: no cover - compiled
+def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, ob, fo, nn, se, ref, st, jb, tb,
+                log_every, status, T, Tm, tau, ws, rw, cd):  # pragma: no cover - compiled
     """Advance runs [b0, b1) through the periods [k0, k1); divergence codes into ``status``.
 
     The inner loop's body is one control period of run b. ``rp`` is the plant's compiled
     form, ``rn`` the payload-free robot's (None without a rigid payload) and ``re`` the
     estimate's own robot's (None when the estimate scales the nominal terms); ``inv`` is
-    True when a varying M̂ is inverted every period, else None. The plant's
+    True when a varying M̂ is inverted every period, else None; ``ct.law`` the controller's
+    compiled law and ``cd`` its data (:mod:`phantom_ctrl.controllers.base`). The plant's
     terms T are those of the true state; with sensors, the controller, the observers, the
     estimate and the network work on Tm, the terms of the measured state. The period is
     written here rather than as a function inlined into the loop: Numba inlines by copying
@@ -494,8 +465,9 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, imp, pd, ns, ob, fo
             if logging and nn.log and nn.acc:  # q̈ of the measured velocity, at the log rows
                 domain_acceleration(nn, k // log_every, vm, st.nn_v[b], st.nn_a[b], w[30])
             xr = _row(ref.x, k, b)
-            _control(imp, pd, ns, Sh, gh, Mh, Ah, xr, _row(ref.xd, k, b), _row(ref.xdd, k, b),
-                     Tc, qm, vm, st.home[b], tau, ws)
+            control_law(ct.law, cd, ControlInput(
+                qm, vm, st.home[b], x, xd, Tc[4], Tc[5], Mh, Ah, Sh, gh, xr, _row(ref.xd, k, b),
+                _row(ref.xdd, k, b)), tau)
             comp, saturate, limit = ob.comp, ct.saturate, ct.limit
             bad = -1
             for i in range(n):

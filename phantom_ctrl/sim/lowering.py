@@ -16,14 +16,12 @@ from typing import Any
 
 import numpy as np
 
+from phantom_ctrl.controllers.base import is_compiled
 from phantom_ctrl.controllers.compensation import (
     LearnedCompensation,
     NoCompensation,
     ObserverCompensation,
 )
-from phantom_ctrl.controllers.impedance import ImpedanceController
-from phantom_ctrl.controllers.jacobian import singular_damping
-from phantom_ctrl.controllers.pd_gravity import PDGravityController
 from phantom_ctrl.disturbances.collisions import Collisions
 from phantom_ctrl.disturbances.fourier_force import FourierForce
 from phantom_ctrl.disturbances.human import HumanForce
@@ -157,10 +155,19 @@ def unsupported_reason(sim: Any, forms: RobotForms | None, strict: bool = False)
 
 
 def _controller_reason(sim: Any) -> str | None:
+    """Why the controller is not compiled (the contract of phantom_ctrl.controllers.base)."""
     c = sim.controller
-    if type(c) in (ImpedanceController, PDGravityController):
-        return None
-    return f"controller {type(c).__name__} is not compiled"
+    name = type(c).__name__
+    owner: Any = next((k for k in type(c).__mro__ if "compiled_law" in vars(k)), None)
+    if owner is None:
+        return f"controller {name} is not compiled (it has no compiled_law)"
+    if type(c).compute is not owner.compute:  # a subclass with its own law in Python only
+        return f"controller {name} overrides compute but not compiled_law: it is not compiled"
+    law = c.compiled_law(sim.plant.nv)
+    if not is_compiled(law):
+        return (f"controller {name}: no compiled step is registered for its law "
+                f"{type(law).__name__} (@compiled_law)")
+    return None
 
 
 def _observer_reason(sim: Any) -> str | None:
@@ -407,8 +414,3 @@ def _fixture_arrays(fixtures: list[Any]) -> Any:
     return FixtureArrays(kinds, a, b, off, np.array([f.stiffness for f in fixtures], dtype=float),
                          np.array([f.damping for f in fixtures], dtype=float),
                          np.array([f.external for f in fixtures], dtype=np.bool_))
-
-
-def control_lambda(controller: Any, n: int) -> float:
-    """λ [m] of the controller's J⁻¹: as ImpedanceController uses it (0: exact square solve)."""
-    return singular_damping(controller.singular_damping, n)

@@ -308,10 +308,12 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
     # sensors, no terms of a measured state): those are None
     assert ndob["rn"] == ndob["re"] == ndob["inv"] == ndob["se"] == ndob["Tm"] == none
     assert loop_type("rigid_payload_fixture_two_observers")["rn"] == ndob["rp"]
-    # which control law runs is part of the type: the other law's bundle is None
+    # which control law runs is part of the type: the law's model in ct and its data cd
     pd = loop_type("pd_gravity_setpoint")
-    assert ndob["pd"] == pd["imp"] == none != ndob["imp"]
-    assert pd["pd"] != none
+    law = ndob["ct"].types[ndob["ct"].fields.index("law")]
+    assert law.instance_class.__name__ == "ImpedanceModel"
+    assert pd["ct"].types[-1].instance_class.__name__ == "PDGravityModel"
+    assert pd["cd"] != ndob["cd"]
     # uniform argument types: the same observers with other gains, saturation or horizon
     # share one compiled loop
     assert loop_type("figure_eight_ndob", duration=0.08, saturate=True) == ndob

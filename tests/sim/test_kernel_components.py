@@ -13,13 +13,19 @@ import numpy as np
 import pytest
 from numba import njit
 
+from phantom_ctrl.controllers.base import ControlInput
 from phantom_ctrl.controllers.compensation import NoCompensation
-from phantom_ctrl.controllers.null_space import null_space_torque
+from phantom_ctrl.controllers.null_space import (
+    NullSpaceModel,
+    add_null_space,
+    null_space_data,
+    null_space_torque,
+)
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.model.terms import DynamicsTerms, State
 from phantom_ctrl.observers import make_observer
 from phantom_ctrl.sim import kernel, kernel_observers
-from phantom_ctrl.sim.compiled import NullSpaceArrays, uniform
+from phantom_ctrl.sim.compiled import uniform
 from phantom_ctrl.sim.lowering import initial_state, lower_observers
 
 N, B, DT = 7, 3, 1e-3
@@ -126,13 +132,11 @@ def test_null_space_step_matches_null_space_torque_and_is_task_free(projector):
     M = _spd(rng, N)
     q, v, home = rng.normal(size=N), rng.normal(size=N), rng.normal(size=N)
     K, D = rng.uniform(0, 5, N), rng.uniform(0, 2, N)
-    ns = NullSpaceArrays(K, D, projector == "dynamic", 0.0)
-    z = np.zeros
-    ws = kernel.Workspace(z((24, N)), z((13, 3)), z((6, N, N)), z((3, N)), z((N, 2 * N + 1)),
-                          z((3, 7)), z((3, 3)), z((12, N)), z((10, 2 * N, 2 * N + 1)), z(6),
-                          z(6), z(1))
-    out = np.empty(N)
-    kernel._null_space(ns, J, M, np.linalg.inv(M), q, v, home, out, ws)
+    ns = NullSpaceModel(K, D, projector == "dynamic", 0.0)
+    z3 = np.zeros(3)  # (the inputs the term does not read)
+    inp = ControlInput(q, v, home, z3, z3, J, z3, M, np.linalg.inv(M), v, v, z3, z3, z3)
+    out = np.zeros(N)  # the term added to a zero torque: τ_null itself
+    add_null_space(ns, null_space_data(N), inp, out)
     tau0 = K * (home - q) - D * v
     # NumPy oracle: f = (J M⁻¹ Jᵀ)⁻¹ J M⁻¹ τ₀ (dynamic) or (J Jᵀ)⁻¹ J τ₀ (simple)
     W = np.linalg.inv(M) if projector == "dynamic" else np.eye(N)

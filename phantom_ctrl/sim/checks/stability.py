@@ -17,8 +17,8 @@ loop near the limit; otherwise the gains must come down. The finding's ratio is 
 margin: the factor α by which K_q and D_q can grow before Φ is unstable.
 
 Not modelled: the observers' compensation loop (checked on its own, :mod:`.observers`), the
-gravity and model-error terms, and friction. A controller other than the impedance and PD laws
-is not checked.
+gravity and model-error terms, and friction. A controller without ``linear_gains`` (the
+contract of :mod:`phantom_ctrl.controllers.base`) is not checked.
 """
 
 from __future__ import annotations
@@ -38,28 +38,15 @@ _MAX_MARGIN = 1e6
 
 
 def joint_gains(controller: Any, J: np.ndarray, M_hat: np.ndarray) -> tuple[Any, Any] | None:
-    """(K_q, D_q) (n, n) of the impedance or PD law at one posture, or None (other laws).
+    """(K_q, D_q) (n, n) of the law at one posture: its ``linear_gains``, or None without one.
 
     Args:
-        controller: The controller.
+        controller: The controller (the contract: :mod:`phantom_ctrl.controllers.base`).
         J: Position Jacobian at q0 (3, n) [m/rad].
         M_hat: The estimate's M̂(q0) (n, n) [kg·m²] (the null-space projector's).
     """
-    from phantom_ctrl.controllers.impedance import ImpedanceController
-    from phantom_ctrl.controllers.null_space import null_space_torque
-    from phantom_ctrl.controllers.pd_gravity import PDGravityController
-
-    if not isinstance(controller, (ImpedanceController, PDGravityController)):
-        return None
-    Kq, Dq = J.T @ controller.K @ J, J.T @ controller.D @ J
-    ns = getattr(controller, "null_space", None)
-    if ns is not None:
-        n = J.shape[1]
-        N = null_space_torque(np.eye(n), np.broadcast_to(J, (n, 3, n)),
-                              np.broadcast_to(M_hat, (n, n, n)), ns.projector,
-                              ns.singular_damping).T
-        Kq, Dq = Kq + N * (ns.K * np.ones(n)), Dq + N * (ns.D * np.ones(n))
-    return Kq, Dq
+    gains = getattr(controller, "linear_gains", None)
+    return None if gains is None else gains(J, M_hat)
 
 
 def period_map(M: np.ndarray, Kq: np.ndarray, Dq: np.ndarray, dt: float, c: float) -> np.ndarray:
