@@ -19,7 +19,10 @@ imported with it, so nothing else is edited to add one). It holds:
    (``inp.A``), so that the loop inverts a configuration-dependent M̂ every period for it;
 5. optionally ``linear_gains(J, M_hat) -> (K_q, D_q)``, the law linearised at rest about a
    posture (joint stiffness and damping, (n, n)), for the build-time stability check of the
-   plant's step (:mod:`phantom_ctrl.sim.checks.stability`); a law without it is not checked.
+   plant's step (:mod:`phantom_ctrl.sim.checks.stability`); a law without it is not checked;
+6. a section whose ``stiffness`` may be null (derived from the robot) keeps the gains it
+   derived as the class's ``K`` and ``D`` (the section's stiffness and damping), and a
+   ``null_space`` term as ``null_space``: the log's metadata reports them (``derived``).
 
 The class's ``compute`` may call its own step for every run of a batch through
 :func:`run_law`, so the Python and the compiled paths share one definition of the law.
