@@ -49,7 +49,7 @@ def test_controller_sections_come_from_the_registry():
     from phantom_ctrl.errors import ConfigError
     from phantom_ctrl.sim.config import parse_config
 
-    assert set(CONTROLLERS.names()) == {"impedance", "pd_gravity"}
+    assert {"impedance", "pd_gravity"} <= set(CONTROLLERS.names())  # and any new module's
     assert isinstance(parse_config({"controller": {"stiffness": 5.0}}).controller, ImpedanceCfg)
     assert isinstance(parse_config({"controller": {"type": "pd_gravity"}}).controller,
                       PDGravityCfg)
