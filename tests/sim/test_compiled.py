@@ -39,6 +39,7 @@ def assert_same(a, b, rel: float = 1e-10) -> None:
         assert np.abs(a[name] - b[name]).max() <= rel * scale, name
 
 
+EVERY = ["ndob", "gmo", "eso", "eso_position", "dkf"]
 CASES = {
     "figure_eight_ndob": {},
     "exciting_batch": {"trajectory": {"type": "exciting", "n_runs": 4, "seed": 2}},
@@ -66,10 +67,12 @@ CASES = {
     "damped_jacobian_no_friction": {"controller": {"singular_damping": 0.05},
                                     "friction": {"enabled": False}},
     "all_observers_gmo_compensates": {
-        "observers": ["ndob", "gmo", "eso", "eso_position", "dkf"],
+        "observers": EVERY,
         "compensation": {"observer": "gmo"}, "disturbances": [{"type": "payload"}]},
-    "eso_compensates": {"observers": ["eso"], "compensation": {"observer": "eso"}},
-    "position_eso_compensates": {"observers": ["eso_position"],
+    # (the cases below run every observer, so that they share one compiled loop: which
+    # observer compensates and the GMO's form are values, not types)
+    "eso_compensates": {"observers": EVERY, "compensation": {"observer": "eso"}},
+    "position_eso_compensates": {"observers": EVERY,
                                  "compensation": {"observer": "eso_position"}},
     "rigid_payload_fixture_two_observers": {
         "observers": ["ndob", "dkf"],
@@ -82,7 +85,8 @@ CASES = {
         "compensation": {"source": "none"},
         "trajectory": {"type": "setpoint", "offset": [0.01, 0, 0]}},
     "dkf_compensates_form_a_gmo": {
-        "observers": ["dkf", {"name": "gmo", "params": {"form": "A"}}],
+        "observers": ["dkf", {"name": "gmo", "params": {"form": "A"}}, "ndob", "eso",
+                      "eso_position"],
         "compensation": {"observer": "dkf"}, "disturbances": [{"type": "fourier_force"}]},
 }
 
