@@ -60,6 +60,7 @@ from phantom_ctrl.sensors import initial_sensor_state
 from phantom_ctrl.sim.lowering import (
     RobotForms,
     initial_state,
+    is_builtin_layout,
     lower_disturbances,
     lower_network,
     lower_observers,
@@ -249,7 +250,9 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     # one scratch per thread (T, Tm, tau, ws, rw, cd), reused over the chunks
     work = [kernel.scratch(nn, n, args[1], args[2], args[3], sensors.on, law)
             for _ in blocks]
-    run_periods = kernel.run_periods if cacheable(law) else uncached(kernel.run_periods)
+    # (a law or an observer class from outside the package: compiled in this process only)
+    builtin = cacheable(law) and is_builtin_layout(obs)
+    run_periods = kernel.run_periods if builtin else uncached(kernel.run_periods)
     with compile_level():  # compiles the loop, or loads it from the cache: no period runs
         run_periods(0, 0, 0, B, *args, *work[0])
     with ThreadPoolExecutor(len(blocks)) if len(blocks) > 1 else nullcontext() as pool:

@@ -8,9 +8,10 @@ forms the interval averages Ā, ā, δ of :func:`~phantom_ctrl.observers.acceler
 M̂, and calls the update of every observer the run has; each reads its parameters (``ob``) and
 state (``st``) from the namedtuples of :mod:`phantom_ctrl.sim.lowering`.
 
-Which observers a run has is part of the loop's type: ``ob.slot`` holds, per class of
-:func:`~phantom_ctrl.observers.base.compiled_classes`, the row of its estimate, or None when
-the run has no such observer. :func:`every_update` calls the updates of the classes present,
+Which observers a run has is part of the loop's type: ``ob.slot`` holds, per class of its
+:class:`ObserverLayout` (the classes registered when the package was imported, then any
+registered later that the run has), the row of its estimate, or None when the run has no
+such observer. :func:`every_update` calls the updates of the classes present,
 so a loop compiled for one set of observers contains only their code (compiling all six
 updates into every loop cost seconds of the first run); another set is another compilation,
 cached like the first. The sequence of calls is assembled from the registry, so adding an
@@ -23,26 +24,67 @@ does not matter.
 
 from __future__ import annotations
 
+from collections import namedtuple
 from functools import cache
-from typing import Any
+from typing import Any, NamedTuple
 
+import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
 from phantom_ctrl.linalg import INTERNAL, block
 from phantom_ctrl.observers.acceleration import interval_averages
-from phantom_ctrl.observers.base import compiled_classes
 
-__all__ = ["observe", "every_update"]
+__all__ = ["observe", "every_update", "ObserverLayout", "observer_layout", "layout_of"]
 
 
-#: The compiled observer classes, in the order of ``ob.slot`` (as :mod:`.lowering` has them).
-_CLASSES = compiled_classes()
+_namedtuple: Any = namedtuple  # the fields come from the observer classes, not literals
+_STATE0 = (np.zeros((1, 1)), np.zeros((1, 1)), np.ones((1, 1, 1)))
+_RUN_FIELDS = ("q", "v", "tau", "n", "A", "hat", "home", "sn_q", "sn_v", "sn_buf", "nn_v", "nn_a")
+
+
+class ObserverLayout(NamedTuple):
+    """The loop's observer bundles for one tuple of compiled observer classes.
+
+    ``classes`` in the order of ``ObserverSet.slot``; ``state_keys`` each class's state fields.
+    """
+
+    classes: tuple[Any, ...]
+    ObserverSet: Any
+    RunState: Any
+    state_keys: dict[Any, tuple[str, ...]]
+
+
+_LAYOUTS: dict[Any, ObserverLayout] = {}  # by ObserverSet type (a class per layout)
+
+
+@cache
+def observer_layout(classes: tuple[Any, ...], module: str | None = None) -> ObserverLayout:
+    """The ObserverSet and RunState types for these compiled observer classes (one per tuple).
+
+    ``module``: the module that will hold the two types by those names (so that they pickle,
+    e.g. into Numba's cache index); None for a layout no module holds.
+    """
+    keys = {cls: tuple(cls.compiled_state(*_STATE0, cls.compiled_absent(1))) for cls in classes}
+    obs = _namedtuple("ObserverSet", ("slot", "comp") + tuple(
+        key for cls in classes for key in cls.compiled_absent(1)), module=module)
+    run = _namedtuple("RunState", _RUN_FIELDS + tuple(
+        key for cls in classes for key in keys[cls]), module=module)
+    layout = ObserverLayout(classes, obs, run, keys)
+    _LAYOUTS[obs] = layout
+    return layout
+
+
+def layout_of(ob: Any) -> ObserverLayout:
+    """The layout an ObserverSet (or its type) was built with."""
+    return _LAYOUTS[ob if isinstance(ob, type) else type(ob)]
+
+
 _ARGS = "ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const, dt, ws, wm"
 
 
 @cache
-def _sequence(present: tuple[int, ...]) -> Any:
+def _sequence(classes: tuple[Any, ...], present: tuple[int, ...]) -> Any:
     """A function of :data:`_ARGS` that calls the update of each class j in ``present``.
 
     Its source is one call per update, ``update_j(ob.slot[j], *args)``, written here from the
@@ -51,7 +93,7 @@ def _sequence(present: tuple[int, ...]) -> Any:
     an inlined overload in full to type it and then compiles its code again in the caller.
     Written once per set of observers (with the JIT disabled it is called every period).
     """
-    namespace: dict[str, Any] = {f"update_{j}": _CLASSES[j].compiled_update for j in present}
+    namespace: dict[str, Any] = {f"update_{j}": classes[j].compiled_update for j in present}
     calls = "".join(f"    update_{j}(ob.slot[{j}], {_ARGS})\n" for j in present)
     exec(f"def sequence({_ARGS}):\n{calls}    return None\n", namespace)  # noqa: S102
     return namespace["sequence"]
@@ -65,15 +107,16 @@ def every_update(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, 
     disabled it is read from its values.
     """
     present = tuple(j for j, row in enumerate(ob.slot) if row is not None)
-    _sequence(present)(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
-                       const, dt, ws, wm)
+    _sequence(layout_of(ob).classes, present)(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar,
+                                              delta, A_new, M_new, const, dt, ws, wm)
 
 
 @overload(every_update, jit_options=dict(INTERNAL, _nrt=False))
 def _every_update_impl(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
                        const, dt, ws, wm):
     slot = ob.types[ob.fields.index("slot")]
-    return _sequence(tuple(j for j, t in enumerate(slot) if not isinstance(t, types.NoneType)))
+    return _sequence(layout_of(ob.instance_class).classes,
+                     tuple(j for j, t in enumerate(slot) if not isinstance(t, types.NoneType)))
 
 
 @njit(cache=True, _nrt=False, inline="always")

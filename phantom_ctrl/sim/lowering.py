@@ -39,12 +39,14 @@ from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.observers.base import compiled_classes, compiled_form
 from phantom_ctrl.sensors import initial_sensor_state, sensor_arrays
 from phantom_ctrl.sim.kernel import ClosedForm, NetworkArrays, NoNetwork, RigidBodyForm
+from phantom_ctrl.sim.kernel_observers import ObserverLayout, layout_of, observer_layout
 
 __all__ = ["unsupported_reason", "robot_forms", "robot_arrays", "lower_observers",
            "lower_disturbances", "lower_network", "initial_state", "RobotForms",
-           "ObserverSet", "ForceArrays", "FixtureArrays", "RunState", "NetworkArrays"]
+           "ObserverSet", "ForceArrays", "FixtureArrays", "RunState", "NetworkArrays",
+           "ObserverLayout", "observer_layout", "layout_of", "is_builtin_layout"]
 
-# slot[j] = row in ``hat`` of the estimate of compiled_classes()[j], None when the run has no
+# slot[j] = row in ``hat`` of the estimate of the layout's classes[j], None when the run has no
 # such observer (a tuple: which observers run is part of the loop's type, so a loop contains
 # the code of its own observers only); comp = the row compensated; then the parameters each
 # compiled observer class declares (the keys of ``compiled_absent``), and the run state: q, v,
@@ -55,16 +57,25 @@ __all__ = ["unsupported_reason", "robot_forms", "robot_arrays", "lower_observers
 # The parameters and state of an observer the run does not have are None: the loop never reads
 # them, and its arguments then carry no placeholder arrays (unboxing each array argument is
 # code in the loop's compiled entry point, which the first compilation pays: docs/design.md §6)
-_OBSERVER_CLASSES = compiled_classes()
-_namedtuple: Any = namedtuple  # the fields come from the observer classes, not literals
-ObserverSet = _namedtuple("ObserverSet", ("slot", "comp") + tuple(
-    key for cls in _OBSERVER_CLASSES for key in cls.compiled_absent(1)))
-_STATE0 = (np.zeros((1, 1)), np.zeros((1, 1)), np.ones((1, 1, 1)))
-_STATE_KEYS = {cls: tuple(cls.compiled_state(*_STATE0, cls.compiled_absent(1)))
-               for cls in _OBSERVER_CLASSES}
-RunState = _namedtuple("RunState", ("q", "v", "tau", "n", "A", "hat", "home", "sn_q", "sn_v",
-                                    "sn_buf", "nn_v", "nn_a") + tuple(
-    key for cls in _OBSERVER_CLASSES for key in _STATE_KEYS[cls]))
+# The built-in layout: the classes registered when the package is imported. A run with an
+# observer class registered later (a notebook's, a test's) gets a layout with that class
+# appended, compiled like any other (in each process: :func:`is_builtin_layout`).
+_BUILTIN = observer_layout(compiled_classes(), __name__)
+ObserverSet = _BUILTIN.ObserverSet
+RunState = _BUILTIN.RunState
+
+
+def is_builtin_layout(ob: Any) -> bool:
+    """Whether the ObserverSet has only the package's observer classes (cacheable code)."""
+    return type(ob) is ObserverSet
+
+
+def _layout_for(observers: Any) -> ObserverLayout:
+    extra = [compiled_form(o) for o in observers]
+    extra = [c for i, c in enumerate(extra) if c not in _BUILTIN.classes and c not in extra[:i]]
+    return observer_layout(_BUILTIN.classes + tuple(extra)) if extra else _BUILTIN
+
+
 # the task forces [N] and joint torques [N·m] per substep (external, internal), and the fixtures
 # (None when the run has none: then the loop holds no fixture code; another compilation)
 ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fixtures")
@@ -176,9 +187,6 @@ def _observer_reason(sim: Any) -> str | None:
         if cls is None:
             why = getattr(o, "not_compiled", None) or "it has no compiled step"
             return f"observer {name!r} ({type(o).__name__}): {why}"
-        if cls not in _OBSERVER_CLASSES:
-            return (f"observer {name!r} ({type(o).__name__}): its compiled form was registered "
-                    "after phantom_ctrl.sim was imported; register it before")
     comp = sim.compensation
     if type(comp) in (NoCompensation, LearnedCompensation) or (
         type(comp) is ObserverCompensation and comp.observer in sim.observers
@@ -299,19 +307,19 @@ def lower_observers(
             when it varies): a build-time error, before any period runs.
     """
     n, dt = sim.plant.nv, sim.settings.dt
+    layout = _layout_for(sim.observers.values())
     fields: dict = {}
-    for cls in _OBSERVER_CLASSES:
+    for cls in layout.classes:
         fields.update(dict.fromkeys(cls.compiled_absent(n)))
-    slot: list[int | None] = [None] * len(_OBSERVER_CLASSES)
+    slot: list[int | None] = [None] * len(layout.classes)
     A0 = np.linalg.inv(M0)
     for i, o in enumerate(sim.observers.values()):
-        cls = compiled_form(o)
-        slot[_OBSERVER_CLASSES.index(cls)] = i
+        slot[layout.classes.index(compiled_form(o))] = i
         fields.update(o.compiled_parameters(A0, M0, const, dt))
     comp = sim.compensation
     index = list(sim.observers).index(comp.observer) if type(comp) is ObserverCompensation else -1
     names = tuple(f"tau_hat_{name}" for name in sim.observers)
-    return ObserverSet(slot=tuple(slot), comp=index, **fields), names
+    return layout.ObserverSet(slot=tuple(slot), comp=index, **fields), names
 
 
 def initial_state(
@@ -345,10 +353,11 @@ def initial_state(
                  A=np.linalg.inv(M0), hat=np.zeros((n_obs, B, n)), home=home.copy(),
                  sn_q=qm.copy(), sn_v=vm.copy(), sn_buf=buffer, nn_v=np.zeros_like(q),
                  nn_a=np.zeros_like(q))
-    for cls, row in zip(_OBSERVER_CLASSES, ob.slot, strict=True):
+    layout = layout_of(ob)
+    for cls, row in zip(layout.classes, ob.slot, strict=True):
         state.update(cls.compiled_state(qm, vm, M0, params) if row is not None
-                     else dict.fromkeys(_STATE_KEYS[cls]))
-    return RunState(**state)
+                     else dict.fromkeys(layout.state_keys[cls]))
+    return layout.RunState(**state)
 
 
 def _profile(arrays: list[np.ndarray], B: int, width: int) -> np.ndarray:
