@@ -36,6 +36,11 @@ from phantom_ctrl.learning.domain import acceleration_alpha
 from phantom_ctrl.linalg import damped_transpose_solve
 from phantom_ctrl.sensors import SensorsCfg, measure_step, sensor_arrays
 from phantom_ctrl.sim.kernel import (
+    T_F_LOG,
+    T_TMP,
+    V_N_NEW,
+    V_QM,
+    V_TAU_PLANT,
     domain_acceleration,
     domain_flags,
     estimate_terms,
@@ -43,6 +48,7 @@ from phantom_ctrl.sim.kernel import (
     network_torque,
     observe,
     robot_terms,
+    terms_arrays,
 )
 
 __all__ = ["Estimator", "Estimate", "ESTIMATOR_KEYS"]
@@ -138,19 +144,19 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
             v[i] = v_in[i]
     else:
         se = e.se
-        measure_step(se.res, se.alpha, True, k, e.dt, q, v, st.sn_q[0], st.sn_v[0], ws.v[24],
+        measure_step(se.res, se.alpha, True, k, e.dt, q, v, st.sn_q[0], st.sn_v[0], ws.v[V_QM],
                      v)
     robot_terms(e.rp, q, v, T, e.rw.plant, True)
-    tau_in = ws.v[25]  # the torque as the observers take it
+    tau_in = ws.v[V_TAU_PLANT]  # the torque as the observers take it
     for i in range(n):
-        tau_in[i] = tau_cmd[i] + (T[2][i] if e.add_g else 0.0)
+        tau_in[i] = tau_cmd[i] + (T.g[i] if e.add_g else 0.0)
     if e.meas:  # a measured torque is simultaneous with the state: it enters this update
         for i in range(n):
             st.tau[0, i] = tau_in[i]
     Mn, Cvn, gn, Sh, gh, Mh, Ah = estimate_terms(e.pl, e.es, inv, e.rn, e.re, q, v, T, ws, e.rw)
     hat = st.hat[:, 0]
     if k > 0 and hat.shape[0] > 0:
-        n_new = ws.v[11]
+        n_new = ws.v[V_N_NEW]
         for i in range(n):
             n_new[i] = Sh[i] + gh[i]
         observe(e.ob, st, 0, q, v, n_new, Ah, Mh, e.es.const, e.dt, ws.o, ws.om)
@@ -162,7 +168,7 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
     nn = e.nn
     tau_nn = out[1]
     if nn.log:
-        network_torque(nn, T[3], T[6], q, v, ws.xi, ws.xs, ws.h, tau_nn, True, out[5])
+        network_torque(nn, T.x, T.xdot, q, v, ws.xi, ws.xs, ws.h, tau_nn, True, out[5])
     else:
         for i in range(n):
             tau_nn[i] = 0.0
@@ -177,9 +183,9 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
         out[2, i] = out[0, i] - tau_nn[i]  # τ̂_ext, as learning.separation.separate
         out[3, i] = v[i]
         st.tau[0, i] = tau_in[i]  # what the observers are given next period
-    damped_transpose_solve(T[4], out[2], e.lam2, ws.t[10], ws.s3, ws.t[11], ws.lu3)
+    damped_transpose_solve(T.J, out[2], e.lam2, ws.t[T_F_LOG], ws.s3, ws.t[T_TMP], ws.lu3)
     for j in range(3):
-        out[4, j] = ws.t[10][j]
+        out[4, j] = ws.t[T_F_LOG][j]
 
 
 class Estimator:
@@ -342,8 +348,7 @@ class Estimator:
         from phantom_ctrl.sim.kernel import RobotWork
 
         rw = RobotWork(*(workspace(r.rb) for r in rw_fields))
-        T = (np.empty((self.n, self.n)), np.empty(self.n), np.empty(self.n), np.empty(3),
-             np.empty((3, self.n)), np.empty(3), np.empty(3))
+        T = terms_arrays(self.n)
         u = cp.uniform
         nn = u(nn)
         fields = dict(pl=u(plant), rp=u(forms.plant), rn=u(forms.nominal), re=u(rw_fields[2]),

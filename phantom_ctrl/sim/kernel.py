@@ -51,18 +51,35 @@ from phantom_ctrl.sim.plant_step import (
 __all__ = ["run_periods", "scratch", "robot_terms", "estimate_terms", "network_torque",
            "domain_flags", "domain_acceleration", "loop_workspace", "JOINT_SIGNALS",
            "TASK_SIGNALS", "OK", "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE", "ClosedForm",
-           "RigidBodyForm", "NetworkArrays", "NoNetwork"]
+           "RigidBodyForm", "NetworkArrays", "NoNetwork", "Terms", "terms_arrays", "Workspace"]
 
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 _HAT = len(JOINT_SIGNALS)
-# Scratch reused by every period (no allocation in the loop): joint vectors v[0..33] (the
-# plant owns rows 12–23, the sensors 24–28, the network's std 29, its domain check 30–33: the
-# estimated q̈ and the std / acceleration / either flags), task vectors t[0..12],
-# n × n matrices m, a 3 × n matrix x3, the LU scratch lu (n, 2n + 1) and lu3 (3, 7), a 3 × 3
-# matrix s3, the observers' rows o and matrices om, the network's features xi, scaled inputs
-# xs and hidden units h. The rigid-body scratch of the plant, the payload-free robot and the
-# estimate's own robot is RobotWork.
+# Scratch reused by every period (no allocation in the loop), by name. Joint vectors v (n each):
+V_NN, V_NN_STD = 0, 1  # the network's τ_int [N·m] and its predictive std
+V_QDD_NN, V_OOD_STD, V_OOD_ACC, V_OOD = 2, 3, 4, 5  # its domain check: q̈ estimate, flags
+V_SH, V_GH, V_N_NEW = 6, 7, 8  # the estimate's Ŝq̇, ĝ and their sum n at the new sample
+V_CVN, V_GN, V_CV_OWN, V_G_OWN = 9, 10, 11, 12  # the nominal and the estimate robot's C v, g
+V_EXT, V_INTERNAL, V_FRIC, V_RHS, V_QDD = 13, 14, 15, 16, 17  # the plant's torques, its q̈
+V_TAU_EXT, V_PAYLOAD, V_TMP = 18, 19, 20  # the log's τ_ext, a rigid payload's torque; temp
+V_QM, V_VM, V_CVN_TRUE, V_GN_TRUE, V_TAU_PLANT = 21, 22, 23, 24, 25  # the sensors' rows
+N_V = 26
+# task vectors t (3 each): the external, internal, fixture and contact forces [N], the log's
+# external and payload forces, and a temporary
+T_F_EXT, T_F_INT, T_F_FIX, T_F_CON, T_F_LOG, T_F_PAY, T_TMP = 0, 1, 2, 3, 4, 5, 6
+N_T = 7
+# n × n matrices m: the nominal robot's M (at the measured and at the true state), the
+# estimate robot's own M, and M̂⁻¹
+M_NOM, M_OWN, M_INV, M_NOM_TRUE = 0, 1, 2, 3
+N_M = 4
+# Then a 3 × n matrix x3, the LU scratch lu (n, 2n + 1) and lu3 (3, 7), a 3 × 3 matrix s3, the
+# observers' rows o and matrices om (their own numbering: sim/kernel_observers.py), the
+# network's features xi, scaled inputs xs and hidden units h. The rigid-body scratch of the
+# plant, the payload-free robot and the estimate's own robot is RobotWork.
 Workspace = namedtuple("Workspace", "v t m x3 lu lu3 s3 o om xi xs h")
+#: The terms of one robot at one state, by name (as DynamicsTerms of one run): M (n, n), C v,
+#: g (n,), x (3,), J (3, n), J̇ q̇ and ẋ (3,).
+Terms = namedtuple("Terms", "M Cv g x J Jdot_v xdot")
 # the rigid-body scratch of the plant, the payload-free robot and the estimate's own robot
 RobotWork = namedtuple("RobotWork", "plant nominal estimate")
 
@@ -156,7 +173,7 @@ def _forces(fo, fx, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma
     """
     Fe, Fi = _row(fo.F_ext, ks, b), _row(fo.F_int, ks, b)
     Te, Ti = _row(fo.T_ext, ks, b), _row(fo.T_int, ks, b)
-    Fint, F, tmp = ws.t[8], ws.t[9], ws.v[23]
+    Fint, F, tmp = ws.t[T_F_INT], ws.t[T_F_FIX], ws.v[V_TMP]
     for i in range(3):
         F_ext[i], F_con[i], Fint[i] = Fe[i], 0.0, Fi[i]
     if fx is not None:
@@ -253,23 +270,23 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
     M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
     Mn, Cvn, gn, Sh, gh = Nom
     n = q.shape[0]
-    tau_ext, F_e = ws.v[20], ws.t[10]
+    tau_ext, F_e = ws.v[V_TAU_EXT], ws.t[T_F_LOG]
     for i in range(n):
         tau_ext[i] = ext[i]
     for i in range(3):
         F_e[i] = F_ext[i]
     if rn is not None:  # a rigid payload (Numba drops this code when rn is None)
-        payload, F_pay = ws.v[21], ws.t[11]
+        payload, F_pay = ws.v[V_PAYLOAD], ws.t[T_F_PAY]
         payload_torque(M, Mn, qdd, Cv, Cvn, g, gn, payload)
-        force_from_torque(J, payload, F_pay, ws.s3, ws.t[7], ws.lu3)
+        force_from_torque(J, payload, F_pay, ws.s3, ws.t[T_TMP], ws.lu3)
         for i in range(n):
             tau_ext[i] = tau_ext[i] + payload[i]
         for i in range(3):
             F_e[i] = F_e[i] + F_pay[i]
     n_obs = hat.shape[0]
-    if nn.log and nn.std:  # the domain check (the estimated q̈ is in ws.v[30])
-        domain_flags(nn, nn_std, ws.v[30], ws.v[31:34])
-    tau_int = ws.v[15]
+    if nn.log and nn.std:  # the domain check (the estimated q̈ is in ws.v[V_QDD_NN])
+        domain_flags(nn, nn_std, ws.v[V_QDD_NN], ws.v[V_OOD_STD:V_OOD + 1])
+    tau_int = ws.v[V_RHS]
     internal_truth(internal, tau_plant, tau, fric, Mn, Mh, qdd, Cvn, Sh, gn, gh, tau_int)
     for i in range(n):
         jb[0, row, b, i], jb[1, row, b, i], jb[2, row, b, i] = q[i], v[i], tau[i]
@@ -285,11 +302,11 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
                 col += 1
             if nn.std:  # tau_nn_std, nn_ood (std above threshold or |q̈| above the range)
                 jb[col, row, b, i] = nn_std[i]
-                jb[col + 1, row, b, i] = ws.v[33, i]
+                jb[col + 1, row, b, i] = ws.v[V_OOD, i]
                 if nn.acc:  # qdd_nn, nn_ood_std, nn_ood_acc
-                    jb[col + 2, row, b, i] = ws.v[30, i]
-                    jb[col + 3, row, b, i] = ws.v[31, i]
-                    jb[col + 4, row, b, i] = ws.v[32, i]
+                    jb[col + 2, row, b, i] = ws.v[V_QDD_NN, i]
+                    jb[col + 3, row, b, i] = ws.v[V_OOD_STD, i]
+                    jb[col + 4, row, b, i] = ws.v[V_OOD_ACC, i]
     for i in range(3):
         tb[0, row, b, i], tb[1, row, b, i], tb[2, row, b, i] = x[i], xd[i], xr[i]
         tb[3, row, b, i], tb[4, row, b, i] = F_e[i], F_con[i]
@@ -308,8 +325,8 @@ def _advance(pl, rp, rn, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging
     """Integrate one control period under τ_plant (semi-implicit Euler); log at substep 0."""
     M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
     w, substeps = ws.v, pl.substeps
-    ext, internal, fric, rhs, qdd = w[12], w[13], w[14], w[15], w[16]
-    F_ext, F_con = ws.t[4], ws.t[12]
+    ext, internal, fric, rhs, qdd = w[V_EXT], w[V_INTERNAL], w[V_FRIC], w[V_RHS], w[V_QDD]
+    F_ext, F_con = ws.t[T_F_EXT], ws.t[T_F_CON]
     h = pl.dt / substeps
     for s in range(substeps):
         if s > 0:
@@ -320,7 +337,7 @@ def _advance(pl, rp, rn, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging
         acceleration(M, Cv, g, tau_plant, ext, internal, fric, rhs, qdd, ws.lu)
         if s == 0 and logging:  # (rhs is free again: the log's τ_int goes there)
             _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, F_ext,
-                 F_con, Mh, hat, nn, w[3], w[29], Nom, rn, se, sensed, ws)
+                 F_con, Mh, hat, nn, w[V_NN], w[V_NN_STD], Nom, rn, se, sensed, ws)
         semi_implicit_euler(q, v, qdd, h)
 
 
@@ -346,17 +363,17 @@ def estimate_terms(pl, es, inv, rn, re, q, v, T, ws, rw):  # pragma: no cover - 
     is constant or the unscaled M of the robot it scales, inverted when ``inv`` is not None
     (an argument of the caller: with None its code is dropped at compilation).
     """
-    M, Cv, g = T[0], T[1], T[2]
+    M, Cv, g = T.M, T.Cv, T.g
     w = ws.v
-    Mn, Cvn, gn, Sh, gh = ws.m[0], w[17], w[18], w[9], w[10]
+    Mn, Cvn, gn, Sh, gh = ws.m[M_NOM], w[V_CVN], w[V_GN], w[V_SH], w[V_GH]
     if pl.rigid:
-        robot_terms(rn, q, v, (Mn, Cvn, gn, T[3], T[4], T[5], T[6]), rw.nominal, False)
+        robot_terms(rn, q, v, Terms(Mn, Cvn, gn, T.x, T.J, T.Jdot_v, T.xdot), rw.nominal, False)
     else:
         Mn, Cvn, gn = M, Cv, g
     Ms, Cs, gs = Mn, Cvn, gn
     if es.own:
-        Ms, Cs, gs = ws.m[1], w[19], w[22]
-        robot_terms(re, q, v, (Ms, Cs, gs, T[3], T[4], T[5], T[6]), rw.estimate, False)
+        Ms, Cs, gs = ws.m[M_OWN], w[V_CV_OWN], w[V_G_OWN]
+        robot_terms(re, q, v, Terms(Ms, Cs, gs, T.x, T.J, T.Jdot_v, T.xdot), rw.estimate, False)
     k = es.k
     for i in range(q.shape[0]):
         Sh[i], gh[i] = k * Cs[i], k * gs[i]
@@ -368,7 +385,7 @@ def estimate_terms(pl, es, inv, rn, re, q, v, T, ws, rw):  # pragma: no cover - 
             gh[i] += es.f_o[i]
     if es.const:
         return Mn, Cvn, gn, Sh, gh, es.M_hat, es.A_hat
-    Ah = ws.m[2]
+    Ah = ws.m[M_INV]
     if inv is not None:
         inverse(Ms, Ah, ws.lu)
     return Mn, Cvn, gn, Sh, gh, Ms, Ah
@@ -380,9 +397,15 @@ def loop_workspace(nn, n):
     # xi holds the network's n_in features (3 per task block, n per joint block; lowering
     # checks that they add up to n_in)
     n_h, n_in = (1, 1) if nn.W1 is None else nn.W1.shape  # (NoNetwork: no weights)
-    return Workspace(e((34, n)), e((13, 3)), e((6, n, n)), e((3, n)), e((n, 2 * n + 1)),
+    return Workspace(e((N_V, n)), e((N_T, 3)), e((N_M, n, n)), e((3, n)), e((n, 2 * n + 1)),
                      e((3, 7)), e((3, 3)), e((12, n)), e((10, 2 * n, 2 * n + 1)), e(n_in), e(n_in),
                      e(n_h))
+
+
+def terms_arrays(n):
+    """Empty :data:`Terms` of an n-joint robot, to be filled by :func:`robot_terms`."""
+    e = np.empty
+    return Terms(e((n, n)), e(n), e(n), e(3), e((3, n)), e(3), e(3))
 
 
 def scratch(nn, n, rp, rn, re, sensed=True, law=None):
@@ -394,10 +417,8 @@ def scratch(nn, n, rp, rn, re, sensed=True, law=None):
 
     Allocated in Python: a compiled allocator costs ≈ 2 s of the first compilation.
     """
-    T = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
-         np.empty(3), np.empty(3))
-    Tm = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(3), np.empty((3, n)),
-          np.empty(3), np.empty(3)) if sensed else None
+    T = terms_arrays(n)
+    Tm = terms_arrays(n) if sensed else None
     robots = (workspace(r.rb) if r is not None else None for r in (rp, rn, re))
     cd = None if law is None else law_data(law, n)
     return T, Tm, np.empty(n), loop_workspace(nn, n), RobotWork(*robots), cd
@@ -436,7 +457,7 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, ob, fo, nn, se, ref
             robot_terms(rp, q, v, T, rw.plant, True)
             logging = k % log_every == 0
             if se is not None:  # (Numba drops the sensors' code when se is None)
-                qm, vm, Tc = w[24], w[25], Tm
+                qm, vm, Tc = w[V_QM], w[V_VM], Tm
                 measure_step(se.res, se.alpha, se.difference, k, pl.dt, q, v, st.sn_q[b],
                              st.sn_v[b], qm, vm)
                 robot_terms(rp, qm, vm, Tm, rw.plant, True)
@@ -447,26 +468,27 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, ob, fo, nn, se, ref
             if se is not None:  # the ground truth needs the nominal robot at the true state
                 if pl.rigid:
                     if logging:
-                        robot_terms(rn, q, v, (ws.m[3], w[26], w[27], T[3], T[4], T[5], T[6]),
-                                    rw.nominal, False)
-                    Nom = (ws.m[3], w[26], w[27], Sh, gh)
+                        truth = Terms(ws.m[M_NOM_TRUE], w[V_CVN_TRUE], w[V_GN_TRUE], T.x, T.J,
+                                      T.Jdot_v, T.xdot)
+                        robot_terms(rn, q, v, truth, rw.nominal, False)
+                    Nom = (ws.m[M_NOM_TRUE], w[V_CVN_TRUE], w[V_GN_TRUE], Sh, gh)
                 else:
-                    Nom = (T[0], T[1], T[2], Sh, gh)
+                    Nom = (T.M, T.Cv, T.g, Sh, gh)
             if k > 0 and hats.shape[0] > 0:
-                n_new = w[11]
+                n_new = w[V_N_NEW]
                 for i in range(n):
                     n_new[i] = Sh[i] + gh[i]
                 observe(ob, st, b, qm, vm, n_new, Ah, Mh, es.const, pl.dt, ws.o, ws.om)
-            learned, nn_out = nn.compensate, w[3]
-            x, xd = Tc[3], Tc[6]
+            learned, nn_out = nn.compensate, w[V_NN]
+            x, xd = Tc.x, Tc.xdot
             if learned or (logging and nn.log):
                 network_torque(nn, x, xd, qm, vm, ws.xi, ws.xs, ws.h, nn_out, logging and nn.log,
-                         w[29])
+                         w[V_NN_STD])
             if logging and nn.log and nn.acc:  # q̈ of the measured velocity, at the log rows
-                domain_acceleration(nn, k // log_every, vm, st.nn_v[b], st.nn_a[b], w[30])
+                domain_acceleration(nn, k // log_every, vm, st.nn_v[b], st.nn_a[b], w[V_QDD_NN])
             xr = _row(ref.x, k, b)
             control_law(ct.law, cd, ControlInput(
-                qm, vm, st.home[b], x, xd, Tc[4], Tc[5], Mh, Ah, Sh, gh, xr, _row(ref.xd, k, b),
+                qm, vm, st.home[b], x, xd, Tc.J, Tc.Jdot_v, Mh, Ah, Sh, gh, xr, _row(ref.xd, k, b),
                 _row(ref.xdd, k, b)), tau)
             comp, saturate, limit = ob.comp, ct.saturate, ct.limit
             bad = -1
@@ -486,10 +508,10 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, ob, fo, nn, se, ref
                 break
             tau_plant = tau
             if se is not None:
-                tau_plant = w[28]
+                tau_plant = w[V_TAU_PLANT]
                 actuate_step(se.sigma, se.delay, se.seed, b, k, tau, st.sn_buf[b], tau_plant)
             _advance(pl, rp, rn, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb,
-                     k // log_every, xr, hats, se, (qm, vm, Tc[3], Tc[6]), ws, rw)
+                     k // log_every, xr, hats, se, (qm, vm, Tc.x, Tc.xdot), ws, rw)
             code, joint = _check(pl.lower, pl.upper, q, v)
             if code != OK:
                 status[b, 0], status[b, 1], status[b, 2] = code, k, joint
