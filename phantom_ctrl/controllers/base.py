@@ -40,11 +40,13 @@ import numpy as np
 from numba import njit
 from numba.extending import overload
 
+from phantom_ctrl.controllers.gains import task_gain
+from phantom_ctrl.errors import DivergenceError, GainError
 from phantom_ctrl.linalg import INTERNAL
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 __all__ = ["Controller", "TaskReference", "ControlInput", "compiled_law", "control_law",
-           "law_data", "is_compiled", "cacheable", "uncached", "run_law"]
+           "law_data", "is_compiled", "cacheable", "uncached", "run_law", "TaskLaw"]
 
 #: What a law is given for one run each period: the state the controller sees (q, v) [rad,
 #: rad/s], the run's posture target ``home`` [rad], the estimate model's terms at that state
@@ -195,3 +197,63 @@ class Controller(Protocol):
     def compute(self, state: State, reference: TaskReference, terms: DynamicsTerms) -> np.ndarray:
         """Return the commanded joint torque (B, n) [N·m]."""
         ...
+
+
+class TaskLaw:
+    """What the task-space laws with an optional null-space posture term share.
+
+    Task gains K, D (scalar, (3,) diagonal or (3, 3); D None: 2·√K), the λ [m] of the law's
+    singular damping (None: the law's default for the arm's shape), the posture term (a
+    :class:`~phantom_ctrl.controllers.null_space.NullSpacePosture` or None); ``compute`` runs
+    the subclass's compiled law for every run (:func:`run_law`), posture target included.
+
+    Raises:
+        GainError: On invalid gains or a negative λ.
+    """
+
+    #: The task stiffness when none is given (each law's own unit).
+    default_stiffness: float = 1.0
+
+    def __init__(self, stiffness: Any = None, damping: Any = None,
+                 singular_damping: float | None = None, null_space: Any = None):
+        if stiffness is None:
+            stiffness = self.default_stiffness
+        self.K = task_gain(stiffness, "stiffness")
+        self.D = task_gain(2.0 * np.sqrt(self.K) if damping is None else damping, "damping")
+        if singular_damping is not None and not (
+            np.isfinite(singular_damping) and singular_damping >= 0
+        ):
+            raise GainError(f"singular_damping must be >= 0 [m], got {singular_damping}")
+        self.singular_damping = None if singular_damping is None else float(singular_damping)
+        self.null_space = null_space
+
+    def law_parts(self, n: int) -> tuple[Any, Any, float, Any]:
+        """(K, D, λ [m], the posture term's model or None) of the compiled law for n joints."""
+        from phantom_ctrl.controllers.jacobian import singular_damping
+
+        ns = self.null_space
+        return (self.K, self.D, singular_damping(self.singular_damping, n),
+                None if ns is None else ns.compiled(n))
+
+    @property
+    def uses_inverse_inertia(self) -> bool:
+        """Whether the law reads M̂⁻¹: its dynamically consistent null-space term does."""
+        return self.null_space is not None
+
+    def reset(self, state0: State) -> None:
+        """Reset the null-space term (the law itself is stateless)."""
+        if self.null_space is not None:
+            self.null_space.reset(state0)
+
+    def compute(self, state: State, reference: TaskReference, terms: DynamicsTerms) -> np.ndarray:
+        """Commanded torque (B, n) [N·m] for the task reference and estimate-model terms.
+
+        Raises:
+            DivergenceError: If the torque is not finite (a singular J with λ = 0, NaN input).
+        """
+        ns = self.null_space
+        law = self.compiled_law(terms.Cv.shape[1])  # type: ignore[attr-defined]
+        tau = run_law(law, state, reference, terms, None if ns is None else ns.home(state))
+        if not np.isfinite(tau).all():
+            raise DivergenceError.non_finite_torque(float(state.t))
+        return tau

@@ -10,12 +10,10 @@ from numba import njit
 from pydantic import Field, model_validator
 
 from phantom_ctrl.components import CONTROLLERS, Gain, Strict
-from phantom_ctrl.controllers.base import TaskReference, compiled_law, run_law
-from phantom_ctrl.controllers.gains import task_gain
-from phantom_ctrl.controllers.jacobian import DEFAULT_SINGULAR_DAMPING, singular_damping
+from phantom_ctrl.controllers.base import TaskLaw, compiled_law
+from phantom_ctrl.controllers.jacobian import DEFAULT_SINGULAR_DAMPING
 from phantom_ctrl.controllers.null_space import (
     NullSpaceCfg,
-    NullSpacePosture,
     add_null_space,
     joint_gains_with,
     null_space_data,
@@ -29,9 +27,7 @@ from phantom_ctrl.controllers.scaled_gains import (
     stiffness_from_frequency,
     task_section_gains,
 )
-from phantom_ctrl.errors import DivergenceError, GainError
 from phantom_ctrl.linalg import gram, matvec, solve, tmatvec
-from phantom_ctrl.model.terms import DynamicsTerms, State
 
 __all__ = ["ImpedanceController", "ImpedanceCfg", "ImpedanceModel", "ImpedanceData",
            "DEFAULT_SINGULAR_DAMPING", "impedance_step"]
@@ -84,7 +80,7 @@ def impedance_step(model, data, inp, tau):  # pragma: no cover - compiled
     add_null_space(model.null, data.null, inp, tau)
 
 
-class ImpedanceController:
+class ImpedanceController(TaskLaw):
     """Impedance law of Eq. (3) on the estimate model (M̂, Ŝ, ĝ), for any number of joints.
 
     τ = M̂ J⁻¹(ẍ_d − J̇ q̇) + Ŝ q̇ + ĝ + Jᵀ[D_m(ẋ_d − ẋ) + K_m(x_d − x)]  (+ τ_null)
@@ -121,37 +117,11 @@ class ImpedanceController:
         GainError: On invalid gains or a negative λ.
     """
 
-    def __init__(
-        self,
-        stiffness: float | np.ndarray = 7.5,
-        damping: float | np.ndarray | None = None,
-        singular_damping: float | None = None,
-        null_space: NullSpacePosture | None = None,
-    ):
-        self.K = task_gain(stiffness, "stiffness")
-        self.D = task_gain(2.0 * np.sqrt(self.K) if damping is None else damping, "damping")
-        if singular_damping is not None and not (
-            np.isfinite(singular_damping) and singular_damping >= 0
-        ):
-            raise GainError(f"singular_damping must be >= 0 [m], got {singular_damping}")
-        self.singular_damping = None if singular_damping is None else float(singular_damping)
-        self.null_space = null_space
-
-    def reset(self, state0: State) -> None:
-        """Reset the null-space term (the impedance law itself is stateless)."""
-        if self.null_space is not None:
-            self.null_space.reset(state0)
-
-    @property
-    def uses_inverse_inertia(self) -> bool:
-        """Whether the law reads M̂⁻¹: its dynamically consistent null-space term does."""
-        return self.null_space is not None
+    default_stiffness = 7.5  # [N/m]
 
     def compiled_law(self, n: int) -> ImpedanceModel:
         """The law's parameters for n joints (the compiled step's model)."""
-        ns = self.null_space
-        return ImpedanceModel(self.K, self.D, singular_damping(self.singular_damping, n),
-                              None if ns is None else ns.compiled(n))
+        return ImpedanceModel(*self.law_parts(n))
 
     def linear_gains(self, J: np.ndarray, M_hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(K_q, D_q) (n, n): Jᵀ K_m J, Jᵀ D_m J (+ the null-space term's N K_null, N D_null).
@@ -160,20 +130,6 @@ class ImpedanceController:
         estimate's M̂ (n, n) [kg·m²] (its null-space projector's).
         """
         return joint_gains_with(self.null_space, J.T @ self.K @ J, J.T @ self.D @ J, J, M_hat)
-
-    def compute(self, state: State, reference: TaskReference, terms: DynamicsTerms) -> np.ndarray:
-        """Commanded torque (B, n) [N·m] for the task reference and estimate-model terms.
-
-        Raises:
-            DivergenceError: If the torque is not finite (singular J with λ = 0, NaN input).
-        """
-        n = terms.Cv.shape[1]
-        ns = self.null_space
-        tau = run_law(self.compiled_law(n), state, reference, terms,
-                      None if ns is None else ns.home(state))
-        if not np.isfinite(tau).all():
-            raise DivergenceError.non_finite_torque(float(state.t))
-        return tau
 
 
 class ImpedanceCfg(Strict):

@@ -33,12 +33,10 @@ from numba import njit
 from pydantic import Field, model_validator
 
 from phantom_ctrl.components import CONTROLLERS, Gain, Strict
-from phantom_ctrl.controllers.base import TaskReference, compiled_law, run_law
-from phantom_ctrl.controllers.gains import task_gain
+from phantom_ctrl.controllers.base import TaskLaw, compiled_law
 from phantom_ctrl.controllers.jacobian import singular_damping
 from phantom_ctrl.controllers.null_space import (
     NullSpaceCfg,
-    NullSpacePosture,
     add_null_space,
     joint_gains_with,
     null_space_data,
@@ -51,9 +49,7 @@ from phantom_ctrl.controllers.scaled_gains import (
     DEFAULT_NATURAL_FREQUENCY,
     StartInertia,
 )
-from phantom_ctrl.errors import DivergenceError, GainError
 from phantom_ctrl.linalg import solve, tmatvec
-from phantom_ctrl.model.terms import DynamicsTerms, State
 
 __all__ = ["OperationalSpaceController", "OperationalSpaceCfg", "OperationalSpaceModel",
            "OperationalSpaceData", "operational_space_step"]
@@ -95,7 +91,7 @@ def operational_space_step(model, data, inp, tau):  # pragma: no cover - compile
     add_null_space(model.null, data.null, inp, tau)
 
 
-class OperationalSpaceController:
+class OperationalSpaceController(TaskLaw):
     """Operational-space law on the estimate model (the module docstring), any number of joints.
 
     Args:
@@ -112,32 +108,11 @@ class OperationalSpaceController:
     #: The step reads M̂⁻¹ (Λ = (J M̂⁻¹ Jᵀ)⁻¹): the loop inverts a varying M̂ every period.
     uses_inverse_inertia = True
 
-    def __init__(
-        self,
-        stiffness: float | np.ndarray = DEFAULT_NATURAL_FREQUENCY**2,
-        damping: float | np.ndarray | None = None,
-        singular_damping: float | None = None,
-        null_space: NullSpacePosture | None = None,
-    ):
-        self.K = task_gain(stiffness, "stiffness")
-        self.D = task_gain(2.0 * np.sqrt(self.K) if damping is None else damping, "damping")
-        if singular_damping is not None and not (
-            np.isfinite(singular_damping) and singular_damping >= 0
-        ):
-            raise GainError(f"singular_damping must be >= 0 [m], got {singular_damping}")
-        self.singular_damping = None if singular_damping is None else float(singular_damping)
-        self.null_space = null_space
-
-    def reset(self, state0: State) -> None:
-        """Reset the null-space term (the law itself is stateless)."""
-        if self.null_space is not None:
-            self.null_space.reset(state0)
+    default_stiffness = DEFAULT_NATURAL_FREQUENCY**2  # [1/s²]
 
     def compiled_law(self, n: int) -> OperationalSpaceModel:
         """The law's parameters for n joints (the compiled step's model)."""
-        ns = self.null_space
-        return OperationalSpaceModel(self.K, self.D, singular_damping(self.singular_damping, n),
-                                     None if ns is None else ns.compiled(n))
+        return OperationalSpaceModel(*self.law_parts(n))
 
     def linear_gains(self, J: np.ndarray, M_hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(K_q, D_q) = (Jᵀ Λ K_p J, Jᵀ Λ K_d J) (+ the null-space term's), (n, n).
@@ -151,19 +126,6 @@ class OperationalSpaceController:
         Lam = np.linalg.inv(J @ A @ J.T + lam * lam * np.trace(A) / n * np.eye(3))
         return joint_gains_with(self.null_space, J.T @ Lam @ self.K @ J,
                                 J.T @ Lam @ self.D @ J, J, M_hat)
-
-    def compute(self, state: State, reference: TaskReference, terms: DynamicsTerms) -> np.ndarray:
-        """Commanded torque (B, n) [N·m] for the task reference and estimate-model terms.
-
-        Raises:
-            DivergenceError: If the torque is not finite (a singular J with λ = 0, NaN input).
-        """
-        ns = self.null_space
-        tau = run_law(self.compiled_law(terms.Cv.shape[1]), state, reference, terms,
-                      None if ns is None else ns.home(state))
-        if not np.isfinite(tau).all():
-            raise DivergenceError.non_finite_torque(float(state.t))
-        return tau
 
 
 class OperationalSpaceCfg(Strict):
