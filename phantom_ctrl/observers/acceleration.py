@@ -26,7 +26,16 @@ from numba import njit
 from phantom_ctrl.linalg import INTERNAL, inverse, matvec
 from phantom_ctrl.model.terms import DynamicsTerms
 
-__all__ = ["ModelAcceleration", "interval_averages", "momentum_residual"]
+__all__ = ["ModelAcceleration", "interval_averages", "momentum_residual", "ROW_ABAR", "ROW_DELTA",
+           "ROW_AVG_W", "ROW_AVG_A", "MAT_ABAR"]
+
+# The compiled loop's observer scratch: a (12, n) block of vectors and a (10, 2n, 2n + 1)
+# block of matrices, shared by the observers of a run. The loop forms the interval averages
+# ā, δ, Ā once per period in these rows (their temporaries in the next two); every update
+# reads the averages and keeps its own scratch in the other rows (vectors 0–7, matrices 0–7
+# and 9), declared by name in its module.
+ROW_ABAR, ROW_DELTA, ROW_AVG_W, ROW_AVG_A = 8, 9, 10, 11
+MAT_ABAR = 8
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)

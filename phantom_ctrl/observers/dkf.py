@@ -16,6 +16,11 @@ from .gains import nonnegative_diagonal, positive_diagonal
 __all__ = ["DisturbanceKalmanFilter", "dkf_step", "dkf_update"]
 
 
+# dkf_step's scratch: the innovation (vector row _E); the predicted covariance, F P (and S),
+# the gain, I − K C, S⁻¹, the LU, F and Q of a varying M̂, the predicted state (matrices)
+_E = 1
+_PP, _T, _K, _IKC, _SINV, _LU, _F, _Q, _XP = 0, 1, 2, 3, 4, 5, 6, 7, 9
+
 @njit(cache=True, _nrt=False, **INTERNAL)
 def dkf_step(F_c, Q_c, R, r, qp, wq, const, x, P, hat, v, abar, Abar, M_new, dt, ws,
              wm):  # pragma: no cover - compiled
@@ -27,13 +32,13 @@ def dkf_step(F_c, Q_c, R, r, qp, wq, const, x, P, hat, v, abar, Abar, M_new, dt,
     """
     n = v.shape[0]
     m2 = 2 * n
-    xp, e = wm[9][0, :m2], ws[1]
-    Pp, T, K = block(wm[0], m2, m2), block(wm[1], m2, m2), block(wm[2], m2, n)
-    IKC = block(wm[3], m2, m2)
-    Sinv, scratch = block(wm[4], n, n), wm[5]
+    xp, e = wm[_XP][0, :m2], ws[_E]
+    Pp, T, K = block(wm[_PP], m2, m2), block(wm[_T], m2, m2), block(wm[_K], m2, n)
+    IKC = block(wm[_IKC], m2, m2)
+    Sinv, scratch = block(wm[_SINV], n, n), wm[_LU]
     F, Q = F_c, Q_c
     if not const:
-        F, Q = block(wm[6], m2, m2), block(wm[7], m2, m2)
+        F, Q = block(wm[_F], m2, m2), block(wm[_Q], m2, m2)
         for i in range(m2):
             for j in range(m2):
                 F[i, j] = 1.0 if i == j else 0.0
@@ -54,7 +59,7 @@ def dkf_step(F_c, Q_c, R, r, qp, wq, const, x, P, hat, v, abar, Abar, M_new, dt,
     for i in range(m2):
         for j in range(m2):
             Pp[i, j] += Q[i, j]
-    S = block(wm[1], n, n)  # T's memory (T is free until the Joseph update)
+    S = block(wm[_T], n, n)  # T's memory (T is free until the Joseph update)
     for i in range(n):
         for j in range(n):
             S[i, j] = Pp[i, j] + R[i, j]

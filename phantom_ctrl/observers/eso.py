@@ -17,6 +17,8 @@ __all__ = ["ExtendedStateObserver", "PositionExtendedStateObserver", "eso_step",
            "eso_position_update"]
 
 
+_X = 0  # the update's scratch vector row (free in the loop's observer scratch)
+
 @njit(cache=True, _nrt=False, **INTERNAL)
 def eso_step(Phi, Gamma, gain, M, z, meas, abar, delta, dt, hat,
              f):  # pragma: no cover - compiled
@@ -63,7 +65,7 @@ def eso_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_ne
                const, dt, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``), measuring q̇."""
     eso_step(ob.es_Phi, ob.es_Gamma, ob.es_gain, M_new, st.es_z[b], v, abar, delta, dt,
-             st.hat[row, b], ws[0])
+             st.hat[row, b], ws[_X])
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -71,7 +73,7 @@ def eso_position_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, de
                         M_new, const, dt, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``), measuring q."""
     eso_step(ob.ep_Phi, ob.ep_Gamma, ob.ep_gain, M_new, st.ep_z[b], q, abar, delta, dt,
-             st.hat[row, b], ws[0])
+             st.hat[row, b], ws[_X])
 
 
 @register("eso")

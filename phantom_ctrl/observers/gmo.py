@@ -17,6 +17,8 @@ from .gains import positive_diagonal
 __all__ = ["GeneralizedMomentumObserver", "gmo_step", "gmo_update"]
 
 
+_X = 5  # the momentum residual's scratch vector row (free in the loop's observer scratch)
+
 @njit(cache=True, _nrt=False, **INTERNAL)
 def gmo_step(a, M_new, M_prev, v_prev, hat, v, tau, n_prev, n_new, dt,
              x):  # pragma: no cover - compiled
@@ -42,7 +44,7 @@ def gmo_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_ne
                const, dt, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``)."""
     gmo_step(ob.gm_a, M_new, st.gm_M[b], st.gm_v[b], st.hat[row, b], v, tau, n_prev, n_new, dt,
-             ws[5])
+             ws[_X])
 
 
 @register("gmo")

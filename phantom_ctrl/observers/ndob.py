@@ -10,13 +10,20 @@ from phantom_ctrl.jit import flag
 from phantom_ctrl.linalg import INTERNAL, block, matmul, matvec, solve
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-from .acceleration import ModelAcceleration, interval_averages
+from .acceleration import ROW_AVG_A, ROW_AVG_W, ModelAcceleration, interval_averages
 from .base import register
 from .conformance import check_reset, check_update, frozen
 from .conformance import matvec as batch_matvec
 from .gains import positive_definite
 
 __all__ = ["NonlinearDisturbanceObserver", "check_explicit_stable", "ndob_step", "ndob_update"]
+
+# ndob_step's scratch rows (vectors: w, Y ā, Y q̇, L w; matrices: L̄, I + hL̄, its LU) and the
+# update's own interval averages with the observer's own constant M̂ (rows free in the loop's
+# observer scratch: phantom_ctrl.observers.acceleration)
+_W, _F, _P, _LA = 0, 1, 2, 3
+_L, _IL, _LU = 0, 1, 2
+_OWN_DELTA, _OWN_ABAR, _OWN_M_ABAR = 6, 7, 9
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -29,9 +36,9 @@ def ndob_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_n
     n = q.shape[0]
     Ab, ab = Abar, abar
     if ob.nd_own:  # the observer's own constant M̂
-        Ab, ab = block(wm[9], n, n), ws[7]
-        interval_averages(ob.nd_own, ob.nd_A, ob.nd_A, tau, n_prev, n_new, Ab, ab, ws[6], ws[10],
-                          ws[11])
+        Ab, ab = block(wm[_OWN_M_ABAR], n, n), ws[_OWN_ABAR]
+        interval_averages(ob.nd_own, ob.nd_A, ob.nd_A, tau, n_prev, n_new, Ab, ab, ws[_OWN_DELTA],
+                          ws[ROW_AVG_W], ws[ROW_AVG_A])
     ndob_step(ob.nd_Y, ob.nd_L, ob.nd_W, ob.nd_varying, ob.nd_implicit, st.nd_z[b],
               st.nd_p[b], st.hat[row, b], v, Ab, ab, dt, ws, wm)
 
@@ -172,9 +179,9 @@ def ndob_step(Y, L, W, varying, implicit, z, p_prev, hat, v, Abar, abar, dt, ws,
     (= Y q̇_{k-1}) and ``hat`` are updated in place; ws: (4, n) and wm: (3, n, n + 1) scratch.
     """
     n = v.shape[0]
-    w, f, p, La = ws[0], ws[1], ws[2], ws[3]
+    w, f, p, La = ws[_W], ws[_F], ws[_P], ws[_LA]
     if varying is not None:
-        L = block(wm[0], n, n)
+        L = block(wm[_L], n, n)
         matmul(Y, Abar, L, False)
     matvec(Y, abar, f)
     matvec(Y, v, p)
@@ -189,11 +196,11 @@ def ndob_step(Y, L, W, varying, implicit, z, p_prev, hat, v, Abar, abar, dt, ws,
     elif varying is None:
         matvec(W, w, z)
     else:  # (I + h L̄) z = w
-        IL = block(wm[1], n, n)
+        IL = block(wm[_IL], n, n)
         for i in range(n):
             for j in range(n):
                 IL[i, j] = (1.0 if i == j else 0.0) + dt * L[i, j]
-        solve(IL, w, z, wm[2])
+        solve(IL, w, z, wm[_LU])
     for i in range(n):
         p_prev[i] = p[i]
         hat[i] = z[i] + p[i]

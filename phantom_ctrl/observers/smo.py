@@ -57,6 +57,8 @@ def linear_gains(bandwidth: float, damping: float) -> tuple[float, float]:
     return float(2.0 * damping * omega_n), float(omega_n**2)
 
 
+_X = 5  # the momentum residual's scratch vector row (free in the loop's observer scratch)
+
 @njit(cache=True, _nrt=False, **INTERNAL)
 def smo_step(K1, K2, S1, S2, M_new, M_prev, v_prev, P, Ph, zeta, hat, v, tau, n_prev, n_new,
              dt, x):  # pragma: no cover - compiled
@@ -90,7 +92,7 @@ def smo_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_ne
                const, dt, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``)."""
     smo_step(ob.sm_K1, ob.sm_K2, ob.sm_S1, ob.sm_S2, M_new, st.sm_M[b], st.sm_v[b], st.sm_P[b],
-             st.sm_Ph[b], st.sm_z[b], st.hat[row, b], v, tau, n_prev, n_new, dt, ws[5])
+             st.sm_Ph[b], st.sm_z[b], st.hat[row, b], v, tau, n_prev, n_new, dt, ws[_X])
 
 
 @register("smo")

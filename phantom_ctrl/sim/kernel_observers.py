@@ -17,9 +17,9 @@ updates into every loop cost seconds of the first run); another set is another c
 cached like the first. The sequence of calls is assembled from the registry, so adding an
 observer is one module.
 
-Scratch rows: the updates share ``ws`` / ``wm`` as scratch and read the averages from
-``ws[8]`` (ā), ``ws[9]`` (δ) and ``wm[8]`` (Ā), which none of them writes; so their order
-does not matter.
+Scratch rows: the updates share ``ws`` / ``wm`` as scratch and read the averages from the
+rows :mod:`phantom_ctrl.observers.acceleration` names (``ROW_ABAR``: ā, ``ROW_DELTA``: δ,
+``MAT_ABAR``: Ā), which none of them writes; so their order does not matter.
 """
 
 from __future__ import annotations
@@ -33,7 +33,14 @@ from numba import njit, types
 from numba.extending import overload
 
 from phantom_ctrl.linalg import INTERNAL, block
-from phantom_ctrl.observers.acceleration import interval_averages
+from phantom_ctrl.observers.acceleration import (
+    MAT_ABAR,
+    ROW_ABAR,
+    ROW_AVG_A,
+    ROW_AVG_W,
+    ROW_DELTA,
+    interval_averages,
+)
 
 __all__ = ["observe", "every_update", "ObserverLayout", "observer_layout", "layout_of"]
 
@@ -127,8 +134,8 @@ def observe(ob, st, b, q, v, n_new, A_new, M_new, const, dt, ws, wm):  # pragma:
     """
     n = q.shape[0]
     tau, n_prev, A_prev = st.tau[b], st.n[b], st.A[b]
-    abar, delta, w, a_prev = ws[8], ws[9], ws[10], ws[11]
-    Abar = block(wm[8], n, n)
+    abar, delta, w, a_prev = ws[ROW_ABAR], ws[ROW_DELTA], ws[ROW_AVG_W], ws[ROW_AVG_A]
+    Abar = block(wm[MAT_ABAR], n, n)
     interval_averages(const, A_prev, A_new, tau, n_prev, n_new, Abar, abar, delta, w, a_prev)
     every_update(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const,
                  dt, ws, wm)
