@@ -415,7 +415,8 @@ def scratch(nn, n, rp, rn, re, sensed=True, law=None):
 
     Tm (the terms of the measured state) is None unless ``sensed``.
 
-    Allocated in Python: a compiled allocator costs ≈ 2 s of the first compilation.
+    Allocated in Python: a compiled allocator lengthens the first compilation (docs/design.md
+    §6).
     """
     T = terms_arrays(n)
     Tm = terms_arrays(n) if sensed else None
@@ -437,8 +438,8 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, ob, fo, nn, se, ref
     terms T are those of the true state; with sensors, the controller, the observers, the
     estimate and the network work on Tm, the terms of the measured state. The period is
     written here rather than as a function inlined into the loop: Numba inlines by copying
-    the callee's whole code, which for the period (with everything it inlines) cost ≈ 2 s
-    of the first compilation.
+    the callee's whole code, which for the period (with everything it inlines) lengthened
+    the first compilation (docs/design.md §6).
 
     Runs only touch their own rows of the state, log and status arrays, and the GIL is
     released, so disjoint run ranges can advance in parallel threads, each with its own
@@ -446,7 +447,7 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, ob, fo, nn, se, ref
     off: nothing here allocates, and at 1 kHz the counting of every array passed or sliced
     dominated the period. Called from Python directly, not through a wrapper that allocates
     the scratch: every compiled level above the period loop would optimise the whole loop
-    again (≈ 9 s of the first compilation).
+    again (docs/design.md §6).
     """
     n, w = tau.shape[0], ws.v
     for b in range(b0, b1):

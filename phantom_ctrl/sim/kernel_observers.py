@@ -11,11 +11,11 @@ state (``st``) from the namedtuples of :mod:`phantom_ctrl.sim.lowering`.
 Which observers a run has is part of the loop's type: ``ob.slot`` holds, per class of its
 :class:`ObserverLayout` (the classes registered when the package was imported, then any
 registered later that the run has), the row of its estimate, or None when the run has no
-such observer. :func:`every_update` calls the updates of the classes present,
-so a loop compiled for one set of observers contains only their code (compiling all six
-updates into every loop cost seconds of the first run); another set is another compilation,
-cached like the first. The sequence of calls is assembled from the registry, so adding an
-observer is one module.
+such observer. :func:`every_update` calls the updates of the classes present, so a loop
+compiled for one set of observers contains only their code (compiling all six updates into
+every loop lengthened the first run: docs/design.md §6); another set is another
+compilation, cached like the first. The sequence of calls is assembled from the registry,
+so adding an observer is one module.
 
 Scratch rows: the updates share ``ws`` / ``wm`` as scratch and read the averages from the
 rows :mod:`phantom_ctrl.observers.acceleration` names (``ROW_ABAR``: ā, ``ROW_DELTA``: δ,
