@@ -33,7 +33,7 @@ from numba.experimental import structref
 from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.jit import compile_level
 from phantom_ctrl.learning.domain import acceleration_alpha
-from phantom_ctrl.linalg import damped_transpose_solve
+from phantom_ctrl.learning.force import DEFAULT_DAMPING, DEFAULT_THRESHOLD, task_force_step
 from phantom_ctrl.sensors import SensorsCfg, measure_step, sensor_arrays
 from phantom_ctrl.sim.kernel import (
     T_F_LOG,
@@ -113,16 +113,16 @@ class _Bundle(structref.StructRefProxy):
 
 #: The bundle's fields: the lowered components (:mod:`phantom_ctrl.sim.lowering`), the
 #: state, scratch and terms, and the step's settings.
-_FIELDS = ("pl", "rp", "rn", "re", "es", "ob", "nn", "se", "state", "ws", "rw", "T", "dt", "lam2",
+_FIELDS = ("pl", "rp", "rn", "re", "es", "ob", "nn", "se", "state", "ws", "rw", "T", "dt", "force",
            "sep", "meas", "add_g")
 structref.define_proxy(_Bundle, _BundleType, list(_FIELDS))
 
 
 @njit(cache=True)
-def _bundle(pl, rp, rn, re, es, ob, nn, se, state, ws, rw, T, dt, lam2, sep, meas,
+def _bundle(pl, rp, rn, re, es, ob, nn, se, state, ws, rw, T, dt, force, sep, meas,
             add_g):  # pragma: no cover - compiled
     """The :class:`_Bundle` of these fields (built by compiled code: its type is cached)."""
-    return _Bundle(pl, rp, rn, re, es, ob, nn, se, state, ws, rw, T, dt, lam2, sep, meas, add_g)
+    return _Bundle(pl, rp, rn, re, es, ob, nn, se, state, ws, rw, T, dt, force, sep, meas, add_g)
 
 
 @njit(cache=True)
@@ -183,7 +183,8 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
         out[2, i] = out[0, i] - tau_nn[i]  # τ̂_ext, as learning.separation.separate
         out[3, i] = v[i]
         st.tau[0, i] = tau_in[i]  # what the observers are given next period
-    damped_transpose_solve(T.J, out[2], e.lam2, ws.t[T_F_LOG], ws.s3, ws.t[T_TMP], ws.lu3)
+    task_force_step(T.J, out[2], e.force[0], e.force[1], ws.t[T_F_LOG], ws.s3, ws.t[T_TMP],
+                    ws.lu3)
     for j in range(3):
         out[4, j] = ws.t[T_F_LOG][j]
 
@@ -199,14 +200,16 @@ class Estimator:
             separated), and whose ``residual_model`` is the learned model (or None).
         velocity_cutoff: Cutoff [Hz] of the filter on the differenced angles when
             :meth:`update` is not given velocities; None = unfiltered.
-        singular_damping: λ of the damped least-squares force mapping [m], constant (the
-            offline :func:`~phantom_ctrl.learning.force.task_force` damps only near a
-            singularity, with a λ that grows as σ_min falls).
+        singular_damping: λ_max [m/rad] of the force mapping's damping, reached at an exact
+            singularity: the mapping is :func:`~phantom_ctrl.learning.force.task_force`'s
+            (one compiled step, exact away from singularities, damped with a λ that grows as
+            σ_min falls below ``force_threshold``).
         torque: What :meth:`update` is given: ``commanded`` (the torque sent now, acting over
             the next period: it enters the observer at the next call) or ``measured`` (joint
             torque sensors, simultaneous with q: it enters this call's update).
         add_gravity: The torque excludes gravity (Franka's commanded τ_d): ĝ(q) of the
             robot's URDF model is added to it.
+        force_threshold: ε [m/rad], the σ_min of J below which the force mapping damps.
 
     Attributes:
         missed_periods: Control periods missed so far: stamps given to :meth:`update` more
@@ -219,8 +222,8 @@ class Estimator:
     """
 
     def __init__(self, simulation: Any, velocity_cutoff: float | None = 50.0,
-                 singular_damping: float = 1e-3, torque: str = "commanded",
-                 add_gravity: bool = False):
+                 singular_damping: float = DEFAULT_DAMPING, torque: str = "commanded",
+                 add_gravity: bool = False, force_threshold: float = DEFAULT_THRESHOLD):
         from phantom_ctrl.sim import compiled, lowering
 
         sim = simulation
@@ -235,21 +238,21 @@ class Estimator:
         self._lowering, self._compiled, self._forms = lowering, compiled, forms
         self._sensors = sensor_arrays(SensorsCfg(velocity_cutoff=velocity_cutoff), self.n,
                                       self.dt, 0)
-        if singular_damping < 0:
-            raise ConfigError("singular_damping must be ≥ 0 [m]")
+        if not (singular_damping >= 0 and force_threshold >= 0):
+            raise ConfigError("singular_damping and force_threshold must be ≥ 0 [m/rad]")
         if torque not in ("commanded", "measured"):
             raise ConfigError(f"torque must be 'commanded' or 'measured', got {torque!r}")
         self._measured, self._add_gravity = torque == "measured", bool(add_gravity)
         self.missed_periods, self.repeated_stamps = 0, 0
         self._t_prev: float | None = None
-        self._lam2 = float(singular_damping) ** 2
+        self._force = (float(singular_damping), float(force_threshold))
         self._e: Any = None
         self._inv: bool | None = None
         self._k = 0
         self._out = np.zeros((10, self.n))
 
     @classmethod
-    def load(cls, folder: str | Path, singular_damping: float = 1e-3) -> Estimator:
+    def load(cls, folder: str | Path, singular_damping: float = DEFAULT_DAMPING) -> Estimator:
         """The estimator a ``python -m phantom_ctrl.learn`` folder describes.
 
         Reads ``estimator.yaml`` (robot, estimate, observers, period, torque convention), the
@@ -290,7 +293,7 @@ class Estimator:
     @classmethod
     def from_config(cls, config: str | Path | dict, model: Any = None,
                     velocity_cutoff: float | None = 50.0,
-                    singular_damping: float = 1e-3, torque: str | None = None,
+                    singular_damping: float = DEFAULT_DAMPING, torque: str | None = None,
                     add_gravity: bool | None = None) -> Estimator:
         """An estimator from a config's robot, estimate, observers, sim (dt) sections.
 
@@ -353,7 +356,7 @@ class Estimator:
         nn = u(nn)
         fields = dict(pl=u(plant), rp=u(forms.plant), rn=u(forms.nominal), re=u(rw_fields[2]),
                       es=u(est), ob=u(ob), nn=nn, se=u(self._sensors), state=u(state),
-                      ws=loop_workspace(nn, self.n), rw=rw, T=T, dt=self.dt, lam2=self._lam2,
+                      ws=loop_workspace(nn, self.n), rw=rw, T=T, dt=self.dt, force=self._force,
                       sep=0, meas=self._measured, add_g=self._add_gravity)
         assert tuple(fields) == _FIELDS
         with compile_level():  # compiles the bundle and the step (k = -1: nothing runs)

@@ -7,10 +7,12 @@ allocates (compiled without Numba's reference counting, as every per-period step
 
 from __future__ import annotations
 
+import math
+
 from numba import njit
 
 __all__ = ["solve", "inverse", "matvec", "tmatvec", "matmul", "gram", "damped_transpose_solve",
-           "block", "INTERNAL"]
+           "smallest_eigenvalue3", "block", "INTERNAL"]
 
 #: Options of compiled functions that only compiled code calls: no Python entry point is
 #: generated for them, which for the loop's large argument bundles saves seconds of compilation.
@@ -142,3 +144,21 @@ def damped_transpose_solve(J, tau, lam2, F, A, w, lu):  # pragma: no cover - com
     gram(J, J, lam2, A)
     matvec(J, tau, w)
     solve(A, w, F, lu)
+
+
+@njit(cache=True, _nrt=False)
+def smallest_eigenvalue3(A):  # pragma: no cover - compiled
+    """The smallest eigenvalue of a symmetric 3 × 3 matrix (closed form, Smith 1961)."""
+    p1 = A[0, 1] * A[0, 1] + A[0, 2] * A[0, 2] + A[1, 2] * A[1, 2]
+    q = (A[0, 0] + A[1, 1] + A[2, 2]) / 3.0
+    d0, d1, d2 = A[0, 0] - q, A[1, 1] - q, A[2, 2] - q
+    p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1
+    if p2 <= 0.0:
+        return q  # a multiple of I
+    p = math.sqrt(p2 / 6.0)
+    b00, b11, b22 = d0 / p, d1 / p, d2 / p
+    b01, b02, b12 = A[0, 1] / p, A[0, 2] / p, A[1, 2] / p
+    r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02)
+               + b02 * (b01 * b12 - b11 * b02))
+    phi = math.acos(min(max(r, -1.0), 1.0)) / 3.0
+    return q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)

@@ -7,6 +7,7 @@ from phantom_ctrl.errors import ShapeError
 from phantom_ctrl.estimator import Estimator
 from phantom_ctrl.learning.domain import acceleration_rows, fit_acceleration_range
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
+from phantom_ctrl.learning.force import task_force
 from phantom_ctrl.learning.separation import std_model
 from phantom_ctrl.sim.build import build
 from phantom_ctrl.sim.config import parse_config
@@ -55,6 +56,8 @@ def test_the_estimator_reproduces_the_simulators_online_estimate(online):
     tau_ext = np.array([e.tau_ext for e in got])
     np.testing.assert_allclose(np.einsum("bji,bj->bi", J, F), tau_ext, rtol=0,
                                atol=1e-4 * np.abs(tau_ext).max())
+    # one force mapping: the offline task_force of the same τ̂_ext at the same J
+    np.testing.assert_allclose(F, task_force(J, tau_ext), rtol=0, atol=1e-12 * np.abs(F).max())
 
 
 def test_velocity_from_the_angles_when_none_is_given(online):

@@ -16,6 +16,11 @@ the weakest direction, σ / (σ² + λ²), stays continuous and bounded by
 
 Defaults for the PHANToM (J has singular values ≈ 0.17–0.215 m/rad at θ = 0): ε = 0.02 m/rad
 (about a tenth of the nominal lever arm) and λ_max = 0.01 m/rad, i.e. at most ≈ 58 N per N·m.
+
+One compiled step, :func:`task_force_step`, is the mapping: the offline :func:`task_force`
+calls it for every sample and the online estimator every period. It solves the normal
+equations (J Jᵀ + λ² I) F̂ = J τ̂ — the same F̂ as the SVD form above — with σ_min² the
+smallest eigenvalue of J Jᵀ (3 × 3, closed form).
 """
 
 from __future__ import annotations
@@ -23,22 +28,45 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from phantom_ctrl.errors import ConfigError, ShapeError
+from phantom_ctrl.linalg import gram, matvec, smallest_eigenvalue3, solve
 from phantom_ctrl.log import RunLog
 
-__all__ = ["DEFAULT_DAMPING", "DEFAULT_THRESHOLD", "task_force", "attach_force_estimate"]
+__all__ = ["DEFAULT_DAMPING", "DEFAULT_THRESHOLD", "task_force", "task_force_step",
+           "attach_force_estimate"]
 
 DEFAULT_DAMPING = 0.01  # λ_max [m/rad]
 DEFAULT_THRESHOLD = 0.02  # ε [m/rad]
 
 
-def _damping_sq(sigma_min: np.ndarray, damping: float, threshold: float) -> np.ndarray:
-    """Variable damping λ² (B,) [m²/rad²] from the smallest singular values (B,)."""
-    if threshold <= 0.0:
-        return np.zeros_like(sigma_min)
-    ratio = np.clip(sigma_min / threshold, 0.0, 1.0)
-    return damping**2 * (1.0 - ratio**2)
+@njit(cache=True, _nrt=False)
+def task_force_step(J, tau, damping, threshold, F, A, w, lu):  # pragma: no cover - compiled
+    """F̂ (3,) [N] with (J Jᵀ + λ² I) F̂ = J τ, λ² the variable damping (module docstring).
+
+    J (3, n) [m/rad], τ (n,) [N·m]; ``damping`` λ_max and ``threshold`` ε [m/rad]. Scratch:
+    A (3, 3), w (3,), lu (3, 4+).
+    """
+    gram(J, J, 0.0, A)
+    lam2 = 0.0
+    if threshold > 0.0:
+        s2 = max(smallest_eigenvalue3(A), 0.0)  # σ_min²
+        if s2 < threshold * threshold:
+            lam2 = damping * damping * (1.0 - s2 / (threshold * threshold))
+    for i in range(3):
+        A[i, i] += lam2
+    matvec(J, tau, w)
+    solve(A, w, F, lu)
+
+
+@njit(cache=True)
+def _task_force_batch(J, tau, damping, threshold):  # pragma: no cover - compiled
+    B = tau.shape[0]
+    F, A, w, lu = np.empty((B, 3)), np.empty((3, 3)), np.empty(3), np.empty((3, 7))
+    for b in range(B):
+        task_force_step(J[b], tau[b], damping, threshold, F[b], A, w, lu)
+    return F
 
 
 def task_force(
@@ -47,16 +75,16 @@ def task_force(
     damping: float = DEFAULT_DAMPING,
     threshold: float = DEFAULT_THRESHOLD,
 ) -> np.ndarray:
-    """Task-frame force F̂ (B, m) [N] with Jᵀ F̂ ≈ τ, batched, damped near singularities.
+    """Task-frame force F̂ (B, 3) [N] with Jᵀ F̂ ≈ τ, batched, damped near singularities.
 
     Args:
-        J: Position Jacobians, shape (m, n) or (B, m, n) [m/rad].
+        J: Position Jacobians, shape (3, n) or (B, 3, n) [m/rad].
         tau: Joint torques, shape (n,) or (B, n) [N·m].
         damping: λ_max, the damping reached at an exact singularity [m/rad] (>= 0).
         threshold: ε, the σ_min below which damping starts [m/rad] (>= 0; 0 = never damp).
 
     Returns:
-        F̂ of shape (B, m) (B = 1 for a single J and τ) [N].
+        F̂ of shape (B, 3) (B = 1 for a single J and τ) [N].
 
     Raises:
         ShapeError: On inconsistent shapes.
@@ -75,12 +103,10 @@ def task_force(
             raise ShapeError(f"J has {Jb.shape[0]} runs, tau {tb.shape[0]}")
         B = max(tb.shape[0], Jb.shape[0])
         Jb, tb = np.broadcast_to(Jb, (B, *Jb.shape[1:])), np.broadcast_to(tb, (B, tb.shape[1]))
-    U, s, Vt = np.linalg.svd(Jb, full_matrices=False)
-    lam2 = _damping_sq(s.min(axis=1), damping, threshold)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        gain = np.where(s > 0.0, s / (s**2 + lam2[:, None]), 0.0)
-    coeff = gain * np.einsum("bkn,bn->bk", Vt, tb)
-    return np.einsum("bmk,bk->bm", U, coeff)
+    if Jb.shape[1] != 3:
+        raise ShapeError(f"J must have 3 rows (a position Jacobian), got {Jb.shape[1]}")
+    return _task_force_batch(np.ascontiguousarray(Jb), np.ascontiguousarray(tb),
+                             float(damping), float(threshold))
 
 
 def attach_force_estimate(
