@@ -20,6 +20,8 @@ The momentum observers (GMO, SMO) share :func:`momentum_residual` instead.
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 from numba import njit
 
@@ -27,7 +29,7 @@ from phantom_ctrl.linalg import INTERNAL, inverse, matvec
 from phantom_ctrl.model.terms import DynamicsTerms
 
 __all__ = ["ModelAcceleration", "interval_averages", "momentum_residual", "ROW_ABAR", "ROW_DELTA",
-           "ROW_AVG_W", "ROW_AVG_A", "MAT_ABAR"]
+           "ROW_AVG_W", "ROW_AVG_A", "MAT_ABAR", "ObserverInput"]
 
 # The compiled loop's observer scratch: a (12, n) block of vectors and a (10, 2n, 2n + 1)
 # block of matrices, shared by the observers of a run. The loop forms the interval averages
@@ -36,6 +38,13 @@ __all__ = ["ModelAcceleration", "interval_averages", "momentum_residual", "ROW_A
 # and 9), declared by name in its module.
 ROW_ABAR, ROW_DELTA, ROW_AVG_W, ROW_AVG_A = 8, 9, 10, 11
 MAT_ABAR = 8
+
+#: What every observer's compiled update is given for one run each period: the state q, v
+#: [rad, rad/s], the torque τ held over the period [N·m], n = Ŝq̇ + ĝ at the previous and the
+#: new sample [N·m], the interval averages Ā (n, n), ā [1/s²·…], δ, M̂⁻¹ and M̂ at the new
+#: sample, whether M̂ is constant, and the period dt [s].
+ObserverInput = namedtuple("ObserverInput",
+                           "q v tau n_prev n_new Abar abar delta A_new M_new const dt")
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)

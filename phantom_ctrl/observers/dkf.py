@@ -105,11 +105,10 @@ def _update_batch(F, Q, R, r, qp, wq, const, X, P, HAT, V, AB, ABAR, M, dt):  # 
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def dkf_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
-               const, dt, ws, wm):  # pragma: no cover - compiled
+def dkf_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``)."""
-    dkf_step(ob.dk_F, ob.dk_Q, ob.dk_R, ob.dk_r, ob.dk_qp, ob.dk_w, const, st.dk_x[b], st.dk_P[b],
-             st.hat[row, b], v, abar, Abar, M_new, dt, ws, wm)
+    dkf_step(ob.dk_F, ob.dk_Q, ob.dk_R, ob.dk_r, ob.dk_qp, ob.dk_w, inp.const, st.dk_x[b],
+             st.dk_P[b], st.hat[row, b], inp.v, inp.abar, inp.Abar, inp.M_new, inp.dt, ws, wm)
 
 
 @register("dkf")

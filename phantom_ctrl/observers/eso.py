@@ -61,19 +61,17 @@ def _update_batch(Phi, Gamma, gain, M, Z, Y, AB, D, dt, HAT):  # pragma: no cove
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def eso_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
-               const, dt, ws, wm):  # pragma: no cover - compiled
+def eso_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``), measuring q̇."""
-    eso_step(ob.es_Phi, ob.es_Gamma, ob.es_gain, M_new, st.es_z[b], v, abar, delta, dt,
-             st.hat[row, b], ws[_X])
+    eso_step(ob.es_Phi, ob.es_Gamma, ob.es_gain, inp.M_new, st.es_z[b], inp.v, inp.abar,
+             inp.delta, inp.dt, st.hat[row, b], ws[_X])
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def eso_position_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new,
-                        M_new, const, dt, ws, wm):  # pragma: no cover - compiled
+def eso_position_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``), measuring q."""
-    eso_step(ob.ep_Phi, ob.ep_Gamma, ob.ep_gain, M_new, st.ep_z[b], q, abar, delta, dt,
-             st.hat[row, b], ws[_X])
+    eso_step(ob.ep_Phi, ob.ep_Gamma, ob.ep_gain, inp.M_new, st.ep_z[b], inp.q, inp.abar,
+             inp.delta, inp.dt, st.hat[row, b], ws[_X])
 
 
 @register("eso")

@@ -40,11 +40,10 @@ def _update_batch(a, M, M_prev, V_prev, HAT, V, TAU, NP, NN, dt):  # pragma: no 
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def gmo_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
-               const, dt, ws, wm):  # pragma: no cover - compiled
+def gmo_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``)."""
-    gmo_step(ob.gm_a, M_new, st.gm_M[b], st.gm_v[b], st.hat[row, b], v, tau, n_prev, n_new, dt,
-             ws[_X])
+    gmo_step(ob.gm_a, inp.M_new, st.gm_M[b], st.gm_v[b], st.hat[row, b], inp.v, inp.tau,
+             inp.n_prev, inp.n_new, inp.dt, ws[_X])
 
 
 @register("gmo")

@@ -27,20 +27,19 @@ _OWN_DELTA, _OWN_ABAR, _OWN_M_ABAR = 6, 7, 9
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def ndob_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
-                const, dt, ws, wm):  # pragma: no cover - compiled
+def ndob_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``).
 
     With its own constant M̂ the NDOB forms its own interval averages.
     """
-    n = q.shape[0]
-    Ab, ab = Abar, abar
+    n = inp.q.shape[0]
+    Ab, ab = inp.Abar, inp.abar
     if ob.nd_own:  # the observer's own constant M̂
         Ab, ab = block(wm[_OWN_M_ABAR], n, n), ws[_OWN_ABAR]
-        interval_averages(ob.nd_own, ob.nd_A, ob.nd_A, tau, n_prev, n_new, Ab, ab, ws[_OWN_DELTA],
-                          ws[ROW_AVG_W], ws[ROW_AVG_A])
+        interval_averages(ob.nd_own, ob.nd_A, ob.nd_A, inp.tau, inp.n_prev, inp.n_new, Ab, ab,
+                          ws[_OWN_DELTA], ws[ROW_AVG_W], ws[ROW_AVG_A])
     ndob_step(ob.nd_Y, ob.nd_L, ob.nd_W, ob.nd_varying, ob.nd_implicit, st.nd_z[b],
-              st.nd_p[b], st.hat[row, b], v, Ab, ab, dt, ws, wm)
+              st.nd_p[b], st.hat[row, b], inp.v, Ab, ab, inp.dt, ws, wm)
 
 
 @register("ndob")

@@ -88,11 +88,11 @@ def _update_batch(K1, K2, S1, S2, M, M_prev, V_prev, P, Ph, Z, HAT, V, TAU, NP, 
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def smo_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
-               const, dt, ws, wm):  # pragma: no cover - compiled
+def smo_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``)."""
-    smo_step(ob.sm_K1, ob.sm_K2, ob.sm_S1, ob.sm_S2, M_new, st.sm_M[b], st.sm_v[b], st.sm_P[b],
-             st.sm_Ph[b], st.sm_z[b], st.hat[row, b], v, tau, n_prev, n_new, dt, ws[_X])
+    smo_step(ob.sm_K1, ob.sm_K2, ob.sm_S1, ob.sm_S2, inp.M_new, st.sm_M[b], st.sm_v[b],
+             st.sm_P[b], st.sm_Ph[b], st.sm_z[b], st.hat[row, b], inp.v, inp.tau, inp.n_prev,
+             inp.n_new, inp.dt, ws[_X])
 
 
 @register("smo")

@@ -39,6 +39,7 @@ from phantom_ctrl.observers.acceleration import (
     ROW_AVG_A,
     ROW_AVG_W,
     ROW_DELTA,
+    ObserverInput,
     interval_averages,
 )
 
@@ -87,7 +88,7 @@ def layout_of(ob: Any) -> ObserverLayout:
     return _LAYOUTS[ob if isinstance(ob, type) else type(ob)]
 
 
-_ARGS = "ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const, dt, ws, wm"
+_ARGS = "ob, st, b, inp, ws, wm"
 
 
 @cache
@@ -106,21 +107,18 @@ def _sequence(classes: tuple[Any, ...], present: tuple[int, ...]) -> Any:
     return namespace["sequence"]
 
 
-def every_update(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const,
-                 dt, ws, wm):  # pragma: no cover - compiled when a caller is
+def every_update(ob, st, b, inp, ws, wm):  # pragma: no cover - compiled when a caller is
     """Update each observer of ``ob.slot`` that is present (its row not None).
 
     In compiled code the set is read from the type of ``ob.slot`` (below); with the JIT
     disabled it is read from its values.
     """
     present = tuple(j for j, row in enumerate(ob.slot) if row is not None)
-    _sequence(layout_of(ob).classes, present)(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar,
-                                              delta, A_new, M_new, const, dt, ws, wm)
+    _sequence(layout_of(ob).classes, present)(ob, st, b, inp, ws, wm)
 
 
 @overload(every_update, jit_options=dict(INTERNAL, _nrt=False))
-def _every_update_impl(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
-                       const, dt, ws, wm):
+def _every_update_impl(ob, st, b, inp, ws, wm):
     slot = ob.types[ob.fields.index("slot")]
     return _sequence(layout_of(ob.instance_class).classes,
                      tuple(j for j, t in enumerate(slot) if not isinstance(t, types.NoneType)))
@@ -137,8 +135,8 @@ def observe(ob, st, b, q, v, n_new, A_new, M_new, const, dt, ws, wm):  # pragma:
     abar, delta, w, a_prev = ws[ROW_ABAR], ws[ROW_DELTA], ws[ROW_AVG_W], ws[ROW_AVG_A]
     Abar = block(wm[MAT_ABAR], n, n)
     interval_averages(const, A_prev, A_new, tau, n_prev, n_new, Abar, abar, delta, w, a_prev)
-    every_update(ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new, const,
-                 dt, ws, wm)
+    every_update(ob, st, b, ObserverInput(q, v, tau, n_prev, n_new, Abar, abar, delta, A_new,
+                                          M_new, const, dt), ws, wm)
     for i in range(n):
         n_prev[i] = n_new[i]
         for j in range(n):

@@ -14,10 +14,9 @@ from phantom_ctrl.sim.run import simulate
 
 
 @njit(_nrt=False)
-def twin_update(row, ob, st, b, q, v, tau, n_prev, n_new, Abar, abar, delta, A_new, M_new,
-                const, dt, ws, wm):  # pragma: no cover - compiled
-    gmo_step(ob.tw_a, M_new, st.tw_M[b], st.tw_v[b], st.hat[row, b], v, tau, n_prev, n_new, dt,
-             ws[5])
+def twin_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
+    gmo_step(ob.tw_a, inp.M_new, st.tw_M[b], st.tw_v[b], st.hat[row, b], inp.v, inp.tau,
+             inp.n_prev, inp.n_new, inp.dt, ws[5])
 
 
 class TwinGMO(GeneralizedMomentumObserver):
