@@ -80,6 +80,10 @@ Workspace = namedtuple("Workspace", "v t m x3 lu lu3 s3 o om xi xs h")
 #: The terms of one robot at one state, by name (as DynamicsTerms of one run): M (n, n), C v,
 #: g (n,), x (3,), J (3, n), J̇ q̇ and ẋ (3,).
 Terms = namedtuple("Terms", "M Cv g x J Jdot_v xdot")
+#: What a log row is made of, besides the scratch rows: the true state, the plant's terms,
+#: the commanded and the applied torque [N·m], the reference x_d [m], M̂, the observers'
+#: estimates (n_obs, n), the nominal terms (M_n, C_n v, g_n, Ŝ q̇, ĝ) and the sensed (q, v, x, ẋ).
+LogInput = namedtuple("LogInput", "q v T tau tau_plant xr Mh hat Nom sensed")
 # the rigid-body scratch of the plant, the payload-free robot and the estimate's own robot
 RobotWork = namedtuple("RobotWork", "plant nominal estimate")
 
@@ -166,11 +170,15 @@ def _row(arr, k, b):  # pragma: no cover - compiled
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def _forces(fo, fx, ks, b, x, xd, J, ext, internal, F_ext, F_con, ws):  # pragma: no cover
+def _forces(fo, fx, ks, b, T, ws):  # pragma: no cover - compiled
     """External and internal torques [N·m] and task forces [N] at substep index ks.
 
-    ``fx`` = ``fo.fixtures``, an argument so that Numba drops the fixture code when it is None.
+    Into the rows V_EXT, V_INTERNAL (torques) and T_F_EXT, T_F_CON (the external and the
+    contact force) of ``ws``, at the plant's terms T. ``fx`` = ``fo.fixtures``, an argument
+    so that Numba drops the fixture code when it is None.
     """
+    x, xd, J = T.x, T.xdot, T.J
+    ext, internal, F_ext, F_con = ws.v[V_EXT], ws.v[V_INTERNAL], ws.t[T_F_EXT], ws.t[T_F_CON]
     Fe, Fi = _row(fo.F_ext, ks, b), _row(fo.F_int, ks, b)
     Te, Ti = _row(fo.T_ext, ks, b), _row(fo.T_int, ks, b)
     Fint, F, tmp = ws.t[T_F_INT], ws.t[T_F_FIX], ws.v[V_TMP]
@@ -257,8 +265,7 @@ def domain_acceleration(nn, k, v, v_prev, a_filt, out):  # pragma: no cover - co
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, F_ext, F_con,
-         Mh, hat, nn, nn_out, nn_std, Nom, rn, se, sensed, ws):
+def _log(out, row, b, p, nn, rn, se, ws):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg].
 
     Δ is nominal − estimate; with a rigid payload (``rn``, the payload-free robot, is not
@@ -266,9 +273,16 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
     −[(M − M_n) q̈ + (C v − C_n v) + (g − g_n)] counts as external.
     With sensors the estimate is that of the measured state, the actuation error
     τ_applied − τ_cmd is internal too, and the measured (q, v, x, ẋ) close the row.
+    ``out`` = (joint block, task block) of the log, ``p`` the period's :data:`LogInput`; the
+    plant's torques, q̈, forces and the network's outputs are read from their rows of ``ws``.
     """
-    M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
+    jb, tb = out  # pragma: no cover - compiled
+    q, v, T, tau, tau_plant, xr, Mh, hat, Nom, sensed = p
+    M, Cv, g, x, J, Jdv, xd = T
     Mn, Cvn, gn, Sh, gh = Nom
+    w = ws.v
+    qdd, fric, ext, internal = w[V_QDD], w[V_FRIC], w[V_EXT], w[V_INTERNAL]
+    F_ext, F_con, nn_out, nn_std = ws.t[T_F_EXT], ws.t[T_F_CON], w[V_NN], w[V_NN_STD]
     n = q.shape[0]
     tau_ext, F_e = ws.v[V_TAU_EXT], ws.t[T_F_LOG]
     for i in range(n):
@@ -320,24 +334,26 @@ def _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, 
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _advance(pl, rp, rn, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb, row,
-             xr, hat, se, sensed, ws, rw):
-    """Integrate one control period under τ_plant (semi-implicit Euler); log at substep 0."""
-    M, Cv, g, x, J, Jdv, xd = T  # pragma: no cover - compiled
+def _advance(ctx, k, b, p, out, row, ws, rw):
+    """Integrate one control period under τ_plant (semi-implicit Euler); log at substep 0.
+
+    ``ctx`` = (pl, rp, rn, fo, nn, se), the loop's plant, robots, forces, network and sensor
+    bundles; ``p`` the period's :data:`LogInput` (its q, v advanced in place); a log row
+    ``row`` of ``out`` when ``row`` ≥ 0.
+    """
+    pl, rp, rn, fo, nn, se = ctx  # pragma: no cover - compiled
+    q, v, T, tau_plant = p.q, p.v, p.T, p.tau_plant
     w, substeps = ws.v, pl.substeps
     ext, internal, fric, rhs, qdd = w[V_EXT], w[V_INTERNAL], w[V_FRIC], w[V_RHS], w[V_QDD]
-    F_ext, F_con = ws.t[T_F_EXT], ws.t[T_F_CON]
     h = pl.dt / substeps
     for s in range(substeps):
         if s > 0:
             robot_terms(rp, q, v, T, rw.plant, True)
-        _forces(fo, fo.fixtures, k * substeps + s, b, x, xd, J, ext, internal, F_ext, F_con,
-                ws)
+        _forces(fo, fo.fixtures, k * substeps + s, b, T, ws)
         stribeck_torque(pl.friction, v, fric)
-        acceleration(M, Cv, g, tau_plant, ext, internal, fric, rhs, qdd, ws.lu)
-        if s == 0 and logging:  # (rhs is free again: the log's τ_int goes there)
-            _log(jb, tb, row, b, q, v, T, tau, tau_plant, xr, qdd, fric, ext, internal, F_ext,
-                 F_con, Mh, hat, nn, w[V_NN], w[V_NN_STD], Nom, rn, se, sensed, ws)
+        acceleration(T.M, T.Cv, T.g, tau_plant, ext, internal, fric, rhs, qdd, ws.lu)
+        if s == 0 and row >= 0:  # (rhs is free again: the log's τ_int goes there)
+            _log(out, row, b, p, nn, rn, se, ws)
         semi_implicit_euler(q, v, qdd, h)
 
 
@@ -511,8 +527,9 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, ob, fo, nn, se, ref
             if se is not None:
                 tau_plant = w[V_TAU_PLANT]
                 actuate_step(se.sigma, se.delay, se.seed, b, k, tau, st.sn_buf[b], tau_plant)
-            _advance(pl, rp, rn, fo, nn, k, b, q, v, T, Nom, Mh, tau, tau_plant, logging, jb, tb,
-                     k // log_every, xr, hats, se, (qm, vm, Tc.x, Tc.xdot), ws, rw)
+            _advance((pl, rp, rn, fo, nn, se), k, b,
+                     LogInput(q, v, T, tau, tau_plant, xr, Mh, hats, Nom, (qm, vm, Tc.x, Tc.xdot)),
+                     (jb, tb), k // log_every if logging else -1, ws, rw)
             code, joint = _check(pl.lower, pl.upper, q, v)
             if code != OK:
                 status[b, 0], status[b, 1], status[b, 2] = code, k, joint
