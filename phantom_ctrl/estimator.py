@@ -27,11 +27,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numba import njit, types
+from numba import types
 from numba.experimental import structref
 
 from phantom_ctrl.errors import ConfigError, ShapeError
-from phantom_ctrl.jit import compile_level
+from phantom_ctrl.jit import compile_level, njit
 from phantom_ctrl.learning.domain import acceleration_alpha
 from phantom_ctrl.learning.force import DEFAULT_DAMPING, DEFAULT_THRESHOLD, task_force_step
 from phantom_ctrl.sensors import SensorsCfg, measure_step, sensor_arrays

@@ -1,4 +1,4 @@
-"""How the package's compiled kernels are optimised: LLVM level 1 and no vectorisers.
+"""How the package's compiled kernels are optimised and cached: LLVM level 1, no vectorisers.
 
 Numba optimises every compiled function at LLVM level 3 by default (``NUMBA_OPT``), with
 LLVM's loop and SLP vectorisers on at every level. The package's kernels — the 1 kHz loop,
@@ -23,11 +23,75 @@ vectoriser as set.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
 
-__all__ = ["KERNEL_LEVEL", "compile_level", "flag"]
+from numba import njit
+from numba.core import caching
+
+__all__ = ["KERNEL_LEVEL", "compile_level", "flag", "njit", "package_stamp", "tree_stamp"]
+
+_PACKAGE = Path(__file__).resolve().parent
+
+
+@functools.cache
+def package_stamp() -> str:
+    """A hash of the contents of every Python file of the package (once per process).
+
+    The freshness stamp of the package's compiled code in Numba's on-disk cache. Numba
+    stamps a cached function with its own source file only, but a compiled function holds the
+    code of every compiled function it calls, in whichever module: a step edited in
+    ``controllers/`` would otherwise leave the cached 1 kHz loop (``sim/kernel.py``) running the
+    old step. With the package's stamp, any edit of the package recompiles its cached code.
+    """
+    return tree_stamp(_PACKAGE)
+
+
+def tree_stamp(root: Path) -> str:
+    """A hash of the names and contents of every ``*.py`` file below ``root``."""
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(str(path.relative_to(root)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+class _PackageLocator(caching._CacheLocator):
+    """Numba's own cache locator for a package file, with :func:`package_stamp` added."""
+
+    def __init__(self, inner: Any):
+        self._inner = inner
+
+    def ensure_cache_path(self) -> None:
+        self._inner.ensure_cache_path()
+
+    def get_cache_path(self) -> str:
+        return str(self._inner.get_cache_path())
+
+    def get_source_stamp(self) -> Any:
+        return self._inner.get_source_stamp(), package_stamp()
+
+    def get_disambiguator(self) -> str:
+        return str(self._inner.get_disambiguator())
+
+    @classmethod
+    def from_function(cls, py_func: Any, py_file: str) -> Any:
+        if not Path(py_file).resolve().is_relative_to(_PACKAGE):
+            return None
+        for other in caching.CacheImpl._locator_classes:
+            inner = None if other is cls else other.from_function(py_func, py_file)
+            if inner is not None:
+                return cls(inner)
+        return None
+
+
+if _PackageLocator not in caching.CacheImpl._locator_classes:  # (the package's files only)
+    caching.CacheImpl._locator_classes.insert(0, _PackageLocator)
 
 #: The LLVM optimisation level of the package's kernels.
 KERNEL_LEVEL = 1

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from phantom_ctrl.jit import njit
 
 __all__ = ["solve", "inverse", "matvec", "tmatvec", "matmul", "gram", "damped_transpose_solve",
            "smallest_eigenvalue3", "block", "INTERNAL"]

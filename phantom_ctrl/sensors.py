@@ -28,11 +28,11 @@ from collections import namedtuple
 from typing import Any, Literal
 
 import numpy as np
-from numba import njit
 from pydantic import Field, field_validator
 
 from phantom_ctrl.components import Gain, Strict
 from phantom_ctrl.errors import ConfigError
+from phantom_ctrl.jit import njit
 
 __all__ = ["SensorsCfg", "Sensors", "SensorArrays", "NoSensors", "measure_step",
            "filtered_difference", "low_pass_alpha", "actuate_step", "gaussian", "sensor_arrays",

@@ -70,3 +70,25 @@ def test_flag_is_true_or_none_so_that_numba_can_drop_the_off_case():
         return 0
 
     assert pick(flag(False)) == 0 and pick(flag(True)) == 2
+
+
+def test_the_packages_cached_code_is_stamped_with_every_package_file(tmp_path):
+    """A compiled function holds the code of the steps it calls from other modules: its cache
+    entry is fresh only while none of the package's files changed (not only its own file)."""
+    from phantom_ctrl.jit import _PackageLocator, package_stamp, tree_stamp
+    from phantom_ctrl.sim import kernel
+
+    locator = kernel.run_periods._cache._impl.locator
+    assert isinstance(locator, _PackageLocator)
+    assert locator.get_source_stamp()[1] == package_stamp()
+    # the stamp follows any file of the tree, in any subfolder
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "a.py").write_text("x = 1\n")
+    (tmp_path / "sub" / "b.py").write_text("y = 2\n")
+    before = tree_stamp(tmp_path)
+    assert tree_stamp(tmp_path) == before
+    (tmp_path / "sub" / "b.py").write_text("y = 3\n")
+    assert tree_stamp(tmp_path) != before
+    # a function outside the package keeps Numba's own locator
+    f = njit(cache=True)(lambda x: x + 1)
+    assert not isinstance(f._cache._impl.locator, _PackageLocator)

@@ -37,11 +37,11 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
-from numba import njit
 from numba.extending import overload
 
 from phantom_ctrl.controllers.gains import task_gain
 from phantom_ctrl.errors import DivergenceError, GainError
+from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import INTERNAL
 from phantom_ctrl.model.terms import DynamicsTerms, State
 

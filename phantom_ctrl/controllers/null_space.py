@@ -27,7 +27,6 @@ from collections import namedtuple
 from typing import Any, Literal
 
 import numpy as np
-from numba import njit
 
 from phantom_ctrl.components import Gain, Strict
 from phantom_ctrl.controllers.jacobian import DEFAULT_SINGULAR_DAMPING
@@ -37,6 +36,7 @@ from phantom_ctrl.controllers.scaled_gains import (
     null_space_gains,
 )
 from phantom_ctrl.errors import GainError, ShapeError
+from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import gram, matvec, solve, tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 

@@ -29,7 +29,6 @@ from collections import namedtuple
 from typing import Any, Literal
 
 import numpy as np
-from numba import njit
 from pydantic import Field, model_validator
 
 from phantom_ctrl.components import CONTROLLERS, Gain, Strict
@@ -49,6 +48,7 @@ from phantom_ctrl.controllers.scaled_gains import (
     DEFAULT_NATURAL_FREQUENCY,
     StartInertia,
 )
+from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import solve, tmatvec
 
 __all__ = ["OperationalSpaceController", "OperationalSpaceCfg", "OperationalSpaceModel",

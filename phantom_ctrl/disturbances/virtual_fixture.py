@@ -7,7 +7,6 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numba import njit
 from pydantic import Field
 
 from phantom_ctrl.components import DISTURBANCES, Strict, Vec3
@@ -19,6 +18,7 @@ from phantom_ctrl.disturbances._common import (
 )
 from phantom_ctrl.disturbances.base import Effect
 from phantom_ctrl.errors import ConfigError, ShapeError
+from phantom_ctrl.jit import njit
 from phantom_ctrl.model.terms import DynamicsTerms, readonly
 
 __all__ = ["VirtualFixtureCfg", "VirtualFixture", "HalfSpace", "Box", "FixtureRegion",

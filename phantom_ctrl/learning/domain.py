@@ -25,9 +25,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from phantom_ctrl.errors import ModelError
+from phantom_ctrl.jit import njit
 from phantom_ctrl.sensors import filtered_difference, low_pass_alpha
 
 __all__ = ["ACC_CUTOFF_HZ", "ACC_QUANTILE", "ACC_MARGIN", "acceleration_alpha",

@@ -29,10 +29,10 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numba import njit
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 
 from phantom_ctrl.errors import ConfigError, NotFittedError, ShapeError
+from phantom_ctrl.jit import njit
 
 __all__ = ["FEATURES", "JOINT_FEATURES", "task_input_features", "FeatureRegressor",
            "feature_step", "feature_codes", "uses_joint_inputs", "model_inputs"]

@@ -28,9 +28,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from phantom_ctrl.errors import ConfigError, ShapeError
+from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import gram, matvec, smallest_eigenvalue3, solve
 from phantom_ctrl.log import RunLog
 

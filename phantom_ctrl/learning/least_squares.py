@@ -32,10 +32,10 @@ from types import TracebackType
 from typing import Any, TypeVar
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from phantom_ctrl.errors import ShapeError
+from phantom_ctrl.jit import njit
 from phantom_ctrl.learning.network import NetLayout
 
 __all__ = ["NetLeastSquares", "normal_equations"]

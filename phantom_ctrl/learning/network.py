@@ -22,8 +22,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
+
+from phantom_ctrl.jit import njit
 
 __all__ = [
     "TanhNetwork",

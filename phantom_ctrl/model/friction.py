@@ -13,11 +13,11 @@ from collections import namedtuple
 from collections.abc import Sequence
 
 import numpy as np
-from numba import njit
 from pydantic import Field
 
 from phantom_ctrl.components import Strict
 from phantom_ctrl.errors import GainError
+from phantom_ctrl.jit import njit
 from phantom_ctrl.model.terms import as_batch
 
 __all__ = ["FrictionCfg", "StribeckFriction", "FrictionArrays", "stribeck_torque"]

@@ -20,7 +20,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from phantom_ctrl.jit import njit
 
 __all__ = ["kinematics", "dynamics", "kinematics_batch", "terms_batch"]
 

@@ -31,8 +31,8 @@ import math
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
 
+from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import INTERNAL
 
 __all__ = ["RigidBodyArrays", "RbdWork", "workspace", "rbd_terms", "rbd_dynamics",

@@ -23,8 +23,8 @@ from __future__ import annotations
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
 
+from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import INTERNAL, inverse, matvec
 from phantom_ctrl.model.terms import DynamicsTerms
 

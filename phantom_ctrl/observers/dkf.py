@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import INTERNAL, block, inverse, matmul, matvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from phantom_ctrl.errors import ConfigError, GainError
+from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import INTERNAL
 from phantom_ctrl.model.terms import DynamicsTerms, State
 

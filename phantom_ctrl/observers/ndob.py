@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from phantom_ctrl.errors import ConfigError, GainError
-from phantom_ctrl.jit import flag
+from phantom_ctrl.jit import flag, njit
 from phantom_ctrl.linalg import INTERNAL, block, matmul, matvec, solve
 from phantom_ctrl.model.terms import DynamicsTerms, State
 

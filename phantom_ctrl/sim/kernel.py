@@ -25,11 +25,12 @@ from collections import namedtuple
 from typing import Any
 
 import numpy as np
-from numba import njit, types
+from numba import types
 from numba.extending import overload
 
 from phantom_ctrl.controllers.base import ControlInput, control_law, law_data
 from phantom_ctrl.disturbances.virtual_fixture import fixture_force
+from phantom_ctrl.jit import njit
 from phantom_ctrl.learning.domain import domain_check
 from phantom_ctrl.learning.features import feature_step
 from phantom_ctrl.learning.network import network_std_step, network_step

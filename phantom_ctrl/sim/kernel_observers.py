@@ -29,9 +29,10 @@ from functools import cache
 from typing import Any, NamedTuple
 
 import numpy as np
-from numba import njit, types
+from numba import types
 from numba.extending import overload
 
+from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import INTERNAL, block
 from phantom_ctrl.observers.acceleration import (
     MAT_ABAR,

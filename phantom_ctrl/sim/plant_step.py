@@ -14,8 +14,8 @@ wrappers, one run after another.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import damped_transpose_solve, solve
 
 __all__ = ["acceleration", "semi_implicit_euler", "internal_truth", "payload_torque",
