@@ -402,9 +402,10 @@ class Estimator:
         out = self.update_into(np.ascontiguousarray(q, dtype=float),
                                np.ascontiguousarray(tau_cmd, dtype=float),
                                None if v is None else np.ascontiguousarray(v, dtype=float))
-        return Estimate(float(t), out[0].copy(), out[1].copy(), out[2].copy(),
-                        out[4, :3].copy(), out[3].copy(), out[5].copy(), out[9] > 0.5,
-                        out[6].copy(), out[7] > 0.5, out[8] > 0.5, missed)
+        own = out.copy()  # one copy of the buffer: the fields are its rows (views of it)
+        flags = own[7:10] > 0.5
+        return Estimate(t, own[0], own[1], own[2], own[4, :3], own[3], own[5], flags[2], own[6],
+                        flags[0], flags[1], missed)
 
     def update_into(self, q: np.ndarray, tau_cmd: np.ndarray,
                     v: np.ndarray | None = None) -> np.ndarray:
