@@ -18,6 +18,7 @@ output shares the hidden-layer features, so ``J^T J`` follows from one Gram matr
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,6 +30,8 @@ from phantom_ctrl.jit import njit
 __all__ = [
     "TanhNetwork",
     "network_step",
+    "NetworkModel",
+    "Posterior",
     "network_std_step",
     "std_work_size",
     "NetLayout",
@@ -120,15 +123,30 @@ def output(layout: NetLayout, w: FloatArray, xs: FloatArray, h: FloatArray) -> F
     return ys + xs @ w2b[:, n_h + 1 :].T if layout.direct else ys
 
 
+#: The fitted network's arrays, as the compiled steps take them (one form for the Python
+#: batch and the 1 kHz loop, whose network bundle has the same fields): the input map
+#: c_x, g_x (n_in,), W1 (H, n_in), b1 (H,), W2 (n_out, H), b2 (n_out,), whether the direct
+#: input-output weights W_direct (n_out, n_in) act, the output map g_y, c_y (n_out,) and
+#: whether x~ is clipped to the training range.
+NetworkModel = namedtuple("NetworkModel", "x_offset x_gain W1 b1 W2 b2 direct W_direct y_gain "
+                                          "y_offset clip")
+#: The weight posterior of a Bayesian network: Σ = A⁻¹ (packed order) and the noise
+#: variance per output σ²_o [target units²].
+Posterior = namedtuple("Posterior", "Sigma noise_var")
+
+
 @njit(cache=True, _nrt=False)
-def network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, clip,
-                 xin, xs, h, out):  # pragma: no cover - compiled
-    """One sample of the fitted network into ``out`` (the :class:`TanhNetwork` formula).
+def network_step(net, xin, xs, h, out):  # pragma: no cover - compiled
+    """One sample of the fitted network ``net`` into ``out`` (the :class:`TanhNetwork` formula).
 
     x~ = (x − c_x)/g_x (0 where g_x = 0), clipped to [−1, 1] (the training range) when
     ``clip`` (:func:`network_std_step` then scales the std by 1 + the distance outside it),
     h = tanh(W1 x~ + b1), y = g_y (W2 h + b2 [+ W_d x~]) + c_y; xs (n_in,), h (H,) are scratch.
+    ``net`` is a :data:`NetworkModel` (or a bundle with its fields).
     """
+    x_offset, x_gain, W1, b1, W2, b2 = net.x_offset, net.x_gain, net.W1, net.b1, net.W2, net.b2
+    direct, W_direct, y_gain, y_offset, clip = (net.direct, net.W_direct, net.y_gain,
+                                                net.y_offset, net.clip)
     n_in = W1.shape[1]
     for c in range(n_in):
         xs[c] = 0.0 if x_gain[c] == 0.0 else (xin[c] - x_offset[c]) / x_gain[c]
@@ -158,8 +176,7 @@ def std_work_size(layout: NetLayout) -> int:
 
 
 @njit(cache=True, _nrt=False)
-def network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, clip,
-                     Sigma, noise_var, xin, xs, h, work, out, std):  # pragma: no cover - compiled
+def network_std_step(net, post, xin, xs, h, work, out, std):  # pragma: no cover - compiled
     """One sample's prediction into ``out`` and its predictive std into ``std`` [target units].
 
     The evidence framework's Laplace approximation (MacKay 1992; docs/algorithms.md,
@@ -170,11 +187,13 @@ def network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain,
     (b = [h, 1 (, x~)]), zero elsewhere. The hidden-hidden part is shared by the outputs
     through K[j, k] = Σ_cc' z_c Σ[(j, c), (k, c')] z_c', so a sample costs about
     (H (n_in + 1))² / 2 + n_out H (n_in + 1)(H + 1) multiply-adds instead of n_out n_params².
-    ``noise_var`` (n_out,) holds σ²_o; ``work`` (:func:`std_work_size`) is scratch. A
-    constant output (g_y = 0) has std 0.
+    ``post`` (a :data:`Posterior`, or a bundle with its fields) holds Σ and σ²_o (n_out,);
+    ``work`` (:func:`std_work_size`) is scratch. A constant output (g_y = 0) has std 0.
     """
-    network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, clip, xin,
-                 xs, h, out)
+    network_step(net, xin, xs, h, out)
+    W1, W2, direct, y_gain, clip = net.W1, net.W2, net.direct, net.y_gain, net.clip
+    x_offset, x_gain = net.x_offset, net.x_gain
+    Sigma, noise_var = post.Sigma, post.noise_var
     n_h, n_in, n_out = W1.shape[0], W1.shape[1], W2.shape[0]
     nz, n_cols = n_in + 1, n_h + 1 + (n_in if direct else 0)
     nh = n_h * nz
@@ -252,26 +271,22 @@ def _excess(x_offset, x_gain, W1, W2, xin, o):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _predict_std_batch(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
-                       clip, Sigma, noise_var, X):  # pragma: no cover - compiled
-    out, std = np.empty((X.shape[0], W2.shape[0])), np.empty((X.shape[0], W2.shape[0]))
-    xs, h = np.empty(W1.shape[1]), np.empty(W1.shape[0])
-    n_h, n_in = W1.shape[0], W1.shape[1]
-    work = np.empty(n_h * (n_h + 1) + n_in + 1 + n_h + 1 + (n_in if direct else 0))
+def _predict_std_batch(net, post, X):  # pragma: no cover - compiled
+    n_h, n_in, n_out = net.W1.shape[0], net.W1.shape[1], net.W2.shape[0]
+    out, std = np.empty((X.shape[0], n_out)), np.empty((X.shape[0], n_out))
+    xs, h = np.empty(n_in), np.empty(n_h)
+    work = np.empty(n_h * (n_h + 1) + n_in + 1 + n_h + 1 + (n_in if net.direct else 0))
     for k in range(X.shape[0]):
-        network_std_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset,
-                         clip, Sigma, noise_var, X[k], xs, h, work, out[k], std[k])
+        network_std_step(net, post, X[k], xs, h, work, out[k], std[k])
     return out, std
 
 
 @njit(cache=True)
-def _predict_batch(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, clip,
-                   X):  # pragma: no cover - compiled
-    out = np.empty((X.shape[0], W2.shape[0]))
-    xs, h = np.empty(W1.shape[1]), np.empty(W1.shape[0])
+def _predict_batch(net, X):  # pragma: no cover - compiled
+    out = np.empty((X.shape[0], net.W2.shape[0]))
+    xs, h = np.empty(net.W1.shape[1]), np.empty(net.W1.shape[0])
     for k in range(X.shape[0]):
-        network_step(x_offset, x_gain, W1, b1, W2, b2, direct, W_direct, y_gain, y_offset, clip,
-                     X[k], xs, h, out[k])
+        network_step(net, X[k], xs, h, out[k])
     return out
 
 
@@ -324,7 +339,8 @@ class TanhNetwork:
 
     def predict(self, X: FloatArray) -> FloatArray:
         """Outputs (N, n_out) in target units for inputs X (N, n_in), compiled."""
-        return _predict_batch(*self.step_arguments(), np.ascontiguousarray(X, dtype=float))
+        return _predict_batch(NetworkModel(*self.step_arguments()),
+                              np.ascontiguousarray(X, dtype=float))
 
     def predict_std(
         self, X: FloatArray, Sigma: FloatArray, noise_var: FloatArray
@@ -337,8 +353,9 @@ class TanhNetwork:
             noise_var: Noise variance per output (n_out,) [target units²].
         """
         c = np.ascontiguousarray
-        return _predict_std_batch(*self.step_arguments(), c(Sigma, dtype=float),
-                                  c(noise_var, dtype=float), c(X, dtype=float))
+        return _predict_std_batch(NetworkModel(*self.step_arguments()),
+                                  Posterior(c(Sigma, dtype=float), c(noise_var, dtype=float)),
+                                  c(X, dtype=float))
 
 
 def forward(layout: NetLayout, w: FloatArray, xs: FloatArray) -> FloatArray:

@@ -214,12 +214,9 @@ def _learned_network(nn, x, xd, q, v, xi, xs, h, out, with_std,
     """
     feature_step(nn.features, nn.v0, nn.v0q, x, xd, q, v, xi)
     if with_std and nn.std:
-        network_std_step(nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, nn.direct,
-                         nn.W_direct, nn.y_gain, nn.y_offset, nn.clip, nn.Sigma, nn.noise_var,
-                         xi, xs, h, nn.std_work, out, std)
+        network_std_step(nn, nn, xi, xs, h, nn.std_work, out, std)
         return
-    network_step(nn.x_offset, nn.x_gain, nn.W1, nn.b1, nn.W2, nn.b2, nn.direct, nn.W_direct,
-                 nn.y_gain, nn.y_offset, nn.clip, xi, xs, h, out)
+    network_step(nn, xi, xs, h, out)
 
 
 # a learned τ_int model on [x, ẋ] (or [x, ẋ, q, q̇]): used as compensation and/or logged
