@@ -2,6 +2,7 @@
 
 import dataclasses
 
+import numba
 import numpy as np
 import pytest
 
@@ -91,10 +92,15 @@ CASES = {
 }
 
 
+# With the JIT off (CI's coverage run of the kernels) the loop runs as Python: a shorter
+# horizon takes every branch the cases do (each source acts from t ≤ 0.3 s), in a third of the time.
+PARITY_S = 0.35 if numba.config.DISABLE_JIT else 1.0  # [s]
+
+
 @pytest.mark.parametrize("case", CASES)
 def test_compiled_loop_matches_numpy_engine(case):
     cfg = dict(CASES[case])
-    cfg["sim"] = dict({"duration": 1.0}, **cfg.get("sim", {}))
+    cfg["sim"] = dict({"duration": PARITY_S}, **cfg.get("sim", {}))
     cfg["friction"] = dict(SMOOTH, **cfg.get("friction", {}))
     a, b = both(cfg)
     assert_same(a, b)
