@@ -63,6 +63,8 @@ def main() -> None:
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--observer-s", type=float, default=2.0,
                    help="horizon of the per-observer cost runs [s]")
+    p.add_argument("--observers", nargs="+", choices=OBSERVER_ROWS, default=list(OBSERVER_ROWS),
+                   help="the rows of the per-observer table (none: no observer)")
     a = p.parse_args()
     print(f"first compiled run (compilation, or loading Numba's on-disk cache): "
           f"{warm_up():.2f} s, not counted below")
@@ -84,10 +86,11 @@ def main() -> None:
                           ["sim.threads=0"])):
         times, K, B, m = time_run("configs/exciting.yaml", batch + extra, a.repeats)
         report(f"{note}, {label} [{m['engine']}]", times, K, B, a.batch_s)
-    observer_costs(a.repeats, a.observer_s)
+    observer_costs(a.repeats, a.observer_s, a.observers)
 
 
 PINOCCHIO = ["robot.backend=pinocchio"]
+OBSERVER_ROWS = ("none", "ndob", "gmo", "eso", "eso_position", "dkf")
 
 
 def warm_up() -> float:
@@ -97,7 +100,8 @@ def warm_up() -> float:
     return time.perf_counter() - t0
 
 
-def observer_costs(repeats: int, duration: float = 2.0) -> None:
+def observer_costs(repeats: int, duration: float = 2.0,
+                   names: tuple[str, ...] | list[str] = OBSERVER_ROWS) -> None:
     """Per-period cost of one figure-eight run with each observer (and with none), both engines.
 
     NumPy engine on the Pinocchio backend; compiled loop on the default closed-form backend.
@@ -105,7 +109,7 @@ def observer_costs(repeats: int, duration: float = 2.0) -> None:
     print(f"per-period cost by observer (figure-eight, 1 run, {duration:g} s, best of {repeats})")
     print(f"  {'observer':13s} {'NumPy engine (Pinocchio)':>34s} {'compiled loop':>30s}")
     base: dict[str, float] = {}
-    for name in ("none", "ndob", "gmo", "eso", "eso_position", "dkf"):
+    for name in names:
         if name == "none":
             sets = ["observers=[]", "compensation.source=none"]
         else:
