@@ -141,7 +141,7 @@ def _run_batch(law, data, inp, tau):  # pragma: no cover - compiled
 
 
 def run_law(law: Any, state: State, reference: TaskReference, terms: DynamicsTerms,
-            home: np.ndarray | None = None) -> np.ndarray:
+            home: np.ndarray | None = None, inverse: bool = True) -> np.ndarray:
     """τ (B, n) [N·m] of a registered law for every run of a batch (its own compiled step).
 
     Args:
@@ -150,6 +150,8 @@ def run_law(law: Any, state: State, reference: TaskReference, terms: DynamicsTer
         reference: The task reference, (B, 3) or broadcastable.
         terms: The estimate model's terms at ``state``.
         home: The posture target of every run (B, n) [rad]; None: the state's q.
+        inverse: Whether the law reads M̂⁻¹ (``inp.A``); False skips the inverses (``inp.A``
+            then holds M̂, unread).
     """
     B, n = terms.Cv.shape
 
@@ -158,9 +160,10 @@ def run_law(law: Any, state: State, reference: TaskReference, terms: DynamicsTer
 
     q = c(state.q, (B, n))
     M = c(terms.M, (B, n, n))
+    A = np.ascontiguousarray(np.linalg.inv(M)) if inverse else M
     inp = ControlInput(q, c(state.v, (B, n)), q if home is None else c(home, (B, n)),
                        c(terms.x, (B, 3)), c(terms.xdot, (B, 3)), c(terms.J, (B, 3, n)),
-                       c(terms.Jdot_v, (B, 3)), M, np.ascontiguousarray(np.linalg.inv(M)),
+                       c(terms.Jdot_v, (B, 3)), M, A,
                        c(terms.Cv, (B, n)), c(terms.g, (B, n)), c(reference.x, (B, 3)),
                        c(reference.xdot, (B, 3)), c(reference.xddot, (B, 3)))
     tau = np.empty((B, n))
@@ -253,7 +256,8 @@ class TaskLaw:
         """
         ns = self.null_space
         law = self.compiled_law(terms.Cv.shape[1])  # type: ignore[attr-defined]
-        tau = run_law(law, state, reference, terms, None if ns is None else ns.home(state))
+        tau = run_law(law, state, reference, terms, None if ns is None else ns.home(state),
+                      self.uses_inverse_inertia)
         if not np.isfinite(tau).all():
             raise DivergenceError.non_finite_torque(float(state.t))
         return tau

@@ -85,7 +85,8 @@ class PDGravityController:
 
     def compute(self, state: State, reference: TaskReference, terms: DynamicsTerms) -> np.ndarray:
         """Commanded torque (B, n) [N·m]."""
-        return run_law(self.compiled_law(terms.Cv.shape[1]), state, reference, terms)
+        return run_law(self.compiled_law(terms.Cv.shape[1]), state, reference, terms,
+                       inverse=False)  # (the law reads no M̂⁻¹)
 
 
 class PDGravityCfg(Strict):
