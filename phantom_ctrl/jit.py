@@ -34,7 +34,9 @@ from typing import Any
 from numba import njit
 from numba.core import caching
 
-__all__ = ["KERNEL_LEVEL", "compile_level", "flag", "njit", "package_stamp", "tree_stamp"]
+__all__ = [
+    "KERNEL_LEVEL", "compile_level", "define", "flag", "njit", "package_stamp", "tree_stamp",
+]
 
 _PACKAGE = Path(__file__).resolve().parent
 
@@ -127,3 +129,20 @@ def flag(on: bool) -> bool | None:
     ``flag(...)`` compiles only the case it has (docs/design.md, component anatomy).
     """
     return True if on else None
+
+
+def define(name: str, params: str, body: str, namespace: dict[str, Any]) -> Any:
+    """``def name(params): body``, with the globals ``namespace``: the package's one code generator.
+
+    Numba's inliner and its overloads take functions with a fixed list of named positional
+    arguments (no ``*args``), and two kernel helpers need such functions whose arguments or
+    calls are known only at run time: a step that does nothing for an absent bundle
+    (:func:`phantom_ctrl.sim.kernel._unless`, with the step's own argument names) and one
+    flat call per observer a run has (:func:`phantom_ctrl.sim.kernel_observers._sequence`).
+    They are written here and nowhere else; ``body`` is the function's indented body.
+    """
+    if not name.isidentifier() or not all(p.strip().isidentifier() for p in params.split(",")):
+        raise ValueError(f"not a function signature: {name}({params})")
+    scope = dict(namespace)
+    exec(f"def {name}({params}):\n{body}", scope)  # noqa: S102 - the one documented place
+    return scope[name]

@@ -30,7 +30,7 @@ from numba.extending import overload
 
 from phantom_ctrl.controllers.base import ControlInput, control_law, law_data
 from phantom_ctrl.disturbances.virtual_fixture import fixture_force
-from phantom_ctrl.jit import njit
+from phantom_ctrl.jit import define, njit
 from phantom_ctrl.learning.domain import domain_check
 from phantom_ctrl.learning.features import feature_step
 from phantom_ctrl.learning.network import network_std_step, network_step
@@ -149,16 +149,14 @@ def _unless(absent: type) -> Any:
     def deco(step: Any) -> Any:
         names = list(inspect.signature(getattr(step, "py_func", step)).parameters)
         args, bundle = ", ".join(names), names[0]
-        namespace: dict[str, Any] = {"step": step, "absent": absent}
-        exec(f"def chosen({args}):\n"  # noqa: S102
-             f"    if type({bundle}) is not absent:\n        step({args})\n"
-             f"def present({args}):\n    step({args})\n"
-             f"def nothing({args}):\n    return None\n"
-             f"def typing({args}):\n"
-             f"    kind = getattr({bundle}, 'instance_class', None)\n"
-             f"    return nothing if kind is absent else present\n", namespace)
-        chosen = namespace["chosen"]
-        overload(chosen, inline="always")(namespace["typing"])
+        scope: dict[str, Any] = {"step": step, "absent": absent}
+        chosen = define("chosen", args, f"    if type({bundle}) is not absent:\n"
+                        f"        step({args})\n", scope)
+        scope["present"] = define("present", args, f"    step({args})\n", scope)
+        scope["nothing"] = define("nothing", args, "    return None\n", scope)
+        typing = define("typing", args, f"    kind = getattr({bundle}, 'instance_class', None)\n"
+                        "    return nothing if kind is absent else present\n", scope)
+        overload(chosen, inline="always")(typing)
         chosen.__doc__ = step.__doc__
         return chosen
     return deco

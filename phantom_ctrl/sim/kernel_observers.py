@@ -32,7 +32,7 @@ import numpy as np
 from numba import types
 from numba.extending import overload
 
-from phantom_ctrl.jit import njit
+from phantom_ctrl.jit import define, njit
 from phantom_ctrl.linalg import INTERNAL, block
 from phantom_ctrl.observers.acceleration import (
     MAT_ABAR,
@@ -104,8 +104,7 @@ def _sequence(classes: tuple[Any, ...], present: tuple[int, ...]) -> Any:
     """
     namespace: dict[str, Any] = {f"update_{j}": classes[j].compiled_update for j in present}
     calls = "".join(f"    update_{j}(ob.slot[{j}], {_ARGS})\n" for j in present)
-    exec(f"def sequence({_ARGS}):\n{calls}    return None\n", namespace)  # noqa: S102
-    return namespace["sequence"]
+    return define("sequence", _ARGS, calls + "    return None\n", namespace)
 
 
 def every_update(ob, st, b, inp, ws, wm):  # pragma: no cover - compiled when a caller is
