@@ -23,7 +23,6 @@ from typing import Literal
 
 import numpy as np
 import pinocchio as pin
-from scipy.optimize import nnls
 
 from phantom_ctrl.errors import ModelError
 
@@ -89,6 +88,8 @@ def nearest_consistent(I_c: np.ndarray, margin: float = _MARGIN) -> np.ndarray:
         return I_c.copy()
     moments, axes = np.linalg.eigh(0.5 * (I_c + I_c.T))
     floor = np.full(3, margin * max(float(np.abs(moments).max()), 1e-300))
+    from scipy.optimize import nnls  # (imported here: scipy.optimize takes ≈ 0.5 s to import)
+
     sigma, _ = nnls(_T, moments - _T @ floor)
     projected = _T @ (sigma + floor)
     return (axes * projected) @ axes.T

@@ -31,7 +31,7 @@ from phantom_ctrl.disturbances.virtual_fixture import Box, HalfSpace
 from phantom_ctrl.errors import ModelError, ShapeError
 from phantom_ctrl.learning.bayesian import BayesianMLPRegressor
 from phantom_ctrl.learning.domain import acceleration_alpha, acceleration_bound_of
-from phantom_ctrl.learning.features import JOINT_FEATURES, FeatureRegressor, feature_codes
+from phantom_ctrl.learning.features import JOINT_FEATURES, feature_codes, is_feature_regressor
 from phantom_ctrl.learning.network import NetLayout, std_work_size
 from phantom_ctrl.learning.separation import std_model
 from phantom_ctrl.model import rbd_kernels
@@ -205,7 +205,7 @@ def _learned_models(sim: Any) -> list[Any]:
 
 def _network_and_features(model: Any) -> tuple[Any, tuple[str, ...], float, float]:
     """The inner network of a (feature-wrapped) model, its features, v0 [m/s] and v0q [rad/s]."""
-    if type(model) is FeatureRegressor and hasattr(model, "estimator_"):
+    if is_feature_regressor(model, exact=True) and hasattr(model, "estimator_"):
         return (model.estimator_, tuple(model.features), float(model.velocity_scale),
                 float(model.joint_velocity_scale))
     return model, ("x", "xdot"), 1.0, 1.0
