@@ -156,19 +156,38 @@ def run_law(law: Any, state: State, reference: TaskReference, terms: DynamicsTer
     B, n = terms.Cv.shape
 
     def c(a: Any, shape: tuple[int, ...]) -> np.ndarray:
-        return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), shape))
+        return _frozen(np.broadcast_to(np.asarray(a, dtype=float), shape))
 
     q = c(state.q, (B, n))
     M = c(terms.M, (B, n, n))
-    A = np.ascontiguousarray(np.linalg.inv(M)) if inverse else M
+    A = _frozen(np.linalg.inv(M)) if inverse else M
     inp = ControlInput(q, c(state.v, (B, n)), q if home is None else c(home, (B, n)),
                        c(terms.x, (B, 3)), c(terms.xdot, (B, 3)), c(terms.J, (B, 3, n)),
                        c(terms.Jdot_v, (B, 3)), M, A,
                        c(terms.Cv, (B, n)), c(terms.g, (B, n)), c(reference.x, (B, 3)),
                        c(reference.xdot, (B, 3)), c(reference.xddot, (B, 3)))
     tau = np.empty((B, n))
-    (_run_batch if cacheable(law) else uncached(_run_batch))(law, law_data(law, n), inp, tau)
+    data = law_data(law, n)
+    (_run_batch if cacheable(law) else uncached(_run_batch))(_frozen(law), data, inp, tau)
     return tau
+
+
+def _frozen(value: Any) -> Any:
+    """``value`` with every array (also inside namedtuples) C-contiguous and read-only.
+
+    The inputs of :func:`_run_batch` then have one Numba type per law, whatever arrays the
+    caller had (writable or not, broadcast or not): one compilation per law, not one per
+    combination.
+    """
+    if isinstance(value, np.ndarray):
+        out = np.ascontiguousarray(value)
+        if out.flags.writeable:
+            out = out.view()
+            out.flags.writeable = False
+        return out
+    if isinstance(value, tuple) and hasattr(value, "_fields"):
+        return type(value)(*(_frozen(v) for v in value))
+    return value
 
 
 @dataclass(frozen=True)
