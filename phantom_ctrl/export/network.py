@@ -12,7 +12,7 @@
 Exported kinds: the fNN and cNN (:class:`~phantom_ctrl.learning.BayesianMLPRegressor`,
 :class:`~phantom_ctrl.learning.CascadeForwardRegressor`), the stock scikit-learn fNN of
 :func:`~phantom_ctrl.learning.make_fnn` (``mlp``, any number of tanh hidden layers), and any of
-these inside :class:`~phantom_ctrl.learning.features.FeatureRegressor` (whose raw input is
+these inside :class:`~phantom_ctrl.learning.feature_regressor.FeatureRegressor` (whose raw input is
 [x, ẋ], or [x, ẋ, q, q̇] with a joint feature). NARX (lagged feedback) and other estimators
 are refused with a :class:`~phantom_ctrl.errors.ModelError`.
 """
