@@ -12,10 +12,11 @@ by one.
 The n sub-networks (each trained by trainbr,
 :class:`~phantom_ctrl.learning.bayesian.BayesianMLPRegressor`) are assembled into **one**
 block-structured network (zero weights between the blocks), a plain fitted
-``BayesianMLPRegressor`` inside a :class:`~phantom_ctrl.learning.feature_regressor.FeatureRegressor`: the
-compiled loop, the online estimator, the predictive std and the domain check, the array
-store and the ONNX/C export take it unchanged. Its weight posterior is the sub-networks'
-posteriors side by side (the structural zeros have none).
+``BayesianMLPRegressor`` inside a
+:class:`~phantom_ctrl.learning.feature_regressor.FeatureRegressor`: the compiled loop, the
+online estimator, the predictive std and the domain check, the array store and the ONNX/C
+export take it unchanged. Its weight posterior is the sub-networks' posteriors side by side
+(the structural zeros have none).
 """
 
 from __future__ import annotations
