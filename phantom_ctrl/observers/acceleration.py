@@ -21,14 +21,16 @@ The momentum observers (GMO, SMO) share :func:`momentum_residual` instead.
 from __future__ import annotations
 
 from collections import namedtuple
+from typing import Any
 
 import numpy as np
 
 from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import INTERNAL, inverse, matvec
-from phantom_ctrl.model.terms import DynamicsTerms
+from phantom_ctrl.model.terms import DynamicsTerms, State
 
-__all__ = ["ModelAcceleration", "interval_averages", "momentum_residual", "ROW_ABAR", "ROW_DELTA",
+__all__ = ["ModelAcceleration", "interval_averages", "momentum_residual", "ObserverBatch",
+           "run_input", "ROW_ABAR", "ROW_DELTA",
            "ROW_AVG_W", "ROW_AVG_A", "MAT_ABAR", "ObserverInput"]
 
 # The compiled loop's observer scratch: a (12, n) block of vectors and a (10, 2n, 2n + 1)
@@ -45,6 +47,18 @@ MAT_ABAR = 8
 #: sample, whether M̂ is constant, and the period dt [s].
 ObserverInput = namedtuple("ObserverInput",
                            "q v tau n_prev n_new Abar abar delta A_new M_new const dt")
+
+#: The same for every run of a batch, each array with a leading run axis (``const`` and ``dt``
+#: shared): what an observer class's ``update`` hands its compiled step, from
+#: :meth:`ModelAcceleration.inputs`; :func:`run_input` takes run b's :data:`ObserverInput`.
+ObserverBatch = namedtuple("ObserverBatch", ObserverInput._fields)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def run_input(x, b):  # pragma: no cover - compiled
+    """Run b's :data:`ObserverInput` of an :data:`ObserverBatch`."""
+    return ObserverInput(x.q[b], x.v[b], x.tau[b], x.n_prev[b], x.n_new[b], x.Abar[b],
+                         x.abar[b], x.delta[b], x.A_new[b], x.M_new[b], x.const, x.dt)
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
@@ -159,6 +173,19 @@ class ModelAcceleration:
         Returns:
             (Ā (B, n, n) [1/(kg·m²)], ā (B, n) [rad/s²], δ_k (B, n) [rad/s²]).
         """
+        return self.inputs(None, tau, terms, 0.0)[5:8]
+
+    def inputs(self, state: State | None, tau: np.ndarray, terms: DynamicsTerms,
+               dt: float) -> Any:
+        """Advance to the new sample: every run's :data:`ObserverInput`, as an ObserverBatch.
+
+        Args:
+            state: The state at the new sample, (B, n) [rad, rad/s] (None: q and v are
+                given as τ, for a caller that reads neither).
+            tau: Torque applied over the period, (B, n) [N·m].
+            terms: Estimate-model terms at the new sample.
+            dt: The period [s].
+        """
         n_new = np.ascontiguousarray(terms.Cv + terms.g, dtype=float)
         n_prev, self._n_prev = self._n_prev, n_new
         self.changed = self._const is None and not np.array_equal(terms.M, self.M)
@@ -166,5 +193,10 @@ class ModelAcceleration:
         if self.changed:
             self.M = np.array(np.broadcast_to(terms.M, self.M.shape), dtype=float)
             self.A = np.empty_like(self.M)
-        return _step_batch(not self.changed, A_prev, self.M, self.A,
-                           np.ascontiguousarray(tau, dtype=float), n_prev, n_new)
+        tau = np.ascontiguousarray(tau, dtype=float)
+        Abar, abar, delta = _step_batch(not self.changed, A_prev, self.M, self.A, tau, n_prev,
+                                        n_new)
+        q, v = (tau, tau) if state is None else (
+            np.ascontiguousarray(state.q, dtype=float), np.ascontiguousarray(state.v, dtype=float))
+        return ObserverBatch(q, v, tau, n_prev, n_new, Abar, abar, delta, self.A, self.M,
+                             not self.changed, float(dt))

@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 
 from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import INTERNAL, block, inverse, matmul, matvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-from .acceleration import ModelAcceleration
+from .acceleration import ModelAcceleration, run_input
 from .base import register
 from .conformance import check_reset, check_update, frozen
 from .gains import nonnegative_diagonal, positive_diagonal
 
-__all__ = ["DisturbanceKalmanFilter", "dkf_step", "dkf_update"]
+__all__ = ["DisturbanceKalmanFilter", "DKFModel", "DKFState", "dkf_step", "dkf_transition",
+           "dkf_update"]
 
 
 # dkf_step's scratch: the innovation (vector row _E); the predicted covariance, F P (and S),
@@ -21,36 +24,62 @@ __all__ = ["DisturbanceKalmanFilter", "dkf_step", "dkf_update"]
 _E = 1
 _PP, _T, _K, _IKC, _SINV, _LU, _F, _Q, _XP = 0, 1, 2, 3, 4, 5, 6, 7, 9
 
+#: The DKF's frozen parameters: F and Q while M̂ is constant (:meth:`DisturbanceKalmanFilter
+#: .model`), R = diag(r), r, q_p and wq = ω⁴h²r [(rad/s)² …].
+DKFModel = namedtuple("DKFModel", "F Q R r qp wq")
+#: One run's state: x = [q̇; τ̂] (2n) and its covariance P (2n, 2n).
+DKFState = namedtuple("DKFState", "x P")
+
+
 @njit(cache=True, _nrt=False, **INTERNAL)
-def dkf_step(F_c, Q_c, R, r, qp, wq, const, x, P, hat, v, abar, Abar, M_new, dt, ws,
-             wm):  # pragma: no cover - compiled
+def dkf_transition(Abar, M, qp, wq, dt, F, Q):  # pragma: no cover - compiled
+    """F = [[I, hĀ], [0, I]] and Q = diag(q_p, M̂ diag(wq) M̂ᵀ) (2n, 2n) into ``F``, ``Q``."""
+    n = M.shape[0]
+    m2 = 2 * n
+    for i in range(m2):
+        for j in range(m2):
+            F[i, j] = 1.0 if i == j else 0.0
+            Q[i, j] = 0.0
+    for i in range(n):
+        Q[i, i] = qp[i]
+        for j in range(n):
+            F[i, n + j] = dt * Abar[i, j]
+            s = 0.0
+            for k in range(n):
+                s += M[i, k] * wq[k] * M[j, k]
+            Q[n + i, n + j] = s
+
+
+@njit(cache=True)
+def _transition_batch(Abar, M, qp, wq, dt):  # pragma: no cover - compiled
+    K, n = M.shape[0], M.shape[1]
+    F, Q = np.empty((K, 2 * n, 2 * n)), np.empty((K, 2 * n, 2 * n))
+    for k in range(K):
+        dkf_transition(Abar[k], M[k], qp, wq, dt, F[k], Q[k])
+    return F, Q
+
+
+@njit(cache=True, _nrt=False, **INTERNAL)
+def dkf_step(model, run, inp, hat, ws, wm):  # pragma: no cover - compiled
     """One DKF period of one run on [q̇; τ_dist]: predict, gain, Joseph update; τ̂ = x[n:].
 
-    ``const``: F, Q are the constant ``F_c``, ``Q_c``; otherwise F = [[I, hĀ], [0, I]] and
-    Q = diag(q_p, M̂ diag(wq) M̂ᵀ), wq = ω⁴h²r, are formed here. ``x`` (2n) and ``P`` (2n, 2n)
-    are updated in place; ws: (2, n), wm: (10, 2n, 2n + 1) scratch.
+    ``model`` a :data:`DKFModel`; ``inp.const``: F, Q are the constant ``model.F``,
+    ``model.Q``; otherwise they are formed here (:func:`dkf_transition`). ``run`` a
+    :data:`DKFState`, updated in place; ``inp`` the period's
+    :data:`~phantom_ctrl.observers.acceleration.ObserverInput`; ws: (2, n), wm: (10, 2n,
+    2n + 1) scratch.
     """
+    v, abar, dt, R, r, x, P = inp.v, inp.abar, inp.dt, model.R, model.r, run.x, run.P
     n = v.shape[0]
     m2 = 2 * n
     xp, e = wm[_XP][0, :m2], ws[_E]
     Pp, T, K = block(wm[_PP], m2, m2), block(wm[_T], m2, m2), block(wm[_K], m2, n)
     IKC = block(wm[_IKC], m2, m2)
     Sinv, scratch = block(wm[_SINV], n, n), wm[_LU]
-    F, Q = F_c, Q_c
-    if not const:
+    F, Q = model.F, model.Q
+    if not inp.const:
         F, Q = block(wm[_F], m2, m2), block(wm[_Q], m2, m2)
-        for i in range(m2):
-            for j in range(m2):
-                F[i, j] = 1.0 if i == j else 0.0
-                Q[i, j] = 0.0
-        for i in range(n):
-            Q[i, i] = qp[i]
-            for j in range(n):
-                F[i, n + j] = dt * Abar[i, j]
-                s = 0.0
-                for k in range(n):
-                    s += M_new[i, k] * wq[k] * M_new[j, k]
-                Q[n + i, n + j] = s
+        dkf_transition(inp.Abar, inp.M_new, model.qp, model.wq, dt, F, Q)
     matvec(F, x, xp)
     for i in range(n):
         xp[i] += dt * abar[i]
@@ -96,19 +125,18 @@ def dkf_step(F_c, Q_c, R, r, qp, wq, const, x, P, hat, v, abar, Abar, M_new, dt,
 
 
 @njit(cache=True)
-def _update_batch(F, Q, R, r, qp, wq, const, X, P, HAT, V, AB, ABAR, M, dt):  # pragma: no cover
-    n = V.shape[1]
+def _update_batch(model, state, x, HAT):  # pragma: no cover - compiled
+    n = HAT.shape[1]
     ws, wm = np.empty((2, n)), np.empty((10, 2 * n, 2 * n + 1))
-    for b in range(V.shape[0]):
-        dkf_step(F, Q, R, r, qp, wq, const, X[b], P[b], HAT[b], V[b], AB[b], ABAR[b], M[b], dt,
-                 ws, wm)
+    for b in range(HAT.shape[0]):
+        dkf_step(model, DKFState(state.x[b], state.P[b]), run_input(x, b), HAT[b], ws, wm)
 
 
 @njit(cache=True, _nrt=False, inline="always")
 def dkf_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``)."""
-    dkf_step(ob.dk_F, ob.dk_Q, ob.dk_R, ob.dk_r, ob.dk_qp, ob.dk_w, inp.const, st.dk_x[b],
-             st.dk_P[b], st.hat[row, b], inp.v, inp.abar, inp.Abar, inp.M_new, inp.dt, ws, wm)
+    dkf_step(DKFModel(ob.dk_F, ob.dk_Q, ob.dk_R, ob.dk_r, ob.dk_qp, ob.dk_w),
+             DKFState(st.dk_x[b], st.dk_P[b]), inp, st.hat[row, b], ws, wm)
 
 
 @register("dkf")
@@ -177,10 +205,15 @@ class DisturbanceKalmanFilter:
 
     def compiled_parameters(self, A0: np.ndarray, M0: np.ndarray, const: bool, dt: float) -> dict:
         """F, Q, R at the initial M̂ (used while it is constant), r, q_p and ω⁴h²r."""
-        F, Q, R = self.discrete_model(A0[0], M0[0], dt)
-        return dict(dk_F=F, dk_Q=Q, dk_R=R, dk_r=np.asarray(self.r, dtype=float),
-                    dk_qp=np.asarray(self.q_p, dtype=float),
-                    dk_w=np.asarray(self.omega**4 * dt**2 * self.r, dtype=float))
+        m = self.model(A0[0], M0[0], dt)
+        return dict(dk_F=m.F, dk_Q=m.Q, dk_R=m.R, dk_r=m.r, dk_qp=m.qp, dk_w=m.wq)
+
+    def model(self, A: np.ndarray, M: np.ndarray, dt: float) -> DKFModel:
+        """The filter's parameters at dt [s] with F, Q at the constant M̂⁻¹ ``A``, M̂ ``M``."""
+        F, Q, R = self.discrete_model(A, M, dt)
+        return DKFModel(F, Q, R, np.asarray(self.r, dtype=float),
+                        np.asarray(self.q_p, dtype=float),
+                        np.asarray(self.omega**4 * dt**2 * self.r, dtype=float))
 
     @staticmethod
     def compiled_state(q: np.ndarray, v: np.ndarray, M0: np.ndarray, params: dict) -> dict:
@@ -194,37 +227,33 @@ class DisturbanceKalmanFilter:
         """Start at x_0 = [q̇_0; 0] with P_0 = diag(r, 0) for every run."""
         self._batch = check_reset(state0, terms0, self.n)
         self._acc.reset(terms0)
-        n = self.n
-        self._x = np.concatenate([np.asarray(state0.v, dtype=float), np.zeros((self._batch, n))], 1)
-        p0 = np.zeros((2 * n, 2 * n))
-        p0[:n, :n] = np.diag(self.r)
-        self._P = np.broadcast_to(p0, (self._batch, 2 * n, 2 * n)).copy()
+        q, v = (np.ascontiguousarray(a, dtype=float) for a in (state0.q, state0.v))
+        st = self.compiled_state(q, v, terms0.M, dict(dk_r=np.asarray(self.r, dtype=float)))
+        self._state = DKFState(st["dk_x"], st["dk_P"])
         self._dt: float | None = None
         self._A_used: np.ndarray | None = None
-        self._F, self._Q = np.eye(2 * n), np.zeros((2 * n, 2 * n))
-        self._R = np.diag(self.r)
+        self._model: DKFModel | None = None
 
     def update(
         self, state: State, tau_applied: np.ndarray, terms: DynamicsTerms, dt: float
     ) -> np.ndarray:
         """Advance one period and return τ̂_dist (B, n) [N·m] (read-only copy)."""
         tau = check_update(state, tau_applied, terms, dt, self._batch)
-        A_bar, a_bar, _ = self._acc.step(tau, terms)
-        const = not self._acc.changed
-        if const and (dt != self._dt or self._A_used is not self._acc.A):
-            self._F, self._Q, self._R = self.discrete_model(A_bar[0], self._acc.M[0], dt)
-            self._A_used = self._acc.A
+        x = self._acc.inputs(state, tau, terms, dt)
+        A = x.A_new  # F and Q once while M̂⁻¹ is one constant matrix for every run
+        const = x.const and (A.shape[0] == 1 or bool(np.all(A == A[0])))
+        if self._model is None or (const and (dt != self._dt or self._A_used is not A)):
+            self._model = self.model(x.Abar[0], self._acc.M[0], dt)
+            self._A_used = A
         self._dt = dt
         hat = np.empty((tau.shape[0], self.n))
-        _update_batch(self._F, self._Q, self._R, self.r, self.q_p, self.omega**4 * dt**2 * self.r,
-                      const, self._x, self._P, hat, np.ascontiguousarray(state.v, dtype=float),
-                      a_bar, A_bar, self._acc.M, dt)
+        _update_batch(self._model, self._state, x._replace(const=const), hat)
         return frozen(hat)
 
     @property
     def covariance(self) -> np.ndarray:
         """Posterior covariance P of [q̇; τ_dist], (B, 2n, 2n) (read-only copy)."""
-        return frozen(self._P)
+        return frozen(self._state.P)
 
     def discrete_model(
         self, A_bar: np.ndarray, M: np.ndarray, dt: float
@@ -236,11 +265,9 @@ class DisturbanceKalmanFilter:
             M: M̂ at the latest sample, same shape [kg·m²].
             dt: Period [s].
         """
-        n = self.n
-        lead = A_bar.shape[:-2]
-        F = np.broadcast_to(np.eye(2 * n), lead + (2 * n, 2 * n)).copy()
-        F[..., :n, n:] = dt * A_bar
-        Q = np.zeros(lead + (2 * n, 2 * n))
-        Q[..., :n, :n] = np.diag(self.q_p)
-        Q[..., n:, n:] = (M * (self.omega**4 * dt**2 * self.r)) @ np.swapaxes(M, -1, -2)
-        return F, Q, np.diag(self.r)
+        n, lead = self.n, A_bar.shape[:-2]
+        A2, M2 = (np.ascontiguousarray(np.reshape(a, (-1, n, n)), dtype=float) for a in (A_bar, M))
+        F, Q = _transition_batch(A2, M2, np.asarray(self.q_p, dtype=float),
+                                 np.asarray(self.omega**4 * dt**2 * self.r, dtype=float), dt)
+        shape = lead + (2 * n, 2 * n)
+        return F.reshape(shape), Q.reshape(shape), np.diag(self.r)

@@ -2,31 +2,41 @@
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 
 from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import INTERNAL, matvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-from .acceleration import ModelAcceleration
+from .acceleration import ModelAcceleration, run_input
 from .base import register
 from .conformance import check_reset, check_update, frozen
 from .gains import positive_diagonal
 
-__all__ = ["ExtendedStateObserver", "PositionExtendedStateObserver", "eso_step", "eso_update",
-           "eso_position_update"]
+__all__ = ["ExtendedStateObserver", "PositionExtendedStateObserver", "ESOModel", "eso_step",
+           "eso_update", "eso_position_update"]
 
 
 _X = 0  # the update's scratch vector row (free in the loop's observer scratch)
 
+#: The ESO's frozen parameters at the period: Φ, Γ (order × order, order) and the gains L
+#: (n, order).
+ESOModel = namedtuple("ESOModel", "Phi Gamma gain")
+
+
 @njit(cache=True, _nrt=False, **INTERNAL)
-def eso_step(Phi, Gamma, gain, M, z, meas, abar, delta, dt, hat,
-             f):  # pragma: no cover - compiled
+def eso_step(model, z, meas, inp, hat, f):  # pragma: no cover - compiled
     """One ESO period of one run (order 2: measures q̇; 3: measures q), τ̂ = M̂ f̂ into ``hat``.
 
-    z̄ = Φ z + Γ ā per joint (the position row of order 3 less h²/12 δ), z = z̄ + L (y − z̄_1);
-    ``z`` (n, order) is updated in place; f: (n,) scratch.
+    z̄ = Φ z + Γ ā per joint (the position row of order 3 less h²/12 δ), z = z̄ + L (y − z̄_1),
+    ``model`` an :data:`ESOModel`, y = ``meas``; ``z`` (n, order) is updated in place;
+    ``inp`` the period's :data:`~phantom_ctrl.observers.acceleration.ObserverInput` (ā, δ,
+    M̂, dt read); f: (n,) scratch.
     """
+    Phi, Gamma, gain, abar, delta, dt = (model.Phi, model.Gamma, model.gain, inp.abar,
+                                         inp.delta, inp.dt)
     n, order = meas.shape[0], Phi.shape[0]
     zb0, zb1, zb2 = 0.0, 0.0, 0.0
     for j in range(n):
@@ -50,28 +60,29 @@ def eso_step(Phi, Gamma, gain, M, z, meas, abar, delta, dt, hat,
         if order == 3:
             zj[2] = zb2 + err * gain[j, 2]
         f[j] = zj[order - 1]
-    matvec(M, f, hat)
+    matvec(inp.M_new, f, hat)
 
 
 @njit(cache=True)
-def _update_batch(Phi, Gamma, gain, M, Z, Y, AB, D, dt, HAT):  # pragma: no cover - compiled
-    f = np.empty(Y.shape[1])
-    for b in range(Y.shape[0]):
-        eso_step(Phi, Gamma, gain, M[b], Z[b], Y[b], AB[b], D[b], dt, HAT[b], f)
+def _update_batch(model, Z, x, position, HAT):  # pragma: no cover - compiled
+    f = np.empty(HAT.shape[1])
+    for b in range(HAT.shape[0]):
+        inp = run_input(x, b)
+        eso_step(model, Z[b], inp.q if position else inp.v, inp, HAT[b], f)
 
 
 @njit(cache=True, _nrt=False, inline="always")
 def eso_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``), measuring q̇."""
-    eso_step(ob.es_Phi, ob.es_Gamma, ob.es_gain, inp.M_new, st.es_z[b], inp.v, inp.abar,
-             inp.delta, inp.dt, st.hat[row, b], ws[_X])
+    eso_step(ESOModel(ob.es_Phi, ob.es_Gamma, ob.es_gain), st.es_z[b], inp.v, inp,
+             st.hat[row, b], ws[_X])
 
 
 @njit(cache=True, _nrt=False, inline="always")
 def eso_position_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``), measuring q."""
-    eso_step(ob.ep_Phi, ob.ep_Gamma, ob.ep_gain, inp.M_new, st.ep_z[b], inp.q, inp.abar,
-             inp.delta, inp.dt, st.hat[row, b], ws[_X])
+    eso_step(ESOModel(ob.ep_Phi, ob.ep_Gamma, ob.ep_gain), st.ep_z[b], inp.q, inp,
+             st.hat[row, b], ws[_X])
 
 
 @register("eso")
@@ -151,11 +162,8 @@ class ExtendedStateObserver:
         """Start at z_1 = measured state, the intermediate state at q̇_0 and f̂ = 0."""
         self._batch = check_reset(state0, terms0, self.n)
         self._acc.reset(terms0)
-        z = np.zeros((self._batch, self.n, self._ORDER))
-        z[..., 0] = self._measurement(state0)
-        if self._ORDER == 3:
-            z[..., 1] = state0.v
-        self._z = z
+        q, v = (np.ascontiguousarray(a, dtype=float) for a in (state0.q, state0.v))
+        self._z = self.compiled_state(q, v, terms0.M, {})[f"{self._prefix()}_z"]
         self._dt: float | None = None
 
     def update(
@@ -165,11 +173,9 @@ class ExtendedStateObserver:
         tau = check_update(state, tau_applied, terms, dt, self._batch)
         if dt != self._dt:
             self._set_gains(dt)
-        _, a_bar, delta = self._acc.step(tau, terms)
         hat = np.empty((tau.shape[0], self.n))
-        _update_batch(self._Phi, self._Gamma, self._gain, self._acc.M, self._z,
-                      np.ascontiguousarray(self._measurement(state), dtype=float), a_bar, delta,
-                      dt, hat)
+        _update_batch(ESOModel(self._Phi, self._Gamma, self._gain), self._z,
+                      self._acc.inputs(state, tau, terms, dt), self._ORDER == 3, hat)
         return frozen(hat)
 
     def error_matrix(self, dt: float) -> np.ndarray:
@@ -182,9 +188,6 @@ class ExtendedStateObserver:
         lc = np.zeros((self.n, self._ORDER, self._ORDER))
         lc[:, :, 0] = self._gain
         return (eye - lc) @ self._Phi
-
-    def _measurement(self, state: State) -> np.ndarray:
-        return np.asarray(state.v if self._ORDER == 2 else state.q, dtype=float)
 
     def discrete_model(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Φ (order, order), Γ (order,) and the current-estimator gains (n, order) at dt [s]."""

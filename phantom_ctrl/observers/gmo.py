@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 
 from phantom_ctrl.errors import ConfigError, GainError
@@ -9,41 +11,47 @@ from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import INTERNAL
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-from .acceleration import momentum_residual
+from .acceleration import ModelAcceleration, momentum_residual, run_input
 from .base import register
 from .conformance import check_reset, check_update, frozen, matvec
 from .gains import positive_diagonal
 
-__all__ = ["GeneralizedMomentumObserver", "gmo_step", "gmo_update"]
+__all__ = ["GeneralizedMomentumObserver", "GMOState", "gmo_step", "gmo_update"]
 
 
 _X = 5  # the momentum residual's scratch vector row (free in the loop's observer scratch)
 
-@njit(cache=True, _nrt=False, **INTERNAL)
-def gmo_step(a, M_new, M_prev, v_prev, hat, v, tau, n_prev, n_new, dt,
-             x):  # pragma: no cover - compiled
-    """One GMO period of one run (general form): r = a r + (1 − a) x, τ̂ = r into ``hat``.
+#: One run's state of the general form: M̂ and q̇ of the previous sample (r is the estimate).
+GMOState = namedtuple("GMOState", "M v")
 
-    x is the :func:`~phantom_ctrl.observers.acceleration.momentum_residual` (n scratch here);
-    ``M_prev`` and ``v_prev`` become the new sample's.
+
+@njit(cache=True, _nrt=False, **INTERNAL)
+def gmo_step(a, run, inp, hat, ws, wm):  # pragma: no cover - compiled
+    """One GMO period of one run (general form): r = a r + (1 − a) x, τ̂ = r in ``hat``.
+
+    ``a`` the discrete pole per joint (the GMO's model), ``run`` a :data:`GMOState` (becomes
+    the new sample's), ``inp`` the period's
+    :data:`~phantom_ctrl.observers.acceleration.ObserverInput`; x, the
+    :func:`~phantom_ctrl.observers.acceleration.momentum_residual`, in the scratch row
+    ``ws[_X]``.
     """
-    momentum_residual(M_new, M_prev, v_prev, v, tau, n_prev, n_new, dt, x)
-    for i in range(v.shape[0]):
+    x = ws[_X]
+    momentum_residual(inp.M_new, run.M, run.v, inp.v, inp.tau, inp.n_prev, inp.n_new, inp.dt, x)
+    for i in range(x.shape[0]):
         hat[i] = a[i] * hat[i] + (1.0 - a[i]) * x[i]
 
 
 @njit(cache=True)
-def _update_batch(a, M, M_prev, V_prev, HAT, V, TAU, NP, NN, dt):  # pragma: no cover - compiled
-    x = np.empty(V.shape[1])
-    for b in range(V.shape[0]):
-        gmo_step(a, M[b], M_prev[b], V_prev[b], HAT[b], V[b], TAU[b], NP[b], NN[b], dt, x)
+def _update_batch(a, state, x, HAT):  # pragma: no cover - compiled
+    ws, wm = np.empty((_X + 1, HAT.shape[1])), np.empty((0, 0, 0))
+    for b in range(HAT.shape[0]):
+        gmo_step(a, GMOState(state.M[b], state.v[b]), run_input(x, b), HAT[b], ws, wm)
 
 
 @njit(cache=True, _nrt=False, inline="always")
 def gmo_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``)."""
-    gmo_step(ob.gm_a, inp.M_new, st.gm_M[b], st.gm_v[b], st.hat[row, b], inp.v, inp.tau,
-             inp.n_prev, inp.n_new, inp.dt, ws[_X])
+    gmo_step(ob.gm_a, GMOState(st.gm_M[b], st.gm_v[b]), inp, st.hat[row, b], ws, wm)
 
 
 @register("gmo")
@@ -101,6 +109,7 @@ class GeneralizedMomentumObserver:
         self.form = form
         self.christoffel = christoffel
         self.K_O = positive_diagonal(K_O, n, "K_O")
+        self._acc = ModelAcceleration()
         self._batch: int | None = None
 
     #: The compiled loop's form (general form only; the Christoffel form runs on NumPy).
@@ -132,6 +141,7 @@ class GeneralizedMomentumObserver:
         self._M = np.array(np.broadcast_to(terms0.M, (self._batch, self.n, self.n)), dtype=float)
         self._v = np.array(state0.v, dtype=float)
         self._w = self._state_terms(terms0, self._v)
+        self._acc.reset(terms0)
         self._r = np.zeros_like(self._v)
         self._dt: float | None = None
 
@@ -142,18 +152,16 @@ class GeneralizedMomentumObserver:
         tau = check_update(state, tau_applied, terms, dt, self._batch)
         if dt != self._dt:
             self._set_pole(dt)
-        M, v = terms.M, state.v
-        w = self._state_terms(terms, v)
         if self._use_c:  # the Christoffel form, on NumPy (not compiled)
+            M, v = terms.M, state.v
+            w = self._state_terms(terms, v)
             dp = matvec(M, v) - matvec(self._M, self._v)
             x = dp / dt - tau - 0.5 * (w + self._w)
             self._r = self._a * self._r + (1.0 - self._a) * x
             self._M, self._v, self._w = M.copy(), v.copy(), w
             return frozen(self._r)
-        _update_batch(self._a, np.ascontiguousarray(np.broadcast_to(M, self._M.shape)), self._M,
-                      self._v, self._r, np.ascontiguousarray(v, dtype=float), tau, self._w,
-                      np.ascontiguousarray(w), dt)
-        self._w = w
+        _update_batch(self._a, GMOState(self._M, self._v), self._acc.inputs(state, tau, terms, dt),
+                      self._r)
         return frozen(self._r)
 
     def _state_terms(self, terms: DynamicsTerms, v: np.ndarray) -> np.ndarray:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 
 from phantom_ctrl.errors import ConfigError, GainError
@@ -9,13 +11,20 @@ from phantom_ctrl.jit import flag, njit
 from phantom_ctrl.linalg import INTERNAL, block, matmul, matvec, solve
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-from .acceleration import ROW_AVG_A, ROW_AVG_W, ModelAcceleration, interval_averages
+from .acceleration import (
+    ROW_AVG_A,
+    ROW_AVG_W,
+    ModelAcceleration,
+    ObserverInput,
+    interval_averages,
+    run_input,
+)
 from .base import register
 from .conformance import check_reset, check_update, frozen
-from .conformance import matvec as batch_matvec
 from .gains import positive_definite
 
-__all__ = ["NonlinearDisturbanceObserver", "check_explicit_stable", "ndob_step", "ndob_update"]
+__all__ = ["NonlinearDisturbanceObserver", "NDOBModel", "NDOBState", "check_explicit_stable",
+           "ndob_model", "ndob_step", "ndob_update"]
 
 # ndob_step's scratch rows (vectors: w, Y ā, Y q̇, L w; matrices: L̄, I + hL̄, its LU) and the
 # update's own interval averages with the observer's own constant M̂ (rows free in the loop's
@@ -25,6 +34,25 @@ _L, _IL, _LU = 0, 1, 2
 _OWN_DELTA, _OWN_ABAR, _OWN_M_ABAR = 6, 7, 9
 
 
+#: The NDOB's frozen parameters (:func:`ndob_model`): Y, L = Y M̂⁻¹ and W = (I + hL)⁻¹ for a
+#: constant M̂, and the two switches (True or None, see :func:`ndob_step`).
+NDOBModel = namedtuple("NDOBModel", "Y L W varying implicit")
+#: One run's state: z and p = Y q̇ of the previous sample.
+NDOBState = namedtuple("NDOBState", "z p")
+
+
+def ndob_model(Y: np.ndarray, A: np.ndarray, dt: float, implicit: bool,
+               varying: bool) -> NDOBModel:
+    """The NDOB's parameters at the period dt [s], derived once: L = Y A, W = (I + dt L)⁻¹.
+
+    ``A``: M̂⁻¹ (n, n) [1/(kg·m²)], constant, or the initial one when M̂ varies (then L and W
+    are formed every period from Ā instead).
+    """
+    L = np.ascontiguousarray(Y @ A)
+    W = np.linalg.inv(np.eye(Y.shape[0]) + dt * L)
+    return NDOBModel(np.ascontiguousarray(Y, dtype=float), L, W, flag(varying), flag(implicit))
+
+
 @njit(cache=True, _nrt=False, inline="always")
 def ndob_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``).
@@ -32,13 +60,14 @@ def ndob_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
     With its own constant M̂ the NDOB forms its own interval averages.
     """
     n = inp.q.shape[0]
-    Ab, ab = inp.Abar, inp.abar
     if ob.nd_own:  # the observer's own constant M̂
         Ab, ab = block(wm[_OWN_M_ABAR], n, n), ws[_OWN_ABAR]
         interval_averages(ob.nd_own, ob.nd_A, ob.nd_A, inp.tau, inp.n_prev, inp.n_new, Ab, ab,
                           ws[_OWN_DELTA], ws[ROW_AVG_W], ws[ROW_AVG_A])
-    ndob_step(ob.nd_Y, ob.nd_L, ob.nd_W, ob.nd_varying, ob.nd_implicit, st.nd_z[b],
-              st.nd_p[b], st.hat[row, b], inp.v, Ab, ab, inp.dt, ws, wm)
+        inp = ObserverInput(inp.q, inp.v, inp.tau, inp.n_prev, inp.n_new, Ab, ab, inp.delta,
+                            inp.A_new, inp.M_new, inp.const, inp.dt)
+    ndob_step(NDOBModel(ob.nd_Y, ob.nd_L, ob.nd_W, ob.nd_varying, ob.nd_implicit),
+              NDOBState(st.nd_z[b], st.nd_p[b]), inp, st.hat[row, b], ws, wm)
 
 
 @register("ndob")
@@ -120,12 +149,11 @@ class NonlinearDisturbanceObserver:
         own = self.M_hat is not None
         fixed = own or const
         A = np.linalg.inv(self.M_hat) if self.M_hat is not None else A0[0]
-        L = self.Y @ A
+        m = ndob_model(self.Y, A, dt, self.method == "implicit", not fixed)
         if self.method == "explicit":  # a build-time error, before any period runs
-            check_explicit_stable(L if fixed else self.Y @ A0, dt)
-        return dict(nd_implicit=flag(self.method == "implicit"), nd_own=own,
-                    nd_varying=flag(not fixed), nd_Y=self.Y, nd_A=A, nd_L=L,
-                    nd_W=np.linalg.inv(np.eye(self.n) + dt * L))
+            check_explicit_stable(m.L if fixed else self.Y @ A0, dt)
+        return dict(nd_implicit=m.implicit, nd_own=own, nd_varying=m.varying, nd_Y=m.Y,
+                    nd_A=A, nd_L=m.L, nd_W=m.W)
 
     @staticmethod
     def compiled_state(q: np.ndarray, v: np.ndarray, M0: np.ndarray, params: dict) -> dict:
@@ -137,62 +165,63 @@ class NonlinearDisturbanceObserver:
         """Start at t = 0 with z_0 = −Y q̇_0, so the estimate is zero."""
         self._batch = check_reset(state0, terms0, self.n)
         self._acc.reset(terms0)
-        self._p = np.ascontiguousarray(batch_matvec(self.Y, np.asarray(state0.v, dtype=float)))
-        self._z = -self._p
-        self._dt: float | None = None
-        self._L: np.ndarray = np.zeros((self.n, self.n))
-        self._W: np.ndarray = np.eye(self.n)
-        self._A_used: np.ndarray | None = None
+        q, v = (np.ascontiguousarray(a, dtype=float) for a in (state0.q, state0.v))
+        s = self.compiled_state(q, v, terms0.M, dict(nd_Y=self.Y))
+        self._state = NDOBState(s["nd_z"], s["nd_p"])
+        self._model: NDOBModel | None = None
+        self._key: tuple | None = None
 
     def update(
         self, state: State, tau_applied: np.ndarray, terms: DynamicsTerms, dt: float
     ) -> np.ndarray:
         """Advance one period and return τ̂_dist (B, n) [N·m] (read-only copy)."""
         tau = check_update(state, tau_applied, terms, dt, self._batch)
-        A_bar, a_bar, _ = self._acc.step(tau, terms)
-        fixed = not self._acc.changed
-        if fixed and (dt != self._dt or self._A_used is not self._acc.A):
-            self._L = self.Y @ A_bar[0]  # constant M̂: L and W once
-            self._W = np.linalg.inv(np.eye(self.n) + dt * self._L)
-            self._A_used = self._acc.A
-        if dt != self._dt and self.method == "explicit":
-            check_explicit_stable(self.Y @ A_bar, dt)
-        self._dt = dt
-        hat = np.empty_like(self._z)
-        _update_batch(self.Y, self._L, self._W, flag(not fixed), flag(self.method == "implicit"),
-                      self._z, self._p, hat, np.ascontiguousarray(state.v, dtype=float), A_bar,
-                      a_bar, dt)
+        x = self._acc.inputs(state, tau, terms, dt)
+        A = x.A_new  # M̂⁻¹ of every run: L and W once while it is one constant matrix
+        varying = self._acc.changed or (A.shape[0] > 1 and not np.all(A == A[0]))
+        key = (dt, varying, None if varying else self._acc.A)
+        if self._model is None or key[:2] != self._key[:2] or key[2] is not self._key[2]:
+            if self.method == "explicit" and (self._key is None or dt != self._key[0]):
+                check_explicit_stable(self.Y @ x.Abar, dt)
+            self._model = ndob_model(self.Y, x.Abar[0], dt, self.method == "implicit", varying)
+            self._key = key
+        hat = np.empty_like(self._state.z)
+        _update_batch(self._model, self._state, x, hat)
         return frozen(hat)
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def ndob_step(Y, L, W, varying, implicit, z, p_prev, hat, v, Abar, abar, dt, ws,
-              wm):  # pragma: no cover - compiled
-    """One NDOB period of one run: z_k from z_{k-1}, τ̂ = z + Y q̇ (the class docstring).
+def ndob_step(model, run, inp, hat, ws, wm):  # pragma: no cover - compiled
+    """One NDOB period of one run: z_k from z_{k-1}, τ̂ = z + Y q̇ into ``hat`` (the class).
 
-    ``varying`` None: L = Y Ā and W = (I + hL)⁻¹ are the constant ``L``, ``W``; True: L̄ = Y Ā
-    is formed here (configuration-dependent M̂). ``implicit``: True for implicit Euler, None
-    for explicit. Both are True or None, so that Numba drops the code of the other case (it
-    drops the code under ``x is not None`` when the argument x is None). ``z``, ``p_prev``
-    (= Y q̇_{k-1}) and ``hat`` are updated in place; ws: (4, n) and wm: (3, n, n + 1) scratch.
+    ``model`` an :data:`NDOBModel`: ``model.varying`` None: L = Y Ā and W = (I + hL)⁻¹ are
+    the constant ``model.L``, ``model.W``; True: L̄ = Y Ā is formed here (configuration-
+    dependent M̂). ``model.implicit``: True for implicit Euler, None for explicit. Both are True
+    or None, so that Numba drops the code of the other case (it drops the code under
+    ``x is not None`` when x is None). ``run`` an :data:`NDOBState` (z, p = Y q̇_{k-1}),
+    updated in place; ``inp`` the period's
+    :data:`~phantom_ctrl.observers.acceleration.ObserverInput` (v, Ā, ā, dt read);
+    ws: (4, n) and wm: (3, n, n + 1) scratch.
     """
+    v, dt, z, p_prev = inp.v, inp.dt, run.z, run.p
     n = v.shape[0]
     w, f, p, La = ws[_W], ws[_F], ws[_P], ws[_LA]
-    if varying is not None:
+    L = model.L
+    if model.varying is not None:
         L = block(wm[_L], n, n)
-        matmul(Y, Abar, L, False)
-    matvec(Y, abar, f)
-    matvec(Y, v, p)
+        matmul(model.Y, inp.Abar, L, False)
+    matvec(model.Y, inp.abar, f)
+    matvec(model.Y, v, p)
     for i in range(n):
-        w[i] = p[i] if implicit is not None else z[i] + p_prev[i]
+        w[i] = p[i] if model.implicit is not None else z[i] + p_prev[i]
     matvec(L, w, La)
     for i in range(n):
         w[i] = z[i] - dt * f[i] - dt * La[i]
-    if implicit is None:
+    if model.implicit is None:
         for i in range(n):
             z[i] = w[i]
-    elif varying is None:
-        matvec(W, w, z)
+    elif model.varying is None:
+        matvec(model.W, w, z)
     else:  # (I + h L̄) z = w
         IL = block(wm[_IL], n, n)
         for i in range(n):
@@ -205,13 +234,11 @@ def ndob_step(Y, L, W, varying, implicit, z, p_prev, hat, v, Abar, abar, dt, ws,
 
 
 @njit(cache=True)
-def _update_batch(Y, L, W, varying, implicit, Z, P, HAT, V, ABAR, AB, dt):  # pragma: no cover
-    n = Y.shape[0]
+def _update_batch(model, state, x, HAT):  # pragma: no cover - compiled
+    n = HAT.shape[1]
     ws, wm = np.empty((4, n)), np.empty((3, n, n + 1))
-    for b in range(V.shape[0]):
-        ndob_step(Y, L, W, varying, implicit, Z[b], P[b], HAT[b], V[b], ABAR[b], AB[b], dt, ws,
-                  wm)
-
+    for b in range(HAT.shape[0]):
+        ndob_step(model, NDOBState(state.z[b], state.p[b]), run_input(x, b), HAT[b], ws, wm)
 
 
 def check_explicit_stable(L: np.ndarray, dt: float) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 
@@ -11,13 +12,13 @@ from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import INTERNAL
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-from .acceleration import momentum_residual
+from .acceleration import ModelAcceleration, momentum_residual, run_input
 from .base import register
 from .conformance import check_reset, check_update, frozen
 from .gains import nonnegative_diagonal, positive_diagonal
 
-__all__ = ["SlidingModeMomentumObserver", "linear_gains", "minus_3db_bandwidth", "smo_step",
-           "smo_update"]
+__all__ = ["SlidingModeMomentumObserver", "SMOModel", "SMOState", "linear_gains",
+           "minus_3db_bandwidth", "smo_step", "smo_update"]
 
 
 def minus_3db_bandwidth(K1: float | np.ndarray, K2: float | np.ndarray) -> np.ndarray:
@@ -59,16 +60,25 @@ def linear_gains(bandwidth: float, damping: float) -> tuple[float, float]:
 
 _X = 5  # the momentum residual's scratch vector row (free in the loop's observer scratch)
 
+#: The SMO's gains per joint (K1 [1/s], K2 [1/s²], S1, S2; the class).
+SMOModel = namedtuple("SMOModel", "K1 K2 S1 S2")
+#: One run's state: M̂ and q̇ of the previous sample, P, P̂ and ζ.
+SMOState = namedtuple("SMOState", "M v P Ph zeta")
+
+
 @njit(cache=True, _nrt=False, **INTERNAL)
-def smo_step(K1, K2, S1, S2, M_new, M_prev, v_prev, P, Ph, zeta, hat, v, tau, n_prev, n_new,
-             dt, x):  # pragma: no cover - compiled
+def smo_step(model, run, inp, hat, ws, wm):  # pragma: no cover - compiled
     """One SMO period of one run (the class docstring): P += h x, σ = P − P̂, τ̂ = r into ``hat``.
 
-    x is the :func:`~phantom_ctrl.observers.acceleration.momentum_residual` (n scratch here);
-    ``P``, ``Ph`` (P̂), ``zeta`` (ζ), ``M_prev`` and ``v_prev`` are updated in place.
+    ``model`` an :data:`SMOModel`, ``run`` an :data:`SMOState` (updated in place), ``inp`` the
+    period's :data:`~phantom_ctrl.observers.acceleration.ObserverInput` (M̂, q̇, τ, n of both
+    samples, dt read); x, the :func:`~phantom_ctrl.observers.acceleration.momentum_residual`,
+    in the scratch row ``ws[_X]``.
     """
-    momentum_residual(M_new, M_prev, v_prev, v, tau, n_prev, n_new, dt, x)
-    for i in range(v.shape[0]):
+    x, dt = ws[_X], inp.dt
+    K1, K2, S1, S2, P, Ph, zeta = model.K1, model.K2, model.S1, model.S2, run.P, run.Ph, run.zeta
+    momentum_residual(inp.M_new, run.M, run.v, inp.v, inp.tau, inp.n_prev, inp.n_new, dt, x)
+    for i in range(x.shape[0]):
         P[i] = P[i] + dt * x[i]
         sigma = P[i] - Ph[i]
         sgn = 1.0 if sigma > 0.0 else (-1.0 if sigma < 0.0 else 0.0)
@@ -79,20 +89,19 @@ def smo_step(K1, K2, S1, S2, M_new, M_prev, v_prev, P, Ph, zeta, hat, v, tau, n_
 
 
 @njit(cache=True)
-def _update_batch(K1, K2, S1, S2, M, M_prev, V_prev, P, Ph, Z, HAT, V, TAU, NP, NN,
-                  dt):  # pragma: no cover - compiled
-    x = np.empty(V.shape[1])
-    for b in range(V.shape[0]):
-        smo_step(K1, K2, S1, S2, M[b], M_prev[b], V_prev[b], P[b], Ph[b], Z[b], HAT[b], V[b],
-                 TAU[b], NP[b], NN[b], dt, x)
+def _update_batch(model, state, x, HAT):  # pragma: no cover - compiled
+    ws, wm = np.empty((_X + 1, HAT.shape[1])), np.empty((0, 0, 0))
+    for b in range(HAT.shape[0]):
+        run = SMOState(state.M[b], state.v[b], state.P[b], state.Ph[b], state.zeta[b])
+        smo_step(model, run, run_input(x, b), HAT[b], ws, wm)
 
 
 @njit(cache=True, _nrt=False, inline="always")
 def smo_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
     """The compiled loop's update of run b (estimate row ``row``)."""
-    smo_step(ob.sm_K1, ob.sm_K2, ob.sm_S1, ob.sm_S2, inp.M_new, st.sm_M[b], st.sm_v[b],
-             st.sm_P[b], st.sm_Ph[b], st.sm_z[b], st.hat[row, b], inp.v, inp.tau, inp.n_prev,
-             inp.n_new, inp.dt, ws[_X])
+    smo_step(SMOModel(ob.sm_K1, ob.sm_K2, ob.sm_S1, ob.sm_S2),
+             SMOState(st.sm_M[b], st.sm_v[b], st.sm_P[b], st.sm_Ph[b], st.sm_z[b]), inp,
+             st.hat[row, b], ws, wm)
 
 
 @register("smo")
@@ -170,6 +179,7 @@ class SlidingModeMomentumObserver:
         self.K2 = positive_diagonal(K2, n, "K2")
         self.S1 = nonnegative_diagonal(S1, n, "S1")
         self.S2 = nonnegative_diagonal(S2, n, "S2")
+        self._acc = ModelAcceleration()
         self._batch: int | None = None
 
     #: The compiled loop's form (:mod:`phantom_ctrl.sim.kernel_observers`).
@@ -195,12 +205,13 @@ class SlidingModeMomentumObserver:
     def reset(self, state0: State, terms0: DynamicsTerms) -> None:
         """Start at t = 0 with P = P̂ = ζ = 0, so τ̂_0 = 0."""
         self._batch = check_reset(state0, terms0, self.n)
-        self._M = np.array(np.broadcast_to(terms0.M, (self._batch, self.n, self.n)), dtype=float)
-        self._v = np.array(state0.v, dtype=float)
-        self._nq = np.ascontiguousarray(terms0.Cv + terms0.g, dtype=float)
-        self._P = np.zeros_like(self._v)
-        self._P_hat = np.zeros_like(self._v)
-        self._zeta = np.zeros_like(self._v)
+        self._acc.reset(terms0)
+        q, v = (np.ascontiguousarray(a, dtype=float) for a in (state0.q, state0.v))
+        M0 = np.ascontiguousarray(np.broadcast_to(terms0.M, (self._batch, self.n, self.n)),
+                                  dtype=float)
+        st = self.compiled_state(q, v, M0, {})
+        self._state = SMOState(st["sm_M"], st["sm_v"], st["sm_P"], st["sm_Ph"], st["sm_z"])
+        self._model = SMOModel(self.K1, self.K2, self.S1, self.S2)
         self._dt: float | None = None
 
     def update(
@@ -211,13 +222,9 @@ class SlidingModeMomentumObserver:
         if dt != self._dt:
             self.discrete_model(dt)  # raises GainError if the linear part is unstable
             self._dt = dt
-        nq = np.ascontiguousarray(terms.Cv + terms.g, dtype=float)
-        hat = np.empty_like(self._P)
-        _update_batch(self.K1, self.K2, self.S1, self.S2,
-                      np.ascontiguousarray(np.broadcast_to(terms.M, self._M.shape)), self._M,
-                      self._v, self._P, self._P_hat, self._zeta, hat,
-                      np.ascontiguousarray(state.v, dtype=float), tau, self._nq, nq, dt)
-        self._nq = nq
+        x = self._acc.inputs(state, tau, terms, dt)
+        hat = np.empty_like(self._state.P)
+        _update_batch(self._model, self._state, x, hat)
         return frozen(hat)
 
     def discrete_model(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

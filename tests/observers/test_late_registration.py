@@ -8,15 +8,14 @@ from numba import njit
 
 from phantom_ctrl.observers import base
 from phantom_ctrl.observers.base import register
-from phantom_ctrl.observers.gmo import GeneralizedMomentumObserver, gmo_step
+from phantom_ctrl.observers.gmo import GeneralizedMomentumObserver, GMOState, gmo_step
 from phantom_ctrl.sim import kernel
 from phantom_ctrl.sim.run import simulate
 
 
 @njit(_nrt=False)
 def twin_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
-    gmo_step(ob.tw_a, inp.M_new, st.tw_M[b], st.tw_v[b], st.hat[row, b], inp.v, inp.tau,
-             inp.n_prev, inp.n_new, inp.dt, ws[5])
+    gmo_step(ob.tw_a, GMOState(st.tw_M[b], st.tw_v[b]), inp, st.hat[row, b], ws, wm)
 
 
 class TwinGMO(GeneralizedMomentumObserver):
