@@ -46,10 +46,10 @@ from phantom_ctrl.sim.kernel import (
     estimate_terms,
     loop_workspace,
     network_torque,
-    observe,
     robot_terms,
     terms_arrays,
 )
+from phantom_ctrl.sim.kernel_observers import ObserverSample, observe
 
 __all__ = ["Estimator", "Estimate", "ESTIMATOR_KEYS"]
 
@@ -159,7 +159,8 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
         n_new = ws.v[V_N_NEW]
         for i in range(n):
             n_new[i] = Sh[i] + gh[i]
-        observe(e.ob, st, 0, q, v, n_new, Ah, Mh, e.es.const, e.dt, ws.o, ws.om)
+        observe(e.ob, st, 0, ObserverSample(q, v, n_new, Ah, Mh, e.es.const, e.dt), ws.o,
+                ws.om)
     elif k == 0:  # the observers' state starts here (their reset at the first sample)
         for i in range(n):
             st.n[0, i] = Sh[i] + gh[i]

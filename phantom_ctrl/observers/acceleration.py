@@ -62,15 +62,17 @@ def run_input(x, b):  # pragma: no cover - compiled
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def interval_averages(const, A_prev, A_new, tau, n_prev, n_new, Abar, abar, delta, w,
-                      a_prev):  # pragma: no cover - compiled
-    """Ā, ā and δ of one run into ``Abar``, ``abar``, ``delta`` (w, a_prev: (n,) scratch).
+def interval_averages(inp, A_prev, w, a_prev):  # pragma: no cover - compiled
+    """Ā, ā and δ of one run into ``inp.Abar``, ``inp.abar``, ``inp.delta``.
 
-    ``const``: M̂ did not change (A_prev = A_new), so ā = A (τ − ½(n_prev + n_new)) and
-    δ = A (n_prev − n_new).
+    From the :data:`ObserverInput` ``inp`` (τ, n_prev, n_new, M̂⁻¹ at the new sample) and
+    M̂⁻¹ at the previous one, ``A_prev``; w, a_prev: (n,) scratch. ``inp.const``: M̂ did not
+    change (A_prev = A_new), so ā = A (τ − ½(n_prev + n_new)) and δ = A (n_prev − n_new).
     """
+    tau, n_prev, n_new, A_new = inp.tau, inp.n_prev, inp.n_new, inp.A_new
+    Abar, abar, delta = inp.Abar, inp.abar, inp.delta
     n = tau.shape[0]
-    if const:
+    if inp.const:
         for i in range(n):
             w[i] = tau[i] - 0.5 * (n_prev[i] + n_new[i])
         matvec(A_new, w, abar)
@@ -95,14 +97,17 @@ def interval_averages(const, A_prev, A_new, tau, n_prev, n_new, Abar, abar, delt
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def momentum_residual(M_new, M_prev, v_prev, v, tau, n_prev, n_new, dt,
-                      x):  # pragma: no cover - compiled
+def momentum_residual(inp, M_prev, v_prev, x):  # pragma: no cover - compiled
     """The momentum observers' interval average of τ_dist [N·m] of one run into ``x``.
+
+    From the :data:`ObserverInput` ``inp`` (M̂, q̇, τ, n of both samples, dt) and M̂, q̇ of the
+    previous sample (``M_prev``, ``v_prev``).
 
     x = ½(M̂_k + M̂_{k-1})(q̇_k − q̇_{k-1})/h − τ_{k-1} + ½(n_k + n_{k-1}) (the general,
     non-Christoffel form: dM̂/dt q̇ as the finite difference of M̂ times the mean velocity);
     ``M_prev`` and ``v_prev`` then become the new sample's.
     """
+    M_new, v, tau, n_prev, n_new, dt = inp.M_new, inp.v, inp.tau, inp.n_prev, inp.n_new, inp.dt
     n = v.shape[0]
     for i in range(n):
         s = 0.0
@@ -116,17 +121,14 @@ def momentum_residual(M_new, M_prev, v_prev, v, tau, n_prev, n_new, dt,
 
 
 @njit(cache=True)
-def _step_batch(const, A_prev, M_new, A_new, tau, n_prev, n_new):  # pragma: no cover - compiled
-    """:func:`interval_averages` for B runs; A_new = M_new⁻¹ unless ``const``."""
-    B, n = tau.shape
-    Abar, abar, delta = np.empty((B, n, n)), np.empty((B, n)), np.empty((B, n))
+def _step_batch(x, A_prev):  # pragma: no cover - compiled
+    """:func:`interval_averages` of every run of the batch ``x`` (A_new = M_new⁻¹ unless const)."""
+    n = x.tau.shape[1]
     w, a_prev, lu = np.empty(n), np.empty(n), np.empty((n, 2 * n + 1))
-    for b in range(B):
-        if not const:
-            inverse(M_new[b], A_new[b], lu)
-        interval_averages(const, A_prev[b], A_new[b], tau[b], n_prev[b], n_new[b], Abar[b],
-                          abar[b], delta[b], w, a_prev)
-    return Abar, abar, delta
+    for b in range(x.tau.shape[0]):
+        if not x.const:
+            inverse(x.M_new[b], x.A_new[b], lu)
+        interval_averages(run_input(x, b), A_prev[b], w, a_prev)
 
 
 class ModelAcceleration:
@@ -194,9 +196,10 @@ class ModelAcceleration:
             self.M = np.array(np.broadcast_to(terms.M, self.M.shape), dtype=float)
             self.A = np.empty_like(self.M)
         tau = np.ascontiguousarray(tau, dtype=float)
-        Abar, abar, delta = _step_batch(not self.changed, A_prev, self.M, self.A, tau, n_prev,
-                                        n_new)
+        B, n = tau.shape
         q, v = (tau, tau) if state is None else (
             np.ascontiguousarray(state.q, dtype=float), np.ascontiguousarray(state.v, dtype=float))
-        return ObserverBatch(q, v, tau, n_prev, n_new, Abar, abar, delta, self.A, self.M,
-                             not self.changed, float(dt))
+        x = ObserverBatch(q, v, tau, n_prev, n_new, np.empty((B, n, n)), np.empty((B, n)),
+                          np.empty((B, n)), self.A, self.M, not self.changed, float(dt))
+        _step_batch(x, A_prev)
+        return x

@@ -36,7 +36,7 @@ def gmo_step(a, run, inp, hat, ws, wm):  # pragma: no cover - compiled
     ``ws[_X]``.
     """
     x = ws[_X]
-    momentum_residual(inp.M_new, run.M, run.v, inp.v, inp.tau, inp.n_prev, inp.n_new, inp.dt, x)
+    momentum_residual(inp, run.M, run.v, x)
     for i in range(x.shape[0]):
         hat[i] = a[i] * hat[i] + (1.0 - a[i]) * x[i]
 

@@ -61,11 +61,10 @@ def ndob_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
     """
     n = inp.q.shape[0]
     if ob.nd_own:  # the observer's own constant M̂
-        Ab, ab = block(wm[_OWN_M_ABAR], n, n), ws[_OWN_ABAR]
-        interval_averages(ob.nd_own, ob.nd_A, ob.nd_A, inp.tau, inp.n_prev, inp.n_new, Ab, ab,
-                          ws[_OWN_DELTA], ws[ROW_AVG_W], ws[ROW_AVG_A])
-        inp = ObserverInput(inp.q, inp.v, inp.tau, inp.n_prev, inp.n_new, Ab, ab, inp.delta,
-                            inp.A_new, inp.M_new, inp.const, inp.dt)
+        inp = ObserverInput(inp.q, inp.v, inp.tau, inp.n_prev, inp.n_new,
+                            block(wm[_OWN_M_ABAR], n, n), ws[_OWN_ABAR], ws[_OWN_DELTA], ob.nd_A,
+                            ob.nd_A, ob.nd_own, inp.dt)
+        interval_averages(inp, ob.nd_A, ws[ROW_AVG_W], ws[ROW_AVG_A])
     ndob_step(NDOBModel(ob.nd_Y, ob.nd_L, ob.nd_W, ob.nd_varying, ob.nd_implicit),
               NDOBState(st.nd_z[b], st.nd_p[b]), inp, st.hat[row, b], ws, wm)
 

@@ -77,7 +77,7 @@ def smo_step(model, run, inp, hat, ws, wm):  # pragma: no cover - compiled
     """
     x, dt = ws[_X], inp.dt
     K1, K2, S1, S2, P, Ph, zeta = model.K1, model.K2, model.S1, model.S2, run.P, run.Ph, run.zeta
-    momentum_residual(inp.M_new, run.M, run.v, inp.v, inp.tau, inp.n_prev, inp.n_new, dt, x)
+    momentum_residual(inp, run.M, run.v, x)
     for i in range(x.shape[0]):
         P[i] = P[i] + dt * x[i]
         sigma = P[i] - Ph[i]

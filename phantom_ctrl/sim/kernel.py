@@ -40,7 +40,7 @@ from phantom_ctrl.model.friction import stribeck_torque
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
 from phantom_ctrl.sensors import actuate_step, filtered_difference, measure_step
-from phantom_ctrl.sim.kernel_observers import observe
+from phantom_ctrl.sim.kernel_observers import ObserverSample, observe
 from phantom_ctrl.sim.plant_step import (
     acceleration,
     force_from_torque,
@@ -491,7 +491,8 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, ob, fo, nn, se, ref
                 n_new = w[V_N_NEW]
                 for i in range(n):
                     n_new[i] = Sh[i] + gh[i]
-                observe(ob, st, b, qm, vm, n_new, Ah, Mh, es.const, pl.dt, ws.o, ws.om)
+                observe(ob, st, b, ObserverSample(qm, vm, n_new, Ah, Mh, es.const, pl.dt), ws.o,
+                        ws.om)
             learned, nn_out = nn.compensate, w[V_NN]
             x, xd = Tc.x, Tc.xdot
             if learned or (logging and nn.log):

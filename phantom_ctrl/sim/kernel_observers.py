@@ -44,7 +44,8 @@ from phantom_ctrl.observers.acceleration import (
     interval_averages,
 )
 
-__all__ = ["observe", "every_update", "ObserverLayout", "observer_layout", "layout_of"]
+__all__ = ["observe", "every_update", "ObserverLayout", "ObserverSample", "observer_layout",
+           "layout_of"]
 
 
 _namedtuple: Any = namedtuple  # the fields come from the observer classes, not literals
@@ -124,20 +125,28 @@ def _every_update_impl(ob, st, b, inp, ws, wm):
                      tuple(j for j, t in enumerate(slot) if not isinstance(t, types.NoneType)))
 
 
+#: What the loop (and the estimator) hand :func:`observe` for one run at a new sample: the
+#: state it sees q, v [rad, rad/s], n = Ŝq̇ + ĝ [N·m], M̂⁻¹ and M̂ there, whether M̂ is constant,
+#: and the period dt [s].
+ObserverSample = namedtuple("ObserverSample", "q v n_new A_new M_new const dt")
+
+
 @njit(cache=True, _nrt=False, inline="always")
-def observe(ob, st, b, q, v, n_new, A_new, M_new, const, dt, ws, wm):  # pragma: no cover
+def observe(ob, st, b, sample, ws, wm):  # pragma: no cover
     """Update every enabled observer of run b with the torque of the last period.
 
-    ``A_new`` = M̂_k⁻¹ and ``M_new`` = M̂_k at the new sample; ``const``: M̂ does not change.
+    ``sample`` an :data:`ObserverSample`; the previous sample's n and M̂⁻¹, and the torque, are
+    the run's state (``st``).
     """
+    q, A_new = sample.q, sample.A_new
     n = q.shape[0]
-    tau, n_prev, A_prev = st.tau[b], st.n[b], st.A[b]
-    abar, delta, w, a_prev = ws[ROW_ABAR], ws[ROW_DELTA], ws[ROW_AVG_W], ws[ROW_AVG_A]
-    Abar = block(wm[MAT_ABAR], n, n)
-    interval_averages(const, A_prev, A_new, tau, n_prev, n_new, Abar, abar, delta, w, a_prev)
-    every_update(ob, st, b, ObserverInput(q, v, tau, n_prev, n_new, Abar, abar, delta, A_new,
-                                          M_new, const, dt), ws, wm)
+    n_prev, A_prev = st.n[b], st.A[b]
+    inp = ObserverInput(q, sample.v, st.tau[b], n_prev, sample.n_new, block(wm[MAT_ABAR], n, n),
+                        ws[ROW_ABAR], ws[ROW_DELTA], A_new, sample.M_new, sample.const,
+                        sample.dt)
+    interval_averages(inp, A_prev, ws[ROW_AVG_W], ws[ROW_AVG_A])
+    every_update(ob, st, b, inp, ws, wm)
     for i in range(n):
-        n_prev[i] = n_new[i]
+        n_prev[i] = sample.n_new[i]
         for j in range(n):
             A_prev[i, j] = A_new[i, j]

@@ -57,9 +57,9 @@ ORACLES = _load_oracles()
 
 
 @njit
-def _observe(ob, st, b, q, v, n_new, A, M, const, dt, ws, wm):
+def _observe(ob, st, b, sample, ws, wm):
     """The loop's ``observe`` (compiled code calls it; it has no Python entry point)."""
-    kernel_observers.observe(ob, st, b, q, v, n_new, A, M, const, dt, ws, wm)
+    kernel_observers.observe(ob, st, b, sample, ws, wm)
 OBSERVERS = ["ndob", "ndob_implicit", "gmo", "eso", "eso_position", "dkf", "smo", "smo_sliding"]
 PARAMS = {"ndob": {"Y": 2.0}, "ndob_implicit": {"Y": 2.0, "method": "implicit"},
           "smo_sliding": {"S1": 0.05, "S2": 0.5}}
@@ -99,8 +99,9 @@ def test_each_observer_class_and_loop_step_match_the_numpy_oracle(key, const):
         got = obs.update(State(k * DT, q, v), tau, terms, DT)
         for b in range(B):
             n_new = terms.Cv[b] + terms.g[b]
-            _observe(ob, st, b, q[b], v[b], n_new, np.linalg.inv(M[b]),
-                                     np.ascontiguousarray(M[b]), const, DT, ws, wm)
+            sample = kernel_observers.ObserverSample(
+                q[b], v[b], n_new, np.linalg.inv(M[b]), np.ascontiguousarray(M[b]), const, DT)
+            _observe(ob, st, b, sample, ws, wm)
         tol = 1e-9 * np.abs(ref).max()
         np.testing.assert_allclose(got, ref, rtol=0, atol=tol)
         np.testing.assert_allclose(st.hat[0], ref, rtol=0, atol=tol)
