@@ -143,9 +143,7 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
         for i in range(n):
             v[i] = v_in[i]
     else:
-        se = e.se
-        measure_step(se.res, se.alpha, True, k, e.dt, q, v, st.sn_q[0], st.sn_v[0], ws.v[V_QM],
-                     v)
+        measure_step(e.se, k, e.dt, q, v, (st.sn_q[0], st.sn_v[0]), (ws.v[V_QM], v))
     robot_terms(e.rp, q, v, T, e.rw.plant, True)
     tau_in = ws.v[V_TAU_PLANT]  # the torque as the observers take it
     for i in range(n):
@@ -238,7 +236,7 @@ class Estimator:
         self.names = tuple(sim.observers)
         self._lowering, self._compiled, self._forms = lowering, compiled, forms
         self._sensors = sensor_arrays(SensorsCfg(velocity_cutoff=velocity_cutoff), self.n,
-                                      self.dt, 0)
+                                      self.dt, 0)._replace(difference=True)  # q̇ from q
         if not (singular_damping >= 0 and force_threshold >= 0):
             raise ConfigError("singular_damping and force_threshold must be ≥ 0 [m/rad]")
         if torque not in ("commanded", "measured"):

@@ -109,12 +109,16 @@ def sensor_arrays(cfg: SensorsCfg | None, n: int, dt: float, seed: int) -> Any:
 
 
 @njit(cache=True)
-def measure_step(res, alpha, difference, k, dt, q, v, q_prev, v_filt, qm, vm):  # pragma: no cover
-    """Measured angles qm and velocities vm [rad, rad/s] of one run at period k.
+def measure_step(se, k, dt, q, v, memory, out):  # pragma: no cover - compiled
+    """Measured angles and velocities ``out`` = (qm, vm) [rad, rad/s] of one run at period k.
 
-    ``q_prev`` (the last measured angles) and ``v_filt`` (the filter's state) are the
-    sensor's state, updated in place; initialise them with the quantised q0 and with v0.
+    ``se``: the sensors' arrays (:func:`sensor_arrays`: the encoders' resolution, the
+    velocity filter's α, whether the velocity is the filtered difference of the angles);
+    ``memory`` = (q_prev, v_filt), the last measured angles and the filter's state, updated in
+    place (initialise them with the quantised q0 and with v0).
     """
+    res, alpha, difference = se.res, se.alpha, se.difference
+    (q_prev, v_filt), (qm, vm) = memory, out
     n = q.shape[0]
     for i in range(n):
         r = res[i]
@@ -215,8 +219,7 @@ class Sensors:
         a, (q_prev, v_filt, _) = self.arrays, self._state
         qm, vm = np.empty_like(q), np.empty_like(v)
         for b in range(q.shape[0]):
-            measure_step(a.res, a.alpha, a.difference, k, self.dt, q[b], v[b], q_prev[b],
-                         v_filt[b], qm[b], vm[b])
+            measure_step(a, k, self.dt, q[b], v[b], (q_prev[b], v_filt[b]), (qm[b], vm[b]))
         return qm, vm
 
     def actuate(self, k: int, tau_cmd: np.ndarray) -> np.ndarray:

@@ -142,12 +142,12 @@ def filtered_velocity(q: np.ndarray, dt: float, cutoff: float) -> np.ndarray:
     from phantom_ctrl.sensors import SensorsCfg, measure_step, sensor_arrays
 
     K, n = q.shape
-    a = sensor_arrays(SensorsCfg(velocity_cutoff=cutoff), n, dt, 0)
+    a = sensor_arrays(SensorsCfg(velocity_cutoff=cutoff), n, dt, 0)._replace(difference=True)
     q = np.ascontiguousarray(q, dtype=float)
     q_prev, v_filt, qm = q[0].copy(), np.zeros(n), np.empty(n)
     v = np.empty((K, n))
     for k in range(K):
-        measure_step(a.res, a.alpha, True, k, dt, q[k], v_filt, q_prev, v_filt, qm, v[k])
+        measure_step(a, k, dt, q[k], v_filt, (q_prev, v_filt), (qm, v[k]))
     return v
 
 

@@ -44,7 +44,7 @@ from phantom_ctrl.model.terms import DynamicsTerms, State, as_batch
 from phantom_ctrl.observers.base import Observer
 from phantom_ctrl.sensors import Sensors, SensorsCfg, sensor_arrays
 from phantom_ctrl.sim.plant import Plant, PlantStep
-from phantom_ctrl.sim.plant_step import internal_truth_batch
+from phantom_ctrl.sim.plant_step import ModelTerms, internal_truth_batch
 from phantom_ctrl.sim.recorder import Recorder
 from phantom_ctrl.sim.reference import task_reference
 from phantom_ctrl.sim.settings import SimSettings
@@ -267,8 +267,9 @@ class Simulation:
         acceleration of the measured velocity over the log rows).
         """
         nom = true if step.nominal is None else step.nominal
-        tau_int = internal_truth_batch(step.tau_internal, applied, tau, step.tau_fric, nom.M,
-                                       est.M, step.qdd, nom.Cv, est.Cv, nom.g, est.g)
+        tau_int = internal_truth_batch(step.tau_internal, applied, tau, step.tau_fric, step.qdd,
+                                       ModelTerms(nom.M, nom.Cv, nom.g),
+                                       ModelTerms(est.M, est.Cv, est.g))
         extra = {f"tau_hat_{nm}": h for nm, h in hats.items()}
         if measured is not None:
             extra.update(q_meas=measured.q, v_meas=measured.v, x_meas=est.x,

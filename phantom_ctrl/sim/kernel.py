@@ -42,6 +42,7 @@ from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
 from phantom_ctrl.sensors import actuate_step, filtered_difference, measure_step
 from phantom_ctrl.sim.kernel_observers import ObserverSample, observe
 from phantom_ctrl.sim.plant_step import (
+    ModelTerms,
     acceleration,
     force_from_torque,
     internal_truth,
@@ -287,7 +288,7 @@ def _log(out, row, b, p, nn, rn, se, ws):
         F_e[i] = F_ext[i]
     if rn is not None:  # a rigid payload (Numba drops this code when rn is None)
         payload, F_pay = ws.v[V_PAYLOAD], ws.t[T_F_PAY]
-        payload_torque(M, Mn, qdd, Cv, Cvn, g, gn, payload)
+        payload_torque(T, ModelTerms(Mn, Cvn, gn), qdd, payload)
         force_from_torque(J, payload, F_pay, ws.s3, ws.t[T_TMP], ws.lu3)
         for i in range(n):
             tau_ext[i] = tau_ext[i] + payload[i]
@@ -297,7 +298,8 @@ def _log(out, row, b, p, nn, rn, se, ws):
     if nn.log and nn.std:  # the domain check (the estimated q̈ is in ws.v[V_QDD_NN])
         domain_flags(nn, nn_std, ws.v[V_QDD_NN], ws.v[V_OOD_STD:V_OOD + 1])
     tau_int = ws.v[V_RHS]
-    internal_truth(internal, tau_plant, tau, fric, Mn, Mh, qdd, Cvn, Sh, gn, gh, tau_int)
+    internal_truth(internal, tau_plant, tau, fric, qdd, ModelTerms(Mn, Cvn, gn),
+                   ModelTerms(Mh, Sh, gh), tau_int)
     for i in range(n):
         jb[0, row, b, i], jb[1, row, b, i], jb[2, row, b, i] = q[i], v[i], tau[i]
         jb[3, row, b, i], jb[4, row, b, i] = tau_ext[i], tau_int[i]
@@ -347,7 +349,7 @@ def _advance(ctx, k, b, p, out, row, ws, rw):
             robot_terms(rp, q, v, T, rw.plant, True)
         _forces(fo, fo.fixtures, k * substeps + s, b, T, ws)
         stribeck_torque(pl.friction, v, fric)
-        acceleration(T.M, T.Cv, T.g, tau_plant, ext, internal, fric, rhs, qdd, ws.lu)
+        acceleration(T, tau_plant, ext, internal, fric, qdd, rhs, ws.lu)
         if s == 0 and row >= 0:  # (rhs is free again: the log's τ_int goes there)
             _log(out, row, b, p, nn, rn, se, ws)
         semi_implicit_euler(q, v, qdd, h)
@@ -471,8 +473,7 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, ob, fo, nn, se, ref
             logging = k % log_every == 0
             if se is not None:  # (Numba drops the sensors' code when se is None)
                 qm, vm, Tc = w[V_QM], w[V_VM], Tm
-                measure_step(se.res, se.alpha, se.difference, k, pl.dt, q, v, st.sn_q[b],
-                             st.sn_v[b], qm, vm)
+                measure_step(se, k, pl.dt, q, v, (st.sn_q[b], st.sn_v[b]), (qm, vm))
                 robot_terms(rp, qm, vm, Tm, rw.plant, True)
             else:
                 qm, vm, Tc = q, v, T

@@ -13,6 +13,7 @@ from phantom_ctrl.errors import DivergenceError
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms
 from phantom_ctrl.sim.plant_step import (
+    ModelTerms,
     acceleration_batch,
     force_from_torque_batch,
     payload_torque_batch,
@@ -107,7 +108,7 @@ class Plant:
         zero = np.zeros_like(tau)
         ext, internal = (zero, zero) if forces is None else forces[:2]
         fric = None if self.friction is None else self.friction.torque(v)
-        qdd = acceleration_batch(terms.M, terms.Cv, terms.g, tau, ext, internal,
+        qdd = acceleration_batch(ModelTerms(terms.M, terms.Cv, terms.g), tau, ext, internal,
                                  zero if fric is None else fric)
         return qdd, (fric, forces)
 
@@ -169,8 +170,8 @@ class Plant:
         else:
             if nominal is None or nominal is terms:
                 nominal = self.nominal.terms_unchecked(q, v)
-            payload = payload_torque_batch(terms.M, nominal.M, qdd, terms.Cv, nominal.Cv,
-                                           terms.g, nominal.g)
+            payload = payload_torque_batch(ModelTerms(terms.M, terms.Cv, terms.g),
+                                           ModelTerms(nominal.M, nominal.Cv, nominal.g), qdd)
             ext = ext + payload
             F_ext = F_ext + force_from_torque_batch(np.ascontiguousarray(terms.J), payload)
         return PlantStep(qdd, fric, ext, internal, F_ext, F_contact, nominal)

@@ -13,25 +13,40 @@ wrappers, one run after another.
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 
 from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import damped_transpose_solve, solve
 
-__all__ = ["acceleration", "semi_implicit_euler", "internal_truth", "payload_torque",
+__all__ = ["ModelTerms", "acceleration", "semi_implicit_euler", "internal_truth", "payload_torque",
            "force_from_torque", "acceleration_batch", "semi_implicit_euler_batch",
            "internal_truth_batch", "payload_torque_batch", "force_from_torque_batch"]
 
+#: A model's M (n, n) [kg·m²], C q̇ (n,) and g (n,) [N·m] for one run, or for a batch with a
+#: leading run axis (the plant's, the nominal robot's, or the estimate's M̂, Ŝq̇, ĝ).
+ModelTerms = namedtuple("ModelTerms", "M Cv g")
+
 
 @njit(cache=True, _nrt=False, inline="always")
-def acceleration(M, Cv, g, tau, ext, internal, fric, rhs, qdd, lu):  # pragma: no cover
+def _run(terms, b):  # pragma: no cover - compiled
+    """Run b's :data:`ModelTerms` of a batch's."""
+    return ModelTerms(terms.M[b], terms.Cv[b], terms.g[b])
+
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def acceleration(plant, tau, ext, internal, fric, qdd, rhs, lu):  # pragma: no cover
     """q̈ [rad/s²] of M q̈ = (τ + τ_ext + τ_int,src) − C q̇ − g − τ_fric, into ``qdd``.
 
+    ``plant``: the true plant's M, C q̇, g (:data:`ModelTerms`, or the loop's terms);
     ``rhs`` (n) and ``lu`` (n, 2n + 1) are scratch.
     """
+    Cv, g = plant.Cv, plant.g
     for i in range(tau.shape[0]):
         rhs[i] = (tau[i] + ext[i] + internal[i]) - Cv[i] - g[i] - fric[i]
-    solve(M, rhs, qdd, lu)
+    solve(plant.M, rhs, qdd, lu)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -43,9 +58,15 @@ def semi_implicit_euler(q, v, qdd, h):  # pragma: no cover - compiled
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def internal_truth(internal, applied, tau, fric, Mn, Mh, qdd, Cvn, Sh, gn, gh,
+def internal_truth(internal, applied, tau, fric, qdd, nominal, estimate,
                    out):  # pragma: no cover - compiled
-    """The logged τ_int [N·m] of one run into ``out`` (see the module)."""
+    """The logged τ_int [N·m] of one run into ``out`` (see the module).
+
+    ``nominal`` and ``estimate``: the nominal robot's M, C q̇, g and the estimate's M̂, Ŝq̇, ĝ
+    (:data:`ModelTerms`).
+    """
+    Mn, Cvn, gn, Mh, Sh, gh = (nominal.M, nominal.Cv, nominal.g, estimate.M, estimate.Cv,
+                               estimate.g)
     n = tau.shape[0]
     for i in range(n):
         dMq = 0.0
@@ -56,8 +77,13 @@ def internal_truth(internal, applied, tau, fric, Mn, Mh, qdd, Cvn, Sh, gn, gh,
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def payload_torque(M, Mn, qdd, Cv, Cvn, g, gn, out):  # pragma: no cover - compiled
-    """The rigid payload's external torque [N·m] of one run into ``out`` (see the module)."""
+def payload_torque(plant, nominal, qdd, out):  # pragma: no cover - compiled
+    """The rigid payload's external torque [N·m] of one run into ``out`` (see the module).
+
+    ``plant``, ``nominal``: M, C q̇, g of the plant with its payload and of the payload-free
+    robot (:data:`ModelTerms`, or the loop's terms).
+    """
+    M, Cv, g, Mn, Cvn, gn = plant.M, plant.Cv, plant.g, nominal.M, nominal.Cv, nominal.g
     n = qdd.shape[0]
     for i in range(n):
         s = 0.0
@@ -99,12 +125,12 @@ def force_from_torque(J, tau, F, A, w, lu):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def acceleration_batch(M, Cv, g, tau, ext, internal, fric):  # pragma: no cover - compiled
-    """q̈ (B, n) of every run (:func:`acceleration`)."""
+def acceleration_batch(plant, tau, ext, internal, fric):  # pragma: no cover - compiled
+    """q̈ (B, n) of every run (:func:`acceleration`; ``plant`` a batch's :data:`ModelTerms`)."""
     B, n = tau.shape
     qdd, rhs, lu = np.empty((B, n)), np.empty(n), np.empty((n, 2 * n + 1))
     for b in range(B):
-        acceleration(M[b], Cv[b], g[b], tau[b], ext[b], internal[b], fric[b], rhs, qdd[b], lu)
+        acceleration(_run(plant, b), tau[b], ext[b], internal[b], fric[b], qdd[b], rhs, lu)
     return qdd
 
 
@@ -118,22 +144,22 @@ def semi_implicit_euler_batch(q, v, qdd, h):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def internal_truth_batch(internal, applied, tau, fric, Mn, Mh, qdd, Cvn, Sh, gn,
-                         gh):  # pragma: no cover - compiled
+def internal_truth_batch(internal, applied, tau, fric, qdd, nominal,
+                         estimate):  # pragma: no cover - compiled
     """τ_int (B, n) [N·m] of every run (:func:`internal_truth`)."""
     out = np.empty(tau.shape)
     for b in range(tau.shape[0]):
-        internal_truth(internal[b], applied[b], tau[b], fric[b], Mn[b], Mh[b], qdd[b], Cvn[b],
-                       Sh[b], gn[b], gh[b], out[b])
+        internal_truth(internal[b], applied[b], tau[b], fric[b], qdd[b], _run(nominal, b),
+                       _run(estimate, b), out[b])
     return out
 
 
 @njit(cache=True)
-def payload_torque_batch(M, Mn, qdd, Cv, Cvn, g, gn):  # pragma: no cover - compiled
+def payload_torque_batch(plant, nominal, qdd):  # pragma: no cover - compiled
     """The payload's external torque (B, n) [N·m] of every run (:func:`payload_torque`)."""
     out = np.empty(qdd.shape)
     for b in range(qdd.shape[0]):
-        payload_torque(M[b], Mn[b], qdd[b], Cv[b], Cvn[b], g[b], gn[b], out[b])
+        payload_torque(_run(plant, b), _run(nominal, b), qdd[b], out[b])
     return out
 
 

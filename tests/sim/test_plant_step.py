@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from phantom_ctrl.sim.plant_step import (
+    ModelTerms,
     acceleration_batch,
     force_from_torque_batch,
     internal_truth_batch,
@@ -23,7 +24,7 @@ def test_acceleration_satisfies_the_equation_of_motion(n):
     B = 4
     M = _spd(rng, B, n)
     Cv, g, tau, ext, internal, fric = rng.normal(size=(6, B, n))
-    qdd = acceleration_batch(M, Cv, g, tau, ext, internal, fric)
+    qdd = acceleration_batch(ModelTerms(M, Cv, g), tau, ext, internal, fric)
     lhs = np.einsum("bij,bj->bi", M, qdd) + Cv + g + fric
     np.testing.assert_allclose(lhs, tau + ext + internal, rtol=1e-12, atol=1e-12)
 
@@ -45,10 +46,12 @@ def test_internal_truth_vanishes_for_an_exact_estimate_and_no_friction():
     Cv, g, tau, qdd = rng.normal(size=(4, B, n))
     zero = np.zeros((B, n))
     np.testing.assert_array_equal(
-        internal_truth_batch(zero, tau, tau, zero, M, M, qdd, Cv, Cv, g, g), zero)
+        internal_truth_batch(zero, tau, tau, zero, qdd, ModelTerms(M, Cv, g),
+                             ModelTerms(M, Cv, g)), zero)
     # a 10 % error in S and g and a constant M̂: τ_int = −[ΔM q̈ + 0.1 C q̇ + 0.1 g]
     Mh = np.broadcast_to(np.eye(n), (B, n, n)).copy()
-    got = internal_truth_batch(zero, tau, tau, zero, M, Mh, qdd, Cv, 0.9 * Cv, g, 0.9 * g)
+    got = internal_truth_batch(zero, tau, tau, zero, qdd, ModelTerms(M, Cv, g),
+                               ModelTerms(Mh, 0.9 * Cv, 0.9 * g))
     want = -(np.einsum("bij,bj->bi", M - Mh, qdd) + 0.1 * Cv + 0.1 * g)
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-14)
 
@@ -59,8 +62,8 @@ def test_payload_torque_is_the_dynamics_difference():
     M, Mn = _spd(rng, B, n), _spd(rng, B, n)
     qdd, Cv, Cvn, g, gn = rng.normal(size=(5, B, n))
     want = -(np.einsum("bij,bj->bi", M - Mn, qdd) + (Cv - Cvn) + (g - gn))
-    np.testing.assert_allclose(payload_torque_batch(M, Mn, qdd, Cv, Cvn, g, gn), want,
-                               rtol=1e-12, atol=1e-14)
+    got = payload_torque_batch(ModelTerms(M, Cv, g), ModelTerms(Mn, Cvn, gn), qdd)
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-14)
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 6, 7])

@@ -25,8 +25,9 @@ def test_encoder_quantises_to_whole_counts_within_half_a_count():
     res = np.array([1e-3, 2.5e-4, 0.0])
     q = rng.uniform(-2, 2, size=(200, 3))
     qm, vm = np.empty(3), np.empty(3)
+    se = sensor_arrays(SensorsCfg(), 3, DT, 0)._replace(res=res, alpha=1.0)
     for row in q:
-        measure_step(res, 1.0, True, 0, DT, row, np.zeros(3), row.copy(), np.zeros(3), qm, vm)
+        measure_step(se, 0, DT, row, np.zeros(3), (row.copy(), np.zeros(3)), (qm, vm))
         counts = qm[:2] / res[:2]
         np.testing.assert_allclose(counts, np.round(counts), atol=1e-9)
         assert np.all(np.abs(qm[:2] - row[:2]) <= res[:2] / 2 + 1e-15)
@@ -44,7 +45,7 @@ def test_velocity_filter_is_first_order_with_the_configured_cutoff():
     out = []
     for k in range(200):
         q = np.array([w * max(k, 0) * DT])
-        measure_step(a.res, a.alpha, a.difference, k, DT, q, np.zeros(1), q_prev, v_filt, qm, vm)
+        measure_step(a, k, DT, q, np.zeros(1), (q_prev, v_filt), (qm, vm))
         out.append(vm[0])
     out = np.array(out)
     assert out[0] == 0.0
