@@ -22,6 +22,7 @@ when the estimator is built.
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -111,18 +112,18 @@ class _Bundle(structref.StructRefProxy):
     """
 
 
-#: The bundle's fields: the lowered components (:mod:`phantom_ctrl.sim.lowering`), the
-#: state, scratch and terms, and the step's settings.
-_FIELDS = ("pl", "rp", "rn", "re", "es", "ob", "nn", "se", "state", "ws", "rw", "T", "dt", "force",
-           "sep", "meas", "add_g")
+#: The estimator's lowered components (:mod:`phantom_ctrl.sim.lowering`) and its settings.
+Parts = namedtuple("Parts", "pl rp rn re es ob nn se")
+Settings = namedtuple("Settings", "dt force sep meas add_g")
+#: The bundle's fields: the parts, the state, scratch and terms, and the step's settings.
+_FIELDS = ("parts", "state", "ws", "rw", "T", "settings")
 structref.define_proxy(_Bundle, _BundleType, list(_FIELDS))
 
 
 @njit(cache=True)
-def _bundle(pl, rp, rn, re, es, ob, nn, se, state, ws, rw, T, dt, force, sep, meas,
-            add_g):  # pragma: no cover - compiled
+def _bundle(parts, state, ws, rw, T, settings):  # pragma: no cover - compiled
     """The :class:`_Bundle` of these fields (built by compiled code: its type is cached)."""
-    return _Bundle(pl, rp, rn, re, es, ob, nn, se, state, ws, rw, T, dt, force, sep, meas, add_g)
+    return _Bundle(parts, state, ws, rw, T, settings)
 
 
 @njit(cache=True)
@@ -135,6 +136,9 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
     if k < 0:  # a call that only compiles the step
         return
     st, ws, T = e.state, e.ws, e.T
+    # (separately: one five-way unpacking of these fields lost the writes into the state's
+    # arrays under Numba 0.68.1; tests/test_estimator.py replays the loop's estimate exactly)
+    p, c = e.parts, e.settings
     q, v = st.q[0], st.v[0]
     n = q.shape[0]
     for i in range(n):
@@ -143,28 +147,28 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
         for i in range(n):
             v[i] = v_in[i]
     else:
-        measure_step(e.se, k, e.dt, q, v, (st.sn_q[0], st.sn_v[0]), (ws.v[V_QM], v))
-    robot_terms(e.rp, q, v, T, e.rw.plant, True)
+        measure_step(p.se, k, c.dt, q, v, (st.sn_q[0], st.sn_v[0]), (ws.v[V_QM], v))
+    robot_terms(p.rp, q, v, T, e.rw.plant, True)
     tau_in = ws.v[V_TAU_PLANT]  # the torque as the observers take it
     for i in range(n):
-        tau_in[i] = tau_cmd[i] + (T.g[i] if e.add_g else 0.0)
-    if e.meas:  # a measured torque is simultaneous with the state: it enters this update
+        tau_in[i] = tau_cmd[i] + (T.g[i] if c.add_g else 0.0)
+    if c.meas:  # a measured torque is simultaneous with the state: it enters this update
         for i in range(n):
             st.tau[0, i] = tau_in[i]
-    Mn, Cvn, gn, Sh, gh, Mh, Ah = estimate_terms(e.pl, e.es, inv, e.rn, e.re, q, v, T, ws, e.rw)
+    Mn, Cvn, gn, Sh, gh, Mh, Ah = estimate_terms(p.pl, p.es, inv, p.rn, p.re, q, v, T, ws, e.rw)
     hat = st.hat[:, 0]
     if k > 0 and hat.shape[0] > 0:
         n_new = ws.v[V_N_NEW]
         for i in range(n):
             n_new[i] = Sh[i] + gh[i]
-        observe(e.ob, st, 0, ObserverSample(q, v, n_new, Ah, Mh, e.es.const, e.dt), ws.o,
+        observe(p.ob, st, 0, ObserverSample(q, v, n_new, Ah, Mh, p.es.const, c.dt), ws.o,
                 ws.om)
     elif k == 0:  # the observers' state starts here (their reset at the first sample)
         for i in range(n):
             st.n[0, i] = Sh[i] + gh[i]
             for j in range(n):
                 st.A[0, i, j] = Ah[i, j]
-    nn = e.nn
+    nn = p.nn
     tau_nn = out[1]
     if nn.log:
         network_torque(nn, T.x, T.xdot, q, v, ws.xi, ws.xs, ws.h, tau_nn, True, out[5])
@@ -176,13 +180,13 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
         domain_acceleration(nn, k, v, st.nn_v[0], st.nn_a[0], out[6])
     if nn.log and nn.std:
         domain_flags(nn, out[5], out[6], out[7:10])
-    sep = e.sep
+    sep = c.sep
     for i in range(n):
         out[0, i] = hat[sep, i] if sep >= 0 else 0.0
         out[2, i] = out[0, i] - tau_nn[i]  # τ̂_ext, as learning.separation.separate
         out[3, i] = v[i]
         st.tau[0, i] = tau_in[i]  # what the observers are given next period
-    task_force_step(T.J, out[2], e.force[0], e.force[1], ws.t[T_F_LOG], ws.s3, ws.t[T_TMP],
+    task_force_step(T.J, out[2], c.force[0], c.force[1], ws.t[T_F_LOG], ws.s3, ws.t[T_TMP],
                     ws.lu3)
     for j in range(3):
         out[4, j] = ws.t[T_F_LOG][j]
@@ -353,13 +357,12 @@ class Estimator:
         T = terms_arrays(self.n)
         u = cp.uniform
         nn = u(nn)
-        fields = dict(pl=u(plant), rp=u(forms.plant), rn=u(forms.nominal), re=u(rw_fields[2]),
-                      es=u(est), ob=u(ob), nn=nn, se=u(self._sensors), state=u(state),
-                      ws=loop_workspace(nn, self.n), rw=rw, T=T, dt=self.dt, force=self._force,
-                      sep=0, meas=self._measured, add_g=self._add_gravity)
-        assert tuple(fields) == _FIELDS
+        parts = Parts(u(plant), u(forms.plant), u(forms.nominal), u(rw_fields[2]), u(est), u(ob),
+                      nn, u(self._sensors))
+        settings = Settings(self.dt, self._force, 0, self._measured, self._add_gravity)
+        fields = (parts, u(state), loop_workspace(nn, self.n), rw, T, settings)
         with compile_level():  # compiles the bundle and the step (k = -1: nothing runs)
-            self._e = _bundle(*fields.values())
+            self._e = _bundle(*fields)
             _step(self._e, self._inv, -1, q[0], v[0], True, q[0], self._out)
         self._k = 0
         self._t_prev = None
