@@ -171,7 +171,7 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
     nn = p.nn
     tau_nn = out[1]
     if nn.log:
-        network_torque(nn, T.x, T.xdot, q, v, ws.xi, ws.xs, ws.h, tau_nn, True, out[5])
+        network_torque(nn, (T.x, T.xdot, q, v), (ws.xi, ws.xs, ws.h), tau_nn, True, out[5])
     else:
         for i in range(n):
             tau_nn[i] = 0.0

@@ -317,12 +317,14 @@ def rbd_dynamics(ra, q, v, M, Cv, g, w):  # pragma: no cover - compiled
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def rbd_terms(ra, q, v, M, Cv, g, x, J, Jdv, xd, w):  # pragma: no cover - compiled
+def rbd_terms(ra, q, v, out, w):  # pragma: no cover - compiled
     """Every term at (θ, θ̇): :func:`rbd_dynamics` and the end-effector kinematics.
 
-    The end-effector position x [m], position Jacobian J (3, n) [m/rad], J̇·v [m/s²] and
+    Into ``out`` = (M, C q̇, g, x, J, J̇·v, ẋ), a 7-tuple or the loop's terms record in that
+    order. The end-effector position x [m], position Jacobian J (3, n) [m/rad], J̇·v [m/s²] and
     ẋ [m/s] are in the task frame.
     """
+    M, Cv, g, x, J, Jdv, xd = out
     rbd_dynamics(ra, q, v, M, Cv, g, w)
     _end_effector(ra, x, J, Jdv, xd, w)
 
@@ -413,12 +415,13 @@ def terms_batch(ra, Q, V, w):
     B, n = Q.shape
     out = (np.empty((B, n, n)), np.empty((B, n)), np.empty((B, n)), np.empty((B, 3)),
            np.empty((B, 3, n)), np.empty((B, 3)), np.empty((B, 3)))
-    _terms_into(ra, Q, V, w, *out)
+    _terms_into(ra, Q, V, w, out)
     return out
 
 
 @njit(cache=True, _nrt=False)
-def _terms_into(ra, Q, V, w, M, Cv, g, x, J, Jdv, xd):  # pragma: no cover - compiled
-    """:func:`rbd_terms` of each state into the given outputs."""
+def _terms_into(ra, Q, V, w, out):  # pragma: no cover - compiled
+    """:func:`rbd_terms` of each state into the outputs (seven arrays with a run axis)."""
+    M, Cv, g, x, J, Jdv, xd = out
     for b in range(Q.shape[0]):
-        rbd_terms(ra, Q[b], V[b], M[b], Cv[b], g[b], x[b], J[b], Jdv[b], xd[b], w)
+        rbd_terms(ra, Q[b], V[b], (M[b], Cv[b], g[b], x[b], J[b], Jdv[b], xd[b]), w)

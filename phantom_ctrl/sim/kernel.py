@@ -126,11 +126,10 @@ def _closed_form_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
 
 
 def _rigid_body_terms(rob, q, v, T, w, kin):  # pragma: no cover - compiled
-    M, Cv, g, x, J, Jdv, xd = T
     if kin:
-        rbd_terms(rob.rb, q, v, M, Cv, g, x, J, Jdv, xd, w)
+        rbd_terms(rob.rb, q, v, T, w)
     else:
-        rbd_dynamics(rob.rb, q, v, M, Cv, g, w)
+        rbd_dynamics(rob.rb, q, v, T.M, T.Cv, T.g, w)
 
 
 @overload(robot_terms, jit_options=dict(INTERNAL, _nrt=False))
@@ -203,14 +202,16 @@ def _forces(fo, fx, ks, b, T, ws):  # pragma: no cover - compiled
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def _learned_network(nn, x, xd, q, v, xi, xs, h, out, with_std,
-                     std):  # pragma: no cover - compiled
+def _learned_network(nn, seen, scratch, out, with_std, std):  # pragma: no cover - compiled
     """τ_int ≈ NN(features of [x, ẋ, q, q̇]) [N·m], with ``with_std`` its predictive std [N·m].
 
     The learned model's own compiled steps (``feature_step``, ``network_step``,
-    ``network_std_step``); x, ẋ, q, q̇ are the state the controller sees. The features xi
-    (3 per task block, n per joint block) fill the n_in inputs of the network.
+    ``network_std_step``); ``seen`` = (x, ẋ, q, q̇), the state the controller sees;
+    ``scratch`` = (xi, xs, h): the features xi (3 per task block, n per joint block) fill the
+    n_in inputs of the network, xs the scaled inputs, h the hidden units.
     """
+    x, xd, q, v = seen
+    xi, xs, h = scratch
     feature_step(nn.features, nn.v0, nn.v0q, x, xd, q, v, xi)
     if with_std and nn.std:
         network_std_step(nn, nn, xi, xs, h, nn.std_work, out, std)
@@ -497,8 +498,8 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, ob, fo, nn, se, ref
             learned, nn_out = nn.compensate, w[V_NN]
             x, xd = Tc.x, Tc.xdot
             if learned or (logging and nn.log):
-                network_torque(nn, x, xd, qm, vm, ws.xi, ws.xs, ws.h, nn_out, logging and nn.log,
-                         w[V_NN_STD])
+                network_torque(nn, (x, xd, qm, vm), (ws.xi, ws.xs, ws.h), nn_out,
+                               logging and nn.log, w[V_NN_STD])
             if logging and nn.log and nn.acc:  # q̈ of the measured velocity, at the log rows
                 domain_acceleration(nn, k // log_every, vm, st.nn_v[b], st.nn_a[b], w[V_QDD_NN])
             xr = _row(ref.x, k, b)
