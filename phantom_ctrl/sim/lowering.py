@@ -29,7 +29,6 @@ from phantom_ctrl.disturbances.joint_torque import JointTorque
 from phantom_ctrl.disturbances.payload import PayloadWeight
 from phantom_ctrl.disturbances.virtual_fixture import Box, HalfSpace
 from phantom_ctrl.errors import ModelError, ShapeError
-from phantom_ctrl.learning.bayesian import BayesianMLPRegressor
 from phantom_ctrl.learning.domain import acceleration_alpha, acceleration_bound_of
 from phantom_ctrl.learning.features import JOINT_FEATURES, feature_codes, is_feature_regressor
 from phantom_ctrl.learning.network import NetLayout, std_work_size
@@ -222,6 +221,9 @@ def _network_reason(sim: Any) -> str | None:
         return "two different learned models are evaluated in Python"
     n = sim.plant.nv
     for model in models[:1]:
+        # (imported here: it brings scikit-learn, and a run with a learned model has it)
+        from phantom_ctrl.learning.bayesian import BayesianMLPRegressor
+
         m, features, _, _ = _network_and_features(model)
         if not isinstance(m, BayesianMLPRegressor) or not m.is_fitted:
             return (f"the learned model {type(m).__name__} is evaluated in Python (only the "
