@@ -51,7 +51,9 @@ ObserverInput = namedtuple("ObserverInput",
 #: The same for every run of a batch, each array with a leading run axis (``const`` and ``dt``
 #: shared): what an observer class's ``update`` hands its compiled step, from
 #: :meth:`ModelAcceleration.inputs`; :func:`run_input` takes run b's :data:`ObserverInput`.
-ObserverBatch = namedtuple("ObserverBatch", ObserverInput._fields)
+ObserverBatch = namedtuple("ObserverBatch",
+                           "q v tau n_prev n_new Abar abar delta A_new M_new const dt")
+assert ObserverBatch._fields == ObserverInput._fields  # (run_input copies them in order)
 
 
 @njit(cache=True, _nrt=False, inline="always")

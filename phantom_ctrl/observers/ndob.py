@@ -179,8 +179,9 @@ class NonlinearDisturbanceObserver:
         A = x.A_new  # M̂⁻¹ of every run: L and W once while it is one constant matrix
         varying = self._acc.changed or (A.shape[0] > 1 and not np.all(A == A[0]))
         key = (dt, varying, None if varying else self._acc.A)
-        if self._model is None or key[:2] != self._key[:2] or key[2] is not self._key[2]:
-            if self.method == "explicit" and (self._key is None or dt != self._key[0]):
+        last = self._key
+        if self._model is None or last is None or key[:2] != last[:2] or key[2] is not last[2]:
+            if self.method == "explicit" and (last is None or dt != last[0]):
                 check_explicit_stable(self.Y @ x.Abar, dt)
             self._model = ndob_model(self.Y, x.Abar[0], dt, self.method == "implicit", varying)
             self._key = key
