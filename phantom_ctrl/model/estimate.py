@@ -16,6 +16,8 @@ Kinematics (J, J̇·v, x, ẋ) are always those of the true robot: the model err
 
 from __future__ import annotations
 
+import math
+from collections import namedtuple
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,10 +25,44 @@ from pydantic import Field
 
 from phantom_ctrl.components import Strict
 from phantom_ctrl.errors import GainError
+from phantom_ctrl.jit import njit
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms, readonly
 
-__all__ = ["PerturbationCfg", "EstimateCfg", "EstimateModel", "JointFriction"]
+__all__ = ["PerturbationCfg", "EstimateCfg", "EstimateModel", "JointFriction", "EstimateScaling",
+           "scale_terms"]
+
+#: What the estimate makes of a robot's C q̇ and g, as arrays: the scale k = 1 − e, and the
+#: identified joint friction when ``fric`` (viscous f_v, Coulomb f_c with the smooth sign's
+#: ε f_eps, 0 = the sign; offset f_o; zeros otherwise).
+EstimateScaling = namedtuple("EstimateScaling", "k fric f_v f_c f_o f_eps")
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def scale_terms(es, Cv, g, v, Sh, gh):  # pragma: no cover - compiled
+    """Ŝq̇ = k C q̇ (+ F_v q̇ + F_c s(q̇)) and ĝ = k g (+ offset) of one run into Sh, gh [N·m].
+
+    ``es``: anything with the fields of :data:`EstimateScaling` (the compiled loop's estimate
+    bundle has them); ``Cv``, ``g``: the robot's terms the estimate scales, at the velocity v.
+    The estimate's one definition: the loop, the estimator and :meth:`EstimateModel.terms`.
+    """
+    k = es.k
+    for i in range(v.shape[0]):
+        Sh[i], gh[i] = k * Cv[i], k * g[i]
+    if es.fric:  # the identified joint friction is part of the estimate model
+        for i in range(v.shape[0]):
+            s = math.tanh(v[i] / es.f_eps) if es.f_eps > 0.0 else (
+                1.0 if v[i] > 0.0 else (-1.0 if v[i] < 0.0 else 0.0))
+            Sh[i] += es.f_v[i] * v[i] + es.f_c[i] * s
+            gh[i] += es.f_o[i]
+
+
+@njit(cache=True)
+def _scale_batch(es, Cv, g, v):  # pragma: no cover - compiled
+    Sh, gh = np.empty(v.shape), np.empty(v.shape)
+    for b in range(v.shape[0]):
+        scale_terms(es, Cv[b], g[b], v[b], Sh[b], gh[b])
+    return Sh, gh
 
 
 class PerturbationCfg(Strict):
@@ -103,7 +139,8 @@ class EstimateModel:
     M_hat: np.ndarray | None = None
     robot: RobotModel | None = None
     friction: JointFriction | None = None
-    _M_batch: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    # the read-only M̂ views per batch size and the scaling arrays, made once
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.model_error <= 1.0:
@@ -157,25 +194,36 @@ class EstimateModel:
         M_hat = None if mass_matrix is None else float(mass_matrix) * np.eye(robot.nv)
         return cls(M_hat=M_hat, robot=robot, friction=friction)
 
+    def scaling(self, n: int) -> EstimateScaling:
+        """The estimate's scale and friction for n joints, as arrays (:func:`scale_terms`)."""
+        fr, zero = self.friction, np.zeros(n)
+        if fr is None:
+            return EstimateScaling(1.0 - self.model_error, False, zero, zero, zero, 0.0)
+        return EstimateScaling(1.0 - self.model_error, True, *(
+            np.ascontiguousarray(a, dtype=float) for a in (fr.viscous, fr.coulomb, fr.offset)),
+            float(fr.smooth_velocity or 0.0))
+
     def terms(self, q: np.ndarray, v: np.ndarray, true: DynamicsTerms) -> DynamicsTerms:
         """Estimate-model terms at the states (B, n), given the true plant's terms there."""
         src = true if self.robot is None else self.robot.terms(q, v)
         k = 1.0 - self.model_error
         B, n = true.Cv.shape
         if self.M_hat is not None:
-            M = self._M_batch.get(B)  # the read-only (B, n, n) view, made once per batch size
+            M = self._cache.get(B)  # the read-only (B, n, n) view, made once per batch size
             if M is None:
-                M = self._M_batch[B] = np.broadcast_to(self.M_hat, (B, n, n))
+                M = self._cache[B] = np.broadcast_to(self.M_hat, (B, n, n))
         else:
             M = src.M
-        if k == 1.0:
-            Cv, g, C = src.Cv, src.g, src.C
+        C = src.C if k == 1.0 or src.C is None else readonly(k * src.C)  # (Coriolis matrix)
+        if k == 1.0 and self.friction is None:
+            Cv, g = src.Cv, src.g
         else:
-            Cv, g = readonly(k * src.Cv), readonly(k * src.g)
-            C = None if src.C is None else readonly(k * src.C)
-        if self.friction is not None:  # (C stays the rigid body's Coriolis matrix)
-            f_v, f_0 = self.friction.torque(np.asarray(v, dtype=float))
-            Cv, g = readonly(Cv + f_v), readonly(g + f_0)
+            sc = self._cache.get("scaling")
+            if sc is None:
+                sc = self._cache["scaling"] = self.scaling(n)
+            Cv, g = (readonly(a) for a in _scale_batch(sc, *(
+                np.ascontiguousarray(np.broadcast_to(a, (B, n)), dtype=float)
+                for a in (src.Cv, src.g, v))))
         return DynamicsTerms(
             M=M, Cv=Cv, g=g, J=true.J, Jdot_v=true.Jdot_v, x=true.x, xdot=true.xdot, C=C
         )

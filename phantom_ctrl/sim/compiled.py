@@ -189,12 +189,9 @@ def estimate_arrays(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray):
     own = forms.estimate is not None
     need_inverse = bool(sim.observers) or bool(getattr(sim.controller, "uses_inverse_inertia",
                                                       False))
-    fr = est.friction
-    zero = np.zeros(n)
-    fric = () if fr is None else (np.asarray(fr.viscous), np.asarray(fr.coulomb),
-                                  np.asarray(fr.offset), float(fr.smooth_velocity or 0.0))
-    arrays = EstimateArrays(1.0 - est.model_error, const, M_hat, np.linalg.inv(M_hat), own,
-                            fr is not None, *(fric or (zero, zero, zero, 0.0)))
+    sc = est.scaling(n)  # (the estimate's one definition: model.estimate.scale_terms)
+    arrays = EstimateArrays(sc.k, const, M_hat, np.linalg.inv(M_hat), own, sc.fric, sc.f_v,
+                            sc.f_c, sc.f_o, sc.f_eps)
     M0 = np.array(np.broadcast_to(terms0.M, (q.shape[0], n, n)))
     return arrays, flag(need_inverse and not const), terms0.Cv + terms0.g, M0
 

@@ -36,6 +36,7 @@ from phantom_ctrl.learning.features import feature_step
 from phantom_ctrl.learning.network import network_std_step, network_step
 from phantom_ctrl.linalg import INTERNAL, inverse, tmatvec
 from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
+from phantom_ctrl.model.estimate import scale_terms
 from phantom_ctrl.model.friction import stribeck_torque
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
@@ -389,15 +390,7 @@ def estimate_terms(pl, es, inv, rn, re, q, v, T, ws, rw):  # pragma: no cover - 
     if es.own:
         Ms, Cs, gs = ws.m[M_OWN], w[V_CV_OWN], w[V_G_OWN]
         robot_terms(re, q, v, Terms(Ms, Cs, gs, T.x, T.J, T.Jdot_v, T.xdot), rw.estimate, False)
-    k = es.k
-    for i in range(q.shape[0]):
-        Sh[i], gh[i] = k * Cs[i], k * gs[i]
-    if es.fric:  # the identified joint friction is part of the estimate model
-        for i in range(q.shape[0]):
-            s = math.tanh(v[i] / es.f_eps) if es.f_eps > 0.0 else (
-                1.0 if v[i] > 0.0 else (-1.0 if v[i] < 0.0 else 0.0))
-            Sh[i] += es.f_v[i] * v[i] + es.f_c[i] * s
-            gh[i] += es.f_o[i]
+    scale_terms(es, Cs, gs, v, Sh, gh)
     if es.const:
         return Mn, Cvn, gn, Sh, gh, es.M_hat, es.A_hat
     Ah = ws.m[M_INV]
