@@ -199,9 +199,10 @@ class EstimateModel:
         fr, zero = self.friction, np.zeros(n)
         if fr is None:
             return EstimateScaling(1.0 - self.model_error, False, zero, zero, zero, 0.0)
-        return EstimateScaling(1.0 - self.model_error, True, *(
-            np.ascontiguousarray(a, dtype=float) for a in (fr.viscous, fr.coulomb, fr.offset)),
-            float(fr.smooth_velocity or 0.0))
+        f_v, f_c, f_o = (np.ascontiguousarray(a, dtype=float)
+                         for a in (fr.viscous, fr.coulomb, fr.offset))
+        return EstimateScaling(1.0 - self.model_error, True, f_v, f_c, f_o,
+                               float(fr.smooth_velocity or 0.0))
 
     def terms(self, q: np.ndarray, v: np.ndarray, true: DynamicsTerms) -> DynamicsTerms:
         """Estimate-model terms at the states (B, n), given the true plant's terms there."""
