@@ -51,11 +51,14 @@ def fixture_depth(kind, a, b, off, x, normal):  # pragma: no cover - compiled
 
 
 @njit(cache=True, _nrt=False)
-def fixture_force(kind, a, b, off, k, d, x, xd, F):  # pragma: no cover - compiled
+def fixture_force(geometry, gains, x, xd, F):  # pragma: no cover - compiled
     """Contact force F = max(0, k δ − d ẋ·n) n [N] into F; returns whether the point touches.
 
-    F is only written when it touches.
+    ``geometry`` = (kind, a, b, off) of :func:`fixture_depth`, ``gains`` = (k [N/m],
+    d [N·s/m]); F is only written when it touches.
     """
+    kind, a, b, off = geometry
+    k, d = gains
     depth = fixture_depth(kind, a, b, off, x, F)
     if not depth > 0.0:
         return False
@@ -77,7 +80,7 @@ def _depth_batch(kind, a, b, off, X):  # pragma: no cover - compiled
 def _force_batch(kind, a, b, off, k, d, X, XD):  # pragma: no cover - compiled
     F = np.zeros((X.shape[0], 3))
     for i in range(X.shape[0]):
-        if not fixture_force(kind, a, b, off, k, d, X[i], XD[i], F[i]):
+        if not fixture_force((kind, a, b, off), (k, d), X[i], XD[i], F[i]):
             F[i] = 0.0
     return F
 

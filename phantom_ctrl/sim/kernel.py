@@ -186,8 +186,8 @@ def _forces(fo, fx, ks, b, T, ws):  # pragma: no cover - compiled
         F_ext[i], F_con[i], Fint[i] = Fe[i], 0.0, Fi[i]
     if fx is not None:
         for j in range(fx.kind.shape[0]):
-            if fixture_force(fx.kind[j], fx.a[j], fx.b[j], fx.off[j], fx.k[j], fx.d[j], x, xd,
-                             F):
+            if fixture_force((fx.kind[j], fx.a[j], fx.b[j], fx.off[j]), (fx.k[j], fx.d[j]), x,
+                             xd, F):
                 external = fx.external[j]
                 for i in range(3):
                     if external:
