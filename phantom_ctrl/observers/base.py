@@ -17,8 +17,8 @@ from phantom_ctrl.components import Strict
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
-__all__ = ["ObserverCfg", "Observer", "register", "make_observer", "available_observers",
-           "compiled_classes", "compiled_form"]
+__all__ = ["ObserverCfg", "Observer", "CompiledObserver", "register", "make_observer",
+           "available_observers", "compiled_classes", "compiled_form"]
 
 
 class ObserverCfg(Strict):
@@ -50,6 +50,54 @@ class Observer(Protocol):
         ...
 
 
+class CompiledObserver:
+    """The Python form of an observer written as model + state + step (docs/design.md §6).
+
+    :meth:`reset` checks the batch, restarts the period's inputs (``self._acc``, a
+    :class:`~phantom_ctrl.observers.acceleration.ModelAcceleration`) and calls the class's
+    ``start(q, v, terms0)``, which takes the loop's own initial state (``compiled_state``);
+    :meth:`update` checks its inputs, forms every run's
+    :data:`~phantom_ctrl.observers.acceleration.ObserverInput` (as the loop does once per
+    period) and calls the class's ``advance(x, dt)``, which runs the compiled step over the
+    batch and returns τ̂_dist (B, n) [N·m]. ``self._dt`` is the period of the previous update
+    (None before the first) while ``advance`` runs.
+    """
+
+    n: int
+    _acc: Any
+    _batch: int | None
+    _dt: float | None
+
+    def start(self, q: np.ndarray, v: np.ndarray, terms0: DynamicsTerms) -> None:
+        """Take the state at t = 0 (q, v (B, n), C-contiguous)."""
+        raise NotImplementedError
+
+    def advance(self, x: Any, dt: float) -> np.ndarray:
+        """τ̂_dist (B, n) [N·m] after one period of dt [s] with the inputs ``x``."""
+        raise NotImplementedError
+
+    def reset(self, state0: State, terms0: DynamicsTerms) -> None:
+        """Start at t = 0 (the estimate is then zero)."""
+        from phantom_ctrl.observers.conformance import check_reset
+
+        self._batch = check_reset(state0, terms0, self.n)
+        self._acc.reset(terms0)
+        self._dt = None
+        q, v = (np.ascontiguousarray(a, dtype=float) for a in (state0.q, state0.v))
+        self.start(q, v, terms0)
+
+    def update(
+        self, state: State, tau_applied: np.ndarray, terms: DynamicsTerms, dt: float
+    ) -> np.ndarray:
+        """Advance one period and return τ̂_dist (B, n) [N·m] (read-only copy)."""
+        from phantom_ctrl.observers.conformance import check_update, frozen
+
+        tau = check_update(state, tau_applied, terms, dt, self._batch)
+        hat = self.advance(self._acc.inputs(state, tau, terms, dt), dt)
+        self._dt = dt
+        return frozen(hat)
+
+
 _REGISTRY: dict[str, Callable[..., Observer]] = {}
 
 def compiled_classes() -> tuple[Any, ...]:
@@ -73,12 +121,14 @@ def compiled_classes() -> tuple[Any, ...]:
 def compiled_form(observer: Any) -> Any:
     """The class whose compiled update runs ``observer`` in the loop, or None.
 
-    A subclass inherits its parent's compiled form unless it overrides ``update`` (then its
-    own Python update is what runs, on the NumPy engine) or gives a ``not_compiled`` reason.
+    A subclass inherits its parent's compiled form unless it overrides ``update`` or
+    ``advance`` (then its own Python update is what runs, on the NumPy engine) or gives a
+    ``not_compiled`` reason.
     """
     for cls in type(observer).__mro__:
         if "compiled_update" in cls.__dict__:
-            if type(observer).update is not getattr(cls, "update", None):
+            if any(getattr(type(observer), name, None) is not getattr(cls, name, None)
+                   for name in ("update", "advance")):
                 return None
             return None if getattr(observer, "not_compiled", None) else cls
     return None

@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 from collections import namedtuple
+from typing import Any
 
 import numpy as np
 
 from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import INTERNAL, block, inverse, matmul, matvec
-from phantom_ctrl.model.terms import DynamicsTerms, State
+from phantom_ctrl.model.terms import DynamicsTerms
 
 from .acceleration import ModelAcceleration, run_input
-from .base import register
-from .conformance import check_reset, check_update, frozen
+from .base import CompiledObserver, register
+from .conformance import frozen
 from .gains import nonnegative_diagonal, positive_diagonal
 
 __all__ = ["DisturbanceKalmanFilter", "DKFModel", "DKFState", "dkf_step", "dkf_transition",
@@ -140,7 +141,7 @@ def dkf_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
 
 
 @register("dkf")
-class DisturbanceKalmanFilter:
+class DisturbanceKalmanFilter(CompiledObserver):
     """Kalman filter on the velocity state x = [q̇; τ_dist] with a random-walk disturbance.
 
     Model (velocity form of Hu & Xiong's DKF; better conditioned than the momentum form)::
@@ -223,32 +224,23 @@ class DisturbanceKalmanFilter:
         P[:, :n, :n] = np.diag(params["dk_r"])
         return dict(dk_x=np.concatenate([v, np.zeros_like(v)], axis=1), dk_P=P)
 
-    def reset(self, state0: State, terms0: DynamicsTerms) -> None:
-        """Start at x_0 = [q̇_0; 0] with P_0 = diag(r, 0) for every run."""
-        self._batch = check_reset(state0, terms0, self.n)
-        self._acc.reset(terms0)
-        q, v = (np.ascontiguousarray(a, dtype=float) for a in (state0.q, state0.v))
+    def start(self, q: np.ndarray, v: np.ndarray, terms0: DynamicsTerms) -> None:
+        """x_0 = [q̇_0; 0] with P_0 = diag(r, 0) for every run."""
         st = self.compiled_state(q, v, terms0.M, dict(dk_r=np.asarray(self.r, dtype=float)))
         self._state = DKFState(st["dk_x"], st["dk_P"])
-        self._dt: float | None = None
         self._A_used: np.ndarray | None = None
         self._model: DKFModel | None = None
 
-    def update(
-        self, state: State, tau_applied: np.ndarray, terms: DynamicsTerms, dt: float
-    ) -> np.ndarray:
-        """Advance one period and return τ̂_dist (B, n) [N·m] (read-only copy)."""
-        tau = check_update(state, tau_applied, terms, dt, self._batch)
-        x = self._acc.inputs(state, tau, terms, dt)
-        A = x.A_new  # F and Q once while M̂⁻¹ is one constant matrix for every run
+    def advance(self, x: Any, dt: float) -> np.ndarray:
+        """One period of every run (F and Q once while M̂⁻¹ is one constant matrix)."""
+        A = x.A_new
         const = x.const and (A.shape[0] == 1 or bool(np.all(A == A[0])))
         if self._model is None or (const and (dt != self._dt or self._A_used is not A)):
             self._model = self.model(x.Abar[0], self._acc.M[0], dt)
             self._A_used = A
-        self._dt = dt
-        hat = np.empty((tau.shape[0], self.n))
+        hat = np.empty((A.shape[0], self.n))
         _update_batch(self._model, self._state, x._replace(const=const), hat)
-        return frozen(hat)
+        return hat
 
     @property
     def covariance(self) -> np.ndarray:

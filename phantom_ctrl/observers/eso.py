@@ -3,16 +3,16 @@
 from __future__ import annotations
 
 from collections import namedtuple
+from typing import Any
 
 import numpy as np
 
 from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import INTERNAL, matvec
-from phantom_ctrl.model.terms import DynamicsTerms, State
+from phantom_ctrl.model.terms import DynamicsTerms
 
 from .acceleration import ModelAcceleration, run_input
-from .base import register
-from .conformance import check_reset, check_update, frozen
+from .base import CompiledObserver, register
 from .gains import positive_diagonal
 
 __all__ = ["ExtendedStateObserver", "PositionExtendedStateObserver", "ESOModel", "eso_step",
@@ -86,7 +86,7 @@ def eso_position_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - comp
 
 
 @register("eso")
-class ExtendedStateObserver:
+class ExtendedStateObserver(CompiledObserver):
     """Model-assisted velocity-based 2nd-order linear ESO, one per joint.
 
     Model (model-assisted input u_0 = τ − Ŝq̇ − ĝ, b_0 = M̂⁻¹, i.e. 1/M̂_ii for a diagonal M̂)::
@@ -158,25 +158,18 @@ class ExtendedStateObserver:
             z[..., 1] = v
         return {f"{cls._prefix()}_z": z}
 
-    def reset(self, state0: State, terms0: DynamicsTerms) -> None:
-        """Start at z_1 = measured state, the intermediate state at q̇_0 and f̂ = 0."""
-        self._batch = check_reset(state0, terms0, self.n)
-        self._acc.reset(terms0)
-        q, v = (np.ascontiguousarray(a, dtype=float) for a in (state0.q, state0.v))
+    def start(self, q: np.ndarray, v: np.ndarray, terms0: DynamicsTerms) -> None:
+        """z_1 = the measured state, the intermediate state at q̇_0 and f̂ = 0."""
         self._z = self.compiled_state(q, v, terms0.M, {})[f"{self._prefix()}_z"]
-        self._dt: float | None = None
 
-    def update(
-        self, state: State, tau_applied: np.ndarray, terms: DynamicsTerms, dt: float
-    ) -> np.ndarray:
-        """Advance one period and return τ̂_dist = M̂ f̂ (B, n) [N·m] (read-only)."""
-        tau = check_update(state, tau_applied, terms, dt, self._batch)
+    def advance(self, x: Any, dt: float) -> np.ndarray:
+        """τ̂_dist = M̂ f̂ of every run after one period."""
         if dt != self._dt:
             self._set_gains(dt)
-        hat = np.empty((tau.shape[0], self.n))
-        _update_batch(ESOModel(self._Phi, self._Gamma, self._gain), self._z,
-                      self._acc.inputs(state, tau, terms, dt), self._ORDER == 3, hat)
-        return frozen(hat)
+        hat = np.empty((x.tau.shape[0], self.n))
+        _update_batch(ESOModel(self._Phi, self._Gamma, self._gain), self._z, x,
+                      self._ORDER == 3, hat)
+        return hat
 
     def error_matrix(self, dt: float) -> np.ndarray:
         """Per-joint discrete estimation-error map (I − LC)Φ, shape (n, order, order).

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections import namedtuple
+from typing import Any
 
 import numpy as np
 
@@ -12,8 +13,8 @@ from phantom_ctrl.linalg import INTERNAL
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 from .acceleration import ModelAcceleration, momentum_residual, run_input
-from .base import register
-from .conformance import check_reset, check_update, frozen, matvec
+from .base import CompiledObserver, register
+from .conformance import check_update, frozen, matvec
 from .gains import positive_diagonal
 
 __all__ = ["GeneralizedMomentumObserver", "GMOState", "gmo_step", "gmo_update"]
@@ -55,7 +56,7 @@ def gmo_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
 
 
 @register("gmo")
-class GeneralizedMomentumObserver:
+class GeneralizedMomentumObserver(CompiledObserver):
     """Momentum-residual observer r → τ_dist with the first-order dynamics ṙ = K_O (τ_dist − r).
 
     With p̂ = M̂ q̇ the model gives dp̂/dt = τ + τ_dist − Ŝq̇ − ĝ + dM̂/dt q̇, so the residual
@@ -110,6 +111,7 @@ class GeneralizedMomentumObserver:
         self.christoffel = christoffel
         self.K_O = positive_diagonal(K_O, n, "K_O")
         self._acc = ModelAcceleration()
+        self._use_c = False  # (the Christoffel form is chosen at reset)
         self._batch: int | None = None
 
     #: The compiled loop's form (general form only; the Christoffel form runs on NumPy).
@@ -134,34 +136,37 @@ class GeneralizedMomentumObserver:
         """Per-run state at t = 0: the previous velocity and M̂."""
         return dict(gm_v=v.copy(), gm_M=M0.copy())
 
-    def reset(self, state0: State, terms0: DynamicsTerms) -> None:
-        """Start at t = 0 with r_0 = 0 and p̂_0 = M̂_0 q̇_0."""
-        self._batch = check_reset(state0, terms0, self.n)
+    def start(self, q: np.ndarray, v: np.ndarray, terms0: DynamicsTerms) -> None:
+        """r_0 = 0 and p̂_0 = M̂_0 q̇_0."""
         self._use_c = self.christoffel and terms0.C is not None
-        self._M = np.array(np.broadcast_to(terms0.M, (self._batch, self.n, self.n)), dtype=float)
-        self._v = np.array(state0.v, dtype=float)
+        self._M = np.array(np.broadcast_to(terms0.M, (q.shape[0], self.n, self.n)), dtype=float)
+        self._v = v.copy()
         self._w = self._state_terms(terms0, self._v)
-        self._acc.reset(terms0)
         self._r = np.zeros_like(self._v)
-        self._dt: float | None = None
+
+    def advance(self, x: Any, dt: float) -> np.ndarray:
+        """One period of every run in the general form (compiled)."""
+        if dt != self._dt:
+            self._set_pole(dt)
+        _update_batch(self._a, GMOState(self._M, self._v), x, self._r)
+        return self._r
 
     def update(
         self, state: State, tau_applied: np.ndarray, terms: DynamicsTerms, dt: float
     ) -> np.ndarray:
         """Advance one period and return τ̂_dist = r (B, n) [N·m] (read-only copy)."""
+        if not self._use_c:
+            return super().update(state, tau_applied, terms, dt)
+        # the Christoffel form, on NumPy (not compiled)
         tau = check_update(state, tau_applied, terms, dt, self._batch)
         if dt != self._dt:
             self._set_pole(dt)
-        if self._use_c:  # the Christoffel form, on NumPy (not compiled)
-            M, v = terms.M, state.v
-            w = self._state_terms(terms, v)
-            dp = matvec(M, v) - matvec(self._M, self._v)
-            x = dp / dt - tau - 0.5 * (w + self._w)
-            self._r = self._a * self._r + (1.0 - self._a) * x
-            self._M, self._v, self._w = M.copy(), v.copy(), w
-            return frozen(self._r)
-        _update_batch(self._a, GMOState(self._M, self._v), self._acc.inputs(state, tau, terms, dt),
-                      self._r)
+        M, v = terms.M, state.v
+        w = self._state_terms(terms, v)
+        dp = matvec(M, v) - matvec(self._M, self._v)
+        x = dp / dt - tau - 0.5 * (w + self._w)
+        self._r = self._a * self._r + (1.0 - self._a) * x
+        self._M, self._v, self._w = M.copy(), v.copy(), w
         return frozen(self._r)
 
     def _state_terms(self, terms: DynamicsTerms, v: np.ndarray) -> np.ndarray:

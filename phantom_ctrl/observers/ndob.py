@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from collections import namedtuple
+from typing import Any
 
 import numpy as np
 
 from phantom_ctrl.errors import ConfigError, GainError
 from phantom_ctrl.jit import flag, njit
 from phantom_ctrl.linalg import INTERNAL, block, matmul, matvec, solve
-from phantom_ctrl.model.terms import DynamicsTerms, State
+from phantom_ctrl.model.terms import DynamicsTerms
 
 from .acceleration import (
     ROW_AVG_A,
@@ -19,8 +20,7 @@ from .acceleration import (
     interval_averages,
     run_input,
 )
-from .base import register
-from .conformance import check_reset, check_update, frozen
+from .base import CompiledObserver, register
 from .gains import positive_definite
 
 __all__ = ["NonlinearDisturbanceObserver", "NDOBModel", "NDOBState", "check_explicit_stable",
@@ -70,7 +70,7 @@ def ndob_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
 
 
 @register("ndob")
-class NonlinearDisturbanceObserver:
+class NonlinearDisturbanceObserver(CompiledObserver):
     """The paper's NDOB, Eq. (7), discretised causally at the control period h.
 
     Continuous form (Eq. (7))::
@@ -160,23 +160,16 @@ class NonlinearDisturbanceObserver:
         p = v @ params["nd_Y"].T
         return dict(nd_z=-p, nd_p=p)
 
-    def reset(self, state0: State, terms0: DynamicsTerms) -> None:
-        """Start at t = 0 with z_0 = −Y q̇_0, so the estimate is zero."""
-        self._batch = check_reset(state0, terms0, self.n)
-        self._acc.reset(terms0)
-        q, v = (np.ascontiguousarray(a, dtype=float) for a in (state0.q, state0.v))
+    def start(self, q: np.ndarray, v: np.ndarray, terms0: DynamicsTerms) -> None:
+        """z_0 = −Y q̇_0, so the estimate starts at zero."""
         s = self.compiled_state(q, v, terms0.M, dict(nd_Y=self.Y))
         self._state = NDOBState(s["nd_z"], s["nd_p"])
         self._model: NDOBModel | None = None
         self._key: tuple | None = None
 
-    def update(
-        self, state: State, tau_applied: np.ndarray, terms: DynamicsTerms, dt: float
-    ) -> np.ndarray:
-        """Advance one period and return τ̂_dist (B, n) [N·m] (read-only copy)."""
-        tau = check_update(state, tau_applied, terms, dt, self._batch)
-        x = self._acc.inputs(state, tau, terms, dt)
-        A = x.A_new  # M̂⁻¹ of every run: L and W once while it is one constant matrix
+    def advance(self, x: Any, dt: float) -> np.ndarray:
+        """One period of every run (L and W once while M̂⁻¹ is one constant matrix)."""
+        A = x.A_new
         varying = self._acc.changed or (A.shape[0] > 1 and not np.all(A == A[0]))
         key = (dt, varying, None if varying else self._acc.A)
         last = self._key
@@ -187,7 +180,7 @@ class NonlinearDisturbanceObserver:
             self._key = key
         hat = np.empty_like(self._state.z)
         _update_batch(self._model, self._state, x, hat)
-        return frozen(hat)
+        return hat
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)

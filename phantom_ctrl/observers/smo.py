@@ -4,17 +4,17 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
+from typing import Any
 
 import numpy as np
 
 from phantom_ctrl.errors import GainError
 from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import INTERNAL
-from phantom_ctrl.model.terms import DynamicsTerms, State
+from phantom_ctrl.model.terms import DynamicsTerms
 
 from .acceleration import ModelAcceleration, momentum_residual, run_input
-from .base import register
-from .conformance import check_reset, check_update, frozen
+from .base import CompiledObserver, register
 from .gains import nonnegative_diagonal, positive_diagonal
 
 __all__ = ["SlidingModeMomentumObserver", "SMOModel", "SMOState", "linear_gains",
@@ -105,7 +105,7 @@ def smo_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
 
 
 @register("smo")
-class SlidingModeMomentumObserver:
+class SlidingModeMomentumObserver(CompiledObserver):
     """Super-twisting observer of the integrated momentum residual, τ̂_dist = r [N·m].
 
     Momentum residual (general, non-Christoffel form of the GMO): at update k, with the state
@@ -202,30 +202,21 @@ class SlidingModeMomentumObserver:
         z = np.zeros_like(q)
         return dict(sm_v=v.copy(), sm_M=M0.copy(), sm_P=z, sm_Ph=z.copy(), sm_z=z.copy())
 
-    def reset(self, state0: State, terms0: DynamicsTerms) -> None:
-        """Start at t = 0 with P = P̂ = ζ = 0, so τ̂_0 = 0."""
-        self._batch = check_reset(state0, terms0, self.n)
-        self._acc.reset(terms0)
-        q, v = (np.ascontiguousarray(a, dtype=float) for a in (state0.q, state0.v))
-        M0 = np.ascontiguousarray(np.broadcast_to(terms0.M, (self._batch, self.n, self.n)),
+    def start(self, q: np.ndarray, v: np.ndarray, terms0: DynamicsTerms) -> None:
+        """P = P̂ = ζ = 0, so τ̂_0 = 0."""
+        M0 = np.ascontiguousarray(np.broadcast_to(terms0.M, (q.shape[0], self.n, self.n)),
                                   dtype=float)
         st = self.compiled_state(q, v, M0, {})
         self._state = SMOState(st["sm_M"], st["sm_v"], st["sm_P"], st["sm_Ph"], st["sm_z"])
         self._model = SMOModel(self.K1, self.K2, self.S1, self.S2)
-        self._dt: float | None = None
 
-    def update(
-        self, state: State, tau_applied: np.ndarray, terms: DynamicsTerms, dt: float
-    ) -> np.ndarray:
-        """Advance one period and return τ̂_dist = r (B, n) [N·m] (read-only copy)."""
-        tau = check_update(state, tau_applied, terms, dt, self._batch)
+    def advance(self, x: Any, dt: float) -> np.ndarray:
+        """One period of every run (GainError if the linear part is unstable at a new dt)."""
         if dt != self._dt:
-            self.discrete_model(dt)  # raises GainError if the linear part is unstable
-            self._dt = dt
-        x = self._acc.inputs(state, tau, terms, dt)
+            self.discrete_model(dt)
         hat = np.empty_like(self._state.P)
         _update_batch(self._model, self._state, x, hat)
-        return frozen(hat)
+        return hat
 
     def discrete_model(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Per-joint discrete linear part (S1 = S2 = 0) at dt [s] as a state-space model.
