@@ -58,6 +58,11 @@ __all__ = ["run_periods", "scratch", "robot_terms", "estimate_terms", "network_t
 
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 _HAT = len(JOINT_SIGNALS)
+# the log's rows by name, from its one layout (phantom_ctrl.log: the columns' names and order)
+J_Q, J_V, J_TAU, J_EXT, J_INT, J_DIST = (JOINT_SIGNALS.index(name) for name in (
+    "q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist"))
+K_X, K_XD, K_XR, K_F, K_FC = (TASK_SIGNALS.index(name) for name in (
+    "x", "xdot", "x_des", "F_ext", "F_contact"))
 # Scratch reused by every period (no allocation in the loop), by name. Joint vectors v (n each):
 V_NN, V_NN_STD = 0, 1  # the network's τ_int [N·m] and its predictive std
 V_QDD_NN, V_OOD_STD, V_OOD_ACC, V_OOD = 2, 3, 4, 5  # its domain check: q̈ estimate, flags
@@ -303,9 +308,9 @@ def _log(out, row, b, p, nn, rn, se, ws):
     internal_truth(internal, tau_plant, tau, fric, qdd, ModelTerms(Mn, Cvn, gn),
                    ModelTerms(Mh, Sh, gh), tau_int)
     for i in range(n):
-        jb[0, row, b, i], jb[1, row, b, i], jb[2, row, b, i] = q[i], v[i], tau[i]
-        jb[3, row, b, i], jb[4, row, b, i] = tau_ext[i], tau_int[i]
-        jb[5, row, b, i] = tau_ext[i] + tau_int[i]
+        jb[J_Q, row, b, i], jb[J_V, row, b, i], jb[J_TAU, row, b, i] = q[i], v[i], tau[i]
+        jb[J_EXT, row, b, i], jb[J_INT, row, b, i] = tau_ext[i], tau_int[i]
+        jb[J_DIST, row, b, i] = tau_ext[i] + tau_int[i]
         for o in range(n_obs):  # the observers' estimates (n_obs, n)
             jb[_HAT + o, row, b, i] = hat[o, i]
         if nn.log:  # tau_nn, and tau_ext_hat = tau_hat[sep] − tau_nn (separation.separate)
@@ -322,8 +327,8 @@ def _log(out, row, b, p, nn, rn, se, ws):
                     jb[col + 3, row, b, i] = ws.v[V_OOD_STD, i]
                     jb[col + 4, row, b, i] = ws.v[V_OOD_ACC, i]
     for i in range(3):
-        tb[0, row, b, i], tb[1, row, b, i], tb[2, row, b, i] = x[i], xd[i], xr[i]
-        tb[3, row, b, i], tb[4, row, b, i] = F_e[i], F_con[i]
+        tb[K_X, row, b, i], tb[K_XD, row, b, i], tb[K_XR, row, b, i] = x[i], xd[i], xr[i]
+        tb[K_F, row, b, i], tb[K_FC, row, b, i] = F_e[i], F_con[i]
     if se is not None:  # the last two joint and task signals: what the controller saw
         qm, vm, xm, xdm = sensed
         kj, kt = jb.shape[0] - 2, tb.shape[0] - 2
