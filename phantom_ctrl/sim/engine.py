@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -51,6 +51,28 @@ from phantom_ctrl.sim.settings import SimSettings
 from phantom_ctrl.trajectories.base import Trajectory
 
 __all__ = ["SimSettings", "Simulation"]
+
+
+class LogRow(NamedTuple):
+    """What one log row of the NumPy engine is made of, at the period's start t = state.t.
+
+    ``state`` the true state, ``true`` and ``est`` the plant's and the estimate's terms (the
+    latter at the measured state with sensors), ``ref`` the task reference, ``tau`` the
+    commanded and ``applied`` the applied torque [N·m], ``step`` the plant's step with its
+    ground truth, ``hats`` the observers' estimates, ``measured`` the measured state (None
+    without sensors).
+    """
+
+    state: State
+    true: DynamicsTerms
+    est: DynamicsTerms
+    ref: TaskReference
+    tau: np.ndarray
+    applied: np.ndarray
+    step: PlantStep
+    hats: Mapping[str, np.ndarray]
+    measured: State | None
+
 
 
 @dataclass
@@ -182,8 +204,8 @@ class Simulation:
             q, v, step = plant.advance(t, q, v, true, applied, want_truth=log_row,
                                        nominal=nominal)
             if step is not None:  # a log row
-                self._record(rec, t, State(t, q_k, v_k), true, est, r, tau, applied, step, hats,
-                             state if sensors is not None else None, domain)
+                self._record(rec, LogRow(State(t, q_k, v_k), true, est, r, tau, applied, step,
+                                         hats, state if sensors is not None else None), domain)
             plant.check(q, v, t + s.dt)
         if bar is not None:
             bar.close()
@@ -246,26 +268,14 @@ class Simulation:
                     names += NN_ACC_SIGNALS
         return names
 
-    def _record(
-        self,
-        rec: Recorder,
-        t: float,
-        state: State,
-        true: DynamicsTerms,
-        est: DynamicsTerms,
-        ref: TaskReference,
-        tau: np.ndarray,
-        applied: np.ndarray,
-        step: PlantStep,
-        hats: Mapping[str, np.ndarray],
-        measured: State | None,
-        domain: DomainCheck | None = None,
-    ) -> None:
-        """One log row: the true state, and with sensors what the controller saw (``est``).
+    def _record(self, rec: Recorder, row: LogRow, domain: DomainCheck | None = None) -> None:
+        """One log row: the true state, and with sensors what the controller saw (``row.est``).
 
         ``domain`` checks the row against the learned model's domain (its std, and the
         acceleration of the measured velocity over the log rows).
         """
+        state, true, est, ref, tau, applied, step, hats, measured = row
+        t = state.t
         nom = true if step.nominal is None else step.nominal
         tau_int = internal_truth_batch(step.tau_internal, applied, tau, step.tau_fric, step.qdd,
                                        ModelTerms(nom.M, nom.Cv, nom.g),
