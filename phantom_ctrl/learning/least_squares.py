@@ -82,12 +82,14 @@ def _tanh(a):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _forward_rows(xs, w1b, w2b, direct, gain, offset, t, h, e, a):  # pragma: no cover
+def _forward_rows(data, net, scale, out, a):  # pragma: no cover - compiled
     """``h = tanh(W1 x~ + b1)``, ``e = t - (g (W2 h + b2 [+ W21 x~]) + c)``; returns ``sum e^2``.
 
-    ``w1b = [W1 | b1]``, ``w2b = [W2 | b2 | W21]`` (:meth:`NetLayout.unpack`); ``a`` is
-    scratch of H values.
+    ``data`` = (x~, t) of the rows, ``net`` = (w1b, w2b, direct) with ``w1b = [W1 | b1]``,
+    ``w2b = [W2 | b2 | W21]`` (:meth:`NetLayout.unpack`), ``scale`` = (g, c) the output map,
+    ``out`` = (h, e) written; ``a`` is scratch of H values.
     """
+    (xs, t), (w1b, w2b, direct), (gain, offset), (h, e) = data, net, scale, out
     n_in, n_h, n_out = xs.shape[1], h.shape[1], e.shape[1]
     sse = 0.0
     for r in range(xs.shape[0]):
@@ -116,8 +118,8 @@ def _forward(w: FloatArray, layout: NetLayout, gain: FloatArray, offset: FloatAr
              blk: _Block) -> float:
     """The forward pass at the packed weights ``w`` into the block; its ``sum(e^2)``."""
     w1b, w2b = layout.unpack(w)
-    return float(_forward_rows(blk.xs, w1b, w2b, layout.direct, gain, offset, blk.t, blk.h,
-                               blk.e, np.empty(layout.n_hidden)))
+    return float(_forward_rows((blk.xs, blk.t), (w1b, w2b, layout.direct), (gain, offset),
+                               (blk.h, blk.e), np.empty(layout.n_hidden)))
 
 
 @njit(cache=True, nogil=True, _nrt=False)
