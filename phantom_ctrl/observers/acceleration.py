@@ -141,7 +141,7 @@ class ModelAcceleration:
     Attributes:
         M: Inertia at the latest sample, (B, n, n) [kg·m²].
         A: Its inverse at the latest sample [1/(kg·m²)].
-        changed: Whether M̂ changed at the latest :meth:`step`.
+        changed: Whether M̂ changed at the latest :meth:`inputs`.
     """
 
     def __init__(self, M_const: np.ndarray | None = None):
@@ -165,27 +165,11 @@ class ModelAcceleration:
         self.changed = True
         self._n_prev = np.array(terms0.Cv + terms0.g, dtype=float)
 
-    def step(
-        self, tau: np.ndarray, terms: DynamicsTerms
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Advance to the new sample.
-
-        Args:
-            tau: Torque applied over the period, (B, n) [N·m].
-            terms: Estimate-model terms at the new sample.
-
-        Returns:
-            (Ā (B, n, n) [1/(kg·m²)], ā (B, n) [rad/s²], δ_k (B, n) [rad/s²]).
-        """
-        return self.inputs(None, tau, terms, 0.0)[5:8]
-
-    def inputs(self, state: State | None, tau: np.ndarray, terms: DynamicsTerms,
-               dt: float) -> Any:
+    def inputs(self, state: State, tau: np.ndarray, terms: DynamicsTerms, dt: float) -> Any:
         """Advance to the new sample: every run's :data:`ObserverInput`, as an ObserverBatch.
 
         Args:
-            state: The state at the new sample, (B, n) [rad, rad/s] (None: q and v are
-                given as τ, for a caller that reads neither).
+            state: The state at the new sample, (B, n) [rad, rad/s].
             tau: Torque applied over the period, (B, n) [N·m].
             terms: Estimate-model terms at the new sample.
             dt: The period [s].
@@ -199,8 +183,7 @@ class ModelAcceleration:
             self.A = np.empty_like(self.M)
         tau = np.ascontiguousarray(tau, dtype=float)
         B, n = tau.shape
-        q, v = (tau, tau) if state is None else (
-            np.ascontiguousarray(state.q, dtype=float), np.ascontiguousarray(state.v, dtype=float))
+        q, v = (np.ascontiguousarray(a, dtype=float) for a in (state.q, state.v))
         x = ObserverBatch(q, v, tau, n_prev, n_new, np.empty((B, n, n)), np.empty((B, n)),
                           np.empty((B, n)), self.A, self.M, not self.changed, float(dt))
         _step_batch(x, A_prev)
