@@ -3,23 +3,31 @@
 :func:`~phantom_ctrl.learning.trainbr.train_br` asks for two things (docs/algorithms.md §4):
 ``E_D`` at every trial step and the normal equations ``(J^T J, J^T e, E_D)`` at every accepted
 one. :class:`NetLeastSquares` answers both over contiguous blocks of rows, one thread per block,
-with every buffer allocated once per fit:
+with every buffer allocated once per fit. The rows are stored feature-major (one array row per
+feature, one column per data row), so that every compiled loop runs over many data rows at once
+and LLVM vectorises it:
 
 - :meth:`NetLeastSquares.sse` runs the forward pass ``h = tanh(W1 x~ + b1)``, ``e = t - (g y~
-  + c)`` and its sum of squares in one compiled pass over the rows, into row buffers it keeps;
+  + c)`` and its sum of squares in one compiled pass, a tile of rows at a time, into buffers it
+  keeps; ``tanh`` from an exponential written out in arithmetic (:func:`_tanh_into`), since a
+  call of libm's ``exp`` per element keeps a loop scalar (that call was most of the pass);
 - :meth:`NetLeastSquares.normal_equations` at the same weights (the accepted step is always
   the last one evaluated) reuses ``h`` and ``e``, so nothing of the forward pass is evaluated
   again, and builds, one chunk of rows at a time (a compiled pass), the Jacobian features
-  ``u = [d (x) z, h, 1, x~]`` with the scaled errors ``g e`` beside them, for the one product
-  that matters: the Gram matrix of ``[u, g e]`` (one BLAS GEMM), whose last columns are
+  ``u = [d (x) z, h, 1, x~]`` with the scaled errors ``g e`` below them, for the one product
+  that matters: the Gram matrix of ``[u; g e]`` (BLAS ``syrk``), whose last columns are
   ``u^T (g e)``, from which ``J^T e`` follows without another pass.
 
 An epoch then costs one Gram matrix plus one forward pass per trial step (about two trial
 steps per epoch: LM's damping goes down after an accepted step and up after a rejected one,
-and most rejected steps are near misses, so they cannot be cut short). The sums run in
-another order than the plain formulas (:func:`~phantom_ctrl.learning.network.hidden`,
-``output``; ``tanh`` as ``(1 - exp(-2|a|)) / (1 + exp(-2|a|))``, within 3e-16 of NumPy's):
-the trained weights agree with them to round-off (the tests hold them to stored values).
+and most rejected steps are near misses, so they cannot be cut short). The Gram matrix's
+``d (x) z`` block could be summed from its unique products (``d_j d_j'`` times ``z_c z_c'``,
+2.6x fewer multiply-adds), but as three narrow products BLAS runs them at about two thirds of
+``syrk``'s rate and the features cost twice the writes: measured, no faster, so not done. The
+Gram sums run in another order than the plain formulas
+(:func:`~phantom_ctrl.learning.network.hidden`, ``output``; the forward pass's sums run in
+their order), and ``tanh`` is within 3e-16 of NumPy's: the trained weights agree with them to
+round-off (the tests hold them to stored values).
 """
 
 from __future__ import annotations
@@ -42,120 +50,184 @@ __all__ = ["NetLeastSquares", "normal_equations"]
 
 FloatArray = NDArray[np.float64]
 _T = TypeVar("_T")
-_CHUNK_ROWS = 8192
+_CHUNK_ROWS = 2048  # rows per chunk of the Gram sums' features
+_TILE_ROWS = 256  # rows per tile of the forward pass (its scratch stays in the L1 cache)
+
+# exp(x) as 2^k p(x - k ln 2): k = round(x / ln 2) (adding 1.5 * 2^52 rounds to an integer,
+# which then sits in the low bits of the sum), ln 2 in two parts (fdlibm's: k ln2_hi is exact),
+# p the Taylor polynomial of degree 13 (|x - k ln 2| <= ln 2 / 2: truncation below 5e-18).
+_LOG2E = 1.4426950408889634
+_ROUND = 6755399441055744.0
+_ROUND_BITS = int(np.array(_ROUND).view(np.int64))
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+_EXP_COEFFS = tuple(1.0 / math.factorial(i) for i in range(13, -1, -1))  # Horner's order
+
+
+@njit(cache=True, nogil=True, _nrt=False, error_model="numpy")
+def _tanh_into(a, s, q):  # pragma: no cover - compiled
+    """``a = tanh(a)`` in place over a contiguous row; ``s``, ``q`` scratch of ``a``'s size.
+
+    ``tanh(a) = sign(a) (1 - r) / (1 + r)`` with ``r = exp(-2|a|)``, the exponential written
+    out (above) so that LLVM vectorises the three loops, where a call of libm's ``exp`` per
+    element cannot be; ``2^k`` is written into the exponent bits. ``-2|a|`` is clipped at -40,
+    beyond which ``tanh`` is ±1 to the last bit. Within 3e-16 of NumPy's ``tanh``; NaN stays NaN.
+    ``error_model="numpy"``: no Python zero-division check (``1 + r >= 1``), which would keep
+    the division scalar.
+    """
+    n = a.size
+    for i in range(n):
+        s[i] = max(-2.0 * abs(a[i]), -40.0) * _LOG2E + _ROUND
+    s_bits, q_bits = s.view(np.int64), q.view(np.int64)
+    for i in range(n):
+        q_bits[i] = (s_bits[i] - _ROUND_BITS + 1023) << 52  # 2^k
+    for i in range(n):
+        x = max(-2.0 * abs(a[i]), -40.0)
+        k = s[i] - _ROUND
+        r = (x - k * _LN2_HI) - k * _LN2_LO
+        p = 0.0
+        for c in _EXP_COEFFS:
+            p = p * r + c
+        e = p * q[i]
+        a[i] = math.copysign((1.0 - e) / (1.0 + e), a[i])
+
+
+@njit(cache=True, nogil=True, _nrt=False, error_model="numpy")
+def _forward_rows(data, net, scale, out, work):  # pragma: no cover - compiled
+    """``h = tanh(W1 x~ + b1)``, ``e = t - (g (W2 h + b2 [+ W21 x~]) + c)``; returns ``sum e^2``.
+
+    Feature-major rows (one array row per feature, one column per data row): ``data`` =
+    (z, t) with ``z = [x~; 1]`` (n_in + 1, N) and the targets (n_out, N); ``net`` = (w1b, w2b,
+    direct) with ``w1b = [W1 | b1]``, ``w2b = [W2 | b2 | W21]`` (:meth:`NetLayout.unpack`);
+    ``scale`` = (g, c) the output map; ``out`` = (h, e) written, (H, N) and (n_out, N);
+    ``work`` = (s, q, y) scratch of one tile of rows each. Every sum runs in the order of the
+    plain formulas, over a tile of rows at once (vectorised); ``sum e^2`` row by row.
+    """
+    (zt, tt), (w1b, w2b, direct), (gain, offset), (ht, et), (s, q, y) = (
+        data, net, scale, out, work)
+    n_in, n_h, n_out, n = zt.shape[0] - 1, ht.shape[0], et.shape[0], zt.shape[1]
+    sse = 0.0
+    for r0 in range(0, n, y.size):
+        r1 = min(r0 + y.size, n)
+        m = r1 - r0
+        for j in range(n_h):
+            a = ht[j, r0:r1]
+            a[:] = w1b[j, n_in]
+            for i in range(n_in):
+                wji, x = w1b[j, i], zt[i, r0:r1]
+                for r in range(m):
+                    a[r] += wji * x[r]
+            _tanh_into(a, s[:m], q[:m])
+        yt = y[:m]
+        for k in range(n_out):
+            yt[:] = w2b[k, n_h]
+            for j in range(n_h):
+                wkj, h = w2b[k, j], ht[j, r0:r1]
+                for r in range(m):
+                    yt[r] += wkj * h[r]
+            if direct:
+                for i in range(n_in):
+                    wki, x = w2b[k, n_h + 1 + i], zt[i, r0:r1]
+                    for r in range(m):
+                        yt[r] += wki * x[r]
+            ek, tk, g, c = et[k, r0:r1], tt[k, r0:r1], gain[k], offset[k]
+            for r in range(m):
+                ek[r] = tk[r] - (g * yt[r] + c)
+        for r in range(r0, r1):
+            for k in range(n_out):
+                sse += et[k, r] * et[k, r]
+    return sse
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _gram_features(rows, start, gain, direct, u):  # pragma: no cover - compiled
+    """The Gram sums' features of rows ``start ..`` (as many as ``u`` holds, or the rest).
+
+    ``rows`` = (h, z, e) feature-major (:func:`_forward_rows`); ``u`` (features, chunk) is
+    written: the Jacobian features ``[d (x) z, h, 1, x~ (direct)]`` with ``d = 1 - h^2`` and
+    ``g e`` below them. Returns the number of rows written.
+    """
+    ht, zt, et = rows
+    n_h, nz, n_out = ht.shape[0], zt.shape[0], et.shape[0]
+    m = min(u.shape[1], ht.shape[1] - start)
+    nv = n_h * nz
+    for j in range(n_h):
+        h, dj, hj = ht[j, start : start + m], u[j * nz + nz - 1, :m], u[nv + j, :m]
+        for r in range(m):
+            hj[r] = h[r]
+            dj[r] = 1.0 - h[r] * h[r]  # d_j z_last, z_last = 1
+        for c in range(nz - 1):
+            vjc, zc = u[j * nz + c, :m], zt[c, start : start + m]
+            for r in range(m):
+                vjc[r] = dj[r] * zc[r]
+    u[nv + n_h, :m] = 1.0
+    row = nv + n_h + 1
+    if direct:
+        for c in range(nz - 1):
+            uc, zc = u[row, :m], zt[c, start : start + m]
+            for r in range(m):
+                uc[r] = zc[r]
+            row += 1
+    for k in range(n_out):
+        uk, ek, g = u[row + k, :m], et[k, start : start + m], gain[k]
+        for r in range(m):
+            uk[r] = g * ek[r]
+    return m
 
 
 @dataclass(frozen=True)
 class _Block:
-    """One contiguous block of rows: views of the data and the scratch its thread reuses.
+    """One contiguous block of rows, feature-major, and the scratch its thread reuses.
 
-    Row arrays are views into the problem's own arrays (``h``, ``e`` are the forward pass the
-    block writes); the chunk array ``u`` holds ``chunk_rows`` rows, rewritten every chunk.
+    The data (``z``, ``t``), the forward pass it writes (``h``, ``e``), one tile's scratch of
+    the forward pass, one chunk's features ``[u; g e]`` (:func:`_gram_features`) and their
+    Gram matrix, of the chunk and summed over the block.
     """
 
-    xs: FloatArray  # (rows, n_in) scaled inputs
-    z: FloatArray  # (rows, n_in + 1) [x~, 1]
-    t: FloatArray  # (rows, n_out) targets [target units]
-    h: FloatArray  # (rows, H) hidden activations (written by the forward pass)
-    e: FloatArray  # (rows, n_out) errors [target units] (written by the forward pass)
-    u: FloatArray  # (chunk, n_u + n_out) Jacobian features [v, b] and g e
+    zt: FloatArray  # (n_in + 1, rows) [x~; 1]
+    tt: FloatArray  # (n_out, rows) targets [target units]
+    ht: FloatArray  # (H, rows) hidden activations (written by the forward pass)
+    et: FloatArray  # (n_out, rows) errors [target units] (written by the forward pass)
+    work: tuple[FloatArray, FloatArray, FloatArray]  # (tile,) x 3
+    u: FloatArray  # (n_u + n_out, chunk) the Jacobian features and g e
     gram_chunk: FloatArray  # (n_u + n_out, n_u + n_out)
     gram: FloatArray  # (n_u + n_out, n_u + n_out) sums over the block
 
 
-def _make_block(
-    layout: NetLayout, xs: FloatArray, z: FloatArray, t: FloatArray, h: FloatArray,
-    e: FloatArray, chunk_rows: int,
-) -> _Block:
-    n_rows = xs.shape[0]
+def _make_block(layout: NetLayout, z: FloatArray, t: FloatArray, chunk_rows: int) -> _Block:
+    """The block of rows ``z`` (rows, n_in + 1), ``t`` (rows, n_out), feature-major."""
+    n_rows, n_h = z.shape[0], layout.n_hidden
     n_ext = layout.n_hidden_params + layout.n_out_cols + layout.n_out
-    return _Block(xs=xs, z=z, t=t, h=h, e=e, u=np.empty((min(chunk_rows, n_rows), n_ext)),
-                  gram_chunk=np.empty((n_ext, n_ext)), gram=np.empty((n_ext, n_ext)))
-
-
-@njit(cache=True, nogil=True, _nrt=False, inline="always")
-def _tanh(a):  # pragma: no cover - compiled
-    """``tanh(a)`` from one ``exp`` (half the time of NumPy's ``tanh``; within 3e-16 of it)."""
-    r = math.exp(-2.0 * abs(a))
-    t = (1.0 - r) / (1.0 + r)
-    return t if a >= 0.0 else -t
-
-
-@njit(cache=True, nogil=True, _nrt=False)
-def _forward_rows(data, net, scale, out, a):  # pragma: no cover - compiled
-    """``h = tanh(W1 x~ + b1)``, ``e = t - (g (W2 h + b2 [+ W21 x~]) + c)``; returns ``sum e^2``.
-
-    ``data`` = (x~, t) of the rows, ``net`` = (w1b, w2b, direct) with ``w1b = [W1 | b1]``,
-    ``w2b = [W2 | b2 | W21]`` (:meth:`NetLayout.unpack`), ``scale`` = (g, c) the output map,
-    ``out`` = (h, e) written; ``a`` is scratch of H values.
-    """
-    (xs, t), (w1b, w2b, direct), (gain, offset), (h, e) = data, net, scale, out
-    n_in, n_h, n_out = xs.shape[1], h.shape[1], e.shape[1]
-    sse = 0.0
-    for r in range(xs.shape[0]):
-        for j in range(n_h):
-            a[j] = w1b[j, n_in]
-        for i in range(n_in):
-            xi = xs[r, i]
-            for j in range(n_h):
-                a[j] += w1b[j, i] * xi
-        for j in range(n_h):
-            h[r, j] = _tanh(a[j])
-        for k in range(n_out):
-            y = w2b[k, n_h]
-            for j in range(n_h):
-                y += w2b[k, j] * h[r, j]
-            if direct:
-                for i in range(n_in):
-                    y += w2b[k, n_h + 1 + i] * xs[r, i]
-            ek = t[r, k] - (gain[k] * y + offset[k])
-            e[r, k] = ek
-            sse += ek * ek
-    return sse
+    tile = min(_TILE_ROWS, n_rows)
+    return _Block(
+        zt=np.ascontiguousarray(z.T), tt=np.ascontiguousarray(t.T),
+        ht=np.empty((n_h, n_rows)), et=np.empty((layout.n_out, n_rows)),
+        work=(np.empty(tile), np.empty(tile), np.empty(tile)),
+        u=np.empty((n_ext, min(chunk_rows, n_rows))),
+        gram_chunk=np.empty((n_ext, n_ext)), gram=np.empty((n_ext, n_ext)),
+    )
 
 
 def _forward(w: FloatArray, layout: NetLayout, gain: FloatArray, offset: FloatArray,
              blk: _Block) -> float:
     """The forward pass at the packed weights ``w`` into the block; its ``sum(e^2)``."""
     w1b, w2b = layout.unpack(w)
-    return float(_forward_rows((blk.xs, blk.t), (w1b, w2b, layout.direct), (gain, offset),
-                               (blk.h, blk.e), np.empty(layout.n_hidden)))
-
-
-@njit(cache=True, nogil=True, _nrt=False)
-def _fill_features(h, z, e, gain, direct, u):  # pragma: no cover - compiled
-    """The Jacobian features ``u = [d (x) z, h, 1, x~]`` and ``g e`` beside them, row by row.
-
-    ``d = 1 - h^2``; one pass over the rows instead of broadcast products into strided views.
-    """
-    n_h, nz, n_out = h.shape[1], z.shape[1], e.shape[1]
-    nh = n_h * nz
-    n_u = u.shape[1] - n_out
-    for r in range(h.shape[0]):
-        for j in range(n_h):
-            hj = h[r, j]
-            dj = 1.0 - hj * hj
-            u[r, nh + j] = hj
-            for c in range(nz):
-                u[r, j * nz + c] = dj * z[r, c]
-        u[r, nh + n_h] = 1.0
-        if direct:
-            for c in range(nz - 1):
-                u[r, nh + n_h + 1 + c] = z[r, c]
-        for k in range(n_out):
-            u[r, n_u + k] = gain[k] * e[r, k]
+    return float(_forward_rows((blk.zt, blk.tt), (w1b, w2b, layout.direct), (gain, offset),
+                               (blk.ht, blk.et), blk.work))
 
 
 def _accumulate(layout: NetLayout, gain: FloatArray, blk: _Block) -> None:
-    """The block's sum of the Gram matrix of ``[u, g e]`` into ``blk.gram``, chunk by chunk."""
-    chunk, n_rows = blk.u.shape[0], blk.h.shape[0]
-    gram = blk.gram
+    """The block's sum of the Gram matrix of ``[u; g e]`` into ``blk.gram``, chunk by chunk.
+
+    ``u u^T`` of one array with its own transpose: NumPy computes it as a symmetric rank-k
+    update (BLAS ``syrk``, half a general product's work).
+    """
+    gram, rows = blk.gram, (blk.ht, blk.zt, blk.et)
     gram[:] = 0.0
-    for start in range(0, n_rows, chunk):
-        rows = slice(start, start + chunk)
-        uc = blk.u[: blk.z[rows].shape[0]]
-        _fill_features(blk.h[rows], blk.z[rows], blk.e[rows], gain, layout.direct, uc)
-        gram += np.matmul(uc.T, uc, out=blk.gram_chunk)
+    for start in range(0, blk.ht.shape[1], blk.u.shape[1]):
+        m = _gram_features(rows, start, gain, layout.direct, blk.u)
+        uc = blk.u[:, :m]
+        gram += np.matmul(uc, uc.T, out=blk.gram_chunk)
 
 
 class NetLeastSquares:
@@ -195,16 +267,11 @@ class NetLeastSquares:
                              f"got {self.xs.shape} and {self.t.shape}")
         if chunk_rows < 1 or n_jobs < 1:
             raise ShapeError(f"chunk_rows and n_jobs must be >= 1, got {chunk_rows}, {n_jobs}")
-        self._h = np.empty((n, layout.n_hidden))
-        self._e = np.empty((n, layout.n_out))
         z = np.hstack([self.xs, np.ones((n, 1))])
         n_blocks = max(1, min(n_jobs, -(-n // chunk_rows)))
         edges = np.linspace(0, n, n_blocks + 1).astype(int)
-        self._blocks = [
-            _make_block(layout, self.xs[a:b], z[a:b], self.t[a:b], self._h[a:b], self._e[a:b],
-                        chunk_rows)
-            for a, b in zip(edges[:-1], edges[1:], strict=True)
-        ]
+        self._blocks = [_make_block(layout, z[a:b], self.t[a:b], chunk_rows)
+                        for a, b in zip(edges[:-1], edges[1:], strict=True)]
         self._pool = ThreadPoolExecutor(n_blocks - 1) if n_blocks > 1 else None
         self._w_forward: FloatArray | None = None  # weights of h and e
         self._w_gram: FloatArray | None = None  # weights of the blocks' Gram sums

@@ -88,3 +88,21 @@ def test_still_evaluates_after_close_and_rejects_bad_shapes():
         NetLeastSquares(layout, xs, t[:-1], gain, offset)
     with pytest.raises(ShapeError, match="chunk_rows"):
         NetLeastSquares(layout, xs, t, gain, offset, chunk_rows=0)
+
+
+def test_vectorised_tanh_is_numpys_to_round_off_at_every_range():
+    from phantom_ctrl.learning.least_squares import _tanh_into
+
+    rng = np.random.default_rng(0)
+    a = np.concatenate([rng.uniform(-25.0, 25.0, 5000), rng.uniform(-1e-3, 1e-3, 500),
+                        [0.0, 19.9, 20.0, 20.1, -20.1, 1e300, -1e300, np.inf, -np.inf, 5e-324]])
+    got = a.copy()
+    _tanh_into(got, np.empty_like(a), np.empty_like(a))
+    np.testing.assert_allclose(got, np.tanh(a), rtol=0.0, atol=3e-16)
+    far = np.abs(a) >= 20.0
+    np.testing.assert_array_equal(got[far], np.sign(a[far]))  # exactly ±1 far out
+    visible = np.abs(a) > 1e-15  # (below, 1 - exp(-2|a|) is 0 in double: tanh = 0 within 1e-15)
+    np.testing.assert_array_equal(np.sign(got[visible]), np.sign(a[visible]))
+    nan = np.array([np.nan, 1.0])
+    _tanh_into(nan, np.empty(2), np.empty(2))
+    assert np.isnan(nan[0]) and abs(nan[1] - np.tanh(1.0)) <= 3e-16
