@@ -32,7 +32,7 @@ from numba import types
 from numba.experimental import structref
 
 from phantom_ctrl.errors import ConfigError, ShapeError
-from phantom_ctrl.jit import compile_level, njit
+from phantom_ctrl.jit import compile_level, compiled_entry, njit
 from phantom_ctrl.learning.domain import acceleration_alpha
 from phantom_ctrl.learning.force import DEFAULT_DAMPING, DEFAULT_THRESHOLD, task_force_step
 from phantom_ctrl.sensors import SensorsCfg, measure_step, sensor_arrays
@@ -96,6 +96,9 @@ class Estimate:
     missed: int = 0
 
 
+_new_estimate = object.__new__
+
+
 @structref.register
 class _BundleType(types.StructRef):
     """The compiled type of :class:`_Bundle`, one per set of field types."""
@@ -121,9 +124,21 @@ structref.define_proxy(_Bundle, _BundleType, list(_FIELDS))
 
 
 @njit(cache=True)
-def _bundle(parts, state, ws, rw, T, settings):  # pragma: no cover - compiled
+def _compiled_bundle(parts, state, ws, rw, T, settings):  # pragma: no cover - compiled
     """The :class:`_Bundle` of these fields (built by compiled code: its type is cached)."""
     return _Bundle(parts, state, ws, rw, T, settings)
+
+
+#: The same fields as a plain record, for the step run as Python (the JIT disabled), where a
+#: structure proxy cannot be built.
+_PlainBundle = namedtuple("_PlainBundle", _FIELDS)
+
+
+def _bundle(*fields: Any) -> Any:
+    """The estimator's bundle: compiled, or a plain record when the JIT is disabled."""
+    from numba.core.config import DISABLE_JIT
+
+    return _PlainBundle(*fields) if DISABLE_JIT else _compiled_bundle(*fields)
 
 
 @njit(cache=True)
@@ -250,6 +265,7 @@ class Estimator:
         self._t_prev: float | None = None
         self._force = (float(singular_damping), float(force_threshold))
         self._e: Any = None
+        self._call: Any = _step  # the compiled step for these arrays (set by reset)
         self._inv: bool | None = None
         self._k = 0
         self._out = np.zeros((10, self.n))
@@ -364,6 +380,8 @@ class Estimator:
         with compile_level():  # compiles the bundle and the step (k = -1: nothing runs)
             self._e = _bundle(*fields)
             _step(self._e, self._inv, -1, q[0], v[0], True, q[0], self._out)
+        self._call = compiled_entry(_step, (self._e, self._inv, 0, q[0], v[0], True, q[0],
+                                            self._out))
         self._k = 0
         self._t_prev = None
 
@@ -398,16 +416,20 @@ class Estimator:
                 missed = int(round(gap)) - 1
                 self.missed_periods += missed
         self._t_prev = t
-        if tau_cmd is None or np.shape(tau_cmd) != (self.n,):
+        tau = None if tau_cmd is None else np.ascontiguousarray(tau_cmd, dtype=float)
+        if tau is None or tau.shape != (self.n,):
             raise ShapeError(f"tau_cmd: expected {self.n} joint values, got shape "
                              f"{np.shape(tau_cmd)}")
-        out = self.update_into(np.ascontiguousarray(q, dtype=float),
-                               np.ascontiguousarray(tau_cmd, dtype=float),
+        out = self.update_into(np.ascontiguousarray(q, dtype=float), tau,
                                None if v is None else np.ascontiguousarray(v, dtype=float))
         own = out.copy()  # one copy of the buffer: the fields are its rows (views of it)
-        flags = own[7:10] > 0.5
-        return Estimate(t, own[0], own[1], own[2], own[4, :3], own[3], own[5], flags[2], own[6],
-                        flags[0], flags[1], missed)
+        flags = own[7:10].astype(bool)  # (0/1)
+        e = _new_estimate(Estimate)  # the fields set directly: a frozen __init__ costs µs
+        e.__dict__.update(t=t, tau_observer=own[0], tau_nn=own[1], tau_ext=own[2],
+                          F_ext=own[4, :3], v=own[3], tau_nn_std=own[5],
+                          out_of_domain=flags[2], qdd=own[6], out_of_domain_std=flags[0],
+                          out_of_domain_acc=flags[1], missed=missed)
+        return e
 
     def update_into(self, q: np.ndarray, tau_cmd: np.ndarray,
                     v: np.ndarray | None = None) -> np.ndarray:
@@ -422,6 +444,6 @@ class Estimator:
         if self._e is None:
             self.reset(q, v)
         have_v = v is not None
-        _step(self._e, self._inv, self._k, q, v if have_v else q, have_v, tau_cmd, self._out)
+        self._call(self._e, self._inv, self._k, q, v if have_v else q, have_v, tau_cmd, self._out)
         self._k += 1
         return self._out

@@ -35,7 +35,8 @@ from numba import njit
 from numba.core import caching
 
 __all__ = [
-    "KERNEL_LEVEL", "compile_level", "define", "flag", "njit", "package_stamp", "tree_stamp",
+    "KERNEL_LEVEL", "compile_level", "compiled_entry", "define", "flag", "njit", "package_stamp",
+    "tree_stamp",
 ]
 
 _PACKAGE = Path(__file__).resolve().parent
@@ -146,3 +147,21 @@ def define(name: str, params: str, body: str, namespace: dict[str, Any]) -> Any:
     scope = dict(namespace)
     exec(f"def {name}({params}):\n{body}", scope)  # noqa: S102 - the one documented place
     return scope[name]
+
+
+def compiled_entry(dispatcher: Any, args: tuple) -> Any:
+    """The compiled version of ``dispatcher`` for the types of ``args``, to call directly.
+
+    A call through the dispatcher first resolves the arguments' types (for a structure
+    passed by reference, in Python: ≈ 1.2 µs of the online estimator's ≈ 3.8 µs step,
+    ``benchmarks/bench_estimator.py``); the compiled version takes arguments of exactly these
+    types and skips that. The dispatcher itself when it has no such version (not compiled
+    for these types yet, or the JIT disabled: then it is the plain function).
+    """
+    from numba import typeof
+
+    overloads = getattr(dispatcher, "overloads", None)
+    if overloads is None:
+        return dispatcher
+    compiled = overloads.get(tuple(typeof(a) for a in args))
+    return dispatcher if compiled is None else compiled.entry_point

@@ -1,5 +1,7 @@
 """The online estimator: the simulator's online estimate replayed sample for sample."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -50,6 +52,11 @@ def test_the_estimator_reproduces_the_simulators_online_estimate(online):
         np.testing.assert_allclose(a, log[key][:, 0], rtol=0,
                                    atol=1e-12 * max(np.abs(log[key]).max(), 1.0), err_msg=field)
     assert set(np.unique(log["nn_ood_acc"])) == {0.0, 1.0}  # the check fires, not always
+    last = got[-1]  # a whole frozen Estimate: every field set, replace and freeze work
+    assert [f.name for f in dataclasses.fields(last)] == list(vars(last))
+    assert dataclasses.replace(last, missed=2).missed == 2 and last.missed == 0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        last.t = 0.0  # type: ignore[misc]
     sim = build(parse_config(RAW)).simulation
     J = sim.plant.terms(q, v).J
     F = np.array([e.F_ext for e in got])
@@ -99,3 +106,15 @@ def test_a_joint_feature_network_gets_the_estimators_q_and_v():
     got = np.array([est.update(log.t[k], q[k], tau[k], v[k]).tau_nn for k in range(len(q))])
     assert np.abs(got).max() > 1e-4
     np.testing.assert_allclose(got, log["tau_nn"][:, 0], rtol=0, atol=1e-12)
+
+
+@pytest.mark.skipif(not __import__("numba").config.DISABLE_JIT,
+                    reason="the step run as Python: CI's JIT-off stage runs this test")
+def test_the_estimator_runs_with_the_jit_disabled():
+    """With NUMBA_DISABLE_JIT the step runs as Python on a plain record of its arrays."""
+    est = Estimator.from_config({"robot": {"name": "phantom"}})
+    q = np.array([0.1, 0.2, 0.3])
+    got = [est.update(1e-3 * k, q, np.zeros(3)) for k in range(5)]
+    for e in got:
+        np.testing.assert_array_equal(e.tau_ext, e.tau_observer - e.tau_nn)
+    assert np.all(np.isfinite([e.F_ext for e in got]))

@@ -289,7 +289,7 @@ class BayesianMLPRegressor(RegressorMixin, BaseEstimator):
         self.hessian_cholesky_ = _read_only(chol)
         r = scipy.linalg.solve_triangular(chol, np.eye(layout.n_params), lower=True)
         self.posterior_cov_ = _read_only(r.T @ r)  # A⁻¹ = L⁻ᵀ L⁻¹, symmetric PSD
-        std = self._predict_std_2d(x_cal)[1]
+        std = self.tanh_network().std_many(x_cal, self.posterior_cov_, noise_var)
         self.std_threshold_ = _read_only(np.quantile(std, self.std_quantile, axis=0))
 
     def _predict_std_2d(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -270,6 +270,51 @@ def _excess(x_offset, x_gain, W1, W2, xin, o):  # pragma: no cover - compiled
     return e
 
 
+def _std_rows(net: TanhNetwork, Sigma: FloatArray, noise_var: FloatArray, X: FloatArray,
+              chunk_rows: int = 4096) -> FloatArray:
+    """The predictive std of :func:`network_std_step` for many rows at once [target units].
+
+    The same formula, as matrix products (BLAS) over chunks of rows instead of one compiled
+    sample at a time: for output o, the Jacobian rows G = [a (x) z, b] (the non-zero part of
+    g_o, a = W2[o] (1 - h^2)) and var = rowsum((G Σ_o) G) with Σ_o the covariance's block of
+    those weights. The sums run in another order than the compiled step's, so the two agree
+    to the conditioning of the quadratic form (≈ 1e-8 relative where Σ is ill-conditioned):
+    for offline statistics (the calibrated threshold), not where the engines must agree.
+    """
+    W1, W2, y_gain = net.W1, net.W2, np.asarray(net.y_gain, dtype=float)
+    n_h, n_in = W1.shape
+    n_out, direct = W2.shape[0], net.W_direct is not None
+    nh, n_cols = n_h * (n_in + 1), n_h + 1 + (n_in if direct else 0)
+    blocks = [np.r_[0:nh, nh + o * n_cols : nh + (o + 1) * n_cols] for o in range(n_out)]
+    sigma = [Sigma[np.ix_(i, i)] for i in blocks]
+    # which inputs each output depends on (the clipped std's distance, as _excess)
+    uses = ((W2 != 0.0)[:, :, None] & (W1 != 0.0)[None]).any(axis=1) & (net.x_gain != 0.0)
+    std = np.empty((X.shape[0], n_out))
+    for start in range(0, X.shape[0], chunk_rows):
+        x = X[start : start + chunk_rows]
+        xs = np.divide(x - net.x_offset, net.x_gain, out=np.zeros_like(x),
+                       where=net.x_gain != 0.0)
+        if net.clip:
+            excess = np.abs(xs) - 1.0
+            xs = np.clip(xs, -1.0, 1.0)
+        h = np.tanh(xs @ W1.T + net.b1)
+        ones = np.ones((x.shape[0], 1))
+        z, b = np.hstack([xs, ones]), np.hstack([h, ones, xs] if direct else [h, ones])
+        for o in range(n_out):
+            rows = std[start : start + x.shape[0], o]
+            if y_gain[o] == 0.0:
+                rows[:] = 0.0
+                continue
+            a = W2[o] * (1.0 - h * h)
+            G = np.hstack([(a[:, :, None] * z[:, None, :]).reshape(x.shape[0], nh), b])
+            var = np.einsum("ni,ni->n", G @ sigma[o], G)
+            rows[:] = np.sqrt(noise_var[o] + y_gain[o] ** 2 * np.maximum(var, 0.0))
+            if net.clip:
+                far = np.where(uses[o], excess, 0.0).max(axis=1, initial=0.0)
+                rows *= 1.0 + far
+    return std
+
+
 @njit(cache=True)
 def _predict_std_batch(net, post, X):  # pragma: no cover - compiled
     n_h, n_in, n_out = net.W1.shape[0], net.W1.shape[1], net.W2.shape[0]
@@ -356,6 +401,14 @@ class TanhNetwork:
         return _predict_std_batch(NetworkModel(*self.step_arguments()),
                                   Posterior(c(Sigma, dtype=float), c(noise_var, dtype=float)),
                                   c(X, dtype=float))
+
+    def std_many(self, X: FloatArray, Sigma: FloatArray, noise_var: FloatArray) -> FloatArray:
+        """The stds of :meth:`predict_std` (N, n_out) [target units] for many rows at once.
+
+        By matrix products (:func:`_std_rows`), for offline statistics over many rows.
+        """
+        return _std_rows(self, np.asarray(Sigma, dtype=float),
+                         np.asarray(noise_var, dtype=float), np.asarray(X, dtype=float))
 
 
 def forward(layout: NetLayout, w: FloatArray, xs: FloatArray) -> FloatArray:

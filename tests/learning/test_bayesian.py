@@ -296,3 +296,32 @@ def test_std_needs_the_bayesian_posterior():
         model.predict(x, return_std=True)
     with pytest.raises(ConfigError, match="std_quantile"):
         BayesianMLPRegressor(std_quantile=1.0)
+
+
+@pytest.mark.parametrize("direct", [False, True])
+@pytest.mark.parametrize("clip", [False, True])
+def test_many_rows_std_is_the_compiled_steps(direct, clip):
+    """The std of many rows by matrix products (the calibration's) is the loop's per-sample
+    compiled step, in and out of the training range, with a constant output (std 0)."""
+    import dataclasses
+
+    from phantom_ctrl.learning.network import NetworkModel, Posterior, network_std_step
+
+    rng = np.random.default_rng(4)
+    x = rng.uniform(-1.0, 1.0, size=(80, 2))
+    y = np.column_stack([np.sin(3 * x[:, 0]) * x[:, 1], np.full(80, 2.0), np.tanh(x[:, 1])])
+    y[:, [0, 2]] += 0.01 * rng.standard_normal((80, 2))
+    model = BayesianMLPRegressor(4, max_epochs=30, direct_connection=direct,
+                                 random_state=0).fit(x, y)
+    net = dataclasses.replace(model.tanh_network(), clip=clip)
+    x_test = rng.uniform(-1.6, 1.6, size=(40, 2))  # some beyond the training range
+    cov, noise = model.posterior_cov_, model.output_noise_var_
+    mean, std = net.predict(x_test), net.std_many(x_test, cov, noise)
+    step_net, post = NetworkModel(*net.step_arguments()), Posterior(cov, noise)
+    work = np.empty(4 * 5 + 3 + 5 + 2)
+    out, std_k = np.empty(3), np.empty(3)
+    for k in range(len(x_test)):
+        network_std_step(step_net, post, x_test[k], np.empty(2), np.empty(4), work, out, std_k)
+        np.testing.assert_array_equal(mean[k], out)
+        np.testing.assert_allclose(std[k], std_k, rtol=1e-9, atol=0)
+    assert np.all(std[:, 1] == 0.0) and np.all(std[:, [0, 2]] > 0.0)
