@@ -131,7 +131,8 @@ def _compiled_bundle(parts, state, ws, rw, T, settings):  # pragma: no cover - c
 
 #: The same fields as a plain record, for the step run as Python (the JIT disabled), where a
 #: structure proxy cannot be built.
-_PlainBundle = namedtuple("_PlainBundle", _FIELDS)
+_PlainBundle = namedtuple("_PlainBundle", ["parts", "state", "ws", "rw", "T", "settings"])
+assert _PlainBundle._fields == _FIELDS
 
 
 def _bundle(*fields: Any) -> Any:
