@@ -16,7 +16,7 @@ from phantom_ctrl.errors import LogFormatError, ShapeError
 
 __all__ = ["RunLog", "read_log", "JOINT_SIGNALS", "TASK_SIGNALS", "SENSED_JOINT_SIGNALS",
            "SENSED_TASK_SIGNALS", "REQUIRED_SIGNALS", "NN_STD_SIGNALS",
-           "NN_ACC_SIGNALS"]
+           "NN_ACC_SIGNALS", "network_signals"]
 
 #: Per-joint (i) and per-task-axis (j) signals, in the order they appear in the Parquet columns
 #: (then the per-joint estimates ``tau_hat_<observer>``, ``tau_nn``, ``tau_ext_hat``): the one
@@ -32,6 +32,22 @@ NN_STD_SIGNALS = ("tau_nn_std", "nn_ood")
 #: 0/1; ``nn_ood`` is their "or".
 NN_ACC_SIGNALS = ("qdd_nn", "nn_ood_std", "nn_ood_acc")
 TASK_SIGNALS = ("x", "xdot", "x_des", "F_ext", "F_contact")
+
+
+def network_signals(separated: bool, std: bool, acc: bool) -> tuple[str, ...]:
+    """A learned model's per-joint signals, in the order both engines write them.
+
+    ``tau_nn``; ``tau_ext_hat`` when an observer's estimate is ``separated``; with a predictive
+    ``std`` the :data:`NN_STD_SIGNALS`, and with the acceleration check (``acc``, only beside a
+    std) the :data:`NN_ACC_SIGNALS`. The compiled loop's log row writes its columns in this
+    order (``phantom_ctrl.sim.kernel._log``).
+    """
+    names = ("tau_nn",) + (("tau_ext_hat",) if separated else ())
+    if std:
+        names += NN_STD_SIGNALS + (NN_ACC_SIGNALS if acc else ())
+    return names
+
+
 #: What a run with a ``sensors:`` section adds: the measured joint state and the task state
 #: computed from it (what the controller, observers and networks saw).
 SENSED_JOINT_SIGNALS = ("q_meas", "v_meas")

@@ -48,12 +48,11 @@ from phantom_ctrl.errors import ConfigError, DivergenceError
 from phantom_ctrl.jit import compile_level, flag
 from phantom_ctrl.log import (
     JOINT_SIGNALS,
-    NN_ACC_SIGNALS,
-    NN_STD_SIGNALS,
     SENSED_JOINT_SIGNALS,
     SENSED_TASK_SIGNALS,
     TASK_SIGNALS,
     RunLog,
+    network_signals,
 )
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.sensors import initial_sensor_state
@@ -218,9 +217,7 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     obs, names = lower_observers(sim, M0, est.const)
     nn = lower_network(sim)
     if nn.log:
-        names += ("tau_nn",) + (("tau_ext_hat",) if nn.sep >= 0 else ())
-        names += NN_STD_SIGNALS if nn.std else ()
-        names += NN_ACC_SIGNALS if nn.acc else ()
+        names += network_signals(nn.sep >= 0, nn.std, nn.acc)
     task_names: tuple[str, ...] = TASK_SIGNALS
     if sensors.on:  # the kernel writes them last
         names += SENSED_JOINT_SIGNALS

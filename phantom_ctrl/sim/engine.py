@@ -32,11 +32,10 @@ from phantom_ctrl.errors import ConfigError, DivergenceError
 from phantom_ctrl.learning.domain import DomainCheck, acceleration_bound_of
 from phantom_ctrl.learning.separation import separate, std_model
 from phantom_ctrl.log import (
-    NN_ACC_SIGNALS,
-    NN_STD_SIGNALS,
     SENSED_JOINT_SIGNALS,
     SENSED_TASK_SIGNALS,
     RunLog,
+    network_signals,
 )
 from phantom_ctrl.model.estimate import EstimateModel
 from phantom_ctrl.model.robot import RobotModel
@@ -259,13 +258,9 @@ class Simulation:
     def _estimate_names(self) -> tuple[str, ...]:
         names = tuple(f"tau_hat_{nm}" for nm in self.observers)
         if self.residual_model is not None:
-            names += ("tau_nn",)
-            if self.observers:
-                names += ("tau_ext_hat",)
-            if std_model(self.residual_model) is not None:
-                names += NN_STD_SIGNALS
-                if acceleration_bound_of(self.residual_model) is not None:
-                    names += NN_ACC_SIGNALS
+            std = std_model(self.residual_model) is not None
+            names += network_signals(bool(self.observers), std,
+                                     std and acceleration_bound_of(self.residual_model) is not None)
         return names
 
     def _record(self, rec: Recorder, row: LogRow, domain: DomainCheck | None = None) -> None:

@@ -313,7 +313,7 @@ def _log(out, row, b, p, nn, rn, se, ws):
         jb[J_DIST, row, b, i] = tau_ext[i] + tau_int[i]
         for o in range(n_obs):  # the observers' estimates (n_obs, n)
             jb[_HAT + o, row, b, i] = hat[o, i]
-        if nn.log:  # tau_nn, and tau_ext_hat = tau_hat[sep] − tau_nn (separation.separate)
+        if nn.log:  # in log.network_signals' order: tau_nn, tau_ext_hat = tau_hat[sep] − tau_nn
             jb[_HAT + n_obs, row, b, i] = nn_out[i]
             col = _HAT + n_obs + 1
             if nn.sep >= 0:
