@@ -25,7 +25,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from phantom_ctrl.components import DISTURBANCES, Strict, Vec3
-from phantom_ctrl.disturbances.base import Effect
+from phantom_ctrl.disturbances.base import Effect, Lowered, LoweringContext
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.terms import DynamicsTerms
 
@@ -169,6 +169,27 @@ class Collisions:
                                float(rng.choice(peaks)), sh))  # type: ignore[arg-type]
             t += T + float(rng.uniform(*gap))
         return out
+
+    def compiled_reason(self, trajectory: Any) -> str | None:
+        """Exact contacts, or contacts beside a task-space reference, run in Python."""
+        if self.lowering == "exact":
+            return ("collisions with lowering: exact take J_site at the true configuration "
+                    "(lowering: reference runs them compiled, on the reference configuration)")
+        if trajectory.sample(np.zeros(1)).space != "joint":
+            return ("collisions are lowered on the joint-space reference; a task-space "
+                    "trajectory runs them on the NumPy engine")
+        return None
+
+    def lowered(self, context: LoweringContext) -> Lowered:
+        """The compiled form: joint torques on the joint-space reference configuration.
+
+        An approximation (the true configuration differs by the tracking error); ``lowering:
+        exact``, the default, runs on the NumPy engine.
+        """
+        def path(t: np.ndarray) -> np.ndarray:
+            return np.asarray(context.trajectory.sample(t).pos, dtype=float)
+
+        return Lowered("joint_torque", self.torque_profile(context.ts, path))
 
     def reset(self, rng: np.random.Generator) -> None:
         """The schedule is fixed at construction (its own seed); nothing to do."""

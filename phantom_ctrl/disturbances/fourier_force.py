@@ -10,7 +10,7 @@ from pydantic import Field
 
 from phantom_ctrl.components import DISTURBANCES, Strict
 from phantom_ctrl.disturbances._common import finite_scalar, task_force_torque
-from phantom_ctrl.disturbances.base import Effect
+from phantom_ctrl.disturbances.base import Effect, Lowered, LoweringContext
 from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.model.terms import DynamicsTerms, readonly
 
@@ -102,6 +102,11 @@ class FourierForce:
         return np.array(
             (a1 * s1 + a2 * s2 + a3 * s3, a1 * c1 + a2 * c2 + a3 * c3, a1 * c1 + a2 * s2 + a3 * c3)
         )
+
+    def lowered(self, context: LoweringContext) -> Lowered:
+        """The compiled form: the force at the substep times (it depends on time only)."""
+        F = self.force(context.ts)
+        return Lowered("task_force", F[:, None] if F.ndim == 2 else F)
 
     def reset(self, rng: np.random.Generator) -> None:
         """No internal state; nothing to do."""

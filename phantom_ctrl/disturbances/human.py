@@ -10,7 +10,7 @@ from pydantic import Field
 
 from phantom_ctrl.components import DISTURBANCES, Strict, Vec3
 from phantom_ctrl.disturbances._common import finite_scalar, task_force_torque, unit_vector
-from phantom_ctrl.disturbances.base import Effect
+from phantom_ctrl.disturbances.base import Effect, Lowered, LoweringContext
 from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.model.terms import DynamicsTerms, readonly
 
@@ -121,6 +121,11 @@ class HumanForce:
             return self._zero
         i = min(bisect.bisect_right(self._knots, t) - 1, self._last)
         return self.forces[i] + (t - self.times[i]) * self._slopes[i]
+
+    def lowered(self, context: LoweringContext) -> Lowered:
+        """The compiled form: the force at the substep times (it depends on time only)."""
+        F = self.force(context.ts)
+        return Lowered("task_force", F[:, None] if F.ndim == 2 else F)
 
     def reset(self, rng: np.random.Generator) -> None:
         """No internal state; nothing to do."""

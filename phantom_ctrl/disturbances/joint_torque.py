@@ -8,7 +8,7 @@ from typing import Literal
 import numpy as np
 
 from phantom_ctrl.components import DISTURBANCES, Strict
-from phantom_ctrl.disturbances.base import Effect
+from phantom_ctrl.disturbances.base import Effect, Lowered, LoweringContext
 from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.model.terms import DynamicsTerms, readonly
 
@@ -49,6 +49,18 @@ class JointTorque:
     def constant(self) -> np.ndarray | None:
         """The constant torque (n,) or (B, n) [N·m] (read-only), or None for a function."""
         return self._const
+
+    def compiled_reason(self, trajectory: object) -> str | None:
+        """A torque given as a function runs in Python."""
+        if self.constant is None:
+            return "a joint torque given as a function is evaluated in Python"
+        return None
+
+    def lowered(self, context: LoweringContext) -> Lowered:
+        """The compiled form: the constant torque, (1, 1 | B, n) [N·m]."""
+        c = self.constant
+        assert c is not None  # compiled_reason rejected torque functions
+        return Lowered("joint_torque", c.reshape(1, -1 if c.ndim == 2 else 1, c.shape[-1]))
 
     def reset(self, rng: np.random.Generator) -> None:
         """No internal state; nothing to do."""

@@ -14,7 +14,7 @@ from phantom_ctrl.disturbances._common import (
     task_force_torque,
     unit_vector,
 )
-from phantom_ctrl.disturbances.base import Effect
+from phantom_ctrl.disturbances.base import Effect, Lowered, LoweringContext
 from phantom_ctrl.errors import ConfigError, GainError
 from phantom_ctrl.model.terms import DynamicsTerms, readonly
 
@@ -65,6 +65,11 @@ class PayloadWeight:
     def force(self) -> np.ndarray:
         """The constant task-frame force F = −m·g·up, shape (3,) [N] (read-only)."""
         return self._F
+
+    def lowered(self, context: LoweringContext) -> Lowered:
+        """The compiled form: the weight from ``start_time`` on, at the substep times."""
+        F = np.where((context.ts >= self.start_time)[:, None], self._F[None], 0.0)
+        return Lowered("task_force", F[:, None])
 
     def reset(self, rng: np.random.Generator) -> None:
         """No internal state; nothing to do."""

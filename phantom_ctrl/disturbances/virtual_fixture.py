@@ -16,7 +16,7 @@ from phantom_ctrl.disturbances._common import (
     task_force_torque,
     unit_vector,
 )
-from phantom_ctrl.disturbances.base import Effect
+from phantom_ctrl.disturbances.base import Effect, Lowered, LoweringContext
 from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.jit import njit
 from phantom_ctrl.model.terms import DynamicsTerms, readonly
@@ -164,6 +164,10 @@ class VirtualFixture(ABC):
         return _force_batch(kind, a, b, off, self.stiffness, self.damping,
                             np.ascontiguousarray(x, dtype=float),
                             np.ascontiguousarray(xdot, dtype=float))
+
+    def lowered(self, context: LoweringContext) -> Lowered:
+        """The compiled form: the fixture, evaluated on the state every substep."""
+        return Lowered("fixture")
 
     def reset(self, rng: np.random.Generator) -> None:  # noqa: B027 (concrete no-op on purpose)
         """No internal state; nothing to do."""

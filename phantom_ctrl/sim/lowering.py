@@ -22,12 +22,7 @@ from phantom_ctrl.controllers.compensation import (
     NoCompensation,
     ObserverCompensation,
 )
-from phantom_ctrl.disturbances.collisions import Collisions
-from phantom_ctrl.disturbances.fourier_force import FourierForce
-from phantom_ctrl.disturbances.human import HumanForce
-from phantom_ctrl.disturbances.joint_torque import JointTorque
-from phantom_ctrl.disturbances.payload import PayloadWeight
-from phantom_ctrl.disturbances.virtual_fixture import Box, HalfSpace
+from phantom_ctrl.disturbances.base import LoweringContext, lowering_reason
 from phantom_ctrl.errors import ModelError, ShapeError
 from phantom_ctrl.learning.domain import acceleration_alpha, acceleration_bound_of
 from phantom_ctrl.learning.features import JOINT_FEATURES, feature_codes, is_feature_regressor
@@ -83,8 +78,6 @@ ForceArrays = namedtuple("ForceArrays", "F_ext F_int T_ext T_int fixtures")
 FixtureArrays = namedtuple("FixtureArrays", "kind a b off k d external")
 # the compiled forms (ClosedForm | RigidBodyForm) of the plant, payload-free and estimate robots
 RobotForms = namedtuple("RobotForms", "plant nominal estimate")
-_TIME_FORCES = (PayloadWeight, FourierForce, HumanForce)
-_LOWERED = _TIME_FORCES + (JointTorque, HalfSpace, Box, Collisions)
 
 
 def _dummy_rigid_body() -> rbd_kernels.RigidBodyArrays:
@@ -271,27 +264,8 @@ def lower_network(sim: Any) -> Any:
 
 
 def _disturbance_reason(sim: Any) -> str | None:
-    for d in sim.disturbances:
-        if type(d) not in _LOWERED:
-            return f"disturbance {type(d).__name__} is not compiled"
-        if type(d) is JointTorque and d.constant is None:
-            return "a joint torque given as a function is evaluated in Python"
-        if type(d) is Collisions and d.lowering == "exact":
-            return ("collisions with lowering: exact take J_site at the true configuration "
-                    "(lowering: reference runs them compiled, on the reference configuration)")
-        if type(d) is Collisions and not _joint_space(sim.trajectory):
-            return ("collisions are lowered on the joint-space reference; a task-space "
-                    "trajectory runs them on the NumPy engine")
-    return None
-
-
-def _joint_space(trajectory: Any) -> bool:
-    return trajectory.sample(np.zeros(1)).space == "joint"
-
-
-def _reference_path(trajectory: Any) -> Any:
-    """The map t → joint positions of the reference at the times t, (len(t), 1 | B, n) [rad]."""
-    return lambda t: np.asarray(trajectory.sample(t).pos, dtype=float)
+    return next((r for d in sim.disturbances
+                 if (r := lowering_reason(d, sim.trajectory)) is not None), None)
 
 
 def lower_observers(
@@ -377,40 +351,27 @@ def _profile(arrays: list[np.ndarray], B: int, width: int) -> np.ndarray:
     return np.ascontiguousarray(out)
 
 
-def _time_force(d: Any, ts: np.ndarray) -> np.ndarray:
-    """A time-only task force at the substep times, shape (KS, 1 | B, 3) [N]."""
-    if type(d) is PayloadWeight:
-        F = np.where((ts >= d.start_time)[:, None], d.force[None], 0.0)
-    else:
-        F = d.force(ts)
-    return F[:, None] if F.ndim == 2 else F
-
-
 def lower_disturbances(
     disturbances: Sequence[Any], K: int, B: int, n: int, settings: Any,
     trajectory: Any = None,
 ) -> Any:
-    """Time-only sources sampled at the substep times t_k + s·h; fixtures as parameters.
+    """Each disturbance's compiled form at the substep times t_k + s·h.
 
-    Link contacts (:class:`~phantom_ctrl.disturbances.collisions.Collisions`, only with
-    ``lowering: reference``) become joint-torque profiles computed on the ``trajectory``'s
-    joint-space reference configuration (an approximation: the true configuration differs by
-    the tracking error; ``lowering: exact``, the default, runs on the NumPy engine).
+    :meth:`~phantom_ctrl.disturbances.base.CompiledDisturbance.lowered`: the profiles summed
+    by kind and by external / internal, the fixtures as parameters.
     """
     S, dt = settings.substeps, settings.dt
     ts = (np.arange(K)[:, None] * dt + np.arange(S)[None] * (dt / S)).reshape(-1)
+    context = LoweringContext(ts, trajectory)
     F: dict[bool, list[np.ndarray]] = {True: [], False: []}
     T: dict[bool, list[np.ndarray]] = {True: [], False: []}
-    fixtures = [d for d in disturbances if type(d) in (HalfSpace, Box)]
+    fixtures = []
     for d in disturbances:
-        if type(d) in _TIME_FORCES:
-            F[d.external].append(_time_force(d, ts))
-        elif type(d) is JointTorque:
-            c = d.constant
-            assert c is not None  # unsupported_reason rejected torque functions
-            T[d.external].append(c.reshape(1, -1 if c.ndim == 2 else 1, c.shape[-1]))
-        elif type(d) is Collisions:
-            T[d.external].append(d.torque_profile(ts, _reference_path(trajectory)))
+        low = d.lowered(context)
+        if low.kind == "fixture":
+            fixtures.append(d)
+        else:
+            (F if low.kind == "task_force" else T)[d.external].append(low.profile)
     return ForceArrays(
         _profile(F[True], B, 3), _profile(F[False], B, 3), _profile(T[True], B, n),
         _profile(T[False], B, n), _fixture_arrays(fixtures) if fixtures else None)
