@@ -12,7 +12,8 @@ from phantom_ctrl.sim.run import simulate
 
 @pytest.fixture(scope="module")
 def log():
-    return simulate({"sim": {"duration": 0.3}, "observers": ["ndob", "gmo"]})
+    # the NumPy engine: the layout is both engines' (the parity tests), and no loop is compiled
+    return simulate({"sim": {"duration": 0.3, "engine": "numpy"}, "observers": ["ndob", "gmo"]})
 
 
 def test_arrays_are_read_only(log):

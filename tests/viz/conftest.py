@@ -18,10 +18,10 @@ PHANTOM_CONFIG = {
         }
     ],
 }
-UR5_CONFIG = {
+UR5_CONFIG = {  # on the NumPy engine: the pictures do not depend on it, and no loop compiles
     "robot": {"name": "ur5"},
     "friction": {"enabled": False},
-    "sim": {"duration": 0.5},
+    "sim": {"duration": 0.5, "engine": "numpy"},
     "trajectory": {"type": "figure_eight"},
     "disturbances": [
         {
