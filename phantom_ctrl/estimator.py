@@ -35,6 +35,7 @@ from phantom_ctrl.errors import ConfigError, ShapeError
 from phantom_ctrl.jit import compile_level, compiled_entry, njit
 from phantom_ctrl.learning.domain import acceleration_alpha
 from phantom_ctrl.learning.force import DEFAULT_DAMPING, DEFAULT_THRESHOLD, task_force_step
+from phantom_ctrl.learning.separation import separate_into
 from phantom_ctrl.sensors import SensorsCfg, measure_step, sensor_arrays
 from phantom_ctrl.sim.kernel import (
     T_F_LOG,
@@ -199,9 +200,9 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
     sep = c.sep
     for i in range(n):
         out[0, i] = hat[sep, i] if sep >= 0 else 0.0
-        out[2, i] = out[0, i] - tau_nn[i]  # τ̂_ext, as learning.separation.separate
         out[3, i] = v[i]
         st.tau[0, i] = tau_in[i]  # what the observers are given next period
+    separate_into(out[0], tau_nn, out[2])  # τ̂_ext
     task_force_step(T.J, out[2], c.force[0], c.force[1], ws.t[T_F_LOG], ws.s3, ws.t[T_TMP],
                     ws.lu3)
     for j in range(3):

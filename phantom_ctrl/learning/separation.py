@@ -12,12 +12,14 @@ from typing import Any
 import numpy as np
 
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
+from phantom_ctrl.jit import njit
 from phantom_ctrl.learning.domain import DomainCheck, std_model
 from phantom_ctrl.learning.features import model_inputs
 from phantom_ctrl.log import NN_ACC_SIGNALS, NN_STD_SIGNALS, RunLog
 
 __all__ = [
     "separate",
+    "separate_into",
     "SeparationMetrics",
     "separation_metrics",
     "attach_separation",
@@ -29,14 +31,20 @@ __all__ = [
 def separate(tau_dist_hat: np.ndarray, tau_int_hat: np.ndarray) -> np.ndarray:
     """τ̂_ext = τ̂_dist − τ̂_int, arrays of equal shape [N·m].
 
-    The separation of the NumPy engine and of :func:`attach_separation`; the compiled loop
-    (the log row of :mod:`phantom_ctrl.sim.kernel`) and the compiled step of
-    :mod:`phantom_ctrl.estimator` evaluate the same difference element by element.
+    The separation of the NumPy engine and of :func:`attach_separation`; the compiled loop's
+    log row and the estimator's step call :func:`separate_into`, the same difference.
     """
     a, b = np.asarray(tau_dist_hat, float), np.asarray(tau_int_hat, float)
     if a.shape != b.shape:
         raise ShapeError(f"tau_dist_hat {a.shape} and tau_int_hat {b.shape} differ in shape")
     return a - b
+
+
+@njit(cache=True, _nrt=False, nogil=True)
+def separate_into(tau_dist_hat, tau_int_hat, out):  # pragma: no cover - compiled
+    """:func:`separate` of one sample into ``out`` (n,) [N·m], for compiled code."""
+    for i in range(out.shape[0]):
+        out[i] = tau_dist_hat[i] - tau_int_hat[i]
 
 
 @dataclass(frozen=True)

@@ -34,6 +34,7 @@ from phantom_ctrl.jit import define, njit
 from phantom_ctrl.learning.domain import domain_check
 from phantom_ctrl.learning.features import feature_step
 from phantom_ctrl.learning.network import network_std_step, network_step
+from phantom_ctrl.learning.separation import separate_into
 from phantom_ctrl.linalg import INTERNAL, inverse, tmatvec
 from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.model.estimate import scale_terms
@@ -313,12 +314,9 @@ def _log(out, row, b, p, nn, rn, se, ws):
         jb[J_DIST, row, b, i] = tau_ext[i] + tau_int[i]
         for o in range(n_obs):  # the observers' estimates (n_obs, n)
             jb[_HAT + o, row, b, i] = hat[o, i]
-        if nn.log:  # in log.network_signals' order: tau_nn, tau_ext_hat = tau_hat[sep] − tau_nn
+        if nn.log:  # in log.network_signals' order: tau_nn, tau_ext_hat (below), ...
             jb[_HAT + n_obs, row, b, i] = nn_out[i]
-            col = _HAT + n_obs + 1
-            if nn.sep >= 0:
-                jb[col, row, b, i] = hat[nn.sep, i] - nn_out[i]
-                col += 1
+            col = _HAT + n_obs + 1 + (1 if nn.sep >= 0 else 0)
             if nn.std:  # tau_nn_std, nn_ood (std above threshold or |q̈| above the range)
                 jb[col, row, b, i] = nn_std[i]
                 jb[col + 1, row, b, i] = ws.v[V_OOD, i]
@@ -326,6 +324,8 @@ def _log(out, row, b, p, nn, rn, se, ws):
                     jb[col + 2, row, b, i] = ws.v[V_QDD_NN, i]
                     jb[col + 3, row, b, i] = ws.v[V_OOD_STD, i]
                     jb[col + 4, row, b, i] = ws.v[V_OOD_ACC, i]
+    if nn.log and nn.sep >= 0:  # tau_ext_hat = tau_hat[sep] − tau_nn
+        separate_into(hat[nn.sep], nn_out, jb[_HAT + n_obs + 1, row, b])
     for i in range(3):
         tb[K_X, row, b, i], tb[K_XD, row, b, i], tb[K_XR, row, b, i] = x[i], xd[i], xr[i]
         tb[K_F, row, b, i], tb[K_FC, row, b, i] = F_e[i], F_con[i]
