@@ -267,7 +267,7 @@ class Estimator:
         self._t_prev: float | None = None
         self._force = (float(singular_damping), float(force_threshold))
         self._e: Any = None
-        self._call: Any = _step  # the compiled step for these arrays (set by reset)
+        self._call: Any = _step  # the compiled step for checked arrays (set by reset)
         self._inv: bool | None = None
         self._k = 0
         self._out = np.zeros((10, self.n))
@@ -418,13 +418,20 @@ class Estimator:
                 missed = int(round(gap)) - 1
                 self.missed_periods += missed
         self._t_prev = t
-        tau = None if tau_cmd is None else np.ascontiguousarray(tau_cmd, dtype=float)
-        if tau is None or tau.shape != (self.n,):
-            raise ShapeError(f"tau_cmd: expected {self.n} joint values, got shape "
-                             f"{np.shape(tau_cmd)}")
-        out = self.update_into(np.ascontiguousarray(q, dtype=float), tau,
-                               None if v is None else np.ascontiguousarray(v, dtype=float))
-        own = out.copy()  # one copy of the buffer: the fields are its rows (views of it)
+        args: list[Any] = []  # contiguous float64 arrays of n values, as the step takes them
+        for name, a in (("q", q), ("tau_cmd", tau_cmd), ("v", v)):
+            x = None if a is None else np.ascontiguousarray(a, dtype=float)
+            if (x is None and name != "v") or (x is not None and x.shape != (self.n,)):
+                raise ShapeError(f"{name}: expected {self.n} joint values, got shape "
+                                 f"{None if a is None else np.shape(a)}")
+            args.append(x)
+        q, tau, v = args
+        if self._e is None:
+            self.reset(q, v)
+        have_v = v is not None  # (the checked arrays: the compiled step is called directly)
+        self._call(self._e, self._inv, self._k, q, v if have_v else q, have_v, tau, self._out)
+        self._k += 1
+        own = self._out.copy()  # one copy of the buffer: the fields are its rows (views of it)
         flags = own[7:10].astype(bool)  # (0/1)
         e = _new_estimate(Estimate)  # the fields set directly: a frozen __init__ costs µs
         e.__dict__.update(t=t, tau_observer=own[0], tau_nn=own[1], tau_ext=own[2],
@@ -445,7 +452,7 @@ class Estimator:
         """
         if self._e is None:
             self.reset(q, v)
-        have_v = v is not None
-        self._call(self._e, self._inv, self._k, q, v if have_v else q, have_v, tau_cmd, self._out)
+        have_v = v is not None  # (through the dispatcher, which checks the arguments' types)
+        _step(self._e, self._inv, self._k, q, v if have_v else q, have_v, tau_cmd, self._out)
         self._k += 1
         return self._out

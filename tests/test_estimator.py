@@ -118,3 +118,17 @@ def test_the_estimator_runs_with_the_jit_disabled():
     for e in got:
         np.testing.assert_array_equal(e.tau_ext, e.tau_observer - e.tau_nn)
     assert np.all(np.isfinite([e.F_ext for e in got]))
+
+
+def test_update_takes_any_array_like_as_its_float64_copy():
+    """update converts what it is given (another dtype, a strided view, a list) before the
+    compiled step reads it: the estimates are those of the contiguous float64 arrays."""
+    a, b = (Estimator.from_config({"robot": {"name": "phantom"}}) for _ in range(2))
+    q = np.array([[0.1, 0.2, 0.3], [0.12, 0.19, 0.31], [0.15, 0.17, 0.33]])
+    wide = np.repeat(q, 2, axis=1)  # q[k] is wide[k, ::2], a strided view
+    for k in range(3):
+        e_a = a.update(1e-3 * k, q[k], np.array([0.01, 0.0, -0.01]))
+        e_b = b.update(1e-3 * k, wide[k, ::2], [0.01, 0, -0.01])
+        np.testing.assert_array_equal(e_a.tau_observer, e_b.tau_observer)
+    with pytest.raises(ShapeError, match="v: expected 3"):
+        a.update(0.004, q[0], np.zeros(3), v=np.zeros(2))
