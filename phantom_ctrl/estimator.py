@@ -433,7 +433,7 @@ class Estimator:
         self._k += 1
         own = self._out.copy()  # one copy of the buffer: the fields are its rows (views of it)
         flags = own[7:10].astype(bool)  # (0/1)
-        e = _new_estimate(Estimate)  # the fields set directly: a frozen __init__ costs µs
+        e = _new_estimate(Estimate)  # the fields set directly (a frozen __init__ is slow)
         e.__dict__.update(t=t, tau_observer=own[0], tau_nn=own[1], tau_ext=own[2],
                           F_ext=own[4, :3], v=own[3], tau_nn_std=own[5],
                           out_of_domain=flags[2], qdd=own[6], out_of_domain_std=flags[0],

@@ -153,13 +153,13 @@ def compiled_entry(dispatcher: Any, args: tuple) -> Any:
     """The compiled version of ``dispatcher`` for the types of ``args``, to call directly.
 
     A call through the dispatcher first resolves the arguments' types (for a structure
-    passed by reference, in Python: ≈ 1.2 µs of the online estimator's ≈ 3.8 µs step,
-    ``benchmarks/bench_estimator.py``); the compiled version takes arguments of exactly these
-    types and skips that. It does not check them: an array of another dtype, layout or number
-    of dimensions is read as if it had these, so only a caller that has converted its inputs
-    to exactly these types may call it (``Estimator.update``; ``update_into`` calls the
-    dispatcher). The dispatcher itself when it has no such version (not compiled for these
-    types yet, or the JIT disabled: then it is the plain function).
+    passed by reference, in Python: a large part of the online estimator's call,
+    ``benchmarks/bench_estimator.py`` measures it); the compiled version takes arguments of
+    exactly these types and skips that. It does not check them: an array of another dtype,
+    layout or number of dimensions is read as if it had these, so only a caller that has
+    converted its inputs to exactly these types may call it (``Estimator.update``;
+    ``update_into`` calls the dispatcher). The dispatcher itself when it has no such version
+    (not compiled for these types yet, or the JIT disabled: then it is the plain function).
     """
     from numba import typeof
 

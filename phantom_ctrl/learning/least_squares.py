@@ -22,8 +22,9 @@ An epoch then costs one Gram matrix plus one forward pass per trial step (about 
 steps per epoch: LM's damping goes down after an accepted step and up after a rejected one,
 and most rejected steps are near misses, so they cannot be cut short). The Gram matrix's
 ``d (x) z`` block could be summed from its unique products (``d_j d_j'`` times ``z_c z_c'``,
-2.6x fewer multiply-adds), but as three narrow products BLAS runs them at about two thirds of
-``syrk``'s rate and the features cost twice the writes: measured, no faster, so not done. The
+fewer multiply-adds), but as three narrow products BLAS runs them at a lower rate than
+``syrk`` and the features cost twice the writes: measured with ``benchmarks/bench_training.py``,
+no faster, so not done. The
 Gram sums run in another order than the plain formulas
 (:func:`~phantom_ctrl.learning.network.hidden`, ``output``; the forward pass's sums run in
 their order), and ``tanh`` is within 3e-16 of NumPy's: the trained weights agree with them to
