@@ -3,11 +3,18 @@
 Three choices (docs/design.md §3 step 4): nothing, an observer's lumped estimate τ̂_dist (the paper's
 Condition 1), or a learned internal model NN(x, ẋ) ≈ τ_int (the paper's Condition 2; a model
 with joint features takes [x, ẋ, q, q̇], :func:`~phantom_ctrl.learning.features.model_inputs`).
+
+The contract (:class:`Compensator`): ``torque`` for the NumPy engine, and for the compiled
+loop ``compiled_source(observers)``, which names what the loop subtracts — one of the run's
+observers' estimates (its index), the learned model's output, or nothing
+(:class:`CompiledSource`) — or why it cannot (a string). A compensator without it runs on the
+NumPy engine.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
@@ -18,6 +25,8 @@ from phantom_ctrl.model.terms import DynamicsTerms, State
 
 __all__ = ["CompensationCfg",
     "Compensator",
+    "CompiledSource",
+    "compiled_source",
     "NoCompensation",
     "ObserverCompensation",
     "LearnedCompensation",
@@ -40,7 +49,11 @@ def task_features(terms: DynamicsTerms) -> np.ndarray:
 
 @runtime_checkable
 class Compensator(Protocol):
-    """Returns the torque estimate (B, n) [N·m] that is subtracted from the control torque."""
+    """Returns the torque estimate (B, n) [N·m] that is subtracted from the control torque.
+
+    For the compiled loop it may also define ``compiled_source(observers) -> CompiledSource |
+    str`` (the module's docstring).
+    """
 
     def torque(
         self, state: State, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]
@@ -49,8 +62,33 @@ class Compensator(Protocol):
         ...
 
 
+@dataclass(frozen=True)
+class CompiledSource:
+    """What the compiled loop subtracts from the control torque.
+
+    Attributes:
+        observer: The index of the run's observer whose estimate is subtracted, or -1.
+        learned: Whether the learned model's output is subtracted (with ``observer`` -1).
+    """
+
+    observer: int = -1
+    learned: bool = False
+
+
+def compiled_source(comp: Any, observers: Sequence[str]) -> CompiledSource | str:
+    """``comp``'s :class:`CompiledSource` for a run with these observers, or why there is none."""
+    source = getattr(comp, "compiled_source", None)
+    if source is None:
+        return f"compensation {type(comp).__name__} is not compiled"
+    return source(observers)
+
+
 class NoCompensation:
     """No compensation: τ = τ_ctrl."""
+
+    def compiled_source(self, observers: Sequence[str]) -> CompiledSource:
+        """Nothing is subtracted."""
+        return CompiledSource()
 
     def torque(
         self, state: State, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]
@@ -68,6 +106,12 @@ class ObserverCompensation:
 
     def __init__(self, observer: str = "ndob"):
         self.observer = observer
+
+    def compiled_source(self, observers: Sequence[str]) -> CompiledSource | str:
+        """The named observer's row, when the run has it."""
+        if self.observer not in observers:
+            return f"compensation observer {self.observer!r} is not among the run's observers"
+        return CompiledSource(observer=list(observers).index(self.observer))
 
     def torque(
         self, state: State, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]
@@ -93,6 +137,10 @@ class LearnedCompensation:
         if not hasattr(model, "predict"):
             raise ConfigError("learned compensation needs a fitted regressor with predict()")
         self.model = model
+
+    def compiled_source(self, observers: Sequence[str]) -> CompiledSource:
+        """The learned model's output (the loop evaluates the model itself)."""
+        return CompiledSource(learned=True)
 
     def torque(
         self, state: State, terms: DynamicsTerms, estimates: Mapping[str, np.ndarray]

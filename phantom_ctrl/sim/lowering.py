@@ -17,11 +17,7 @@ from typing import Any
 import numpy as np
 
 from phantom_ctrl.controllers.base import is_compiled
-from phantom_ctrl.controllers.compensation import (
-    LearnedCompensation,
-    NoCompensation,
-    ObserverCompensation,
-)
+from phantom_ctrl.controllers.compensation import compiled_source
 from phantom_ctrl.disturbances.base import LoweringContext, lowering_reason
 from phantom_ctrl.errors import ModelError, ShapeError
 from phantom_ctrl.learning.domain import acceleration_alpha, acceleration_bound_of
@@ -179,20 +175,23 @@ def _observer_reason(sim: Any) -> str | None:
         if cls is None:
             why = getattr(o, "not_compiled", None) or "it has no compiled step"
             return f"observer {name!r} ({type(o).__name__}): {why}"
-    comp = sim.compensation
-    if type(comp) in (NoCompensation, LearnedCompensation) or (
-        type(comp) is ObserverCompensation and comp.observer in sim.observers
-    ):
-        return None
-    return f"compensation {type(comp).__name__} is not compiled"
+    source = compiled_source(sim.compensation, list(sim.observers))
+    return source if isinstance(source, str) else None
 
 
 def _learned_models(sim: Any) -> list[Any]:
     """The learned τ_int models the run evaluates (compensation, logged residual)."""
     models = [sim.residual_model] if sim.residual_model is not None else []
-    if type(sim.compensation) is LearnedCompensation:
+    if _source(sim).learned:
         models.append(sim.compensation.model)
     return models
+
+
+def _source(sim: Any) -> Any:
+    """What the compiled loop subtracts (the compensation's compiled source)."""
+    source = compiled_source(sim.compensation, list(sim.observers))
+    assert not isinstance(source, str)  # unsupported_reason named it before lowering
+    return source
 
 
 def _network_and_features(model: Any) -> tuple[Any, tuple[str, ...], float, float]:
@@ -232,7 +231,7 @@ def lower_network(sim: Any) -> Any:
     """The learned model as NetworkArrays (NoNetwork, flags off and no arrays, when none)."""
     models = _learned_models(sim)
     n = sim.plant.nv
-    compensate = type(sim.compensation) is LearnedCompensation
+    compensate = _source(sim).learned
     log = sim.residual_model is not None
     names = list(sim.observers)
     sep = (names.index(sim.separation_observer or names[0]) if log and names else -1)
@@ -292,10 +291,8 @@ def lower_observers(
     for i, o in enumerate(sim.observers.values()):
         slot[layout.classes.index(compiled_form(o))] = i
         fields.update(o.compiled_parameters(A0, M0, const, dt))
-    comp = sim.compensation
-    index = list(sim.observers).index(comp.observer) if type(comp) is ObserverCompensation else -1
     names = tuple(f"tau_hat_{name}" for name in sim.observers)
-    return layout.ObserverSet(slot=tuple(slot), comp=index, **fields), names
+    return layout.ObserverSet(slot=tuple(slot), comp=_source(sim).observer, **fields), names
 
 
 def initial_state(
