@@ -26,7 +26,8 @@ from typing import Annotated, Any, Union, get_args
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 
-__all__ = ["Strict", "Vec3", "Gain", "Registry", "TRAJECTORIES", "DISTURBANCES", "CONTROLLERS"]
+__all__ = ["Strict", "Vec3", "Gain", "Registry", "TRAJECTORIES", "DISTURBANCES", "CONTROLLERS",
+           "compiled_owner"]
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 Gain = float | list[float]
@@ -104,3 +105,20 @@ class Registry:
 TRAJECTORIES = Registry("trajectory")
 DISTURBANCES = Registry("disturbance")
 CONTROLLERS = Registry("controller")
+
+
+def compiled_owner(obj: Any, compiled: str, python: tuple[str, ...]) -> type | None:
+    """The class whose member ``compiled`` is ``obj``'s compiled form, or None.
+
+    The one rule of every component's compiled contract (observers' ``compiled_update``,
+    disturbances' ``lowered``, compensators' ``compiled_source``): the first class of ``obj``'s
+    MRO that defines ``compiled``, provided ``obj``'s class uses that class's ``python``
+    members (the Python form the compiled one was written for). A subclass that overrides one
+    of them without a compiled form of its own runs its Python on the NumPy engine.
+    """
+    cls = type(obj)
+    for owner in cls.__mro__:
+        if compiled in vars(owner):
+            same = all(getattr(cls, name, None) is getattr(owner, name, None) for name in python)
+            return owner if same else None
+    return None

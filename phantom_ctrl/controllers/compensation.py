@@ -19,7 +19,7 @@ from typing import Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
 
-from phantom_ctrl.components import Strict
+from phantom_ctrl.components import Strict, compiled_owner
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
@@ -76,9 +76,13 @@ class CompiledSource:
 
 
 def compiled_source(comp: Any, observers: Sequence[str]) -> CompiledSource | str:
-    """``comp``'s :class:`CompiledSource` for a run with these observers, or why there is none."""
+    """``comp``'s :class:`CompiledSource` for a run with these observers, or why there is none.
+
+    :func:`~phantom_ctrl.components.compiled_owner`'s rule: a subclass that overrides
+    ``torque`` without a ``compiled_source`` of its own is not compiled.
+    """
     source = getattr(comp, "compiled_source", None)
-    if source is None:
+    if source is None or compiled_owner(comp, "compiled_source", ("torque",)) is None:
         return f"compensation {type(comp).__name__} is not compiled"
     return source(observers)
 

@@ -17,6 +17,7 @@ from typing import Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
 
+from phantom_ctrl.components import compiled_owner
 from phantom_ctrl.model.terms import DynamicsTerms
 
 __all__ = ["Effect", "Disturbance", "CompiledDisturbance", "Lowered", "LoweringContext",
@@ -102,20 +103,13 @@ class CompiledDisturbance(Disturbance, Protocol):
         ...
 
 
-def _owner(cls: type, name: str) -> type | None:
-    """The class of ``cls``'s MRO that defines ``name``."""
-    return next((c for c in cls.__mro__ if name in vars(c)), None)
-
-
 def lowers(d: Any) -> bool:
     """Whether ``d`` has a compiled form written for its own ``apply``.
 
-    Its class's ``lowered`` must be defined by the class that defines its ``apply`` or by a
-    subclass of it: a subclass that overrides ``apply`` alone is not lowered.
+    :func:`~phantom_ctrl.components.compiled_owner`'s rule: a subclass that overrides
+    ``apply`` alone is not lowered.
     """
-    cls = type(d)
-    lowered, apply = _owner(cls, "lowered"), _owner(cls, "apply")
-    return lowered is not None and apply is not None and issubclass(lowered, apply)
+    return compiled_owner(d, "lowered", ("apply",)) is not None
 
 
 def lowering_reason(d: Any, trajectory: Any) -> str | None:

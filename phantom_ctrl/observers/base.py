@@ -13,7 +13,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from pydantic import Field
 
-from phantom_ctrl.components import Strict
+from phantom_ctrl.components import Strict, compiled_owner
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
@@ -125,13 +125,8 @@ def compiled_form(observer: Any) -> Any:
     ``advance`` (then its own Python update is what runs, on the NumPy engine) or gives a
     ``not_compiled`` reason.
     """
-    for cls in type(observer).__mro__:
-        if "compiled_update" in cls.__dict__:
-            if any(getattr(type(observer), name, None) is not getattr(cls, name, None)
-                   for name in ("update", "advance")):
-                return None
-            return None if getattr(observer, "not_compiled", None) else cls
-    return None
+    cls = compiled_owner(observer, "compiled_update", ("update", "advance"))
+    return None if getattr(observer, "not_compiled", None) else cls
 
 
 def register(name: str) -> Callable[[Callable[..., Observer]], Callable[..., Observer]]:

@@ -30,6 +30,13 @@ class PythonOnly(FirstObserver):
     compiled_source = None
 
 
+class DoubledObserver(ObserverCompensation):
+    """Its torque changed, its compiled source inherited: it must not run compiled."""
+
+    def torque(self, state, terms, estimates):
+        return 2.0 * super().torque(state, terms, estimates)
+
+
 def _run(compensation, engine):
     b = build(parse_config(CFG))
     sim = dataclasses.replace(b.simulation, compensation=compensation,
@@ -50,5 +57,6 @@ def test_without_a_compiled_source_it_runs_on_numpy_or_is_named():
     assert _run(PythonOnly(), "auto").metadata["engine"] == "numpy"
     with pytest.raises(ConfigError, match="compensation PythonOnly is not compiled"):
         _run(PythonOnly(), "compiled")
+    assert _run(DoubledObserver("ndob"), "auto").metadata["engine"] == "numpy"
     with pytest.raises(ConfigError, match="'gmo' is not among the run's observers"):
         _run(ObserverCompensation("gmo"), "compiled")
