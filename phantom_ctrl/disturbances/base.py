@@ -89,6 +89,11 @@ class Lowered:
     kind: Literal["task_force", "joint_torque", "fixture"]
     profile: np.ndarray | None = None
 
+    @classmethod
+    def task_force(cls, F: np.ndarray) -> Lowered:
+        """A task force [N] at the substep times, (K·S, 3) for every run or (K·S, B, 3)."""
+        return cls("task_force", F[:, None] if F.ndim == 2 else F)
+
 
 @runtime_checkable
 class CompiledDisturbance(Disturbance, Protocol):

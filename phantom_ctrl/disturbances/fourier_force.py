@@ -105,8 +105,7 @@ class FourierForce:
 
     def lowered(self, context: LoweringContext) -> Lowered:
         """The compiled form: the force at the substep times (it depends on time only)."""
-        F = self.force(context.ts)
-        return Lowered("task_force", F[:, None] if F.ndim == 2 else F)
+        return Lowered.task_force(self.force(context.ts))
 
     def reset(self, rng: np.random.Generator) -> None:
         """No internal state; nothing to do."""

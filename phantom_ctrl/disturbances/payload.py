@@ -68,8 +68,8 @@ class PayloadWeight:
 
     def lowered(self, context: LoweringContext) -> Lowered:
         """The compiled form: the weight from ``start_time`` on, at the substep times."""
-        F = np.where((context.ts >= self.start_time)[:, None], self._F[None], 0.0)
-        return Lowered("task_force", F[:, None])
+        return Lowered.task_force(
+            np.where((context.ts >= self.start_time)[:, None], self._F[None], 0.0))
 
     def reset(self, rng: np.random.Generator) -> None:
         """No internal state; nothing to do."""
