@@ -40,18 +40,15 @@ from phantom_ctrl.sensors import SensorsCfg, measure_step, sensor_arrays
 from phantom_ctrl.sim.kernel import (
     T_F_LOG,
     T_TMP,
-    V_N_NEW,
     V_QM,
     V_TAU_PLANT,
-    domain_acceleration,
-    domain_flags,
-    estimate_terms,
+    Estimation,
+    estimation_step,
+    learned_signals,
     loop_workspace,
-    network_torque,
     robot_terms,
     terms_arrays,
 )
-from phantom_ctrl.sim.kernel_observers import ObserverSample, observe
 
 __all__ = ["Estimator", "Estimate", "ESTIMATOR_KEYS"]
 
@@ -116,8 +113,9 @@ class _Bundle(structref.StructRefProxy):
     """
 
 
-#: The estimator's lowered components (:mod:`phantom_ctrl.sim.lowering`) and its settings.
-Parts = namedtuple("Parts", "pl rp rn re es ob nn se")
+#: The estimator's lowered components (:mod:`phantom_ctrl.sim.lowering`): the loop's
+#: estimation half, and the step's settings.
+Parts = Estimation
 Settings = namedtuple("Settings", "dt force sep meas add_g")
 #: The bundle's fields: the parts, the state, scratch and terms, and the step's settings.
 _FIELDS = ("parts", "state", "ws", "rw", "T", "settings")
@@ -144,7 +142,7 @@ def _bundle(*fields: Any) -> Any:
 
 
 @njit(cache=True)
-def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compiled
+def _step(e, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compiled
     """One period: velocity, terms, observer (with the previous torque), NN, separation, force.
 
     ``out`` rows: τ̂_observer, NN, τ̂_ext, v, F̂ (first three entries of row 4), std of NN,
@@ -172,31 +170,21 @@ def _step(e, inv, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - co
     if c.meas:  # a measured torque is simultaneous with the state: it enters this update
         for i in range(n):
             st.tau[0, i] = tau_in[i]
-    Mn, Cvn, gn, Sh, gh, Mh, Ah = estimate_terms(p.pl, p.es, inv, p.rn, p.re, q, v, T, ws, e.rw)
-    hat = st.hat[:, 0]
-    if k > 0 and hat.shape[0] > 0:
-        n_new = ws.v[V_N_NEW]
-        for i in range(n):
-            n_new[i] = Sh[i] + gh[i]
-        observe(p.ob, st, 0, ObserverSample(q, v, n_new, Ah, Mh, p.es.const, c.dt), ws.o,
-                ws.om)
-    elif k == 0:  # the observers' state starts here (their reset at the first sample)
+    Mn, Cvn, gn, Sh, gh, Mh, Ah = estimation_step(p, k, 0, st, (q, v, T), ws, e.rw)
+    if k == 0:  # the observers' state starts here (their reset at the first sample)
         for i in range(n):
             st.n[0, i] = Sh[i] + gh[i]
             for j in range(n):
                 st.A[0, i, j] = Ah[i, j]
-    nn = p.nn
+    hat, nn = st.hat[:, 0], p.nn
     tau_nn = out[1]
     if nn.log:
-        network_torque(nn, (T.x, T.xdot, q, v), (ws.xi, ws.xs, ws.h), tau_nn, True, out[5])
+        learned_signals(nn, k, 0, st, (T.x, T.xdot, q, v), (ws.xi, ws.xs, ws.h),
+                        (tau_nn, out[5], out[6], out[7:10]), True)
     else:
         for i in range(n):
             tau_nn[i] = 0.0
             out[5, i] = 0.0
-    if nn.acc:  # the acceleration of the velocity used, every call
-        domain_acceleration(nn, k, v, st.nn_v[0], st.nn_a[0], out[6])
-    if nn.log and nn.std:
-        domain_flags(nn, out[5], out[6], out[7:10])
     sep = c.sep
     for i in range(n):
         out[0, i] = hat[sep, i] if sep >= 0 else 0.0
@@ -375,14 +363,14 @@ class Estimator:
         T = terms_arrays(self.n)
         u = cp.uniform
         nn = u(nn)
-        parts = Parts(u(plant), u(forms.plant), u(forms.nominal), u(rw_fields[2]), u(est), u(ob),
-                      nn, u(self._sensors))
+        parts = Parts(u(plant), u(forms.plant), u(forms.nominal), u(rw_fields[2]), u(est),
+                      self._inv, u(ob), nn, u(self._sensors))
         settings = Settings(self.dt, self._force, 0, self._measured, self._add_gravity)
         fields = (parts, u(state), loop_workspace(nn, self.n), rw, T, settings)
         with compile_level():  # compiles the bundle and the step (k = -1: nothing runs)
             self._e = _bundle(*fields)
-            _step(self._e, self._inv, -1, q[0], v[0], True, q[0], self._out)
-        self._call = compiled_entry(_step, (self._e, self._inv, 0, q[0], v[0], True, q[0],
+            _step(self._e, -1, q[0], v[0], True, q[0], self._out)
+        self._call = compiled_entry(_step, (self._e, 0, q[0], v[0], True, q[0],
                                             self._out))
         self._k = 0
         self._t_prev = None
@@ -429,7 +417,7 @@ class Estimator:
         if self._e is None:
             self.reset(q, v)
         have_v = v is not None  # (the checked arrays: the compiled step is called directly)
-        self._call(self._e, self._inv, self._k, q, v if have_v else q, have_v, tau, self._out)
+        self._call(self._e, self._k, q, v if have_v else q, have_v, tau, self._out)
         self._k += 1
         own = self._out.copy()  # one copy of the buffer: the fields are its rows (views of it)
         flags = own[7:10].astype(bool)  # (0/1)
@@ -453,6 +441,6 @@ class Estimator:
         if self._e is None:
             self.reset(q, v)
         have_v = v is not None  # (through the dispatcher, which checks the arguments' types)
-        _step(self._e, self._inv, self._k, q, v if have_v else q, have_v, tau_cmd, self._out)
+        _step(self._e, self._k, q, v if have_v else q, have_v, tau_cmd, self._out)
         self._k += 1
         return self._out

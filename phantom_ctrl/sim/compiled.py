@@ -236,27 +236,29 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     rn = forms.nominal if sim.nominal is not None else None
     control = _control(sim)
     law: Any = control.law
-    parts = (plant_arrays(sim, forms), forms.plant, rn, forms.estimate, est, inv, control,
-             obs, forces, nn, sensors if sensors.on else None, ref)
-    args = (*(_fix(p) for p in parts), state, jb, tb, int(s.log_every), status)
+    est_parts = kernel.Estimation(plant_arrays(sim, forms), forms.plant, rn, forms.estimate, est,
+                                  inv, obs, nn, sensors if sensors.on else None)
+    model = kernel.LoopModel(_fix(est_parts), _fix(control), _fix(forces), _fix(ref))
+    output = kernel.LoopOutput(jb, tb, int(s.log_every), status)
     edges = np.linspace(0, B, min(s.threads or os.cpu_count() or 1, B) + 1).astype(int)
     blocks = list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
-    # one scratch per thread (T, Tm, tau, ws, rw, cd), reused over the chunks
-    work = [kernel.scratch(nn, n, args[1], args[2], args[3], sensors.on, law)
+    # one scratch per thread, reused over the chunks
+    est_model = model.est
+    work = [kernel.scratch(nn, n, est_model.rp, est_model.rn, est_model.re, sensors.on, law)
             for _ in blocks]
     # (a law or an observer class from outside the package: compiled in this process only)
     builtin = cacheable(law) and is_builtin_layout(obs)
     run_periods = kernel.run_periods if builtin else uncached(kernel.run_periods)
     with compile_level():  # compiles the loop, or loads it from the cache: no period runs
-        run_periods(0, 0, 0, B, *args, *work[0])
+        run_periods((0, 0), (0, B), model, state, output, work[0])
     with ThreadPoolExecutor(len(blocks)) if len(blocks) > 1 else nullcontext() as pool:
         for k0 in range(0, K, CHUNK_PERIODS):
             k1 = min(k0 + CHUNK_PERIODS, K)
             if pool is None:
-                run_periods(k0, k1, 0, B, *args, *work[0])
+                run_periods((k0, k1), (0, B), model, state, output, work[0])
             else:  # disjoint run ranges, the GIL released: the threads run in parallel
-                list(pool.map(lambda r, w, k0=k0, k1=k1: run_periods(k0, k1, *r, *args, *w),
-                              blocks, work))
+                list(pool.map(lambda r, w, k0=k0, k1=k1: run_periods((k0, k1), r, model, state,
+                                                                     output, w), blocks, work))
             if status[:, 0].any():
                 raise _divergence(sim, state, status)
             if progress is not None:

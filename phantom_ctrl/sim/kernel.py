@@ -52,8 +52,9 @@ from phantom_ctrl.sim.plant_step import (
     semi_implicit_euler,
 )
 
-__all__ = ["run_periods", "scratch", "robot_terms", "estimate_terms", "network_torque",
-           "domain_flags", "domain_acceleration", "loop_workspace", "JOINT_SIGNALS",
+__all__ = ["run_periods", "scratch", "robot_terms", "estimate_terms", "estimation_step",
+           "learned_signals", "sensed_state", "applied_torque", "loop_workspace", "Estimation",
+           "LoopModel", "LoopOutput", "LoopScratch", "JOINT_SIGNALS",
            "TASK_SIGNALS", "OK", "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE", "ClosedForm",
            "RigidBodyForm", "NetworkArrays", "NoNetwork", "Terms", "terms_arrays", "Workspace"]
 
@@ -95,6 +96,21 @@ Terms = namedtuple("Terms", "M Cv g x J Jdot_v xdot")
 LogInput = namedtuple("LogInput", "q v T tau tau_plant xr Mh hat Nom sensed")
 # the rigid-body scratch of the plant, the payload-free robot and the estimate's own robot
 RobotWork = namedtuple("RobotWork", "plant nominal estimate")
+#: The estimation half's components, as the loop and the online estimator lower them: the
+#: plant's constants pl, the robots' compiled forms (the plant rp, the payload-free robot rn,
+#: the estimate's own robot re: None when the run has none), the estimate es, inv (True when
+#: a varying M̂ is inverted every period, else None), the observers ob, the learned model nn
+#: and the sensors se (None without sensors).
+Estimation = namedtuple("Estimation", "pl rp rn re es inv ob nn se")
+#: The loop's components: the estimation half, the controller ct (its compiled law ct.law),
+#: the disturbances' forces fo and the reference ref.
+LoopModel = namedtuple("LoopModel", "est ct fo ref")
+#: The loop's outputs: the joint and task blocks of the log, written every log_every-th
+#: period, and the runs' status (code, period, joint).
+LoopOutput = namedtuple("LoopOutput", "jb tb log_every status")
+#: One thread's scratch (:func:`scratch`): the plant's terms T, those of the measured state
+#: Tm (None without sensors), the torque, the workspace, the robots' scratch, the law's data.
+LoopScratch = namedtuple("LoopScratch", "T Tm tau ws rw cd")
 
 
 # A robot's compiled form: the PHANToM closed form with parameters p, or the rigid-body arrays
@@ -145,28 +161,40 @@ def _robot_terms_impl(rob, q, v, T, w, kin):
                       else getattr(rob, "instance_class", None))
 
 
-def _unless(absent: type) -> Any:
+def _unless(absent: type, otherwise: Any = None) -> Any:
     """Decorator: a compiled ``step(bundle, ...)`` that does nothing when ``bundle`` is ``absent``.
 
-    In compiled code the body is chosen by the bundle's type, so a loop compiled for ``absent``
-    bundles (NoNetwork) contains none of the step's code; with the JIT disabled, by
-    the bundle's class. The dispatching functions are written with the step's own argument
-    names (Numba's inliner takes no ``*args``).
+    ``absent`` is a bundle class (NoNetwork) or ``type(None)`` (a component the run does not
+    have, passed as None); with ``otherwise`` (a compiled function of the same arguments) the
+    step is ``otherwise`` for an absent bundle instead of nothing. In compiled code the body is
+    chosen by the bundle's type, so a loop compiled for absent bundles contains none of the
+    step's code, wherever the bundle comes from (an argument or a field of one); with the JIT
+    disabled, by the bundle's class. The dispatching functions are written with the step's
+    own argument names (Numba's inliner takes no ``*args``).
     """
     def deco(step: Any) -> Any:
         names = list(inspect.signature(getattr(step, "py_func", step)).parameters)
         args, bundle = ", ".join(names), names[0]
-        scope: dict[str, Any] = {"step": step, "absent": absent}
+        scope: dict[str, Any] = {"step": step, "absent": absent, "otherwise": otherwise,
+                                 "kind_of": _kind_of}
+        instead = "    return None\n" if otherwise is None else f"    return otherwise({args})\n"
         chosen = define("chosen", args, f"    if type({bundle}) is not absent:\n"
-                        f"        step({args})\n", scope)
-        scope["present"] = define("present", args, f"    step({args})\n", scope)
-        scope["nothing"] = define("nothing", args, "    return None\n", scope)
-        typing = define("typing", args, f"    kind = getattr({bundle}, 'instance_class', None)\n"
+                        f"        return step({args})\n" + instead, scope)
+        scope["present"] = define("present", args, f"    return step({args})\n", scope)
+        scope["nothing"] = define("nothing", args, instead, scope)
+        typing = define("typing", args, f"    kind = kind_of({bundle})\n"
                         "    return nothing if kind is absent else present\n", scope)
         overload(chosen, inline="always")(typing)
         chosen.__doc__ = step.__doc__
         return chosen
     return deco
+
+
+def _kind_of(typ: Any) -> Any:
+    """The Python class of a bundle's compiled type (``type(None)`` for None)."""
+    if isinstance(typ, types.NoneType):
+        return type(None)
+    return getattr(typ, "instance_class", None)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -244,29 +272,25 @@ _namedtuple: Any = namedtuple  # the same fields as its twin, not literals
 NoNetwork = _namedtuple("NoNetwork", NetworkArrays._fields)
 
 
-#: τ_int ≈ NN(features of [x, ẋ, q, q̇]) [N·m] into ``out`` (nothing for a NoNetwork bundle).
-network_torque = _unless(NoNetwork)(_learned_network)
-
-
 @_unless(NoNetwork)
 @njit(cache=True, _nrt=False, inline="always")
-def domain_flags(nn, std, qdd, flags):  # pragma: no cover - compiled
-    """The out-of-domain flags of the learned model.
+def learned_signals(nn, k, b, st, seen, work, sig, full):  # pragma: no cover - compiled
+    """The learned model's signals at the state the controller sees (nothing for NoNetwork).
 
-    Its own compiled step, :func:`~phantom_ctrl.learning.domain.domain_check`.
+    ``sig`` = (τ_int, its std, q̈, flags): τ_int ≈ NN [N·m] always; with ``full`` (a log row,
+    or every call of the online estimator) its predictive std [N·m], the q̈ [rad/s²] of the
+    velocities at sample k (the sensors' :func:`~phantom_ctrl.sensors.filtered_difference`
+    at the period ``nn.acc_dt`` [s], its memory in run b's rows of ``st``) and the flags (3, n)
+    of the domain check (:func:`~phantom_ctrl.learning.domain.domain_check`: std above its
+    threshold, |q̈| above the training range, either). ``seen`` = (x, ẋ, q, q̇); ``work`` =
+    (xi, xs, h), the features, scaled inputs and hidden units.
     """
-    domain_check(std, nn.threshold, qdd, nn.acc_bound, nn.acc, flags)
-
-
-@_unless(NoNetwork)
-@njit(cache=True, _nrt=False, inline="always")
-def domain_acceleration(nn, k, v, v_prev, a_filt, out):  # pragma: no cover - compiled
-    """q̈ [rad/s²] of the velocities v at sample k for the learned model's domain check.
-
-    The sensors' step :func:`~phantom_ctrl.sensors.filtered_difference` at the period
-    ``nn.acc_dt`` [s].
-    """
-    filtered_difference(nn.acc_alpha, k, nn.acc_dt, v, v_prev, a_filt, out)
+    tau_nn, std, qdd, flags = sig
+    _learned_network(nn, seen, work, tau_nn, full, std)
+    if full and nn.acc:
+        filtered_difference(nn.acc_alpha, k, nn.acc_dt, seen[3], st.nn_v[b], st.nn_a[b], qdd)
+    if full and nn.std:
+        domain_check(std, nn.threshold, qdd, nn.acc_bound, nn.acc, flags)
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
@@ -303,8 +327,6 @@ def _log(out, row, b, p, nn, rn, se, ws):
         for i in range(3):
             F_e[i] = F_e[i] + F_pay[i]
     n_obs = hat.shape[0]
-    if nn.log and nn.std:  # the domain check (the estimated q̈ is in ws.v[V_QDD_NN])
-        domain_flags(nn, nn_std, ws.v[V_QDD_NN], ws.v[V_OOD_STD:V_OOD + 1])
     tau_int = ws.v[V_RHS]
     internal_truth(internal, tau_plant, tau, fric, qdd, ModelTerms(Mn, Cvn, gn),
                    ModelTerms(Mh, Sh, gh), tau_int)
@@ -376,25 +398,28 @@ def _check(lower, upper, q, v):  # pragma: no cover - compiled
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def estimate_terms(pl, es, inv, rn, re, q, v, T, ws, rw):  # pragma: no cover - compiled
+def estimate_terms(p, q, v, T, ws, rw):  # pragma: no cover - compiled
     """Nominal terms (M_n, C_n v, g_n), the estimate's Ŝ q̇ = (1 − e) S q̇, ĝ = (1 − e) g, M̂, M̂⁻¹.
 
-    The nominal robot is the plant, or the payload-free robot under a rigid payload; the
-    estimate scales the nominal terms, or those of its own (perturbed, identified) robot; M̂
-    is constant or the unscaled M of the robot it scales, inverted when ``inv`` is not None
-    (an argument of the caller: with None its code is dropped at compilation).
+    ``p`` is the period's :data:`Estimation` (its pl, es, inv, rn, re). The nominal robot is
+    the plant, or the payload-free robot under a rigid payload; the estimate scales the nominal
+    terms, or those of its own (perturbed, identified) robot; M̂ is constant or the unscaled M
+    of the robot it scales, inverted when ``p.inv`` is not None.
     """
+    pl, es, inv = p.pl, p.es, p.inv
     M, Cv, g = T.M, T.Cv, T.g
     w = ws.v
     Mn, Cvn, gn, Sh, gh = ws.m[M_NOM], w[V_CVN], w[V_GN], w[V_SH], w[V_GH]
     if pl.rigid:
-        robot_terms(rn, q, v, Terms(Mn, Cvn, gn, T.x, T.J, T.Jdot_v, T.xdot), rw.nominal, False)
+        robot_terms(p.rn, q, v, Terms(Mn, Cvn, gn, T.x, T.J, T.Jdot_v, T.xdot), rw.nominal,
+                    False)
     else:
         Mn, Cvn, gn = M, Cv, g
     Ms, Cs, gs = Mn, Cvn, gn
     if es.own:
         Ms, Cs, gs = ws.m[M_OWN], w[V_CV_OWN], w[V_G_OWN]
-        robot_terms(re, q, v, Terms(Ms, Cs, gs, T.x, T.J, T.Jdot_v, T.xdot), rw.estimate, False)
+        robot_terms(p.re, q, v, Terms(Ms, Cs, gs, T.x, T.J, T.Jdot_v, T.xdot), rw.estimate,
+                    False)
     scale_terms(es, Cs, gs, v, Sh, gh)
     if es.const:
         return Mn, Cvn, gn, Sh, gh, es.M_hat, es.A_hat
@@ -402,6 +427,65 @@ def estimate_terms(pl, es, inv, rn, re, q, v, T, ws, rw):  # pragma: no cover - 
     if inv is not None:
         inverse(Ms, Ah, ws.lu)
     return Mn, Cvn, gn, Sh, gh, Ms, Ah
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def estimation_step(p, k, b, st, seen, ws, rw):  # pragma: no cover - compiled
+    """The estimation half's model step at sample k of run b: the estimate, then the observers.
+
+    The estimate's terms (:func:`estimate_terms`) at ``seen`` = (q, q̇, terms), the state the
+    controller sees, then every observer's update (:func:`~phantom_ctrl.sim.kernel_observers.
+    observe`) with the previous period's torque in ``st.tau`` (from the second sample on).
+    Called by the loop (:func:`run_periods`) and the online estimator; returns what
+    :func:`estimate_terms` does.
+    """
+    q, v, Tc = seen
+    Mn, Cvn, gn, Sh, gh, Mh, Ah = estimate_terms(p, q, v, Tc, ws, rw)
+    if k > 0 and st.hat.shape[0] > 0:
+        n_new = ws.v[V_N_NEW]
+        for i in range(q.shape[0]):
+            n_new[i] = Sh[i] + gh[i]
+        observe(p.ob, st, b, ObserverSample(q, v, n_new, Ah, Mh, p.es.const, p.pl.dt), ws.o,
+                ws.om)
+    return Mn, Cvn, gn, Sh, gh, Mh, Ah
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _unsensed(se, k, b, dt, st, true, seen, robot):  # pragma: no cover - compiled
+    return true
+
+
+@_unless(type(None), otherwise=_unsensed)
+@njit(cache=True, _nrt=False, inline="always")
+def sensed_state(se, k, b, dt, st, true, seen, robot):  # pragma: no cover - compiled
+    """The state the controller sees: ``true`` = (q, q̇, terms) itself without sensors (None).
+
+    With sensors, their step (:func:`~phantom_ctrl.sensors.measure_step`, its memory in run
+    b's rows of ``st``) writes the measured (q, q̇) into ``seen``'s rows and the ``robot`` =
+    (compiled form, its scratch) their terms into ``seen``'s terms; returns ``seen``.
+    """
+    q, v, _ = true
+    qm, vm, Tm = seen
+    measure_step(se, k, dt, q, v, (st.sn_q[b], st.sn_v[b]), (qm, vm))
+    robot_terms(robot[0], qm, vm, Tm, robot[1], True)
+    return seen
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _unactuated(se, b, k, st, tau, out):  # pragma: no cover - compiled
+    for i in range(tau.shape[0]):
+        out[i] = tau[i]
+
+
+@_unless(type(None), otherwise=_unactuated)
+@njit(cache=True, _nrt=False, inline="always")
+def applied_torque(se, b, k, st, tau, out):  # pragma: no cover - compiled
+    """The torque [N·m] the plant gets for the command ``tau``, into ``out``.
+
+    ``tau`` itself without sensors (None); with sensors, their actuation error and delay
+    (:func:`~phantom_ctrl.sensors.actuate_step`, its buffer in run b's rows of ``st``).
+    """
+    actuate_step(se.sigma, se.delay, se.seed, b, k, tau, st.sn_buf[b], out)
 
 
 def loop_workspace(nn, n):
@@ -422,7 +506,7 @@ def terms_arrays(n):
 
 
 def scratch(nn, n, rp, rn, re, sensed=True, law=None):
-    """The scratch of one thread of :func:`run_periods`: (T, Tm, tau, ws, rw, cd), reusable.
+    """The scratch of one thread of :func:`run_periods`: a :data:`LoopScratch`, reusable.
 
     ``cd`` is the data of the controller's compiled law ``law`` (None without one).
 
@@ -435,24 +519,27 @@ def scratch(nn, n, rp, rn, re, sensed=True, law=None):
     Tm = terms_arrays(n) if sensed else None
     robots = (workspace(r.rb) if r is not None else None for r in (rp, rn, re))
     cd = None if law is None else law_data(law, n)
-    return T, Tm, np.empty(n), loop_workspace(nn, n), RobotWork(*robots), cd
+    return LoopScratch(T, Tm, np.empty(n), loop_workspace(nn, n), RobotWork(*robots), cd)
 
 
 @njit(cache=True, _nrt=False, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
-def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, ob, fo, nn, se, ref, st, jb, tb,
-                log_every, status, T, Tm, tau, ws, rw, cd):  # pragma: no cover - compiled
-    """Advance runs [b0, b1) through the periods [k0, k1); divergence codes into ``status``.
+def run_periods(periods, runs, m, st, out, sc):  # pragma: no cover - compiled
+    """Advance the runs [b0, b1) = ``runs`` through the periods [k0, k1) = ``periods``.
 
-    The inner loop's body is one control period of run b. ``rp`` is the plant's compiled
-    form, ``rn`` the payload-free robot's (None without a rigid payload) and ``re`` the
-    estimate's own robot's (None when the estimate scales the nominal terms); ``inv`` is
-    True when a varying M̂ is inverted every period, else None; ``ct.law`` the controller's
-    compiled law and ``cd`` its data (:mod:`phantom_ctrl.controllers.base`). The plant's
-    terms T are those of the true state; with sensors, the controller, the observers, the
-    estimate and the network work on Tm, the terms of the measured state. The period is
-    written here rather than as a function inlined into the loop: Numba inlines by copying
-    the callee's whole code, which for the period (with everything it inlines) lengthened
-    the first compilation (docs/design.md §6).
+    ``m`` is the :data:`LoopModel` (the components, None for one the run does not have),
+    ``st`` the runs' state (updated in place), ``out`` the :data:`LoopOutput` (the log's
+    blocks, every ``log_every``-th period, and the divergence codes ``status``), ``sc`` one
+    thread's :data:`LoopScratch`. The inner loop's body is one control period of run b:
+    sense, estimate and observe (:func:`estimation_step`), the learned model
+    (:func:`learned_signals`), control (the controller's compiled law, :mod:`phantom_ctrl.
+    controllers.base`), compensation and saturation, actuation, the plant and the log
+    (:func:`_advance`). The plant's terms T are those of the true state; with sensors, the
+    controller, the observers, the estimate and the network work on Tm, the terms of the
+    measured state. The period is written here rather than as a function inlined into the
+    loop: Numba inlines by copying the callee's whole code, which for the period (with
+    everything it inlines) lengthened the first compilation (docs/design.md §6). An absent
+    component's code is dropped at compilation by the type of its field (the steps above
+    dispatch on it), so the loop has one signature of six bundles.
 
     Runs only touch their own rows of the state, log and status arrays, and the GIL is
     released, so disjoint run ranges can advance in parallel threads, each with its own
@@ -462,21 +549,22 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, ob, fo, nn, se, ref
     the scratch: every compiled level above the period loop would optimise the whole loop
     again (docs/design.md §6).
     """
+    k0, k1 = periods
+    p, ct, fo, ref = m.est, m.ct, m.fo, m.ref
+    pl, rp, rn, nn, se = p.pl, p.rp, p.rn, p.nn, p.se
+    jb, tb, log_every, status = out.jb, out.tb, out.log_every, out.status
+    T, tau, ws, rw = sc.T, sc.tau, sc.ws, sc.rw
     n, w = tau.shape[0], ws.v
-    for b in range(b0, b1):
+    for b in range(runs[0], runs[1]):
         if status[b, 0] != OK:
             continue
         q, v, hats, tau_cmd = st.q[b], st.v[b], st.hat[:, b], st.tau[b]
         for k in range(k0, k1):
             robot_terms(rp, q, v, T, rw.plant, True)
             logging = k % log_every == 0
-            if se is not None:  # (Numba drops the sensors' code when se is None)
-                qm, vm, Tc = w[V_QM], w[V_VM], Tm
-                measure_step(se, k, pl.dt, q, v, (st.sn_q[b], st.sn_v[b]), (qm, vm))
-                robot_terms(rp, qm, vm, Tm, rw.plant, True)
-            else:
-                qm, vm, Tc = q, v, T
-            Mn, Cvn, gn, Sh, gh, Mh, Ah = estimate_terms(pl, es, inv, rn, re, qm, vm, Tc, ws, rw)
+            qm, vm, Tc = sensed_state(se, k, b, pl.dt, st, (q, v, T), (w[V_QM], w[V_VM], sc.Tm),
+                                      (rp, rw.plant))
+            Mn, Cvn, gn, Sh, gh, Mh, Ah = estimation_step(p, k, b, st, (qm, vm, Tc), ws, rw)
             Nom = (Mn, Cvn, gn, Sh, gh)
             if se is not None:  # the ground truth needs the nominal robot at the true state
                 if pl.rigid:
@@ -487,24 +575,16 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, ob, fo, nn, se, ref
                     Nom = (ws.m[M_NOM_TRUE], w[V_CVN_TRUE], w[V_GN_TRUE], Sh, gh)
                 else:
                     Nom = (T.M, T.Cv, T.g, Sh, gh)
-            if k > 0 and hats.shape[0] > 0:
-                n_new = w[V_N_NEW]
-                for i in range(n):
-                    n_new[i] = Sh[i] + gh[i]
-                observe(ob, st, b, ObserverSample(qm, vm, n_new, Ah, Mh, es.const, pl.dt), ws.o,
-                        ws.om)
-            learned, nn_out = nn.compensate, w[V_NN]
+            learned, nn_out, full = nn.compensate, w[V_NN], logging and nn.log
             x, xd = Tc.x, Tc.xdot
-            if learned or (logging and nn.log):
-                network_torque(nn, (x, xd, qm, vm), (ws.xi, ws.xs, ws.h), nn_out,
-                               logging and nn.log, w[V_NN_STD])
-            if logging and nn.log and nn.acc:  # q̈ of the measured velocity, at the log rows
-                domain_acceleration(nn, k // log_every, vm, st.nn_v[b], st.nn_a[b], w[V_QDD_NN])
+            if learned or full:
+                learned_signals(nn, k // log_every, b, st, (x, xd, qm, vm), (ws.xi, ws.xs, ws.h),
+                                (nn_out, w[V_NN_STD], w[V_QDD_NN], w[V_OOD_STD:V_OOD + 1]), full)
             xr = _row(ref.x, k, b)
-            control_law(ct.law, cd, ControlInput(
+            control_law(ct.law, sc.cd, ControlInput(
                 qm, vm, st.home[b], x, xd, Tc.J, Tc.Jdot_v, Mh, Ah, Sh, gh, xr, _row(ref.xd, k, b),
                 _row(ref.xdd, k, b)), tau)
-            comp, saturate, limit = ob.comp, ct.saturate, ct.limit
+            comp, saturate, limit = p.ob.comp, ct.saturate, ct.limit
             bad = -1
             for i in range(n):
                 if not math.isfinite(tau[i]):
@@ -520,10 +600,8 @@ def run_periods(k0, k1, b0, b1, pl, rp, rn, re, es, inv, ct, ob, fo, nn, se, ref
             if bad >= 0:
                 status[b, 0], status[b, 1], status[b, 2] = TORQUE_NON_FINITE, k, bad
                 break
-            tau_plant = tau
-            if se is not None:
-                tau_plant = w[V_TAU_PLANT]
-                actuate_step(se.sigma, se.delay, se.seed, b, k, tau, st.sn_buf[b], tau_plant)
+            tau_plant = w[V_TAU_PLANT]
+            applied_torque(se, b, k, st, tau, tau_plant)
             _advance((pl, rp, rn, fo, nn, se), k, b,
                      LogInput(q, v, T, tau, tau_plant, xr, Mh, hats, Nom, (qm, vm, Tc.x, Tc.xdot)),
                      (jb, tb), k // log_every if logging else -1, ws, rw)

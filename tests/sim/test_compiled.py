@@ -292,12 +292,20 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
 
     from phantom_ctrl.sim import kernel
 
-    loop, seen = kernel.run_periods, []
-    names = list(inspect.signature(loop.py_func).parameters)
+    loop, seen, signatures = kernel.run_periods, [], []
+    assert list(inspect.signature(loop.py_func).parameters) == ["periods", "runs", "m", "st",
+                                                                  "out", "sc"]
     none = numba.types.none
 
+    def parts(periods, runs, m, st, out, sc):
+        """Each component's type by name: the bundles' fields, flattened."""
+        named = dict(m.est._asdict(), ct=m.ct, fo=m.fo, ref=m.ref, st=st)
+        named.update(out._asdict(), **sc._asdict())
+        return {name: numba.typeof(value) for name, value in named.items()}
+
     def spy(*args):
-        seen.append(dict(zip(names, (numba.typeof(a) for a in args), strict=True)))
+        seen.append(parts(*args))
+        signatures.append(tuple(numba.typeof(a) for a in args))
         return loop(*args)
 
     monkeypatch.setattr(kernel, "run_periods", spy)
@@ -305,13 +313,13 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
     def loop_type(case, **sim):
         cfg = dict(CASES[case], robot=ANALYTIC,
                    sim=dict({"duration": 0.05}, **CASES[case].get("sim", {}), **sim))
-        del seen[:]
+        del seen[:], signatures[:]
         assert simulate(cfg).metadata["engine"] == "compiled"
-        assert all(s == seen[0] for s in seen)
+        assert all(s == seen[0] for s in seen) and len(set(signatures)) == 1
         return seen[0]
 
     def differ(a, b):
-        return [name for name in names if a[name] != b[name]]
+        return [name for name in a if a[name] != b[name]]
 
     ndob = loop_type("figure_eight_ndob")
     # no rigid payload, no own estimate robot, a constant M̂ (not inverted), exact sensing (no
@@ -342,7 +350,9 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
     assert ob.types[ob.fields.index("nd_Y")] != none
     assert st.types[st.fields.index("gm_v")] == none
     assert every["st"].types[st.fields.index("gm_v")] != none
-    assert {tuple(ndob.values()), tuple(every.values())} <= set(loop.signatures)
+    last = signatures[0]
+    loop_type("figure_eight_ndob")
+    assert {signatures[0], last} <= set(loop.signatures)
 
 
 def test_numpy_engine_is_kept_when_asked():
