@@ -27,6 +27,7 @@ from typing import Annotated, Any, Union, get_args
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 
 __all__ = ["Strict", "Vec3", "Gain", "Registry", "TRAJECTORIES", "DISTURBANCES", "CONTROLLERS",
+           "SENSORS",
            "compiled_owner"]
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
@@ -105,6 +106,8 @@ class Registry:
 TRAJECTORIES = Registry("trajectory")
 DISTURBANCES = Registry("disturbance")
 CONTROLLERS = Registry("controller")
+#: Sensor models (``sensors.type``; the contract: :mod:`phantom_ctrl.sensors`).
+SENSORS = Registry("sensors")
 
 
 def compiled_owner(obj: Any, compiled: str, python: tuple[str, ...]) -> type | None:

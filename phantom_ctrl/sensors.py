@@ -19,24 +19,39 @@ The noise is a counter-based generator (splitmix64 of seed, run, period, joint, 
 Box–Muller): deterministic, identical on both engines and for any chunking or threading of a
 batch, and without memory for the horizon. The steps are compiled and shared by the NumPy
 engine's :class:`Sensors` and the compiled loop.
+
+**The sensor contract** (docs/design.md §6). A sensor model is a config section registered in
+:data:`~phantom_ctrl.components.SENSORS` (``sensors.type`` names it; a section without
+``type`` is the built-in ``encoders``) whose factory ``(cfg, n, dt, seed)`` returns the
+model's frozen parameters as a namedtuple, and for that namedtuple's class
+:func:`register_sensing` records three things: the compiled ``measure(model, k, dt, q, v,
+memory, out)`` (the angles and velocities the controller sees), the compiled ``actuate(model,
+run, k, tau_cmd, buffer, out)`` (the torque the plant gets) and ``memory(model, q0, v0)``,
+the initial (q_prev, v_filt, buffer) of B runs — arrays with a leading run axis that the two
+steps own (their shapes are the model's). The NumPy engine and the compiled loop call
+:func:`sense` and :func:`actuate`, which run the steps registered for the model's type
+(looked up when the loop is compiled, so a model registered at any time runs compiled).
 """
 
 from __future__ import annotations
 
 import math
 from collections import namedtuple
-from typing import Any, Literal
+from collections.abc import Callable
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
+from numba.extending import overload
 from pydantic import Field, field_validator
 
-from phantom_ctrl.components import Gain, Strict
+from phantom_ctrl.components import SENSORS, Gain, Strict
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.jit import njit
+from phantom_ctrl.linalg import INTERNAL
 
 __all__ = ["SensorsCfg", "Sensors", "SensorArrays", "NoSensors", "measure_step",
            "filtered_difference", "low_pass_alpha", "actuate_step", "gaussian", "sensor_arrays",
-           "initial_sensor_state"]
+           "initial_sensor_state", "register_sensing", "sense", "actuate", "is_sensed"]
 
 # res: encoder resolution per joint [rad] (0: exact); alpha: the filter's coefficient (1: no
 # filter); difference: velocity from the angles (else the exact velocity); sigma: torque noise
@@ -52,6 +67,7 @@ class SensorsCfg(Strict):
     """The ``sensors:`` section: encoder, velocity estimate, actuation delay and torque noise.
 
     Attributes:
+        type: ``encoders`` (the built-in model; the default).
         encoder_resolution: Joint angle quantum [rad per count], one value or one per joint;
             0 = exact angles.
         velocity: ``difference`` (from the quantised angles, then the filter) or ``exact``.
@@ -62,6 +78,7 @@ class SensorsCfg(Strict):
         seed: Seed of the torque noise; null = the run's ``sim.seed``.
     """
 
+    type: Literal["encoders"] = "encoders"
     encoder_resolution: Gain = 0.0
     velocity: Literal["difference", "exact"] = "difference"
     velocity_cutoff: float | None = Field(None, gt=0)
@@ -93,10 +110,27 @@ def low_pass_alpha(cutoff: float | None, dt: float) -> float:
     return 1.0 if cutoff is None else 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
 
 
-def sensor_arrays(cfg: SensorsCfg | None, n: int, dt: float, seed: int) -> Any:
-    """The compiled form of ``cfg`` for n joints at period dt [s] (NoSensors without it)."""
+def sensor_arrays(cfg: Any, n: int, dt: float, seed: int) -> Any:
+    """The compiled form of the ``sensors:`` section ``cfg`` for n joints at period dt [s].
+
+    NoSensors without a section (exact sensing); else the model its registered factory
+    builds, which must be of a class with compiled steps (:func:`register_sensing`).
+
+    Raises:
+        ConfigError: The model's class has no registered steps.
+    """
     if cfg is None:
         return NoSensors(False, np.zeros(n), 1.0, False, np.zeros(n), 0, 0)
+    model = SENSORS.build(cfg, n, dt, seed)
+    if type(model) not in _SENSING:
+        raise ConfigError(f"sensors.type {cfg.type!r}: its model {type(model).__name__} has no "
+                          "compiled steps (phantom_ctrl.sensors.register_sensing)")
+    return model
+
+
+@SENSORS.register(SensorsCfg)
+def _encoders(cfg: SensorsCfg, n: int, dt: float, seed: int) -> SensorArrays:
+    """The built-in model: encoders, the filtered velocity, actuation delay and noise."""
     cutoff = cfg.velocity_cutoff
     if cutoff is not None and cutoff >= 0.5 / dt:
         raise ConfigError(f"sensors.velocity_cutoff: {cutoff:g} Hz is not below the Nyquist "
@@ -106,6 +140,80 @@ def sensor_arrays(cfg: SensorsCfg | None, n: int, dt: float, seed: int) -> Any:
                         alpha, cfg.velocity == "difference",
                         _per_joint(cfg.torque_noise, n, "torque_noise"), int(cfg.delay),
                         int(seed if cfg.seed is None else cfg.seed))
+
+
+def is_sensed(arrays: Any) -> bool:
+    """Whether a run has sensors (a model other than :data:`NoSensors`)."""
+    return not isinstance(arrays, NoSensors)
+
+
+class _Sensing(NamedTuple):
+    measure: Any
+    actuate: Any
+    memory: Callable[[Any, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+_SENSING: dict[type, _Sensing] = {}
+
+
+def register_sensing(model: type, *, measure: Any, actuate: Any,
+                     memory: Callable[[Any, np.ndarray, np.ndarray], tuple]) -> None:
+    """Register a sensor model's steps for its parameters' class ``model``.
+
+    Args:
+        model: The namedtuple class of the model's parameters (its type selects the steps).
+        measure: Compiled ``measure(model, k, dt, q, v, memory, out)``: one run's measured
+            (q, v) [rad, rad/s] at period k into ``out`` = (qm, vm), from the true (q, v);
+            ``memory`` = (q_prev, v_filt), the run's rows of the model's memory.
+        actuate: Compiled ``actuate(model, run, k, tau_cmd, buffer, out)``: the torque [N·m]
+            the plant gets at period k for the command ``tau_cmd``, into ``out``; ``buffer``
+            is the run's row of the third memory array.
+        memory: ``memory(model, q0, v0)``: (q_prev, v_filt, buffer) of B runs at t = 0 (each
+            with a leading run axis; the steps' own state).
+    """
+    known = _SENSING.get(model)
+    entry = _Sensing(measure, actuate, memory)
+    if known is not None and known != entry:
+        raise ValueError(f"sensor steps are registered twice for {model.__name__}")
+    _SENSING[model] = entry
+
+
+def sense(se, k, dt, q, v, memory, out):  # pragma: no cover - compiled when a caller is
+    """The measured (q, v) of one run at period k into ``out``: the model's registered step.
+
+    In compiled code the step is chosen by the model's type when the caller is compiled;
+    with the JIT disabled, by its class here.
+    """
+    _SENSING[type(se)].measure(se, k, dt, q, v, memory, out)
+
+
+@overload(sense, jit_options=dict(INTERNAL, _nrt=False))
+def _sense_impl(se, k, dt, q, v, memory, out):
+    entry = _SENSING.get(getattr(se, "instance_class", None))
+    if entry is None:
+        return None
+    step = entry.measure
+
+    def impl(se, k, dt, q, v, memory, out):  # pragma: no cover - compiled
+        step(se, k, dt, q, v, memory, out)
+    return impl
+
+
+def actuate(se, run, k, tau_cmd, buffer, out):  # pragma: no cover - compiled when a caller is
+    """The torque [N·m] the plant gets at period k into ``out``: the model's registered step."""
+    _SENSING[type(se)].actuate(se, run, k, tau_cmd, buffer, out)
+
+
+@overload(actuate, jit_options=dict(INTERNAL, _nrt=False))
+def _actuate_impl(se, run, k, tau_cmd, buffer, out):
+    entry = _SENSING.get(getattr(se, "instance_class", None))
+    if entry is None:
+        return None
+    step = entry.actuate
+
+    def impl(se, run, k, tau_cmd, buffer, out):  # pragma: no cover - compiled
+        step(se, run, k, tau_cmd, buffer, out)
+    return impl
 
 
 @njit(cache=True)
@@ -187,23 +295,38 @@ def actuate_step(sigma, delay, seed, run, k, tau_cmd, buffer, out):  # pragma: n
         out[i] = applied
 
 
-def initial_sensor_state(arrays: SensorArrays, q0: np.ndarray, v0: np.ndarray):
-    """(q_prev, v_filt, buffer) of B runs at t = 0: quantised q0, v0, no command yet."""
+def initial_sensor_state(arrays: Any, q0: np.ndarray, v0: np.ndarray):
+    """(q_prev, v_filt, buffer) of B runs at t = 0: the registered memory of the model."""
+    return _SENSING[type(arrays)].memory(arrays, q0, v0)
+
+
+def _encoder_memory(arrays: Any, q0: np.ndarray, v0: np.ndarray):
+    """The built-in model's memory at t = 0: quantised q0, v0, no command yet."""
     res = arrays.res
     qm = np.where(res > 0, res * np.floor(q0 / np.where(res > 0, res, 1.0) + 0.5), q0)
     buffer = np.zeros((q0.shape[0], arrays.delay + 1, q0.shape[1]))
     return qm.astype(float), np.array(v0, dtype=float), buffer
 
 
+@njit(cache=True)
+def _encoder_actuate(se, run, k, tau_cmd, buffer, out):  # pragma: no cover - compiled
+    actuate_step(se.sigma, se.delay, se.seed, run, k, tau_cmd, buffer, out)
+
+
+for _model in (SensorArrays, NoSensors):  # (exact sensing: the NumPy engine has no Sensors)
+    register_sensing(_model, measure=measure_step, actuate=_encoder_actuate,
+                     memory=_encoder_memory)
+
+
 class Sensors:
     """The sensing and actuation of B runs for the NumPy engine (the compiled steps above).
 
     Args:
-        arrays: The compiled form (:func:`sensor_arrays`).
+        arrays: The model (:func:`sensor_arrays`); its registered steps run.
         dt: Control period [s].
     """
 
-    def __init__(self, arrays: SensorArrays, dt: float):
+    def __init__(self, arrays: Any, dt: float):
         self.arrays = arrays
         self.dt = float(dt)
         self._state: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
@@ -219,7 +342,7 @@ class Sensors:
         a, (q_prev, v_filt, _) = self.arrays, self._state
         qm, vm = np.empty_like(q), np.empty_like(v)
         for b in range(q.shape[0]):
-            measure_step(a, k, self.dt, q[b], v[b], (q_prev[b], v_filt[b]), (qm[b], vm[b]))
+            sense(a, k, self.dt, q[b], v[b], (q_prev[b], v_filt[b]), (qm[b], vm[b]))
         return qm, vm
 
     def actuate(self, k: int, tau_cmd: np.ndarray) -> np.ndarray:
@@ -229,6 +352,5 @@ class Sensors:
         a, buffer = self.arrays, self._state[2]
         out = np.empty_like(tau_cmd)
         for b in range(tau_cmd.shape[0]):
-            actuate_step(a.sigma, a.delay, a.seed, b, k, np.ascontiguousarray(tau_cmd[b]),
-                         buffer[b], out[b])
+            actuate(a, b, k, np.ascontiguousarray(tau_cmd[b]), buffer[b], out[b])
         return out

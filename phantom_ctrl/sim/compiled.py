@@ -55,7 +55,7 @@ from phantom_ctrl.log import (
     network_signals,
 )
 from phantom_ctrl.model.friction import StribeckFriction
-from phantom_ctrl.sensors import initial_sensor_state
+from phantom_ctrl.sensors import initial_sensor_state, is_sensed
 from phantom_ctrl.sim.lowering import (
     RobotForms,
     initial_state,
@@ -212,14 +212,14 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     for d in sim.disturbances:
         d.reset(rng)
     sensors = sim.sensor_arrays()
-    qm, vm = initial_sensor_state(sensors, q, v)[:2] if sensors.on else (q, v)
+    qm, vm = initial_sensor_state(sensors, q, v)[:2] if is_sensed(sensors) else (q, v)
     est, inv, n0, M0 = estimate_arrays(sim, forms, qm, vm)
     obs, names = lower_observers(sim, M0, est.const)
     nn = lower_network(sim)
     if nn.log:
         names += network_signals(nn.sep >= 0, nn.std, nn.acc)
     task_names: tuple[str, ...] = TASK_SIGNALS
-    if sensors.on:  # the kernel writes them last
+    if is_sensed(sensors):  # the kernel writes them last
         names += SENSED_JOINT_SIGNALS
         task_names += SENSED_TASK_SIGNALS
     ref = ReferenceArrays(*(_compact(a) for a in task_reference(
@@ -237,17 +237,18 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
     control = _control(sim)
     law: Any = control.law
     est_parts = kernel.Estimation(plant_arrays(sim, forms), forms.plant, rn, forms.estimate, est,
-                                  inv, obs, nn, sensors if sensors.on else None)
+                                  inv, obs, nn, sensors if is_sensed(sensors) else None)
     model = kernel.LoopModel(_fix(est_parts), _fix(control), _fix(forces), _fix(ref))
     output = kernel.LoopOutput(jb, tb, int(s.log_every), status)
     edges = np.linspace(0, B, min(s.threads or os.cpu_count() or 1, B) + 1).astype(int)
     blocks = list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
     # one scratch per thread, reused over the chunks
     est_model = model.est
-    work = [kernel.scratch(nn, n, est_model.rp, est_model.rn, est_model.re, sensors.on, law)
+    work = [kernel.scratch(nn, n, est_model.rp, est_model.rn, est_model.re, is_sensed(sensors), law)
             for _ in blocks]
-    # (a law or an observer class from outside the package: compiled in this process only)
-    builtin = cacheable(law) and is_builtin_layout(obs)
+    # (a law, sensor model or observer class from outside the package: compiled in this
+    # process only)
+    builtin = cacheable(law) and cacheable(sensors) and is_builtin_layout(obs)
     run_periods = kernel.run_periods if builtin else uncached(kernel.run_periods)
     with compile_level():  # compiles the loop, or loads it from the cache: no period runs
         run_periods((0, 0), (0, B), model, state, output, work[0])

@@ -16,7 +16,7 @@ from pydantic import BaseModel, Field, ValidationError, model_validator
 import phantom_ctrl.controllers  # noqa: F401 - registers the controller sections
 import phantom_ctrl.disturbances  # noqa: F401 - registers the disturbance sections
 import phantom_ctrl.trajectories  # noqa: F401 - registers the trajectory sections
-from phantom_ctrl.components import CONTROLLERS, DISTURBANCES, TRAJECTORIES, Strict
+from phantom_ctrl.components import CONTROLLERS, DISTURBANCES, SENSORS, TRAJECTORIES, Strict
 from phantom_ctrl.controllers.compensation import CompensationCfg
 from phantom_ctrl.controllers.impedance import ImpedanceCfg
 from phantom_ctrl.controllers.null_space import NullSpaceCfg
@@ -49,6 +49,8 @@ DisturbanceCfg = DISTURBANCES.config_union()
 
 #: The ``controller:`` section, by ``type`` (none given: the impedance controller).
 ControllerCfg = CONTROLLERS.config_union(default="impedance")
+#: The ``sensors:`` section: a registered sensor model (a section without ``type``: encoders).
+SensorsConfig = SENSORS.config_union(default="encoders")
 
 
 class SimConfig(_Strict):
@@ -70,7 +72,7 @@ class SimConfig(_Strict):
     )
     disturbances: list[DisturbanceCfg] = Field(default_factory=list)  # type: ignore[valid-type]
     residual_model: str | None = None
-    sensors: SensorsCfg | None = None
+    sensors: SensorsConfig | None = None  # type: ignore[valid-type]
 
     @model_validator(mode="before")
     @classmethod

@@ -41,7 +41,7 @@ from phantom_ctrl.model.estimate import EstimateModel
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms, State, as_batch
 from phantom_ctrl.observers.base import Observer
-from phantom_ctrl.sensors import Sensors, SensorsCfg, sensor_arrays
+from phantom_ctrl.sensors import Sensors, is_sensed, sensor_arrays
 from phantom_ctrl.sim.plant import Plant, PlantStep
 from phantom_ctrl.sim.plant_step import ModelTerms, internal_truth_batch
 from phantom_ctrl.sim.recorder import Recorder
@@ -112,7 +112,7 @@ class Simulation:
     separation_observer: str | None = None
     nominal: RobotModel | None = None
     settings: SimSettings = field(default_factory=SimSettings)
-    sensors: SensorsCfg | None = None
+    sensors: Any = None  # a registered sensors section (phantom_ctrl.sensors), or None
     metadata: dict[str, Any] = field(default_factory=dict)
     preflight: Any = None
 
@@ -169,7 +169,7 @@ class Simulation:
         ref = task_reference(self.plant, self.trajectory, np.arange(K) * s.dt, B)
         plant = Plant(self.plant, self.friction, self.disturbances, self.nominal, s)
         arrays = self.sensor_arrays()
-        sensors = Sensors(arrays, s.dt) if arrays.on else None
+        sensors = Sensors(arrays, s.dt) if is_sensed(arrays) else None
         state, true, nominal, est = self._reset(plant, q, v, rng, sensors)
         names = self._estimate_names()
         if sensors is not None:

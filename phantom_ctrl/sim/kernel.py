@@ -41,7 +41,7 @@ from phantom_ctrl.model.estimate import scale_terms
 from phantom_ctrl.model.friction import stribeck_torque
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
-from phantom_ctrl.sensors import actuate_step, filtered_difference, measure_step
+from phantom_ctrl.sensors import actuate, filtered_difference, sense
 from phantom_ctrl.sim.kernel_observers import ObserverSample, observe
 from phantom_ctrl.sim.plant_step import (
     ModelTerms,
@@ -460,13 +460,13 @@ def _unsensed(se, k, b, dt, st, true, seen, robot):  # pragma: no cover - compil
 def sensed_state(se, k, b, dt, st, true, seen, robot):  # pragma: no cover - compiled
     """The state the controller sees: ``true`` = (q, q̇, terms) itself without sensors (None).
 
-    With sensors, their step (:func:`~phantom_ctrl.sensors.measure_step`, its memory in run
+    With sensors, their model's step (:func:`~phantom_ctrl.sensors.sense`, its memory in run
     b's rows of ``st``) writes the measured (q, q̇) into ``seen``'s rows and the ``robot`` =
     (compiled form, its scratch) their terms into ``seen``'s terms; returns ``seen``.
     """
     q, v, _ = true
     qm, vm, Tm = seen
-    measure_step(se, k, dt, q, v, (st.sn_q[b], st.sn_v[b]), (qm, vm))
+    sense(se, k, dt, q, v, (st.sn_q[b], st.sn_v[b]), (qm, vm))
     robot_terms(robot[0], qm, vm, Tm, robot[1], True)
     return seen
 
@@ -482,10 +482,11 @@ def _unactuated(se, b, k, st, tau, out):  # pragma: no cover - compiled
 def applied_torque(se, b, k, st, tau, out):  # pragma: no cover - compiled
     """The torque [N·m] the plant gets for the command ``tau``, into ``out``.
 
-    ``tau`` itself without sensors (None); with sensors, their actuation error and delay
-    (:func:`~phantom_ctrl.sensors.actuate_step`, its buffer in run b's rows of ``st``).
+    ``tau`` itself without sensors (None); with sensors, their model's actuation (the
+    built-in's error and delay: :func:`~phantom_ctrl.sensors.actuate`, its buffer in run b's
+    rows of ``st``).
     """
-    actuate_step(se.sigma, se.delay, se.seed, b, k, tau, st.sn_buf[b], out)
+    actuate(se, b, k, tau, st.sn_buf[b], out)
 
 
 def loop_workspace(nn, n):

@@ -27,7 +27,7 @@ from phantom_ctrl.learning.separation import std_model
 from phantom_ctrl.model import rbd_kernels
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.observers.base import compiled_classes, compiled_form
-from phantom_ctrl.sensors import initial_sensor_state, sensor_arrays
+from phantom_ctrl.sensors import initial_sensor_state, is_sensed, sensor_arrays
 from phantom_ctrl.sim.kernel import ClosedForm, NetworkArrays, NoNetwork, RigidBodyForm
 from phantom_ctrl.sim.kernel_observers import ObserverLayout, layout_of, observer_layout
 
@@ -313,14 +313,14 @@ def initial_state(
         home: The null-space posture target of every run (B, n) [rad].
         ob: The ObserverSet.
         n_obs: Number of observers.
-        sensors: The SensorArrays (None or ``on`` False: exact sensing).
+        sensors: The sensor model (None or NoSensors: exact sensing).
     """
     B, n = q.shape
     params = ob._asdict()
     if sensors is None:
         sensors = sensor_arrays(None, n, 1.0, 0)
     qm, vm, buffer = initial_sensor_state(sensors, q, v)
-    if not sensors.on:
+    if not is_sensed(sensors):
         qm, vm = q, v
     state = dict(q=q.copy(), v=v.copy(), tau=np.zeros_like(q), n=n0.copy(),
                  A=np.linalg.inv(M0), hat=np.zeros((n_obs, B, n)), home=home.copy(),
