@@ -406,7 +406,7 @@ def estimate_terms(p, q, v, T, ws, rw):  # pragma: no cover - compiled
     terms, or those of its own (perturbed, identified) robot; M̂ is constant or the unscaled M
     of the robot it scales, inverted when ``p.inv`` is not None.
     """
-    pl, es, inv = p.pl, p.es, p.inv
+    pl, es = p.pl, p.es
     M, Cv, g = T.M, T.Cv, T.g
     w = ws.v
     Mn, Cvn, gn, Sh, gh = ws.m[M_NOM], w[V_CVN], w[V_GN], w[V_SH], w[V_GH]
@@ -424,9 +424,15 @@ def estimate_terms(p, q, v, T, ws, rw):  # pragma: no cover - compiled
     if es.const:
         return Mn, Cvn, gn, Sh, gh, es.M_hat, es.A_hat
     Ah = ws.m[M_INV]
-    if inv is not None:
-        inverse(Ms, Ah, ws.lu)
+    _invert(p.inv, Ms, Ah, ws.lu)
     return Mn, Cvn, gn, Sh, gh, Ms, Ah
+
+
+@_unless(type(None))
+@njit(cache=True, _nrt=False, inline="always")
+def _invert(inv, M, out, lu):  # pragma: no cover - compiled
+    """M⁻¹ into ``out`` when ``inv`` is True (nothing, and no inversion code, for None)."""
+    inverse(M, out, lu)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -469,6 +475,32 @@ def sensed_state(se, k, b, dt, st, true, seen, robot):  # pragma: no cover - com
     sense(se, k, dt, q, v, (st.sn_q[b], st.sn_v[b]), (qm, vm))
     robot_terms(robot[0], qm, vm, Tm, robot[1], True)
     return seen
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _nominal_as_estimated(se, when, robot, true, ws, nom):  # pragma: no cover - compiled
+    return nom
+
+
+@_unless(type(None), otherwise=_nominal_as_estimated)
+@njit(cache=True, _nrt=False, inline="always")
+def true_nominal(se, when, robot, true, ws, nom):  # pragma: no cover - compiled
+    """The nominal terms (M_n, C_n v, g_n, Ŝ q̇, ĝ) of the log's ground truth: at the true state.
+
+    Without sensors (None) the estimate's ``nom`` (the state it saw is the true one). With
+    sensors, the plant's terms at the true state ``true`` = (q, v, T), or, when ``when`` =
+    (rigid, logging) says the plant carries a rigid payload, the payload-free ``robot`` =
+    (compiled form, scratch)'s, computed at log rows into their rows of ``ws``; Ŝ q̇ and ĝ
+    stay the estimate's.
+    """
+    (rigid, logging), (q, v, T), Sh, gh = when, true, nom[3], nom[4]
+    if not rigid:
+        return (T.M, T.Cv, T.g, Sh, gh)
+    w = ws.v
+    if logging:
+        truth = Terms(ws.m[M_NOM_TRUE], w[V_CVN_TRUE], w[V_GN_TRUE], T.x, T.J, T.Jdot_v, T.xdot)
+        robot_terms(robot[0], q, v, truth, robot[1], False)
+    return (ws.m[M_NOM_TRUE], w[V_CVN_TRUE], w[V_GN_TRUE], Sh, gh)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -566,16 +598,8 @@ def run_periods(periods, runs, m, st, out, sc):  # pragma: no cover - compiled
             qm, vm, Tc = sensed_state(se, k, b, pl.dt, st, (q, v, T), (w[V_QM], w[V_VM], sc.Tm),
                                       (rp, rw.plant))
             Mn, Cvn, gn, Sh, gh, Mh, Ah = estimation_step(p, k, b, st, (qm, vm, Tc), ws, rw)
-            Nom = (Mn, Cvn, gn, Sh, gh)
-            if se is not None:  # the ground truth needs the nominal robot at the true state
-                if pl.rigid:
-                    if logging:
-                        truth = Terms(ws.m[M_NOM_TRUE], w[V_CVN_TRUE], w[V_GN_TRUE], T.x, T.J,
-                                      T.Jdot_v, T.xdot)
-                        robot_terms(rn, q, v, truth, rw.nominal, False)
-                    Nom = (ws.m[M_NOM_TRUE], w[V_CVN_TRUE], w[V_GN_TRUE], Sh, gh)
-                else:
-                    Nom = (T.M, T.Cv, T.g, Sh, gh)
+            Nom = true_nominal(se, (pl.rigid, logging), (rn, rw.nominal), (q, v, T), ws,
+                               (Mn, Cvn, gn, Sh, gh))
             learned, nn_out, full = nn.compensate, w[V_NN], logging and nn.log
             x, xd = Tc.x, Tc.xdot
             if learned or full:
