@@ -125,9 +125,10 @@ def compile_level(level: int = KERNEL_LEVEL) -> Iterator[None]:
 def flag(on: bool) -> bool | None:
     """A switch for compiled code: True, or None when off.
 
-    Numba drops the code under ``if x is not None`` when the argument x of the function being
-    compiled is None, but keeps both branches of a plain bool: a kernel argument given as
-    ``flag(...)`` compiles only the case it has (docs/design.md, component anatomy).
+    Numba keeps both branches of a plain bool, but a step that dispatches on the type of its
+    switch (or tests ``if x is not None`` on its own argument x) drops the code of the case a
+    run does not have: a kernel field given as ``flag(...)`` compiles only the case it has
+    (docs/design.md, component anatomy).
     """
     return True if on else None
 
@@ -137,9 +138,10 @@ def define(name: str, params: str, body: str, namespace: dict[str, Any]) -> Any:
 
     Numba's inliner and its overloads take functions with a fixed list of named positional
     arguments (no ``*args``), and two kernel helpers need such functions whose arguments or
-    calls are known only at run time: a step that does nothing for an absent bundle
-    (:func:`phantom_ctrl.sim.kernel._unless`, with the step's own argument names) and one
-    flat call per observer a run has (:func:`phantom_ctrl.sim.kernel_observers._sequence`).
+    calls are known only at run time: a step that does nothing (or runs a stand-in) for an
+    absent bundle (:func:`phantom_ctrl.sim.kernel._unless`, with the step's own argument
+    names) and one flat call per observer a run has
+    (:func:`phantom_ctrl.sim.kernel_observers._sequence`).
     They are written here and nowhere else; ``body`` is the function's indented body.
     """
     if not name.isidentifier() or not all(p.strip().isidentifier() for p in params.split(",")):
