@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.experiments.paper import framework as fw
 from phantom_ctrl.learning import NARXRegressor
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
 from phantom_ctrl.reproduce import load_experiment

@@ -37,7 +37,7 @@ def _rms(a: np.ndarray) -> np.ndarray:
 
 def compare_framework(identified: str | Path, quick: bool = False) -> Comparison:
     """Run the framework with the scaled and with the identified estimate model."""
-    from phantom_ctrl.experiments import framework as fw
+    from phantom_ctrl.experiments.paper import framework as fw
     from phantom_ctrl.reproduce import load_experiment
     from phantom_ctrl.sim.config import parse_config
 

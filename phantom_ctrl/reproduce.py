@@ -118,7 +118,7 @@ def _note(quick: bool) -> str | None:
 
 
 def _fig3(tmp: Path, quick: bool) -> str:
-    from phantom_ctrl.experiments import fig3_observers as fig3
+    from phantom_ctrl.experiments.paper import fig3_observers as fig3
 
     _, base, params = load_experiment("fig3_observers", quick)
     r = fig3.run(params, base)
@@ -129,9 +129,9 @@ def _fig3(tmp: Path, quick: bool) -> str:
 
 def _framework_group(tmp: Path, quick: bool, progress: bool) -> tuple[list[str], _Shared]:
     """Framework, Fig. 4 and the learning curve on one collected dataset."""
-    from phantom_ctrl.experiments import fig4_networks as fig4
-    from phantom_ctrl.experiments import framework as fw
-    from phantom_ctrl.experiments import learning_curve as lc
+    from phantom_ctrl.experiments.paper import fig4_networks as fig4
+    from phantom_ctrl.experiments.paper import framework as fw
+    from phantom_ctrl.experiments.paper import learning_curve as lc
 
     _, base, p4 = load_experiment("fig4_networks", quick,
                                   {"narx_max_epochs": 100} if quick else None)
@@ -169,7 +169,7 @@ def _framework_group(tmp: Path, quick: bool, progress: bool) -> tuple[list[str],
 
 
 def _fig56(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
-    from phantom_ctrl.experiments import fig5_fig6_model_error as fig56
+    from phantom_ctrl.experiments.paper import fig5_fig6_model_error as fig56
 
     _, base, params = load_experiment("fig5_fig6_model_error", quick)
     r = fig56.run(params, base, progress, done={shared.params.model_error: shared.framework})
@@ -181,7 +181,7 @@ def _fig56(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
 
 
 def _generalisation(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
-    from phantom_ctrl.experiments import generalisation as gen
+    from phantom_ctrl.experiments.studies import generalisation as gen
 
     _, base, params = load_experiment("generalisation", quick,
                                       {"remedy_n_train": 3} if quick else None)
@@ -194,7 +194,7 @@ def _generalisation(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> 
 
 
 def _fig7(tmp: Path, quick: bool, shared: _Shared) -> str:
-    from phantom_ctrl.experiments import fig7_virtual_fixture as fig7
+    from phantom_ctrl.experiments.paper import fig7_virtual_fixture as fig7
 
     _, base, params = load_experiment("fig7_virtual_fixture", quick,
                                       {"duration": 6.0} if quick else None)
@@ -206,7 +206,7 @@ def _fig7(tmp: Path, quick: bool, shared: _Shared) -> str:
 
 
 def _hri(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
-    from phantom_ctrl.experiments import hri_setpoint as hri
+    from phantom_ctrl.experiments.studies import hri_setpoint as hri
 
     _, base, params = load_experiment("hri_setpoint", quick, hri.QUICK if quick else None)
     r = hri.run(params, base, progress, models=_hri_models(hri, params, base, shared))
@@ -216,7 +216,7 @@ def _hri(tmp: Path, quick: bool, progress: bool, shared: _Shared) -> str:
 
 
 def _sensing(tmp: Path, quick: bool, progress: bool) -> str:
-    from phantom_ctrl.experiments import sensing
+    from phantom_ctrl.experiments.studies import sensing
 
     # quick: ideal, realistic and all terms coarser only (3 framework runs instead of 7)
     _, base, params = load_experiment("sensing", quick, {"single_terms": False} if quick
@@ -228,7 +228,7 @@ def _sensing(tmp: Path, quick: bool, progress: bool) -> str:
 
 
 def _collisions(tmp: Path, quick: bool) -> str:
-    from phantom_ctrl.experiments import collision_detection as cd
+    from phantom_ctrl.experiments.studies import collision_detection as cd
 
     _, base, params = load_experiment("collision_detection")
     if quick:

@@ -84,7 +84,7 @@ def test_out_below_a_regular_file_is_refused_before_the_simulation(tmp_path, cap
 
 
 def test_out_below_a_file_is_refused_before_an_experiment_runs(tmp_path, capsys, monkeypatch):
-    import phantom_ctrl.experiments.fig3_observers as fig3
+    import phantom_ctrl.experiments.paper.fig3_observers as fig3
 
     monkeypatch.setattr(fig3, "run", lambda *a, **k: pytest.fail("experiment ran"))
     (tmp_path / "file").write_text("x")

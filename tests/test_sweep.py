@@ -290,7 +290,7 @@ def test_flatten_sim_metrics_names_runs_and_joints():
 
 
 def test_flatten_metrics_nests_dataclasses_and_maps_none_to_nan():
-    from phantom_ctrl.experiments.step_metrics import StepMetrics
+    from phantom_ctrl.experiments.paper.step_metrics import StepMetrics
 
     flat = flatten_metrics({"ndob": StepMetrics(1.0, 2.0, 3.0, None),
                             "fig8": {"rmse_Nm": np.array([0.1, 0.2])}})

@@ -19,18 +19,18 @@ from phantom_ctrl.sim.config import SimConfig, parse_config
 __all__ = ["EXPERIMENTS", "experiment_module", "parse_experiment", "run_experiment_cli"]
 
 EXPERIMENTS = {
-    "fig3_observers": "phantom_ctrl.experiments.fig3_observers",
-    "framework": "phantom_ctrl.experiments.framework",
-    "fig4_networks": "phantom_ctrl.experiments.fig4_networks",
-    "fig5_fig6_model_error": "phantom_ctrl.experiments.fig5_fig6_model_error",
-    "learning_curve": "phantom_ctrl.experiments.learning_curve",
-    "fig7_virtual_fixture": "phantom_ctrl.experiments.fig7_virtual_fixture",
-    "hri_setpoint": "phantom_ctrl.experiments.hri_setpoint",
-    "sensing": "phantom_ctrl.experiments.sensing",
-    "generalisation": "phantom_ctrl.experiments.generalisation",
-    "collision_detection": "phantom_ctrl.experiments.collision_detection",
-    "real_like_panda": "phantom_ctrl.experiments.real_like_panda",
-    "sample_log": "phantom_ctrl.experiments.sample_log",
+    "fig3_observers": "phantom_ctrl.experiments.paper.fig3_observers",
+    "framework": "phantom_ctrl.experiments.paper.framework",
+    "fig4_networks": "phantom_ctrl.experiments.paper.fig4_networks",
+    "fig5_fig6_model_error": "phantom_ctrl.experiments.paper.fig5_fig6_model_error",
+    "learning_curve": "phantom_ctrl.experiments.paper.learning_curve",
+    "fig7_virtual_fixture": "phantom_ctrl.experiments.paper.fig7_virtual_fixture",
+    "hri_setpoint": "phantom_ctrl.experiments.studies.hri_setpoint",
+    "sensing": "phantom_ctrl.experiments.studies.sensing",
+    "generalisation": "phantom_ctrl.experiments.studies.generalisation",
+    "collision_detection": "phantom_ctrl.experiments.studies.collision_detection",
+    "real_like_panda": "phantom_ctrl.experiments.studies.real_like_panda",
+    "sample_log": "phantom_ctrl.experiments.studies.sample_log",
 }
 
 

@@ -180,7 +180,7 @@ def test_robot_without_collision_geometry_is_a_clear_error(panda):
 
 
 def test_experiment_contact_fit_on_the_phantom_is_a_config_error():
-    from phantom_ctrl.experiments import collision_detection as cd
+    from phantom_ctrl.experiments.studies import collision_detection as cd
     from phantom_ctrl.model.loading import load_phantom
 
     params = cd.Params(sites=[{"frame": "ee"}], isolation="contact_fit")
@@ -192,7 +192,7 @@ def test_experiment_contact_fit_on_the_phantom_is_a_config_error():
 def test_experiment_needs_exactly_one_site_source():
     from pydantic import ValidationError
 
-    from phantom_ctrl.experiments import collision_detection as cd
+    from phantom_ctrl.experiments.studies import collision_detection as cd
 
     with pytest.raises(ValidationError, match="sites"):
         cd.Params()

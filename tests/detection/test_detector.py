@@ -82,8 +82,8 @@ def _panda_sites() -> list[ContactSite]:
 
     import yaml
 
-    from phantom_ctrl.experiments import collision_detection as cd
     from phantom_ctrl.experiments.registry import parse_experiment
+    from phantom_ctrl.experiments.studies import collision_detection as cd
     from phantom_ctrl.model.loading import load_robot
 
     raw = yaml.safe_load((Path(__file__).parents[2] / "configs" /

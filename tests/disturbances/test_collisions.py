@@ -10,9 +10,9 @@ import yaml
 
 from phantom_ctrl.disturbances.collisions import lowering_error
 from phantom_ctrl.errors import ConfigError
-from phantom_ctrl.experiments import collision_detection as cd
-from phantom_ctrl.experiments.collision_reaction import with_sections
 from phantom_ctrl.experiments.registry import parse_experiment
+from phantom_ctrl.experiments.studies import collision_detection as cd
+from phantom_ctrl.experiments.studies.collision_reaction import with_sections
 from phantom_ctrl.sim.build import build
 from phantom_ctrl.sim.run import simulate
 

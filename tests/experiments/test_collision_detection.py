@@ -5,15 +5,14 @@ from __future__ import annotations
 import numpy as np
 import yaml
 
-from phantom_ctrl.experiments import collision_detection as cd
 from phantom_ctrl.experiments.registry import parse_experiment
+from phantom_ctrl.experiments.studies import collision_detection as cd
 
 
 def _small():
-    from pathlib import Path
+    from phantom_ctrl.resources import config_dir
 
-    raw = yaml.safe_load((Path(cd.__file__).parents[1] / "configs" /
-                          "collision_detection.yaml").read_text())
+    raw = yaml.safe_load((config_dir() / "collision_detection.yaml").read_text())
     raw["params"].update(cd.QUICK, wall_point=None)
     return parse_experiment(raw)
 

@@ -4,7 +4,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from phantom_ctrl.experiments import collision_figures as cf
+from phantom_ctrl.experiments.studies import collision_figures as cf
 from phantom_ctrl.viz.plots import pyplot
 
 

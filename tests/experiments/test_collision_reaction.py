@@ -2,19 +2,16 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import yaml
 
-from phantom_ctrl.experiments import collision_detection as cd
-from phantom_ctrl.experiments.collision_reaction import reaction_peaks
 from phantom_ctrl.experiments.registry import parse_experiment
+from phantom_ctrl.experiments.studies.collision_reaction import reaction_peaks
+from phantom_ctrl.resources import config_dir
 
 
 def test_wall_is_reached_and_reaction_cuts_the_peak():
-    raw = yaml.safe_load((Path(cd.__file__).parents[2] / "configs" /
-                          "collision_detection.yaml").read_text())
+    raw = yaml.safe_load((config_dir() / "collision_detection.yaml").read_text())
     raw["params"]["reaction_duration"] = 1.5
     _, base, params = parse_experiment(raw)
     # the wall is 10 mm above the start; Eq. (9) with R = 20 mm rises past it
@@ -28,8 +25,7 @@ def test_wall_is_reached_and_reaction_cuts_the_peak():
 
 def test_panda_reaction_is_not_triggered_by_the_start_up_transient():
     """The Panda's start (1.5 s arming) raises no alarm: the first alarm follows the touch."""
-    raw = yaml.safe_load((Path(cd.__file__).parents[2] / "configs" /
-                          "collision_detection_panda.yaml").read_text())
+    raw = yaml.safe_load((config_dir() / "collision_detection_panda.yaml").read_text())
     raw["params"]["reaction_duration"] = 1.2
     _, base, params = parse_experiment(raw)
     thr = np.array([0.6, 1.2, 0.6, 3.2, 0.3, 0.5, 0.04])  # above the NDOB's free |tau_hat| [N·m]
@@ -47,7 +43,7 @@ def test_panda_reaction_is_not_triggered_by_the_start_up_transient():
 
 
 def test_held_reference_rests_then_plays_from_its_start():
-    from phantom_ctrl.experiments.collision_reaction import Held
+    from phantom_ctrl.experiments.studies.collision_reaction import Held
     from phantom_ctrl.trajectories.figure_eight import FigureEight
 
     eight = FigureEight(np.zeros(3), ramp_time=1.0)
@@ -58,7 +54,7 @@ def test_held_reference_rests_then_plays_from_its_start():
 
 
 def test_approach_is_a_trapezoid_into_the_wall_and_rests_at_its_end():
-    from phantom_ctrl.experiments.collision_reaction import Approach
+    from phantom_ctrl.experiments.studies.collision_reaction import Approach
 
     u = np.array([0.0, 1.0, 0.0])
     ap = Approach(np.zeros(3), 2 * u, distance=0.06, speed=0.25, accel=2.0, hold=0.5)

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from phantom_ctrl.experiments import fig3_observers as fig3
+from phantom_ctrl.experiments.paper import fig3_observers as fig3
 from phantom_ctrl.experiments.registry import parse_experiment
 from phantom_ctrl.sim.config import read_yaml
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from phantom_ctrl.experiments import fig7_virtual_fixture as fig7
+from phantom_ctrl.experiments.paper import fig7_virtual_fixture as fig7
 from phantom_ctrl.experiments.registry import parse_experiment
 from phantom_ctrl.sim.config import read_yaml
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from phantom_ctrl.experiments import fig4_networks as fig4
+from phantom_ctrl.experiments.paper import fig4_networks as fig4
 from phantom_ctrl.experiments.registry import parse_experiment
 from phantom_ctrl.sim.config import read_yaml
 

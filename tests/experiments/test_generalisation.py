@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from phantom_ctrl.experiments import generalisation as gen
 from phantom_ctrl.experiments.registry import parse_experiment
+from phantom_ctrl.experiments.studies import generalisation as gen
 from phantom_ctrl.sim.config import read_yaml
 
 

@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from phantom_ctrl.errors import ConfigError
-from phantom_ctrl.experiments import hri_setpoint as hri
 from phantom_ctrl.experiments.registry import parse_experiment
+from phantom_ctrl.experiments.studies import hri_setpoint as hri
 from phantom_ctrl.resources import config_dir
 from phantom_ctrl.sim.config import read_yaml
 

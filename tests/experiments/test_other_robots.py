@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.experiments.paper import framework as fw
 from phantom_ctrl.experiments.registry import parse_experiment
 from phantom_ctrl.model.loading import load_robot
 from phantom_ctrl.sim.config import read_yaml

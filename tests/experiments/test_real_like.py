@@ -17,10 +17,10 @@ from phantom_ctrl.cli import main
 from phantom_ctrl.components import TRAJECTORIES
 from phantom_ctrl.controllers.joint_tracking import JointTrackingController
 from phantom_ctrl.errors import ConfigError
-from phantom_ctrl.experiments import real_like_panda as rl
-from phantom_ctrl.experiments.logger_stamps import StampsCfg, logger_stamps
-from phantom_ctrl.experiments.real_like_log import read_csv, write_csv
 from phantom_ctrl.experiments.registry import parse_experiment
+from phantom_ctrl.experiments.studies import real_like_panda as rl
+from phantom_ctrl.experiments.studies.logger_stamps import StampsCfg, logger_stamps
+from phantom_ctrl.experiments.studies.real_like_log import read_csv, write_csv
 from phantom_ctrl.model.inertia import check_inertias
 from phantom_ctrl.model.loading import load_robot
 from phantom_ctrl.model.terms import State

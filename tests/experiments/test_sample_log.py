@@ -4,8 +4,8 @@ checked against the shipped logs in tests/test_doc_snippets.py)."""
 import pytest
 
 from phantom_ctrl.errors import ConfigError
-from phantom_ctrl.experiments import sample_log
 from phantom_ctrl.experiments.registry import parse_experiment
+from phantom_ctrl.experiments.studies import sample_log
 from phantom_ctrl.resources import config_dir
 from phantom_ctrl.sim.config import parse_config, read_yaml
 

@@ -10,7 +10,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.experiments.paper import framework as fw
 from phantom_ctrl.experiments.registry import parse_experiment
 from phantom_ctrl.learn import learn_from_logs
 from phantom_ctrl.learning.factory import make_regressor

@@ -8,9 +8,9 @@ y-range (and said so), labels taken from the run rather than hard-coded.
 import numpy as np
 import pytest
 
-from phantom_ctrl.experiments import fig4_networks as fig4
-from phantom_ctrl.experiments import fig5_fig6_model_error as fig56
-from phantom_ctrl.experiments import learning_curve as lc
+from phantom_ctrl.experiments.paper import fig4_networks as fig4
+from phantom_ctrl.experiments.paper import fig5_fig6_model_error as fig56
+from phantom_ctrl.experiments.paper import learning_curve as lc
 from phantom_ctrl.learning.separation import SeparationMetrics
 from phantom_ctrl.log import RunLog
 from phantom_ctrl.viz.plots import CLIPPED_NOTE, pyplot
@@ -127,9 +127,9 @@ def test_fig5_fig6_show_the_network_trained_once_where_the_error_shows(rng):
 
 
 def test_fig3_and_fig7_legends_leave_the_data_free_and_fig7_says_its_scales_differ():
-    from phantom_ctrl.experiments import fig3_observers as fig3
-    from phantom_ctrl.experiments import fig7_virtual_fixture as fig7
-    from phantom_ctrl.experiments.step_metrics import StepMetrics
+    from phantom_ctrl.experiments.paper import fig3_observers as fig3
+    from phantom_ctrl.experiments.paper import fig7_virtual_fixture as fig7
+    from phantom_ctrl.experiments.paper.step_metrics import StepMetrics
 
     names = ("ndob", "gmo", "eso", "eso_position", "dkf")
     truth = np.where(T > 0.5, -0.05, 0.0)[:, None, None] * np.ones((1, 1, 3))
@@ -155,7 +155,7 @@ def test_fig3_and_fig7_legends_leave_the_data_free_and_fig7_says_its_scales_diff
 
 
 def test_sensing_figure_shows_the_level_that_diverged():
-    from phantom_ctrl.experiments import sensing
+    from phantom_ctrl.experiments.studies import sensing
 
     m = {"figure_eight": _metrics([0.05] * N), "exciting": _metrics([0.06] * N)}
     result = sensing.SensingResult({"ideal": None, "realistic": None, "10× coarser": None},
@@ -168,7 +168,7 @@ def test_sensing_figure_shows_the_level_that_diverged():
 
 
 def test_hri_full_compliance_line_is_inside_the_axes():
-    from phantom_ctrl.experiments import hri_setpoint as hri
+    from phantom_ctrl.experiments.studies import hri_setpoint as hri
 
     params = hri.Params()
     t = np.linspace(0.0, params.duration, 300)

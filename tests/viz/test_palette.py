@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from matplotlib.colors import to_hex
 
-from phantom_ctrl.experiments import collision_figures as cf
-from phantom_ctrl.experiments import fig4_networks as fig4
-from phantom_ctrl.experiments import fig5_fig6_model_error as fig56
-from phantom_ctrl.experiments import fig7_virtual_fixture as fig7
-from phantom_ctrl.experiments import learning_curve as lc
+from phantom_ctrl.experiments.paper import fig4_networks as fig4
+from phantom_ctrl.experiments.paper import fig5_fig6_model_error as fig56
+from phantom_ctrl.experiments.paper import fig7_virtual_fixture as fig7
+from phantom_ctrl.experiments.paper import learning_curve as lc
+from phantom_ctrl.experiments.studies import collision_figures as cf
 from phantom_ctrl.learn.figures import plot_heldout
 from phantom_ctrl.learning.separation import SeparationMetrics
 from phantom_ctrl.log import RunLog

@@ -31,7 +31,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from phantom_ctrl.errors import ConfigError
-from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.experiments.paper import framework as fw
 from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.factory import make_regressor
 from phantom_ctrl.learning.features import FeatureRegressor
@@ -331,8 +331,8 @@ def metrics_table(result: HriResult) -> str:
 
 
 def plot(result: HriResult) -> Any:
-    """The figure of :mod:`phantom_ctrl.experiments.hri_figure`."""
-    from phantom_ctrl.experiments.hri_figure import plot_hri
+    """The figure of :mod:`phantom_ctrl.experiments.studies.hri_figure`."""
+    from phantom_ctrl.experiments.studies.hri_figure import plot_hri
 
     return plot_hri(result)
 

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from phantom_ctrl.experiments.real_like_panda import RealLikeResult
+    from phantom_ctrl.experiments.studies.real_like_panda import RealLikeResult
 
 __all__ = ["plant_table", "friction_table", "motion_table", "check_table", "report"]
 

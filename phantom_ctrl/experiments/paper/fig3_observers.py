@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from phantom_ctrl.experiments.step_metrics import StepMetrics, step_metrics
+from phantom_ctrl.experiments.paper.step_metrics import StepMetrics, step_metrics
 from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.config import SimConfig, parse_config
 from phantom_ctrl.sim.run import simulate

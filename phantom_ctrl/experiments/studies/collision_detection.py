@@ -39,7 +39,7 @@ from phantom_ctrl.detection.isolation import ContactFit
 from phantom_ctrl.detection.scoring import false_alarms_per_min, score_contacts, smallest_reliable
 from phantom_ctrl.disturbances.collisions import SiteCfg, lowering_error
 from phantom_ctrl.errors import ConfigError, ModelError
-from phantom_ctrl.experiments.collision_reaction import with_sections
+from phantom_ctrl.experiments.studies.collision_reaction import with_sections
 from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
 from phantom_ctrl.sim.config import SimConfig
@@ -336,7 +336,7 @@ def run(params: Params, base: SimConfig, progress: bool = False) -> Result:
         metrics[name], roc[name] = _score(params, c0, _runs(tf, rf[name], sf[name]),
                                           (th, rh[name], sh[name]), base.sim.dt, coll, tau_true,
                                           q_hits, fit)
-    from phantom_ctrl.experiments.collision_reaction import reaction_peaks
+    from phantom_ctrl.experiments.studies.collision_reaction import reaction_peaks
 
     sep = metrics["separated"]
     reaction = reaction_peaks(params, base, model, np.array(sep["threshold_Nm"])) if sep.get(
@@ -348,7 +348,7 @@ def run(params: Params, base: SimConfig, progress: bool = False) -> Result:
 
 def write(result: Result, out: Path, note: str | None = None) -> str:
     """metrics.json / metrics.md, roc.png and delay_vs_force.png (``note``: their footnote)."""
-    from phantom_ctrl.experiments.collision_figures import plot_delay, plot_roc, table
+    from phantom_ctrl.experiments.studies.collision_figures import plot_delay, plot_roc, table
     from phantom_ctrl.sim.output import write_metrics
     from phantom_ctrl.viz.plots import save_figure
 

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.experiments.paper import framework as fw
 from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row
 from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.domain import fit_acceleration_range
@@ -104,7 +104,7 @@ def _remedy_data(params: Params, base: SimConfig, progress: bool) -> Dataset:
 def run(params: Params, base: SimConfig, progress: bool = False,
         train: Dataset | None = None) -> GeneralisationResult:
     """Train on the paper's data and on it plus the remedy data; score every test."""
-    from phantom_ctrl.experiments.hri_setpoint import concat
+    from phantom_ctrl.experiments.studies.hri_setpoint import concat
 
     paper = fw.collect_training(params, base, progress) if train is None else train
     sets = {"paper": paper, "remedy": concat(paper, _remedy_data(params, base, progress))}

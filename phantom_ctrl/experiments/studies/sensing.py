@@ -1,6 +1,6 @@
 """Separation under realistic sensing: from ideal to the device's sensors to 10× coarser.
 
-The framework (:mod:`phantom_ctrl.experiments.framework`) is run at several sensing levels,
+The framework (:mod:`phantom_ctrl.experiments.paper.framework`) is run at several sensing levels,
 each end to end (training data collected and tested with that level's sensors):
 
 * ``ideal``: the exact state and torque (no ``sensors:`` section);
@@ -24,7 +24,7 @@ import numpy as np
 from pydantic import Field
 
 from phantom_ctrl.errors import ConfigError, DivergenceError
-from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.experiments.paper import framework as fw
 from phantom_ctrl.learning.separation import SeparationMetrics
 from phantom_ctrl.sensors import SensorsCfg
 from phantom_ctrl.sim.config import SimConfig

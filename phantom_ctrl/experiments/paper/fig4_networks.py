@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.experiments.paper import framework as fw
 from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row, nrmse_table
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
 from phantom_ctrl.learning.separation import SeparationMetrics, attach_separation, score_log

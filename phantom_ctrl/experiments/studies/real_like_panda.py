@@ -8,10 +8,10 @@ friction and offsets (the ``friction:`` section), encoders and a filtered-differ
 joint-space PD plus inverse dynamics on the URDF model
 (:mod:`phantom_ctrl.controllers.joint_tracking`). The 1 kHz run is written as a real logger
 would (stamp jitter, dropped samples, the first sample repeated:
-:mod:`phantom_ctrl.experiments.logger_stamps`) into the CSV the learner reads, with the
+:mod:`phantom_ctrl.experiments.studies.logger_stamps`) into the CSV the learner reads, with the
 measured joint torque in ``tau_cmd`` and the ground truth beside it
-(:mod:`phantom_ctrl.experiments.real_like_log`), then checked by a least-squares fit
-(:mod:`phantom_ctrl.experiments.ls_check`).
+(:mod:`phantom_ctrl.experiments.studies.real_like_log`), then checked by a least-squares fit
+(:mod:`phantom_ctrl.experiments.studies.ls_check`).
 
 The base config gives the robot, ``sim`` (dt, seed), ``friction``, ``sensors`` and the
 ``trajectory``; the log's length is ``params.duration`` (a row every period).
@@ -30,16 +30,16 @@ from pydantic import Field
 from phantom_ctrl.components import Gain, Strict
 from phantom_ctrl.controllers.joint_tracking import JointTrackingCfg, JointTrackingController
 from phantom_ctrl.errors import ConfigError
-from phantom_ctrl.experiments.logger_stamps import StampsCfg, logger_stamps
-from phantom_ctrl.experiments.ls_check import CheckCfg, LSCheck, ls_check
-from phantom_ctrl.experiments.real_like_log import (
+from phantom_ctrl.experiments.studies.logger_stamps import StampsCfg, logger_stamps
+from phantom_ctrl.experiments.studies.ls_check import CheckCfg, LSCheck, ls_check
+from phantom_ctrl.experiments.studies.real_like_log import (
     RecordedLog,
     Truth,
     recorded_log,
     write_csv,
     write_truth,
 )
-from phantom_ctrl.experiments.real_like_report import motion_table, plant_table, report
+from phantom_ctrl.experiments.studies.real_like_report import motion_table, plant_table, report
 from phantom_ctrl.model.estimate import EstimateModel
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.model.robot import RobotModel

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.experiments.paper import framework as fw
 from phantom_ctrl.learning.factory import make_regressor
 from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.build import build, load_regressor

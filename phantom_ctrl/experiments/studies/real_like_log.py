@@ -1,11 +1,12 @@
 """A simulated run as a real robot's recorded log, with its ground truth beside it.
 
-The recorded log is what the robot's logger writes (:mod:`phantom_ctrl.experiments.logger_stamps`
-decides the rows and stamps): the measured angles and velocities (the ``sensors:`` section's
-encoders and filtered differences; the true state without it) and the **measured joint
-torque**, the torque acting on the joints (the command the motors apply, after the
-actuation delay) plus seeded white torque-sensor noise. Its CSV has the learner's columns
-``t, q_i, v_i, tau_cmd_i`` (1-based), ``tau_cmd`` holding that measured torque.
+The recorded log is what the robot's logger writes
+(:mod:`phantom_ctrl.experiments.studies.logger_stamps` decides the rows and stamps): the
+measured angles and velocities (the ``sensors:`` section's encoders and filtered differences;
+the true state without it) and the **measured joint torque**, the torque acting on the joints
+(the command the motors apply, after the actuation delay) plus seeded white torque-sensor noise.
+Its CSV has the learner's columns ``t, q_i, v_i, tau_cmd_i`` (1-based), ``tau_cmd`` holding that
+measured torque.
 
 The ground truth per row: the true state and acceleration of the plant, the applied torque,
 the sensor noise, the plant's friction and the internal disturbance relative to the URDF
@@ -22,7 +23,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from phantom_ctrl.experiments.logger_stamps import Stamps
+from phantom_ctrl.experiments.studies.logger_stamps import Stamps
 from phantom_ctrl.log import RunLog
 from phantom_ctrl.model.robot import RobotModel
 

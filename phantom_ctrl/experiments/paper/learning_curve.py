@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.experiments.paper import framework as fw
 from phantom_ctrl.learning.factory import make_regressor
 from phantom_ctrl.learning.separation import SeparationMetrics
 from phantom_ctrl.sim.config import SimConfig

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from phantom_ctrl.detection import ReactiveController, Tap, ThresholdDetector
-from phantom_ctrl.experiments.collision_figures import plot_delay, plot_roc, table
+from phantom_ctrl.experiments.studies.collision_figures import plot_delay, plot_roc, table
 from phantom_ctrl.trajectories.base import Reference, Trajectory
 
 __all__ = ["Held", "Approach", "reaction_peaks", "plot_roc", "plot_delay", "table",

@@ -18,7 +18,7 @@ def plot_hri(result: Any) -> Any:
     """
     from matplotlib.lines import Line2D
 
-    from phantom_ctrl.experiments.hri_setpoint import LABELS, _push_name, hold_windows
+    from phantom_ctrl.experiments.studies.hri_setpoint import LABELS, _push_name, hold_windows
     from phantom_ctrl.viz.palette import STYLE_CYCLE, color
     from phantom_ctrl.viz.plots import pyplot
 

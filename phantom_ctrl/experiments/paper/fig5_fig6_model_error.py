@@ -15,7 +15,7 @@ from typing import Any
 
 from pydantic import Field
 
-from phantom_ctrl.experiments import framework as fw
+from phantom_ctrl.experiments.paper import framework as fw
 from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row, nrmse_table
 from phantom_ctrl.learning.separation import SeparationMetrics
 from phantom_ctrl.log import RunLog
