@@ -170,7 +170,8 @@ def _step(e, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compile
     if c.meas:  # a measured torque is simultaneous with the state: it enters this update
         for i in range(n):
             st.tau[0, i] = tau_in[i]
-    Mn, Cvn, gn, Sh, gh, Mh, Ah = estimation_step(p, k, 0, st, (q, v, T), ws, e.rw)
+    Mn, Cvn, gn, Sh, gh, Mh, Ah = estimation_step((p.pl, p.es, p.inv, p.rn, p.re), p.ob, k, 0,
+                                                  st, (q, v, T), ws, e.rw)
     if k == 0:  # the observers' state starts here (their reset at the first sample)
         for i in range(n):
             st.n[0, i] = Sh[i] + gh[i]
@@ -179,8 +180,8 @@ def _step(e, k, q_in, v_in, have_v, tau_cmd, out):  # pragma: no cover - compile
     hat, nn = st.hat[:, 0], p.nn
     tau_nn = out[1]
     if nn.log:
-        learned_signals(nn, k, 0, st, (T.x, T.xdot, q, v), (ws.xi, ws.xs, ws.h),
-                        (tau_nn, out[5], out[6], out[7:10]), True)
+        learned_signals(nn, k, (st.nn_v[0], st.nn_a[0]), (T.x, T.xdot, q, v),
+                        (ws.xi, ws.xs, ws.h), (tau_nn, out[5], out[6], out[7:10]), True)
     else:
         for i in range(n):
             tau_nn[i] = 0.0

@@ -52,7 +52,7 @@ from phantom_ctrl.sim.plant_step import (
     semi_implicit_euler,
 )
 
-__all__ = ["run_periods", "scratch", "robot_terms", "estimate_terms", "estimation_step",
+__all__ = ["run_periods", "scratch", "robot_terms", "estimation_step",
            "learned_signals", "sensed_state", "applied_torque", "loop_workspace", "Estimation",
            "LoopModel", "LoopOutput", "LoopScratch", "JOINT_SIGNALS",
            "TASK_SIGNALS", "OK", "NON_FINITE", "PAST_LIMIT", "TORQUE_NON_FINITE", "ClosedForm",
@@ -274,13 +274,14 @@ NoNetwork = _namedtuple("NoNetwork", NetworkArrays._fields)
 
 @_unless(NoNetwork)
 @njit(cache=True, _nrt=False, inline="always")
-def learned_signals(nn, k, b, st, seen, work, sig, full):  # pragma: no cover - compiled
+def learned_signals(nn, k, memory, seen, work, sig, full):  # pragma: no cover - compiled
     """The learned model's signals at the state the controller sees (nothing for NoNetwork).
 
     ``sig`` = (τ_int, its std, q̈, flags): τ_int ≈ NN [N·m] always; with ``full`` (a log row,
     or every call of the online estimator) its predictive std [N·m], the q̈ [rad/s²] of the
     velocities at sample k (the sensors' :func:`~phantom_ctrl.sensors.filtered_difference`
-    at the period ``nn.acc_dt`` [s], its memory in run b's rows of ``st``) and the flags (3, n)
+    at the period ``nn.acc_dt`` [s], ``memory`` = (its last velocities, its filter's state)) and
+    the flags (3, n)
     of the domain check (:func:`~phantom_ctrl.learning.domain.domain_check`: std above its
     threshold, |q̈| above the training range, either). ``seen`` = (x, ẋ, q, q̇); ``work`` =
     (xi, xs, h), the features, scaled inputs and hidden units.
@@ -288,7 +289,7 @@ def learned_signals(nn, k, b, st, seen, work, sig, full):  # pragma: no cover - 
     tau_nn, std, qdd, flags = sig
     _learned_network(nn, seen, work, tau_nn, full, std)
     if full and nn.acc:
-        filtered_difference(nn.acc_alpha, k, nn.acc_dt, seen[3], st.nn_v[b], st.nn_a[b], qdd)
+        filtered_difference(nn.acc_alpha, k, nn.acc_dt, seen[3], memory[0], memory[1], qdd)
     if full and nn.std:
         domain_check(std, nn.threshold, qdd, nn.acc_bound, nn.acc, flags)
 
@@ -397,37 +398,6 @@ def _check(lower, upper, q, v):  # pragma: no cover - compiled
     return OK, 0
 
 
-@njit(cache=True, _nrt=False, inline="always")
-def estimate_terms(p, q, v, T, ws, rw):  # pragma: no cover - compiled
-    """Nominal terms (M_n, C_n v, g_n), the estimate's Ŝ q̇ = (1 − e) S q̇, ĝ = (1 − e) g, M̂, M̂⁻¹.
-
-    ``p`` is the period's :data:`Estimation` (its pl, es, inv, rn, re). The nominal robot is
-    the plant, or the payload-free robot under a rigid payload; the estimate scales the nominal
-    terms, or those of its own (perturbed, identified) robot; M̂ is constant or the unscaled M
-    of the robot it scales, inverted when ``p.inv`` is not None.
-    """
-    pl, es = p.pl, p.es
-    M, Cv, g = T.M, T.Cv, T.g
-    w = ws.v
-    Mn, Cvn, gn, Sh, gh = ws.m[M_NOM], w[V_CVN], w[V_GN], w[V_SH], w[V_GH]
-    if pl.rigid:
-        robot_terms(p.rn, q, v, Terms(Mn, Cvn, gn, T.x, T.J, T.Jdot_v, T.xdot), rw.nominal,
-                    False)
-    else:
-        Mn, Cvn, gn = M, Cv, g
-    Ms, Cs, gs = Mn, Cvn, gn
-    if es.own:
-        Ms, Cs, gs = ws.m[M_OWN], w[V_CV_OWN], w[V_G_OWN]
-        robot_terms(p.re, q, v, Terms(Ms, Cs, gs, T.x, T.J, T.Jdot_v, T.xdot), rw.estimate,
-                    False)
-    scale_terms(es, Cs, gs, v, Sh, gh)
-    if es.const:
-        return Mn, Cvn, gn, Sh, gh, es.M_hat, es.A_hat
-    Ah = ws.m[M_INV]
-    _invert(p.inv, Ms, Ah, ws.lu)
-    return Mn, Cvn, gn, Sh, gh, Ms, Ah
-
-
 @_unless(type(None))
 @njit(cache=True, _nrt=False, inline="always")
 def _invert(inv, M, out, lu):  # pragma: no cover - compiled
@@ -436,23 +406,47 @@ def _invert(inv, M, out, lu):  # pragma: no cover - compiled
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def estimation_step(p, k, b, st, seen, ws, rw):  # pragma: no cover - compiled
+def estimation_step(model, ob, k, b, st, seen, ws, rw):  # pragma: no cover - compiled
     """The estimation half's model step at sample k of run b: the estimate, then the observers.
 
-    The estimate's terms (:func:`estimate_terms`) at ``seen`` = (q, q̇, terms), the state the
-    controller sees, then every observer's update (:func:`~phantom_ctrl.sim.kernel_observers.
-    observe`) with the previous period's torque in ``st.tau`` (from the second sample on).
-    Called by the loop (:func:`run_periods`) and the online estimator; returns what
-    :func:`estimate_terms` does.
+    The nominal terms (M_n, C_n v, g_n), the estimate's Ŝ q̇ = (1 − e) S q̇, ĝ = (1 − e) g and
+    M̂, M̂⁻¹ at ``seen`` = (q, q̇, terms), the state the controller sees, then the update of
+    every observer in ``ob`` (:func:`~phantom_ctrl.sim.kernel_observers.observe`) with the
+    previous period's torque in ``st.tau`` (from the second sample on); returns (M_n, C_n v,
+    g_n, Ŝ q̇, ĝ, M̂, M̂⁻¹). ``model`` = (pl, es, inv, rn, re) of the period's
+    :data:`Estimation`: the nominal robot is the plant, or the payload-free robot rn under a
+    rigid payload; the estimate scales the nominal terms (:func:`~phantom_ctrl.model.estimate.
+    scale_terms`), or those of its own (perturbed, identified) robot re; M̂ is constant or the
+    unscaled M of the robot it scales, inverted when ``inv`` is not None.
+
+    Called by the loop (:func:`run_periods`) and the online estimator. One function, and the
+    bundle's fields rather than the bundle: the estimator's step counts references (its
+    structure needs Numba's runtime), and each level of inlined function that a bundle is
+    handed through counts every array in it again (``benchmarks/bench_estimator.py``).
     """
-    q, v, Tc = seen
-    Mn, Cvn, gn, Sh, gh, Mh, Ah = estimate_terms(p, q, v, Tc, ws, rw)
+    pl, es, inv, rn, re = model
+    q, v, T = seen
+    M, Cv, g = T.M, T.Cv, T.g
+    w = ws.v
+    Mn, Cvn, gn, Sh, gh = ws.m[M_NOM], w[V_CVN], w[V_GN], w[V_SH], w[V_GH]
+    if pl.rigid:
+        robot_terms(rn, q, v, Terms(Mn, Cvn, gn, T.x, T.J, T.Jdot_v, T.xdot), rw.nominal, False)
+    else:
+        Mn, Cvn, gn = M, Cv, g
+    Ms, Cs, gs = Mn, Cvn, gn
+    if es.own:
+        Ms, Cs, gs = ws.m[M_OWN], w[V_CV_OWN], w[V_G_OWN]
+        robot_terms(re, q, v, Terms(Ms, Cs, gs, T.x, T.J, T.Jdot_v, T.xdot), rw.estimate, False)
+    scale_terms(es, Cs, gs, v, Sh, gh)
+    Mh, Ah = es.M_hat, es.A_hat
+    if not es.const:
+        Mh, Ah = Ms, ws.m[M_INV]
+        _invert(inv, Ms, Ah, ws.lu)
     if k > 0 and st.hat.shape[0] > 0:
-        n_new = ws.v[V_N_NEW]
+        n_new = w[V_N_NEW]
         for i in range(q.shape[0]):
             n_new[i] = Sh[i] + gh[i]
-        observe(p.ob, st, b, ObserverSample(q, v, n_new, Ah, Mh, p.es.const, p.pl.dt), ws.o,
-                ws.om)
+        observe(ob, st, b, ObserverSample(q, v, n_new, Ah, Mh, es.const, pl.dt), ws.o, ws.om)
     return Mn, Cvn, gn, Sh, gh, Mh, Ah
 
 
@@ -597,13 +591,15 @@ def run_periods(periods, runs, m, st, out, sc):  # pragma: no cover - compiled
             logging = k % log_every == 0
             qm, vm, Tc = sensed_state(se, k, b, pl.dt, st, (q, v, T), (w[V_QM], w[V_VM], sc.Tm),
                                       (rp, rw.plant))
-            Mn, Cvn, gn, Sh, gh, Mh, Ah = estimation_step(p, k, b, st, (qm, vm, Tc), ws, rw)
+            Mn, Cvn, gn, Sh, gh, Mh, Ah = estimation_step((pl, p.es, p.inv, rn, p.re), p.ob, k, b,
+                                                          st, (qm, vm, Tc), ws, rw)
             Nom = true_nominal(se, (pl.rigid, logging), (rn, rw.nominal), (q, v, T), ws,
                                (Mn, Cvn, gn, Sh, gh))
             learned, nn_out, full = nn.compensate, w[V_NN], logging and nn.log
             x, xd = Tc.x, Tc.xdot
             if learned or full:
-                learned_signals(nn, k // log_every, b, st, (x, xd, qm, vm), (ws.xi, ws.xs, ws.h),
+                learned_signals(nn, k // log_every, (st.nn_v[b], st.nn_a[b]), (x, xd, qm, vm),
+                                (ws.xi, ws.xs, ws.h),
                                 (nn_out, w[V_NN_STD], w[V_QDD_NN], w[V_OOD_STD:V_OOD + 1]), full)
             xr = _row(ref.x, k, b)
             control_law(ct.law, sc.cd, ControlInput(
