@@ -280,11 +280,11 @@ def learned_signals(nn, k, memory, seen, work, sig, full):  # pragma: no cover -
     ``sig`` = (τ_int, its std, q̈, flags): τ_int ≈ NN [N·m] always; with ``full`` (a log row,
     or every call of the online estimator) its predictive std [N·m], the q̈ [rad/s²] of the
     velocities at sample k (the sensors' :func:`~phantom_ctrl.sensors.filtered_difference`
-    at the period ``nn.acc_dt`` [s], ``memory`` = (its last velocities, its filter's state)) and
-    the flags (3, n)
-    of the domain check (:func:`~phantom_ctrl.learning.domain.domain_check`: std above its
-    threshold, |q̈| above the training range, either). ``seen`` = (x, ẋ, q, q̇); ``work`` =
-    (xi, xs, h), the features, scaled inputs and hidden units.
+    at the period ``nn.acc_dt`` [s], ``memory`` = (its last velocities, its filter's state))
+    and the flags (3, n) of the domain check (:func:`~phantom_ctrl.learning.domain.
+    domain_check`: std above its threshold, |q̈| above the training range, either).
+    ``seen`` = (x, ẋ, q, q̇); ``work`` = (xi, xs, h), the features, scaled inputs and hidden
+    units.
     """
     tau_nn, std, qdd, flags = sig
     _learned_network(nn, seen, work, tau_nn, full, std)
