@@ -23,9 +23,11 @@ vectoriser as set.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import os
+import re
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -64,14 +66,30 @@ def tree_stamp(root: Path) -> str:
     return digest.hexdigest()
 
 
+#: How a cache file of the package names its package stamp (see :class:`_PackageLocator`).
+_STAMP_TAG = re.compile(r"-pc([0-9a-f]{12})\.py\d")
+_SWEPT: set[str] = set()  # cache folders cleared of other stamps' files by this process
+
+
 class _PackageLocator(caching._CacheLocator):
-    """Numba's own cache locator for a package file, with :func:`package_stamp` added."""
+    """Numba's own cache locator for a package file, with :func:`package_stamp` added.
+
+    The stamp is part of the source stamp (checked when an index is read) and of the cache
+    files' names: Numba unpickles an index, with the classes of its signatures, before it
+    compares the stamp, so an index written by another version of the package — whose classes
+    may have moved or gone — is never opened. Files of another stamp in the same folder are
+    removed when this process first writes there (a stale cache costs only disk space).
+    """
 
     def __init__(self, inner: Any):
         self._inner = inner
 
     def ensure_cache_path(self) -> None:
         self._inner.ensure_cache_path()
+        folder = self.get_cache_path()
+        if folder not in _SWEPT:
+            _SWEPT.add(folder)
+            _remove_other_stamps(Path(folder), package_stamp()[:12])
 
     def get_cache_path(self) -> str:
         return str(self._inner.get_cache_path())
@@ -80,7 +98,7 @@ class _PackageLocator(caching._CacheLocator):
         return self._inner.get_source_stamp(), package_stamp()
 
     def get_disambiguator(self) -> str:
-        return str(self._inner.get_disambiguator())
+        return f"{self._inner.get_disambiguator()}-pc{package_stamp()[:12]}"
 
     @classmethod
     def from_function(cls, py_func: Any, py_file: str) -> Any:
@@ -91,6 +109,15 @@ class _PackageLocator(caching._CacheLocator):
             if inner is not None:
                 return cls(inner)
         return None
+
+
+def _remove_other_stamps(folder: Path, stamp: str) -> None:
+    """Delete the cache files in ``folder`` that carry no package stamp or another one."""
+    for path in folder.glob("*.nb[ic]"):
+        tag = _STAMP_TAG.search(path.name)
+        if tag is None or tag.group(1) != stamp:
+            with contextlib.suppress(OSError):  # (another process may have removed it)
+                path.unlink()
 
 
 if _PackageLocator not in caching.CacheImpl._locator_classes:  # (the package's files only)

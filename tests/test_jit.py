@@ -92,3 +92,21 @@ def test_the_packages_cached_code_is_stamped_with_every_package_file(tmp_path):
     # a function outside the package keeps Numba's own locator
     f = njit(cache=True)(lambda x: x + 1)
     assert not isinstance(f._cache._impl.locator, _PackageLocator)
+
+
+def test_cache_files_carry_the_package_stamp_and_other_stamps_are_removed(tmp_path):
+    """An index written by another version of the package (whose classes may have moved) is
+    never opened: its name differs; and such files go when the folder is next written."""
+    from phantom_ctrl.jit import _remove_other_stamps, package_stamp
+    from phantom_ctrl.sim import kernel
+
+    stamp = package_stamp()[:12]
+    index = kernel.run_periods._cache._cache_file._index_name
+    assert f"-pc{stamp}.py" in index
+    base = "kernel.run_periods-552"
+    ours = [f"{base}-pc{stamp}.py311.nbi", f"{base}-pc{stamp}.py311.1.nbc"]
+    other = [f"{base}-pc0123456789ab.py311.nbi", f"{base}.py311.nbi", f"{base}.py311.3.nbc"]
+    for name in ours + other + ["kernel.cpython-311.pyc"]:
+        (tmp_path / name).write_bytes(b"x")
+    _remove_other_stamps(tmp_path, stamp)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(ours + ["kernel.cpython-311.pyc"])
