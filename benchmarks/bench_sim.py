@@ -7,7 +7,7 @@ and the median wall time are printed with the real-time factor (simulated s per 
 
 Each is timed with the generic Pinocchio backend (NumPy engine) and with the Phantom's
 closed-form ``analytic`` backend (``robot.backend: analytic``), on which ``sim.engine: auto``
-runs the compiled loop of :mod:`phantom_ctrl.sim.kernel`; the batch also on the analytic
+runs the compiled loop of :mod:`phantom_ctrl.sim.core.kernel`; the batch also on the analytic
 backend with the NumPy engine. The engine that ran is printed in brackets.
 
 Run: ``python benchmarks/bench_sim.py [--single-s 20] [--batch-s 20] [--repeats 3]``.

@@ -37,7 +37,7 @@ from phantom_ctrl.learning.domain import acceleration_alpha
 from phantom_ctrl.learning.force import DEFAULT_DAMPING, DEFAULT_THRESHOLD, task_force_step
 from phantom_ctrl.learning.separation import separate_into
 from phantom_ctrl.sensors import SensorsCfg, measure_step, sensor_arrays
-from phantom_ctrl.sim.kernel import (
+from phantom_ctrl.sim.core.kernel import (
     T_F_LOG,
     T_TMP,
     V_QM,
@@ -113,7 +113,7 @@ class _Bundle(structref.StructRefProxy):
     """
 
 
-#: The estimator's lowered components (:mod:`phantom_ctrl.sim.lowering`): the loop's
+#: The estimator's lowered components (:mod:`phantom_ctrl.sim.core.lowering`): the loop's
 #: estimation half, and the step's settings.
 Parts = Estimation
 Settings = namedtuple("Settings", "dt force sep meas add_g")
@@ -233,7 +233,7 @@ class Estimator:
     def __init__(self, simulation: Any, velocity_cutoff: float | None = 50.0,
                  singular_damping: float = DEFAULT_DAMPING, torque: str = "commanded",
                  add_gravity: bool = False, force_threshold: float = DEFAULT_THRESHOLD):
-        from phantom_ctrl.sim import compiled, lowering
+        from phantom_ctrl.sim.core import compiled, lowering
 
         sim = simulation
         if not sim.observers:
@@ -358,7 +358,7 @@ class Estimator:
         plant = cp.plant_arrays(sim, forms)
         rw_fields = [forms.plant, forms.nominal, forms.estimate or forms.nominal]
         from phantom_ctrl.model.rbd_kernels import workspace
-        from phantom_ctrl.sim.kernel import RobotWork
+        from phantom_ctrl.sim.core.kernel import RobotWork
 
         rw = RobotWork(*(workspace(r.rb) for r in rw_fields))
         T = terms_arrays(self.n)

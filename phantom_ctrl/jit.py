@@ -51,8 +51,9 @@ def package_stamp() -> str:
     The freshness stamp of the package's compiled code in Numba's on-disk cache. Numba
     stamps a cached function with its own source file only, but a compiled function holds the
     code of every compiled function it calls, in whichever module: a step edited in
-    ``controllers/`` would otherwise leave the cached 1 kHz loop (``sim/kernel.py``) running the
-    old step. With the package's stamp, any edit of the package recompiles its cached code.
+    ``controllers/`` would otherwise leave the cached 1 kHz loop (``sim/core/kernel.py``)
+    running the old step. With the package's stamp, any edit of the package recompiles its
+    cached code.
     """
     return tree_stamp(_PACKAGE)
 
@@ -166,9 +167,9 @@ def define(name: str, params: str, body: str, namespace: dict[str, Any]) -> Any:
     Numba's inliner and its overloads take functions with a fixed list of named positional
     arguments (no ``*args``), and two kernel helpers need such functions whose arguments or
     calls are known only at run time: a step that does nothing (or runs a stand-in) for an
-    absent bundle (:func:`phantom_ctrl.sim.kernel._unless`, with the step's own argument
+    absent bundle (:func:`phantom_ctrl.sim.core.kernel._unless`, with the step's own argument
     names) and one flat call per observer a run has
-    (:func:`phantom_ctrl.sim.kernel_observers._sequence`).
+    (:func:`phantom_ctrl.sim.core.kernel_observers._sequence`).
     They are written here and nowhere else; ``body`` is the function's indented body.
     """
     if not name.isidentifier() or not all(p.strip().isidentifier() for p in params.split(",")):

@@ -1,7 +1,7 @@
 """Small dense linear algebra for compiled steps, for any size (solves, inverses, products).
 
 Written out as loops so that they compile to a few instructions inside the components' steps
-and the 1 kHz loop (:mod:`phantom_ctrl.sim.kernel`). Scratch arrays are passed in: nothing here
+and the 1 kHz loop (:mod:`phantom_ctrl.sim.core.kernel`). Scratch arrays are passed in: nothing here
 allocates (compiled without Numba's reference counting, as every per-period step).
 """
 

@@ -40,7 +40,7 @@ def network_signals(separated: bool, std: bool, acc: bool) -> tuple[str, ...]:
     ``tau_nn``; ``tau_ext_hat`` when an observer's estimate is ``separated``; with a predictive
     ``std`` the :data:`NN_STD_SIGNALS`, and with the acceleration check (``acc``, only beside a
     std) the :data:`NN_ACC_SIGNALS`. The compiled loop's log row writes its columns in this
-    order (``phantom_ctrl.sim.kernel._log``).
+    order (``phantom_ctrl.sim.core.kernel._log``).
     """
     names = ("tau_nn",) + (("tau_ext_hat",) if separated else ())
     if std:

@@ -76,7 +76,7 @@ def test_the_packages_cached_code_is_stamped_with_every_package_file(tmp_path):
     """A compiled function holds the code of the steps it calls from other modules: its cache
     entry is fresh only while none of the package's files changed (not only its own file)."""
     from phantom_ctrl.jit import _PackageLocator, package_stamp, tree_stamp
-    from phantom_ctrl.sim import kernel
+    from phantom_ctrl.sim.core import kernel
 
     locator = kernel.run_periods._cache._impl.locator
     assert isinstance(locator, _PackageLocator)
@@ -98,7 +98,7 @@ def test_cache_files_carry_the_package_stamp_and_other_stamps_are_removed(tmp_pa
     """An index written by another version of the package (whose classes may have moved) is
     never opened: its name differs; and such files go when the folder is next written."""
     from phantom_ctrl.jit import _remove_other_stamps, package_stamp
-    from phantom_ctrl.sim import kernel
+    from phantom_ctrl.sim.core import kernel
 
     stamp = package_stamp()[:12]
     index = kernel.run_periods._cache._cache_file._index_name

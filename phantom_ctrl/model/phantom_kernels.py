@@ -1,7 +1,7 @@
 """The PHANToM closed form as compiled (Numba) kernels: one source for every fast path.
 
 :class:`~phantom_ctrl.model.phantom_analytic.PhantomAnalyticModel` calls the batch functions
-here, and the compiled simulation loop (:mod:`phantom_ctrl.sim.kernel`) calls the per-state
+here, and the compiled simulation loop (:mod:`phantom_ctrl.sim.core.kernel`) calls the per-state
 functions inside its 1 kHz loop, so both evaluate the same expressions.
 
 Parameters ``p`` (10,) are, in order, A0, A2, A3, K, M22, M33 [kg·m²], kg2, kg3 [N·m], l1,

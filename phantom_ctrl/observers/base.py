@@ -104,7 +104,7 @@ def compiled_classes() -> tuple[Any, ...]:
     """The registered classes with a compiled form, in registration order.
 
     A class has one when it declares ``compiled_update`` (its update of one run inside the
-    compiled loop, :mod:`phantom_ctrl.sim.kernel_observers`) with ``compiled_parameters``,
+    compiled loop, :mod:`phantom_ctrl.sim.core.kernel_observers`) with ``compiled_parameters``,
     ``compiled_absent`` (the parameters' names, with placeholder values) and
     ``compiled_state``; the loop's bundles and its dispatch are assembled from this tuple, so
     a new observer module needs no other edit. A run passes None for the parameters and state

@@ -195,7 +195,7 @@ class DisturbanceKalmanFilter(CompiledObserver):
         self._acc = ModelAcceleration()
         self._batch: int | None = None
 
-    #: The compiled loop's form (:mod:`phantom_ctrl.sim.kernel_observers`).
+    #: The compiled loop's form (:mod:`phantom_ctrl.sim.core.kernel_observers`).
     compiled_update = staticmethod(dkf_update)
 
     @staticmethod

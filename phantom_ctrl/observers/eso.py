@@ -128,7 +128,7 @@ class ExtendedStateObserver(CompiledObserver):
         self._acc = ModelAcceleration()
         self._batch: int | None = None
 
-    #: The compiled loop's form (:mod:`phantom_ctrl.sim.kernel_observers`).
+    #: The compiled loop's form (:mod:`phantom_ctrl.sim.core.kernel_observers`).
     compiled_update = staticmethod(eso_update)
 
     @classmethod

@@ -128,7 +128,7 @@ class NonlinearDisturbanceObserver(CompiledObserver):
         self._acc = ModelAcceleration(self.M_hat)
         self._batch: int | None = None
 
-    #: The compiled loop's form (:mod:`phantom_ctrl.sim.kernel_observers`): its update, its
+    #: The compiled loop's form (:mod:`phantom_ctrl.sim.core.kernel_observers`): its update, its
     #: parameters and its per-run state as arrays.
     compiled_update = staticmethod(ndob_update)
 

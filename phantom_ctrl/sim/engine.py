@@ -42,8 +42,8 @@ from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms, State, as_batch
 from phantom_ctrl.observers.base import Observer
 from phantom_ctrl.sensors import Sensors, is_sensed, sensor_arrays
+from phantom_ctrl.sim.core.plant_step import ModelTerms, internal_truth_batch
 from phantom_ctrl.sim.plant import Plant, PlantStep
-from phantom_ctrl.sim.plant_step import ModelTerms, internal_truth_batch
 from phantom_ctrl.sim.recorder import Recorder
 from phantom_ctrl.sim.reference import task_reference
 from phantom_ctrl.sim.settings import SimSettings
@@ -153,7 +153,7 @@ class Simulation:
     ) -> RunLog:
         s = self.settings
         if s.engine != "numpy":
-            from phantom_ctrl.sim.compiled import run_compiled
+            from phantom_ctrl.sim.core.compiled import run_compiled
 
             log = run_compiled(self, q, v, rng, lambda: _progress(progress, s.n_periods * s.dt),
                                strict=s.engine == "compiled")

@@ -12,7 +12,7 @@ from phantom_ctrl.disturbances.base import Disturbance
 from phantom_ctrl.errors import DivergenceError
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms
-from phantom_ctrl.sim.plant_step import (
+from phantom_ctrl.sim.core.plant_step import (
     ModelTerms,
     acceleration_batch,
     force_from_torque_batch,

@@ -30,7 +30,7 @@ class SimSettings(Strict):
         saturate: Clip the commanded torque to the plant's effort limits.
         divergence_margin: A joint this far past its limit [rad] counts as divergence.
         engine: ``"auto"`` (the compiled loop when every component has a compiled form, see
-            :mod:`phantom_ctrl.sim.compiled`; NumPy otherwise), ``"compiled"`` or ``"numpy"``.
+            :mod:`phantom_ctrl.sim.core.compiled`; NumPy otherwise), ``"compiled"`` or ``"numpy"``.
         threads: Threads over which the compiled loop spreads the runs of a batch (0: one
             per core); the runs are independent, so the result does not depend on it.
 

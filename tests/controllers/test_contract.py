@@ -10,9 +10,9 @@ import pytest
 from numba import njit
 
 from phantom_ctrl.controllers.base import compiled_law, is_compiled, run_law
-from phantom_ctrl.sim import kernel
 from phantom_ctrl.sim.build import build
 from phantom_ctrl.sim.config import SimConfig
+from phantom_ctrl.sim.core import kernel
 
 # A joint-space PD law about the start posture, τ = K (q_home − q) − D q̇ + ĝ, written in a
 # test after the package was imported: one model, one data, one step.

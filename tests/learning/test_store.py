@@ -83,7 +83,7 @@ def plain_params(model):
 
 
 def test_loaded_network_offers_what_the_compiled_simulator_lowers(models, tmp_path):
-    from phantom_ctrl.sim.lowering import lower_network
+    from phantom_ctrl.sim.core.lowering import lower_network
 
     model = models["wrapped"]
     loaded = round_trip(model, tmp_path)

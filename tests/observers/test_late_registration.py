@@ -9,7 +9,7 @@ from numba import njit
 from phantom_ctrl.observers import base
 from phantom_ctrl.observers.base import register
 from phantom_ctrl.observers.gmo import GeneralizedMomentumObserver, GMOState, gmo_step
-from phantom_ctrl.sim import kernel
+from phantom_ctrl.sim.core import kernel
 from phantom_ctrl.sim.run import simulate
 
 

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from phantom_ctrl.errors import ConfigError, DivergenceError
-from phantom_ctrl.sim import compiled
 from phantom_ctrl.sim.build import build
 from phantom_ctrl.sim.config import parse_config
+from phantom_ctrl.sim.core import compiled
 from phantom_ctrl.sim.run import simulate
 from phantom_ctrl.trajectories import ExcitingTrajectory
 
@@ -290,7 +290,7 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
 
     import numba
 
-    from phantom_ctrl.sim import kernel
+    from phantom_ctrl.sim.core import kernel
 
     loop, seen, signatures = kernel.run_periods, [], []
     assert list(inspect.signature(loop.py_func).parameters) == ["periods", "runs", "m", "st",
@@ -395,7 +395,7 @@ def test_an_observer_subclass_keeps_the_compiled_form_unless_it_overrides_update
     assert compiled_form(PythonNDOB(3)) is None
     from phantom_ctrl.sim.build import build
     from phantom_ctrl.sim.config import parse_config
-    from phantom_ctrl.sim.lowering import robot_forms, unsupported_reason
+    from phantom_ctrl.sim.core.lowering import robot_forms, unsupported_reason
 
     sim = build(parse_config({"sim": {"duration": 0.01}})).simulation
     sim.observers = {"ndob": PythonNDOB(3)}

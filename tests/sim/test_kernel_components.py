@@ -24,9 +24,9 @@ from phantom_ctrl.controllers.null_space import (
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.model.terms import DynamicsTerms, State
 from phantom_ctrl.observers import make_observer
-from phantom_ctrl.sim import kernel, kernel_observers
-from phantom_ctrl.sim.compiled import uniform
-from phantom_ctrl.sim.lowering import initial_state, lower_observers
+from phantom_ctrl.sim.core import kernel, kernel_observers
+from phantom_ctrl.sim.core.compiled import uniform
+from phantom_ctrl.sim.core.lowering import initial_state, lower_observers
 
 N, B, DT = 7, 3, 1e-3
 

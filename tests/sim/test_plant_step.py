@@ -1,9 +1,10 @@
-"""The plant's step and ground truth (phantom_ctrl.sim.plant_step) against NumPy, random states."""
+"""The plant's step and ground truth (phantom_ctrl.sim.core.plant_step) against NumPy, random
+states."""
 
 import numpy as np
 import pytest
 
-from phantom_ctrl.sim.plant_step import (
+from phantom_ctrl.sim.core.plant_step import (
     ModelTerms,
     acceleration_batch,
     force_from_torque_batch,

@@ -6,7 +6,7 @@ substep; :func:`internal_truth` forms the logged internal disturbance
 τ_int = τ_int,src + (τ_applied − τ_cmd) − [τ_fric + ΔM q̈ + ΔS q̇ + Δg] with
 Δ = nominal − estimate; :func:`payload_torque` is the external torque of a rigid payload,
 −[(M − M_n) q̈ + (C q̇ − C_n q̇) + (g − g_n)], and :func:`force_from_torque` its task force.
-The compiled loop (:mod:`phantom_ctrl.sim.kernel`) calls them per run; the NumPy engine
+The compiled loop (:mod:`phantom_ctrl.sim.core.kernel`) calls them per run; the NumPy engine
 (:mod:`phantom_ctrl.sim.plant`, :mod:`phantom_ctrl.sim.engine`) through the ``*_batch``
 wrappers, one run after another.
 """

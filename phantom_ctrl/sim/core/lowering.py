@@ -4,7 +4,7 @@
 :class:`~phantom_ctrl.sim.engine.Simulation` that the compiled loop cannot run (None if it can
 run all of them); :func:`robot_arrays`, :func:`lower_observers`, :func:`lower_network` and
 :func:`lower_disturbances` turn the supported components into the plain arrays the kernel
-takes. See :mod:`phantom_ctrl.sim.compiled`.
+takes. See :mod:`phantom_ctrl.sim.core.compiled`.
 """
 
 from __future__ import annotations
@@ -28,8 +28,8 @@ from phantom_ctrl.model import rbd_kernels
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.observers.base import compiled_classes, compiled_form
 from phantom_ctrl.sensors import initial_sensor_state, is_sensed, sensor_arrays
-from phantom_ctrl.sim.kernel import ClosedForm, NetworkArrays, NoNetwork, RigidBodyForm
-from phantom_ctrl.sim.kernel_observers import ObserverLayout, layout_of, observer_layout
+from phantom_ctrl.sim.core.kernel import ClosedForm, NetworkArrays, NoNetwork, RigidBodyForm
+from phantom_ctrl.sim.core.kernel_observers import ObserverLayout, layout_of, observer_layout
 
 __all__ = ["unsupported_reason", "robot_forms", "robot_arrays", "lower_observers",
            "lower_disturbances", "lower_network", "initial_state", "RobotForms",

@@ -1,7 +1,7 @@
 """Lowering a :class:`~phantom_ctrl.sim.engine.Simulation` to the compiled loop, and running it.
 
 ``sim.engine: auto`` (the default) runs a simulation on the compiled loop of
-:mod:`phantom_ctrl.sim.kernel` when every component has a compiled form, and on the NumPy
+:mod:`phantom_ctrl.sim.core.kernel` when every component has a compiled form, and on the NumPy
 engine otherwise; ``compiled`` insists (a ConfigError names the component that has none);
 ``numpy`` never compiles. The compiled loop covers the closed loop on any robot:
 
@@ -15,7 +15,7 @@ engine otherwise; ``compiled`` insists (a ConfigError names the component that h
   least-squares J⁻¹ of a non-square J) or PD with gravity compensation (Eq. 4);
 * observers: any of NDOB (Eq. 7, explicit or implicit), GMO, ESO (velocity or position), DKF
   and SMO side by side (every registered class with a compiled form:
-  :mod:`phantom_ctrl.sim.kernel_observers`);
+  :mod:`phantom_ctrl.sim.core.kernel_observers`);
 * compensation: none, one observer's estimate, or the learned fNN / cNN of
   :mod:`phantom_ctrl.learning` (``BayesianMLPRegressor``, ``CascadeForwardRegressor``) on
   [x, ẋ] or on the features of a ``FeatureRegressor`` (x, ẋ, tanh(ẋ / v0), q, q̇,
@@ -56,7 +56,7 @@ from phantom_ctrl.log import (
 )
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.sensors import initial_sensor_state, is_sensed
-from phantom_ctrl.sim.lowering import (
+from phantom_ctrl.sim.core.lowering import (
     RobotForms,
     initial_state,
     is_builtin_layout,
@@ -205,7 +205,7 @@ def _home(sim: Any, q: np.ndarray) -> np.ndarray:
 
 def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
          rng: np.random.Generator, progress: Any) -> RunLog:
-    from phantom_ctrl.sim import kernel
+    from phantom_ctrl.sim.core import kernel
 
     s = sim.settings
     K, (B, n) = s.n_periods, q.shape
@@ -273,7 +273,7 @@ def _run(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray,
 
 def _divergence(sim: Any, state: Any, status: np.ndarray) -> DivergenceError:
     """The error of the earliest diverged run, worded as the NumPy engine's."""
-    from phantom_ctrl.sim import kernel
+    from phantom_ctrl.sim.core import kernel
 
     dt = sim.settings.dt
     bad = np.flatnonzero(status[:, 0])

@@ -6,7 +6,7 @@ which calls the same step on the loop's bundles: the equations exist once. :func
 forms the interval averages Ā, ā, δ of :func:`~phantom_ctrl.observers.acceleration
 .interval_averages` once per period for all of them, for a constant or configuration-dependent
 M̂, and calls the update of every observer the run has; each reads its parameters (``ob``) and
-state (``st``) from the namedtuples of :mod:`phantom_ctrl.sim.lowering`.
+state (``st``) from the namedtuples of :mod:`phantom_ctrl.sim.core.lowering`.
 
 Which observers a run has is part of the loop's type: ``ob.slot`` holds, per class of its
 :class:`ObserverLayout` (the classes registered when the package was imported, then any

@@ -1,19 +1,19 @@
 """The compiled 1 kHz loop: the control period of :mod:`phantom_ctrl.sim.engine` in Numba, any n.
 
 The same period as the NumPy engine (docs/design.md, "one control period"), for the
-component set that :mod:`phantom_ctrl.sim.compiled` lowers to plain arrays: the plant and the
+component set that :mod:`phantom_ctrl.sim.core.compiled` lowers to plain arrays: the plant and the
 estimate model as compiled rigid-body terms of any tree (:mod:`phantom_ctrl.model.rbd_kernels`)
 or as the PHANToM closed form (:mod:`phantom_ctrl.model.phantom_kernels`), behind one
 :func:`robot_terms`; Stribeck friction; the impedance (Eq. 3, with the null-space posture term
 and damped least-squares J⁻¹) or PD-gravity (Eq. 4) law on a constant or configuration-dependent
-M̂; the observers of :mod:`phantom_ctrl.sim.kernel_observers`; compensation with one of
+M̂; the observers of :mod:`phantom_ctrl.sim.core.kernel_observers`; compensation with one of
 their estimates or the learned network; saturation; time-only task forces and joint torques
 (precomputed per substep); virtual fixtures (half-space, box); the log with its ground truth.
 
 Runs are independent, so each run advances through the periods [k0, k1) in turn; a run that
 diverges stops and leaves its code in ``status[b] = (code, period, joint)`` (codes below).
-The arguments are the namedtuples of :mod:`phantom_ctrl.sim.compiled` and
-:mod:`phantom_ctrl.sim.lowering` and the state arrays, which are updated in place so that a
+The arguments are the namedtuples of :mod:`phantom_ctrl.sim.core.compiled` and
+:mod:`phantom_ctrl.sim.core.lowering` and the state arrays, which are updated in place so that a
 horizon can be run in chunks (for the progress bar).
 """
 
@@ -42,8 +42,8 @@ from phantom_ctrl.model.friction import stribeck_torque
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
 from phantom_ctrl.model.rbd_kernels import rbd_dynamics, rbd_terms, workspace
 from phantom_ctrl.sensors import actuate, filtered_difference, sense
-from phantom_ctrl.sim.kernel_observers import ObserverSample, observe
-from phantom_ctrl.sim.plant_step import (
+from phantom_ctrl.sim.core.kernel_observers import ObserverSample, observe
+from phantom_ctrl.sim.core.plant_step import (
     ModelTerms,
     acceleration,
     force_from_torque,
@@ -83,7 +83,7 @@ N_T = 7
 M_NOM, M_OWN, M_INV, M_NOM_TRUE = 0, 1, 2, 3
 N_M = 4
 # Then a 3 × n matrix x3, the LU scratch lu (n, 2n + 1) and lu3 (3, 7), a 3 × 3 matrix s3, the
-# observers' rows o and matrices om (their own numbering: sim/kernel_observers.py), the
+# observers' rows o and matrices om (their own numbering: sim/core/kernel_observers.py), the
 # network's features xi, scaled inputs xs and hidden units h. The rigid-body scratch of the
 # plant, the payload-free robot and the estimate's own robot is RobotWork.
 Workspace = namedtuple("Workspace", "v t m x3 lu lu3 s3 o om xi xs h")
@@ -411,7 +411,7 @@ def estimation_step(model, ob, k, b, st, seen, ws, rw):  # pragma: no cover - co
 
     The nominal terms (M_n, C_n v, g_n), the estimate's Ŝ q̇ = (1 − e) S q̇, ĝ = (1 − e) g and
     M̂, M̂⁻¹ at ``seen`` = (q, q̇, terms), the state the controller sees, then the update of
-    every observer in ``ob`` (:func:`~phantom_ctrl.sim.kernel_observers.observe`) with the
+    every observer in ``ob`` (:func:`~phantom_ctrl.sim.core.kernel_observers.observe`) with the
     previous period's torque in ``st.tau`` (from the second sample on); returns (M_n, C_n v,
     g_n, Ŝ q̇, ĝ, M̂, M̂⁻¹). ``model`` = (pl, es, inv, rn, re) of the period's
     :data:`Estimation`: the nominal robot is the plant, or the payload-free robot rn under a
