@@ -5,11 +5,7 @@ in :mod:`phantom_ctrl.experiments.studies`. A module's former path still imports
 ``from phantom_ctrl.experiments import <name>`` (with a DeprecationWarning).
 """
 
-from __future__ import annotations
-
-import importlib
-import warnings
-from typing import Any
+from phantom_ctrl.moved import moved_modules
 
 _PAPER = ("fig3_observers", "framework", "fig4_networks", "fig5_fig6_model_error",
           "learning_curve", "fig7_virtual_fixture", "step_metrics")
@@ -17,12 +13,5 @@ _STUDIES = ("hri_setpoint", "hri_figure", "sensing", "generalisation", "collisio
             "collision_figures", "collision_reaction", "real_like_panda", "real_like_log",
             "real_like_report", "sample_log", "logger_stamps", "ls_check")
 
-
-def __getattr__(name: str) -> Any:
-    """A module of ``paper/`` or ``studies/`` by its name before they were split."""
-    group = "paper" if name in _PAPER else "studies" if name in _STUDIES else None
-    if group is None:
-        raise AttributeError(f"module 'phantom_ctrl.experiments' has no attribute {name!r}")
-    warnings.warn(f"phantom_ctrl.experiments.{name} moved to "
-                  f"phantom_ctrl.experiments.{group}.{name}", DeprecationWarning, stacklevel=2)
-    return importlib.import_module(f"phantom_ctrl.experiments.{group}.{name}")
+_MOVES = dict.fromkeys(_PAPER, "paper") | dict.fromkeys(_STUDIES, "studies")
+__getattr__ = moved_modules(__name__, _MOVES)

@@ -23,3 +23,7 @@ def test_a_moved_module_still_imports_by_its_former_name():
     assert framework is importlib.import_module("phantom_ctrl.experiments.paper.framework")
     with pytest.raises(ImportError):
         from phantom_ctrl.experiments import no_such_experiment  # noqa: F401
+    # the compiled core's modules likewise
+    with pytest.warns(DeprecationWarning, match="moved to phantom_ctrl.sim.core.kernel"):
+        from phantom_ctrl.sim import kernel
+    assert kernel is importlib.import_module("phantom_ctrl.sim.core.kernel")
