@@ -85,6 +85,13 @@ class _PackageLocator(caching._CacheLocator):
     def __init__(self, inner: Any):
         self._inner = inner
 
+    def __getattr__(self, name: str) -> Any:
+        if name == "_inner":  # (not set yet)
+            raise AttributeError(name)
+        # what Numba reads of its own locator beside the interface (``_py_file`` in the
+        # warning that a function cannot be cached) comes from the inner one
+        return getattr(self._inner, name)
+
     def ensure_cache_path(self) -> None:
         self._inner.ensure_cache_path()
         folder = self.get_cache_path()

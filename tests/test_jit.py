@@ -110,3 +110,22 @@ def test_cache_files_carry_the_package_stamp_and_other_stamps_are_removed(tmp_pa
         (tmp_path / name).write_bytes(b"x")
     _remove_other_stamps(tmp_path, stamp)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(ours + ["kernel.cpython-311.pyc"])
+
+
+def test_a_package_kernel_that_cannot_be_cached_is_a_warning_not_a_crash():
+    """Numba names the source file of a function it cannot cache (dynamic globals, which
+    ``NUMBA_OPT=0`` gives some kernels): the package's locator answers for the inner one."""
+    from types import SimpleNamespace
+
+    from numba.core.errors import NumbaWarning
+
+    from phantom_ctrl.jit import _PackageLocator
+    from phantom_ctrl.sim.core import kernel
+
+    impl = kernel.run_periods._cache._impl
+    assert isinstance(impl.locator, _PackageLocator)
+    cres = SimpleNamespace(lifted=(), library=SimpleNamespace(has_dynamic_globals=True),
+                           fndesc=SimpleNamespace(qualname="run_periods"))
+    with pytest.warns(NumbaWarning, match="Cannot cache compiled function"):
+        assert impl.check_cachable(cres) is False
+    assert impl.locator._py_file == kernel.__file__
