@@ -16,7 +16,7 @@ import numpy as np
 from scipy.signal import butter, filtfilt
 
 from phantom_ctrl.errors import ConfigError, ShapeError
-from phantom_ctrl.log import RunLog, read_log
+from phantom_ctrl.io.log import RunLog, read_log
 from phantom_ctrl.model.robot import RobotModel
 
 __all__ = ["JointData", "from_log", "simulate_data", "condition", "lowpass"]

@@ -10,6 +10,10 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from phantom_ctrl import moved as _moved
+
+_moved.install()  # a module's former path still imports (phantom_ctrl.moved.MOVED)
+
 __version__ = "0.1.0"
 
 _API = {
@@ -20,8 +24,8 @@ _API = {
     "State": "phantom_ctrl.model.terms",
     "simulate": "phantom_ctrl.sim.run",
     "load_config": "phantom_ctrl.sim.config",
-    "RunLog": "phantom_ctrl.log",
-    "read_log": "phantom_ctrl.log",
+    "RunLog": "phantom_ctrl.io.log",
+    "read_log": "phantom_ctrl.io.log",
     "PhantomCtrlError": "phantom_ctrl.errors",
     "ConfigError": "phantom_ctrl.errors",
     "ModelError": "phantom_ctrl.errors",

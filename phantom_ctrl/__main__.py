@@ -1,7 +1,7 @@
-"""``python -m phantom_ctrl``: the ``phantom-ctrl`` command (:mod:`phantom_ctrl.command`)."""
+"""``python -m phantom_ctrl``: the ``phantom-ctrl`` command (:mod:`phantom_ctrl.commands`)."""
 
 import sys
 
-from phantom_ctrl.command import main
+from phantom_ctrl.commands import main
 
 sys.exit(main())

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from phantom_ctrl.errors import PhantomCtrlError
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.io.log import RunLog
 
 __all__ = ["DOCS_IMAGES", "REPRODUCED", "SCREENSHOTS", "LEARNED", "generate",
            "referenced_images"]
@@ -93,9 +93,9 @@ def _shot(page: Path, png: Path, fragment: str = "", ended: bool = False) -> Non
 
 def _replays(rep: Path, work: Path, out: Path) -> None:
     """The three replay pictures, from the quick run's Fig. 7 logs and a UR5 run."""
-    from phantom_ctrl.cli import main as sim
-    from phantom_ctrl.log import read_log
-    from phantom_ctrl.viz.cli import main as viz
+    from phantom_ctrl.commands.sim import main as sim
+    from phantom_ctrl.commands.viz import main as viz
+    from phantom_ctrl.io.log import read_log
 
     logs = [str(rep / "fig7" / f"condition_{c}.parquet") for c in ("ndob", "fnn")]
     page = work / "fig7.html"
@@ -115,7 +115,7 @@ def _replays(rep: Path, work: Path, out: Path) -> None:
 
 def _learned(work: Path, out: Path) -> None:
     """The real-arm path's picture: learn on a realistic Panda log, a fifth held out."""
-    from phantom_ctrl.cli import main as sim
+    from phantom_ctrl.commands.sim import main as sim
     from phantom_ctrl.learn.pipeline import learn_from_logs
     from phantom_ctrl.resources import package_file
     from phantom_ctrl.sim.config import read_yaml

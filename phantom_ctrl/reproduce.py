@@ -9,14 +9,12 @@ The configs are the shipped ``configs/*.yaml``; ``--quick`` shrinks the data (8 
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from phantom_ctrl.cli_errors import interrupted, run_guarded
 from phantom_ctrl.resources import package_file
 
 __all__ = ["reproduce", "main", "load_experiment", "CONFIG_DIR", "QUICK", "QUICK_NOTE"]
@@ -242,7 +240,7 @@ def _collisions(tmp: Path, quick: bool) -> str:
 
 def reproduce(out: Path, quick: bool = False, progress: bool = True) -> Path:
     """Run every figure experiment into ``out`` and write ``out/REPORT.md``."""
-    from phantom_ctrl.sim.output import atomic_output
+    from phantom_ctrl.io.output import atomic_output
 
     t0 = time.perf_counter()
     with atomic_output(out, kind="reproduce") as tmp:
@@ -287,33 +285,7 @@ def _sub(tmp: Path, name: str) -> Path:
     return d
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """Entry point; returns the exit status (``prog``: the name in the usage line)."""
-    p = argparse.ArgumentParser(prog=prog or "python -m phantom_ctrl.reproduce",
-                                description="Regenerate every paper figure and REPORT.md.")
-    p.add_argument("--quick", action="store_true",
-                   help="short runs and small data: every figure and table, quickly")
-    p.add_argument("--out", default="out/reproduce", help="output folder")
-    p.add_argument("--quiet", action="store_true", help="no progress bars")
-    p.add_argument("--docs-images", nargs="?", const="docs/img", default=None, metavar="DIR",
-                   help="regenerate every image of the documentation into DIR (default "
-                   "docs/img) from a quick run, the 3D replays and a realistic Panda log")
-    args = p.parse_args(argv)
-    # SIGINT, or SIGTERM while the outputs are open: "interrupted"
-    return run_guarded(lambda: _run(args), on_interrupt=interrupted())
-
-
-def _run(args: argparse.Namespace) -> int:
-    if args.docs_images is not None:
-        from phantom_ctrl.docs_images import generate
-
-        written = generate(args.docs_images, progress=not args.quiet)
-        print(f"{len(written)} images written to {args.docs_images}")
-        return 0
-    report = reproduce(Path(args.out), args.quick, progress=not args.quiet)
-    print(f"report written to {report}")
-    return 0
-
-
 if __name__ == "__main__":
+    from phantom_ctrl.commands.reproduce import main
+
     sys.exit(main())

@@ -15,11 +15,11 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
-from phantom_ctrl.cli import main
+from phantom_ctrl.commands.sim import main
 from phantom_ctrl.errors import LogFormatError, ModelError, NonFiniteError, OutputError
-from phantom_ctrl.log import read_log
+from phantom_ctrl.io.log import read_log
+from phantom_ctrl.io.output import MANIFEST, atomic_output
 from phantom_ctrl.model.loading import PHANTOM_URDF, load_phantom, load_robot
-from phantom_ctrl.sim.output import MANIFEST, atomic_output
 
 SHORT = {"sim": {"duration": 0.1}}
 
@@ -95,7 +95,7 @@ def test_out_below_a_file_is_refused_before_an_experiment_runs(tmp_path, capsys,
 
 def test_out_below_a_file_is_refused_before_identification_runs(tmp_path, capsys,
                                                                 monkeypatch):
-    import identification.__main__ as ident
+    import phantom_ctrl.commands.identify as ident
 
     monkeypatch.setattr(ident, "run_identification", lambda *a: pytest.fail("work ran"))
     (tmp_path / "file").write_text("x")
@@ -105,7 +105,7 @@ def test_out_below_a_file_is_refused_before_identification_runs(tmp_path, capsys
 
 
 def test_an_unwritable_out_location_is_refused_before_the_work(tmp_path, capsys, monkeypatch):
-    import phantom_ctrl.sim.output as output
+    import phantom_ctrl.io.output as output
 
     def denied(out, tag):
         raise PermissionError(13, "Permission denied")
@@ -316,7 +316,7 @@ def test_read_log_on_a_foreign_file_names_what_is_missing(tmp_path):
 
 
 def test_the_viewer_on_a_foreign_parquet_is_one_line(tmp_path, capsys):
-    from phantom_ctrl.viz.cli import main as viz
+    from phantom_ctrl.commands.viz import main as viz
 
     pq.write_table(pa.table({"a": [1, 2]}), tmp_path / "x.parquet")
     refused(capsys, ["--log", str(tmp_path / "x.parquet"), "--html", str(tmp_path / "o.html")],

@@ -5,7 +5,7 @@ import importlib.util
 import pytest
 
 import phantom_ctrl
-from phantom_ctrl.command import SUBCOMMANDS, main
+from phantom_ctrl.commands import SUBCOMMANDS, main
 
 EXPECTED = {"sim", "reproduce", "sweep", "learn", "export", "viz", "identify"}
 OPTIONAL = {"learn", "export"}  # added by other packages of the project
@@ -54,7 +54,7 @@ def test_a_missing_dependency_of_a_subcommand_is_not_hidden(tmp_path, monkeypatc
 def test_sim_subcommand_is_the_module_form(capsys):
     assert main(["sim", "--list-configs"]) == 0
     listed = capsys.readouterr().out
-    from phantom_ctrl.cli import main as sim_main
+    from phantom_ctrl.commands.sim import main as sim_main
 
     assert sim_main(["--list-configs"]) == 0
     assert capsys.readouterr().out == listed and "framework" in listed.split()
@@ -80,7 +80,7 @@ def test_help_names_the_command_it_was_called_as_in_plain_words(name, capsys):
 
 
 def test_the_module_form_keeps_its_own_usage_line(capsys):
-    from phantom_ctrl.cli import main as sim_main
+    from phantom_ctrl.commands.sim import main as sim_main
 
     with pytest.raises(SystemExit):
         sim_main(["--help"])

@@ -23,8 +23,8 @@ import yaml
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from phantom_ctrl.cli import main
-from phantom_ctrl.sim.output import MANIFEST
+from phantom_ctrl.commands.sim import main
+from phantom_ctrl.io.output import MANIFEST
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 NOT_SIM = {"identification_phantom", "sweep_model_error", "learn_phantom", "learn_panda"}

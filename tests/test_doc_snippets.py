@@ -108,7 +108,7 @@ def _commands(source: str):
 def _phantom_ctrl(argv: list[str]) -> tuple[str, list[str]] | None:
     """(module, args) of a command that runs phantom_ctrl's own code in this process."""
     if argv[0] == "phantom-ctrl":
-        return "phantom_ctrl.command", argv[1:]
+        return "phantom_ctrl.commands", argv[1:]
     if argv[:2] == ["python", "-m"] and argv[2].split(".")[0] in ("phantom_ctrl",
                                                                   "identification"):
         return argv[2], argv[3:]
@@ -120,8 +120,8 @@ def _in_process(module: str, args: list[str]) -> int:
     argv = sys.argv
     sys.argv = [module, *args]
     try:
-        if module == "phantom_ctrl.command":
-            from phantom_ctrl.command import main
+        if module == "phantom_ctrl.commands":
+            from phantom_ctrl.commands import main
 
             return main(args)
         runpy.run_module(module, run_name="__main__", alter_sys=True)

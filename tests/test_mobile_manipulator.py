@@ -19,10 +19,10 @@ import numpy as np
 import pytest
 import yaml
 
-from phantom_ctrl.cli import main
+from phantom_ctrl.commands.sim import main
+from phantom_ctrl.io.log import read_log
+from phantom_ctrl.io.writers import write_bag
 from phantom_ctrl.learn import learn_from_logs
-from phantom_ctrl.learn.writers import write_bag
-from phantom_ctrl.log import read_log
 from phantom_ctrl.model.identified import load_identified
 from phantom_ctrl.model.inertia import check_inertias
 from phantom_ctrl.model.loading import load_robot

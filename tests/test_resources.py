@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from phantom_ctrl.cli import main as sim_main
+from phantom_ctrl.commands.sim import main as sim_main
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.model.identified import portable_urdf, resolve_urdf
 from phantom_ctrl.model.loading import PHANTOM_URDF

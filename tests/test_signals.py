@@ -18,13 +18,13 @@ from urllib.parse import urlparse
 import pytest
 import yaml
 
-from phantom_ctrl.sim.output import MANIFEST
+from phantom_ctrl.io.output import MANIFEST
 
 # Runs the sim CLI with a Parquet write that announces itself and then blocks.
 CHILD = """
 import sys, time
-import phantom_ctrl.log as L
-from phantom_ctrl.cli import main
+import phantom_ctrl.io.log as L
+from phantom_ctrl.commands.sim import main
 
 write = L.RunLog.to_parquet
 
@@ -88,7 +88,7 @@ def _closes(port: int, within_s: float = 20.0) -> bool:
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
 def test_the_live_viewer_leaves_no_server_behind(tmp_path, sig):
     pytest.importorskip("meshcat")
-    from phantom_ctrl.cli import main
+    from phantom_ctrl.commands.sim import main
 
     cfg = tmp_path / "cfg.yaml"
     cfg.write_text(yaml.safe_dump({"sim": {"duration": 0.1, "engine": "numpy"}}))

@@ -64,7 +64,7 @@ def run_experiment_cli(raw: dict, out: Path, progress: bool = True) -> str:
     """Run the experiment a config names, write its outputs atomically, return a summary."""
     import json
 
-    from phantom_ctrl.sim.output import atomic_output, write_json, write_yaml
+    from phantom_ctrl.io.output import atomic_output, write_json, write_yaml
     from phantom_ctrl.sim.sanity import experiment_warnings, print_warnings
 
     mod, base, params = parse_experiment(raw)

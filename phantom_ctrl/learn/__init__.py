@@ -10,12 +10,12 @@ The networks, datasets and separation live in :mod:`phantom_ctrl.learning`; this
 brings recorded data to them. See docs/learn_from_logs.md.
 """
 
+from phantom_ctrl.io.robot_logs import JointLog, read_joint_log
+from phantom_ctrl.io.writers import write_bag, write_csv
 from phantom_ctrl.learn.config import LearnCfg, load_learn_config
-from phantom_ctrl.learn.logs import JointLog, read_joint_log
 from phantom_ctrl.learn.pipeline import LearnResult, learn_from_logs, write_outputs
 from phantom_ctrl.learn.replay import Replay, replay_segment
 from phantom_ctrl.learn.segments import Gap, Segment, split_log
-from phantom_ctrl.learn.writers import write_bag, write_csv
 
 __all__ = [
     "LearnCfg",

@@ -1,7 +1,7 @@
-"""``python -m phantom_ctrl.learn``: the entry point of :mod:`phantom_ctrl.learn.cli`."""
+"""``python -m phantom_ctrl.learn``: the entry point of :mod:`phantom_ctrl.commands.learn`."""
 
 import sys
 
-from phantom_ctrl.learn.cli import main
+from phantom_ctrl.commands.learn import main
 
 sys.exit(main())

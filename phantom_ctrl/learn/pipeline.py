@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from phantom_ctrl.io.robot_logs import read_joint_log
 from phantom_ctrl.learn.config import LearnCfg, load_learn_config
-from phantom_ctrl.learn.logs import read_joint_log
 from phantom_ctrl.learn.replay import Replay, replay_segment
 from phantom_ctrl.learn.segments import (
     CENTRAL_METHOD,
@@ -707,7 +707,7 @@ def write_outputs(result: LearnResult, out: str | Path) -> Path:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from phantom_ctrl.sim.output import atomic_output, write_json, write_yaml
+    from phantom_ctrl.io.output import atomic_output, write_json, write_yaml
 
     out = Path(out)
     with atomic_output(out, "learn") as tmp:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from phantom_ctrl.learn.logs import JointLog
+from phantom_ctrl.io.robot_logs import JointLog
 
 __all__ = ["Gap", "Segment", "Split", "split_log", "filtered_velocity", "VELOCITY_METHOD",
            "CENTRAL_METHOD"]

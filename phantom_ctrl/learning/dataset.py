@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.io.log import RunLog
 
 __all__ = ["Dataset"]
 

@@ -30,9 +30,9 @@ from typing import Any
 import numpy as np
 
 from phantom_ctrl.errors import ConfigError, ShapeError
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import gram, matvec, smallest_eigenvalue3, solve
-from phantom_ctrl.log import RunLog
 
 __all__ = ["DEFAULT_DAMPING", "DEFAULT_THRESHOLD", "task_force", "task_force_step",
            "attach_force_estimate"]

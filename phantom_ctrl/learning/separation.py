@@ -12,10 +12,10 @@ from typing import Any
 import numpy as np
 
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
+from phantom_ctrl.io.log import NN_ACC_SIGNALS, NN_STD_SIGNALS, RunLog
 from phantom_ctrl.jit import njit
 from phantom_ctrl.learning.domain import DomainCheck, std_model
 from phantom_ctrl.learning.features import model_inputs
-from phantom_ctrl.log import NN_ACC_SIGNALS, NN_STD_SIGNALS, RunLog
 
 __all__ = [
     "separate",

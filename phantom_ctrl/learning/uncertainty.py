@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.io.log import RunLog
 
 __all__ = ["OOD_WARN_FRACTION", "UncertaintyMetrics", "score_uncertainty", "ood_line"]
 

@@ -29,14 +29,14 @@ from phantom_ctrl.controllers.compensation import (
 )
 from phantom_ctrl.disturbances.base import Disturbance
 from phantom_ctrl.errors import ConfigError, DivergenceError
-from phantom_ctrl.learning.domain import DomainCheck, acceleration_bound_of
-from phantom_ctrl.learning.separation import separate, std_model
-from phantom_ctrl.log import (
+from phantom_ctrl.io.log import (
     SENSED_JOINT_SIGNALS,
     SENSED_TASK_SIGNALS,
     RunLog,
     network_signals,
 )
+from phantom_ctrl.learning.domain import DomainCheck, acceleration_bound_of
+from phantom_ctrl.learning.separation import separate, std_model
 from phantom_ctrl.model.estimate import EstimateModel
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.model.terms import DynamicsTerms, State, as_batch

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.io.log import RunLog
 
 __all__ = ["summarize", "format_summary"]
 

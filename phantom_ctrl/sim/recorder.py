@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS, RunLog
+from phantom_ctrl.io.log import JOINT_SIGNALS, TASK_SIGNALS, RunLog
 
 __all__ = ["Recorder"]
 

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.io.log import RunLog
 
 __all__ = ["SINGULAR_SIGMA_M", "TRACKING_PEAK_MM", "NULL_SPACE_DRIFT_RAD", "sanity_warnings",
            "experiment_warnings", "print_warnings"]

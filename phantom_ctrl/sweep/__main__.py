@@ -1,7 +1,7 @@
-"""``python -m phantom_ctrl.sweep``: see :mod:`phantom_ctrl.sweep.core`."""
+"""``python -m phantom_ctrl.sweep``: the entry point of :mod:`phantom_ctrl.commands.sweep`."""
 
 import sys
 
-from phantom_ctrl.sweep.core import main
+from phantom_ctrl.commands.sweep import main
 
 sys.exit(main())

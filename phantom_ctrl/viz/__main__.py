@@ -1,7 +1,7 @@
-"""``python -m phantom_ctrl.viz``: see :mod:`phantom_ctrl.viz.cli`."""
+"""``python -m phantom_ctrl.viz``: the entry point of :mod:`phantom_ctrl.commands.viz`."""
 
 import sys
 
-from phantom_ctrl.viz.cli import main
+from phantom_ctrl.commands.viz import main
 
 sys.exit(main())

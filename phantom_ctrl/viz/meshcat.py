@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from phantom_ctrl.errors import PhantomCtrlError
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.viz.robot_visuals import RobotVisuals
 from phantom_ctrl.viz.run_signals import Obstacles, RunSignals, regions, run_signals

@@ -10,7 +10,7 @@ import pinocchio as pin
 
 from phantom_ctrl.disturbances.virtual_fixture import FixtureRegion, VirtualFixture
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.model.coupling import CoordinateMap
 from phantom_ctrl.model.robot import RobotModel
 from phantom_ctrl.viz.camera import away_from_arm

@@ -49,7 +49,7 @@ def test_written_outputs(result, tmp_path):
     for name in ("condition_ndob.parquet", "condition_fnn.parquet", "metrics.md",
                  "fig7_virtual_fixture.png", "fig7_virtual_fixture_saturated.png"):
         assert (tmp_path / name).is_file(), name
-    from phantom_ctrl.log import read_log
+    from phantom_ctrl.io.log import read_log
 
     log = read_log(tmp_path / "condition_ndob.parquet")
     assert "F_contact" in log.signals

@@ -75,7 +75,7 @@ def test_written_outputs_and_report(result, tmp_path):
     for name in ("metrics.md", "metrics.json", "hri_setpoint.png", "model_fnn_both.joblib",
                  "condition_fnn_both_push1.parquet", "condition_ndob_push8.parquet"):
         assert (tmp_path / name).is_file(), name
-    from phantom_ctrl.log import read_log
+    from phantom_ctrl.io.log import read_log
 
     log = read_log(tmp_path / "condition_fnn_both_push1.parquet")
     assert {"F_ext_hat", "F_ext", "tau_ext_hat"} <= set(log.signals)

@@ -13,7 +13,7 @@ import pandas as pd
 import pinocchio as pin
 import pytest
 
-from phantom_ctrl.cli import main
+from phantom_ctrl.commands.sim import main
 from phantom_ctrl.components import TRAJECTORIES
 from phantom_ctrl.controllers.joint_tracking import JointTrackingController
 from phantom_ctrl.errors import ConfigError

@@ -9,7 +9,7 @@ import joblib
 import numpy as np
 import pytest
 
-from phantom_ctrl.export.cli import main
+from phantom_ctrl.commands.export import main
 
 
 def assert_one_clean_line(err: str, word: str) -> None:

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from identification.__main__ import main
+from phantom_ctrl.commands.identify import main
 from phantom_ctrl.model.identified import load_identified
 from phantom_ctrl.resources import config_dir
 

@@ -6,7 +6,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from phantom_ctrl.learn.writers import write_bag, write_csv
+from phantom_ctrl.io.writers import write_bag, write_csv
 
 
 @pytest.fixture(scope="session")

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import yaml
 
+from phantom_ctrl.commands.learn import main
 from phantom_ctrl.errors import ConfigError
-from phantom_ctrl.learn.cli import main
 from phantom_ctrl.learn.config import LearnCfg, load_learn_config
 from phantom_ctrl.sim.config import load_config, parse_config
 from phantom_ctrl.sim.run import simulate

@@ -15,10 +15,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from phantom_ctrl.commands.learn import main as learn_main
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.estimator import Estimator
 from phantom_ctrl.learn import learn_from_logs
-from phantom_ctrl.learn.cli import main as learn_main
 from phantom_ctrl.learning.features import model_inputs
 from phantom_ctrl.model.loading import RobotCfg
 from phantom_ctrl.sim.build import build_estimate, load_robot_cfg
@@ -233,8 +233,8 @@ def test_bad_learn_inputs_are_one_error_line(tmp_path, logs, capsys):
 
 def test_test_logs_are_only_evaluated_and_the_holdout_cuts_each_log(logs):
     """``--test-log``: every segment is a 'test' part; ``holdout`` cuts a training log in time."""
+    from phantom_ctrl.io.robot_logs import read_joint_log
     from phantom_ctrl.learn.config import LearnCfg
-    from phantom_ctrl.learn.logs import read_joint_log
     from phantom_ctrl.learn.pipeline import _parts
     from phantom_ctrl.learn.segments import split_log
 

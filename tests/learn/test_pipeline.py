@@ -12,11 +12,11 @@ import pytest
 
 from phantom_ctrl.experiments.paper import framework as fw
 from phantom_ctrl.experiments.registry import parse_experiment
+from phantom_ctrl.io.output import MANIFEST
 from phantom_ctrl.learn import learn_from_logs
 from phantom_ctrl.learning.factory import make_regressor
 from phantom_ctrl.learning.separation import attach_separation, score_log
 from phantom_ctrl.sim.config import parse_config, read_yaml
-from phantom_ctrl.sim.output import MANIFEST
 from phantom_ctrl.sim.run import simulate
 
 # [s]; small, but enough for the fNN to generalise: one run of each kind below (12 runs

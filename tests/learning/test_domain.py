@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.learning import BayesianMLPRegressor
 from phantom_ctrl.learning.domain import (
     ACC_CUTOFF_HZ,
@@ -13,7 +14,6 @@ from phantom_ctrl.learning.domain import (
     fit_acceleration_range,
 )
 from phantom_ctrl.learning.uncertainty import ood_line, score_uncertainty
-from phantom_ctrl.log import RunLog
 
 DT = 0.01  # [s], a 100 Hz log
 

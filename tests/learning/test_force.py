@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from phantom_ctrl.errors import ConfigError, ShapeError
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.learning.force import attach_force_estimate, task_force
-from phantom_ctrl.log import RunLog
 
 
 @pytest.fixture(scope="module")

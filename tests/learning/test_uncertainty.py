@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from sklearn.linear_model import LinearRegression
 
+from phantom_ctrl.io.log import RunLog, read_log
 from phantom_ctrl.learning import BayesianMLPRegressor
 from phantom_ctrl.learning.separation import attach_separation
 from phantom_ctrl.learning.uncertainty import (
@@ -12,7 +13,6 @@ from phantom_ctrl.learning.uncertainty import (
     ood_line,
     score_uncertainty,
 )
-from phantom_ctrl.log import RunLog, read_log
 
 
 def _log(K, seed, scale=1.0):

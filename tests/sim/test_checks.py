@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
-from phantom_ctrl.cli import main
+from phantom_ctrl.commands.sim import main
 from phantom_ctrl.controllers.pd_gravity import PDGravityController
 from phantom_ctrl.errors import ConfigError, DivergenceError, GainError
 from phantom_ctrl.sim.build import build

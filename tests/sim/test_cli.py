@@ -10,9 +10,9 @@ import warnings
 import pytest
 import yaml
 
-from phantom_ctrl.cli import main
-from phantom_ctrl.log import read_log
-from phantom_ctrl.sim.output import MANIFEST
+from phantom_ctrl.commands.sim import main
+from phantom_ctrl.io.log import read_log
+from phantom_ctrl.io.output import MANIFEST
 
 GOOD = {"sim": {"duration": 0.2}}
 #: A joint torque that throws the PHANToM past its limits within the first 0.1 s [N·m].

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from phantom_ctrl.errors import PhantomCtrlError
-from phantom_ctrl.log import read_log
+from phantom_ctrl.io.log import read_log
 from phantom_ctrl.sim.run import simulate
 
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import yaml
 
-from phantom_ctrl.cli import main
+from phantom_ctrl.commands.sim import main
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.learning.mapminmax import MapMinMax
-from phantom_ctrl.log import RunLog
 from phantom_ctrl.model.home import home_posture
 from phantom_ctrl.model.loading import load_robot
 from phantom_ctrl.sim import sanity

@@ -10,7 +10,7 @@ import re
 import numpy as np
 import pytest
 
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.viz.meshcat import Panel, write_comparison
 from phantom_ctrl.viz.screenshot import BROWSERS, find_browser, screenshot
 

@@ -5,7 +5,7 @@ import pytest
 
 import phantom_ctrl
 from phantom_ctrl.disturbances import HalfSpace
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.model.home import home_posture
 from phantom_ctrl.viz.camera import FOV_DEG
 from phantom_ctrl.viz.meshcat import Panel, frame_panels

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from phantom_ctrl.viz.cli import main
+from phantom_ctrl.commands.viz import main
 
 
 def test_writes_html_with_robot_and_obstacle_from_the_config(phantom_parquet, tmp_path, capsys):

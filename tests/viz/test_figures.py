@@ -11,8 +11,8 @@ import pytest
 from phantom_ctrl.experiments.paper import fig4_networks as fig4
 from phantom_ctrl.experiments.paper import fig5_fig6_model_error as fig56
 from phantom_ctrl.experiments.paper import learning_curve as lc
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.learning.separation import SeparationMetrics
-from phantom_ctrl.log import RunLog
 from phantom_ctrl.viz.plots import CLIPPED_NOTE, pyplot
 
 N = 3

@@ -8,7 +8,7 @@ import pytest
 from meshcat import transformations as tf
 
 from phantom_ctrl.errors import PhantomCtrlError, ShapeError
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.viz.meshcat import (
     DESIRED_POINT,
     EE_POINT,

@@ -14,9 +14,9 @@ from phantom_ctrl.experiments.paper import fig5_fig6_model_error as fig56
 from phantom_ctrl.experiments.paper import fig7_virtual_fixture as fig7
 from phantom_ctrl.experiments.paper import learning_curve as lc
 from phantom_ctrl.experiments.studies import collision_figures as cf
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.learn.figures import plot_heldout
 from phantom_ctrl.learning.separation import SeparationMetrics
-from phantom_ctrl.log import RunLog
 from phantom_ctrl.viz.palette import PALETTE, color, meshcat_color, method_key, shades
 from phantom_ctrl.viz.plots import plot_separation, pyplot
 

@@ -17,7 +17,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from phantom_ctrl.experiments.paper.step_metrics import StepMetrics, step_metrics
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.sim.config import SimConfig, parse_config
 from phantom_ctrl.sim.run import simulate
 from phantom_ctrl.viz.plots import save_figure
@@ -126,7 +126,7 @@ def write(result: Fig3Result, out: Path, note: str | None = None) -> str:
     """
     from dataclasses import asdict
 
-    from phantom_ctrl.sim.output import write_metrics
+    from phantom_ctrl.io.output import write_metrics
 
     save_figure(plot(result), out / "fig3_observers.png", note=note)
     table = metrics_table(result)

@@ -19,9 +19,9 @@ from pydantic import Field
 
 from phantom_ctrl.experiments.paper import framework as fw
 from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row, nrmse_table
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor
 from phantom_ctrl.learning.separation import SeparationMetrics, attach_separation, score_log
-from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.config import SimConfig
 from phantom_ctrl.viz.plots import save_figure
 
@@ -163,7 +163,7 @@ def plot(result: Fig4Result, joint: int | None = None,
 
 def write(result: Fig4Result, out: Path, note: str | None = None) -> str:
     """Figure (``note``: its footnote), table, metrics.json; returns the summary."""
-    from phantom_ctrl.sim.output import write_metrics
+    from phantom_ctrl.io.output import write_metrics
 
     save_figure(plot(result), out / "fig4_networks.png", note=note)
     table = metrics_table(result)

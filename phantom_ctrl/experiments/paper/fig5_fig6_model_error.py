@@ -17,8 +17,8 @@ from pydantic import Field
 
 from phantom_ctrl.experiments.paper import framework as fw
 from phantom_ctrl.experiments.tables import nrmse_header, nrmse_row, nrmse_table
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.learning.separation import SeparationMetrics
-from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.config import SimConfig
 from phantom_ctrl.viz.plots import save_figure
 
@@ -157,7 +157,7 @@ def plot(result: ModelErrorResult, test_set: str, joint: int = 1,
 
 def write(result: ModelErrorResult, out: Path, note: str | None = None) -> str:
     """Both figures (``note``: their footnote), the table and metrics.json; the summary."""
-    from phantom_ctrl.sim.output import write_metrics
+    from phantom_ctrl.io.output import write_metrics
 
     save_figure(plot(result, "figure_eight"), out / "fig5_model_error_figure_eight.png",
                 note=note)

@@ -19,8 +19,8 @@ import numpy as np
 from pydantic import Field
 
 from phantom_ctrl.experiments.paper import framework as fw
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.learning.factory import make_regressor
-from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.build import build, load_regressor
 from phantom_ctrl.sim.config import SimConfig, parse_config
 from phantom_ctrl.viz.plots import save_figure
@@ -227,7 +227,7 @@ def write(result: Fig7Result, out: Path, note: str | None = None) -> str:
 
     ``note``: a footnote under the figures (e.g. that they come from a quick run).
     """
-    from phantom_ctrl.sim.output import write_metrics
+    from phantom_ctrl.io.output import write_metrics
 
     for sat in result.params.saturation:
         suffix = "_saturated" if sat else ""

@@ -17,6 +17,7 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.domain import fit_acceleration_range
 from phantom_ctrl.learning.factory import ModelCfg, make_regressor, show_training
@@ -28,7 +29,6 @@ from phantom_ctrl.learning.separation import (
     with_footnote,
 )
 from phantom_ctrl.learning.uncertainty import UncertaintyMetrics, ood_line, score_uncertainty
-from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.config import SimConfig, parse_config
 from phantom_ctrl.sim.run import simulate
 from phantom_ctrl.viz.plots import save_figure
@@ -234,7 +234,7 @@ def write(result: FrameworkResult, out: Path, note: str | None = None) -> str:
     """
     import joblib
 
-    from phantom_ctrl.sim.output import write_metrics
+    from phantom_ctrl.io.output import write_metrics
     from phantom_ctrl.viz.plots import plot_separation
 
     for name, log in result.tests.items():

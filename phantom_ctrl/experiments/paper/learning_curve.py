@@ -105,7 +105,7 @@ def plot(result: LearningCurveResult) -> Any:
 
 def write(result: LearningCurveResult, out: Path, note: str | None = None) -> str:
     """Figure (``note``: its footnote), table, metrics.json; returns the summary."""
-    from phantom_ctrl.sim.output import write_metrics
+    from phantom_ctrl.io.output import write_metrics
 
     save_figure(plot(result), out / "learning_curve.png", note=note)
     table = metrics_table(result)

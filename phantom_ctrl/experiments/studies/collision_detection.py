@@ -349,7 +349,7 @@ def run(params: Params, base: SimConfig, progress: bool = False) -> Result:
 def write(result: Result, out: Path, note: str | None = None) -> str:
     """metrics.json / metrics.md, roc.png and delay_vs_force.png (``note``: their footnote)."""
     from phantom_ctrl.experiments.studies.collision_figures import plot_delay, plot_roc, table
-    from phantom_ctrl.sim.output import write_metrics
+    from phantom_ctrl.io.output import write_metrics
     from phantom_ctrl.viz.plots import save_figure
 
     text = table(result)

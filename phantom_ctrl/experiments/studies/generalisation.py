@@ -181,7 +181,7 @@ def metrics_table(result: GeneralisationResult) -> str:
 
 def write(result: GeneralisationResult, out: Path) -> str:
     """The table (metrics.md) and metrics.json; returns the summary with the OOD lines."""
-    from phantom_ctrl.sim.output import write_metrics
+    from phantom_ctrl.io.output import write_metrics
 
     table = metrics_table(result)
     write_metrics(out, table, {

@@ -32,11 +32,11 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.experiments.paper import framework as fw
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.learning.dataset import Dataset
 from phantom_ctrl.learning.factory import make_regressor
 from phantom_ctrl.learning.features import FeatureRegressor
 from phantom_ctrl.learning.force import DEFAULT_DAMPING, DEFAULT_THRESHOLD, attach_force_estimate
-from phantom_ctrl.log import RunLog
 from phantom_ctrl.sim.build import build
 from phantom_ctrl.sim.config import SimConfig, parse_config
 
@@ -344,7 +344,7 @@ def write(result: HriResult, out: Path, note: str | None = None) -> str:
     """
     import joblib
 
-    from phantom_ctrl.sim.output import write_metrics
+    from phantom_ctrl.io.output import write_metrics
     from phantom_ctrl.viz.plots import save_figure
 
     for cond, log in result.logs.items():

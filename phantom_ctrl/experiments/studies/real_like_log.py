@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from phantom_ctrl.experiments.studies.logger_stamps import Stamps
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.model.robot import RobotModel
 
 __all__ = ["RecordedLog", "Truth", "applied_torque", "recorded_log", "write_csv", "write_truth",

@@ -249,7 +249,7 @@ def summary(result: RealLikeResult) -> str:
 
 def write(result: RealLikeResult, out: Path) -> str:
     """``<name>.csv``, ``<name>_truth.parquet``, metrics.json/.md and REPORT.md; the summary."""
-    from phantom_ctrl.sim.output import write_metrics
+    from phantom_ctrl.io.output import write_metrics
 
     write_csv(out / f"{result.name}.csv", result.recorded)
     write_truth(out / f"{result.name}_truth.parquet", result.truth)

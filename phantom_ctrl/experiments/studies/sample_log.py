@@ -28,7 +28,7 @@ from pydantic import Field
 
 from phantom_ctrl.components import Strict
 from phantom_ctrl.errors import ConfigError
-from phantom_ctrl.log import RunLog
+from phantom_ctrl.io.log import RunLog
 from phantom_ctrl.sim.config import SimConfig, parse_config
 
 __all__ = ["Params", "SampleLogs", "run", "write"]
@@ -101,7 +101,7 @@ def _size(path: Path) -> int:
 
 def write(result: SampleLogs, out: Path) -> str:
     """``<name>.csv`` and ``<name>_bag/``; returns the summary lines."""
-    from phantom_ctrl.learn.writers import write_bag, write_csv
+    from phantom_ctrl.io.writers import write_bag, write_csv
 
     p, log = result.params, result.log
     t = np.array(log.t)

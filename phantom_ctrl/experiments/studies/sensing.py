@@ -210,7 +210,7 @@ def plot(result: SensingResult) -> Any:
 
 def write(result: SensingResult, out: Path, note: str | None = None) -> str:
     """metrics.json/.md and sensing.png (``note``: its footnote); returns the table."""
-    from phantom_ctrl.sim.output import write_metrics
+    from phantom_ctrl.io.output import write_metrics
 
     table = metrics_table(result)
     write_metrics(out, table, {

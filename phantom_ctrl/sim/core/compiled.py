@@ -45,8 +45,7 @@ import numpy as np
 
 from phantom_ctrl.controllers.base import cacheable, uncached
 from phantom_ctrl.errors import ConfigError, DivergenceError
-from phantom_ctrl.jit import compile_level, flag
-from phantom_ctrl.log import (
+from phantom_ctrl.io.log import (
     JOINT_SIGNALS,
     SENSED_JOINT_SIGNALS,
     SENSED_TASK_SIGNALS,
@@ -54,6 +53,7 @@ from phantom_ctrl.log import (
     RunLog,
     network_signals,
 )
+from phantom_ctrl.jit import compile_level, flag
 from phantom_ctrl.model.friction import StribeckFriction
 from phantom_ctrl.sensors import initial_sensor_state, is_sensed
 from phantom_ctrl.sim.core.lowering import (

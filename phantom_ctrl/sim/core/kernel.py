@@ -30,13 +30,13 @@ from numba.extending import overload
 
 from phantom_ctrl.controllers.base import ControlInput, control_law, law_data
 from phantom_ctrl.disturbances.virtual_fixture import fixture_force
+from phantom_ctrl.io.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.jit import define, njit
 from phantom_ctrl.learning.domain import domain_check
 from phantom_ctrl.learning.features import feature_step
 from phantom_ctrl.learning.network import network_std_step, network_step
 from phantom_ctrl.learning.separation import separate_into
 from phantom_ctrl.linalg import INTERNAL, inverse, tmatvec
-from phantom_ctrl.log import JOINT_SIGNALS, TASK_SIGNALS
 from phantom_ctrl.model.estimate import scale_terms
 from phantom_ctrl.model.friction import stribeck_torque
 from phantom_ctrl.model.phantom_kernels import dynamics, kinematics
@@ -60,7 +60,7 @@ __all__ = ["run_periods", "scratch", "robot_terms", "estimation_step",
 
 OK, NON_FINITE, PAST_LIMIT, TORQUE_NON_FINITE = 0, 1, 2, 3
 _HAT = len(JOINT_SIGNALS)
-# the log's rows by name, from its one layout (phantom_ctrl.log: the columns' names and order)
+# the log's rows by name, from its one layout (phantom_ctrl.io.log: the columns' names and order)
 J_Q, J_V, J_TAU, J_EXT, J_INT, J_DIST = (JOINT_SIGNALS.index(name) for name in (
     "q", "v", "tau_cmd", "tau_ext", "tau_int", "tau_dist"))
 K_X, K_XD, K_XR, K_F, K_FC = (TASK_SIGNALS.index(name) for name in (

@@ -14,7 +14,7 @@ import argparse
 import time
 from typing import Any
 
-from phantom_ctrl import cli_errors
+from phantom_ctrl.commands import errors as cli_errors
 from phantom_ctrl.errors import ConfigError
 
 __all__ = ["main"]
@@ -108,7 +108,7 @@ def _label(log: Any, path: str) -> str:
 
 def run(args: argparse.Namespace) -> str:
     """Load the logs, rebuild robots and obstacles, write the HTML or serve; return a message."""
-    from phantom_ctrl.log import read_log
+    from phantom_ctrl.io.log import read_log
     from phantom_ctrl.viz.meshcat import Panel, show, write_comparison
 
     if args.live and len(args.log) > 1:
@@ -134,7 +134,7 @@ def run(args: argparse.Namespace) -> str:
 
 def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     """Entry point; returns the process exit status (``prog``: the name in the usage line)."""
-    from phantom_ctrl.sim.output import handle_sigterm
+    from phantom_ctrl.io.output import handle_sigterm
 
     args = _parser(prog).parse_args(argv)
 

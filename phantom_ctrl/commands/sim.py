@@ -13,11 +13,11 @@ import argparse
 import warnings
 from pathlib import Path
 
-from phantom_ctrl.cli_errors import interrupted, run_guarded
+from phantom_ctrl.commands.errors import interrupted, run_guarded
 from phantom_ctrl.errors import ModelWarning, PhantomCtrlError
 from phantom_ctrl.resources import resolve_config, shipped_configs
 
-__all__ = ["main"]
+__all__ = ["main", "run_simulation_cli"]
 
 
 def _parser(prog: str | None = None) -> argparse.ArgumentParser:
@@ -77,9 +77,38 @@ def _run(args: argparse.Namespace) -> int:
 
         summary = run_experiment_cli(raw, out, progress=not args.quiet)
     else:
-        from phantom_ctrl.sim.cli import run_simulation_cli
-
         summary = run_simulation_cli(raw, out, progress=not args.quiet)
     print(summary)
     print(f"outputs written to {out}")
     return 0
+
+
+def run_simulation_cli(raw: dict, out: Path, progress: bool) -> str:
+    """Run one simulation config and write DIR/config.yaml, logs, metrics.json."""
+    import numpy as np
+
+    from phantom_ctrl import __version__
+    from phantom_ctrl.io.output import atomic_output, write_json, write_yaml
+    from phantom_ctrl.sim.build import build
+    from phantom_ctrl.sim.config import parse_config
+    from phantom_ctrl.sim.metrics import format_summary, summarize
+    from phantom_ctrl.sim.sanity import print_warnings, sanity_warnings
+
+    cfg = parse_config(raw)
+    resolved = cfg.model_dump(mode="json")
+    with atomic_output(out) as tmp:  # checks --out before the work
+        built = build(cfg, metadata={"config": resolved, "version": __version__})
+        log = built.simulation.run(
+            built.q0, built.v0, rng=np.random.default_rng(cfg.sim.seed), progress=progress
+        )
+        metrics = summarize(log)
+        metrics["warnings"] = sanity_warnings(built, log)
+        write_yaml(tmp / "config.yaml", resolved)
+        if log.n_runs == 1:
+            log.to_parquet(tmp / "log.parquet")
+        else:
+            for b in range(log.n_runs):
+                log.to_parquet(tmp / f"run_{b:03d}.parquet", b)
+        write_json(tmp / "metrics.json", metrics)
+    print_warnings(metrics["warnings"])
+    return format_summary(metrics)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from phantom_ctrl.cli_errors import run_guarded
+from phantom_ctrl.commands.errors import run_guarded
 
 __all__ = ["main"]
 

@@ -10,7 +10,7 @@ import argparse
 import warnings
 from pathlib import Path
 
-from phantom_ctrl.cli_errors import interrupted, run_guarded
+from phantom_ctrl.commands.errors import interrupted, run_guarded
 from phantom_ctrl.errors import ModelWarning
 
 __all__ = ["main"]

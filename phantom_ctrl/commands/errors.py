@@ -3,7 +3,7 @@
 Each tool's ``main`` hands its work to :func:`run_guarded`, which catches the project's errors
 (:class:`~phantom_ctrl.errors.PhantomCtrlError`, and any other kinds the tool names with their
 wording), prints one line and returns the exit status; Ctrl-C (or SIGTERM inside
-:func:`~phantom_ctrl.sim.output.handle_sigterm`) ends as :func:`interrupted` says.
+:func:`~phantom_ctrl.io.output.handle_sigterm`) ends as :func:`interrupted` says.
 """
 
 from __future__ import annotations

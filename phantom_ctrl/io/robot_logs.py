@@ -1,6 +1,6 @@
 """Reading recorded joint logs: CSV or Parquet tables, and ROS 2 bags (sqlite3 or MCAP).
 
-A table has the simulator's column names (:data:`phantom_ctrl.log.JOINT_SIGNALS`, 1-based):
+A table has the simulator's column names (:data:`phantom_ctrl.io.log.JOINT_SIGNALS`, 1-based):
 ``t`` [s], ``q_i`` [rad], ``tau_cmd_i`` [N·m] for i = 1..n, optionally ``v_i`` [rad/s];
 other columns are ignored. A bag carries ``sensor_msgs/msg/JointState`` on a topic: ``name``
 matched to the robot's actuated joints by name (other names are ignored), ``position``,

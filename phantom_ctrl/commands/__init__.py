@@ -1,4 +1,4 @@
-"""The ``phantom-ctrl`` command: one entry point for every tool of the package.
+"""The command line: ``phantom-ctrl``, one entry point for every tool of the package.
 
 ``phantom-ctrl SUBCOMMAND [ARGS ...]`` hands ``ARGS`` unchanged to the ``main(argv, prog)`` of
 the module the subcommand names (:data:`SUBCOMMANDS`), so ``phantom-ctrl sim --config
@@ -14,20 +14,22 @@ import importlib
 import sys
 from collections.abc import Callable
 
-from phantom_ctrl.cli_errors import error
+from phantom_ctrl.commands.errors import error
 
 __all__ = ["SUBCOMMANDS", "main"]
 
 # subcommand → ("module:function", one-line help); the function is main(argv, prog) -> exit
 # status, prog the name its usage line shows.
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
-    "sim": ("phantom_ctrl.cli:main", "run a config: one simulation, a batch or an experiment"),
-    "reproduce": ("phantom_ctrl.reproduce:main", "regenerate every paper figure and REPORT.md"),
-    "sweep": ("phantom_ctrl.sweep.core:main", "run a sweep of config overrides (joblib, Dask)"),
-    "learn": ("phantom_ctrl.learn.cli:main", "learn the internal disturbance from recorded logs"),
-    "export": ("phantom_ctrl.export.cli:main", "export a trained network (ONNX, C99 header)"),
-    "viz": ("phantom_ctrl.viz.cli:main", "animate a log in Meshcat (HTML or live)"),
-    "identify": ("identification.__main__:main", "excitation design + base-parameter fit"),
+    name: (f"phantom_ctrl.commands.{name}:main", help_text) for name, help_text in (
+        ("sim", "run a config: one simulation, a batch or an experiment"),
+        ("reproduce", "regenerate every paper figure and REPORT.md"),
+        ("sweep", "run a sweep of config overrides (joblib, Dask)"),
+        ("learn", "learn the internal disturbance from recorded logs"),
+        ("export", "export a trained network (ONNX, C99 header)"),
+        ("viz", "animate a log in Meshcat (HTML or live)"),
+        ("identify", "excitation design + base-parameter fit"),
+    )
 }
 
 
