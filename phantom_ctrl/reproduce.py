@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from phantom_ctrl.commands.reproduce import main
 from phantom_ctrl.resources import package_file
 
 __all__ = ["reproduce", "main", "load_experiment", "CONFIG_DIR", "QUICK", "QUICK_NOTE"]
@@ -286,6 +287,4 @@ def _sub(tmp: Path, name: str) -> Path:
 
 
 if __name__ == "__main__":
-    from phantom_ctrl.commands.reproduce import main
-
     sys.exit(main())

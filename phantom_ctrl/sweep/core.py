@@ -183,3 +183,11 @@ def summary(result: SweepResult) -> str:
             lines.append(f"  run {run}: warning: {text.splitlines()[0]}")
     lines.append(f"table written to {result.path}")
     return "\n".join(lines)
+
+
+def __getattr__(name: str) -> Any:
+    if name == "main":  # the command's entry point, now phantom_ctrl.commands.sweep
+        from phantom_ctrl.commands.sweep import main
+
+        return main
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
