@@ -6,7 +6,9 @@ an empty Numba cache — a temporary ``NUMBA_CACHE_DIR``, so the package's own c
 used nor touched — which is what a fresh install does on its first compiled run: compile the
 1 kHz loop, the rigid-body terms and their load-time check against Pinocchio. A second process
 then runs the same on that cache (what every later process does). The wall time of each
-process is printed, from its start (Python and the package imported) to the end of the run.
+process is printed, from its start (Python and the package imported) to the end of the run,
+and under the first what it compiled (Numba's compile events, each entry with the callees it
+compiled): where a first run's time goes.
 
 Run: ``python benchmarks/bench_compile.py [--robots phantom ur5 panda] [--repeats 1]``.
 It is not a timed test; the machine's other load changes the figures (best of ``--repeats``).
@@ -15,6 +17,7 @@ It is not a timed test; the machine's other load changes the figures (best of ``
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -22,23 +25,62 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 HERE = Path(__file__).resolve().parent
 ROBOTS = ("phantom", "ur5", "panda")
+#: what a compiled entry is for (the ones a first run compiles)
+WHAT = {
+    "run_periods": "the 1 kHz loop with its steps",
+    "_terms_into": "the rigid-body terms, for their load-time check against Pinocchio",
+    "_torque_batch": "the null-space posture torque, for the check of the gains",
+    "_scale_batch": "the estimate's (1 − e) scaling",
+}
 _RUN = (
-    "import sys; sys.path.insert(0, {here!r}); import bench_robots as b; "
+    "import sys; sys.path.insert(0, {here!r}); import bench_compile as c; c.listen(); "
+    "import bench_robots as b; "
     "wall, K, runs, engine = b.time_config(b.single({robot!r}, 1.0), 1); "
-    "assert engine == 'compiled', engine"
+    "assert engine == 'compiled', engine; c.report()"
 )
+_COMPILED: dict[str, float] = {}  # in the child: compiled entry → seconds (outermost only)
 
 
-def one_process(robot: str, cache: str) -> float:
-    """Wall time [s] of a new process that runs ``robot`` once with the Numba cache ``cache``."""
+def listen() -> None:
+    """In the child: time each compilation Numba does, by the entry that started it."""
+    from numba.core import event
+
+    stack: list[float] = []
+
+    class Timer(event.Listener):
+        def on_start(self, ev: event.Event) -> None:
+            stack.append(time.perf_counter())
+
+        def on_end(self, ev: event.Event) -> None:
+            seconds = time.perf_counter() - stack.pop()
+            if not stack:  # a callee's compilation counts in its caller's
+                name = getattr(ev.data["dispatcher"].py_func, "__qualname__", "?")
+                _COMPILED[name] = _COMPILED.get(name, 0.0) + seconds
+
+    event.register("numba:compile", Timer())
+
+
+def report() -> None:
+    """In the child: the compilations, longest first, as one line the parent reads."""
+    print("COMPILED " + json.dumps(sorted(_COMPILED.items(), key=lambda kv: -kv[1])))
+
+
+def one_process(robot: str, cache: str) -> tuple[float, list[tuple[str, float]]]:
+    """Wall time [s] of a new process that runs ``robot`` once with the Numba cache ``cache``,
+    and what it compiled: (entry, seconds), longest first (none when the cache had it all)."""
     env = dict(os.environ, NUMBA_CACHE_DIR=cache)
     env.pop("NUMBA_DISABLE_JIT", None)
     code = _RUN.format(here=str(HERE), robot=robot)
     t0 = time.perf_counter()  # run from the cache folder: no package in the current folder
-    subprocess.run([sys.executable, "-c", code], env=env, cwd=cache, check=True)
-    return time.perf_counter() - t0
+    run = subprocess.run([sys.executable, "-c", code], env=env, cwd=cache, check=True,
+                         capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    line = next(x for x in run.stdout.splitlines() if x.startswith("COMPILED "))
+    return wall, [tuple(x) for x in json.loads(line.removeprefix("COMPILED "))]
 
 
 def main() -> None:
@@ -48,16 +90,23 @@ def main() -> None:
     a = p.parse_args()
     print("one 1 s figure-eight run per process; wall time of the process [s]")
     for robot in a.robots:
-        first, cached = [], []
+        first, cached, compiled = [], [], []
         for _ in range(a.repeats):
             with tempfile.TemporaryDirectory(prefix="numba-cache-") as cache:
-                first.append(one_process(robot, cache))
-                cached.append(one_process(robot, cache))
-        print(f"{robot:8s} first compiled run (empty cache) {min(first):6.1f} s"
+                wall, what = one_process(robot, cache)
+                first.append(wall)
+                compiled.append(what)
+                cached.append(one_process(robot, cache)[0])
+        best = int(np.argmin(first))
+        print(f"{robot:8s} first compiled run (empty cache) {first[best]:6.1f} s"
               f"   next process (cache loaded) {min(cached):5.1f} s"
               + (f"   [all first runs: {', '.join(f'{t:.1f}' for t in first)} s]"
                  if a.repeats > 1 else ""))
-    print("target: the first compiled run of a fresh install ≤ 30 s")
+        total = sum(t for _, t in compiled[best])
+        print(f"         of which compiling {total:.1f} s: " + ", ".join(
+            f"{name} {t:.1f} s" + (f" ({WHAT[name]})" if name in WHAT else "")
+            for name, t in compiled[best][:4]))
+    print("targets: the first compiled run of a fresh install ≤ 15 s (PHANToM), ≤ 20 s (Panda)")
 
 
 if __name__ == "__main__":
