@@ -120,10 +120,11 @@ def test_the_estimator_runs_with_the_jit_disabled():
     assert np.all(np.isfinite([e.F_ext for e in got]))
 
 
-def test_update_takes_any_array_like_as_its_float64_copy():
+def test_update_takes_any_array_like_as_its_float64_copy(online):
     """update converts what it is given (another dtype, a strided view, a list) before the
     compiled step reads it: the estimates are those of the contiguous float64 arrays."""
-    a, b = (Estimator.from_config({"robot": {"name": "phantom"}}) for _ in range(2))
+    model = online[0]  # (the module's estimator configuration: its compiled step is cached)
+    a, b = (Estimator.from_config(RAW, model=model) for _ in range(2))
     q = np.array([[0.1, 0.2, 0.3], [0.12, 0.19, 0.31], [0.15, 0.17, 0.33]])
     wide = np.repeat(q, 2, axis=1)  # q[k] is wide[k, ::2], a strided view
     for k in range(3):
