@@ -377,12 +377,14 @@ class Estimator:
         self._t_prev = None
 
     def _vector(self, a: Any, name: str) -> np.ndarray:
-        x = np.asarray(a, dtype=float)
+        # always the estimator's own copy: a read-only array (a log's column, a message
+        # buffer) is another type for Numba, and the step would be compiled again for it
+        x = np.array(a, dtype=float)
         if x.shape != (self.n,):
             raise ShapeError(f"{name}: expected {self.n} joint values, got shape {x.shape}")
         if not np.isfinite(x).all():
             raise ShapeError(f"{name}: contains NaN or inf")
-        return np.ascontiguousarray(x)
+        return x
 
     def update(self, t: float, q: np.ndarray, tau_cmd: np.ndarray,
                v: np.ndarray | None = None) -> Estimate:
@@ -437,7 +439,8 @@ class Estimator:
         τ̂_observer, NN, τ̂_ext [N·m], v [rad/s], F̂_ext [N] in row 4's first 3 entries,
         the network's predictive std [N·m] (zeros for a model without one), the domain
         check's q̈ [rad/s²] and its flags std / acceleration / either (0/1).
-        Arguments must be float64 arrays of n values.
+        Arguments must be writable, contiguous float64 arrays of n values (another kind of
+        array, a read-only one for instance, compiles the step once more for its type).
         """
         if self._e is None:
             self.reset(q, v)

@@ -133,3 +133,21 @@ def test_update_takes_any_array_like_as_its_float64_copy(online):
         np.testing.assert_array_equal(e_a.tau_observer, e_b.tau_observer)
     with pytest.raises(ShapeError, match="v: expected 3"):
         a.update(0.004, q[0], np.zeros(3), v=np.zeros(2))
+
+
+def test_a_read_only_start_state_reuses_the_compiled_step(online):
+    """reset copies q0 and v0: a read-only array (a log's column, a message buffer) is
+    another array type for Numba, which would compile the step once more (seconds) and
+    store that version in the cache beside the writable one."""
+    from phantom_ctrl.estimator import _step
+
+    _, log, est = online
+    est.reset(log["q"][0, 0].copy(), log["v"][0, 0].copy())
+    before = set(_step.overloads)
+    q0, v0 = (np.array(log[key][0, 0]) for key in ("q", "v"))
+    for a in (q0, v0):
+        a.flags.writeable = False
+    est.reset(q0, v0)
+    assert set(_step.overloads) == before
+    e = est.update(0.0, q0, np.zeros(3), v0)
+    assert np.all(np.isfinite(e.tau_observer))
