@@ -133,6 +133,20 @@ def _step_batch(x, A_prev):  # pragma: no cover - compiled
         interval_averages(run_input(x, b), A_prev[b], w, a_prev)
 
 
+def _read_only(a: Any) -> np.ndarray:
+    """``a`` as a read-only C-contiguous float64 array (a view when it is one already).
+
+    The batch's inputs have one array type whoever passes them (the engine's state is
+    read-only, a caller's array may not be): for Numba a writable and a read-only array are
+    two types, each a compilation of every observer's batch step.
+    """
+    x = np.ascontiguousarray(a, dtype=float)
+    if x.flags.writeable:
+        x = x.view()
+        x.flags.writeable = False
+    return x
+
+
 class ModelAcceleration:
     """Track M̂⁻¹ and n = Ŝq̇ + ĝ of every run between updates and form the interval averages.
 
@@ -160,8 +174,8 @@ class ModelAcceleration:
         """Start from the terms at t = 0."""
         B = terms0.Cv.shape[0]
         M = terms0.M if self._const is None else self._const
-        self.M = np.array(np.broadcast_to(M, (B,) + np.shape(M)[-2:]), dtype=float)
-        self.A = np.linalg.inv(self.M)
+        self.M = np.array(np.broadcast_to(M, (B,) + np.shape(M)[-2:]), dtype=float, order="C")
+        self.A = np.ascontiguousarray(np.linalg.inv(self.M))
         self.changed = True
         self._n_prev = np.array(terms0.Cv + terms0.g, dtype=float)
 
@@ -179,11 +193,11 @@ class ModelAcceleration:
         self.changed = self._const is None and not np.array_equal(terms.M, self.M)
         A_prev = self.A
         if self.changed:
-            self.M = np.array(np.broadcast_to(terms.M, self.M.shape), dtype=float)
+            self.M = np.array(np.broadcast_to(terms.M, self.M.shape), dtype=float, order="C")
             self.A = np.empty_like(self.M)
-        tau = np.ascontiguousarray(tau, dtype=float)
+        tau = _read_only(tau)
         B, n = tau.shape
-        q, v = (np.ascontiguousarray(a, dtype=float) for a in (state.q, state.v))
+        q, v = _read_only(state.q), _read_only(state.v)
         x = ObserverBatch(q, v, tau, n_prev, n_new, np.empty((B, n, n)), np.empty((B, n)),
                           np.empty((B, n)), self.A, self.M, not self.changed, float(dt))
         _step_batch(x, A_prev)
