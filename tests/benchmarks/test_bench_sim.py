@@ -23,7 +23,7 @@ def test_bench_sim_reports_both_engines_with_units(monkeypatch, capsys):
     monkeypatch.chdir(ROOT)  # the script reads configs/ relative to the checkout
     monkeypatch.setattr(sys, "argv", [
         "bench_sim.py", "--single-s", "0.2", "--batch-s", "0.1", "--batch", "3",
-        "--repeats", "1", "--observer-s", "0.2", "--observers", "none", "ndob"])
+        "--repeats", "1", "--observer-s", "0.2", "--observers", "ndob"])
     _bench_sim().main()
     out = capsys.readouterr().out
     # every case prints its cost per period [µs] and its real-time factor
@@ -36,7 +36,9 @@ def test_bench_sim_reports_both_engines_with_units(monkeypatch, capsys):
         if "sim.engine: auto (compiled)" in line or "sim.threads: 0" in line:
             assert line.endswith("[compiled]"), line
     assert "3 exciting trajectories" in out and "tracking RMS" in out
-    # the per-observer table has the rows asked for (each a loop of its own: the suite asks for
-    # two, the script's default is every observer)
-    rows = [line.split()[0] for line in out.splitlines() if re.match(r"  (none|ndob|gmo) ", line)]
-    assert rows == ["none", "ndob"]
+    # the per-observer table has the row asked for, with its cost on both engines [µs]: one
+    # observer whose loop the other tests compile too (each row is a loop of its own; the
+    # script's default is none and every observer, each row's extra cost over none beside it)
+    rows = [line for line in out.splitlines() if re.match(r"  (none|ndob|gmo) ", line)]
+    assert [line.split()[0] for line in rows] == ["ndob"]
+    assert len(re.findall(r"[\d.]+ µs", rows[0])) == 2
