@@ -75,10 +75,8 @@ CASES = {
     "eso_compensates": {"observers": EVERY, "compensation": {"observer": "eso"}},
     "position_eso_compensates": {"observers": EVERY,
                                  "compensation": {"observer": "eso_position"}},
-    "rigid_payload_fixture_two_observers": {
-        "observers": ["ndob", "dkf"],
-        "disturbances": [{"type": "payload", "rigid": True, "mass": 0.05},
-                         {"type": "virtual_fixture", "point": [0, 0.01, 0], "normal": [0, -1, 0]}]},
+    # (the loop of tests/sim/test_rigid_payload.py: fixtures and the DKF have cases of their own)
+    "rigid_payload": {"disturbances": [{"type": "payload", "rigid": True, "mass": 0.05}]},
     "perturbed_estimate": {"estimate": {"perturbation": {"spread": 0.3, "seed": 2}}},
     "perturbed_estimate_pd_gravity": {
         "estimate": {"perturbation": {"spread": 0.3, "seed": 2}, "model_error": 0.5},
@@ -110,7 +108,7 @@ def test_contact_and_payload_cases_exercise_the_ground_truth():
     # the comparison above is only meaningful if those runs feel their sources
     for case, signal in (("halfspace_substeps", "F_contact"), ("payload_fourier_human", "F_ext"),
                          ("joint_torques", "tau_ext"),
-                         ("rigid_payload_fixture_two_observers", "F_ext")):
+                         ("rigid_payload", "F_ext")):
         cfg = dict(CASES[case], sim=dict({"duration": 1.0}, **CASES[case].get("sim", {})))
         log = simulate(dict(cfg, robot=ANALYTIC))
         assert log.metadata["engine"] == "compiled"
@@ -325,7 +323,7 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
     # no rigid payload, no own estimate robot, a constant M̂ (not inverted), exact sensing (no
     # sensors, no terms of a measured state): those are None
     assert ndob["rn"] == ndob["re"] == ndob["inv"] == ndob["se"] == ndob["Tm"] == none
-    assert loop_type("rigid_payload_fixture_two_observers")["rn"] == ndob["rp"]
+    assert loop_type("rigid_payload")["rn"] == ndob["rp"]
     # which control law runs is part of the type: the law's model in ct and its data cd
     pd = loop_type("pd_gravity_setpoint")
     law = ndob["ct"].types[ndob["ct"].fields.index("law")]
