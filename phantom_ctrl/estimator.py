@@ -134,6 +134,14 @@ _PlainBundle = namedtuple("_PlainBundle", ["parts", "state", "ws", "rw", "T", "s
 assert _PlainBundle._fields == _FIELDS
 
 
+_F64 = np.dtype(np.float64)
+
+
+def _exact(a: Any, n: int) -> bool:
+    """Whether ``a`` is a contiguous float64 array of n values (the compiled step's type)."""
+    return type(a) is np.ndarray and a.dtype is _F64 and a.shape == (n,) and a.strides == (8,)
+
+
 def _bundle(*fields: Any) -> Any:
     """The estimator's bundle: compiled, or a plain record when the JIT is disabled."""
     from numba.core.config import DISABLE_JIT
@@ -257,6 +265,7 @@ class Estimator:
         self._force = (float(singular_damping), float(force_threshold))
         self._e: Any = None
         self._call: Any = _step  # the compiled step for checked arrays (set by reset)
+        self._seen: tuple = ()  # update_into's last arrays of exactly the step's types
         self._inv: bool | None = None
         self._k = 0
         self._out = np.zeros((10, self.n))
@@ -375,6 +384,7 @@ class Estimator:
                                             self._out))
         self._k = 0
         self._t_prev = None
+        self._seen = ()
 
     def _vector(self, a: Any, name: str) -> np.ndarray:
         # always the estimator's own copy: a read-only array (a log's column, a message
@@ -439,12 +449,24 @@ class Estimator:
         τ̂_observer, NN, τ̂_ext [N·m], v [rad/s], F̂_ext [N] in row 4's first 3 entries,
         the network's predictive std [N·m] (zeros for a model without one), the domain
         check's q̈ [rad/s²] and its flags std / acceleration / either (0/1).
-        Arguments must be writable, contiguous float64 arrays of n values (another kind of
-        array, a read-only one for instance, compiles the step once more for its type).
+        Arguments are float64 arrays of n values. Contiguous ones (read-only or not) go to
+        the compiled step directly, checked once while the same arrays come again (a loop's
+        own buffers, the fastest call); any other kind goes through Numba's dispatcher, which
+        compiles the step once more for that type.
         """
         if self._e is None:
             self.reset(q, v)
-        have_v = v is not None  # (through the dispatcher, which checks the arguments' types)
-        _step(self._e, self._k, q, v if have_v else q, have_v, tau_cmd, self._out)
+        have_v = v is not None
+        if not have_v:
+            v = q
+        seen, step = self._seen, self._call
+        # the arrays of the last call (a loop's own buffers) are checked once
+        if not (seen and q is seen[0] and tau_cmd is seen[1] and v is seen[2]):
+            n = self.n
+            if _exact(q, n) and _exact(tau_cmd, n) and _exact(v, n):
+                self._seen = (q, tau_cmd, v)
+            else:
+                step = _step  # another kind of array: Numba's dispatcher checks its type
+        step(self._e, self._k, q, v, have_v, tau_cmd, self._out)
         self._k += 1
         return self._out

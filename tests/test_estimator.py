@@ -151,3 +151,32 @@ def test_a_read_only_start_state_reuses_the_compiled_step(online):
     assert set(_step.overloads) == before
     e = est.update(0.0, q0, np.zeros(3), v0)
     assert np.all(np.isfinite(e.tau_observer))
+
+
+def test_update_into_takes_its_own_buffers_and_fresh_read_only_arrays_alike(online):
+    """update_into gives update's estimates whether it is handed the same buffers every call
+    (the compiled step called directly) or new read-only arrays (another Numba type, passed
+    without compiling the step again)."""
+    from phantom_ctrl.estimator import _step
+
+    model, log, est = online
+    q, v, tau = (np.array(log[key][:, 0]) for key in ("q", "v", "tau_cmd"))
+    own, fresh = (Estimator.from_config(RAW, model=model) for _ in range(2))
+    for e in (est, own, fresh):
+        e.reset(q[0], v[0])
+    before = set(_step.overloads)
+    buffers = np.empty(3), np.empty(3), np.empty(3)
+    for k in range(50):
+        want = est.update(log.t[k], q[k], tau[k], v[k])
+        for buf, x in zip(buffers, (q[k], tau[k], v[k]), strict=True):
+            buf[:] = x
+        got = own.update_into(buffers[0], buffers[1], buffers[2])
+        np.testing.assert_array_equal(got[0], want.tau_observer)
+        np.testing.assert_array_equal(got[2], want.tau_ext)
+        read_only = [x.copy() for x in (q[k], tau[k], v[k])]
+        for x in read_only:
+            x.flags.writeable = False
+        got = fresh.update_into(*read_only)
+        np.testing.assert_array_equal(got[0], want.tau_observer)
+        np.testing.assert_array_equal(got[1], want.tau_nn)
+    assert set(_step.overloads) == before
