@@ -113,7 +113,7 @@ def null_space_step(ns, nd, J, A, q, v, home, out):  # pragma: no cover - compil
         out[i] = tau0[i] - out[i]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")  # (as linalg.gram: called where it is used)
 def task_mobility(J, A, lam2, X, out):  # pragma: no cover - compiled
     """J M̂⁻¹ Jᵀ + μ I into ``out`` (3, 3), μ = λ² tr(M̂⁻¹)/n; X = J M̂⁻¹ (3, n) on the way.
 
