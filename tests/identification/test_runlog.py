@@ -15,7 +15,7 @@ CFG = {
     "robot": {"name": "phantom"},
     "sim": {"duration": 6.0, "log_every": 1},
     "estimate": {"model_error": 0.0, "mass_matrix": None},
-    "observers": [],
+    # the default NDOB, not compensated (tests/controllers/test_impedance.py's compiled loop)
     "compensation": {"source": "none"},
     "friction": {"enabled": True},  # Table I Stribeck friction, discontinuous sign
     "trajectory": {

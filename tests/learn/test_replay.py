@@ -13,10 +13,12 @@ from phantom_ctrl.sim.run import simulate
 
 @pytest.mark.parametrize("engine", ["numpy", "compiled"])
 def test_replay_of_a_1khz_log_equals_the_online_estimate(tmp_path, engine):
-    # exciting motion, friction and 10 % model error: the NDOB estimate is far from zero
+    # exciting motion, friction and 10 % model error: the estimates are far from zero; every
+    # built-in observer (the set of tests/sim/test_compiled.py's EVERY: its compiled loop)
     cfg = load_config("configs/exciting_quick.yaml", [
         "sim.log_every=1", "sim.duration=1.5", f"sim.engine={engine}", "friction.enabled=true",
-        "observers=[ndob, gmo]"])
+        "observers=[{name: ndob, params: {method: implicit, Y: 0.2}}, gmo, eso, eso_position, "
+        "dkf, smo]"])
     log = simulate(cfg)
     assert log.metadata["engine"] == engine
     # through the simulator's own Parquet log file (t, q_i, v_i, tau_cmd_i and much more)
@@ -29,7 +31,7 @@ def test_replay_of_a_1khz_log_equals_the_online_estimate(tmp_path, engine):
     rep = replay_segment(robot, build_estimate(cfg.estimate, robot),
                          build_observers(cfg.observer_list(), robot.nv), split.segments[0],
                          cfg.sim.dt)
-    for name in ("ndob", "gmo"):
+    for name in ("ndob", "gmo", "eso", "eso_position", "dkf", "smo"):
         online = log[f"tau_hat_{name}"][:, 0]
         assert np.abs(online).max() > 1e-3  # N·m: a real estimate, not zeros
         assert np.abs(rep.tau_hat[name] - online).max() <= 1e-12  # N·m

@@ -40,7 +40,11 @@ def assert_same(a, b, rel: float = 1e-10) -> None:
         assert np.abs(a[name] - b[name]).max() <= rel * scale, name
 
 
-EVERY = ["ndob", "gmo", "eso", "eso_position", "dkf"]
+# Every built-in observer, the NDOB in its implicit form (the explicit one is the default of
+# the other cases); tests/sim/test_sensors.py runs the same set, so that its loop without
+# sensors is this one.
+IMPLICIT_NDOB = {"name": "ndob", "params": {"method": "implicit", "Y": 0.2}}
+EVERY = [IMPLICIT_NDOB, "gmo", "eso", "eso_position", "dkf", "smo"]
 CASES = {
     "figure_eight_ndob": {},
     "exciting_batch": {"trajectory": {"type": "exciting", "n_runs": 4, "seed": 2}},
@@ -59,33 +63,31 @@ CASES = {
     "box_saturated": {"sim": {"saturate": True}, "disturbances": [
         {"type": "virtual_fixture", "shape": "box", "lower": [-0.05, 0.008, -0.05],
          "upper": [0.05, 0.05, 0.05], "stiffness": 5000}]},
-    "implicit_ndob_no_compensation": {
-        "observers": [{"name": "ndob", "params": {"method": "implicit", "Y": 0.2}}],
-        "compensation": {"source": "none"}, "estimate": {"model_error": 0.5}},
-    "pd_gravity_setpoint": {"controller": {"type": "pd_gravity"}, "observers": [],
-                            "compensation": {"source": "none"},
-                            "trajectory": {"type": "setpoint", "offset": [0.01, 0, 0]}},
     "damped_jacobian_no_friction": {"controller": {"singular_damping": 0.05},
                                     "friction": {"enabled": False}},
+    # (the cases below run every observer, so that they share one compiled loop: which
+    # observer compensates, the GMO's form, the model error and whether anything is
+    # compensated are values, not types)
     "all_observers_gmo_compensates": {
         "observers": EVERY,
         "compensation": {"observer": "gmo"}, "disturbances": [{"type": "payload"}]},
-    # (the cases below run every observer, so that they share one compiled loop: which
-    # observer compensates and the GMO's form are values, not types)
+    "all_observers_none_compensates": {
+        "observers": EVERY, "compensation": {"source": "none"}, "estimate": {"model_error": 0.5}},
     "eso_compensates": {"observers": EVERY, "compensation": {"observer": "eso"}},
     "position_eso_compensates": {"observers": EVERY,
                                  "compensation": {"observer": "eso_position"}},
     # (the loop of tests/sim/test_rigid_payload.py: fixtures and the DKF have cases of their own)
     "rigid_payload": {"disturbances": [{"type": "payload", "rigid": True, "mass": 0.05}]},
     "perturbed_estimate": {"estimate": {"perturbation": {"spread": 0.3, "seed": 2}}},
+    # (the PD-gravity law's case: the estimate's own robot, one observer, a setpoint)
     "perturbed_estimate_pd_gravity": {
         "estimate": {"perturbation": {"spread": 0.3, "seed": 2}, "model_error": 0.5},
         "controller": {"type": "pd_gravity"}, "observers": ["gmo"],
         "compensation": {"source": "none"},
         "trajectory": {"type": "setpoint", "offset": [0.01, 0, 0]}},
     "dkf_compensates_form_a_gmo": {
-        "observers": ["dkf", {"name": "gmo", "params": {"form": "A"}}, "ndob", "eso",
-                      "eso_position"],
+        "observers": ["dkf", {"name": "gmo", "params": {"form": "A"}}, IMPLICIT_NDOB, "eso",
+                      "eso_position", "smo"],
         "compensation": {"observer": "dkf"}, "disturbances": [{"type": "fourier_force"}]},
 }
 
@@ -325,7 +327,7 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
     assert ndob["rn"] == ndob["re"] == ndob["inv"] == ndob["se"] == ndob["Tm"] == none
     assert loop_type("rigid_payload")["rn"] == ndob["rp"]
     # which control law runs is part of the type: the law's model in ct and its data cd
-    pd = loop_type("pd_gravity_setpoint")
+    pd = loop_type("perturbed_estimate_pd_gravity")
     law = ndob["ct"].types[ndob["ct"].fields.index("law")]
     assert law.instance_class.__name__ == "ImpedanceModel"
     assert pd["ct"].types[-1].instance_class.__name__ == "PDGravityModel"
@@ -342,6 +344,7 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
     # which observers run is part of the loop's type: only the observers' parameters (ob)
     # and state (st) differ, where an absent observer's fields are None
     every = loop_type("all_observers_gmo_compensates")
+    assert loop_type("all_observers_none_compensates") == every
     assert differ(ndob, every) == ["ob", "st"]
     ob, st = ndob["ob"], ndob["st"]
     assert ob.types[ob.fields.index("gm_a")] == none

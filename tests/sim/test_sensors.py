@@ -94,9 +94,15 @@ def test_bad_sensor_values_are_config_errors():
         parse_config({"sensors": {"latency": 1}})
 
 
+# every built-in observer, as tests/sim/test_compiled.py's EVERY: without sensors these runs
+# are that file's compiled loop
+EVERY = [{"name": "ndob", "params": {"method": "implicit", "Y": 0.2}}, "gmo", "eso",
+         "eso_position", "dkf", "smo"]
+
+
 def _run(engine, sensors, duration=1.0, friction=False, **extra):
     raw = dict(sim=dict(duration=duration, engine=engine, log_every=1),
-               observers=["ndob", "gmo", "eso", "dkf", "smo"], estimate=dict(model_error=0.1),
+               observers=EVERY, estimate=dict(model_error=0.1),
                friction=dict(enabled=friction), **extra)
     if sensors is not None:
         raw["sensors"] = sensors
