@@ -301,7 +301,8 @@ def test_flatten_metrics_nests_dataclasses_and_maps_none_to_nan():
 def test_sweep_runs_carry_their_sanity_warnings(tmp_path):
     """A run whose start pose is near-singular has the warning in its row and the summary.
 
-    (The Kinova stretched up, bent 0.02 rad at the elbow: σ_min ≈ 6 mm, warned, not refused.)
+    (The Kinova stretched up, bent 0.02 rad at the elbow: σ_min ≈ 6 mm, warned, not refused;
+    its compiled loop is that of docs/getting-started.md's Kinova run.)
     """
     from phantom_ctrl.sweep.core import run_sweep, summary
 
@@ -309,7 +310,7 @@ def test_sweep_runs_carry_their_sanity_warnings(tmp_path):
     spec.write_text(
         "base:\n  robot: {name: kinova, q0: [0.0, 3.14159, 3.16159, 0.0, 3.14159, 0.0]}\n"
         "  friction: {enabled: false}\n"
-        "  sim: {duration: 0.05, engine: numpy}\ngrid:\n  sim.seed: [0]\n")
+        "  sim: {duration: 0.05}\ngrid:\n  sim.seed: [0]\n")
     result = run_sweep(spec, tmp_path / "out", n_jobs=1)
     assert "near-singular" in result.table["warnings"].iloc[0]
     assert "1 runs with sanity warnings" in summary(result)

@@ -54,9 +54,11 @@ def test_missing_malformed_and_mismatched_files_raise(tmp_path, model_file, phan
 
 
 def test_sim_config_runs_on_the_identified_model(model_file):
+    # M̂(q) of the identified model (the compiled loop of tests/sim/test_compiled.py's
+    # perturbed_estimate case), then a constant M̂
     cfg = {
         "sim": {"duration": 0.2},
-        "estimate": {"identified": str(model_file), "mass_matrix": 0.001},
+        "estimate": {"identified": str(model_file), "mass_matrix": None},
     }
     log = simulate(cfg)
     assert np.all(np.isfinite(log["q"]))
@@ -64,5 +66,6 @@ def test_sim_config_runs_on_the_identified_model(model_file):
     assert log.metadata["engine"] == "compiled"
     ref = simulate(dict(cfg, sim={"duration": 0.2, "engine": "numpy"}))
     assert np.abs(log["tau_cmd"] - ref["tau_cmd"]).max() < 1e-9 * np.abs(ref["tau_cmd"]).max()
-    cfg["estimate"] = {"identified": str(model_file), "mass_matrix": None}
+    cfg = {"sim": {"duration": 0.2, "engine": "numpy"},
+           "estimate": {"identified": str(model_file), "mass_matrix": 0.001}}
     assert np.all(np.isfinite(simulate(cfg)["tau_cmd"]))

@@ -78,7 +78,10 @@ CASES = {
                                  "compensation": {"observer": "eso_position"}},
     # (the loop of tests/sim/test_rigid_payload.py: fixtures and the DKF have cases of their own)
     "rigid_payload": {"disturbances": [{"type": "payload", "rigid": True, "mass": 0.05}]},
-    "perturbed_estimate": {"estimate": {"perturbation": {"spread": 0.3, "seed": 2}}},
+    # (the estimate's own robot with its M̂(q), inverted every period: the loop of
+    # tests/identification/test_identified.py)
+    "perturbed_estimate": {"estimate": {"perturbation": {"spread": 0.3, "seed": 2},
+                                        "mass_matrix": None}},
     # (the PD-gravity law's case: the estimate's own robot, one observer, a setpoint)
     "perturbed_estimate_pd_gravity": {
         "estimate": {"perturbation": {"spread": 0.3, "seed": 2}, "model_error": 0.5},
