@@ -54,11 +54,12 @@ def test_missing_malformed_and_mismatched_files_raise(tmp_path, model_file, phan
 
 
 def test_sim_config_runs_on_the_identified_model(model_file):
-    # M̂(q) of the identified model (the compiled loop of tests/sim/test_compiled.py's
-    # perturbed_estimate case), then a constant M̂
+    # a constant M̂ (the compiled loop of tests/sim/test_compiled.py's perturbed_estimate
+    # case), then M̂(q) of the identified model (on NumPy: that loop's parts are compiled in
+    # other tests)
     cfg = {
         "sim": {"duration": 0.2},
-        "estimate": {"identified": str(model_file), "mass_matrix": None},
+        "estimate": {"identified": str(model_file), "mass_matrix": 0.001},
     }
     log = simulate(cfg)
     assert np.all(np.isfinite(log["q"]))
@@ -67,5 +68,5 @@ def test_sim_config_runs_on_the_identified_model(model_file):
     ref = simulate(dict(cfg, sim={"duration": 0.2, "engine": "numpy"}))
     assert np.abs(log["tau_cmd"] - ref["tau_cmd"]).max() < 1e-9 * np.abs(ref["tau_cmd"]).max()
     cfg = {"sim": {"duration": 0.2, "engine": "numpy"},
-           "estimate": {"identified": str(model_file), "mass_matrix": 0.001}}
+           "estimate": {"identified": str(model_file), "mass_matrix": None}}
     assert np.all(np.isfinite(simulate(cfg)["tau_cmd"]))

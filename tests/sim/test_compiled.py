@@ -63,6 +63,10 @@ CASES = {
     "box_saturated": {"sim": {"saturate": True}, "disturbances": [
         {"type": "virtual_fixture", "shape": "box", "lower": [-0.05, 0.008, -0.05],
          "upper": [0.05, 0.05, 0.05], "stiffness": 5000}]},
+    # (the loop of tests/controllers/test_pd_gravity.py)
+    "pd_gravity_setpoint": {"controller": {"type": "pd_gravity"}, "observers": [],
+                            "compensation": {"source": "none"},
+                            "trajectory": {"type": "setpoint", "offset": [0.01, 0, 0]}},
     "damped_jacobian_no_friction": {"controller": {"singular_damping": 0.05},
                                     "friction": {"enabled": False}},
     # (the cases below run every observer, so that they share one compiled loop: which
@@ -78,11 +82,9 @@ CASES = {
                                  "compensation": {"observer": "eso_position"}},
     # (the loop of tests/sim/test_rigid_payload.py: fixtures and the DKF have cases of their own)
     "rigid_payload": {"disturbances": [{"type": "payload", "rigid": True, "mass": 0.05}]},
-    # (the estimate's own robot with its M̂(q), inverted every period: the loop of
-    # tests/identification/test_identified.py)
-    "perturbed_estimate": {"estimate": {"perturbation": {"spread": 0.3, "seed": 2},
-                                        "mass_matrix": None}},
-    # (the PD-gravity law's case: the estimate's own robot, one observer, a setpoint)
+    # (the loop of tests/identification/test_identified.py and test_compare.py: the
+    # estimate's own robot)
+    "perturbed_estimate": {"estimate": {"perturbation": {"spread": 0.3, "seed": 2}}},
     "perturbed_estimate_pd_gravity": {
         "estimate": {"perturbation": {"spread": 0.3, "seed": 2}, "model_error": 0.5},
         "controller": {"type": "pd_gravity"}, "observers": ["gmo"],
@@ -330,7 +332,7 @@ def test_one_compiled_version_per_observer_set(monkeypatch):
     assert ndob["rn"] == ndob["re"] == ndob["inv"] == ndob["se"] == ndob["Tm"] == none
     assert loop_type("rigid_payload")["rn"] == ndob["rp"]
     # which control law runs is part of the type: the law's model in ct and its data cd
-    pd = loop_type("perturbed_estimate_pd_gravity")
+    pd = loop_type("pd_gravity_setpoint")
     law = ndob["ct"].types[ndob["ct"].fields.index("law")]
     assert law.instance_class.__name__ == "ImpedanceModel"
     assert pd["ct"].types[-1].instance_class.__name__ == "PDGravityModel"
