@@ -13,8 +13,11 @@ compilation is shorter again and a period as fast. docs/design.md §6 has what t
 
 :func:`compile_level` sets the level and switches the vectorisers off for the compilations
 done inside it and restores both afterwards, holding Numba's compiler lock so that no other
-thread compiles with the changed settings meanwhile. It is used only around the first call
-of a kernel (a call that compiles, or loads the compiled code from Numba's on-disk cache): a
+thread compiles with the changed settings meanwhile. The package's :func:`njit` compiles
+every kernel inside it, wherever its first call comes from (the loop, the NumPy engine's
+batch steps, the checks before the first period: the null-space torque of the gains' check
+took 3.3 s at level 3, 2.9 s at level 1, for the Panda); the training's Gram kernels, wide
+loops over thousands of rows, keep Numba's level 3 and vectorisers (``level=None``). A
 cached kernel keeps the settings it was compiled with. When the user sets ``NUMBA_OPT`` in
 the environment, that level and Numba's vectorisers are used everywhere and this does
 nothing; ``NUMBA_LOOP_VECTORIZE`` / ``NUMBA_SLP_VECTORIZE`` in the environment keep their
@@ -33,7 +36,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from numba import njit
+import numba
 from numba.core import caching
 
 __all__ = [
@@ -143,7 +146,12 @@ def compile_level(level: int = KERNEL_LEVEL) -> Iterator[None]:
         return
     from numba.core import config
     from numba.core.compiler_lock import global_compiler_lock
+    from numba.core.registry import cpu_target
 
+    # Numba makes its machine-code generator once per process, at the level then set: made
+    # here at level 1, it would generate poorer code for every later compilation at level 3
+    # too (the training's Gram kernels: 26 vs 17–23 ms per epoch)
+    cpu_target.target_context  # noqa: B018 - made now, at the process's own level
     with global_compiler_lock:
         before = config.OPT, config.LOOP_VECTORIZE, config.SLP_VECTORIZE
         config.OPT = config._OptLevel(level)
@@ -155,6 +163,41 @@ def compile_level(level: int = KERNEL_LEVEL) -> Iterator[None]:
             yield
         finally:
             config.OPT, config.LOOP_VECTORIZE, config.SLP_VECTORIZE = before
+
+
+def njit(*args: Any, **options: Any) -> Any:
+    """``numba.njit``, with every compilation of the function at LLVM ``level`` (0–3, an option).
+
+    The package's kernels are scalar loops over a few joints (the 1 kHz loop and its steps,
+    the NumPy engine's batch steps, the checks before the first period): compiled inside
+    :func:`compile_level` wherever their first call comes from, as a callee of another
+    kernel too. ``level=None`` keeps Numba's own settings (level 3 and its vectorisers) for
+    a kernel whose wide loops gain from them (the training's Gram products); compiled as
+    another kernel's callee, such a kernel takes that kernel's level. With the JIT disabled
+    the plain function.
+    """
+    level = options.pop("level", KERNEL_LEVEL)
+    if args and callable(args[0]) and not options:  # @njit
+        return _at_level(numba.njit(args[0]), level)
+    decorate = numba.njit(*args, **options)
+    return lambda func: _at_level(decorate(func), level)
+
+
+def _at_level(dispatcher: Any, level: int | None) -> Any:
+    compile_ = getattr(dispatcher, "compile", None)
+    if level is None or compile_ is None:  # (the JIT disabled: a Python function)
+        return dispatcher
+
+    @functools.wraps(compile_)
+    def compile(sig: Any) -> Any:
+        existing = dispatcher.overloads.get(tuple(sig)) if isinstance(sig, tuple) else None
+        if existing is not None:  # (every call site's typing asks again: nothing to set)
+            return existing.entry_point
+        with compile_level(level):
+            return compile_(sig)
+
+    dispatcher.compile = compile
+    return dispatcher
 
 
 def flag(on: bool) -> bool | None:

@@ -6,7 +6,6 @@ from collections import namedtuple
 from typing import Any, Literal
 
 import numpy as np
-from numba import njit
 from pydantic import Field, model_validator
 
 from phantom_ctrl.components import CONTROLLERS, Gain, Strict
@@ -19,6 +18,7 @@ from phantom_ctrl.controllers.scaled_gains import (
     stiffness_from_frequency,
     task_section_gains,
 )
+from phantom_ctrl.jit import njit
 from phantom_ctrl.linalg import tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 

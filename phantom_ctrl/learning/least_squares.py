@@ -65,7 +65,7 @@ _LN2_LO = 1.90821492927058770002e-10
 _EXP_COEFFS = tuple(1.0 / math.factorial(i) for i in range(13, -1, -1))  # Horner's order
 
 
-@njit(cache=True, nogil=True, _nrt=False, error_model="numpy")
+@njit(cache=True, nogil=True, _nrt=False, error_model="numpy", level=None)
 def _tanh_into(a, s, q):  # pragma: no cover - compiled
     """``a = tanh(a)`` in place over a contiguous row; ``s``, ``q`` scratch of ``a``'s size.
 
@@ -93,7 +93,7 @@ def _tanh_into(a, s, q):  # pragma: no cover - compiled
         a[i] = math.copysign((1.0 - e) / (1.0 + e), a[i])
 
 
-@njit(cache=True, nogil=True, _nrt=False, error_model="numpy")
+@njit(cache=True, nogil=True, _nrt=False, error_model="numpy", level=None)
 def _forward_rows(data, net, scale, out, work):  # pragma: no cover - compiled
     """``h = tanh(W1 x~ + b1)``, ``e = t - (g (W2 h + b2 [+ W21 x~]) + c)``; returns ``sum e^2``.
 
@@ -140,7 +140,7 @@ def _forward_rows(data, net, scale, out, work):  # pragma: no cover - compiled
     return sse
 
 
-@njit(cache=True, nogil=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False, level=None)
 def _gram_features(rows, start, gain, direct, u):  # pragma: no cover - compiled
     """The Gram sums' features of rows ``start ..`` (as many as ``u`` holds, or the rest).
 
