@@ -138,32 +138,6 @@ if _PackageLocator not in caching.CacheImpl._locator_classes:  # (the package's 
 KERNEL_LEVEL = 1
 
 
-#: The level of Numba's machine-code generator (instruction selection, scheduling, register
-#: allocation), which Numba makes once per process at the level set at that moment.
-CODE_GENERATOR_LEVEL = 2
-
-
-def _make_code_generator() -> None:
-    """Numba's machine-code generator, at :data:`CODE_GENERATOR_LEVEL`, unless made already.
-
-    Made inside a level-1 compilation, it would generate poorer code for every later
-    compilation at level 3 too (the training's Gram kernels: 26 vs 17–23 ms per epoch); at
-    level 3 it takes longer than at level 2 for code as fast (CPU time of the compiled-loop,
-    controller and observer tests on an empty cache: 248 vs 229 s).
-    """
-    from numba.core import config
-    from numba.core.registry import cpu_target
-
-    if "_toplevel_target_context" in vars(cpu_target):  # (a cached property of Numba's)
-        return
-    before = config.OPT
-    config.OPT = config._OptLevel(CODE_GENERATOR_LEVEL)
-    try:
-        cpu_target.target_context  # noqa: B018 - made now
-    finally:
-        config.OPT = before
-
-
 @contextmanager
 def compile_level(level: int = KERNEL_LEVEL) -> Iterator[None]:
     """Numba compiles at LLVM optimisation ``level`` (0–3), vectorisers off, inside the block."""
@@ -174,7 +148,6 @@ def compile_level(level: int = KERNEL_LEVEL) -> Iterator[None]:
     from numba.core.compiler_lock import global_compiler_lock
 
     with global_compiler_lock:
-        _make_code_generator()
         before = config.OPT, config.LOOP_VECTORIZE, config.SLP_VECTORIZE
         config.OPT = config._OptLevel(level)
         if "NUMBA_LOOP_VECTORIZE" not in os.environ:
