@@ -56,6 +56,46 @@ def test_a_kernel_compiled_inside_gives_the_same_result():
     assert got == pytest.approx(want, rel=1e-12)
 
 
+@pytest.mark.skipif(config.DISABLE_JIT, reason="nothing is compiled with the JIT disabled")
+def test_a_package_kernel_compiles_at_the_kernel_level_wherever_its_first_call_comes_from(
+        monkeypatch):
+    from numba.core import event
+
+    from phantom_ctrl import jit
+
+    monkeypatch.delenv("NUMBA_OPT", raising=False)
+    before, seen = int(config.OPT), {}
+
+    class Levels(event.Listener):
+        def on_start(self, ev):
+            seen[ev.data["dispatcher"].py_func.__name__] = (int(config.OPT),
+                                                            config.LOOP_VECTORIZE)
+
+        def on_end(self, ev):
+            pass
+
+    def plain(x):
+        return x + 1.0
+
+    def wide(x):
+        return x * 2.0
+
+    def caller(x):
+        return inner(x) + 1.0
+
+    def callee(x):
+        return x - 1.0
+
+    inner = jit.njit(callee)
+    kernels = (jit.njit(plain), jit.njit(cache=False, level=None)(wide), njit(caller))
+    with event.install_listener("numba:compile", Levels()):
+        assert [k(1.0) for k in kernels] == [2.0, 2.0, 1.0]
+    assert seen["plain"] == (KERNEL_LEVEL, False)
+    assert seen["wide"][0] == before  # Numba's own level (``level=None``)
+    assert seen["callee"] == (KERNEL_LEVEL, False)  # called first from Numba's own njit
+    assert seen["caller"][0] == before and int(config.OPT) == before
+
+
 def test_flag_is_true_or_none_so_that_numba_can_drop_the_off_case():
     import numba
 
