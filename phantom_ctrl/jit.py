@@ -15,13 +15,12 @@ compilation is shorter again and a period as fast. docs/design.md §6 has what t
 done inside it and restores both afterwards, holding Numba's compiler lock so that no other
 thread compiles with the changed settings meanwhile. The package's :func:`njit` compiles
 every kernel inside it, wherever its first call comes from (the loop, the NumPy engine's
-batch steps, the checks before the first period: the null-space torque of the gains' check
-took 3.3 s at level 3, 2.9 s at level 1, for the Panda); the training's Gram kernels, wide
-loops over thousands of rows, keep Numba's level 3 and vectorisers (``level=None``). A
-cached kernel keeps the settings it was compiled with. When the user sets ``NUMBA_OPT`` in
-the environment, that level and Numba's vectorisers are used everywhere and this does
-nothing; ``NUMBA_LOOP_VECTORIZE`` / ``NUMBA_SLP_VECTORIZE`` in the environment keep their
-vectoriser as set.
+batch steps, the checks before the first period; docs/design.md §6 has what it measured);
+the training's Gram kernels, wide loops over thousands of rows, keep Numba's level 3 and
+vectorisers (``level=None``). A cached kernel keeps the settings it was compiled with.
+When the user sets ``NUMBA_OPT`` in the environment, that level and Numba's vectorisers
+are used everywhere and this does nothing; ``NUMBA_LOOP_VECTORIZE`` /
+``NUMBA_SLP_VECTORIZE`` in the environment keep their vectoriser as set.
 """
 
 from __future__ import annotations

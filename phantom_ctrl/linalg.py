@@ -123,7 +123,7 @@ def matmul(A, B, out, transpose_b):  # pragma: no cover - compiled
 
 
 # inlined where it is called: at LLVM level 1 a call of it from three places of one period
-# stays a call (the arms' period ≈ 3 % longer, docs/design.md §6)
+# stays a call (docs/design.md §6 has what that cost)
 @njit(cache=True, _nrt=False, inline="always")
 def gram(J, K, diag, out):  # pragma: no cover - compiled
     """The product J Kᵀ + diag·I into out, J and K (m, n) (e.g. the damped J Jᵀ + λ² I)."""
