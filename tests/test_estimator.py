@@ -14,7 +14,10 @@ from phantom_ctrl.learning.separation import std_model
 from phantom_ctrl.sim.build import build
 from phantom_ctrl.sim.config import parse_config
 
-RAW = dict(sim=dict(duration=1.0, log_every=1), observers=["ndob", "gmo"],
+# The NDOB alone: the estimator's step is then that of docs/learn_from_logs.md's folder, and
+# the simulator's loop that of tests/sim/test_compiled.py's learned-model case (one
+# compilation each in the suite); the loop's observer sets are tested there.
+RAW = dict(sim=dict(duration=1.0, log_every=1), observers=["ndob"],
            estimate=dict(model_error=0.1, mass_matrix=0.001),
            disturbances=[dict(type="payload", mass=0.022)])
 
