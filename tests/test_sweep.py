@@ -52,6 +52,16 @@ def _by_id(df: pd.DataFrame) -> pd.DataFrame:
 
 @pytest.fixture(scope="module")
 def local(tmp_path_factory):
+    # The runs' two loops (NDOB, GMO) are compiled here first, into Numba's cache: the two
+    # workers start the two runs of each at once and would each compile it (CPU that CI's
+    # two cores share); a loop another test compiled first is only loaded
+    from phantom_ctrl.sim.config import read_yaml
+    from phantom_ctrl.sim.run import simulate
+
+    base = read_yaml(QUICK)
+    for name in ("ndob", "gmo"):
+        simulate(dict(base, observers=[name], sim=dict(base["sim"], duration=0.01),
+                      compensation={"source": "observer", "observer": name}))
     out = tmp_path_factory.mktemp("local")
     return out, run_sweep(SMALL, out, n_jobs=2)
 
