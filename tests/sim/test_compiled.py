@@ -196,7 +196,8 @@ def test_ground_truth_is_consistent_on_the_compiled_loop():
       "compensation": {"source": "observer", "observer": "gmo"}}, "Christoffel"),
 ])
 def test_unsupported_components_fall_back_or_are_named(change, reason):
-    cfg = dict({"robot": ANALYTIC, "sim": {"duration": 0.05}}, **change)
+    cfg = dict({"robot": ANALYTIC}, **change)
+    cfg["sim"] = dict({"duration": 0.05}, **change.get("sim", {}))  # [s]
     auto = simulate(cfg)
     assert auto.metadata["engine"] == "numpy"
     forced = dict(cfg, sim=dict(cfg["sim"], engine="compiled"))
