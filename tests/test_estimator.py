@@ -123,6 +123,25 @@ def test_the_estimator_runs_with_the_jit_disabled():
     assert np.all(np.isfinite([e.F_ext for e in got]))
 
 
+@pytest.mark.skipif(not __import__("numba").config.DISABLE_JIT,
+                    reason="the step run as Python: CI's JIT-off stage runs this test")
+def test_with_several_observers_the_first_listed_is_separated():
+    """Each observer alone and the pair in either order: the pair's τ̂_observer (and so τ̂_ext)
+    is that of its first observer alone. (Run as Python: each set would be one more
+    compilation of the step.)"""
+    def estimates(observers):
+        est = Estimator.from_config(dict(RAW, observers=observers))
+        q = np.array([0.1, 0.2, 0.3])
+        tau = np.array([0.01, -0.02, 0.005])  # [N·m]
+        return np.array([est.update(1e-3 * k, q + 1e-3 * k, tau).tau_observer
+                         for k in range(8)])
+
+    ndob, gmo = estimates(["ndob"]), estimates(["gmo"])
+    assert np.abs(ndob - gmo).max() > 1e-9  # the two observers differ here
+    np.testing.assert_array_equal(estimates(["ndob", "gmo"]), ndob)
+    np.testing.assert_array_equal(estimates(["gmo", "ndob"]), gmo)
+
+
 def test_update_takes_any_array_like_as_its_float64_copy(online):
     """update converts what it is given (another dtype, a strided view, a list) before the
     compiled step reads it: the estimates are those of the contiguous float64 arrays."""
