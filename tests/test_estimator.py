@@ -21,6 +21,11 @@ RAW = dict(sim=dict(duration=1.0, log_every=1), observers=["ndob"],
            estimate=dict(model_error=0.1, mass_matrix=0.001),
            disturbances=[dict(type="payload", mass=0.022)])
 
+#: A test of the step run as Python (no compilation, bounds checked): CI's JIT-off stage
+#: runs it (.ci/run); skipped in the ordinary suite.
+JIT_OFF = pytest.mark.skipif(not __import__("numba").config.DISABLE_JIT,
+                             reason="the step run as Python: CI's JIT-off stage runs this test")
+
 
 @pytest.fixture(scope="module")
 def online():
@@ -111,8 +116,7 @@ def test_a_joint_feature_network_gets_the_estimators_q_and_v():
     np.testing.assert_allclose(got, log["tau_nn"][:, 0], rtol=0, atol=1e-12)
 
 
-@pytest.mark.skipif(not __import__("numba").config.DISABLE_JIT,
-                    reason="the step run as Python: CI's JIT-off stage runs this test")
+@JIT_OFF
 def test_the_estimator_runs_with_the_jit_disabled():
     """With NUMBA_DISABLE_JIT the step runs as Python on a plain record of its arrays."""
     est = Estimator.from_config({"robot": {"name": "phantom"}})
@@ -123,8 +127,7 @@ def test_the_estimator_runs_with_the_jit_disabled():
     assert np.all(np.isfinite([e.F_ext for e in got]))
 
 
-@pytest.mark.skipif(not __import__("numba").config.DISABLE_JIT,
-                    reason="the step run as Python: CI's JIT-off stage runs this test")
+@JIT_OFF
 def test_with_several_observers_the_first_listed_is_separated():
     """Each observer alone and the pair in either order: the pair's τ̂_observer (and so τ̂_ext)
     is that of its first observer alone. (Run as Python: each set would be one more

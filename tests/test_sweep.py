@@ -18,7 +18,8 @@ import yaml
 
 from phantom_ctrl.errors import ConfigError
 from phantom_ctrl.resources import config_dir
-from phantom_ctrl.sim.config import parse_config
+from phantom_ctrl.sim.config import parse_config, read_yaml
+from phantom_ctrl.sim.run import simulate
 from phantom_ctrl.sweep import TABLE_NAME, main, run_sweep
 from phantom_ctrl.sweep.run import flatten_metrics, flatten_sim_metrics
 from phantom_ctrl.sweep.spec import load_sweep, run_id
@@ -55,9 +56,6 @@ def local(tmp_path_factory):
     # The runs' two loops (NDOB, GMO) are compiled here first, into Numba's cache: the two
     # workers start the two runs of each at once and would each compile it (CPU that CI's
     # two cores share); a loop another test compiled first is only loaded
-    from phantom_ctrl.sim.config import read_yaml
-    from phantom_ctrl.sim.run import simulate
-
     base = read_yaml(QUICK)
     for name in ("ndob", "gmo"):
         simulate(dict(base, observers=[name], sim=dict(base["sim"], duration=0.01),
