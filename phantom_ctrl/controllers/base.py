@@ -31,6 +31,7 @@ The class's ``compute`` may call its own step for every run of a batch through
 from __future__ import annotations
 
 import functools
+import inspect
 from collections import namedtuple
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -120,15 +121,24 @@ def control_law(law, data, inp, tau):  # pragma: no cover - compiled when a call
 
 
 @overload(control_law, jit_options=dict(INTERNAL, _nrt=False))
-def _control_law_impl(law, data, inp, tau):
-    entry = _LAWS.get(getattr(law, "instance_class", None))
+def _control_law_impl(model, data, inp, tau):
+    entry = _LAWS.get(getattr(model, "instance_class", None))
     if entry is None:
         return None
     step = entry.step
+    own = getattr(step, "py_func", None)
+    if own is not None and _STEP_ARGS == tuple(inspect.signature(own).parameters) \
+            and own.__module__.startswith("phantom_ctrl."):
+        # a package law's step is compiled here, as the call itself: no level that only
+        # calls it (each compiled level machine-codes the law's whole call tree again)
+        return own
 
-    def impl(law, data, inp, tau):  # pragma: no cover - compiled
-        step(law, data, inp, tau)
+    def impl(model, data, inp, tau):  # pragma: no cover - compiled
+        step(model, data, inp, tau)
     return impl
+
+
+_STEP_ARGS = ("model", "data", "inp", "tau")  # (the contract's names; Numba's overload needs them)
 
 
 @njit(cache=True, _nrt=False)

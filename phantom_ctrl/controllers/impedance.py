@@ -13,10 +13,10 @@ from phantom_ctrl.controllers.base import TaskLaw, compiled_law
 from phantom_ctrl.controllers.jacobian import DEFAULT_SINGULAR_DAMPING
 from phantom_ctrl.controllers.null_space import (
     NullSpaceCfg,
-    add_null_space,
     joint_gains_with,
     null_space_data,
     null_space_from,
+    null_space_step,
 )
 from phantom_ctrl.controllers.pd_gravity import task_force
 from phantom_ctrl.controllers.scaled_gains import (
@@ -77,7 +77,7 @@ def impedance_step(model, data, inp, tau):  # pragma: no cover - compiled
     matvec(inp.M, data.qdd, data.y)
     for i in range(n):
         tau[i] = data.y[i] + (inp.Cv[i] + inp.g[i] + tau[i])
-    add_null_space(model.null, data.null, inp, tau)
+    null_space_step(model.null, data.null, inp.J, inp.A, inp.q, inp.v, inp.home, tau)
 
 
 class ImpedanceController(TaskLaw):

@@ -41,7 +41,7 @@ from phantom_ctrl.linalg import gram, matvec, solve, tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 __all__ = ["NullSpaceCfg", "NullSpacePosture", "NullSpaceModel", "NullSpaceData", "null_space_data",
-           "null_space_torque", "null_space_step", "task_mobility", "add_null_space",
+           "null_space_torque", "null_space_step", "task_mobility",
            "joint_gains_with", "null_space_from"]
 
 
@@ -88,13 +88,17 @@ def null_space_data(n: int) -> NullSpaceData:
 
 
 @njit(cache=True, _nrt=False)
-def null_space_step(ns, nd, J, A, q, v, home, out):  # pragma: no cover - compiled
-    """τ_null = τ₀ − Jᵀ f of one run into ``out``, τ₀ = K (q_home − q) − D q̇ (module docstring).
+def null_space_step(ns, nd, J, A, q, v, home, tau):  # pragma: no cover - compiled
+    """τ += τ_null of one run, τ_null = τ₀ − Jᵀ f, τ₀ = K (q_home − q) − D q̇ (module docstring).
 
-    ``ns`` a :data:`NullSpaceModel`, ``nd`` its :data:`NullSpaceData`; J the task Jacobian
-    (3, n); A = M̂⁻¹ (n, n), used by the dynamic projector; q, v, home: the state and the
-    posture target (n,).
+    ``ns`` a :data:`NullSpaceModel` (None: a law without the term, nothing added; Numba then
+    drops the code), ``nd`` its :data:`NullSpaceData`; J the task Jacobian (3, n); A = M̂⁻¹
+    (n, n), used by the dynamic projector; q, v, home: the state and the posture target (n,);
+    ``tau`` [N·m] the law's torque (n,). Called by the laws' steps and, for the check of the
+    gains before the first period, from Python (one compiled version for both).
     """
+    if ns is None:
+        return
     n = q.shape[0]
     lam2 = ns.lam * ns.lam
     tau0, X, A3, w3, f3 = nd.tau0, nd.X, nd.A3, nd.w3, nd.f3
@@ -108,9 +112,10 @@ def null_space_step(ns, nd, J, A, q, v, home, out):  # pragma: no cover - compil
         gram(J, J, lam2, A3)
         matvec(J, tau0, w3)
     solve(A3, w3, f3, nd.lu3)
+    out = nd.out
     tmatvec(J, f3, out)
     for i in range(n):
-        out[i] = tau0[i] - out[i]
+        tau[i] += tau0[i] - out[i]
 
 
 @njit(cache=True, _nrt=False, inline="always")  # (as linalg.gram: called where it is used)
@@ -133,22 +138,10 @@ def task_mobility(J, A, lam2, X, out):  # pragma: no cover - compiled
     gram(J, X, lam2 * tr / n, out)
 
 
-@njit(cache=True, _nrt=False)
-def add_null_space(ns, nd, inp, tau):  # pragma: no cover - compiled
-    """τ += τ_null of a law's null-space term ``ns`` (nothing when the law has none: None).
-
-    ``inp`` the law's :data:`~phantom_ctrl.controllers.base.ControlInput`.
-    """
-    if ns is not None:  # (Numba drops this code for a law without the term)
-        null_space_step(ns, nd, inp.J, inp.A, inp.q, inp.v, inp.home, nd.out)
-        for i in range(tau.shape[0]):
-            tau[i] += nd.out[i]
-
-
 @njit(cache=True)
 def _torque_batch(ns, nd, J, A, Q, V, HOME):  # pragma: no cover - compiled
     B, n = Q.shape
-    out = np.empty((B, n))
+    out = np.zeros((B, n))
     for b in range(B):
         null_space_step(ns, nd, J[b], A[b], Q[b], V[b], HOME[b], out[b])
     return out
@@ -175,11 +168,14 @@ def null_space_torque(
     """
     tau0 = np.ascontiguousarray(tau0, dtype=float)
     B, n = tau0.shape
-    A = np.linalg.inv(M) if projector == "dynamic" else np.zeros((B, n, n))
-    zeros = np.zeros((B, n))
+    J = np.ascontiguousarray(np.broadcast_to(J, (B, 3, n)), dtype=float)
+    A = np.ascontiguousarray(np.linalg.inv(M) if projector == "dynamic" else np.zeros((B, n, n)),
+                             dtype=float)
     ns = NullSpaceModel(np.ones(n), np.zeros(n), projector == "dynamic", float(singular_damping))
-    return _torque_batch(ns, null_space_data(n), np.ascontiguousarray(J, dtype=float),
-                         np.ascontiguousarray(A), zeros, zeros, tau0)
+    nd, zeros, out = null_space_data(n), np.zeros(n), np.zeros((B, n))
+    for b in range(B):  # (the laws' own compiled step: no batch kernel compiled for a check)
+        null_space_step(ns, nd, J[b], A[b], zeros, zeros, tau0[b], out[b])
+    return out
 
 
 class NullSpacePosture:

@@ -36,10 +36,10 @@ from phantom_ctrl.controllers.base import TaskLaw, compiled_law
 from phantom_ctrl.controllers.jacobian import singular_damping
 from phantom_ctrl.controllers.null_space import (
     NullSpaceCfg,
-    add_null_space,
     joint_gains_with,
     null_space_data,
     null_space_from,
+    null_space_step,
     task_mobility,
 )
 from phantom_ctrl.controllers.pd_gravity import task_force
@@ -88,7 +88,7 @@ def operational_space_step(model, data, inp, tau):  # pragma: no cover - compile
     tmatvec(inp.J, data.F, tau)
     for i in range(tau.shape[0]):
         tau[i] += inp.Cv[i] + inp.g[i]
-    add_null_space(model.null, data.null, inp, tau)
+    null_space_step(model.null, data.null, inp.J, inp.A, inp.q, inp.v, inp.home, tau)
 
 
 class OperationalSpaceController(TaskLaw):

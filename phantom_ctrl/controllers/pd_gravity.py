@@ -19,14 +19,14 @@ from phantom_ctrl.controllers.scaled_gains import (
     task_section_gains,
 )
 from phantom_ctrl.jit import njit
-from phantom_ctrl.linalg import tmatvec
+from phantom_ctrl.linalg import INTERNAL, tmatvec
 from phantom_ctrl.model.terms import DynamicsTerms, State
 
 __all__ = ["PDGravityController", "PDGravityCfg", "PDGravityModel", "PDGravityData",
            "pd_gravity_step", "task_force"]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, **INTERNAL)
 def task_force(K, D, e, r, F):  # pragma: no cover - compiled
     """The task-space spring–damper F = K e + D r [N] into F (e, r: position, velocity error)."""
     for i in range(3):

@@ -58,11 +58,16 @@ def scale_terms(es, Cv, g, v, Sh, gh):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _scale_batch(es, Cv, g, v):  # pragma: no cover - compiled
-    Sh, gh = np.empty(v.shape), np.empty(v.shape)
+def _scale_batch(es, Cv, g, v, Sh, gh):  # pragma: no cover - compiled
     for b in range(v.shape[0]):
         scale_terms(es, Cv[b], g[b], v[b], Sh[b], gh[b])
-    return Sh, gh
+
+
+def _scale_python(es, Cv, g, v, Sh, gh):
+    """:func:`_scale_batch` as Python: the same step, run without compiling it."""
+    step = getattr(scale_terms, "py_func", scale_terms)
+    for b in range(v.shape[0]):
+        step(es, Cv[b], g[b], v[b], Sh[b], gh[b])
 
 
 class PerturbationCfg(Strict):
@@ -204,8 +209,24 @@ class EstimateModel:
         return EstimateScaling(1.0 - self.model_error, True, f_v, f_c, f_o,
                                float(fr.smooth_velocity or 0.0))
 
-    def terms(self, q: np.ndarray, v: np.ndarray, true: DynamicsTerms) -> DynamicsTerms:
-        """Estimate-model terms at the states (B, n), given the true plant's terms there."""
+    def inertia(self, q: np.ndarray, true_M: np.ndarray) -> np.ndarray:
+        """M̂ (n, n) [kg·m²] at one posture q (n,) [rad], as :meth:`terms` has it.
+
+        The constant M̂, else the inertia of the robot the estimate scales: its own
+        (perturbed, identified) robot's M(q), or the true robot's ``true_M`` (n, n) at q. No
+        other term is evaluated (the derived gains need M̂ alone).
+        """
+        if self.M_hat is not None:
+            return self.M_hat
+        return np.asarray(true_M) if self.robot is None else np.asarray(self.robot.mass_matrix(q))
+
+    def terms(self, q: np.ndarray, v: np.ndarray, true: DynamicsTerms,
+              compiled: bool = True) -> DynamicsTerms:
+        """Estimate-model terms at the states (B, n), given the true plant's terms there.
+
+        ``compiled=False`` runs the scaling's compiled step as Python: for a few states once
+        (the initial states of a compiled run), where its first compilation would cost more.
+        """
         src = true if self.robot is None else self.robot.terms(q, v)
         k = 1.0 - self.model_error
         B, n = true.Cv.shape
@@ -222,9 +243,11 @@ class EstimateModel:
             sc = self._cache.get("scaling")
             if sc is None:
                 sc = self._cache["scaling"] = self.scaling(n)
-            Cv, g = (readonly(a) for a in _scale_batch(sc, *(
-                np.ascontiguousarray(np.broadcast_to(a, (B, n)), dtype=float)
-                for a in (src.Cv, src.g, v))))
+            Cv, g = np.empty((B, n)), np.empty((B, n))
+            Cs, gs, vs = (np.ascontiguousarray(np.broadcast_to(a, (B, n)), dtype=float)
+                          for a in (src.Cv, src.g, v))
+            (_scale_batch if compiled else _scale_python)(sc, Cs, gs, vs, Cv, g)
+            Cv, g = readonly(Cv), readonly(g)
         return DynamicsTerms(
             M=M, Cv=Cv, g=g, J=true.J, Jdot_v=true.Jdot_v, x=true.x, xdot=true.xdot, C=C
         )

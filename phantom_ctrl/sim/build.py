@@ -138,10 +138,9 @@ def _controller(cfg: Any, q_home: np.ndarray, start: StartInertia) -> Any:
 
 def start_inertia(robot: RobotModel, estimate: EstimateModel, q0: np.ndarray) -> StartInertia:
     """The robot and its estimate at the start posture q0 (n,), for the derived gains."""
-    q, v = q0[None, :], np.zeros((1, robot.nv))
-    M_hat = np.array(np.broadcast_to(estimate.terms(q, v, robot.terms(q, v)).M[0],
-                                     (robot.nv, robot.nv)))
-    return StartInertia(np.asarray(robot.mass_matrix(q0)), M_hat, np.asarray(robot.jacobian(q0)))
+    M = np.array(robot.mass_matrix(q0), dtype=float)
+    return StartInertia(M, np.array(estimate.inertia(q0, M), dtype=float),
+                        np.asarray(robot.jacobian(q0)))
 
 
 def _compensation_for(cfg: C.CompensationCfg, observers: dict[str, Any],

@@ -13,12 +13,11 @@ import numpy as np
 import pytest
 from numba import njit
 
-from phantom_ctrl.controllers.base import ControlInput
 from phantom_ctrl.controllers.compensation import NoCompensation
 from phantom_ctrl.controllers.null_space import (
     NullSpaceModel,
-    add_null_space,
     null_space_data,
+    null_space_step,
     null_space_torque,
 )
 from phantom_ctrl.model.friction import StribeckFriction
@@ -134,10 +133,13 @@ def test_null_space_step_matches_null_space_torque_and_is_task_free(projector):
     q, v, home = rng.normal(size=N), rng.normal(size=N), rng.normal(size=N)
     K, D = rng.uniform(0, 5, N), rng.uniform(0, 2, N)
     ns = NullSpaceModel(K, D, projector == "dynamic", 0.0)
-    z3 = np.zeros(3)  # (the inputs the term does not read)
-    inp = ControlInput(q, v, home, z3, z3, J, z3, M, np.linalg.inv(M), v, v, z3, z3, z3)
-    out = np.zeros(N)  # the term added to a zero torque: τ_null itself
-    add_null_space(ns, null_space_data(N), inp, out)
+    A, law = np.linalg.inv(M), rng.normal(size=N)  # (a law's torque the term is added to)
+    out = law.copy()
+    null_space_step(ns, null_space_data(N), J, A, q, v, home, out)
+    out -= law  # τ_null itself
+    untouched = law.copy()  # a law without the term (None): nothing added
+    null_space_step(None, None, J, A, q, v, home, untouched)
+    np.testing.assert_array_equal(untouched, law)
     tau0 = K * (home - q) - D * v
     # NumPy oracle: f = (J M⁻¹ Jᵀ)⁻¹ J M⁻¹ τ₀ (dynamic) or (J Jᵀ)⁻¹ J τ₀ (simple)
     W = np.linalg.inv(M) if projector == "dynamic" else np.eye(N)

@@ -77,8 +77,8 @@ def run_checks(sim: Any, q0: np.ndarray, v0: np.ndarray, q0_given: bool = False,
     found = [check_start(sim.plant, sim.controller, q0, q0_given) if start is None else start]
     true = sim.plant.terms(q0, v0)
     nominal = true if sim.nominal is None else sim.nominal.terms(q0, v0)
-    M0 = np.array(np.broadcast_to(sim.estimate.terms(q0, v0, nominal).M,
-                                  (q0.shape[0], sim.plant.nv, sim.plant.nv)))
+    M0 = np.stack([np.asarray(sim.estimate.inertia(q, M), dtype=float)
+                   for q, M in zip(q0, np.asarray(nominal.M), strict=True)])  # M̂ (B, n, n)
     found += observer_findings(sim, M0)
     step = _worst_step(sim, true, M0)
     if step is not None:

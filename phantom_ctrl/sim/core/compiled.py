@@ -181,7 +181,7 @@ def estimate_arrays(sim: Any, forms: RobotForms, q: np.ndarray, v: np.ndarray):
     est = sim.estimate
     true = sim.plant.terms(q, v)
     nominal = true if sim.nominal is None else sim.nominal.terms(q, v)
-    terms0 = est.terms(q, v, nominal)
+    terms0 = est.terms(q, v, nominal, compiled=False)  # (once: no batch step compiled)
     n = sim.plant.nv
     const = est.M_hat is not None
     M_hat = np.asarray(est.M_hat) if const else np.eye(n)
