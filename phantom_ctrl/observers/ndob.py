@@ -66,7 +66,8 @@ def ndob_update(row, ob, st, b, inp, ws, wm):  # pragma: no cover - compiled
                             ob.nd_A, ob.nd_own, inp.dt)
         interval_averages(inp, ob.nd_A, ws[ROW_AVG_W], ws[ROW_AVG_A])
     ndob_step(NDOBModel(ob.nd_Y, ob.nd_L, ob.nd_W, ob.nd_varying, ob.nd_implicit),
-              NDOBState(st.nd_z[b], st.nd_p[b]), inp, st.hat[row, b], ws, wm)
+              ob.nd_varying, ob.nd_implicit, NDOBState(st.nd_z[b], st.nd_p[b]), inp,
+              st.hat[row, b], ws, wm)
 
 
 @register("ndob")
@@ -184,14 +185,15 @@ class NonlinearDisturbanceObserver(CompiledObserver):
 
 
 @njit(cache=True, _nrt=False, **INTERNAL)
-def ndob_step(model, run, inp, hat, ws, wm):  # pragma: no cover - compiled
+def ndob_step(model, varying, implicit, run, inp, hat, ws, wm):  # pragma: no cover - compiled
     """One NDOB period of one run: z_k from z_{k-1}, τ̂ = z + Y q̇ into ``hat`` (the class).
 
-    ``model`` an :data:`NDOBModel`: ``model.varying`` None: L = Y Ā and W = (I + hL)⁻¹ are
-    the constant ``model.L``, ``model.W``; True: L̄ = Y Ā is formed here (configuration-
-    dependent M̂). ``model.implicit``: True for implicit Euler, None for explicit. Both are True
-    or None, so that Numba drops the code of the other case (it drops the code under
-    ``x is not None`` when x is None). ``run`` an :data:`NDOBState` (z, p = Y q̇_{k-1}),
+    ``model`` an :data:`NDOBModel`; ``varying`` = ``model.varying`` None: L = Y Ā and
+    W = (I + hL)⁻¹ are the constant ``model.L``, ``model.W``; True: L̄ = Y Ā is formed here
+    (configuration-dependent M̂). ``implicit`` = ``model.implicit``: True for implicit Euler,
+    None for explicit. Both are True or None and passed as arguments, so that Numba drops the
+    code of the other case (it drops the code under ``x is not None`` only for an argument x
+    that is None, not for a field). ``run`` an :data:`NDOBState` (z, p = Y q̇_{k-1}),
     updated in place; ``inp`` the period's
     :data:`~phantom_ctrl.observers.acceleration.ObserverInput` (v, Ā, ā, dt read);
     ws: (4, n) and wm: (3, n, n + 1) scratch.
@@ -200,20 +202,20 @@ def ndob_step(model, run, inp, hat, ws, wm):  # pragma: no cover - compiled
     n = v.shape[0]
     w, f, p, La = ws[_W], ws[_F], ws[_P], ws[_LA]
     L = model.L
-    if model.varying is not None:
+    if varying is not None:
         L = block(wm[_L], n, n)
         matmul(model.Y, inp.Abar, L, False)
     matvec(model.Y, inp.abar, f)
     matvec(model.Y, v, p)
     for i in range(n):
-        w[i] = p[i] if model.implicit is not None else z[i] + p_prev[i]
+        w[i] = p[i] if implicit is not None else z[i] + p_prev[i]
     matvec(L, w, La)
     for i in range(n):
         w[i] = z[i] - dt * f[i] - dt * La[i]
-    if model.implicit is None:
+    if implicit is None:
         for i in range(n):
             z[i] = w[i]
-    elif model.varying is None:
+    elif varying is None:
         matvec(model.W, w, z)
     else:  # (I + h L̄) z = w
         IL = block(wm[_IL], n, n)
@@ -231,7 +233,8 @@ def _update_batch(model, state, x, HAT):  # pragma: no cover - compiled
     n = HAT.shape[1]
     ws, wm = np.empty((4, n)), np.empty((3, n, n + 1))
     for b in range(HAT.shape[0]):
-        ndob_step(model, NDOBState(state.z[b], state.p[b]), run_input(x, b), HAT[b], ws, wm)
+        ndob_step(model, model.varying, model.implicit, NDOBState(state.z[b], state.p[b]),
+                  run_input(x, b), HAT[b], ws, wm)
 
 
 def check_explicit_stable(L: np.ndarray, dt: float) -> None:

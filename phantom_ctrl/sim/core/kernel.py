@@ -184,7 +184,7 @@ def _unless(absent: type, otherwise: Any = None) -> Any:
         scope["nothing"] = define("nothing", args, instead, scope)
         typing = define("typing", args, f"    kind = kind_of({bundle})\n"
                         "    return nothing if kind is absent else present\n", scope)
-        overload(chosen, inline="always")(typing)
+        overload(chosen, inline="always", jit_options=dict(INTERNAL, _nrt=False))(typing)
         chosen.__doc__ = step.__doc__
         return chosen
     return deco
