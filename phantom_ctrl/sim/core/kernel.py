@@ -294,6 +294,34 @@ def learned_signals(nn, k, memory, seen, work, sig, full):  # pragma: no cover -
         domain_check(std, nn.threshold, qdd, nn.acc_bound, nn.acc, flags)
 
 
+@_unless(NoNetwork)
+@njit(cache=True, _nrt=False, inline="always")
+def _log_network(nn, jb, row, b, hat, ws):  # pragma: no cover - compiled
+    """The learned model's columns of log row ``row`` of run b (nothing for NoNetwork).
+
+    In :func:`~phantom_ctrl.io.log.network_signals`' order: τ_NN, τ̂_ext = τ̂[sep] − τ_NN
+    (with an observer to separate), then with a weight posterior its std and the out-of-domain
+    flag, and with the training's acceleration range q̈ and the two flags; ``hat`` the
+    observers' estimates (n_obs, n), the network's outputs read from their rows of ``ws``.
+    """
+    if not nn.log:
+        return
+    n_obs, n = hat.shape
+    nn_out, w = ws.v[V_NN], ws.v
+    col = _HAT + n_obs + 1 + (1 if nn.sep >= 0 else 0)
+    for i in range(n):
+        jb[_HAT + n_obs, row, b, i] = nn_out[i]
+        if nn.std:  # tau_nn_std, nn_ood (std above threshold or |q̈| above the range)
+            jb[col, row, b, i] = w[V_NN_STD, i]
+            jb[col + 1, row, b, i] = w[V_OOD, i]
+            if nn.acc:  # qdd_nn, nn_ood_std, nn_ood_acc
+                jb[col + 2, row, b, i] = w[V_QDD_NN, i]
+                jb[col + 3, row, b, i] = w[V_OOD_STD, i]
+                jb[col + 4, row, b, i] = w[V_OOD_ACC, i]
+    if nn.sep >= 0:  # tau_ext_hat = tau_hat[sep] − tau_nn
+        separate_into(hat[nn.sep], nn_out, jb[_HAT + n_obs + 1, row, b])
+
+
 @njit(cache=True, _nrt=False, **INTERNAL)
 def _log(out, row, b, p, nn, rn, se, ws):
     """One log row with the ground truth τ_int = internal − [τ_fric + ΔM q̈ + ΔS q̇ + Δg].
@@ -312,7 +340,7 @@ def _log(out, row, b, p, nn, rn, se, ws):
     Mn, Cvn, gn, Sh, gh = Nom
     w = ws.v
     qdd, fric, ext, internal = w[V_QDD], w[V_FRIC], w[V_EXT], w[V_INTERNAL]
-    F_ext, F_con, nn_out, nn_std = ws.t[T_F_EXT], ws.t[T_F_CON], w[V_NN], w[V_NN_STD]
+    F_ext, F_con = ws.t[T_F_EXT], ws.t[T_F_CON]
     n = q.shape[0]
     tau_ext, F_e = ws.v[V_TAU_EXT], ws.t[T_F_LOG]
     for i in range(n):
@@ -337,18 +365,7 @@ def _log(out, row, b, p, nn, rn, se, ws):
         jb[J_DIST, row, b, i] = tau_ext[i] + tau_int[i]
         for o in range(n_obs):  # the observers' estimates (n_obs, n)
             jb[_HAT + o, row, b, i] = hat[o, i]
-        if nn.log:  # in log.network_signals' order: tau_nn, tau_ext_hat (below), ...
-            jb[_HAT + n_obs, row, b, i] = nn_out[i]
-            col = _HAT + n_obs + 1 + (1 if nn.sep >= 0 else 0)
-            if nn.std:  # tau_nn_std, nn_ood (std above threshold or |q̈| above the range)
-                jb[col, row, b, i] = nn_std[i]
-                jb[col + 1, row, b, i] = ws.v[V_OOD, i]
-                if nn.acc:  # qdd_nn, nn_ood_std, nn_ood_acc
-                    jb[col + 2, row, b, i] = ws.v[V_QDD_NN, i]
-                    jb[col + 3, row, b, i] = ws.v[V_OOD_STD, i]
-                    jb[col + 4, row, b, i] = ws.v[V_OOD_ACC, i]
-    if nn.log and nn.sep >= 0:  # tau_ext_hat = tau_hat[sep] − tau_nn
-        separate_into(hat[nn.sep], nn_out, jb[_HAT + n_obs + 1, row, b])
+    _log_network(nn, jb, row, b, hat, ws)
     for i in range(3):
         tb[K_X, row, b, i], tb[K_XD, row, b, i], tb[K_XR, row, b, i] = x[i], xd[i], xr[i]
         tb[K_F, row, b, i], tb[K_FC, row, b, i] = F_e[i], F_con[i]
