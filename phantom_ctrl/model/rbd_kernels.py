@@ -282,7 +282,7 @@ def _to_tree(G, identity, q, v, jw):  # pragma: no cover - compiled
         jw[i, _Q], jw[i, _V] = sq, sv
 
 
-@njit(cache=True, _nrt=False, **INTERNAL)
+@njit(cache=True, _nrt=False)
 def rbd_dynamics(ra, q, v, M, Cv, g, w):  # pragma: no cover - compiled
     """M(θ) [kg·m²], C(θ, θ̇)θ̇ and g(θ) [N·m] in actuated coordinates; w: :func:`workspace`."""
     topo, body, G, frame, identity = ra.topo, ra.body, ra.G, ra.frame, ra.identity
@@ -338,7 +338,7 @@ def rbd_kinematics(ra, q, v, x, J, Jdv, xd, w):  # pragma: no cover - compiled
     _end_effector(ra, x, J, Jdv, xd, w)
 
 
-@njit(cache=True, _nrt=False, **INTERNAL)
+@njit(cache=True, _nrt=False)
 def _end_effector(ra, x, J, Jdv, xd, w):  # pragma: no cover - compiled
     """x, J, J̇ v and ẋ of the end-effector point from the placements and motion of the tree."""
     topo, G, f, identity, je = ra.topo, ra.G, ra.frame, ra.identity, ra.ee_joint
@@ -410,12 +410,27 @@ def _kinematics_into(ra, Q, V, w, x, J, Jdv, xd):  # pragma: no cover - compiled
         rbd_kinematics(ra, Q[b], V[b], x[b], J[b], Jdv[b], xd[b], w)
 
 
+#: Up to this many states, :func:`terms_batch` calls the loop's own compiled steps from Python
+#: state by state (the checks before the first period, a run's initial states), so that a
+#: first compiled run compiles no batch kernel of its own; larger batches use the kernel.
+FEW_STATES = 16
+
+
 def terms_batch(ra, Q, V, w):
-    """:func:`rbd_terms` for a batch (B, n) of states: fresh (M, Cv, g, x, J, Jdot_v, xdot)."""
+    """:func:`rbd_terms` for a batch (B, n) of states: fresh (M, Cv, g, x, J, Jdot_v, xdot).
+
+    The same compiled steps either way (:data:`FEW_STATES`), so the same values.
+    """
     B, n = Q.shape
     out = (np.empty((B, n, n)), np.empty((B, n)), np.empty((B, n)), np.empty((B, 3)),
            np.empty((B, 3, n)), np.empty((B, 3)), np.empty((B, 3)))
-    _terms_into(ra, Q, V, w, out)
+    if B > FEW_STATES:
+        _terms_into(ra, Q, V, w, out)
+        return out
+    M, Cv, g, x, J, Jdv, xd = out
+    for b in range(B):  # (rbd_terms, its two steps called here)
+        rbd_dynamics(ra, Q[b], V[b], M[b], Cv[b], g[b], w)
+        _end_effector(ra, x[b], J[b], Jdv[b], xd[b], w)
     return out
 
 
