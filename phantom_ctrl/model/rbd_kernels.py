@@ -37,7 +37,7 @@ from phantom_ctrl.linalg import INTERNAL
 
 __all__ = ["RigidBodyArrays", "RbdWork", "workspace", "rbd_terms", "rbd_dynamics",
            "rbd_kinematics", "terms_batch", "kinematics_batch", "REVOLUTE", "PRISMATIC",
-           "pack_body", "pack_frame"]
+           "pack_body", "pack_frame", "FEW_STATES"]
 
 REVOLUTE, PRISMATIC = 0, 1
 

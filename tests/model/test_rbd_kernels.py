@@ -12,6 +12,7 @@ import pytest
 from phantom_ctrl.errors import ModelError
 from phantom_ctrl.model.compiled_robot import CompiledRobotModel, rigid_body_arrays
 from phantom_ctrl.model.loading import load_phantom, load_robot
+from phantom_ctrl.model.rbd_kernels import FEW_STATES
 from phantom_ctrl.model.robot import RobotModel
 
 PLANAR_RP = """<?xml version="1.0"?>
@@ -62,6 +63,21 @@ def test_every_term_matches_pinocchio_on_random_states(name, robots):
     for term in ("M", "Cv", "g", "J", "Jdot_v", "x", "xdot"):
         a, b = getattr(got, term), getattr(ref, term)
         assert np.abs(a - b).max() <= 1e-9 * max(np.abs(b).max(), 1e-12), term
+
+
+def test_a_large_batch_runs_the_batch_kernel_with_the_values_of_each_state_alone(robots):
+    # a few states (the checks before the first period) run the loop's steps from Python; a
+    # larger batch the batch kernel: the same compiled steps, so the same values
+    robot = robots["panda"]
+    compiled = CompiledRobotModel(robot)
+    Q, V = _states(robot, 13, B=FEW_STATES + 4)
+    whole = compiled.terms(Q, V)
+    for b in (0, len(Q) - 1):
+        alone = compiled.terms(Q[b:b + 1], V[b:b + 1])
+        for term in ("M", "Cv", "g", "J", "Jdot_v", "x", "xdot"):
+            a, c = getattr(whole, term)[b], getattr(alone, term)[0]
+            np.testing.assert_allclose(a, c, rtol=1e-14, atol=1e-14 * np.abs(c).max(),
+                                       err_msg=term)
 
 
 @pytest.mark.parametrize("name", NAMES)
