@@ -89,7 +89,12 @@ def cacheable(model: Any) -> bool:
     another process may not be able to import, and that process would then fail to read the
     index at all. Such a law is compiled in each process instead (a few seconds).
     """
-    return type(model).__module__.startswith("phantom_ctrl.")
+    return _in_package(type(model))
+
+
+def _in_package(obj: Any) -> bool:
+    """Whether a class or function is defined in the package (not a notebook, test or script)."""
+    return obj.__module__.startswith("phantom_ctrl.")
 
 
 @functools.cache
@@ -127,8 +132,8 @@ def _control_law_impl(model, data, inp, tau):
         return None
     step = entry.step
     own = getattr(step, "py_func", None)
-    if own is not None and _STEP_ARGS == tuple(inspect.signature(own).parameters) \
-            and own.__module__.startswith("phantom_ctrl."):
+    if own is not None and _in_package(own) \
+            and _STEP_ARGS == tuple(inspect.signature(own).parameters):
         # a package law's step is compiled here, as the call itself: no level that only
         # calls it (each compiled level machine-codes the law's whole call tree again)
         return own

@@ -77,7 +77,7 @@ def _joint_gain(value: float | np.ndarray, name: str) -> np.ndarray:
 #: of the projector's inverse.
 NullSpaceModel = namedtuple("NullSpaceModel", "K D dynamic lam")
 #: Its scratch: τ₀, M̂⁻¹τ₀ (n,), J M̂⁻¹ (3, n), the 3 × 3 system, its right-hand side and
-#: solution (3,), the 3 × 3 LU, and τ_null (n,).
+#: solution f (3,), the 3 × 3 LU, and Jᵀ f (n,).
 NullSpaceData = namedtuple("NullSpaceData", "tau0 x0 X A3 w3 f3 lu3 out")
 
 
